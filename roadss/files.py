@@ -1,0 +1,98 @@
+"""Atomic file output: write to a temporary file in the target folder, then rename."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["atomic_path", "write_text", "write_table", "save_figure"]
+
+
+@contextlib.contextmanager
+def atomic_path(path):
+    """Yield a temporary path beside ``path``; rename it to ``path`` only if the block succeeds.
+
+    Parameters
+    ----------
+    path : str or Path
+        Final file name. Its folder is created if missing.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix or ".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def write_text(path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (UTF-8).
+
+    Parameters
+    ----------
+    path : str or Path
+        Output file.
+    text : str
+        Content.
+    """
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def _fmt(value, digits: int) -> str:
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return "" if value is None else str(value)
+
+
+def write_table(rows: list, path, digits: int = 4) -> tuple:
+    """Write a list of dicts as ``path`` (CSV, full precision) and its Markdown twin (``.md``).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Table rows; the first row's keys are the columns.
+    path : str or Path
+        CSV file name; the Markdown file gets the same stem with suffix ``.md``.
+    digits : int
+        Significant digits in the Markdown table.
+    """
+    if not rows:
+        raise ValueError("rows must hold at least one row")
+    columns = list(rows[0])
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=columns, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    csv_path = write_text(path, buf.getvalue())
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(_fmt(r.get(c), digits) for c in columns) + " |" for r in rows]
+    md_path = write_text(Path(path).with_suffix(".md"), "\n".join(lines) + "\n")
+    return csv_path, md_path
+
+
+def save_figure(fig, path, dpi: int = 120) -> Path:
+    """Save a matplotlib Figure to ``path`` atomically (format from the suffix).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        Output file, e.g. ``fig08_bode.png``.
+    dpi : int
+        Resolution.
+    """
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".") or "png")
+    return path

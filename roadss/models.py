@@ -1,0 +1,273 @@
+"""Vehicle models assembled from their geometry, as M, C, K matrices and python-control systems.
+
+Coordinates: ``x`` forward and ``y`` to the left of the centre of gravity [m]; displacements up
+from static equilibrium [m]; pitch positive nose-up and roll positive left side up [rad]. A body
+corner at ``(x, y)`` moves by ``z + x*theta + y*phi``; suspension deflection is body corner minus
+wheel displacement, tyre deflection is wheel displacement minus road elevation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
+
+__all__ = ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car",
+           "build_model", "MODEL_NAMES"]
+
+MODEL_NAMES = ("quarter", "pitch", "roll", "full")
+
+
+@dataclass(frozen=True)
+class Corner:
+    """One suspension corner: position, suspension, tyre and wheel.
+
+    Attributes: ``name`` (suffix such as ``"fl"``, ``"front"`` or ``""`` for the quarter car),
+    ``x``/``y`` position [m], ``ks`` [N/m], ``cs`` [N s/m], ``kt`` [N/m], ``mu`` wheel mass [kg].
+    """
+
+    name: str
+    x: float
+    y: float
+    ks: float
+    cs: float
+    kt: float
+    mu: float
+
+
+def _suffix(name: str) -> str:
+    return f"_{name}" if name else ""
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """A linear vehicle model: rigid body (some of heave, pitch, roll) on suspension corners.
+
+    Attributes: ``name``, ``body_dofs`` (subset of ``("heave", "pitch", "roll")`` in that order),
+    ``body_inertia`` (mass [kg] or inertia [kg m^2] per body DOF), ``corners``, ``params`` (the
+    parameter dataclass the model was built from).
+    """
+
+    name: str
+    body_dofs: tuple
+    body_inertia: tuple
+    corners: tuple
+    params: object = None
+
+    # -- names -------------------------------------------------------------------------------
+    @property
+    def corner_names(self) -> tuple:
+        """Corner suffixes in input order (``fl, fr, rl, rr`` for the full car)."""
+        return tuple(c.name for c in self.corners)
+
+    @property
+    def dof_names(self) -> tuple:
+        """Generalised coordinates: body DOFs then ``wheel_<corner>``."""
+        return tuple(self.body_dofs) + tuple("wheel" + _suffix(c.name) for c in self.corners)
+
+    @property
+    def input_names(self) -> tuple:
+        """Road inputs ``road_<corner>`` (``road`` for the quarter car)."""
+        return tuple("road" + _suffix(c.name) for c in self.corners)
+
+    @property
+    def n_dof(self) -> int:
+        """Number of degrees of freedom."""
+        return len(self.body_dofs) + len(self.corners)
+
+    # -- matrices ----------------------------------------------------------------------------
+    def _corner_vectors(self):
+        """(n_corners, n_dof) rows: suspension deflection of each corner as a function of q."""
+        nb = len(self.body_dofs)
+        rows = np.zeros((len(self.corners), self.n_dof))
+        for i, c in enumerate(self.corners):
+            lever = {"heave": 1.0, "pitch": c.x, "roll": c.y}
+            rows[i, :nb] = [lever[d] for d in self.body_dofs]
+            rows[i, nb + i] = -1.0
+        return rows
+
+    def _wheel_selector(self):
+        nb = len(self.body_dofs)
+        sel = np.zeros((len(self.corners), self.n_dof))
+        sel[np.arange(len(self.corners)), nb + np.arange(len(self.corners))] = 1.0
+        return sel
+
+    @property
+    def mass_matrix(self) -> np.ndarray:
+        """M, shape (n_dof, n_dof) [kg, kg m^2]."""
+        return np.diag(list(self.body_inertia) + [c.mu for c in self.corners]).astype(float)
+
+    @property
+    def stiffness_matrix(self) -> np.ndarray:
+        """K, shape (n_dof, n_dof) [N/m, N m/rad]: suspension and tyre springs."""
+        D, W = self._corner_vectors(), self._wheel_selector()
+        ks = np.array([c.ks for c in self.corners])
+        kt = np.array([c.kt for c in self.corners])
+        return D.T @ (ks[:, None] * D) + W.T @ (kt[:, None] * W)
+
+    @property
+    def damping_matrix(self) -> np.ndarray:
+        """C, shape (n_dof, n_dof) [N s/m, N m s/rad]: suspension dampers."""
+        D = self._corner_vectors()
+        cs = np.array([c.cs for c in self.corners])
+        return D.T @ (cs[:, None] * D)
+
+    @property
+    def road_input_matrix(self) -> np.ndarray:
+        """B_road, shape (n_dof, n_corners) [N/m]: generalised force per metre of road elevation."""
+        kt = np.array([c.kt for c in self.corners])
+        return self._wheel_selector().T * kt[None, :]
+
+    # -- state space -------------------------------------------------------------------------
+    @property
+    def state_names(self) -> tuple:
+        """States: the coordinates, then their rates (``<dof>_vel``)."""
+        return self.dof_names + tuple(f"{d}_vel" for d in self.dof_names)
+
+    def output_matrices(self):
+        """Named outputs as ``(names, C, D)`` with x = [q; q_dot] and u = road elevations.
+
+        Outputs: ``body_disp``, ``body_vel``, ``body_acc`` (heave at the centre of gravity), then
+        ``pitch``, ``pitch_acc`` and/or ``roll``, ``roll_acc`` where present, then per corner
+        ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``, ``wheel_acc_<c>``.
+        """
+        n, nc = self.n_dof, len(self.corners)
+        M, K, Cd, B = self.mass_matrix, self.stiffness_matrix, self.damping_matrix, self.road_input_matrix
+        Minv = np.linalg.inv(M)
+        acc_x = np.hstack([-Minv @ K, -Minv @ Cd])  # q_ddot = acc_x @ x + acc_u @ u
+        acc_u = Minv @ B
+        zero_x, zero_u = np.zeros(2 * n), np.zeros(nc)
+        names, rows_c, rows_d = [], [], []
+
+        def add(name, c, d=zero_u):
+            names.append(name)
+            rows_c.append(c)
+            rows_d.append(d)
+
+        def pos(i):
+            e = zero_x.copy()
+            e[i] = 1.0
+            return e
+
+        def vel(i):
+            return pos(n + i)
+
+        add("body_disp", pos(0))
+        add("body_vel", vel(0))
+        add("body_acc", acc_x[0], acc_u[0])
+        for j, dof in enumerate(self.body_dofs[1:], start=1):
+            add(dof, pos(j))
+            add(f"{dof}_acc", acc_x[j], acc_u[j])
+        Dc = self._corner_vectors()
+        nb = len(self.body_dofs)
+        for i, c in enumerate(self.corners):
+            s = _suffix(c.name)
+            add(f"defl{s}", np.concatenate([Dc[i], np.zeros(n)]))
+            add(f"defl_vel{s}", np.concatenate([np.zeros(n), Dc[i]]))
+            d_tyre = zero_u.copy()
+            d_tyre[i] = -1.0
+            add(f"tyre_defl{s}", pos(nb + i), d_tyre)
+            add(f"wheel_acc{s}", acc_x[nb + i], acc_u[nb + i])
+        return tuple(names), np.array(rows_c), np.array(rows_d)
+
+    def state_matrices(self):
+        """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners)."""
+        n = self.n_dof
+        M, K, Cd, Br = self.mass_matrix, self.stiffness_matrix, self.damping_matrix, self.road_input_matrix
+        Minv = np.linalg.inv(M)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ Cd]])
+        B = np.vstack([np.zeros((n, len(self.corners))), Minv @ Br])
+        return A, B
+
+    def statespace(self) -> control.StateSpace:
+        """The model as a ``control.StateSpace`` with named inputs, states and outputs."""
+        A, B = self.state_matrices()
+        names, C, D = self.output_matrices()
+        return control.ss(A, B, C, D, inputs=list(self.input_names), outputs=list(names),
+                          states=list(self.state_names), name=self.name)
+
+
+def quarter_car(params: QuarterCarParams | None = None) -> VehicleModel:
+    """Quarter car (2 DOF: ``heave``, ``wheel``), input ``road``.
+
+    Parameters
+    ----------
+    params : QuarterCarParams, optional
+        Defaults to the paper's Table A2.
+    """
+    p = params or QuarterCarParams()
+    _check_params(p, QuarterCarParams)
+    return VehicleModel("quarter", ("heave",), (p.ms,), (Corner("", 0.0, 0.0, p.ks, p.cs, p.kt, p.mu),), p)
+
+
+def pitch_model(params: PitchParams | None = None) -> VehicleModel:
+    """Half car pitch-bounce model (4 DOF), inputs ``road_front``, ``road_rear``.
+
+    Parameters
+    ----------
+    params : PitchParams, optional
+        Defaults to the paper's Table A3.
+    """
+    p = params or PitchParams()
+    _check_params(p, PitchParams)
+    corners = (Corner("front", p.a1, 0.0, p.ks_front, p.cs_front, p.kt_front, p.mu_front),
+               Corner("rear", -p.a2, 0.0, p.ks_rear, p.cs_rear, p.kt_rear, p.mu_rear))
+    return VehicleModel("pitch", ("heave", "pitch"), (p.ms, p.iy), corners, p)
+
+
+def roll_model(params: RollParams | None = None) -> VehicleModel:
+    """Half car roll model (4 DOF), inputs ``road_left``, ``road_right``.
+
+    Parameters
+    ----------
+    params : RollParams, optional
+        Defaults to the paper's Table A4.
+    """
+    p = params or RollParams()
+    _check_params(p, RollParams)
+    corners = (Corner("left", 0.0, p.b2, p.ks_left, p.cs_left, p.kt_left, p.mu_left),
+               Corner("right", 0.0, -p.b1, p.ks_right, p.cs_right, p.kt_right, p.mu_right))
+    return VehicleModel("roll", ("heave", "roll"), (p.ms, p.ix), corners, p)
+
+
+def full_car(params: FullCarParams | None = None) -> VehicleModel:
+    """Full car (7 DOF), inputs ``road_fl``, ``road_fr``, ``road_rl``, ``road_rr``.
+
+    Parameters
+    ----------
+    params : FullCarParams, optional
+        Defaults to the paper's Table A1.
+    """
+    p = params or FullCarParams()
+    _check_params(p, FullCarParams)
+    front = dict(ks=p.ks_front, cs=p.cs_front, kt=p.kt_front, mu=p.mu_front)
+    rear = dict(ks=p.ks_rear, cs=p.cs_rear, kt=p.kt_rear, mu=p.mu_rear)
+    corners = (Corner("fl", p.a1, p.b2, **front), Corner("fr", p.a1, -p.b1, **front),
+               Corner("rl", -p.a2, p.b2, **rear), Corner("rr", -p.a2, -p.b1, **rear))
+    return VehicleModel("full", ("heave", "pitch", "roll"), (p.ms, p.iy, p.ix), corners, p)
+
+
+_BUILDERS = {"quarter": quarter_car, "pitch": pitch_model, "roll": roll_model, "full": full_car}
+
+
+def build_model(name: str, params=None) -> VehicleModel:
+    """Build a model by name.
+
+    Parameters
+    ----------
+    name : {"quarter", "pitch", "roll", "full"}
+        Which model.
+    params : dataclass, optional
+        Its parameter set; the paper's defaults when omitted.
+    """
+    if name not in _BUILDERS:
+        raise ValueError(f"model must be one of {', '.join(MODEL_NAMES)}; got {name!r}")
+    return _BUILDERS[name](params)
+
+
+def _check_params(p, expected):
+    if not isinstance(p, expected):
+        raise TypeError(f"params must be a {expected.__name__}, got {type(p).__name__}")

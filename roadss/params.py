@@ -1,0 +1,171 @@
+"""Vehicle parameter sets (frozen dataclasses) with the paper's Appendix A values as defaults.
+
+Every field is in SI units. Build a variant with :func:`dataclasses.replace`, e.g.
+``replace(FullCarParams(), ms=1.4 * FullCarParams().ms)`` for a +40 % payload.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+__all__ = ["QuarterCarParams", "PitchParams", "RollParams", "FullCarParams", "scale_sprung_mass"]
+
+
+def _positive(unit: str, doc: str, default: float):
+    return field(default=default, metadata={"kind": "positive", "unit": unit, "doc": doc})
+
+
+def _nonnegative(unit: str, doc: str, default: float):
+    return field(default=default, metadata={"kind": "nonnegative", "unit": unit, "doc": doc})
+
+
+class _Validated:
+    """Mixin: checks every field against its ``kind`` metadata on construction."""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            kind = f.metadata.get("kind")
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError(
+                    f"{type(self).__name__}.{f.name} must be a real number in {f.metadata.get('unit')}, "
+                    f"got {value!r}"
+                )
+            if not math.isfinite(value):
+                raise ValueError(f"{type(self).__name__}.{f.name} must be finite, got {value!r}")
+            if kind == "positive" and value <= 0:
+                raise ValueError(
+                    f"{type(self).__name__}.{f.name} must be > 0 {f.metadata['unit']}, got {value!r}"
+                )
+            if kind == "nonnegative" and value < 0:
+                raise ValueError(
+                    f"{type(self).__name__}.{f.name} must be >= 0 {f.metadata['unit']}, got {value!r}"
+                )
+
+
+@dataclass(frozen=True)
+class QuarterCarParams(_Validated):
+    """Quarter car (2 DOF), the paper's Table A2.
+
+    Fields: ``ms`` sprung mass [kg], ``mu`` unsprung mass [kg], ``ks`` suspension stiffness [N/m],
+    ``cs`` suspension damping [N s/m], ``kt`` tyre stiffness [N/m].
+    """
+
+    ms: float = _positive("kg", "sprung mass", 250.0)
+    mu: float = _positive("kg", "unsprung mass", 53.0)
+    ks: float = _positive("N/m", "suspension stiffness", 1.0e4)
+    cs: float = _nonnegative("N s/m", "suspension damping", 1000.0)
+    kt: float = _positive("N/m", "tyre stiffness", 2.0e5)
+
+
+@dataclass(frozen=True)
+class PitchParams(_Validated):
+    """Half car, pitch-bounce model (4 DOF), the paper's Table A3.
+
+    Fields: ``ms`` body mass [kg], ``iy`` pitch inertia [kg m^2], ``mu_front``/``mu_rear`` wheel
+    masses [kg], ``ks_front``/``ks_rear`` suspension stiffnesses [N/m], ``cs_front``/``cs_rear``
+    suspension damping [N s/m], ``kt_front``/``kt_rear`` tyre stiffnesses [N/m], ``a1``/``a2``
+    distances from the centre of gravity to the front/rear axle [m].
+    """
+
+    ms: float = _positive("kg", "body mass", 500.0)
+    iy: float = _positive("kg m^2", "pitch moment of inertia", 550.0)
+    mu_front: float = _positive("kg", "front wheel mass", 53.0)
+    mu_rear: float = _positive("kg", "rear wheel mass", 76.0)
+    ks_front: float = _positive("N/m", "front suspension stiffness", 13.0e3)
+    ks_rear: float = _positive("N/m", "rear suspension stiffness", 1.0e4)
+    cs_front: float = _nonnegative("N s/m", "front suspension damping", 1000.0)
+    cs_rear: float = _nonnegative("N s/m", "rear suspension damping", 1000.0)
+    kt_front: float = _positive("N/m", "front tyre stiffness", 2.0e5)
+    kt_rear: float = _positive("N/m", "rear tyre stiffness", 2.0e5)
+    a1: float = _positive("m", "centre of gravity to front axle", 1.5)
+    a2: float = _positive("m", "centre of gravity to rear axle", 1.57)
+
+    @property
+    def wheelbase(self) -> float:
+        """Front-to-rear axle distance ``a1 + a2`` [m]."""
+        return self.a1 + self.a2
+
+
+@dataclass(frozen=True)
+class RollParams(_Validated):
+    """Half car, roll model (4 DOF), the paper's Table A4 (one value for both sides).
+
+    Fields: ``ms`` body mass [kg], ``ix`` roll inertia [kg m^2], ``mu_left``/``mu_right`` wheel
+    masses [kg], ``ks_left``/``ks_right`` [N/m], ``cs_left``/``cs_right`` [N s/m],
+    ``kt_left``/``kt_right`` [N/m], ``b1``/``b2`` distances from the centre of gravity to the
+    right/left wheel track [m].
+    """
+
+    ms: float = _positive("kg", "body mass", 500.0)
+    ix: float = _positive("kg m^2", "roll moment of inertia", 410.0)
+    mu_left: float = _positive("kg", "left wheel mass", 53.0)
+    mu_right: float = _positive("kg", "right wheel mass", 53.0)
+    ks_left: float = _positive("N/m", "left suspension stiffness", 11.5e3)
+    ks_right: float = _positive("N/m", "right suspension stiffness", 11.5e3)
+    cs_left: float = _nonnegative("N s/m", "left suspension damping", 1000.0)
+    cs_right: float = _nonnegative("N s/m", "right suspension damping", 1000.0)
+    kt_left: float = _positive("N/m", "left tyre stiffness", 2.0e5)
+    kt_right: float = _positive("N/m", "right tyre stiffness", 2.0e5)
+    b1: float = _positive("m", "centre of gravity to right wheels", 0.7)
+    b2: float = _positive("m", "centre of gravity to left wheels", 0.75)
+
+    @property
+    def track(self) -> float:
+        """Left-to-right wheel distance ``b1 + b2`` [m]."""
+        return self.b1 + self.b2
+
+
+@dataclass(frozen=True)
+class FullCarParams(_Validated):
+    """Full car (7 DOF), the paper's Table A1.
+
+    Fields: ``ms`` body mass [kg], ``ix`` roll and ``iy`` pitch inertia [kg m^2],
+    ``mu_front``/``mu_rear`` wheel masses [kg], ``ks_front``/``ks_rear`` [N/m],
+    ``cs_front``/``cs_rear`` [N s/m], ``kt_front``/``kt_rear`` [N/m], ``a1``/``a2`` centre of
+    gravity to front/rear axle [m], ``b1``/``b2`` centre of gravity to right/left wheels [m].
+    """
+
+    ms: float = _positive("kg", "body mass", 840.0)
+    ix: float = _positive("kg m^2", "roll moment of inertia", 820.0)
+    iy: float = _positive("kg m^2", "pitch moment of inertia", 1100.0)
+    mu_front: float = _positive("kg", "front wheel mass", 53.0)
+    mu_rear: float = _positive("kg", "rear wheel mass", 76.0)
+    ks_front: float = _positive("N/m", "front suspension stiffness", 1.0e4)
+    ks_rear: float = _positive("N/m", "rear suspension stiffness", 13.0e3)
+    cs_front: float = _nonnegative("N s/m", "front suspension damping", 1000.0)
+    cs_rear: float = _nonnegative("N s/m", "rear suspension damping", 1000.0)
+    kt_front: float = _positive("N/m", "front tyre stiffness", 2.0e5)
+    kt_rear: float = _positive("N/m", "rear tyre stiffness", 2.0e5)
+    a1: float = _positive("m", "centre of gravity to front axle", 1.4)
+    a2: float = _positive("m", "centre of gravity to rear axle", 1.47)
+    b1: float = _positive("m", "centre of gravity to right wheels", 0.7)
+    b2: float = _positive("m", "centre of gravity to left wheels", 0.75)
+
+    @property
+    def wheelbase(self) -> float:
+        """Front-to-rear axle distance ``a1 + a2`` [m]."""
+        return self.a1 + self.a2
+
+    @property
+    def track(self) -> float:
+        """Left-to-right wheel distance ``b1 + b2`` [m]."""
+        return self.b1 + self.b2
+
+
+def scale_sprung_mass(params, factor: float):
+    """Return a copy of ``params`` with the sprung mass and body inertias multiplied by ``factor``.
+
+    Parameters
+    ----------
+    params : QuarterCarParams | PitchParams | RollParams | FullCarParams
+        The nominal parameter set.
+    factor : float
+        Mass factor, > 0 (1.4 for a +40 % payload spread like the body's own mass).
+    """
+    if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not factor > 0:
+        raise ValueError(f"factor must be a positive number, got {factor!r}")
+    changes = {name: factor * getattr(params, name) for name in ("ms", "ix", "iy") if hasattr(params, name)}
+    return dataclasses.replace(params, **changes)
