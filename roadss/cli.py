@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+import numpy as np
+
 from . import __version__
 from .experiments import reproduce
 from .modal import modal_analysis
@@ -38,6 +40,42 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_road_generate(args) -> int:
+    from .road import generate_road
+
+    profile = generate_road(args.road_class, args.length, args.dx, args.seed, method=args.method,
+                            convention=args.convention)
+    profile.to_csv(args.out)
+    print(f"{args.out}: class {args.road_class} ({args.convention}), {profile.distance.size} samples, "
+          f"rms {np.std(profile.elevation) * 1e3:.2f} mm")
+    return 0
+
+
+def _cmd_road_classify(args) -> int:
+    from .road import classify_road
+
+    from .road import RoadProfile
+
+    profile = RoadProfile.from_csv(args.profile)
+    fit = classify_road(profile.elevation, profile.dx, convention=args.convention)
+    if args.json:
+        print(json.dumps(fit.to_dict(), indent=2))
+    else:
+        print(f"class {fit.road_class}: Gd(n0) = {fit.gd_n0 * 1e6:.1f}e-6 m^3, waviness {fit.waviness:.2f} "
+              f"(fit over {fit.band[0]:.3g}-{fit.band[1]:.3g} cycles/m)")
+    return 0
+
+
+def _positive_float(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (np.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``roadss`` command."""
     parser = _Parser(prog="roadss", description="Road profile estimation from vehicle responses.")
@@ -49,6 +87,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=_cmd_modal)
+
+    road = sub.add_parser("road", help="generate or classify ISO 8608 road profiles",
+                          description="ISO 8608 random road profiles (CSV columns distance,elevation in m).")
+    road_sub = road.add_subparsers(dest="road_command", required=True, parser_class=_Parser, metavar="ACTION")
+    p = road_sub.add_parser("generate", help="write a random profile of a class",
+                            description="Random ISO 8608 profile, written as distance,elevation (m).")
+    p.add_argument("--class", dest="road_class", required=True, choices=list("ABCDEFGH"), help="road class")
+    p.add_argument("--length", type=_positive_float, default=1000.0, help="profile length in m (default 1000)")
+    p.add_argument("--dx", type=_positive_float, default=0.05, help="sample spacing in m (default 0.05)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh randomness)")
+    p.add_argument("--method", choices=["spectral", "shaping", "shaping-paper"], default="spectral",
+                   help="spectral synthesis, ISO shaping filter, or the paper's literal Eq. 10")
+    p.add_argument("--convention", choices=["iso", "paper"], default="iso",
+                   help="class values: ISO 8608 Gd(n0) or the paper's Table 1")
+    p.add_argument("--out", required=True, help="output CSV")
+    p.set_defaults(func=_cmd_road_generate)
+    p = road_sub.add_parser("classify", help="ISO class of a profile CSV",
+                            description="Fit Gd(n0) (w = 2) over 0.011-2.83 cycles/m and name the class.")
+    p.add_argument("profile", help="CSV with columns distance,elevation (m)")
+    p.add_argument("--convention", choices=["iso", "paper"], default="iso", help="class values")
+    p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
+    p.set_defaults(func=_cmd_road_classify)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures",
                        description="Reproduce the paper's tables (CSV + Markdown) and figures (PNG).")
@@ -65,7 +125,8 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except (ValueError, TypeError, OSError) as exc:
-        print(f"roadss {args.command}: error: {exc}", file=sys.stderr)
+        message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        print(f"roadss {args.command}: error: {message}", file=sys.stderr)
         return 2
 
 

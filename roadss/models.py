@@ -15,7 +15,8 @@ import numpy as np
 
 from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
-__all__ = ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car",
+__all__ = ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car", "CORNER_GROUPS",
+           "FULL_CORNERS", "group_matrix",
            "build_model", "MODEL_NAMES"]
 
 MODEL_NAMES = ("quarter", "pitch", "roll", "full")
@@ -187,7 +188,7 @@ class VehicleModel:
         A, B = self.state_matrices()
         names, C, D = self.output_matrices()
         return control.ss(A, B, C, D, inputs=list(self.input_names), outputs=list(names),
-                          states=list(self.state_names), name=self.name)
+                          states=list(self.state_names), name=f"{self.name}_vehicle")
 
 
 def quarter_car(params: QuarterCarParams | None = None) -> VehicleModel:
@@ -271,3 +272,32 @@ def build_model(name: str, params=None) -> VehicleModel:
 def _check_params(p, expected):
     if not isinstance(p, expected):
         raise TypeError(f"params must be a {expected.__name__}, got {type(p).__name__}")
+
+
+#: Which full-car corners (fl, fr, rl, rr) each reduced model's corner stands for; the paper's
+#: Section 5 averages full-car signals over these groups.
+CORNER_GROUPS = {
+    "quarter": {"": ("fl", "fr", "rl", "rr")},
+    "pitch": {"front": ("fl", "fr"), "rear": ("rl", "rr")},
+    "roll": {"left": ("fl", "rl"), "right": ("fr", "rr")},
+    "full": {"fl": ("fl",), "fr": ("fr",), "rl": ("rl",), "rr": ("rr",)},
+}
+FULL_CORNERS = ("fl", "fr", "rl", "rr")
+
+
+def group_matrix(model_name: str) -> np.ndarray:
+    """Averaging matrix G, shape (n_corners of the model, 4): reduced signal = G @ full-car signals.
+
+    Parameters
+    ----------
+    model_name : {"quarter", "pitch", "roll", "full"}
+        Target model.
+    """
+    if model_name not in CORNER_GROUPS:
+        raise ValueError(f"model must be one of {', '.join(MODEL_NAMES)}; got {model_name!r}")
+    groups = CORNER_GROUPS[model_name]
+    G = np.zeros((len(groups), 4))
+    for i, members in enumerate(groups.values()):
+        for c in members:
+            G[i, FULL_CORNERS.index(c)] = 1.0 / len(members)
+    return G

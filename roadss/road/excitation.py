@@ -1,0 +1,134 @@
+"""Wheel inputs from road tracks: front wheels at x, rear wheels at x - wheelbase."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..models import group_matrix
+from ..params import FullCarParams
+from ..validation import check_positive
+from .iso8608 import RoadProfile, generate_road
+
+__all__ = ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"]
+
+INPUT_NAMES = ("road_fl", "road_fr", "road_rl", "road_rr")
+
+
+@dataclass(frozen=True)
+class WheelExcitation:
+    """Road elevation under the four wheels over time.
+
+    Attributes: ``time`` (n,) [s], ``inputs`` (4, n) [m] in the order ``input_names``
+    (fl, fr, rl, rr), ``distance`` (n,) [m] travelled by the front axle along the profile,
+    ``speed`` [m/s], ``wheelbase`` [m], ``left``/``right`` the track profiles.
+    """
+
+    time: np.ndarray
+    inputs: np.ndarray
+    distance: np.ndarray
+    speed: float
+    wheelbase: float
+    left: RoadProfile
+    right: RoadProfile
+    input_names: tuple = INPUT_NAMES
+
+
+def wheel_inputs(left: RoadProfile, right: RoadProfile, speed: float, wheelbase: float, fs: float,
+                 duration: float = None) -> WheelExcitation:
+    """Sample the tracks under the four wheels at constant speed.
+
+    The rear axle starts at distance 0 and the front axle at ``wheelbase``; both read the profile
+    by linear interpolation in distance, so a rear input is the front input exactly
+    ``wheelbase / speed`` later (a fractional delay, no rounding to samples).
+
+    Parameters
+    ----------
+    left, right : RoadProfile
+        Left and right wheel tracks on the same distance grid.
+    speed : float
+        Vehicle speed [m/s], > 0.
+    wheelbase : float
+        Front-to-rear axle distance [m], > 0.
+    fs : float
+        Sample rate [Hz], > 0.
+    duration : float, optional
+        Record length [s]; default the longest the tracks allow.
+    """
+    for name, value in (("speed", speed), ("wheelbase", wheelbase), ("fs", fs)):
+        check_positive(name, value)
+    if not (isinstance(left, RoadProfile) and isinstance(right, RoadProfile)):
+        raise TypeError("left and right must be RoadProfile objects")
+    if left.distance.shape != right.distance.shape or not np.allclose(left.distance, right.distance):
+        raise ValueError("left and right must share one distance grid")
+    available = (left.distance[-1] - wheelbase) / speed
+    if available <= 0:
+        raise ValueError(f"tracks of {left.distance[-1]:.3g} m are shorter than the wheelbase {wheelbase} m")
+    duration = available if duration is None else check_positive("duration", duration)
+    if duration > available + 1e-12:
+        raise ValueError(f"duration {duration} s needs {duration * speed + wheelbase:.1f} m of road, "
+                         f"the tracks hold {left.distance[-1]:.1f} m")
+    t = np.arange(int(np.floor(duration * fs + 1e-9)) + 1) / fs
+    x_rear = speed * t
+    x_front = x_rear + wheelbase
+    u = np.vstack([np.interp(x_front, left.distance, left.elevation),
+                   np.interp(x_front, right.distance, right.elevation),
+                   np.interp(x_rear, left.distance, left.elevation),
+                   np.interp(x_rear, right.distance, right.elevation)])
+    return WheelExcitation(t, u, x_front, float(speed), float(wheelbase), left, right)
+
+
+def paper_excitation(road_class: str, speed: float = 15.0, duration: float = 60.0, fs: float = 500.0,
+                     seed=None, wheelbase: float = None, dx: float = 0.02, method: str = "spectral",
+                     convention: str = "iso") -> WheelExcitation:
+    """The paper's four-wheel scheme: right track of class X, left track another realisation.
+
+    Excitation 1 (front right) and 2 (front left) are independent realisations of the class;
+    excitations 3 and 4 (rear left, rear right) are the fronts delayed by wheelbase/speed.
+
+    Parameters
+    ----------
+    road_class : str
+        ISO class letter.
+    speed : float
+        Speed [m/s] (the paper: 15).
+    duration : float
+        Record length [s].
+    fs : float
+        Sample rate [Hz].
+    seed : int or numpy.random.Generator, optional
+        Randomness; the two tracks use independent child streams.
+    wheelbase : float, optional
+        Default: the paper's full car, a1 + a2 = 2.87 m.
+    dx : float
+        Profile sample spacing [m].
+    method : {"spectral", "shaping", "shaping-paper"}
+        Profile generator (see :func:`roadss.road.generate_road`).
+    convention : {"iso", "paper"}
+        Class value table.
+    """
+    check_positive("duration", duration)
+    check_positive("speed", speed)
+    wheelbase = FullCarParams().wheelbase if wheelbase is None else check_positive("wheelbase", wheelbase)
+    length = speed * duration + wheelbase + 2 * dx
+    right_seed, left_seed = np.random.default_rng(seed).spawn(2)
+    right = generate_road(road_class, length, dx, right_seed, method=method, convention=convention)
+    left = generate_road(road_class, length, dx, left_seed, method=method, convention=convention)
+    return wheel_inputs(left, right, speed, wheelbase, fs, duration)
+
+
+def reduced_inputs(inputs, model_name: str) -> np.ndarray:
+    """Reduced-model road inputs as the paper defines them: means of full-car wheel inputs.
+
+    Parameters
+    ----------
+    inputs : array_like, shape (4, n)
+        Wheel inputs fl, fr, rl, rr [m].
+    model_name : {"quarter", "pitch", "roll", "full"}
+        Quarter: mean of four; pitch: front, rear; roll: left, right; full: unchanged.
+    """
+    u = np.asarray(inputs, dtype=float)
+    if u.ndim != 2 or u.shape[0] != 4:
+        raise ValueError(f"inputs must have shape (4, n_time), got {u.shape}")
+    return group_matrix(model_name) @ u

@@ -1,0 +1,405 @@
+"""ISO 8608 road classes, PSDs, random profile generators and class identification.
+
+Displacement PSD in spatial frequency n [cycles/m]: Gd(n) = Gd(n0) (n/n0)^-w with n0 = 0.1
+cycles/m and waviness w = 2. ``Gd`` values are in m^3 (m^2 per cycle/m), one-sided.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy import signal
+
+from ..validation import check_positive, check_signal
+
+__all__ = ["N0", "ISO_BAND", "ROAD_CLASSES", "class_gd_n0", "class_bounds", "iso_psd",
+           "RoadProfile", "shaping_filter", "generate_shaping", "generate_spectral", "generate_road",
+           "road_psd", "ClassFit", "classify_road", "class_from_gd"]
+
+N0 = 0.1  #: reference spatial frequency [cycles/m]
+ISO_BAND = (0.011, 2.83)  #: spatial-frequency band of the ISO class fit [cycles/m]
+ROAD_CLASSES = tuple("ABCDEFGH")
+
+_ISO_GD_N0 = {c: 16e-6 * 4.0**i for i, c in enumerate(ROAD_CLASSES)}  # A 16e-6 ... H 262144e-6 m^3
+_PAPER_GD_N0 = {c: 4e-6 * 4.0**i for i, c in enumerate("ABCDE")}  # the paper's Table 1
+_CONVENTIONS = {"iso": _ISO_GD_N0, "paper": _PAPER_GD_N0}
+
+
+def _table(convention: str) -> dict:
+    if convention not in _CONVENTIONS:
+        raise ValueError(f"convention must be 'iso' or 'paper', got {convention!r}")
+    return _CONVENTIONS[convention]
+
+
+def class_gd_n0(road_class: str, convention: str = "iso") -> float:
+    """Geometric-mean Gd(n0) [m^3] of a road class.
+
+    Parameters
+    ----------
+    road_class : str
+        ``"A"`` ... ``"H"`` (``"A"`` ... ``"E"`` for the paper's convention).
+    convention : {"iso", "paper"}
+        ``"iso"``: ISO 8608 (A = 16e-6 m^3). ``"paper"``: the paper's Table 1 (A = 4e-6 m^3), a
+        quarter of the ISO values.
+    """
+    table = _table(convention)
+    if road_class not in table:
+        raise ValueError(f"road_class must be one of {', '.join(table)} for convention "
+                         f"{convention!r}, got {road_class!r}")
+    return table[road_class]
+
+
+def class_bounds(road_class: str, convention: str = "iso") -> tuple:
+    """Lower and upper Gd(n0) bounds [m^3] of a class: geometric means with its neighbours.
+
+    Parameters
+    ----------
+    road_class : str
+        Class letter.
+    convention : {"iso", "paper"}
+        Value table (see :func:`class_gd_n0`).
+    """
+    gd = class_gd_n0(road_class, convention)
+    classes = list(_table(convention))
+    lower = 0.0 if road_class == classes[0] else gd / 2.0
+    upper = np.inf if road_class == classes[-1] else gd * 2.0
+    return lower, upper
+
+
+def class_from_gd(gd_n0: float, convention: str = "iso") -> str:
+    """The class whose bounds contain ``gd_n0`` [m^3].
+
+    Parameters
+    ----------
+    gd_n0 : float
+        Displacement PSD at n0 [m^3], > 0.
+    convention : {"iso", "paper"}
+        Value table.
+    """
+    check_positive("gd_n0", gd_n0)
+    for c in _table(convention):
+        lo, hi = class_bounds(c, convention)
+        if lo <= gd_n0 < hi:
+            return c
+    raise AssertionError("class bounds cover (0, inf)")
+
+
+def iso_psd(n, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
+    """ISO 8608 displacement PSD Gd(n) = gd_n0 (n/n0)^-waviness [m^3].
+
+    Parameters
+    ----------
+    n : array_like
+        Spatial frequencies [cycles/m], > 0.
+    gd_n0 : float
+        PSD at n0 = 0.1 cycles/m [m^3].
+    waviness : float
+        Slope w (2 in ISO 8608).
+    """
+    n = np.asarray(n, dtype=float)
+    return gd_n0 * (n / N0) ** (-waviness)
+
+
+@dataclass(frozen=True)
+class RoadProfile:
+    """A longitudinal road profile on a uniform distance grid.
+
+    Attributes: ``distance`` (n,) [m] from 0 with step ``dx``, ``elevation`` (n,) [m].
+    """
+
+    distance: np.ndarray
+    elevation: np.ndarray
+
+    @property
+    def dx(self) -> float:
+        """Sample spacing [m]."""
+        return float(self.distance[1] - self.distance[0])
+
+    @classmethod
+    def from_csv(cls, path) -> "RoadProfile":
+        """Read and validate a ``distance,elevation`` CSV (m); distance is shifted to start at 0.
+
+        Raises ``ValueError`` naming the problem for a missing or empty file, missing columns,
+        non-numeric or NaN values, fewer than 64 samples, or a non-uniform distance step.
+
+        Parameters
+        ----------
+        path : str or Path
+            CSV file.
+        """
+        import pandas as pd
+
+        try:
+            frame = pd.read_csv(path)
+        except FileNotFoundError:
+            raise ValueError(f"profile file {str(path)!r} does not exist") from None
+        except pd.errors.EmptyDataError:
+            raise ValueError(f"profile file {str(path)!r} is empty") from None
+        except pd.errors.ParserError as exc:
+            raise ValueError(f"profile file {str(path)!r} is not a valid CSV: {exc}") from None
+        frame.columns = [str(c).strip() for c in frame.columns]
+        columns = {}
+        for c in ("distance", "elevation"):
+            if c not in frame.columns:
+                raise ValueError(f"profile file {str(path)!r} lacks column {c!r}; expected distance,elevation")
+            values = pd.to_numeric(frame[c], errors="coerce")
+            if values.isna().any():
+                row = int(np.argmax(values.isna().to_numpy()))
+                raise ValueError(f"column {c!r} of {str(path)!r} holds a non-numeric or empty value "
+                                 f"{frame[c].iloc[row]!r} at row {row + 2}")
+            columns[c] = check_signal(c, values.to_numpy(), ndim=1, min_length=64)
+        x = columns["distance"]
+        step = np.diff(x)
+        if np.any(step <= 0) or not np.allclose(step, step[0], rtol=1e-3, atol=0):
+            raise ValueError(f"distance in {str(path)!r} must increase with a uniform step")
+        return cls(x - x[0], columns["elevation"])
+
+    def to_csv(self, path) -> None:
+        """Write columns ``distance,elevation`` (m) to ``path`` atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output CSV.
+        """
+        from ..files import write_text
+
+        lines = ["distance,elevation"] + [f"{x:.6f},{z:.9e}" for x, z in zip(self.distance, self.elevation)]
+        write_text(path, "\n".join(lines) + "\n")
+
+
+def _grid(length: float, dx: float) -> np.ndarray:
+    check_positive("length", length)
+    check_positive("dx", dx)
+    n = int(round(length / dx)) + 1
+    if n < 16:
+        raise ValueError(f"length/dx must give at least 16 samples, got {n} (length={length}, dx={dx})")
+    return np.arange(n) * dx
+
+
+def shaping_filter(gd_n0: float, speed: float, n_low: float = 0.011, form: str = "iso") -> control.StateSpace:
+    """First-order road shaping filter (the paper's Eq. 10) as a python-control system.
+
+    ``form="iso"``: y' = -2 pi n_low v y + 2 pi n0 sqrt(gd_n0 v) w, whose PSD is
+    gd_n0 n0^2 / (n^2 + n_low^2) in spatial frequency: ISO 8608 with w = 2 above n_low.
+    ``form="paper"``: the paper's literal y' = -0.2 pi v y + sqrt(gd_n0 v) w, whose PSD is
+    gd_n0 / (4 pi^2 (n^2 + 0.1^2)): 1/(2 pi n0)^2 = 2.53 times the ISO level for the same gd_n0,
+    and flat below 0.1 cycles/m.
+    In both, w (input ``noise``) is white with a one-sided PSD of 1 (E[w(t) w(s)] = delta(t-s)/2):
+    sampled at dt, w_k ~ N(0, 1/(2 dt)).
+
+    Parameters
+    ----------
+    gd_n0 : float
+        Road level [m^3] (the paper's Sg).
+    speed : float
+        Vehicle speed v [m/s]; ``speed=1`` makes time equal to distance (spatial filter).
+    n_low : float
+        Low cut-off [cycles/m] of the ISO form (ignored by the paper's form).
+    form : {"iso", "paper"}
+        Which filter.
+    """
+    check_positive("gd_n0", gd_n0)
+    check_positive("speed", speed)
+    check_positive("n_low", n_low)
+    if form == "iso":
+        a, b = -2 * np.pi * n_low * speed, 2 * np.pi * N0 * np.sqrt(gd_n0 * speed)
+    elif form == "paper":
+        a, b = -0.2 * np.pi * speed, np.sqrt(gd_n0 * speed)
+    else:
+        raise ValueError(f"form must be 'iso' or 'paper', got {form!r}")
+    return control.ss([[a]], [[b]], [[1.0]], [[0.0]], inputs=["noise"], outputs=["road"], states=["road"],
+                      name=f"road_filter_{form}")
+
+
+def generate_shaping(gd_n0: float, length: float, dx: float, seed=None, n_low: float = 0.011,
+                     form: str = "iso") -> RoadProfile:
+    """Random profile from the shaping filter, sampled exactly (stationary start, no transient).
+
+    The filter is evaluated in the spatial domain (speed 1 m/s, so time = distance); its
+    Ornstein-Uhlenbeck process is sampled exactly: y_{k+1} = a y_k + e_k, a = exp(A dx),
+    var(e_k) = B^2 (1 - a^2) / (4 |A|) for the one-sided unit-PSD noise of :func:`shaping_filter`.
+
+    Parameters
+    ----------
+    gd_n0 : float
+        Road level [m^3].
+    length : float
+        Profile length [m].
+    dx : float
+        Sample spacing [m].
+    seed : int or numpy.random.Generator, optional
+        Randomness.
+    n_low : float
+        Low cut-off [cycles/m] (ISO form).
+    form : {"iso", "paper"}
+        Filter form, see :func:`shaping_filter`.
+    """
+    x = _grid(length, dx)
+    sys = shaping_filter(gd_n0, 1.0, n_low=n_low, form=form)
+    A, B = float(sys.A[0, 0]), float(sys.B[0, 0])
+    a = np.exp(A * dx)
+    stationary_var = B**2 / (4 * abs(A))  # (B^2/2) / (2|A|): one-sided unit PSD = intensity 1/2
+    rng = np.random.default_rng(seed)
+    e = rng.standard_normal(x.size) * np.sqrt(stationary_var * (1 - a * a))
+    e[0] = rng.standard_normal() * np.sqrt(stationary_var)
+    y = signal.lfilter([1.0], [1.0, -a], e)
+    return RoadProfile(x, y)
+
+
+def generate_spectral(gd_n0: float, length: float, dx: float, seed=None, band=(0.011, None),
+                      waviness: float = 2.0) -> RoadProfile:
+    """Random profile by spectral synthesis: harmonics with ISO amplitudes and random phases.
+
+    Each FFT bin n_k = k / (N dx) inside ``band`` gets amplitude sqrt(2 Gd(n_k) dn) and a
+    uniform random phase (inverse real FFT), so the profile's PSD equals Gd inside the band.
+
+    Parameters
+    ----------
+    gd_n0 : float
+        Road level [m^3].
+    length : float
+        Profile length [m].
+    dx : float
+        Sample spacing [m].
+    seed : int or numpy.random.Generator, optional
+        Randomness.
+    band : (float, float or None)
+        Spatial-frequency band [cycles/m]; ``None`` as upper bound means the Nyquist 1/(2 dx).
+    waviness : float
+        PSD slope w.
+    """
+    check_positive("gd_n0", gd_n0)
+    x = _grid(length, dx)
+    n_lo, n_hi = band
+    n_hi = 0.5 / dx if n_hi is None else n_hi
+    check_positive("band[0]", n_lo)
+    if not n_hi > n_lo:
+        raise ValueError(f"band must be (low, high) with high > low, got {band!r}")
+    N = x.size
+    n = np.fft.rfftfreq(N, dx)
+    dn = 1.0 / (N * dx)
+    inside = (n >= n_lo) & (n <= n_hi) & (n > 0) & (n < 0.5 / dx)
+    amp = np.zeros(n.size)
+    amp[inside] = np.sqrt(2.0 * iso_psd(n[inside], gd_n0, waviness) * dn)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, 2 * np.pi, n.size)
+    spectrum = 0.5 * N * amp * np.exp(1j * phase)
+    return RoadProfile(x, np.fft.irfft(spectrum, n=N))
+
+
+def generate_road(road_class: str, length: float, dx: float, seed=None, method: str = "spectral",
+                  convention: str = "iso") -> RoadProfile:
+    """Random profile of an ISO 8608 class.
+
+    Parameters
+    ----------
+    road_class : str
+        Class letter.
+    length : float
+        Profile length [m].
+    dx : float
+        Sample spacing [m].
+    seed : int or numpy.random.Generator, optional
+        Randomness.
+    method : {"spectral", "shaping", "shaping-paper"}
+        Spectral synthesis, the ISO-consistent shaping filter, or the paper's literal Eq. 10.
+    convention : {"iso", "paper"}
+        Class value table (see :func:`class_gd_n0`).
+    """
+    gd = class_gd_n0(road_class, convention)
+    if method == "spectral":
+        return generate_spectral(gd, length, dx, seed)
+    if method == "shaping":
+        return generate_shaping(gd, length, dx, seed)
+    if method == "shaping-paper":
+        return generate_shaping(gd, length, dx, seed, form="paper")
+    raise ValueError(f"method must be 'spectral', 'shaping' or 'shaping-paper', got {method!r}")
+
+
+def road_psd(elevation, dx: float, segment_length: float = 100.0):
+    """Welch PSD of a profile in spatial frequency.
+
+    Parameters
+    ----------
+    elevation : array_like, shape (n,)
+        Profile [m].
+    dx : float
+        Sample spacing [m].
+    segment_length : float
+        Welch segment length [m] (resolution 1/segment_length cycles/m); shortened to the
+        profile's length if needed.
+
+    Returns
+    -------
+    n : ndarray
+        Spatial frequencies [cycles/m].
+    gd : ndarray
+        One-sided displacement PSD [m^3].
+    """
+    z = check_signal("elevation", elevation, ndim=1, min_length=16)
+    check_positive("dx", dx)
+    check_positive("segment_length", segment_length)
+    nperseg = int(min(z.size, max(16, round(segment_length / dx))))
+    return signal.welch(z, fs=1.0 / dx, nperseg=nperseg, detrend="linear")
+
+
+@dataclass(frozen=True)
+class ClassFit:
+    """Result of :func:`classify_road`.
+
+    Attributes: ``road_class``, ``gd_n0`` [m^3] (fit with w = 2), ``waviness`` (free fit of the
+    slope, for information), ``band`` (cycles/m actually used).
+    """
+
+    road_class: str
+    gd_n0: float
+    waviness: float
+    band: tuple
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict with keys ``road_class``, ``gd_n0``, ``waviness``."""
+        return {"road_class": self.road_class, "gd_n0": self.gd_n0, "waviness": self.waviness}
+
+
+def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") -> ClassFit:
+    """ISO 8608 class of a profile: least-squares fit of log Gd in third-octave bands.
+
+    The Welch PSD is averaged in third-octave bands inside ``band``, then log Gd(n0) is fitted
+    with w = 2 (the class) and, separately, log Gd(n0) and w together (the reported waviness).
+
+    Parameters
+    ----------
+    elevation : array_like, shape (n,)
+        Profile [m], uniformly sampled.
+    dx : float
+        Sample spacing [m].
+    band : (float, float)
+        Fit band [cycles/m], default ISO 0.011-2.83; clipped to what the record resolves.
+    convention : {"iso", "paper"}
+        Class value table.
+    """
+    z = check_signal("elevation", elevation, ndim=1, min_length=64)
+    check_positive("dx", dx)
+    segment = min(z.size * dx, 2.0 / band[0])  # resolve the lowest band with a few bins
+    n, g = road_psd(z, dx, segment_length=segment)
+    lo, hi = max(band[0], 2 * n[1]), min(band[1], 0.4 / dx)
+    if not hi > lo:
+        raise ValueError(f"elevation is too short or too coarse for the band {band}: resolves {lo:.3g}-{hi:.3g} cycles/m")
+    edges = lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)
+    centres, levels = [], []
+    for a, b in zip(edges[:-1], edges[1:]):
+        sel = (n >= a) & (n < b)
+        if sel.any():
+            centres.append(np.sqrt(a * b))
+            levels.append(g[sel].mean())
+    centres, levels = np.array(centres), np.array(levels)
+    if centres.size < 2 or np.any(levels <= 0):
+        raise ValueError("elevation has no usable spectrum in the fit band (constant profile?)")
+    u, v = np.log10(centres / N0), np.log10(levels)
+    log_gd = float(np.mean(v + 2.0 * u))
+    slope, _ = np.polyfit(u, v, 1)
+    gd = 10.0**log_gd
+    return ClassFit(class_from_gd(gd, convention), gd, float(-slope), (float(lo), float(hi)))

@@ -1,0 +1,206 @@
+"""Sensor data: the CSV schema, the paper's observation sets, and measurement noise at a given SNR.
+
+CSV schema (one row per sample): ``time`` [s], ``body_acc`` [m/s^2] (heave at the centre of
+gravity), ``defl_fl``, ``defl_fr``, ``defl_rl``, ``defl_rr`` [m] (body corner - wheel); optional
+``pitch_acc``, ``roll_acc`` [rad/s^2], ``wheel_acc_fl`` ... ``wheel_acc_rr`` [m/s^2].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .models import FULL_CORNERS, group_matrix
+from .validation import check_signal
+
+__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "SensorData", "Observations", "observation_set",
+           "add_noise", "read_sensor_csv", "MIN_DURATION_S"]
+
+DEFL_COLUMNS = tuple(f"defl_{c}" for c in FULL_CORNERS)
+REQUIRED_COLUMNS = ("time", "body_acc") + DEFL_COLUMNS
+OPTIONAL_COLUMNS = ("pitch_acc", "roll_acc") + tuple(f"wheel_acc_{c}" for c in FULL_CORNERS)
+MIN_DURATION_S = 2.0
+
+
+@dataclass(frozen=True)
+class SensorData:
+    """Measured (or simulated) full-car sensor signals.
+
+    Attributes: ``time`` (n,) [s], uniform; ``signals`` (n_channels, n) in the order ``names``
+    (``body_acc``, ``defl_fl`` ... ``defl_rr``, then any optional channels).
+    """
+
+    time: np.ndarray
+    signals: np.ndarray
+    names: tuple
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise KeyError(f"{name!r} is not a channel; channels: {', '.join(self.names)}")
+        return self.signals[self.names.index(name)]
+
+    @property
+    def fs(self) -> float:
+        """Sample rate [Hz]."""
+        return 1.0 / float(self.time[1] - self.time[0])
+
+    @classmethod
+    def from_simulation(cls, result, optional=()) -> "SensorData":
+        """Sensor channels of a full-car :class:`~roadss.simulate.SimulationResult`.
+
+        Parameters
+        ----------
+        result : SimulationResult
+            Full-car simulation.
+        optional : sequence of str
+            Optional channels to keep (from ``OPTIONAL_COLUMNS``).
+        """
+        names = REQUIRED_COLUMNS[1:] + tuple(optional)
+        for n in names:
+            if n not in result.output_names:
+                raise ValueError(f"result has no output {n!r}; a full-car simulation is needed")
+        return cls(result.time, np.vstack([result[n] for n in names]), names)
+
+    def with_noise(self, snr_db: float, seed=None) -> "SensorData":
+        """A copy with Gaussian noise at ``snr_db`` on every channel (see :func:`add_noise`).
+
+        Parameters
+        ----------
+        snr_db : float
+            Signal-to-noise power ratio [dB].
+        seed : int or numpy.random.Generator, optional
+            Randomness.
+        """
+        return SensorData(self.time, add_noise(self.signals, snr_db, seed), self.names)
+
+    def to_csv(self, path) -> None:
+        """Write the CSV schema to ``path`` atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output CSV.
+        """
+        import pandas as pd
+
+        from .files import atomic_path
+
+        frame = pd.DataFrame({"time": self.time, **dict(zip(self.names, self.signals))})
+        with atomic_path(path) as tmp:
+            frame.to_csv(tmp, index=False, float_format="%.10g")
+
+
+@dataclass(frozen=True)
+class Observations:
+    """An observation set for one reduced model: ``time`` (n,), ``signals`` (n_obs, n), ``names``."""
+
+    model: str
+    time: np.ndarray
+    signals: np.ndarray
+    names: tuple
+
+
+def observation_set(sensors: SensorData, model: str) -> Observations:
+    """The paper's observation set (Section 5) for a model, from full-car sensors.
+
+    quarter: mean of the four deflections and the chassis acceleration; pitch: front and rear
+    mean deflections and the acceleration; roll: left and right mean deflections and the
+    acceleration; full: the four deflections and the acceleration (plus ``pitch_acc`` and
+    ``roll_acc`` when measured).
+
+    Parameters
+    ----------
+    sensors : SensorData
+        Full-car sensor signals.
+    model : {"quarter", "pitch", "roll", "full"}
+        Target model.
+    """
+    G = group_matrix(model)
+    defl = G @ np.vstack([sensors[c] for c in DEFL_COLUMNS])
+    suffixes = {"quarter": ("",), "pitch": ("_front", "_rear"), "roll": ("_left", "_right"),
+                "full": tuple(f"_{c}" for c in FULL_CORNERS)}[model]
+    names = [f"defl{s}" for s in suffixes] + ["body_acc"]
+    rows = list(defl) + [sensors["body_acc"]]
+    if model == "full":
+        for extra in ("pitch_acc", "roll_acc"):
+            if extra in sensors.names:
+                names.append(extra)
+                rows.append(sensors[extra])
+    return Observations(model, sensors.time, np.vstack(rows), tuple(names))
+
+
+def add_noise(signals, snr_db: float, seed=None) -> np.ndarray:
+    """Add white Gaussian noise with power var(signal) / 10^(snr_db / 10) to each row.
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_signals, n_time) or (n_time,)
+        Clean signals.
+    snr_db : float
+        Signal-to-noise power ratio [dB] (the paper: 0.9-9.5 dB).
+    seed : int or numpy.random.Generator, optional
+        Randomness.
+    """
+    x = np.asarray(signals, dtype=float)
+    if not np.isfinite(snr_db):
+        raise ValueError(f"snr_db must be finite, got {snr_db!r}")
+    rng = np.random.default_rng(seed)
+    std = np.sqrt(np.var(x, axis=-1, keepdims=True) / 10.0 ** (snr_db / 10.0))
+    return x + std * rng.standard_normal(x.shape)
+
+
+def read_sensor_csv(path) -> SensorData:
+    """Read and validate a sensor CSV (see the module docstring for the schema).
+
+    Raises ``ValueError`` naming the problem for: a missing or empty file, missing columns,
+    non-numeric or NaN/infinite values, non-increasing or non-uniform time, fewer than 2 s.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV file.
+    """
+    import pandas as pd
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"sensor file {str(path)!r} does not exist")
+    try:
+        frame = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        raise ValueError(f"sensor file {str(path)!r} is empty") from None
+    except pd.errors.ParserError as exc:
+        raise ValueError(f"sensor file {str(path)!r} is not a valid CSV: {exc}") from None
+    frame.columns = [str(c).strip() for c in frame.columns]
+    missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
+    if missing:
+        raise ValueError(f"sensor file {str(path)!r} lacks column(s) {', '.join(missing)}; "
+                         f"required: {', '.join(REQUIRED_COLUMNS)}")
+    keep = list(REQUIRED_COLUMNS) + [c for c in OPTIONAL_COLUMNS if c in frame.columns]
+    for c in keep:
+        values = pd.to_numeric(frame[c], errors="coerce")
+        bad = values.isna() & frame[c].notna()
+        if bad.any():
+            row = int(np.argmax(bad.to_numpy()))
+            raise ValueError(f"column {c!r} holds a non-numeric value {frame[c].iloc[row]!r} at row {row + 2}")
+        frame[c] = values
+    data = frame[keep].to_numpy(dtype=float)
+    if data.shape[0] < 2:
+        raise ValueError(f"sensor file {str(path)!r} holds {data.shape[0]} row(s); at least 2 s of data are needed")
+    bad_rows = ~np.isfinite(data).all(axis=1)
+    if bad_rows.any():
+        row = int(np.argmax(bad_rows))
+        col = keep[int(np.argmax(~np.isfinite(data[row])))]
+        raise ValueError(f"column {col!r} holds NaN or infinite value at row {row + 2}")
+    t = data[:, 0]
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        raise ValueError(f"time must be strictly increasing (row {int(np.argmax(dt <= 0)) + 3})")
+    if not np.allclose(dt, np.median(dt), rtol=1e-3, atol=0):
+        raise ValueError("time must be uniformly sampled (steps differ by more than 0.1 %)")
+    if t[-1] - t[0] < MIN_DURATION_S:
+        raise ValueError(f"sensor file covers {t[-1] - t[0]:.3g} s; at least {MIN_DURATION_S:g} s are needed")
+    check_signal("sensor data", data.T, ndim=2)
+    return SensorData(t - t[0], data[:, 1:].T.copy(), tuple(keep[1:]))

@@ -1,0 +1,247 @@
+"""Time simulation of vehicle models: lsim (python-control), an exact fast path, and Newmark-beta."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy import linalg, signal
+
+from .models import VehicleModel
+from .validation import check_signal
+
+__all__ = ["SimulationResult", "simulate", "series_system", "METHODS"]
+
+METHODS = ("lsim", "fast", "newmark")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Named time responses.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_time,)
+        Time [s], uniform.
+    inputs : ndarray, shape (n_inputs, n_time)
+        Road inputs [m].
+    outputs : ndarray, shape (n_outputs, n_time)
+        Outputs (SI units of each output).
+    states : ndarray, shape (n_states, n_time)
+        States [m, rad, m/s, rad/s].
+    input_names, output_names, state_names : tuple of str
+        Row names.
+    """
+
+    time: np.ndarray
+    inputs: np.ndarray
+    outputs: np.ndarray
+    states: np.ndarray
+    input_names: tuple
+    output_names: tuple
+    state_names: tuple
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        for names, data in ((self.output_names, self.outputs), (self.input_names, self.inputs),
+                            (self.state_names, self.states)):
+            if name in names:
+                return data[names.index(name)]
+        raise KeyError(f"{name!r} is not an output, input or state of this result")
+
+    def to_dataframe(self):
+        """A pandas DataFrame: ``time``, then inputs, outputs and states as columns."""
+        import pandas as pd
+
+        cols = {"time": self.time}
+        for names, data in ((self.input_names, self.inputs), (self.output_names, self.outputs)):
+            cols.update(zip(names, data))
+        cols.update({n: v for n, v in zip(self.state_names, self.states) if n not in cols})
+        return pd.DataFrame(cols)
+
+    def to_csv(self, path) -> None:
+        """Write :meth:`to_dataframe` to ``path`` atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output CSV.
+        """
+        from .files import atomic_path
+
+        with atomic_path(path) as tmp:
+            self.to_dataframe().to_csv(tmp, index=False, float_format="%.10g")
+
+
+def _check_time(t) -> tuple:
+    t = check_signal("t", t, ndim=1, min_length=2)
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        raise ValueError("t must be strictly increasing")
+    if not np.allclose(dt, dt[0], rtol=1e-9, atol=0):
+        raise ValueError("t must be uniformly spaced")
+    return t, float(dt[0])
+
+
+def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
+    """Exact solution for inputs linear between samples (as control.forced_response assumes).
+
+    First-order-hold discretisation x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], diagonalised
+    (x = V z): each real mode, and one mode of each complex-conjugate pair (the other is its
+    conjugate), runs through one scipy.signal.lfilter call.
+    """
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n, m = B.shape
+    # exp([[A, B, 0], [0, 0, I], [0, 0, 0]] dt) = [[Ad, G1, G2], ...]: G1 = int_0^dt e^{As} ds B,
+    # G2 = int_0^dt e^{As} (dt - s)/dt ds B, so B0 = G1 - G2 and B1 = G2.
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n], big[:n, n:n + m], big[n:n + m, n + m:] = A * dt, B * dt, np.eye(m)
+    E = linalg.expm(big)
+    Ad, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+    lam, V = np.linalg.eig(Ad)
+    W = np.linalg.inv(V)
+    keep = lam.imag >= 0  # real modes and the upper member of each pair
+    weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]  # x = sum weight * Re(v z)
+    lam, V, W = lam[keep], V[:, keep], W[keep]
+    k = lam.size
+    Wst = np.vstack([W @ (G1 - G2), W @ G2])  # (2k, m) complex: drive = W0 u[k] + W1 u[k+1]
+    proj = np.vstack([Wst.real, Wst.imag]) @ u  # one real product, (4k, n_time)
+    drive = (proj[:k, :-1] + proj[k:2 * k, 1:]) + 1j * (proj[2 * k:3 * k, :-1] + proj[3 * k:, 1:])
+    Z = np.zeros((2 * k, t.size))  # real and imaginary parts of z, stacked
+    for i in range(k):
+        if lam[i].imag == 0:
+            Z[i, 1:] = signal.lfilter([1.0], [1.0, -lam[i].real], drive[i].real)
+        else:
+            zi = signal.lfilter([1.0], [1.0, -lam[i]], drive[i])
+            Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
+    Vw = V * weight
+    x = np.hstack([Vw.real, -Vw.imag]) @ Z
+    return x, C @ x + D @ u
+
+
+def _newmark(model: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5):
+    """Newmark-beta (average acceleration by default) on M q'' + C q' + K q = B_road r(t)."""
+    M, Cd, K, Br = model.mass_matrix, model.damping_matrix, model.stiffness_matrix, model.road_input_matrix
+    n = model.n_dof
+    force = Br @ u
+    q = np.zeros((n, u.shape[1]))
+    v = np.zeros_like(q)
+    a = np.zeros_like(q)
+    a[:, 0] = np.linalg.solve(M, force[:, 0])
+    a0, a1 = 1.0 / (beta * dt * dt), gamma / (beta * dt)
+    a2, a3 = 1.0 / (beta * dt), 1.0 / (2 * beta) - 1.0
+    a4, a5 = gamma / beta - 1.0, dt * (gamma / (2 * beta) - 1.0)
+    lu = linalg.lu_factor(K + a0 * M + a1 * Cd)
+    for k in range(u.shape[1] - 1):
+        rhs = (force[:, k + 1] + M @ (a0 * q[:, k] + a2 * v[:, k] + a3 * a[:, k])
+               + Cd @ (a1 * q[:, k] + a4 * v[:, k] + a5 * a[:, k]))
+        q[:, k + 1] = linalg.lu_solve(lu, rhs)
+        a[:, k + 1] = a0 * (q[:, k + 1] - q[:, k]) - a2 * v[:, k] - a3 * a[:, k]
+        v[:, k + 1] = v[:, k] + dt * ((1 - gamma) * a[:, k] + gamma * a[:, k + 1])
+    return np.vstack([q, v])
+
+
+def simulate(system, t, u, method: str = "fast") -> SimulationResult:
+    """Response of a vehicle model (or any python-control system) to road inputs, from rest.
+
+    Parameters
+    ----------
+    system : VehicleModel or control.StateSpace
+        The system; ``method="newmark"`` needs a VehicleModel (it works on M, C, K).
+    t : array_like, shape (n_time,)
+        Uniform time grid [s].
+    u : array_like, shape (n_inputs, n_time)
+        Inputs (road elevations [m] in the system's input order), linear between samples.
+    method : {"fast", "lsim", "newmark"}
+        ``"lsim"``: control.forced_response. ``"fast"``: the same exact solution by a modal
+        recurrence (agrees with lsim to about 1e-12). ``"newmark"``: Newmark average-acceleration
+        integration of the second-order equations (the paper's scheme; second-order accurate).
+    """
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
+    model = system if isinstance(system, VehicleModel) else None
+    if model is None and not isinstance(system, control.StateSpace):
+        raise TypeError(f"system must be a VehicleModel or control.StateSpace, got {type(system).__name__}")
+    if method == "newmark" and model is None:
+        raise ValueError("method='newmark' needs a VehicleModel (it integrates M, C, K)")
+    sys = model.statespace() if model is not None else system
+    t, dt = _check_time(t)
+    u = check_signal("u", u, ndim=2, min_length=t.size)
+    if u.shape != (sys.ninputs, t.size):
+        raise ValueError(f"u must have shape ({sys.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}")
+    if method == "lsim":
+        res = control.forced_response(sys, t, u, return_states=True)
+        x, y = np.asarray(res.states), np.asarray(res.outputs)
+    elif method == "fast":
+        x, y = _fast(sys, t, dt, u)
+    else:
+        x = _newmark(model, dt, u)
+        y = np.asarray(sys.C) @ x + np.asarray(sys.D) @ u
+    y = np.atleast_2d(y)
+    return SimulationResult(t, u, y, np.atleast_2d(x), tuple(sys.input_labels), tuple(sys.output_labels),
+                            tuple(sys.state_labels))
+
+
+def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float = 0.011,
+                  delay_order: int = 24) -> control.StateSpace:
+    """Road shaping filters in series with the vehicle: one system driven by white noise.
+
+    One ISO shaping filter per independent track (quarter: one; pitch: one, the rear input being
+    the front delayed by the wheelbase; roll: left and right; full: left and right, rears delayed).
+    Delays are cascades of ``delay_order // 2`` second-order Pade sections. Inputs ``noise`` or ``noise_left`` /
+    ``noise_right`` (one-sided unit PSD, see :func:`roadss.road.shaping_filter`); outputs: the
+    vehicle's outputs then its road inputs.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The vehicle.
+    gd_n0 : float
+        Road level [m^3].
+    speed : float
+        Speed [m/s].
+    n_low : float
+        Filter cut-off [cycles/m].
+    delay_order : int
+        Total Pade order of the wheelbase delay (pitch and full models).
+    """
+    from .road.iso8608 import shaping_filter
+
+    if not isinstance(model, VehicleModel):
+        raise TypeError(f"model must be a VehicleModel, got {type(model).__name__}")
+    base = shaping_filter(gd_n0, speed, n_low=n_low)
+    vehicle = model.statespace()
+    parts, noise = [vehicle], []
+
+    def track(name, out):
+        noise.append(f"noise{name}")
+        parts.append(control.ss(base.A, base.B, base.C, base.D, inputs=[f"noise{name}"], outputs=[out],
+                                states=[f"track{name}"], name=f"track{name}"))
+
+    def delay(src, dst):
+        wheelbase = model.corners[0].x - model.corners[-1].x
+        sections = max(1, delay_order // 2)  # a cascade of 2nd-order Pade stays well conditioned
+        num, den = control.pade(wheelbase / speed / sections, 2)
+        section = control.ss(control.tf(num, den))
+        chain = section
+        for _ in range(sections - 1):
+            chain = control.series(chain, section)
+        parts.append(control.ss(chain.A, chain.B, chain.C, chain.D, inputs=[src], outputs=[dst],
+                                name=f"delay_{dst}"))
+
+    if model.name == "quarter":
+        track("", "road")
+    elif model.name == "roll":
+        track("_left", "road_left")
+        track("_right", "road_right")
+    elif model.name == "pitch":
+        track("", "road_front")
+        delay("road_front", "road_rear")
+    else:
+        track("_left", "road_fl")
+        track("_right", "road_fr")
+        delay("road_fl", "road_rl")
+        delay("road_fr", "road_rr")
+    outputs = list(vehicle.output_labels) + list(vehicle.input_labels)
+    return control.interconnect(parts, inplist=noise, outlist=outputs, inputs=noise, outputs=outputs,
+                                name=f"{model.name}_on_iso_road")
