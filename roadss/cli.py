@@ -35,8 +35,12 @@ def _cmd_modal(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    for path in reproduce(args.out, quick=args.quick):
-        print(path)
+    import time
+
+    t0 = time.perf_counter()
+    written = reproduce(args.out, quick=args.quick, progress=not args.quiet)
+    print(f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s "
+          f"(summary: {args.out}/README.md, Table 4: {args.out}/table4.md)")
     return 0
 
 
@@ -111,9 +115,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_road_classify)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures",
-                       description="Reproduce the paper's tables (CSV + Markdown) and figures (PNG).")
+                       description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "
+                       "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes a "
+                       "few minutes.")
     p.add_argument("--out", default="results", help="output folder (default: results)")
-    p.add_argument("--quick", action="store_true", help="reduced run: fewer seeds, shorter records")
+    p.add_argument("--quick", action="store_true",
+                   help="reduced run: 2 seeds, 30 s records, 3 SNR values (under a minute)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     return parser
 

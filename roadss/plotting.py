@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 
 from .modal import frequency_response
 
-__all__ = ["bode_figure"]
+__all__ = ["bode_figure", "traces_figure", "psd_figure", "metric_curves_figure"]
 
 
 def bode_figure(models, output: str = "body_disp", freqs_hz=None) -> Figure:
@@ -38,4 +38,108 @@ def bode_figure(models, output: str = "body_disp", freqs_hz=None) -> Figure:
     ax_ph.set_ylabel("phase [deg]")
     ax_ph.set_xlabel("frequency [Hz]")
     ax_ph.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+_MODEL_TITLES = {"quarter": "quarter car", "pitch": "pitch model", "roll": "roll model"}
+
+
+def traces_figure(rows, window_s: float = 10.0) -> Figure:
+    """Real vs estimated road over time (the paper's Fig. 9): one panel per road and estimate.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`roadss.experiments.estimate_scenario` (keys ``time``, ``truth``,
+        ``estimate``, ``road_class``, ``model``, ``excitation``, ``mac_band``).
+    window_s : float
+        Length of the shown window [s].
+    """
+    classes = sorted({r["road_class"] for r in rows})
+    keys = []
+    for r in rows:
+        if (r["model"], r["excitation"]) not in keys:
+            keys.append((r["model"], r["excitation"]))
+    fig = Figure(figsize=(5 * len(classes), 1.9 * len(keys)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(keys), len(classes), squeeze=False))
+    for col, c in enumerate(classes):
+        for row, (model, exc) in enumerate(keys):
+            ax = axes[row, col]
+            r = next(x for x in rows if x["road_class"] == c and x["model"] == model and x["excitation"] == exc)
+            sel = r["time"] <= r["time"][0] + window_s
+            ax.plot(r["time"][sel], 1e3 * r["truth"][sel], lw=1.2, label="real")
+            ax.plot(r["time"][sel], 1e3 * r["estimate"][sel], lw=1.0, ls="--", label="estimated")
+            ax.set_title(f"road {c}, {_MODEL_TITLES.get(model, model)} ({exc}): MAC {r['mac']:.2f}, "
+                         f"band {r['mac_band']:.2f}", fontsize=9)
+            ax.set_ylabel("mm")
+            ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel("time [s]")
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    return fig
+
+
+def psd_figure(rows, fs: float) -> Figure:
+    """PSDs of real and estimated roads for several classes (the paper's Fig. 10), one panel per model.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Scenario rows with ``truth``, ``estimate``, ``road_class``, ``model``, ``excitation``.
+    fs : float
+        Sample rate [Hz].
+    """
+    from .metrics import psd
+
+    models = [m for m in ("quarter", "pitch", "roll") if any(r["model"] == m for r in rows)]
+    fig = Figure(figsize=(5 * len(models), 4.2), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(models)))
+    for ax, model in zip(axes, models):
+        sel = [r for r in rows if r["model"] == model and r["excitation"] in ("mean", "front", "right")]
+        for i, r in enumerate(sorted(sel, key=lambda r: r["road_class"])):
+            color = f"C{i}"
+            f, p_true = psd(r["truth"], fs, nperseg=int(10 * fs))
+            _, p_est = psd(r["estimate"], fs, nperseg=int(10 * fs))
+            show = (f >= 0.1) & (f <= 30)
+            ax.loglog(f[show], p_true[show], color=color, lw=1.2, label=f"real {r['road_class']}")
+            ax.loglog(f[show], p_est[show], color=color, lw=1.0, ls="--", label=f"estimated {r['road_class']}")
+        ax.set_title(f"{_MODEL_TITLES[model]} ({sel[0]['excitation'] if sel else ''} road)")
+        ax.set_xlabel("frequency [Hz]")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("PSD [m$^2$/Hz]")
+    axes[-1].legend(fontsize=7, ncol=2)
+    return fig
+
+
+def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figure:
+    """MAC (banded and unbanded, mean +- std) against a study variable, one panel per road class.
+
+    Parameters
+    ----------
+    curves : dict
+        {(road, model, excitation): [(mac_band, std_band, mac, std) per value]}.
+    values : sequence of float
+        The study variable (x axis).
+    xlabel : str
+        Axis label.
+    title : str
+        Figure title.
+    """
+    roads = sorted({k[0] for k in curves})
+    fig = Figure(figsize=(5.5 * len(roads), 5.0), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(roads), sharey=True))
+    x = np.asarray(values, dtype=float)
+    for ax, road in zip(axes, roads):
+        for i, ((r, model, exc), pts) in enumerate((k, v) for k, v in curves.items() if k[0] == road):
+            pts = np.asarray(pts)
+            label = f"{_MODEL_TITLES[model]} {exc}"
+            ax.errorbar(x, pts[:, 0], yerr=pts[:, 1], color=f"C{i}", marker="o", capsize=3, label=f"{label} (1-50 m)")
+            ax.plot(x, pts[:, 2], color=f"C{i}", ls=":", marker=".", label=f"{label} (unbanded)")
+        ax.set_title(f"{title}, road {road}")
+        ax.set_xlabel(xlabel)
+        ax.set_ylim(0, 1)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("MAC")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=7)
     return fig

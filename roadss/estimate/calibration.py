@@ -1,0 +1,139 @@
+"""Permutation, sign and scale of independent components: against a reference or from the model.
+
+ICA returns sources in arbitrary order, sign and scale (the paper's "multiplying factor").
+``resolve_reference`` fixes them against known roads (evaluation only, as the paper does);
+``resolve_model`` fixes them blindly: the reduced vehicle model, driven by candidate roads,
+must reproduce the measured observations in the least-squares sense.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from ..simulate import simulate
+
+__all__ = ["resolve_reference", "resolve_model", "model_responses"]
+
+
+def _centred(x):
+    x = np.asarray(x, dtype=float)
+    return x - x.mean(axis=-1, keepdims=True)
+
+
+def resolve_reference(sources, reference):
+    """Pick, for each reference road, the source with the largest MAC, and scale it by least squares.
+
+    Parameters
+    ----------
+    sources : array_like, shape (k, n_time)
+        Independent components.
+    reference : array_like, shape (m, n_time)
+        True roads, m <= k.
+
+    Returns
+    -------
+    roads : ndarray, shape (m, n_time)
+        Scaled components (zero mean).
+    selection : list of int
+        Source index used for each road.
+    """
+    S, R = _centred(np.atleast_2d(sources)), _centred(np.atleast_2d(reference))
+    if R.shape[0] > S.shape[0]:
+        raise ValueError(f"reference has {R.shape[0]} roads but only {S.shape[0]} sources were extracted")
+    corr = (R @ S.T) ** 2 / np.outer((R * R).sum(1), (S * S).sum(1))
+    selection, taken = [None] * R.shape[0], set()
+    for flat in np.argsort(corr, axis=None)[::-1]:  # greedy, best match first
+        j, i = np.unravel_index(flat, corr.shape)
+        if selection[j] is None and i not in taken:
+            selection[j], _ = int(i), taken.add(int(i))
+    roads = np.vstack([S[i] * (R[j] @ S[i]) / (S[i] @ S[i]) for j, i in enumerate(selection)])
+    return roads, selection
+
+
+def model_responses(model, time, candidates, observation_names, preprocess):
+    """Observations the model predicts for each (road input, candidate) pair.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        Reduced model whose outputs include ``observation_names``.
+    time : ndarray, shape (n_time,)
+        Time [s].
+    candidates : ndarray, shape (k, n_time)
+        Candidate road signals [m].
+    observation_names : sequence of str
+        Model outputs to predict (e.g. ``("defl", "body_acc")``).
+    preprocess : callable
+        Applied to the predicted observations (n_obs, n_time) as to the measured ones.
+
+    Returns
+    -------
+    ndarray, shape (n_inputs, k, n_channels, n_time)
+        ``n_channels`` is what ``preprocess`` returns.
+    """
+    m = len(model.input_names)
+    sys = model.statespace()
+    rows = [list(sys.output_labels).index(n) for n in observation_names]
+    out = []
+    for j in range(m):
+        for c in candidates:
+            u = np.zeros((m, len(time)))
+            u[j] = c
+            out.append(preprocess(simulate(sys, time, u, method="fast").outputs[rows]))
+    return np.array(out).reshape((m, len(candidates)) + out[0].shape)
+
+
+def resolve_model(sources, observations, responses, span: bool = False):
+    """Blind permutation and scale: the roads whose predicted responses best fit the observations.
+
+    Parameters
+    ----------
+    sources : array_like, shape (k, n_time)
+        Independent components.
+    observations : array_like, shape (n_obs, n_time)
+        Measured (preprocessed) observations.
+    responses : array_like, shape (m, k, n_obs, n_time)
+        :func:`model_responses` of the sources.
+    span : bool
+        False: each road is one scaled source (distinct sources, best of all assignments).
+        True: each road is the least-squares combination of all sources.
+
+    Returns
+    -------
+    roads : ndarray, shape (m, n_time)
+        Estimated roads.
+    weights : ndarray, shape (m, k)
+        roads = weights @ sources.
+    residual : float
+        Relative residual ||obs - prediction|| / ||obs|| over the std-normalised channels.
+    """
+    S = _centred(np.atleast_2d(sources))
+    Y = np.asarray(observations, dtype=float)
+    G = np.asarray(responses, dtype=float)
+    m, k = G.shape[:2]
+    scale = Y.std(axis=1, keepdims=True)
+    scale[scale == 0] = 1.0
+    target = (Y / scale).ravel()
+    design = (G / scale[None, None]).reshape(m * k, -1).T  # column j*k + i: input j driven by source i
+    norm = np.linalg.norm(target)
+    if span:
+        coef, *_ = np.linalg.lstsq(design, target, rcond=None)
+        weights = coef.reshape(m, k)
+        residual = np.linalg.norm(target - design @ coef) / norm
+    else:
+        if k < m:
+            raise ValueError(f"{m} roads need at least {m} sources, got {k}")
+        best = (np.inf, None)
+        for perm in itertools.permutations(range(k), m):
+            cols = design[:, [j * k + i for j, i in enumerate(perm)]]
+            coef, *_ = np.linalg.lstsq(cols, target, rcond=None)
+            res = np.linalg.norm(target - cols @ coef) / norm
+            if res < best[0]:
+                best = (res, (perm, coef))
+        residual, (perm, coef) = best
+        weights = np.zeros((m, k))
+        for j, i in enumerate(perm):
+            weights[j, i] = coef[j]
+    return weights @ S, weights, float(residual)

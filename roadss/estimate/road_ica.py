@@ -1,0 +1,125 @@
+"""The paper's estimator: ICA on a reduced model's observation set, then permutation and scale."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator
+
+from ..models import build_model
+from ..sensors import Observations
+from .calibration import model_responses, resolve_model, resolve_reference
+from .ica import make_ica
+from .integrate import integrate_twice
+
+__all__ = ["RoadICA", "VARIANTS", "RESOLUTIONS"]
+
+VARIANTS = ("paper", "displacement")
+RESOLUTIONS = ("reference", "model", "model-span")
+
+
+class RoadICA(BaseEstimator):
+    """Road profile(s) from a reduced model's observation set by ICA.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        Reduced model: its road inputs are the roads estimated (quarter: ``road``; pitch:
+        ``road_front``, ``road_rear``; roll: ``road_left``, ``road_right``).
+    variant : {"displacement", "paper"}
+        ``"paper"``: ICA on the observations as measured (deflections and chassis acceleration),
+        the paper literally. ``"displacement"``: the chassis acceleration is replaced by the body
+        displacement (:func:`integrate_twice`), which makes the road an (almost) instantaneous
+        mixture: road = body displacement - deflection + tyre deflection.
+    method : {"robustica", "fastica"}
+        ICA algorithm.
+    resolution : {"model-span", "model", "reference"}
+        How permutation and scale are fixed: ``"model"`` blindly picks and scales the sources
+        whose model-predicted responses best fit the observations; ``"model-span"`` (default)
+        takes the best least-squares combination of all sources instead, which depends on the
+        sources only through their span (the observations' span), so the ICA rotation does not
+        matter; ``"reference"`` matches the true roads given to :meth:`fit` (the paper's
+        evaluation, not available on measured data).
+    highpass_hz : float
+        Drift-control corner of the double integration [Hz] (``variant="displacement"``).
+    params : dataclass, optional
+        Parameters of the reduced model (default: the paper's).
+    random_state : int or None
+        ICA seed.
+
+    Attributes
+    ----------
+    road_ : ndarray, shape (n_roads, n_time)
+        Estimated road elevation(s) [m], zero mean.
+    road_names_ : tuple of str
+        Names of the rows of ``road_``.
+    sources_ : ndarray, shape (n_components, n_time)
+        Independent components.
+    weights_ : ndarray, shape (n_roads, n_components)
+        ``road_ = weights_ @ sources_`` (centred).
+    residual_ : float or None
+        Relative model-fit residual (model resolutions).
+    ica_ : estimator
+        The fitted ICA.
+    """
+
+    def __init__(self, model="quarter", variant="displacement", method="robustica", resolution="model-span",
+                 highpass_hz=0.2, params=None, random_state=None):
+        self.model = model
+        self.variant = variant
+        self.method = method
+        self.resolution = resolution
+        self.highpass_hz = highpass_hz
+        self.params = params
+        self.random_state = random_state
+
+    def _preprocess(self, signals, names, fs):
+        if self.variant == "paper":
+            return signals
+        out = np.array(signals, dtype=float)
+        i = list(names).index("body_acc")
+        out[i] = integrate_twice(out[i], fs, self.highpass_hz)
+        return out
+
+    def fit(self, observations: Observations, reference=None):
+        """Estimate the road(s).
+
+        Parameters
+        ----------
+        observations : Observations
+            The model's observation set (:func:`roadss.sensors.observation_set`).
+        reference : array_like, shape (n_roads, n_time), optional
+            True roads, required by ``resolution="reference"``.
+        """
+        if self.variant not in VARIANTS:
+            raise ValueError(f"variant must be one of {', '.join(VARIANTS)}; got {self.variant!r}")
+        if self.resolution not in RESOLUTIONS:
+            raise ValueError(f"resolution must be one of {', '.join(RESOLUTIONS)}; got {self.resolution!r}")
+        if not isinstance(observations, Observations):
+            raise TypeError("observations must be an Observations object (see roadss.sensors.observation_set)")
+        if observations.model != self.model:
+            raise ValueError(f"observations are for model {observations.model!r}, estimator is for {self.model!r}")
+        vehicle = build_model(self.model, self.params)
+        t = observations.time
+        fs = 1.0 / (t[1] - t[0])
+        names = observations.names
+        X = self._preprocess(observations.signals, names, fs)
+        self.ica_ = make_ica(self.method, random_state=self.random_state)
+        self.sources_ = self.ica_.fit_transform(X.T).T
+        self.road_names_ = vehicle.input_names
+        self.residual_ = None
+        if self.resolution == "reference":
+            if reference is None:
+                raise ValueError("resolution='reference' needs the true roads as reference")
+            ref = np.atleast_2d(np.asarray(reference, dtype=float))
+            if ref.shape != (len(self.road_names_), t.size):
+                raise ValueError(f"reference must have shape ({len(self.road_names_)}, {t.size}), got {ref.shape}")
+            self.road_, selection = resolve_reference(self.sources_, ref)
+            S = self.sources_ - self.sources_.mean(axis=1, keepdims=True)
+            self.weights_ = np.zeros((len(selection), len(S)))
+            for j, i in enumerate(selection):
+                self.weights_[j, i] = (self.road_[j] @ S[i]) / (S[i] @ S[i])
+        else:
+            responses = model_responses(vehicle, t, self.sources_, names, lambda y: self._preprocess(y, names, fs))
+            self.road_, self.weights_, self.residual_ = resolve_model(self.sources_, X, responses,
+                                                                      span=self.resolution == "model-span")
+        return self

@@ -1,0 +1,59 @@
+import numpy as np
+import pytest
+
+from roadss.metrics import band_limit, compare, ef, ef_level, ef_pointwise, er, mac, psd
+
+
+def test_mac_er_ef_closed_forms():
+    s = np.array([1.0, 2.0, 3.0, 4.0])
+    assert mac(s, 3 * s) == pytest.approx(1.0)  # scale-invariant (Eq. 11)
+    assert mac(s, -s) == pytest.approx(1.0)  # sign-invariant
+    assert mac(np.array([1.0, 0]), np.array([0, 1.0])) == 0.0
+    assert er(s, s + 1) == pytest.approx(2.0)  # sqrt(4 * 1^2), Eq. 12
+    assert ef(s, s + 1) == pytest.approx(100 * 2 / np.sqrt(30))  # Eq. 13 norm form
+    assert ef_level(s, 2 * s) == pytest.approx(100.0)
+    assert ef_pointwise(s, 1.1 * s) == pytest.approx(10.0)
+
+
+def test_rows_are_independent():
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((2, 1000))
+    S = np.vstack([a, b])
+    res = mac(S, np.vstack([a, -b + 0.5 * a]))
+    assert res.shape == (2,)
+    assert res[0] == pytest.approx(1.0)
+    assert res[1] == pytest.approx(mac(b, -b + 0.5 * a))
+
+
+def test_mac_bounds_ef_from_below():
+    # For the best scaling, Ef >= 100 sqrt(1 - MAC): the paper's Ef of 4.5 % with MAC 0.64
+    # cannot both hold in the norm form (documented in docs/reproduction.rst).
+    rng = np.random.default_rng(1)
+    s, n = rng.standard_normal((2, 5000))
+    for c in (0.2, 1.0, 3.0):
+        est = s + c * n
+        scale = (s @ est) / (est @ est)
+        assert ef(s, scale * est) == pytest.approx(100 * np.sqrt(1 - mac(s, est)), rel=1e-9)
+
+
+def test_band_limit_and_banded_compare():
+    fs, v = 200.0, 15.0
+    t = np.arange(0, 60, 1 / fs)
+    inside = np.sin(2 * np.pi * 1.5 * t)  # wavelength 10 m: inside 1-50 m
+    outside = np.sin(2 * np.pi * 0.05 * t)  # wavelength 300 m: outside
+    filtered = band_limit(inside + outside, fs, v)
+    core = slice(2000, -2000)
+    np.testing.assert_allclose(filtered[core], inside[core], atol=0.03)
+    assert compare(inside, inside + outside, fs=fs, speed=v, band_m=(1, 50))["mac"] > 0.99
+    assert compare(inside, inside + outside)["mac"] < 0.6
+    with pytest.raises(ValueError, match="band_m needs"):
+        compare(inside, inside, band_m=(1, 50))
+    with pytest.raises(ValueError, match="same shape"):
+        mac(inside, inside[:-1])
+
+
+def test_psd_of_white_noise():
+    rng = np.random.default_rng(0)
+    x = rng.standard_normal(200000)
+    f, p = psd(x, fs=100.0)
+    assert np.mean(p[1:-1]) == pytest.approx(2 / 100.0, rel=0.02)  # one-sided: 2 sigma^2 / fs

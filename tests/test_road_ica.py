@@ -1,0 +1,86 @@
+import numpy as np
+import pytest
+
+from roadss.experiments import ReproductionConfig, drive, estimate_scenario, table4
+from roadss.road import reduced_inputs
+from roadss.sensors import observation_set
+from roadss.estimate import RoadICA, integrate_twice
+
+CFG = ReproductionConfig(n_seeds=1, duration=30.0)
+
+
+def _burst(f0, t, centre=30.0, width=6.0):
+    """A displacement burst that starts and ends at rest, and its exact acceleration."""
+    e = np.exp(-(((t - centre) / width) ** 2))
+    de = -2 * (t - centre) / width**2 * e
+    dde = (-2 / width**2 + 4 * (t - centre) ** 2 / width**4) * e
+    w = 2 * np.pi * f0
+    s, ds, dds = np.sin(w * t), w * np.cos(w * t), -w * w * np.sin(w * t)
+    return e * s, dde * s + 2 * de * ds + e * dds
+
+
+def test_integrate_twice_recovers_displacement_and_applies_the_highpass():
+    fs = 200.0
+    t = np.arange(0, 60, 1 / fs)
+    z, acc = _burst(1.3, t)
+    # 1.3 Hz is 6.5x the 0.2 Hz corner: weight 1/sqrt(1 + 6.5^-8) = 1 - 3e-7; the burst's
+    # spectrum (width ~0.05 Hz) stays far above the corner, so the round trip is exact to ~1e-6.
+    np.testing.assert_allclose(integrate_twice(acc, fs, highpass_hz=0.2), z, atol=1e-5 * np.abs(z).max())
+    # At 0.1 Hz, half the corner, the order-4 weight is 1/sqrt(1 + 2^8) = 0.0624.
+    z_low, acc_low = _burst(0.1, t, width=15.0)
+    ratio = np.abs(integrate_twice(acc_low, fs, highpass_hz=0.2)).max() / np.abs(z_low).max()
+    assert ratio == pytest.approx(0.0624, rel=0.25)  # the burst's spectrum spans 0.08-0.12 Hz
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    sensors, inputs = drive("C", 11, CFG)
+    return sensors, inputs
+
+
+def test_paper_literal_variant_fails_displacement_variant_works(scenario):
+    # The measured facts behind docs/reproduction.rst: the paper-literal observation set is a
+    # convolutive mixture (MAC ~0.01); with the body displacement and the model-span
+    # resolution the quarter car reaches the paper's MAC (0.65) or better.
+    sensors, inputs = scenario
+    obs = observation_set(sensors, "quarter")
+    truth = reduced_inputs(inputs, "quarter")
+    truth -= truth.mean(axis=1, keepdims=True)
+    literal = RoadICA("quarter", variant="paper", resolution="reference", random_state=0).fit(obs, reference=truth)
+    default = RoadICA("quarter", random_state=0).fit(obs)
+    from roadss.metrics import mac
+
+    assert mac(truth, literal.road_)[0] < 0.1
+    assert mac(truth, default.road_)[0] > 0.65
+    assert default.road_.shape == truth.shape and default.road_names_ == ("road",)
+
+
+def test_blind_resolution_is_independent_of_ica_method(scenario):
+    sensors, _ = scenario
+    obs = observation_set(sensors, "pitch")
+    a = RoadICA("pitch", method="robustica", random_state=0).fit(obs).road_
+    b = RoadICA("pitch", method="fastica", random_state=0).fit(obs).road_
+    np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-9 * np.abs(a).max())
+
+
+def test_estimator_errors(scenario):
+    sensors, _ = scenario
+    obs = observation_set(sensors, "roll")
+    with pytest.raises(ValueError, match="reference"):
+        RoadICA("roll", resolution="reference").fit(obs)
+    with pytest.raises(ValueError, match="observations are for model"):
+        RoadICA("pitch").fit(obs)
+    with pytest.raises(ValueError, match="variant"):
+        RoadICA("roll", variant="velocity").fit(obs)
+
+
+def test_table4_rows_hold_paper_columns():
+    rows = []
+    for road in ("A", "E"):
+        for model in ("quarter", "pitch", "roll"):
+            rows += estimate_scenario(road, 3, model, CFG)
+    table = table4(rows)
+    assert len(table) == 10
+    for key in ("road", "model", "excitation", "mac", "er", "ef", "paper_mac", "paper_er", "paper_ef"):
+        assert key in table[0]
+    assert all(0.0 <= r["mac"] <= 1.0 for r in table)
