@@ -11,7 +11,7 @@ import numpy as np
 
 from roadss import full_car
 from roadss.road import paper_excitation
-from roadss.simulate import simulate
+from roadss.simulation import simulate
 
 
 def best_of(fn, repeat=3):

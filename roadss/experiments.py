@@ -29,7 +29,7 @@ from .params import FullCarParams, scale_sprung_mass
 from .plotting import bode_figure, metric_curves_figure, psd_figure, traces_figure
 from .road import paper_excitation, reduced_inputs
 from .sensors import SensorData, observation_set
-from .simulate import simulate
+from .simulation import simulate
 
 __all__ = ["ReproductionConfig", "table2", "drive", "estimate_scenario", "table3", "table4", "variants_table",
            "rotation_table", "noise_study", "mass_study", "reproduce", "PAPER_TABLE3_S", "PAPER_TABLE4"]

@@ -48,7 +48,7 @@ class SensorData:
 
     @classmethod
     def from_simulation(cls, result, optional=()) -> "SensorData":
-        """Sensor channels of a full-car :class:`~roadss.simulate.SimulationResult`.
+        """Sensor channels of a full-car :class:`~roadss.simulation.SimulationResult`.
 
         Parameters
         ----------

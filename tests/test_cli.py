@@ -33,3 +33,28 @@ def test_help_reads():
     for command in ("modal", "reproduce"):
         assert command in res.stdout
         assert run(command, "--help").returncode == 0
+
+
+def test_road_generate_and_classify(tmp_path):
+    out = tmp_path / "road.csv"
+    res = run("road", "generate", "--class", "C", "--length", "1000", "--dx", "0.05", "--seed", "1", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert out.read_text().startswith("distance,elevation\n")
+    res = run("road", "classify", str(out), "--json")
+    data = json.loads(res.stdout)
+    assert data["road_class"] == "C" and set(data) == {"road_class", "gd_n0", "waviness"}
+
+
+def test_reproduce_quick_writes_tables_and_figures(tmp_path):
+    res = run("reproduce", "--quick", "--quiet", "--out", str(tmp_path / "r"))
+    assert res.returncode == 0, res.stderr
+    r = tmp_path / "r"
+    for name in ("table2", "table3", "table4", "variants", "rotation"):
+        assert (r / f"{name}.csv").is_file() and (r / f"{name}.md").is_file()
+    for fig in ("fig08_bode", "fig09_traces", "fig10_psd", "fig11_noise", "fig12_mass"):
+        assert (r / f"{fig}.png").stat().st_size > 10_000
+    header = (r / "table4.csv").read_text().splitlines()[0].split(",")
+    for col in ("road", "model", "excitation", "mac", "er", "ef", "paper_mac", "paper_er", "paper_ef"):
+        assert col in header
+    assert len((r / "table4.csv").read_text().splitlines()) == 11
+    assert not list(r.glob(".*"))  # no temporary files left behind

@@ -4,7 +4,7 @@ import pytest
 from roadss import full_car
 from roadss.road import paper_excitation
 from roadss.sensors import SensorData, add_noise, observation_set, read_sensor_csv
-from roadss.simulate import simulate
+from roadss.simulation import simulate
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import itertools
 
 import numpy as np
 
-from ..simulate import simulate
+from ..simulation import simulate
 
 __all__ = ["resolve_reference", "resolve_model", "model_responses"]
 
