@@ -104,19 +104,21 @@ def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
     weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]  # x = sum weight * Re(v z)
     lam, V, W = lam[keep], V[:, keep], W[keep]
     k = lam.size
-    Wst = np.vstack([W @ (G1 - G2), W @ G2])  # (2k, m) complex: drive = W0 u[k] + W1 u[k+1]
-    proj = np.vstack([Wst.real, Wst.imag]) @ u  # one real product, (4k, n_time)
-    drive = (proj[:k, :-1] + proj[k:2 * k, 1:]) + 1j * (proj[2 * k:3 * k, :-1] + proj[3 * k:, 1:])
+    B0, B1 = W @ (G1 - G2), W @ G2  # (k, m) complex: drive[k] = B0 u[k] + B1 u[k+1]
+    u0, u1 = u[:, :-1], u[:, 1:]
     Z = np.zeros((2 * k, t.size))  # real and imaginary parts of z, stacked
     for i in range(k):
         if lam[i].imag == 0:
-            Z[i, 1:] = signal.lfilter([1.0], [1.0, -lam[i].real], drive[i].real)
+            Z[i, 1:] = signal.lfilter([1.0], [1.0, -lam[i].real], B0[i].real @ u0 + B1[i].real @ u1)
         else:
-            zi = signal.lfilter([1.0], [1.0, -lam[i]], drive[i])
+            drive = (B0[i].real @ u0 + B1[i].real @ u1) + 1j * (B0[i].imag @ u0 + B1[i].imag @ u1)
+            zi = signal.lfilter([1.0], [1.0, -lam[i]], drive)
             Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
     Vw = V * weight
-    x = np.hstack([Vw.real, -Vw.imag]) @ Z
-    return x, C @ x + D @ u
+    xu = np.empty((n + m, t.size))  # [x; u], so that y = [C D] [x; u] is one product
+    np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=xu[:n])
+    xu[n:] = u
+    return xu[:n], np.hstack([C, D]) @ xu
 
 
 def _newmark(model: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5):
