@@ -11,7 +11,7 @@ from scipy import linalg, signal
 from .models import VehicleModel
 from .validation import check_signal
 
-__all__ = ["SimulationResult", "simulate", "series_system", "METHODS"]
+__all__ = ["SimulationResult", "simulate", "series_system", "discrete_recurrence", "METHODS"]
 
 METHODS = ("lsim", "fast", "newmark")
 
@@ -83,13 +83,56 @@ def _check_time(t) -> tuple:
     return t, float(dt[0])
 
 
-def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
-    """Exact solution for inputs linear between samples (as control.forced_response assumes).
+def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
+    """States of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, by modal decomposition.
 
-    First-order-hold discretisation x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], diagonalised
-    (x = V z): each real mode, and one mode of each complex-conjugate pair (the other is its
-    conjugate), runs through one scipy.signal.lfilter call.
+    Ad is diagonalised (x = V z); each real mode and one mode of each complex-conjugate pair
+    (the other is its conjugate) runs through one scipy.signal.lfilter call.
+
+    Parameters
+    ----------
+    Ad : array_like, shape (n, n)
+        Transition matrix (diagonalisable).
+    B0, B1 : array_like, shape (n, m)
+        Input matrices of u[k] and u[k+1] (either may be zeros).
+    u : array_like, shape (m, n_time)
+        Inputs.
+    x0 : array_like, shape (n,), optional
+        Initial state (default zero).
+    out : ndarray, shape (n, n_time), optional
+        Where to write the states.
+
+    Returns
+    -------
+    ndarray, shape (n, n_time)
     """
+    Ad, B0, B1, u = (np.asarray(a, dtype=float) for a in (Ad, B0, B1, u))
+    n = Ad.shape[0]
+    lam, V = np.linalg.eig(Ad)
+    if np.linalg.cond(V) > 1e10:
+        raise ValueError("Ad is (nearly) defective: its eigenvectors are too ill-conditioned for a modal recurrence")
+    W = np.linalg.inv(V)
+    keep = lam.imag >= 0  # real modes and the upper member of each pair
+    weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]  # x = sum weight * Re(v z)
+    lam, V, W = lam[keep], V[:, keep], W[keep]
+    z0 = W @ (np.zeros(n) if x0 is None else np.asarray(x0, dtype=float))
+    k = lam.size
+    W0, W1 = W @ B0, W @ B1  # (k, m) complex
+    u0, u1 = u[:, :-1], u[:, 1:]
+    Z = np.zeros((2 * k, u.shape[1]))  # real and imaginary parts of z, stacked
+    for i in range(k):
+        drive = (W0[i].real @ u0 + W1[i].real @ u1) + 1j * (W0[i].imag @ u0 + W1[i].imag @ u1)
+        drive[0] += lam[i] * z0[i]
+        zi = signal.lfilter([1.0], [1.0, -lam[i]], drive)
+        Z[i, 0], Z[k + i, 0] = z0[i].real, z0[i].imag
+        Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
+    Vw = V * weight
+    return np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=out)
+
+
+def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
+    """Exact solution for inputs linear between samples (as control.forced_response assumes):
+    the first-order-hold discretisation run by :func:`discrete_recurrence`."""
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
     n, m = B.shape
     # exp([[A, B, 0], [0, 0, I], [0, 0, 0]] dt) = [[Ad, G1, G2], ...]: G1 = int_0^dt e^{As} ds B,
@@ -98,25 +141,8 @@ def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
     big[:n, :n], big[:n, n:n + m], big[n:n + m, n + m:] = A * dt, B * dt, np.eye(m)
     E = linalg.expm(big)
     Ad, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
-    lam, V = np.linalg.eig(Ad)
-    W = np.linalg.inv(V)
-    keep = lam.imag >= 0  # real modes and the upper member of each pair
-    weight = np.where(lam.imag > 0, 2.0, 1.0)[keep]  # x = sum weight * Re(v z)
-    lam, V, W = lam[keep], V[:, keep], W[keep]
-    k = lam.size
-    B0, B1 = W @ (G1 - G2), W @ G2  # (k, m) complex: drive[k] = B0 u[k] + B1 u[k+1]
-    u0, u1 = u[:, :-1], u[:, 1:]
-    Z = np.zeros((2 * k, t.size))  # real and imaginary parts of z, stacked
-    for i in range(k):
-        if lam[i].imag == 0:
-            Z[i, 1:] = signal.lfilter([1.0], [1.0, -lam[i].real], B0[i].real @ u0 + B1[i].real @ u1)
-        else:
-            drive = (B0[i].real @ u0 + B1[i].real @ u1) + 1j * (B0[i].imag @ u0 + B1[i].imag @ u1)
-            zi = signal.lfilter([1.0], [1.0, -lam[i]], drive)
-            Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
-    Vw = V * weight
-    xu = np.empty((n + m, t.size))  # [x; u], so that y = [C D] [x; u] is one product
-    np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=xu[:n])
+    xu = np.empty((n + m, u.shape[1]))  # [x; u], so that y = [C D] [x; u] is one product
+    discrete_recurrence(Ad, G1 - G2, G2, u, out=xu[:n])
     xu[n:] = u
     return xu[:n], np.hstack([C, D]) @ xu
 
