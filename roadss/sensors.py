@@ -107,8 +107,8 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
 
     quarter: mean of the four deflections and the chassis acceleration; pitch: front and rear
     mean deflections and the acceleration; roll: left and right mean deflections and the
-    acceleration; full: the four deflections and the acceleration (plus ``pitch_acc`` and
-    ``roll_acc`` when measured).
+    acceleration; full: the four deflections and the acceleration, plus the optional channels
+    (``pitch_acc``, ``roll_acc``, ``wheel_acc_*``) that were measured.
 
     Parameters
     ----------
@@ -124,7 +124,7 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
     names = [f"defl{s}" for s in suffixes] + ["body_acc"]
     rows = list(defl) + [sensors["body_acc"]]
     if model == "full":
-        for extra in ("pitch_acc", "roll_acc"):
+        for extra in OPTIONAL_COLUMNS:
             if extra in sensors.names:
                 names.append(extra)
                 rows.append(sensors[extra])

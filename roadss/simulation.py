@@ -117,15 +117,38 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
     lam, V, W = lam[keep], V[:, keep], W[keep]
     z0 = W @ (np.zeros(n) if x0 is None else np.asarray(x0, dtype=float))
     k = lam.size
-    W0, W1 = W @ B0, W @ B1  # (k, m) complex
-    u0, u1 = u[:, :-1], u[:, 1:]
+    u = np.ascontiguousarray(u)
+
+    def project(Bm):  # (2k, n_time): real and imaginary parts of W Bm u, one matrix product
+        if not np.any(Bm):
+            return None
+        WB = W @ Bm
+        return np.vstack([WB.real, WB.imag]) @ u
+
+    P0, P1 = project(B0), project(B1)
     Z = np.zeros((2 * k, u.shape[1]))  # real and imaginary parts of z, stacked
+    terms = [(P, sl) for P, sl in ((P0, slice(None, -1)), (P1, slice(1, None))) if P is not None]
+
+    def part(row):  # row of the drive, summed over the u[k] and u[k+1] terms
+        if not terms:
+            return np.zeros(u.shape[1] - 1)
+        out = terms[0][0][row, terms[0][1]].copy()
+        for P, sl in terms[1:]:
+            out += P[row, sl]
+        return out
+
     for i in range(k):
-        drive = (W0[i].real @ u0 + W1[i].real @ u1) + 1j * (W0[i].imag @ u0 + W1[i].imag @ u1)
-        drive[0] += lam[i] * z0[i]
-        zi = signal.lfilter([1.0], [1.0, -lam[i]], drive)
-        Z[i, 0], Z[k + i, 0] = z0[i].real, z0[i].imag
-        Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
+        if lam[i].imag == 0:
+            re = part(i)
+            re[0] += lam[i].real * z0[i].real
+            Z[i, 0], Z[i, 1:] = z0[i].real, signal.lfilter([1.0], [1.0, -lam[i].real], re)
+        else:
+            drive = np.empty(u.shape[1] - 1, dtype=complex)
+            drive.real, drive.imag = part(i), part(k + i)
+            drive[0] += lam[i] * z0[i]
+            zi = signal.lfilter([1.0], [1.0, -lam[i]], drive)
+            Z[i, 0], Z[k + i, 0] = z0[i].real, z0[i].imag
+            Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
     Vw = V * weight
     return np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=out)
 

@@ -1,0 +1,44 @@
+"""Steady-state fast path vs filterpy: full car, 1e5 samples, Kalman filter + RTS smoother.
+
+Prints one JSON line: filterpy_s, fast_s, ratio (filterpy_s / fast_s), max_rel_diff (max |fast -
+filterpy| / max |filterpy| over the smoothed states). filterpy starts from the steady-state
+posterior covariance, so both use the same gains from the first sample. The fast side (Riccati
+solution, filter and smoother) is timed as the best of 3 runs, filterpy once.
+"""
+
+import json
+import time
+
+import numpy as np
+
+from roadss import full_car
+from roadss.estimate.kalman import SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.road import class_gd_n0, paper_excitation
+from roadss.sensors import SensorData, observation_set
+from roadss.simulation import simulate
+
+
+def main():
+    n, fs = 100_000, 500.0
+    exc = paper_excitation("C", speed=20.0, duration=(n - 1) / fs, fs=fs, seed=0)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(20.0, seed=1)
+    obs = observation_set(sensors, "full")
+    z = obs.signals
+    aug = augment(full_car(), obs.names, fs, 20.0, class_gd_n0("C"))
+    R = np.diag(np.maximum(noise_floor(z, fs), 1e-3 * z.var(axis=1)))
+    fast_s = np.inf
+    for _ in range(3):  # best of 3 (filterpy, ~10 s, runs once)
+        t0 = time.perf_counter()
+        ss = SteadyStateFilter(aug, R)
+        fast = ss.smooth(ss.filter(z))
+        fast_s = min(fast_s, time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    _, ref = filterpy_filter(aug, R, z, ss.P_post, smooth=True)
+    filterpy_s = time.perf_counter() - t0
+    diff = float(np.abs(fast - ref).max() / np.abs(ref).max())
+    print(json.dumps({"n_samples": n, "n_states": aug.F.shape[0], "filterpy_s": round(filterpy_s, 3),
+                      "fast_s": round(fast_s, 4), "ratio": round(filterpy_s / fast_s, 1), "max_rel_diff": diff}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,149 @@
+import numpy as np
+import pytest
+from scipy import integrate, linalg
+
+import roadss
+from roadss.estimate import KalmanRoadEstimator, SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.estimate.kalman import _riccati_doubling, steady_state_covariance
+from roadss.experiments import ReproductionConfig, drive
+from roadss.metrics import band_limit, mac
+from roadss.road import class_gd_n0, paper_excitation, reduced_inputs
+from roadss.sensors import SensorData, observation_set
+from roadss.simulation import simulate
+
+FS, V = 200.0, 15.0
+CFG = ReproductionConfig(n_seeds=1, duration=40.0, fs=FS, speed=V)
+
+
+def _band_mac(truth, est):
+    truth = truth - truth.mean(axis=-1, keepdims=True)
+    est = est - est.mean(axis=-1, keepdims=True)
+    return mac(band_limit(truth, FS, V), band_limit(est, FS, V))
+
+
+def test_van_loan_process_noise_matches_numerical_integral():
+    # Qd = int_0^dt e^{A s} G Qc G^T e^{A^T s} ds with Qc = 1/2, by adaptive quadrature.
+    aug = augment(roadss.quarter_car(), ("defl", "body_acc"), FS, V, class_gd_n0("C"))
+    model = roadss.quarter_car()
+    A, B = model.state_matrices()
+    alpha, beta = 2 * np.pi * 0.011 * V, 2 * np.pi * 0.1 * np.sqrt(class_gd_n0("C") * V)
+    Aa = np.block([[A, B], [np.zeros((1, 4)), np.array([[-alpha]])]])
+    G = np.vstack([np.zeros((4, 1)), [[beta]]])
+    Qd, _ = integrate.quad_vec(lambda s: linalg.expm(Aa * s) @ G @ G.T @ linalg.expm(Aa.T * s) * 0.5, 0, 1 / FS,
+                               epsabs=0, epsrel=1e-12)
+    np.testing.assert_allclose(aug.Q, Qd, rtol=1e-8, atol=1e-12 * np.abs(Qd).max())
+    np.testing.assert_allclose(aug.F, linalg.expm(Aa / FS), rtol=1e-12, atol=1e-14)
+
+
+def test_road_state_stationary_variance():
+    # The road state alone is an OU process: stationary variance beta^2 / (4 alpha).
+    aug = augment(roadss.full_car(), ("body_acc",), FS, V, 64e-6)
+    P = linalg.solve_discrete_lyapunov(aug.F, aug.Q)
+    alpha, beta = 2 * np.pi * 0.011 * V, 2 * np.pi * 0.1 * np.sqrt(64e-6 * V)
+    np.testing.assert_allclose(np.diag(P)[aug.road_index], beta**2 / (4 * alpha), rtol=1e-6)
+
+
+@pytest.mark.parametrize("model", ["quarter", "full"])
+def test_dare_and_doubling_agree_and_solve_the_riccati_equation(model):
+    m = roadss.build_model(model)
+    sensors = ("defl", "body_acc") if model == "quarter" else ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
+    aug = augment(m, sensors, FS, V, class_gd_n0("C"))
+    R = np.diag(np.full(len(sensors), 1e-6))
+    P = steady_state_covariance(aug, R)
+    F, H, Q = aug.F, aug.H, aug.Q
+    K = P @ H.T @ np.linalg.inv(H @ P @ H.T + R)
+    residual = F @ (P - K @ H @ P) @ F.T + Q - P
+    assert np.linalg.norm(residual) < 1e-8 * np.linalg.norm(P)
+    Pd = _riccati_doubling(F, H, Q, R)
+    assert np.linalg.norm(Pd - P) < 1e-5 * np.linalg.norm(P)
+
+
+@pytest.fixture(scope="module")
+def noisy_drive():
+    sensors, inputs = drive("C", 21, CFG)
+    return sensors.with_noise(10.0, seed=3), inputs
+
+
+@pytest.mark.parametrize("model", ["quarter", "full"])
+def test_fast_path_equals_filterpy(noisy_drive, model):
+    # Same gains from the first sample (filterpy starts from the steady-state posterior):
+    # the two must agree to rounding, 1e-8 relative (we see ~1e-11).
+    sensors, _ = noisy_drive
+    obs = observation_set(sensors, model)
+    aug = augment(roadss.build_model(model), obs.names, FS, V, class_gd_n0("C"))
+    R = np.diag(np.maximum(noise_floor(obs.signals, FS), 1e-3 * obs.signals.var(axis=1)))
+    ss = SteadyStateFilter(aug, R)
+    xf = ss.filter(obs.signals)
+    xs = ss.smooth(xf)
+    ref_f, ref_s = filterpy_filter(aug, R, obs.signals, ss.P_post)
+    assert np.abs(xf - ref_f).max() <= 1e-8 * np.abs(ref_f).max()
+    assert np.abs(xs - ref_s).max() <= 1e-8 * np.abs(ref_s).max()
+
+
+def test_fast_path_equals_filterpy_after_the_transient():
+    # From an uninformed start (stationary covariance) filterpy's gain converges to the
+    # steady-state one. Measured: 2e-4 at 20 s, 6e-8 at 60 s, 4e-10 at 80 s (100 Hz); the
+    # issue's 1e-8 must hold from 80 s on.
+    exc = paper_excitation("C", speed=V, duration=100.0, fs=100.0, seed=4)
+    res = simulate(roadss.quarter_car(), exc.time, reduced_inputs(exc.inputs, "quarter"))
+    z = np.vstack([res["defl"], res["body_acc"]])
+    z = z + 0.1 * z.std(axis=1, keepdims=True) * np.random.default_rng(0).standard_normal(z.shape)
+    aug = augment(roadss.quarter_car(), ("defl", "body_acc"), 100.0, V, class_gd_n0("C"))
+    R = np.diag(0.01 * z.var(axis=1))
+    ss = SteadyStateFilter(aug, R)
+    xf = ss.filter(z)
+    ref, _ = filterpy_filter(aug, R, z, linalg.solve_discrete_lyapunov(aug.F, aug.Q), smooth=False)
+    late = exc.time >= 80.0
+    assert np.abs(xf[:, late] - ref[:, late]).max() <= 1e-8 * np.abs(ref).max()
+
+
+def test_matched_model_recovers_the_road():
+    # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling:
+    # RTS band MAC > 0.995 (0.999 measured).
+    exc = paper_excitation("D", speed=V, duration=65.0, fs=FS, seed=5)
+    u = reduced_inputs(exc.inputs, "quarter")
+    res = simulate(roadss.quarter_car(), exc.time, u)
+    keep = exc.time >= 5.0
+    from roadss.sensors import Observations
+
+    obs = Observations("quarter", exc.time[keep] - 5.0, np.vstack([res["defl"], res["body_acc"]])[:, keep],
+                       ("defl", "body_acc"))
+    est = KalmanRoadEstimator("quarter", road_class="D").fit(obs, V)
+    assert _band_mac(u[:, keep], est.road_)[0] > 0.995
+
+
+def test_full_car_rts_per_wheel_and_class(noisy_drive):
+    # Full-car data (SNR 10 dB on every sensor), full-car model: per-wheel band MAC > 0.95
+    # (0.97-0.98 measured), class C found from the data.
+    sensors, inputs = noisy_drive
+    est = KalmanRoadEstimator("full").fit(observation_set(sensors, "full"), V)
+    assert np.all(_band_mac(inputs, est.road_) > 0.95)
+    assert est.road_class_ == "C"
+    assert est.road_names_ == ("road_fl", "road_fr", "road_rl", "road_rr")
+
+
+def test_mass_search_finds_the_payload():
+    # +40 % sprung mass and inertia, SNR 5 dB: the likelihood search finds the factor within
+    # 5 % and the per-wheel band MAC reaches 0.9 (the target), against ~0.8 nominal.
+    sensors, inputs = drive("C", 5, ReproductionConfig(n_seeds=1, duration=60.0), 1.4)
+    obs = observation_set(sensors.with_noise(5.0, seed=2), "full")
+    nominal = KalmanRoadEstimator("full").fit(obs, V)
+    search = KalmanRoadEstimator("full", mass_factors=(1.0, 1.2, 1.4, 1.6)).fit(obs, V)
+    assert search.mass_factor_ == pytest.approx(1.4, rel=0.05)
+    assert np.all(_band_mac(inputs, search.road_) > 0.9)
+    assert _band_mac(inputs.mean(axis=0), search.road_.mean(axis=0)) > 0.95
+    assert search.log_likelihood_ > nominal.log_likelihood_
+    assert _band_mac(inputs, search.road_).mean() > _band_mac(inputs, nominal.road_).mean() + 0.05
+
+
+def test_estimator_errors(noisy_drive):
+    sensors, _ = noisy_drive
+    obs = observation_set(sensors, "quarter")
+    with pytest.raises(ValueError, match="speed"):
+        KalmanRoadEstimator("quarter").fit(obs, 0.0)
+    with pytest.raises(ValueError, match="backend"):
+        KalmanRoadEstimator("quarter", backend="pykalman").fit(obs, V)
+    with pytest.raises(ValueError, match="not outputs of the pitch model"):
+        KalmanRoadEstimator("pitch").fit(obs, V)
+    with pytest.raises(TypeError, match="Observations"):
+        KalmanRoadEstimator("quarter").fit(obs.signals, V)
