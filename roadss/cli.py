@@ -70,6 +70,32 @@ def _cmd_road_classify(args) -> int:
     return 0
 
 
+def _cmd_estimate(args) -> int:
+    from .estimation import estimate_road
+    from .sensors import read_sensor_csv
+
+    sensors = read_sensor_csv(args.sensors)
+    est = estimate_road(sensors, args.speed, model=args.model, method=args.method,
+                        payload_search=args.payload_search)
+    profile, summary = est.write(args.out)
+    s = est.summary()
+    print(f"{args.method} on the {args.model} model: class {s['road_class']} "
+          f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), {s['elapsed_s']:.2f} s -> {profile}, {summary}")
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    import time
+
+    from .comparison import write_comparison
+
+    t0 = time.perf_counter()
+    written = write_comparison(args.out, quick=args.quick, progress=not args.quiet)
+    print(f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s "
+          f"(headline: {args.out}/compare_headline.md)")
+    return 0
+
+
 def _positive_float(text):
     try:
         value = float(text)
@@ -113,6 +139,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--convention", choices=["iso", "paper"], default="iso", help="class values")
     p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
     p.set_defaults(func=_cmd_road_classify)
+
+    p = sub.add_parser("estimate", help="estimate the road from a sensor CSV",
+                       description="Estimate the road profile from full-car sensor data (CSV columns time, "
+                       "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
+                       "wheel_acc_*). Writes DIR/profile.csv and DIR/summary.json.")
+    p.add_argument("sensors", help="sensor CSV")
+    p.add_argument("--speed", type=_positive_float, required=True, help="vehicle speed in m/s")
+    p.add_argument("--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)")
+    p.add_argument("--method", choices=["ica", "kalman", "rts"], default="rts",
+                   help="ICA (the paper), Kalman filter, or RTS smoother (default)")
+    p.add_argument("--payload-search", action="store_true",
+                   help="Kalman methods: identify an unknown payload (sprung mass 0.9-1.6x) by likelihood")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_cmd_estimate)
+
+    p = sub.add_parser("compare", help="ICA vs Kalman filter vs RTS smoother on the same drives",
+                       description="Compare the estimators on full-car drives over road classes, sensor SNR "
+                       "and payload; writes compare_runs.csv, compare_headline.csv/.md and compare.png.")
+    p.add_argument("--out", default="results/compare", help="output folder (default: results/compare)")
+    p.add_argument("--quick", action="store_true", help="reduced grid (about a minute)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures",
                        description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "

@@ -416,11 +416,9 @@ class KalmanRoadEstimator(BaseEstimator):
         return self
 
     def _road_level(self, roads, dx):
-        """Geometric mean over the estimated roads of their fitted Gd(n0) [m^3]."""
-        from ..road.iso8608 import classify_road
+        from ..road.iso8608 import classify_roads
 
-        fits = [classify_road(r - r.mean(), dx, band=self.class_band).gd_n0 for r in roads]
-        return float(np.exp(np.mean(np.log(fits))))
+        return classify_roads(roads, dx, band=self.class_band).gd_n0
 
     def _search_mass(self, z, fs, speed, gd):
         from scipy.optimize import minimize_scalar

@@ -16,7 +16,7 @@ from ..validation import check_positive, check_signal
 
 __all__ = ["N0", "ISO_BAND", "ROAD_CLASSES", "class_gd_n0", "class_bounds", "iso_psd",
            "RoadProfile", "shaping_filter", "generate_shaping", "generate_spectral", "generate_road",
-           "road_psd", "ClassFit", "classify_road", "class_from_gd"]
+           "road_psd", "ClassFit", "classify_road", "classify_roads", "class_from_gd"]
 
 N0 = 0.1  #: reference spatial frequency [cycles/m]
 ISO_BAND = (0.011, 2.83)  #: spatial-frequency band of the ISO class fit [cycles/m]
@@ -362,6 +362,29 @@ class ClassFit:
     def to_dict(self) -> dict:
         """JSON-ready dict with keys ``road_class``, ``gd_n0``, ``waviness``."""
         return {"road_class": self.road_class, "gd_n0": self.gd_n0, "waviness": self.waviness}
+
+
+def classify_roads(roads, dx: float, band=(0.02, 1.0), convention: str = "iso") -> ClassFit:
+    """One class for several estimated roads: geometric mean of their fitted Gd(n0).
+
+    The default band (wavelengths 1-50 m) is where a car's responses carry the road; the ISO
+    band's ends would read an estimator's prior or its drift control.
+
+    Parameters
+    ----------
+    roads : array_like, shape (n_roads, n) or (n,)
+        Profiles [m], uniformly sampled.
+    dx : float
+        Sample spacing [m] (speed / sample rate for a time record).
+    band : (float, float)
+        Fit band [cycles/m].
+    convention : {"iso", "paper"}
+        Class value table.
+    """
+    rows = np.atleast_2d(np.asarray(roads, dtype=float))
+    fits = [classify_road(r - r.mean(), dx, band=band, convention=convention) for r in rows]
+    gd = float(np.exp(np.mean([np.log(f.gd_n0) for f in fits])))
+    return ClassFit(class_from_gd(gd, convention), gd, float(np.mean([f.waviness for f in fits])), fits[0].band)
 
 
 def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") -> ClassFit:

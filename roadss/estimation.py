@@ -1,0 +1,129 @@
+"""One entry point from sensor data to an estimated road, for every method, and its output files."""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .estimate import KalmanRoadEstimator, RoadICA
+from .files import atomic_path
+from .road.iso8608 import classify_roads
+from .sensors import SensorData, observation_set
+from .validation import check_positive
+
+__all__ = ["ESTIMATION_METHODS", "RoadEstimate", "estimate_road", "PAYLOAD_FACTORS"]
+
+ESTIMATION_METHODS = ("ica", "kalman", "rts")
+#: Sprung-mass hypotheses searched when the payload is unknown.
+PAYLOAD_FACTORS = (0.9, 1.0, 1.2, 1.4, 1.6)
+
+
+@dataclass(frozen=True)
+class RoadEstimate:
+    """An estimated road.
+
+    Attributes
+    ----------
+    time : ndarray, shape (n_time,)
+        Time [s].
+    distance : ndarray, shape (n_time,)
+        Distance travelled, speed x time [m].
+    roads : ndarray, shape (n_roads, n_time)
+        Estimated elevation(s) [m], zero mean.
+    road_names : tuple of str
+        ``road`` (quarter), ``road_front``/``road_rear`` (pitch), ``road_left``/``road_right``
+        (roll) or ``road_fl`` ... ``road_rr`` (full).
+    method, model : str
+        How it was estimated.
+    speed : float
+        Speed [m/s].
+    road_class : str
+        ISO 8608 class fitted to the estimate (wavelengths 1-50 m).
+    gd_n0 : float
+        Fitted Gd(n0) [m^3].
+    elapsed_s : float
+        Estimation time [s].
+    mass_factor : float or None
+        Identified sprung-mass factor (Kalman methods with a payload search).
+    """
+
+    time: np.ndarray
+    distance: np.ndarray
+    roads: np.ndarray
+    road_names: tuple
+    method: str
+    model: str
+    speed: float
+    road_class: str
+    gd_n0: float
+    elapsed_s: float
+    mass_factor: float = None
+
+    def summary(self) -> dict:
+        """JSON-ready summary: ``method``, ``model``, ``speed``, ``road_class``, ``gd_n0``,
+        ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``."""
+        return {"method": self.method, "model": self.model, "speed": self.speed, "road_class": self.road_class,
+                "gd_n0": self.gd_n0, "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
+                "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0])}
+
+    def write(self, out) -> tuple:
+        """Write ``profile.csv`` (time, distance, roads) and ``summary.json`` into folder ``out``.
+
+        Both are written to temporary names first and renamed only when both are complete.
+
+        Parameters
+        ----------
+        out : str or Path
+            Output folder (created if missing).
+        """
+        import pandas as pd
+
+        out = Path(out)
+        frame = pd.DataFrame({"time": self.time, "distance": self.distance, **dict(zip(self.road_names, self.roads))})
+        profile, summary = out / "profile.csv", out / "summary.json"
+        with atomic_path(profile) as tmp_profile, atomic_path(summary) as tmp_summary:
+            frame.to_csv(tmp_profile, index=False, float_format="%.9g")
+            tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+        return profile, summary
+
+
+def estimate_road(sensors: SensorData, speed: float, model: str = "full", method: str = "rts",
+                  payload_search: bool = False, random_state: int = 0) -> RoadEstimate:
+    """Estimate the road under a vehicle from its sensor data.
+
+    Parameters
+    ----------
+    sensors : SensorData
+        Full-car sensor channels (e.g. from :func:`roadss.sensors.read_sensor_csv`).
+    speed : float
+        Speed [m/s].
+    model : {"quarter", "pitch", "roll", "full"}
+        Model whose road inputs are estimated (the paper's observation set for it).
+    method : {"ica", "kalman", "rts"}
+        :class:`~roadss.estimate.RoadICA` (defaults), Kalman filter, or RTS smoother.
+    payload_search : bool
+        Kalman methods: identify the sprung mass among ``PAYLOAD_FACTORS`` by likelihood.
+    random_state : int
+        ICA seed.
+    """
+    if method not in ESTIMATION_METHODS:
+        raise ValueError(f"method must be one of {', '.join(ESTIMATION_METHODS)}; got {method!r}")
+    check_positive("speed", speed)
+    obs = observation_set(sensors, model)
+    t0 = time.perf_counter()
+    mass = None
+    if method == "ica":
+        est = RoadICA(model, random_state=random_state).fit(obs)
+    else:
+        est = KalmanRoadEstimator(model, smoother=method == "rts",
+                                  mass_factors=PAYLOAD_FACTORS if payload_search else None).fit(obs, speed)
+        mass = est.mass_factor_
+    elapsed = time.perf_counter() - t0
+    roads = est.road_ - est.road_.mean(axis=1, keepdims=True)
+    fit = classify_roads(roads, speed / sensors.fs)
+    return RoadEstimate(obs.time, speed * obs.time, roads, tuple(est.road_names_), method, model, float(speed),
+                        fit.road_class, fit.gd_n0, elapsed, mass)

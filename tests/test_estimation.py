@@ -1,0 +1,64 @@
+import json
+
+import numpy as np
+import pytest
+
+from roadss.comparison import ComparisonConfig, headline_table, run_comparison
+from roadss.estimation import estimate_road
+from roadss.experiments import ReproductionConfig, drive
+from roadss.sensors import read_sensor_csv
+
+
+@pytest.fixture(scope="module")
+def sensors():
+    s, _ = drive("C", 31, ReproductionConfig(n_seeds=1, duration=30.0))
+    return s.with_noise(15.0, seed=1)
+
+
+@pytest.mark.parametrize("model,columns", [
+    ("quarter", ["time", "distance", "road"]),
+    ("pitch", ["time", "distance", "road_front", "road_rear"]),
+    ("roll", ["time", "distance", "road_left", "road_right"]),
+    ("full", ["time", "distance", "road_fl", "road_fr", "road_rl", "road_rr"]),
+])
+def test_estimate_writes_profile_and_summary(sensors, tmp_path, model, columns):
+    est = estimate_road(sensors, 15.0, model=model, method="rts")
+    profile, summary = est.write(tmp_path / model)
+    assert profile.read_text().splitlines()[0].split(",") == columns
+    data = json.loads(summary.read_text())
+    for key in ("method", "model", "speed", "road_class", "gd_n0", "elapsed_s"):
+        assert key in data
+    assert data["model"] == model and data["speed"] == 15.0
+    assert not list((tmp_path / model).glob(".*"))
+
+
+def test_full_rts_finds_the_class_and_distance(sensors):
+    est = estimate_road(sensors, 15.0, model="full", method="rts")
+    assert est.road_class == "C"
+    np.testing.assert_allclose(est.distance, 15.0 * est.time)
+
+
+def test_sensor_csv_round_trip_through_estimate(sensors, tmp_path):
+    sensors.to_csv(tmp_path / "s.csv")
+    est = estimate_road(read_sensor_csv(tmp_path / "s.csv"), 15.0, model="quarter", method="ica")
+    assert est.roads.shape == (1, sensors.time.size)
+
+
+def test_bad_method(sensors):
+    with pytest.raises(ValueError, match="method must be one of"):
+        estimate_road(sensors, 15.0, method="neural")
+
+
+def test_comparison_rows_and_headline():
+    cfg = ComparisonConfig(models=("quarter", "full"), classes=("C",), snr_db=(None, 5.0), mass_factors=(1.0, 1.4),
+                           n_seeds=1, duration=20.0)
+    rows = run_comparison(cfg, progress=False)
+    # quarter: 1 road; full: 4 roads + mean; 4 methods; 2 SNR x 2 masses
+    assert len(rows) == 4 * 4 * (1 + 5)
+    table = headline_table(rows)
+    assert len(table) == 8
+    full_rts = next(r for r in table if r["model"] == "full" and r["method"] == "rts")
+    full_ica = next(r for r in table if r["model"] == "full" and r["method"] == "ica")
+    assert full_rts["clean_mac_band_road"] > 0.98 > full_ica["clean_mac_band_road"]
+    payload = next(r for r in table if r["model"] == "full" and r["method"] == "rts-payload")
+    assert payload["payload40_snr5_mac_band_road"] > full_rts["payload40_snr5_mac_band_road"]
