@@ -1,21 +1,37 @@
-"""roadss: road profile estimation from vehicle responses."""
+"""roadss: road profile estimation from vehicle responses.
 
-from .estimate import RoadICA, RobustICA, make_ica
-from .metrics import compare, ef, er, mac
-from .modal import PAPER_TABLE2_HZ, ModalResult, frequency_response, modal_analysis
-from .models import MODEL_NAMES, Corner, VehicleModel, build_model, full_car, pitch_model, quarter_car, roll_model
-from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams, scale_sprung_mass
-from .road import RoadProfile, classify_road, generate_road, paper_excitation
-from .sensors import SensorData, observation_set, read_sensor_csv
-from .simulation import SimulationResult, simulate
+The public names below are loaded on first use, so ``import roadss`` (and the command line)
+only pays for the parts it touches.
+"""
+
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "QuarterCarParams", "PitchParams", "RollParams", "FullCarParams", "scale_sprung_mass",
-    "Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car", "build_model",
-    "MODEL_NAMES", "ModalResult", "modal_analysis", "frequency_response", "PAPER_TABLE2_HZ",
-    "RoadProfile", "generate_road", "classify_road", "paper_excitation",
-    "simulate", "SimulationResult", "SensorData", "observation_set", "read_sensor_csv",
-    "RoadICA", "RobustICA", "make_ica", "mac", "er", "ef", "compare",
-]
+_EXPORTS = {
+    "params": ["QuarterCarParams", "PitchParams", "RollParams", "FullCarParams", "scale_sprung_mass"],
+    "models": ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car", "build_model",
+               "MODEL_NAMES"],
+    "modal": ["ModalResult", "modal_analysis", "frequency_response", "PAPER_TABLE2_HZ"],
+    "road": ["RoadProfile", "generate_road", "classify_road", "paper_excitation", "iri"],
+    "simulation": ["simulate", "SimulationResult"],
+    "sensors": ["SensorData", "observation_set", "read_sensor_csv"],
+    "estimate": ["RoadICA", "RobustICA", "make_ica", "KalmanRoadEstimator"],
+    "estimation": ["estimate_road", "RoadEstimate"],
+    "metrics": ["mac", "er", "ef", "compare"],
+}
+_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = list(_WHERE)
+
+
+def __getattr__(name):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'roadss' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(list(globals()) + __all__)

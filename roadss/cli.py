@@ -9,9 +9,8 @@ import sys
 import numpy as np
 
 from . import __version__
-from .experiments import reproduce
-from .modal import modal_analysis
-from .models import MODEL_NAMES, build_model
+
+MODEL_NAMES = ("quarter", "pitch", "roll", "full")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -22,6 +21,9 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_modal(args) -> int:
+    from .modal import modal_analysis
+    from .models import build_model
+
     result = modal_analysis(build_model(args.model))
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
@@ -36,6 +38,8 @@ def _cmd_modal(args) -> int:
 
 def _cmd_reproduce(args) -> int:
     import time
+
+    from .experiments import reproduce
 
     t0 = time.perf_counter()
     written = reproduce(args.out, quick=args.quick, progress=not args.quiet)
@@ -80,7 +84,8 @@ def _cmd_estimate(args) -> int:
     profile, summary = est.write(args.out)
     s = est.summary()
     print(f"{args.method} on the {args.model} model: class {s['road_class']} "
-          f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), {s['elapsed_s']:.2f} s -> {profile}, {summary}")
+          f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), IRI {s['iri']:.2f} m/km, {s['elapsed_s']:.2f} s "
+          f"-> {profile}, {summary}")
     return 0
 
 
@@ -93,6 +98,20 @@ def _cmd_compare(args) -> int:
     written = write_comparison(args.out, quick=args.quick, progress=not args.quiet)
     print(f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s "
           f"(headline: {args.out}/compare_headline.md)")
+    return 0
+
+
+def _cmd_iri(args) -> int:
+    from .road import RoadProfile, iri
+
+    profile = RoadProfile.from_csv(args.profile)
+    result = iri(profile.elevation, profile.dx, segment=args.segment)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0
+    print(f"IRI {result.iri:.3f} m/km over {profile.distance[-1]:.1f} m")
+    for seg in result.segments:
+        print(f"  {seg['start']:9.1f} - {seg['end']:9.1f} m   {seg['iri']:7.3f} m/km")
     return 0
 
 
@@ -139,6 +158,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--convention", choices=["iso", "paper"], default="iso", help="class values")
     p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
     p.set_defaults(func=_cmd_road_classify)
+
+    p = sub.add_parser("iri", help="International Roughness Index of a profile CSV",
+                       description="IRI (ASTM E1926, golden car at 80 km/h, 250 mm moving average) of a "
+                       "distance,elevation CSV (m), whole and per segment.")
+    p.add_argument("profile", help="CSV with columns distance,elevation (m)")
+    p.add_argument("--segment", type=_positive_float, default=100.0, help="segment length in m (default 100)")
+    p.add_argument("--json", action="store_true", help="print JSON (iri, segments)")
+    p.set_defaults(func=_cmd_iri)
 
     p = sub.add_parser("estimate", help="estimate the road from a sensor CSV",
                        description="Estimate the road profile from full-car sensor data (CSV columns time, "

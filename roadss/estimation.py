@@ -11,6 +11,7 @@ import numpy as np
 
 from .estimate import KalmanRoadEstimator, RoadICA
 from .files import atomic_path
+from .road.roughness import iri
 from .road.iso8608 import classify_roads
 from .sensors import SensorData, observation_set
 from .validation import check_positive
@@ -47,6 +48,8 @@ class RoadEstimate:
         Fitted Gd(n0) [m^3].
     elapsed_s : float
         Estimation time [s].
+    iri : dict
+        IRI [m/km] of each estimated road (ASTM E1926 on distance = speed x time).
     mass_factor : float or None
         Identified sprung-mass factor (Kalman methods with a payload search).
     """
@@ -61,13 +64,16 @@ class RoadEstimate:
     road_class: str
     gd_n0: float
     elapsed_s: float
+    iri: dict
     mass_factor: float = None
 
     def summary(self) -> dict:
-        """JSON-ready summary: ``method``, ``model``, ``speed``, ``road_class``, ``gd_n0``,
-        ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``."""
+        """JSON-ready summary: ``method``, ``model``, ``speed``, ``road_class``, ``gd_n0``, ``iri``
+        (mean over the estimated roads, m/km), ``iri_per_road``, ``elapsed_s``, ``mass_factor``,
+        ``n_samples``, ``duration_s``."""
         return {"method": self.method, "model": self.model, "speed": self.speed, "road_class": self.road_class,
-                "gd_n0": self.gd_n0, "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
+                "gd_n0": self.gd_n0, "iri": float(np.mean(list(self.iri.values()))), "iri_per_road": self.iri,
+                "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
                 "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0])}
 
     def write(self, out) -> tuple:
@@ -124,6 +130,8 @@ def estimate_road(sensors: SensorData, speed: float, model: str = "full", method
         mass = est.mass_factor_
     elapsed = time.perf_counter() - t0
     roads = est.road_ - est.road_.mean(axis=1, keepdims=True)
-    fit = classify_roads(roads, speed / sensors.fs)
+    dx = speed / sensors.fs
+    fit = classify_roads(roads, dx)
+    roughness = {name: iri(r, dx).iri for name, r in zip(est.road_names_, roads)}
     return RoadEstimate(obs.time, speed * obs.time, roads, tuple(est.road_names_), method, model, float(speed),
-                        fit.road_class, fit.gd_n0, elapsed, mass)
+                        fit.road_class, fit.gd_n0, elapsed, roughness, mass)

@@ -58,3 +58,9 @@ def test_reproduce_quick_writes_tables_and_figures(tmp_path):
         assert col in header
     assert len((r / "table4.csv").read_text().splitlines()) == 11
     assert not list(r.glob(".*"))  # no temporary files left behind
+
+
+def test_cli_model_names_match_the_library():
+    from roadss import cli, models
+
+    assert cli.MODEL_NAMES == models.MODEL_NAMES

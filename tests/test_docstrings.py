@@ -6,16 +6,19 @@ import pytest
 
 import roadss
 import roadss.estimate
+import roadss.comparison
+import roadss.estimation
 import roadss.experiments
 import roadss.files
 import roadss.metrics
 import roadss.plotting
 import roadss.road
 import roadss.sensors
+import roadss.recurrence
 import roadss.simulation
 
-MODULES = [roadss, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation,
-           roadss.experiments, roadss.plotting, roadss.files]
+MODULES = [roadss, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence,
+           roadss.experiments, roadss.plotting, roadss.files, roadss.estimation, roadss.comparison]
 
 
 def _public_callables():

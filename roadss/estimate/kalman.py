@@ -18,7 +18,7 @@ from sklearn.base import BaseEstimator
 
 from ..models import VehicleModel
 from ..road.iso8608 import N0
-from ..simulation import discrete_recurrence
+from ..recurrence import discrete_recurrence
 from ..validation import check_positive
 
 __all__ = ["AugmentedModel", "augment", "steady_state_covariance", "SteadyStateFilter", "filterpy_filter",

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 from scipy import signal
 
@@ -201,6 +200,8 @@ def shaping_filter(gd_n0: float, speed: float, n_low: float = 0.011, form: str =
     form : {"iso", "paper"}
         Which filter.
     """
+    import control
+
     check_positive("gd_n0", gd_n0)
     check_positive("speed", speed)
     check_positive("n_low", n_low)

@@ -1,0 +1,103 @@
+"""Every subcommand turns bad input into one line on stderr, exit status 2, and no output file."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+HEADER = "time,body_acc,defl_fl,defl_fr,defl_rl,defl_rr"
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+def _sensor_rows(n=600, dt=0.01):
+    rng = np.random.default_rng(0)
+    return [f"{i * dt:.4f}," + ",".join(f"{v:.6g}" for v in rng.standard_normal(5) * 1e-3) for i in range(n)]
+
+
+def _profile_rows(n=400, dx=0.1):
+    rng = np.random.default_rng(1)
+    return [f"{i * dx:.3f},{v:.6g}" for i, v in enumerate(np.cumsum(rng.standard_normal(n)) * 1e-3)]
+
+
+def _write(path, header, rows):
+    path.write_text(header + "\n" + "\n".join(rows) + "\n")
+    return path
+
+
+SENSOR_CASES = {
+    "missing": lambda p: p / "nope.csv",
+    "empty": lambda p: (p / "empty.csv").write_text("") or p / "empty.csv",
+    "columns": lambda p: _write(p / "cols.csv", "time,body_acc,defl_fl", [r.rsplit(",", 3)[0] for r in _sensor_rows()]),
+    "nan": lambda p: _write(p / "nan.csv", HEADER, _sensor_rows()[:10] + ["0.1000,nan,0,0,0,0"] + _sensor_rows()[11:]),
+    "text": lambda p: _write(p / "text.csv", HEADER, _sensor_rows()[:10] + ["0.1000,abc,0,0,0,0"] + _sensor_rows()[11:]),
+    "nonuniform": lambda p: _write(p / "nonu.csv", HEADER, _sensor_rows()[:10] + ["0.1050,0,0,0,0,0"] + _sensor_rows()[11:]),
+    "short": lambda p: _write(p / "short.csv", HEADER, _sensor_rows(n=100)),
+    "directory": lambda p: p,
+}
+
+PROFILE_CASES = {
+    "missing": lambda p: p / "nope.csv",
+    "empty": lambda p: (p / "empty.csv").write_text("") or p / "empty.csv",
+    "columns": lambda p: _write(p / "cols.csv", "distance,height", _profile_rows()),
+    "nan": lambda p: _write(p / "nan.csv", "distance,elevation", _profile_rows()[:10] + ["1.000,nan"] + _profile_rows()[11:]),
+    "text": lambda p: _write(p / "text.csv", "distance,elevation", _profile_rows()[:10] + ["1.000,abc"] + _profile_rows()[11:]),
+    "nonuniform": lambda p: _write(p / "nonu.csv", "distance,elevation", _profile_rows()[:10] + ["1.050,0"] + _profile_rows()[11:]),
+    "short": lambda p: _write(p / "short.csv", "distance,elevation", _profile_rows(n=20)),
+}
+
+
+def _check(res, out_dir=None):
+    assert res.returncode == 2, (res.returncode, res.stdout, res.stderr)
+    assert res.stderr.count("\n") == 1, res.stderr
+    assert "Traceback" not in res.stderr and res.stderr.startswith("roadss")
+    if out_dir is not None:
+        assert not out_dir.exists() or not any(out_dir.iterdir()), list(out_dir.iterdir())
+
+
+@pytest.mark.parametrize("case", sorted(SENSOR_CASES))
+def test_estimate_bad_files(tmp_path, case):
+    path = SENSOR_CASES[case](tmp_path)
+    out = tmp_path / "out"
+    _check(run("estimate", str(path), "--speed", "15", "--out", str(out)), out)
+
+
+@pytest.mark.parametrize("args", [
+    ("--speed", "0"), ("--speed", "-3"), ("--speed", "fast"), ("--model", "bus", "--speed", "15"),
+    ("--method", "neural", "--speed", "15"), (),
+])
+def test_estimate_bad_options(tmp_path, args):
+    path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())
+    out = tmp_path / "out"
+    _check(run("estimate", str(path), "--out", str(out), *args), out)
+
+
+@pytest.mark.parametrize("command", ["classify", "iri"])
+@pytest.mark.parametrize("case", sorted(PROFILE_CASES))
+def test_profile_commands_bad_files(tmp_path, command, case):
+    path = PROFILE_CASES[case](tmp_path)
+    args = ("road", "classify", str(path)) if command == "classify" else ("iri", str(path))
+    _check(run(*args))
+
+
+@pytest.mark.parametrize("args", [
+    ("iri", "x.csv", "--segment", "0"), ("road", "classify", "x.csv", "--convention", "astm"),
+    ("road", "generate", "--class", "Z", "--out", "r.csv"), ("road", "generate", "--class", "A", "--dx", "0", "--out", "r.csv"),
+    ("road", "generate", "--class", "A", "--length", "-1", "--out", "r.csv"),
+    ("road", "generate", "--class", "F", "--convention", "paper", "--out", "r.csv"),
+    ("modal", "--model", "truck"), ("modal", "--json", "extra"),
+])
+def test_bad_options(tmp_path, args):
+    _check(run(*args, cwd=tmp_path))
+    assert not (tmp_path / "r.csv").exists()
+
+
+def test_good_estimate_writes_both_files(tmp_path):
+    path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())
+    res = run("estimate", str(path), "--speed", "15", "--model", "quarter", "--method", "kalman", "--out",
+              str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"profile.csv", "summary.json"}
