@@ -47,7 +47,7 @@ def mac(s, s_hat):
 
 
 def er(s, s_hat):
-    """Euclidean distance (Eq. 12): ||s - s_hat||, in the signals' unit (m for roads).
+    """Euclidean distance (Eq. 12): ``||s - s_hat||``, in the signals' unit (m for roads).
 
     Parameters
     ----------
@@ -61,7 +61,7 @@ def er(s, s_hat):
 
 
 def ef(s, s_hat):
-    """Relative error (Eq. 13, norm form): 100 ||s - s_hat|| / ||s||, in %.
+    """Relative error (Eq. 13, norm form): ``100 ||s - s_hat|| / ||s||``, in %.
 
     Parameters
     ----------
@@ -75,7 +75,7 @@ def ef(s, s_hat):
 
 
 def ef_pointwise(s, s_hat):
-    """Eq. 13 read literally per sample, 100 |s - s_hat| / |s|, summarised by its median in %.
+    """Eq. 13 read literally per sample, ``100 |s - s_hat| / |s|``, summarised by its median in %.
 
     Reported only to show why the literal reading is unusable: it diverges wherever s crosses
     zero, so its mean is dominated by a few samples; the median is the least fragile summary.
@@ -93,7 +93,7 @@ def ef_pointwise(s, s_hat):
 
 
 def ef_level(s, s_hat):
-    """Error of the signal level, 100 | ||s|| - ||s_hat|| | / ||s||, in %.
+    """Error of the signal level, ``100 | ||s|| - ||s_hat|| | / ||s||``, in %.
 
     A reading of Eq. 13 in which ``|S - S_hat|`` compares magnitudes rather than signals; it
     measures the estimated roughness level (what an ISO class needs), not the waveform.

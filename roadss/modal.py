@@ -29,7 +29,8 @@ class ModalResult:
     model : str
         Model name.
     damped_hz, undamped_hz, damping_ratio : ndarray, shape (n_dof,)
-        Damped frequency Im(s)/2pi [Hz], natural frequency |s|/2pi [Hz], ratio -Re(s)/|s| [-].
+        Damped frequency ``Im(s)/2pi`` [Hz], natural frequency ``abs(s)/2pi`` [Hz], ratio
+        ``-Re(s)/abs(s)`` [-].
     mode_shapes : ndarray, shape (n_dof, n_dof)
         Column k is mode k's displacement shape (real, largest component +1), rows ``dof_names``.
     mode_labels : tuple of str

@@ -38,6 +38,18 @@ def test_generated_psd_matches_iso_and_class_fit_recovers_class(method, road_cla
     assert abs(fit.waviness - 2) < 0.15
 
 
+def test_psd_estimate_is_leakage_free_up_to_nyquist():
+    # Spectral synthesis is exact up to the Nyquist frequency, and road_psd (slope-based Welch)
+    # must show it within 5 %: a direct Welch estimate leaks ~10x too much power at 8-10
+    # cycles/m for an n^-2 spectrum with a Hann window. The exactly sampled shaping filter
+    # aliases there (its samples' PSD is ~2x the continuous one near Nyquist, by design).
+    p = generate_road("C", 2000.0, 0.05, seed=7, method="spectral")
+    n, g = road_psd(p.elevation, p.dx)
+    for lo, hi in ((1.0, 4.0), (4.0, 8.0), (8.0, 9.9)):
+        sel = (n >= lo) & (n < hi)
+        assert abs(np.mean(g[sel] / iso_psd(n[sel], class_gd_n0("C"))) - 1) < 0.05
+
+
 def test_paper_literal_filter_level():
     # The paper's Eq. 10 taken literally has PSD Sg / (4 pi^2 (n^2 + 0.1^2)): at n >> 0.1 that is
     # 1 / (2 pi n0)^2 = 2.533 times ISO for the same Sg. Check at 0.5-2.83 cycles/m where the

@@ -81,7 +81,7 @@ def whiten(X, rtol: float = 1e-10):
 
 
 def kurtosis(y) -> float:
-    """Normalised fourth-order cumulant (E|y|^4 - 2 E^2|y|^2 - |E y^2|^2) / E^2|y|^2 (Eq. 9).
+    """Normalised fourth-order cumulant ``(E|y|^4 - 2 E^2|y|^2 - |E y^2|^2) / E^2|y|^2`` (Eq. 9).
 
     Parameters
     ----------
@@ -102,11 +102,11 @@ def _line_coefficients(a: np.ndarray, b: np.ndarray):
 
 
 def optimal_step(a, b):
-    """The step mu maximising |kurtosis(a + mu b)| over the whole line, found algebraically.
+    """The step mu maximising ``abs(kurtosis(a + mu b))`` over the whole line, found algebraically.
 
     For real signals K(mu) = P(mu) / Q(mu)^2 - 3 with P quartic and Q quadratic; dK/dmu = 0
     reduces to the quartic P' Q - 2 P Q' = 0 (the quintic terms cancel), whose real roots are
-    the candidates; the one with the largest |K| wins.
+    the candidates; the one with the largest ``abs(K)`` wins.
 
     Parameters
     ----------
@@ -149,16 +149,16 @@ class RobustICA(TransformerMixin, BaseEstimator):
     max_iter : int
         Iterations per component.
     tol : float
-        Convergence when 1 - |w_new . w_old| < tol.
+        Convergence when ``1 - abs(w_new . w_old) < tol``.
     random_state : int, numpy.random.Generator or None
         Seed of the initial extracting vectors.
 
     Attributes
     ----------
     components_ : ndarray, shape (n_components, n_features)
-        Unmixing matrix in the original space: sources = (X - mean_) @ components_.T.
+        Unmixing matrix in the original space: ``sources = (X - mean_) @ components_.T``.
     mixing_ : ndarray, shape (n_features, n_components)
-        Least-squares mixing matrix: X - mean_ ~ sources @ mixing_.T.
+        Least-squares mixing matrix: ``X - mean_ ~ sources @ mixing_.T``.
     mean_ : ndarray, shape (n_features,)
         Feature means.
     whitening_ : ndarray, shape (n_features, n_features) or None
@@ -274,8 +274,8 @@ class RobustICA(TransformerMixin, BaseEstimator):
 
 
 def make_ica(method: str = "robustica", n_components=None, random_state=None, **kwargs):
-    """An ICA estimator by name, with the scikit-learn interface (fit, transform, components_,
-    mixing_, n_iter_).
+    """An ICA estimator by name, with the scikit-learn interface (``fit``, ``transform``,
+    ``components_``, ``mixing_``, ``n_iter_``).
 
     Parameters
     ----------

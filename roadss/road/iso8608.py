@@ -219,9 +219,13 @@ def generate_shaping(gd_n0: float, length: float, dx: float, seed=None, n_low: f
                      form: str = "iso") -> RoadProfile:
     """Random profile from the shaping filter, sampled exactly (stationary start, no transient).
 
+    The samples are those of the continuous process, so their PSD aliases near the Nyquist
+    frequency 1/(2 dx) (about 1.4x the continuous PSD at n = 0.2/dx): sample at dx <= 1/(4 n)
+    for content that must be right up to n. Spectral synthesis has no such limit.
+
     The filter is evaluated in the spatial domain (speed 1 m/s, so time = distance); its
     Ornstein-Uhlenbeck process is sampled exactly: y_{k+1} = a y_k + e_k, a = exp(A dx),
-    var(e_k) = B^2 (1 - a^2) / (4 |A|) for the one-sided unit-PSD noise of :func:`shaping_filter`.
+    ``var(e_k) = B^2 (1 - a^2) / (4 abs(A))`` for the one-sided unit-PSD noise of :func:`shaping_filter`.
 
     Parameters
     ----------
@@ -321,7 +325,12 @@ def generate_road(road_class: str, length: float, dx: float, seed=None, method: 
 
 
 def road_psd(elevation, dx: float, segment_length: float = 100.0):
-    """Welch PSD of a profile in spatial frequency.
+    """Welch PSD of a profile in spatial frequency, leakage-free for steep (n^-2) spectra.
+
+    The Welch estimate is taken of the slope (first difference, nearly white for an ISO road)
+    and divided by the difference operator's gain (2 sin(pi n dx) / dx)^2: a direct Welch
+    estimate of the elevation would leak the long wavelengths' power through the window's
+    side lobes into the short ones.
 
     Parameters
     ----------
@@ -336,15 +345,18 @@ def road_psd(elevation, dx: float, segment_length: float = 100.0):
     Returns
     -------
     n : ndarray
-        Spatial frequencies [cycles/m].
+        Spatial frequencies [cycles/m], from the first non-zero bin.
     gd : ndarray
         One-sided displacement PSD [m^3].
     """
     z = check_signal("elevation", elevation, ndim=1, min_length=16)
     check_positive("dx", dx)
     check_positive("segment_length", segment_length)
-    nperseg = int(min(z.size, max(16, round(segment_length / dx))))
-    return signal.welch(z, fs=1.0 / dx, nperseg=nperseg, detrend="linear")
+    slope = np.diff(z) / dx
+    nperseg = int(min(slope.size, max(16, round(segment_length / dx))))
+    n, g_slope = signal.welch(slope, fs=1.0 / dx, nperseg=nperseg, detrend="constant")
+    gain = (2.0 * np.sin(np.pi * n[1:] * dx) / dx) ** 2
+    return n[1:], g_slope[1:] / gain
 
 
 @dataclass(frozen=True)
@@ -409,7 +421,7 @@ def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") 
     check_positive("dx", dx)
     segment = min(z.size * dx, 2.0 / band[0])  # resolve the lowest band with a few bins
     n, g = road_psd(z, dx, segment_length=segment)
-    lo, hi = max(band[0], 2 * n[1]), min(band[1], 0.4 / dx)
+    lo, hi = max(band[0], 2 * n[0]), min(band[1], 0.4 / dx)
     if not hi > lo:
         raise ValueError(f"elevation is too short or too coarse for the band {band}: resolves {lo:.3g}-{hi:.3g} cycles/m")
     edges = lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)

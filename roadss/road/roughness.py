@@ -5,7 +5,7 @@ mu = mu/ms = 0.15, c = cs/ms = 6.0 s^-1), runs at 80 km/h over the profile. Foll
 E1926, the profile is smoothed by a 250 mm moving average and fed as a slope, which is constant
 between samples, so the zero-order-hold discretisation over one sample spacing is exact. The
 states start from the mean slope of the first 11 m (the standard initialisation) and
-IRI = mean |z_s' - z_u'| over the profile, in m/km.
+IRI = mean ``abs(z_s' - z_u')`` over the profile, in m/km.
 """
 
 from __future__ import annotations

@@ -1,0 +1,38 @@
+"""
+Natural frequencies and Bode diagrams of the four vehicle models
+================================================================
+
+The quarter car (2 DOF), the pitch and roll half cars (4 DOF) and the full car (7 DOF) are
+built from the paper's Appendix A. Their modes reproduce the paper's Table 2 for the reduced
+models; the full car's body modes differ from the printed ones (see the modal page).
+"""
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import roadss
+from roadss.plotting import bode_figure
+
+models = [roadss.build_model(name) for name in roadss.MODEL_NAMES]
+for model in models:
+    modes = roadss.modal_analysis(model)
+    print(f"{model.name:8s}", ", ".join(f"{f:.2f} Hz ({label})" for f, label in zip(modes.damped_hz, modes.mode_labels)))
+
+# %%
+# Heave transmissibility: body displacement per metre of road, all wheels in phase.
+fig = bode_figure(models)
+
+# %%
+# Mode shapes of the full car: kinetic-energy share of each coordinate per mode.
+full = roadss.full_car()
+modes = roadss.modal_analysis(full)
+energy = full.mass_matrix.diagonal()[:, None] * modes.mode_shapes**2
+energy /= energy.sum(axis=0)
+fig2, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
+im = ax.imshow(energy, cmap="viridis", vmin=0, vmax=1)
+ax.set_xticks(range(full.n_dof), [f"{f:.2f} Hz\n{lab}" for f, lab in zip(modes.damped_hz, modes.mode_labels)],
+              fontsize=6, rotation=30, ha="right")
+ax.set_yticks(range(full.n_dof), full.dof_names)
+fig2.colorbar(im, ax=ax, label="kinetic energy share")
+ax.set_title("Full car: which coordinate moves in which mode")
+print("largest share per mode:", np.round(energy.max(axis=0), 2))
