@@ -115,6 +115,45 @@ def _cmd_iri(args) -> int:
     return 0
 
 
+def _cmd_study(args) -> int:
+    from .study import load_study, run_study
+
+    cfg = load_study(args.config)
+    address = args.address
+    if args.scheduler == "dask" and address is None:
+        raise ValueError("--scheduler dask needs --address tcp://host:port")
+    try:
+        counts = run_study(cfg, args.out, workers=args.workers, scheduler=args.scheduler, address=address,
+                           progress=not args.quiet)
+    except KeyboardInterrupt:
+        from .study import read_results
+
+        print(f"roadss study: interrupted; {len(read_results(args.out))} scenarios are saved in {args.out}/results.jsonl, "
+              "rerun the same command to finish", file=sys.stderr)
+        return 130
+    print(f"{counts['run']} scenarios run ({counts['errors']} with errors), {counts['already_done']} already done, "
+          f"{counts['total']} in the study -> {args.out}/results.jsonl")
+    return 0
+
+
+def _cmd_study_report(args) -> int:
+    from .study import study_report
+
+    for path in study_report(args.folder):
+        print(path)
+    return 0
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
 def _positive_float(text):
     try:
         value = float(text)
@@ -188,6 +227,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="reduced grid (about a minute)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_compare)
+
+    p = sub.add_parser("study", help="run a study over many scenarios (resumable, parallel)",
+                       description="Run every scenario of a TOML study grid (see docs: Running studies). "
+                       "Finished scenarios are appended to OUT/results.jsonl; a rerun skips them.")
+    p.add_argument("config", help="study TOML file with a [study] table")
+    p.add_argument("--out", required=True, help="study folder")
+    p.add_argument("--workers", type=_positive_int, default=1, help="local worker processes (default 1)")
+    p.add_argument("--scheduler", choices=["processes", "dask"], default="processes",
+                   help="local process pool (default) or a Dask distributed cluster")
+    p.add_argument("--address", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_study)
+
+    p = sub.add_parser("study-report", help="aggregate tables and figures of a study folder",
+                       description="Write summary.csv/.md, results.csv, mac_vs_snr.png and mac_vs_mass.png.")
+    p.add_argument("folder", help="study folder (with results.jsonl)")
+    p.set_defaults(func=_cmd_study_report)
 
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures",
                        description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "

@@ -24,7 +24,8 @@ from .metrics import compare
 from .road import reduced_inputs
 from .sensors import observation_set
 
-__all__ = ["ComparisonConfig", "COMPARED_METHODS", "run_comparison", "headline_table", "write_comparison"]
+__all__ = ["ComparisonConfig", "COMPARED_METHODS", "fit_estimator", "run_comparison", "headline_table",
+           "comparison_figure", "write_comparison"]
 
 #: Estimators compared: name -> description.
 COMPARED_METHODS = {
@@ -66,13 +67,31 @@ class ComparisonConfig:
                                   seed=self.seed, band_m=self.band_m)
 
 
-def _estimators(model, speed, seed):
-    return {
-        "ica": lambda obs: RoadICA(model, random_state=seed).fit(obs),
-        "kalman": lambda obs: KalmanRoadEstimator(model, smoother=False).fit(obs, speed),
-        "rts": lambda obs: KalmanRoadEstimator(model).fit(obs, speed),
-        "rts-payload": lambda obs: KalmanRoadEstimator(model, mass_factors=PAYLOAD_FACTORS).fit(obs, speed),
-    }
+def fit_estimator(method: str, model: str, observations, speed: float, seed: int = 0):
+    """Fit one of ``COMPARED_METHODS`` to an observation set; returns the fitted estimator.
+
+    Parameters
+    ----------
+    method : {"ica", "kalman", "rts", "rts-payload"}
+        Estimator.
+    model : {"quarter", "pitch", "roll", "full"}
+        Model.
+    observations : Observations
+        The model's observation set.
+    speed : float
+        Speed [m/s].
+    seed : int
+        ICA seed.
+    """
+    if method == "ica":
+        return RoadICA(model, random_state=seed).fit(observations)
+    if method == "kalman":
+        return KalmanRoadEstimator(model, smoother=False).fit(observations, speed)
+    if method == "rts":
+        return KalmanRoadEstimator(model).fit(observations, speed)
+    if method == "rts-payload":
+        return KalmanRoadEstimator(model, mass_factors=PAYLOAD_FACTORS).fit(observations, speed)
+    raise ValueError(f"method must be one of {', '.join(COMPARED_METHODS)}; got {method!r}")
 
 
 def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
@@ -107,11 +126,11 @@ def _scenario(cfg, model, sensors, inputs, road_class, seed, snr, mass):
     truth = reduced_inputs(inputs, model)
     truth = truth - truth.mean(axis=1, keepdims=True)
     out = []
-    for method, fit in _estimators(model, cfg.speed, seed).items():
+    for method in COMPARED_METHODS:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             t0 = time.perf_counter()
-            est = fit(obs)
+            est = fit_estimator(method, model, obs, cfg.speed, seed)
             elapsed = time.perf_counter() - t0
         road = est.road_ - est.road_.mean(axis=1, keepdims=True)
         pairs = [(name, truth[j], road[j]) for j, name in enumerate(est.road_names_)]

@@ -89,6 +89,8 @@ def test_profile_commands_bad_files(tmp_path, command, case):
     ("road", "generate", "--class", "A", "--length", "-1", "--out", "r.csv"),
     ("road", "generate", "--class", "F", "--convention", "paper", "--out", "r.csv"),
     ("modal", "--model", "truck"), ("modal", "--json", "extra"),
+    ("study", "missing.toml", "--out", "s"), ("study", "missing.toml", "--out", "s", "--workers", "0"),
+    ("study-report", "nowhere"),
 ])
 def test_bad_options(tmp_path, args):
     _check(run(*args, cwd=tmp_path))

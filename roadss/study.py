@@ -1,0 +1,387 @@
+"""Studies over many scenarios: a TOML grid, a resumable runner (local processes or Dask), reports.
+
+A scenario is one full-car drive (class, seed, speed, record, SNR, payload), its sensors, every
+requested estimator (model x method) and their metrics. Each finished scenario is one line of
+``results.jsonl`` in the study folder, keyed by a hash of its parameters and appended with a
+single write by the coordinating process; a rerun skips every hash already there, and a line
+torn by a crash is ignored. A scenario that raises is recorded with its error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import time
+import traceback
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .validation import check_positive
+
+__all__ = ["StudyConfig", "load_study", "scenarios", "scenario_key", "run_scenario", "run_study", "read_results",
+           "study_report", "SCHEDULERS"]
+
+SCHEDULERS = ("processes", "dask")
+_METHODS = ("ica", "kalman", "rts", "rts-payload")
+_MODELS = ("quarter", "pitch", "roll", "full")
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A study grid (see :func:`load_study` for the TOML form).
+
+    Attributes: ``road_classes``, ``seeds`` (realisations per point), ``speeds`` [m/s],
+    ``duration`` [s], ``fs`` [Hz], ``snr_db`` (None = noise-free), ``mass_factors``,
+    ``models``, ``methods``, ``settle`` [s], ``band_m`` [m], ``base_seed``.
+    """
+
+    road_classes: tuple = ("C",)
+    seeds: int = 1
+    speeds: tuple = (15.0,)
+    duration: float = 30.0
+    fs: float = 200.0
+    snr_db: tuple = (None,)
+    mass_factors: tuple = (1.0,)
+    models: tuple = ("full",)
+    methods: tuple = ("rts",)
+    settle: float = 5.0
+    band_m: tuple = (1.0, 50.0)
+    base_seed: int = 0
+
+    def __post_init__(self):
+        for c in self.road_classes:
+            if c not in "ABCDEFGH" or len(c) != 1:
+                raise ValueError(f"road_classes must hold ISO classes A-H, got {c!r}")
+        if not (isinstance(self.seeds, int) and self.seeds >= 1):
+            raise ValueError(f"seeds must be a positive integer (realisations per grid point), got {self.seeds!r}")
+        check_positive("duration", self.duration)
+        check_positive("fs", self.fs)
+        if not self.settle >= 0:
+            raise ValueError(f"settle must be >= 0 s, got {self.settle!r}")
+        for v in self.speeds:
+            check_positive("speeds", v)
+        for v in self.mass_factors:
+            check_positive("mass_factors", v)
+        for m in self.models:
+            if m not in _MODELS:
+                raise ValueError(f"models must be among {', '.join(_MODELS)}, got {m!r}")
+        for m in self.methods:
+            if m not in _METHODS:
+                raise ValueError(f"methods must be among {', '.join(_METHODS)}, got {m!r}")
+        for v in self.snr_db:
+            if v is not None and not np.isfinite(v):
+                raise ValueError(f"snr_db values must be finite numbers or 'none', got {v!r}")
+
+
+def load_study(path) -> StudyConfig:
+    """Read a study TOML file: a ``[study]`` table with the :class:`StudyConfig` keys.
+
+    ``snr_db`` accepts ``"none"`` for noise-free sensors. Unknown keys raise ``ValueError``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    """
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"study file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"study file {str(path)!r} is not valid TOML: {exc}") from None
+    table = data.get("study")
+    if not isinstance(table, dict):
+        raise ValueError(f"study file {str(path)!r} needs a [study] table")
+    known = set(StudyConfig.__dataclass_fields__)
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ValueError(f"unknown key(s) {', '.join(unknown)} in [study]; known: {', '.join(sorted(known))}")
+    values = {}
+    for key, value in table.items():
+        if key == "snr_db":
+            value = tuple(None if (isinstance(v, str) and v.lower() == "none") else v for v in value)
+        elif isinstance(value, list):
+            value = tuple(value)
+        values[key] = value
+    return StudyConfig(**values)
+
+
+def scenarios(cfg: StudyConfig) -> list:
+    """The grid as a list of scenario dicts (JSON-serialisable), in a fixed order.
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+        The study.
+    """
+    out = []
+    for ci, road_class in enumerate(cfg.road_classes):
+        for k in range(cfg.seeds):
+            for speed in cfg.speeds:
+                for mass in cfg.mass_factors:
+                    for snr in cfg.snr_db:
+                        out.append({"road_class": road_class, "seed": cfg.base_seed + 1000 * ci + k, "speed": float(speed),
+                                    "duration": float(cfg.duration), "fs": float(cfg.fs), "settle": float(cfg.settle),
+                                    "snr_db": None if snr is None else float(snr), "mass_factor": float(mass),
+                                    "models": list(cfg.models), "methods": list(cfg.methods),
+                                    "band_m": list(cfg.band_m)})
+    return out
+
+
+def scenario_key(scenario: dict) -> str:
+    """Hash of a scenario's parameters (16 hex digits of SHA-256 over canonical JSON).
+
+    Parameters
+    ----------
+    scenario : dict
+        One entry of :func:`scenarios`.
+    """
+    return hashlib.sha256(json.dumps(scenario, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def run_scenario(scenario: dict) -> dict:
+    """Run one scenario; returns its result row (never raises: errors go into ``error``).
+
+    Parameters
+    ----------
+    scenario : dict
+        One entry of :func:`scenarios`.
+    """
+    from sklearn.exceptions import ConvergenceWarning
+
+    from .comparison import fit_estimator
+    from .experiments import ReproductionConfig, drive
+    from .metrics import compare
+    from .road import reduced_inputs
+    from .sensors import observation_set
+
+    row = {"key": scenario_key(scenario), **{k: v for k, v in scenario.items() if k not in ("models", "methods")},
+           "error": ""}
+    row["band_m"] = "-".join(f"{b:g}" for b in scenario["band_m"])
+    t_start = time.perf_counter()
+    try:
+        cfg = ReproductionConfig(n_seeds=1, duration=scenario["duration"], settle=scenario["settle"], fs=scenario["fs"],
+                                 speed=scenario["speed"], band_m=tuple(scenario["band_m"]))
+        clean, inputs = drive(scenario["road_class"], scenario["seed"], cfg, scenario["mass_factor"])
+        sensors = clean if scenario["snr_db"] is None else clean.with_noise(scenario["snr_db"], seed=scenario["seed"] + 1)
+        for model in scenario["models"]:
+            obs = observation_set(sensors, model)
+            truth = reduced_inputs(inputs, model)
+            truth = truth - truth.mean(axis=1, keepdims=True)
+            for method in scenario["methods"]:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", ConvergenceWarning)
+                    t0 = time.perf_counter()
+                    est = fit_estimator(method, model, obs, scenario["speed"], scenario["seed"])
+                    elapsed = time.perf_counter() - t0
+                road = est.road_ - est.road_.mean(axis=1, keepdims=True)
+                raw = compare(truth, road)
+                band = compare(truth, road, fs=cfg.fs, speed=cfg.speed, band_m=cfg.band_m)
+                mean_band = compare(truth.mean(axis=0), road.mean(axis=0), fs=cfg.fs, speed=cfg.speed,
+                                    band_m=cfg.band_m)
+                prefix = f"{model}.{method}"
+                row.update({f"{prefix}.mac": float(np.mean(raw["mac"])), f"{prefix}.er": float(np.mean(raw["er"])),
+                            f"{prefix}.ef": float(np.mean(raw["ef"])),
+                            f"{prefix}.mac_band": float(np.mean(band["mac"])),
+                            f"{prefix}.ef_band": float(np.mean(band["ef"])),
+                            f"{prefix}.mac_band_mean_road": float(mean_band["mac"]),
+                            f"{prefix}.elapsed_s": elapsed})
+    except Exception as exc:  # recorded, the study goes on
+        row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
+        row["traceback"] = traceback.format_exc(limit=5)
+    row["scenario_s"] = time.perf_counter() - t_start
+    return row
+
+
+def read_results(folder) -> list:
+    """Rows of ``folder/results.jsonl``, first occurrence of each key, torn lines skipped.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Study folder.
+    """
+    path = Path(folder) / "results.jsonl"
+    if not path.is_file():
+        return []
+    rows, seen = [], set()
+    for line in path.read_text(encoding="utf-8").splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            continue  # a line cut short by a crash
+        if row.get("key") not in seen:
+            seen.add(row.get("key"))
+            rows.append(row)
+    return rows
+
+
+def _append(fd, row):
+    data = (json.dumps(row, sort_keys=True) + "\n").encode()
+    os.write(fd, data)  # one write on an O_APPEND descriptor
+    os.fsync(fd)
+
+
+def _local_map(todo, workers):
+    if workers == 1:
+        for s in todo:
+            yield run_scenario(s)
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    import multiprocessing
+
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_limit_threads) as pool:
+        futures = [pool.submit(run_scenario, s) for s in todo]
+        for f in as_completed(futures):
+            yield f.result()
+
+
+def _limit_threads():
+    """One BLAS thread per worker process: the workers are the parallelism."""
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except ImportError:
+        pass
+
+
+def _dask_map(todo, address):
+    from dask.distributed import Client, as_completed
+
+    client = Client(address) if isinstance(address, str) else address
+    try:
+        futures = client.map(run_scenario, todo, pure=False)
+        for f in as_completed(futures):
+            yield f.result()
+    finally:
+        if isinstance(address, str):
+            client.close()
+
+
+def run_study(cfg: StudyConfig, out, workers: int = 1, scheduler: str = "processes", address=None,
+              progress: bool = True, limit: int = None) -> dict:
+    """Run the scenarios of ``cfg`` not yet in ``out/results.jsonl``; returns counts.
+
+    Parameters
+    ----------
+    cfg : StudyConfig
+        The study.
+    out : str or Path
+        Study folder (created if missing); ``study.json`` records the grid.
+    workers : int
+        Local worker processes (``scheduler="processes"``).
+    scheduler : {"processes", "dask"}
+        Local process pool, or a Dask distributed cluster.
+    address : str or dask.distributed.Client, optional
+        Dask scheduler address (``tcp://host:8786``) or a Client (``scheduler="dask"``).
+    progress : bool
+        Show a progress bar (scenarios done / total and rate).
+    limit : int, optional
+        Stop after this many new scenarios (for tests and trial runs).
+    """
+    from tqdm.auto import tqdm
+
+    from .files import write_text
+
+    if scheduler not in SCHEDULERS:
+        raise ValueError(f"scheduler must be one of {', '.join(SCHEDULERS)}; got {scheduler!r}")
+    if scheduler == "dask" and address is None:
+        raise ValueError("scheduler='dask' needs address (tcp://host:port or a dask.distributed.Client)")
+    if not (isinstance(workers, int) and workers >= 1):
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    grid = scenarios(cfg)
+    write_text(out / "study.json", json.dumps({"config": cfg.__dict__, "n_scenarios": len(grid)}, indent=2, default=list))
+    done = {r["key"] for r in read_results(out)}
+    todo = [s for s in grid if scenario_key(s) not in done]
+    if limit is not None:
+        todo = todo[:limit]
+    counts = {"total": len(grid), "already_done": len(grid) - len([s for s in grid if scenario_key(s) not in done]),
+              "run": 0, "errors": 0}
+    fd = os.open(out / "results.jsonl", os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        size = os.fstat(fd).st_size
+        if size and os.pread(fd, 1, size - 1) != b"\n":
+            os.write(fd, b"\n")  # seal a line torn by a crash, so the next row starts clean
+        rows = _local_map(todo, workers) if scheduler == "processes" else _dask_map(todo, address)
+        with tqdm(total=len(grid), initial=counts["already_done"], desc="study", unit="scenario",
+                  disable=not progress) as bar:
+            for row in rows:
+                _append(fd, row)
+                counts["run"] += 1
+                counts["errors"] += bool(row["error"])
+                bar.update(1)
+    finally:
+        os.close(fd)
+    return counts
+
+
+def study_report(folder) -> list:
+    """Aggregate a study folder: ``summary.csv`` (+ ``.md``: mean, std and quantiles of the band
+    MAC by model x method x SNR x mass x class), ``results.csv`` (every row), and figures
+    ``mac_vs_snr.png`` and ``mac_vs_mass.png``. Returns the written paths.
+
+    Parameters
+    ----------
+    folder : str or Path
+        Study folder with ``results.jsonl``.
+    """
+    from matplotlib.figure import Figure
+
+    from .files import save_figure, write_table
+
+    folder = Path(folder)
+    rows = read_results(folder)
+    if not rows:
+        raise ValueError(f"study folder {str(folder)!r} holds no results (results.jsonl missing or empty)")
+    ok = [r for r in rows if not r["error"]]
+    estimators = sorted({k.rsplit(".", 1)[0] for r in ok for k in r if k.count(".") == 2})
+    columns = sorted({k for r in rows for k in r if k != "traceback"})
+    written = list(write_table([{c: r.get(c) for c in columns} for r in rows], folder / "results.csv"))
+    summary = []
+    for est in estimators:
+        model, method = est.split(".")
+        groups = {}
+        for r in ok:
+            if f"{est}.mac_band" in r:
+                groups.setdefault((r["snr_db"], r["mass_factor"], r["road_class"]), []).append(r[f"{est}.mac_band"])
+        for (snr, mass, road_class), values in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1], kv[0][2])):
+            v = np.asarray(values)
+            summary.append({"model": model, "method": method, "snr_db": "none" if snr is None else snr,
+                            "mass_factor": mass, "road_class": road_class, "n": v.size, "mac_band_mean": v.mean(),
+                            "mac_band_std": v.std(ddof=1) if v.size > 1 else 0.0, "mac_band_q10": np.quantile(v, 0.1),
+                            "mac_band_median": np.median(v), "mac_band_q90": np.quantile(v, 0.9)})
+    if summary:
+        written += write_table(summary, folder / "summary.csv")
+    for key, xlabel, name in (("snr_db", "sensor SNR [dB] (noise-free drawn at 50)", "mac_vs_snr.png"),
+                              ("mass_factor", "sprung-mass factor of the real car", "mac_vs_mass.png")):
+        fig = Figure(figsize=(7, 4.5), layout="constrained")
+        ax = fig.subplots()
+        for est in estimators:
+            pts = {}
+            for r in ok:
+                if f"{est}.mac_band" in r:
+                    x = 50.0 if (key == "snr_db" and r[key] is None) else r[key]
+                    pts.setdefault(x, []).append(r[f"{est}.mac_band"])
+            xs = sorted(pts)
+            ax.errorbar(xs, [np.mean(pts[x]) for x in xs], yerr=[np.std(pts[x]) for x in xs], marker="o", capsize=3,
+                        label=est)
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("band MAC (1-50 m), mean over roads")
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        written.append(save_figure(fig, folder / name))
+    return written
