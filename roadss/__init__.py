@@ -4,7 +4,7 @@ The public names below are loaded on first use, so ``import roadss`` (and the co
 only pays for the parts it touches.
 """
 
-import importlib
+from .lazy import attach
 
 __version__ = "0.1.0"
 
@@ -20,18 +20,4 @@ _EXPORTS = {
     "estimation": ["estimate_road", "RoadEstimate"],
     "metrics": ["mac", "er", "ef", "compare"],
 }
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = list(_WHERE)
-
-
-def __getattr__(name):
-    if name in _WHERE:
-        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'roadss' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + __all__)
+__getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

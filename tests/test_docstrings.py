@@ -10,6 +10,7 @@ import roadss.comparison
 import roadss.estimation
 import roadss.experiments
 import roadss.files
+import roadss.lazy
 import roadss.metrics
 import roadss.plotting
 import roadss.road
@@ -17,7 +18,7 @@ import roadss.sensors
 import roadss.recurrence
 import roadss.simulation
 
-MODULES = [roadss, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence,
+MODULES = [roadss, roadss.lazy, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence,
            roadss.experiments, roadss.plotting, roadss.files, roadss.estimation, roadss.comparison]
 
 

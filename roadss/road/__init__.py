@@ -1,6 +1,6 @@
 """Roads: ISO 8608 classes and generators, wheel excitation, IRI (loaded on first use)."""
 
-import importlib
+from ..lazy import attach
 
 _EXPORTS = {
     "iso8608": ["ISO_BAND", "N0", "ROAD_CLASSES", "ClassFit", "RoadProfile", "class_bounds", "class_from_gd",
@@ -9,18 +9,4 @@ _EXPORTS = {
     "excitation": ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"],
     "roughness": ["iri", "IRIResult"],
 }
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = list(_WHERE)
-
-
-def __getattr__(name):
-    if name in _WHERE:
-        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'roadss.road' has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(list(globals()) + __all__)
+__getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)
