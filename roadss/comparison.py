@@ -248,7 +248,7 @@ def write_comparison(out, quick: bool = False, progress: bool = True) -> list:
     cfg = ComparisonConfig.quick() if quick else ComparisonConfig()
     rows = run_comparison(cfg, progress=progress)
     out = Path(out)
-    written = list(write_table(rows, out / "compare_runs.csv"))
+    written = list(write_table(rows, out / "compare_runs.csv", markdown=False))
     written += write_table(headline_table(rows), out / "compare_headline.csv", digits=3)
     written.append(save_figure(comparison_figure(rows, cfg), out / "compare.png"))
     return written

@@ -402,7 +402,7 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
     rows_ae = _runs(cfg, ("A", "E"), progress=bar)
     written += write_table(table3(rows_ae), out / "table3.csv")
     written += write_table(table4(rows_ae), out / "table4.csv")
-    written += write_table(_strip(rows_ae), out / "runs_table4.csv")
+    written += write_table(_strip(rows_ae), out / "runs_table4.csv", markdown=False)
     written.append(save_figure(traces_figure([r for r in rows_ae if r["seed"] == _seed(cfg, r["road_class"], 0)]),
                                out / "fig09_traces.png"))
 

@@ -57,7 +57,7 @@ def _fmt(value, digits: int) -> str:
     return "" if value is None else str(value)
 
 
-def write_table(rows: list, path, digits: int = 4) -> tuple:
+def write_table(rows: list, path, digits: int = 4, markdown: bool = True) -> tuple:
     """Write a list of dicts as ``path`` (CSV, full precision) and its Markdown twin (``.md``).
 
     Parameters
@@ -68,6 +68,8 @@ def write_table(rows: list, path, digits: int = 4) -> tuple:
         CSV file name; the Markdown file gets the same stem with suffix ``.md``.
     digits : int
         Significant digits in the Markdown table.
+    markdown : bool
+        Also write the Markdown twin (off for long per-run tables).
     """
     if not rows:
         raise ValueError("rows must hold at least one row")
@@ -77,6 +79,8 @@ def write_table(rows: list, path, digits: int = 4) -> tuple:
     writer.writeheader()
     writer.writerows(rows)
     csv_path = write_text(path, buf.getvalue())
+    if not markdown:
+        return (csv_path,)
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     lines += ["| " + " | ".join(_fmt(r.get(c), digits) for c in columns) + " |" for r in rows]
     md_path = write_text(Path(path).with_suffix(".md"), "\n".join(lines) + "\n")

@@ -349,7 +349,8 @@ def study_report(folder) -> list:
     ok = [r for r in rows if not r["error"]]
     estimators = sorted({k.rsplit(".", 1)[0] for r in ok for k in r if k.count(".") == 2})
     columns = sorted({k for r in rows for k in r if k != "traceback"})
-    written = list(write_table([{c: r.get(c) for c in columns} for r in rows], folder / "results.csv"))
+    written = list(write_table([{c: r.get(c) for c in columns} for r in rows], folder / "results.csv",
+                               markdown=False))
     summary = []
     for est in estimators:
         model, method = est.split(".")
