@@ -17,6 +17,8 @@ from roadss.study import StudyConfig, run_scenario, run_study, scenarios
 def main():
     fs = 200.0
     lengths = [10_000, 100_000, 1_000_000]
+    run_scenario(scenarios(StudyConfig(road_classes=("C",), duration=5.0, settle=1.0, models=("quarter", "full"),
+                                       methods=("ica", "rts")))[0])  # warm-up: imports, caches
     per_scenario = []
     for n in lengths:
         cfg = StudyConfig(road_classes=("C",), duration=n / fs, fs=fs, settle=2.0, models=("quarter", "full"),
