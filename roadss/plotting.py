@@ -130,7 +130,7 @@ def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figur
     axes = np.atleast_1d(fig.subplots(1, len(roads), sharey=True))
     x = np.asarray(values, dtype=float)
     for ax, road in zip(axes, roads):
-        for i, ((r, model, exc), pts) in enumerate((k, v) for k, v in curves.items() if k[0] == road):
+        for i, ((_road, model, exc), pts) in enumerate((k, v) for k, v in curves.items() if k[0] == road):
             pts = np.asarray(pts)
             label = f"{_MODEL_TITLES[model]} {exc}"
             ax.errorbar(x, pts[:, 0], yerr=pts[:, 1], color=f"C{i}", marker="o", capsize=3, label=f"{label} (1-50 m)")

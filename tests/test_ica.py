@@ -50,7 +50,7 @@ def test_optimal_step_beats_a_fine_grid_search():
     # over [-20, 20] (1e-3 spacing) may beat it by more than rounding.
     rng = np.random.default_rng(3)
     Z, _ = whiten(center(_sources(3)[2])[0])
-    for trial in range(5):
+    for _ in range(5):
         w, g = rng.standard_normal(3), rng.standard_normal(3)
         a, b = Z @ w, Z @ g
         mu, k = optimal_step(a, b)

@@ -8,7 +8,7 @@ from roadss.estimate.kalman import _riccati_doubling, steady_state_covariance
 from roadss.experiments import ReproductionConfig, drive
 from roadss.metrics import band_limit, mac
 from roadss.road import class_gd_n0, paper_excitation, reduced_inputs
-from roadss.sensors import SensorData, observation_set
+from roadss.sensors import observation_set
 from roadss.simulation import simulate
 
 FS, V = 200.0, 15.0

@@ -73,16 +73,22 @@ def model_responses(model, time, candidates, observation_names, preprocess):
     ndarray, shape (n_inputs, k, n_channels, n_time)
         ``n_channels`` is what ``preprocess`` returns.
     """
+    import control
+
     m = len(model.input_names)
-    sys = model.statespace()
-    rows = [list(sys.output_labels).index(n) for n in observation_names]
-    out = []
+    full = model.statespace()
+    rows = [list(full.output_labels).index(n) for n in observation_names]
+    sys = control.ss(full.A, full.B, full.C[rows], full.D[rows])  # only the observed outputs
+    out = None
     for j in range(m):
-        for c in candidates:
+        for i, c in enumerate(candidates):
             u = np.zeros((m, len(time)))
             u[j] = c
-            out.append(preprocess(simulate(sys, time, u, method="fast").outputs[rows]))
-    return np.array(out).reshape((m, len(candidates)) + out[0].shape)
+            y = preprocess(simulate(sys, time, u, method="fast").outputs)
+            if out is None:
+                out = np.empty((m, len(candidates)) + y.shape)
+            out[j, i] = y
+    return out
 
 
 def resolve_model(sources, observations, responses, span: bool = False):

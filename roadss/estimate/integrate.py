@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy.fft import next_fast_len
 
 from ..validation import check_positive, check_signal
 
@@ -14,8 +15,8 @@ def integrate_twice(acc, fs: float, highpass_hz: float = 0.2, order: int = 4):
 
     Drift control: the division is weighted by a Butterworth-like high-pass magnitude
     1 / sqrt(1 + (highpass_hz / f)^(2 order)) (zero phase), so offsets and sensor drift below
-    ``highpass_hz`` do not grow into ramps. The record is zero-padded to twice its length to
-    avoid circular wrap-around.
+    ``highpass_hz`` do not grow into ramps. The record is zero-padded to at least twice its
+    length (to a fast FFT size) to avoid circular wrap-around.
 
     Parameters
     ----------
@@ -33,9 +34,10 @@ def integrate_twice(acc, fs: float, highpass_hz: float = 0.2, order: int = 4):
     check_positive("highpass_hz", highpass_hz)
     n = a.shape[-1]
     a = a - a.mean(axis=-1, keepdims=True)
-    spec = np.fft.rfft(a, 2 * n, axis=-1)
-    f = np.fft.rfftfreq(2 * n, 1.0 / fs)
+    size = next_fast_len(2 * n, real=True)  # 2n can have large prime factors (FFT cost n log n -> n^2)
+    spec = np.fft.rfft(a, size, axis=-1)
+    f = np.fft.rfftfreq(size, 1.0 / fs)
     gain = np.zeros_like(f)
     pos = f > 0
     gain[pos] = -1.0 / (2 * np.pi * f[pos]) ** 2 / np.sqrt(1.0 + (highpass_hz / f[pos]) ** (2 * order))
-    return np.fft.irfft(spec * gain, 2 * n, axis=-1)[..., :n]
+    return np.fft.irfft(spec * gain, size, axis=-1)[..., :n]

@@ -7,11 +7,15 @@ cycles/m and waviness w = 2. ``Gd`` values are in m^3 (m^2 per cycle/m), one-sid
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import signal
 
 from ..validation import check_positive, check_signal
+
+if TYPE_CHECKING:
+    import control
 
 __all__ = ["N0", "ISO_BAND", "ROAD_CLASSES", "class_gd_n0", "class_bounds", "iso_psd",
            "RoadProfile", "shaping_filter", "generate_shaping", "generate_spectral", "generate_road",
