@@ -58,27 +58,27 @@ def test_rerun_skips_done_and_torn_lines_are_redone(tmp_path):
 
 def test_killed_study_resumes_to_exactly_all_rows(tmp_path):
     cfg = tmp_path / "study.toml"
-    cfg.write_text('[study]\nroad_classes = ["A", "C", "E"]\nseeds = 4\nduration = 8.0\nsettle = 2.0\n'
-                   'snr_db = ["none", 5.0]\nmodels = ["quarter"]\nmethods = ["rts"]\n')  # 24 scenarios
+    cfg.write_text('[study]\nroad_classes = ["A", "B", "C", "D", "E"]\nseeds = 6\nduration = 8.0\nsettle = 2.0\n'
+                   'snr_db = ["none", 5.0]\nmodels = ["quarter"]\nmethods = ["rts"]\n')  # 60 scenarios
     out = tmp_path / "out"
     cmd = [sys.executable, "-m", "roadss.cli", "study", str(cfg), "--out", str(out), "--workers", "2", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.time() + 120
     while time.time() < deadline:
         lines = (out / "results.jsonl").read_text().count("\n") if (out / "results.jsonl").exists() else 0
-        if lines >= 6:
+        if lines >= 3:
             break
-        time.sleep(0.2)
+        time.sleep(0.05)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     partial = len(read_results(out))
-    assert 6 <= partial < 24
+    assert 3 <= partial < 60
     res = subprocess.run(cmd, capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     rows = read_results(out)
-    assert len(rows) == 24 and len({r["key"] for r in rows}) == 24
+    assert len(rows) == 60 and len({r["key"] for r in rows}) == 60
     raw = (out / "results.jsonl").read_text().splitlines()
-    assert len({json.loads(line)["key"] for line in raw if line.strip().endswith("}")}) == 24
+    assert len({json.loads(line)["key"] for line in raw if line.strip().endswith("}")}) == 60
 
 
 def test_failing_scenario_is_recorded_and_study_goes_on(tmp_path, monkeypatch):
