@@ -51,25 +51,29 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
         return np.vstack([WB.real, WB.imag]) @ u
 
     P0, P1 = project(B0), project(B1)
-    Z = np.zeros((2 * k, u.shape[1]))  # real and imaginary parts of z, stacked
     terms = [(P, sl) for P, sl in ((P0, slice(None, -1)), (P1, slice(1, None))) if P is not None]
+    N = u.shape[1]
+    Z = np.empty((2 * k, N))  # real and imaginary parts of z, stacked
+    drive = np.empty(N - 1, dtype=complex)  # one buffer, reused by every mode
 
-    def part(row):  # row of the drive, summed over the u[k] and u[k+1] terms
+    def fill(out, row):  # out = row of the drive, summed over the u[k] and u[k+1] terms
         if not terms:
-            return np.zeros(u.shape[1] - 1)
-        out = terms[0][0][row, terms[0][1]].copy()
+            out[...] = 0.0
+            return
+        np.copyto(out, terms[0][0][row, terms[0][1]])
         for P, sl in terms[1:]:
             out += P[row, sl]
-        return out
 
     for i in range(k):
         if lam[i].imag == 0:
-            re = part(i)
+            re = np.empty(N - 1)
+            fill(re, i)
             re[0] += lam[i].real * z0[i].real
             Z[i, 0], Z[i, 1:] = z0[i].real, signal.lfilter([1.0], [1.0, -lam[i].real], re)
+            Z[k + i] = 0.0
         else:
-            drive = np.empty(u.shape[1] - 1, dtype=complex)
-            drive.real, drive.imag = part(i), part(k + i)
+            fill(drive.real, i)
+            fill(drive.imag, k + i)
             drive[0] += lam[i] * z0[i]
             zi = signal.lfilter([1.0], [1.0, -lam[i]], drive)
             Z[i, 0], Z[k + i, 0] = z0[i].real, z0[i].imag
