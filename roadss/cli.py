@@ -60,9 +60,7 @@ def _cmd_road_generate(args) -> int:
 
 
 def _cmd_road_classify(args) -> int:
-    from .road import classify_road
-
-    from .road import RoadProfile
+    from .road import RoadProfile, classify_road
 
     profile = RoadProfile.from_csv(args.profile)
     fit = classify_road(profile.elevation, profile.dx, convention=args.convention)
