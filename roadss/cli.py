@@ -245,8 +245,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures",
                        description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "
-                       "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes a "
-                       "few minutes.")
+                       "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes about "
+                       "40 s.")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--quick", action="store_true",
                    help="reduced run: 2 seeds, 30 s records, 3 SNR values (under a minute)")
@@ -259,8 +259,12 @@ def main(argv=None) -> int:
     """Entry point; returns the exit status (2 on bad input, with one line on stderr)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    import scipy.linalg  # noqa: F401  (both BLAS libraries loaded, so the limit below covers them)
+    from threadpoolctl import threadpool_limits
+
     try:
-        return args.func(args)
+        with threadpool_limits(1):  # small matrices: one BLAS thread is faster (and leaves a core free)
+            return args.func(args)
     except (ValueError, TypeError, OSError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"roadss {args.command}: error: {message}", file=sys.stderr)

@@ -231,29 +231,36 @@ def _append(fd, row):
     os.fsync(fd)
 
 
+_ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
 def _local_map(todo, workers):
     if workers == 1:
-        for s in todo:
-            yield run_scenario(s)
+        from threadpoolctl import threadpool_limits
+        import scipy.linalg  # noqa: F401  (load SciPy's own BLAS too, so that the limit covers it)
+
+        with threadpool_limits(1):  # the matrices are small: threads cost more than they give
+            for s in todo:
+                yield run_scenario(s)
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
     import multiprocessing
 
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_limit_threads) as pool:
-        futures = [pool.submit(run_scenario, s) for s in todo]
-        for f in as_completed(futures):
-            yield f.result()
-
-
-def _limit_threads():
-    """One BLAS thread per worker process: the workers are the parallelism."""
+    # Workers are the parallelism: one BLAS thread each. Spawned processes inherit the
+    # environment, and the variables act before NumPy and SciPy load their BLAS libraries.
+    saved = {k: os.environ.get(k) for k in _ONE_THREAD}
+    os.environ.update(_ONE_THREAD)
     try:
-        from threadpoolctl import threadpool_limits
-
-        threadpool_limits(1)
-    except ImportError:
-        pass
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(run_scenario, s) for s in todo]
+            for f in as_completed(futures):
+                yield f.result()
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def _dask_map(todo, address):
