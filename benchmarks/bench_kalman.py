@@ -3,7 +3,7 @@
 Prints one JSON line: filterpy_s, fast_s, ratio (filterpy_s / fast_s), max_rel_diff (max |fast -
 filterpy| / max |filterpy| over the smoothed states). filterpy starts from the steady-state
 posterior covariance, so both use the same gains from the first sample. The fast side (Riccati
-solution, filter and smoother) is timed as the best of 3 runs, filterpy once.
+solution, filter and smoother) is timed as the best of 5 runs, filterpy once.
 """
 
 import json
@@ -27,7 +27,7 @@ def main():
     aug = augment(full_car(), obs.names, fs, 20.0, class_gd_n0("C"))
     R = np.diag(np.maximum(noise_floor(z, fs), 1e-3 * z.var(axis=1)))
     fast_s = np.inf
-    for _ in range(3):  # best of 3 (filterpy, ~10 s, runs once)
+    for _ in range(5):  # best of 5 (filterpy, ~10 s, runs once)
         t0 = time.perf_counter()
         ss = SteadyStateFilter(aug, R)
         fast = ss.smooth(ss.filter(z))

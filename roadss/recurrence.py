@@ -8,8 +8,11 @@ from scipy import signal
 __all__ = ["discrete_recurrence"]
 
 
-def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
+def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False) -> np.ndarray:
     """States of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, by modal decomposition.
+
+    With ``reverse=True`` time runs backwards: x[k-1] = Ad x[k] + B0 u[k] + B1 u[k-1],
+    x[n_time-1] = x0 (an RTS smoother's pass), without copying ``u`` reversed.
 
     Ad is diagonalised (x = V z); each real mode and one mode of each complex-conjugate pair
     (the other is its conjugate) runs through one scipy.signal.lfilter call.
@@ -25,7 +28,9 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
     x0 : array_like, shape (n,), optional
         Initial state (default zero).
     out : ndarray, shape (n, n_time), optional
-        Where to write the states.
+        Where to write the states (not with ``reverse``).
+    reverse : bool
+        Run the recurrence from the last sample to the first.
 
     Returns
     -------
@@ -51,6 +56,10 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
         return np.vstack([WB.real, WB.imag]) @ u
 
     P0, P1 = project(B0), project(B1)
+    if reverse:
+        if out is not None:
+            raise ValueError("out cannot be combined with reverse=True")
+        P0, P1 = (None if P is None else P[:, ::-1] for P in (P0, P1))
     terms = [(P, sl) for P, sl in ((P0, slice(None, -1)), (P1, slice(1, None))) if P is not None]
     N = u.shape[1]
     Z = np.empty((2 * k, N))  # real and imaginary parts of z, stacked
@@ -79,4 +88,5 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None) -> np.ndarray:
             Z[i, 0], Z[k + i, 0] = z0[i].real, z0[i].imag
             Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
     Vw = V * weight
-    return np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=out)
+    x = np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=out)
+    return x[:, ::-1] if reverse else x

@@ -201,9 +201,9 @@ class SteadyStateFilter:
         """
         xf = np.asarray(x_filtered, dtype=float)
         n = xf.shape[0]
-        rev = np.ascontiguousarray(xf[:, ::-1])
         B1 = np.eye(n) - self.J @ self.aug.F
-        return discrete_recurrence(self.J, np.zeros_like(B1), B1, rev, x0=rev[:, 0])[:, ::-1]
+        # x_s[k] = J x_s[k+1] + (I - J F) x_f[k], x_s[N-1] = x_f[N-1]: a backward recurrence
+        return discrete_recurrence(self.J, np.zeros_like(B1), B1, xf, x0=xf[:, -1], reverse=True)
 
     def log_likelihood(self, z, x_filtered) -> float:
         """Innovation log-likelihood of the measurements under the model (steady state).
