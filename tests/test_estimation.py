@@ -62,3 +62,11 @@ def test_comparison_rows_and_headline():
     assert full_rts["clean_mac_band_road"] > 0.98 > full_ica["clean_mac_band_road"]
     payload = next(r for r in table if r["model"] == "full" and r["method"] == "rts-payload")
     assert payload["payload40_snr5_mac_band_road"] > full_rts["payload40_snr5_mac_band_road"]
+
+
+def test_payload_search_reports_the_mass_factor():
+    heavy, _ = drive("C", 32, ReproductionConfig(n_seeds=1, duration=30.0), 1.4)
+    est = estimate_road(heavy.with_noise(15.0, seed=3), 15.0, model="full", method="rts", payload_search=True)
+    assert est.summary()["mass_factor"] == pytest.approx(1.4, rel=0.07)
+    nominal = estimate_road(heavy, 15.0, model="full", method="rts")
+    assert nominal.summary()["mass_factor"] == 1.0
