@@ -67,6 +67,8 @@ def test_comparison_rows_and_headline():
 def test_payload_search_reports_the_mass_factor():
     heavy, _ = drive("C", 32, ReproductionConfig(n_seeds=1, duration=30.0), 1.4)
     est = estimate_road(heavy.with_noise(15.0, seed=3), 15.0, model="full", method="rts", payload_search=True)
-    assert est.summary()["mass_factor"] == pytest.approx(1.4, rel=0.07)
+    # grid 0.9-1.6 in steps of 0.2, refined by a bounded search: 1.401 measured; 5 % would
+    # still tell 1.4 from the neighbouring hypotheses
+    assert est.summary()["mass_factor"] == pytest.approx(1.4, rel=0.05)
     nominal = estimate_road(heavy, 15.0, model="full", method="rts")
     assert nominal.summary()["mass_factor"] == 1.0
