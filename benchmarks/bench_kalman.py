@@ -30,7 +30,7 @@ def main():
     for _ in range(5):  # best of 5 (filterpy, ~10 s, runs once)
         t0 = time.perf_counter()
         ss = SteadyStateFilter(aug, R)
-        fast = ss.smooth_measurements(z)
+        fast = ss.smooth(ss.filter(z))
         fast_s = min(fast_s, time.perf_counter() - t0)
     t0 = time.perf_counter()
     _, ref = filterpy_filter(aug, R, z, ss.P_post, smooth=True)

@@ -5,13 +5,11 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-__all__ = ["discrete_recurrence", "modal_recurrence"]
+__all__ = ["discrete_recurrence"]
 
 
 def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False) -> np.ndarray:
     """States of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, by modal decomposition.
-
-    Returns ``basis @ modes`` of :func:`modal_recurrence`.
 
     With ``reverse=True`` time runs backwards: x[k-1] = Ad x[k] + B0 u[k] + B1 u[k-1],
     x[n_time-1] = x0 (an RTS smoother's pass), without copying ``u`` reversed.
@@ -38,38 +36,6 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False)
     -------
     ndarray, shape (n, n_time)
     """
-    if reverse and out is not None:
-        raise ValueError("out cannot be combined with reverse=True")
-    basis, modes = modal_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse)
-    if reverse:
-        return (basis @ modes[:, ::-1])[:, ::-1]
-    return np.matmul(basis, modes, out=out)
-
-
-def modal_recurrence(Ad, B0, B1, u, x0=None, reverse: bool = False):
-    """The recurrence of :func:`discrete_recurrence` in modal coordinates: ``x = basis @ modes``.
-
-    Parameters
-    ----------
-    Ad : array_like, shape (n, n)
-        Transition matrix (diagonalisable).
-    B0, B1 : array_like, shape (n, m)
-        Input matrices of u[k] and u[k+1] (either may be zeros).
-    u : array_like, shape (m, n_time)
-        Inputs.
-    x0 : array_like, shape (n,), optional
-        Initial state (default zero).
-    reverse : bool
-        Run from the last sample to the first.
-
-    Returns
-    -------
-    basis : ndarray, shape (n, 2 k)
-        Real basis (weighted real and imaginary parts of the eigenvectors).
-    modes : ndarray, shape (2 k, n_time)
-        Real and imaginary parts of the k modal states (one per real mode or conjugate pair),
-        in forward time order.
-    """
     Ad, B0, B1, u = (np.asarray(a, dtype=float) for a in (Ad, B0, B1, u))
     n = Ad.shape[0]
     lam, V = np.linalg.eig(Ad)
@@ -91,6 +57,8 @@ def modal_recurrence(Ad, B0, B1, u, x0=None, reverse: bool = False):
 
     P0, P1 = project(B0), project(B1)
     if reverse:
+        if out is not None:
+            raise ValueError("out cannot be combined with reverse=True")
         P0, P1 = (None if P is None else P[:, ::-1] for P in (P0, P1))
     terms = [(P, sl) for P, sl in ((P0, slice(None, -1)), (P1, slice(1, None))) if P is not None]
     N = u.shape[1]
@@ -120,4 +88,5 @@ def modal_recurrence(Ad, B0, B1, u, x0=None, reverse: bool = False):
             Z[i, 0], Z[k + i, 0] = z0[i].real, z0[i].imag
             Z[i, 1:], Z[k + i, 1:] = zi.real, zi.imag
     Vw = V * weight
-    return np.hstack([Vw.real, -Vw.imag]), (Z[:, ::-1] if reverse else Z)
+    x = np.matmul(np.hstack([Vw.real, -Vw.imag]), Z, out=out)
+    return x[:, ::-1] if reverse else x

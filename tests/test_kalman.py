@@ -78,7 +78,6 @@ def test_fast_path_equals_filterpy(noisy_drive, model):
     ref_f, ref_s = filterpy_filter(aug, R, obs.signals, ss.P_post)
     assert np.abs(xf - ref_f).max() <= 1e-8 * np.abs(ref_f).max()
     assert np.abs(xs - ref_s).max() <= 1e-8 * np.abs(ref_s).max()
-    np.testing.assert_allclose(ss.smooth_measurements(obs.signals), xs, rtol=0, atol=1e-12 * np.abs(xs).max())
 
 
 def test_fast_path_equals_filterpy_after_the_transient():

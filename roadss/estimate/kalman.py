@@ -18,7 +18,7 @@ from sklearn.base import BaseEstimator
 
 from ..models import VehicleModel
 from ..road.iso8608 import N0
-from ..recurrence import discrete_recurrence, modal_recurrence
+from ..recurrence import discrete_recurrence
 from ..validation import check_positive
 
 __all__ = ["AugmentedModel", "augment", "steady_state_covariance", "SteadyStateFilter", "filterpy_filter",
@@ -178,7 +178,7 @@ class SteadyStateFilter:
         self.J = self.P_post @ F.T @ np.linalg.inv(self.P_prior)
 
     def filter(self, z) -> np.ndarray:
-        """Filtered states x[k|k] for measurements z, shape (n_z, n_time), from x[-1] = 0.
+        """Filtered states x[k|k] for measurements z, shape (n, n_time), from x[-1] = 0.
 
         Parameters
         ----------
@@ -190,24 +190,6 @@ class SteadyStateFilter:
         n = F.shape[0]
         Af = (np.eye(n) - K @ H) @ F
         return discrete_recurrence(Af, np.zeros_like(K), K, z, x0=K @ z[:, 0])
-
-    def smooth_measurements(self, z) -> np.ndarray:
-        """RTS-smoothed states x[k|N] straight from the measurements, shape (n, n_time).
-
-        Equal to ``smooth(filter(z))``, but the filtered states stay in the filter's modal
-        coordinates, which saves one pass over an (n, n_time) array.
-
-        Parameters
-        ----------
-        z : array_like, shape (n_z, n_time)
-            Measurements.
-        """
-        z = np.asarray(z, dtype=float)
-        F, H, K = self.aug.F, self.aug.H, self.K
-        n = F.shape[0]
-        basis, modes = modal_recurrence((np.eye(n) - K @ H) @ F, np.zeros_like(K), K, z, x0=K @ z[:, 0])
-        B1 = (np.eye(n) - self.J @ F) @ basis
-        return discrete_recurrence(self.J, np.zeros_like(B1), B1, modes, x0=basis @ modes[:, -1], reverse=True)
 
     def smooth(self, x_filtered) -> np.ndarray:
         """RTS-smoothed states x[k|N] from filtered states, shape (n, n_time).
