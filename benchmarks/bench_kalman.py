@@ -3,7 +3,8 @@
 Prints one JSON line: filterpy_s, fast_s, ratio (filterpy_s / fast_s), max_rel_diff (max |fast -
 filterpy| / max |filterpy| over the smoothed states). filterpy starts from the steady-state
 posterior covariance, so both use the same gains from the first sample. The fast side (Riccati
-solution, filter and smoother) is timed as the best of 5 runs, filterpy once.
+solution, filter and smoother) is timed as the best of 5 runs, filterpy once. The first fast run
+also loads (or, on a fresh install, compiles) the numba loop: 0.4 s (0.7 s), once per process.
 """
 
 import json

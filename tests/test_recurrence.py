@@ -1,0 +1,70 @@
+"""The modal recurrence against a plain step-by-step loop."""
+
+import numpy as np
+import pytest
+
+from roadss.recurrence import discrete_recurrence, real_modal_form
+
+
+def stable_matrix(rng, n):
+    """A random real n×n matrix with spectral radius 0.95 (real and complex eigenvalues)."""
+    A = rng.standard_normal((n, n))
+    return 0.95 * A / np.abs(np.linalg.eigvals(A)).max()
+
+
+def loop(Ad, B0, B1, u, x0, reverse=False):
+    n, N = Ad.shape[0], u.shape[1]
+    x = np.zeros((n, N))
+    steps = range(N - 1, 0, -1) if reverse else range(N - 1)
+    x[:, N - 1 if reverse else 0] = x0
+    for k in steps:
+        j = k - 1 if reverse else k + 1
+        x[:, j] = Ad @ x[:, k] + B0 @ u[:, k] + B1 @ u[:, j]
+    return x
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize("terms", ["both", "B0", "B1"])
+def test_matches_loop(reverse, terms):
+    rng = np.random.default_rng(3)
+    n, m, N = 7, 3, 400
+    Ad = stable_matrix(rng, n)
+    lam = np.linalg.eigvals(Ad)
+    assert np.any(lam.imag != 0) and np.any(lam.imag == 0)  # both kinds of mode are exercised
+    B0, B1 = rng.standard_normal((n, m)), rng.standard_normal((n, m))
+    if terms == "B0":
+        B1 = np.zeros_like(B1)
+    elif terms == "B1":
+        B0 = np.zeros_like(B0)
+    u, x0 = rng.standard_normal((m, N)), rng.standard_normal(n)
+    ref = loop(Ad, B0, B1, u, x0, reverse)
+    got = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse)
+    assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+
+
+def test_out_and_inputs_untouched():
+    rng = np.random.default_rng(4)
+    Ad, B1 = stable_matrix(rng, 5), rng.standard_normal((5, 2))
+    u = rng.standard_normal((2, 50))
+    u_copy = u.copy()
+    out = np.empty((5, 50))
+    x = discrete_recurrence(Ad, np.zeros_like(B1), B1, u, out=out)
+    assert x is out
+    np.testing.assert_array_equal(u, u_copy)
+    np.testing.assert_allclose(out, loop(Ad, np.zeros_like(B1), B1, u, np.zeros(5)), rtol=0, atol=1e-12)
+
+
+def test_real_modal_form_reconstructs():
+    rng = np.random.default_rng(5)
+    Ad = stable_matrix(rng, 9)
+    a, b, pair, T, T_inv = real_modal_form(Ad)
+    L = np.diag(a)
+    for r in np.flatnonzero(pair):
+        L[r, r + 1], L[r + 1, r] = -b[r], b[r]
+    np.testing.assert_allclose(T @ L @ T_inv, Ad, atol=1e-12)
+    np.testing.assert_allclose(T @ T_inv, np.eye(9), atol=1e-12)
+
+
+def test_defective_matrix_rejected():
+    with pytest.raises(ValueError, match="defective"):
+        discrete_recurrence([[0.5, 1.0], [0.0, 0.5]], np.zeros((2, 1)), np.ones((2, 1)), np.ones((1, 10)))
