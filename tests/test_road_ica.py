@@ -4,7 +4,7 @@ import pytest
 from roadss.experiments import ReproductionConfig, drive, estimate_scenario, table4
 from roadss.road import reduced_inputs
 from roadss.sensors import observation_set
-from roadss.estimate import RoadICA, integrate_twice
+from roadss.estimate import RoadICA, integrate_twice, resolve_model
 
 CFG = ReproductionConfig(n_seeds=1, duration=30.0)
 
@@ -84,3 +84,26 @@ def test_table4_rows_hold_paper_columns():
     for key in ("road", "model", "excitation", "mac", "er", "ef", "paper_mac", "paper_er", "paper_ef"):
         assert key in table[0]
     assert all(0.0 <= r["mac"] <= 1.0 for r in table)
+
+
+def test_resolve_model_matches_explicit_least_squares():
+    """The normal-equation fit equals lstsq on the explicit std-weighted design matrix."""
+    rng = np.random.default_rng(7)
+    m, k, n_obs, n = 2, 3, 4, 2000
+    sources = rng.standard_normal((k, n))
+    G = rng.standard_normal((m, k, n_obs, n)) * np.array([1.0, 10.0, 0.1, 3.0])[:, None]  # channel units differ
+    true_w = np.array([[0.0, 2.0, 0.0], [-1.5, 0.0, 0.0]])  # road 0 = 2 s1, road 1 = -1.5 s0
+    Y = np.einsum("jk,jkct->ct", true_w, G)
+    Y += 0.05 * Y.std(axis=1, keepdims=True) * rng.standard_normal(Y.shape)
+    scale = Y.std(axis=1, keepdims=True)
+    design = (G / scale).reshape(m * k, -1).T
+    target = (Y / scale).ravel()
+    coef, *_ = np.linalg.lstsq(design, target, rcond=None)
+    _, weights, residual = resolve_model(sources, Y, G, span=True)
+    np.testing.assert_allclose(weights, coef.reshape(m, k), rtol=1e-9, atol=1e-12)
+    assert residual == pytest.approx(np.linalg.norm(target - design @ coef) / np.linalg.norm(target), rel=1e-9)
+    _, weights, residual = resolve_model(sources, Y, G, span=False)  # picks s1 for road 0, s0 for road 1
+    assert np.flatnonzero(weights[0]).tolist() == [1] and np.flatnonzero(weights[1]).tolist() == [0]
+    np.testing.assert_allclose(weights[[0, 1], [1, 0]], [2.0, -1.5], rtol=0.01)
+    with pytest.raises(ValueError, match="at least 4 sources"):
+        resolve_model(sources, Y, np.zeros((4, k, n_obs, n)))

@@ -118,27 +118,35 @@ def resolve_model(sources, observations, responses, span: bool = False):
     S = _centred(np.atleast_2d(sources))
     Y = np.asarray(observations, dtype=float)
     G = np.asarray(responses, dtype=float)
-    m, k = G.shape[:2]
-    scale = Y.std(axis=1, keepdims=True)
+    m, k, n_obs = G.shape[:3]
+    if not span and k < m:
+        raise ValueError(f"{m} roads need at least {m} sources, got {k}")
+    scale = Y.std(axis=1)
     scale[scale == 0] = 1.0
-    target = (Y / scale).ravel()
-    design = (G / scale[None, None]).reshape(m * k, -1).T  # column j*k + i: input j driven by source i
-    norm = np.linalg.norm(target)
+    # Normal equations of the std-weighted fit, accumulated channel by channel on views of G
+    # (no scaled copy of the m*k responses, nor of a design matrix).
+    D = G.reshape(m * k, n_obs, -1)  # row j*k + i: input j driven by source i
+    gram, rhs, tt = np.zeros((m * k, m * k)), np.zeros(m * k), 0.0
+    for c in range(n_obs):
+        w = 1.0 / scale[c] ** 2
+        gram += w * (D[:, c] @ D[:, c].T)
+        rhs += w * (D[:, c] @ Y[c])
+        tt += w * (Y[c] @ Y[c])
+
+    def fit(cols):  # least-squares coefficients on the columns and the relative residual
+        coef = np.linalg.lstsq(gram[np.ix_(cols, cols)], rhs[cols], rcond=None)[0]
+        return coef, np.sqrt(max(tt - coef @ rhs[cols], 0.0) / tt)
+
     if span:
-        coef, *_ = np.linalg.lstsq(design, target, rcond=None)
+        coef, residual = fit(np.arange(m * k))
         weights = coef.reshape(m, k)
-        residual = np.linalg.norm(target - design @ coef) / norm
     else:
-        if k < m:
-            raise ValueError(f"{m} roads need at least {m} sources, got {k}")
-        best = (np.inf, None)
+        best = (np.inf, None, None)
         for perm in itertools.permutations(range(k), m):
-            cols = design[:, [j * k + i for j, i in enumerate(perm)]]
-            coef, *_ = np.linalg.lstsq(cols, target, rcond=None)
-            res = np.linalg.norm(target - cols @ coef) / norm
+            coef, res = fit([j * k + i for j, i in enumerate(perm)])
             if res < best[0]:
-                best = (res, (perm, coef))
-        residual, (perm, coef) = best
+                best = (res, perm, coef)
+        residual, perm, coef = best
         weights = np.zeros((m, k))
         for j, i in enumerate(perm):
             weights[j, i] = coef[j]
