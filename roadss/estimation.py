@@ -32,7 +32,7 @@ class RoadEstimate:
     time : ndarray, shape (n_time,)
         Time [s].
     distance : ndarray, shape (n_time,)
-        Distance travelled, speed x time [m].
+        Distance travelled [m]: speed x time, or the integral of a measured speed.
     roads : ndarray, shape (n_roads, n_time)
         Estimated elevation(s) [m], zero mean.
     road_names : tuple of str
@@ -41,7 +41,7 @@ class RoadEstimate:
     method, model : str
         How it was estimated.
     speed : float
-        Speed [m/s].
+        Speed [m/s], the mean when it varies.
     road_class : str
         ISO 8608 class fitted to the estimate (wavelengths 1-50 m).
     gd_n0 : float
@@ -49,9 +49,11 @@ class RoadEstimate:
     elapsed_s : float
         Estimation time [s].
     iri : dict
-        IRI [m/km] of each estimated road (ASTM E1926 on distance = speed x time).
+        IRI [m/km] of each estimated road (ASTM E1926 on a uniform grid in distance).
     mass_factor : float or None
         Identified sprung-mass factor (Kalman methods with a payload search).
+    speed_range : (float, float) or None
+        Lowest and highest measured speed [m/s]; None at constant speed.
     """
 
     time: np.ndarray
@@ -66,15 +68,20 @@ class RoadEstimate:
     elapsed_s: float
     iri: dict
     mass_factor: float = None
+    speed_range: tuple = None
 
     def summary(self) -> dict:
-        """JSON-ready summary: ``method``, ``model``, ``speed``, ``road_class``, ``gd_n0``, ``iri``
-        (mean over the estimated roads, m/km), ``iri_per_road``, ``elapsed_s``, ``mass_factor``,
-        ``n_samples``, ``duration_s``."""
-        return {"method": self.method, "model": self.model, "speed": self.speed, "road_class": self.road_class,
+        """JSON-ready summary: ``method``, ``model``, ``speed`` (mean), ``speed_min``, ``speed_max``,
+        ``road_class``, ``gd_n0``, ``iri`` (mean over the estimated roads, m/km),
+        ``iri_per_road``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
+        ``distance_m``."""
+        lo, hi = self.speed_range or (self.speed, self.speed)
+        return {"method": self.method, "model": self.model, "speed": self.speed,
+                "speed_min": lo, "speed_max": hi, "road_class": self.road_class,
                 "gd_n0": self.gd_n0, "iri": float(np.mean(list(self.iri.values()))), "iri_per_road": self.iri,
                 "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
-                "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0])}
+                "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0]),
+                "distance_m": float(self.distance[-1] - self.distance[0])}
 
     def write(self, out) -> tuple:
         """Write ``profile.csv`` (time, distance, roads) and ``summary.json`` into folder ``out``.
@@ -97,7 +104,7 @@ class RoadEstimate:
         return profile, summary
 
 
-def estimate_road(sensors: SensorData, speed: float, model: str = "full", method: str = "rts",
+def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: str = "rts",
                   payload_search: bool = False, random_state: int = 0) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
@@ -105,8 +112,9 @@ def estimate_road(sensors: SensorData, speed: float, model: str = "full", method
     ----------
     sensors : SensorData
         Full-car sensor channels (e.g. from :func:`roadss.sensors.read_sensor_csv`).
-    speed : float
-        Speed [m/s].
+    speed : float, optional
+        Constant speed [m/s]; default the measured ``sensors.speed`` (per sample), which a given
+        value overrides.
     model : {"quarter", "pitch", "roll", "full"}
         Model whose road inputs are estimated (the paper's observation set for it).
     method : {"ica", "kalman", "rts"}
@@ -116,9 +124,16 @@ def estimate_road(sensors: SensorData, speed: float, model: str = "full", method
     random_state : int
         ICA seed.
     """
+    from .road.distance import along_distance, distance_from_speed
+
     if method not in ESTIMATION_METHODS:
         raise ValueError(f"method must be one of {', '.join(ESTIMATION_METHODS)}; got {method!r}")
-    check_positive("speed", speed)
+    if speed is None:
+        if sensors.speed is None:
+            raise ValueError("speed is needed: give a constant speed or sensors with a measured speed")
+        speed = sensors.speed
+    else:
+        speed = check_positive("speed", speed)
     obs = observation_set(sensors, model)
     t0 = time.perf_counter()
     mass = None
@@ -130,8 +145,12 @@ def estimate_road(sensors: SensorData, speed: float, model: str = "full", method
         mass = est.mass_factor_
     elapsed = time.perf_counter() - t0
     roads = est.road_ - est.road_.mean(axis=1, keepdims=True)
-    dx = speed / sensors.fs
-    fit = classify_roads(roads, dx)
-    roughness = {name: iri(r, dx).iri for name, r in zip(est.road_names_, roads)}
-    return RoadEstimate(obs.time, speed * obs.time, roads, tuple(est.road_names_), method, model, float(speed),
-                        fit.road_class, fit.gd_n0, elapsed, roughness, mass)
+    dx, on_grid = along_distance(roads, speed, sensors.fs)
+    fit = classify_roads(on_grid, dx)
+    roughness = {name: iri(r, dx).iri for name, r in zip(est.road_names_, on_grid)}
+    if np.ndim(speed) == 0:
+        distance, speed_range = speed * obs.time, None
+    else:
+        distance, speed_range = distance_from_speed(speed, sensors.fs), (float(speed.min()), float(speed.max()))
+    return RoadEstimate(obs.time, distance, roads, tuple(est.road_names_), method, model, float(np.mean(speed)),
+                        fit.road_class, fit.gd_n0, elapsed, roughness, mass, speed_range)

@@ -2,7 +2,8 @@
 
 CSV schema (one row per sample): ``time`` [s], ``body_acc`` [m/s^2] (heave at the centre of
 gravity), ``defl_fl``, ``defl_fr``, ``defl_rl``, ``defl_rr`` [m] (body corner - wheel); optional
-``pitch_acc``, ``roll_acc`` [rad/s^2], ``wheel_acc_fl`` ... ``wheel_acc_rr`` [m/s^2].
+``pitch_acc``, ``roll_acc`` [rad/s^2], ``wheel_acc_fl`` ... ``wheel_acc_rr`` [m/s^2], and
+``speed`` [m/s] (> 0) when the speed varies along the drive.
 """
 
 from __future__ import annotations
@@ -15,12 +16,13 @@ import numpy as np
 from .models import FULL_CORNERS, group_matrix
 from .validation import check_signal
 
-__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "SensorData", "Observations", "observation_set",
+__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "SPEED_COLUMN", "SensorData", "Observations", "observation_set",
            "add_noise", "read_sensor_csv", "MIN_DURATION_S"]
 
 DEFL_COLUMNS = tuple(f"defl_{c}" for c in FULL_CORNERS)
 REQUIRED_COLUMNS = ("time", "body_acc") + DEFL_COLUMNS
 OPTIONAL_COLUMNS = ("pitch_acc", "roll_acc") + tuple(f"wheel_acc_{c}" for c in FULL_CORNERS)
+SPEED_COLUMN = "speed"
 MIN_DURATION_S = 2.0
 
 
@@ -29,12 +31,14 @@ class SensorData:
     """Measured (or simulated) full-car sensor signals.
 
     Attributes: ``time`` (n,) [s], uniform; ``signals`` (n_channels, n) in the order ``names``
-    (``body_acc``, ``defl_fl`` ... ``defl_rr``, then any optional channels).
+    (``body_acc``, ``defl_fl`` ... ``defl_rr``, then any optional channels); ``speed`` (n,)
+    [m/s] when it was measured, else None.
     """
 
     time: np.ndarray
     signals: np.ndarray
     names: tuple
+    speed: np.ndarray = None
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name not in self.names:
@@ -47,7 +51,7 @@ class SensorData:
         return 1.0 / float(self.time[1] - self.time[0])
 
     @classmethod
-    def from_simulation(cls, result, optional=()) -> "SensorData":
+    def from_simulation(cls, result, optional=(), speed=None) -> "SensorData":
         """Sensor channels of a full-car :class:`~roadss.simulation.SimulationResult`.
 
         Parameters
@@ -56,12 +60,17 @@ class SensorData:
             Full-car simulation.
         optional : sequence of str
             Optional channels to keep (from ``OPTIONAL_COLUMNS``).
+        speed : array_like, shape (n_time,), optional
+            Speed of every sample [m/s], kept as ``speed``.
         """
+        from .road.distance import speed_profile
+
         names = REQUIRED_COLUMNS[1:] + tuple(optional)
         for n in names:
             if n not in result.output_names:
                 raise ValueError(f"result has no output {n!r}; a full-car simulation is needed")
-        return cls(result.time, np.vstack([result[n] for n in names]), names)
+        v = None if speed is None else speed_profile(speed, result.time.size)
+        return cls(result.time, np.vstack([result[n] for n in names]), names, v)
 
     def with_noise(self, snr_db: float, seed=None) -> "SensorData":
         """A copy with Gaussian noise at ``snr_db`` on every channel (see :func:`add_noise`).
@@ -73,7 +82,7 @@ class SensorData:
         seed : int or numpy.random.Generator, optional
             Randomness.
         """
-        return SensorData(self.time, add_noise(self.signals, snr_db, seed), self.names)
+        return SensorData(self.time, add_noise(self.signals, snr_db, seed), self.names, self.speed)
 
     def to_csv(self, path) -> None:
         """Write the CSV schema to ``path`` atomically.
@@ -88,6 +97,8 @@ class SensorData:
         from .files import atomic_path
 
         frame = pd.DataFrame({"time": self.time, **dict(zip(self.names, self.signals))})
+        if self.speed is not None:
+            frame[SPEED_COLUMN] = self.speed
         with atomic_path(path) as tmp:
             frame.to_csv(tmp, index=False, float_format="%.10g")
 
@@ -155,7 +166,8 @@ def read_sensor_csv(path) -> SensorData:
     """Read and validate a sensor CSV (see the module docstring for the schema).
 
     Raises ``ValueError`` naming the problem for: a missing or empty file, missing columns,
-    non-numeric or NaN/infinite values, non-increasing or non-uniform time, fewer than 2 s.
+    non-numeric or NaN/infinite values, non-increasing or non-uniform time, fewer than 2 s, a
+    ``speed`` that is not > 0.
 
     Parameters
     ----------
@@ -178,7 +190,7 @@ def read_sensor_csv(path) -> SensorData:
     if missing:
         raise ValueError(f"sensor file {str(path)!r} lacks column(s) {', '.join(missing)}; "
                          f"required: {', '.join(REQUIRED_COLUMNS)}")
-    keep = list(REQUIRED_COLUMNS) + [c for c in OPTIONAL_COLUMNS if c in frame.columns]
+    keep = list(REQUIRED_COLUMNS) + [c for c in OPTIONAL_COLUMNS + (SPEED_COLUMN,) if c in frame.columns]
     for c in keep:
         values = pd.to_numeric(frame[c], errors="coerce")
         bad = values.isna() & frame[c].notna()
@@ -203,4 +215,12 @@ def read_sensor_csv(path) -> SensorData:
     if t[-1] - t[0] < MIN_DURATION_S:
         raise ValueError(f"sensor file covers {t[-1] - t[0]:.3g} s; at least {MIN_DURATION_S:g} s are needed")
     check_signal("sensor data", data.T, ndim=2)
-    return SensorData(t - t[0], data[:, 1:].T.copy(), tuple(keep[1:]))
+    speed = None
+    if SPEED_COLUMN in keep:
+        speed = data[:, keep.index(SPEED_COLUMN)].copy()
+        if np.any(speed <= 0):
+            row = int(np.argmax(speed <= 0))
+            raise ValueError(f"column 'speed' must be > 0 (m/s), got {float(speed[row]):g} at row {row + 2}")
+        data = np.delete(data, keep.index(SPEED_COLUMN), axis=1)
+        keep.remove(SPEED_COLUMN)
+    return SensorData(t - t[0], data[:, 1:].T.copy(), tuple(keep[1:]), speed)

@@ -36,6 +36,7 @@ SENSOR_CASES = {
     "text": lambda p: _write(p / "text.csv", HEADER, _sensor_rows()[:10] + ["0.1000,abc,0,0,0,0"] + _sensor_rows()[11:]),
     "nonuniform": lambda p: _write(p / "nonu.csv", HEADER, _sensor_rows()[:10] + ["0.1050,0,0,0,0,0"] + _sensor_rows()[11:]),
     "short": lambda p: _write(p / "short.csv", HEADER, _sensor_rows(n=100)),
+    "speed": lambda p: _write(p / "speed.csv", HEADER + ",speed", [r + ",0" for r in _sensor_rows()]),
     "directory": lambda p: p,
 }
 
@@ -103,3 +104,23 @@ def test_good_estimate_writes_both_files(tmp_path):
               str(tmp_path / "out"))
     assert res.returncode == 0, res.stderr
     assert {p.name for p in (tmp_path / "out").iterdir()} == {"profile.csv", "summary.json"}
+
+
+def test_estimate_without_speed_names_the_option(tmp_path):
+    path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())
+    res = run("estimate", str(path), "--out", str(tmp_path / "out"))
+    _check(res, tmp_path / "out")
+    assert "--speed is required" in res.stderr and "'speed' column" in res.stderr
+
+
+def test_estimate_reads_the_speed_column(tmp_path):
+    import json
+
+    rows = [r + f",{10 + 10 * i / 599:.6f}" for i, r in enumerate(_sensor_rows())]
+    path = _write(tmp_path / "v.csv", HEADER + ",speed", rows)
+    res = run("estimate", str(path), "--model", "quarter", "--method", "kalman", "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    assert "10.0-20.0 m/s" in res.stdout
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert (summary["speed_min"], summary["speed_max"]) == (10.0, 20.0)
+    assert summary["distance_m"] == pytest.approx(15.0 * 5.99, rel=1e-6)

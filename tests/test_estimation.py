@@ -72,3 +72,47 @@ def test_payload_search_reports_the_mass_factor():
     assert est.summary()["mass_factor"] == pytest.approx(1.4, rel=0.05)
     nominal = estimate_road(heavy, 15.0, model="full", method="rts")
     assert nominal.summary()["mass_factor"] == 1.0
+
+
+@pytest.fixture(scope="module")
+def accelerating():
+    """A full-car drive accelerating from 8 to 22 m/s over 60 s, class C, 20 dB noise."""
+    from roadss import full_car
+    from roadss.road import paper_excitation
+    from roadss.sensors import SensorData
+    from roadss.simulation import simulate
+
+    fs = 200.0
+    t = np.arange(int(60 * fs) + 1) / fs
+    v = 8.0 + 14.0 * t / t[-1]
+    exc = paper_excitation("C", speed=v, fs=fs, seed=3)
+    sens = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v).with_noise(20.0, seed=4)
+    return exc, sens
+
+
+def _band_mac_in_distance(exc, est):
+    """Band MAC (1-50 m) of the front-left estimate against the left track, both read in distance."""
+    from roadss.metrics import compare
+
+    dx = 0.05
+    grid = np.arange(exc.wheelbase + 5.0, exc.wheelbase + est.distance[-1] - 5.0, dx)  # front axle positions
+    true = np.interp(grid, exc.left.distance, exc.left.elevation)
+    found = np.interp(grid, est.distance + exc.wheelbase, est.roads[0])
+    return compare(true - true.mean(), found - found.mean(), fs=1 / dx, speed=1.0, band_m=(1.0, 50.0))["mac"]
+
+
+def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
+    exc, sens = accelerating
+    est = estimate_road(sens, model="full", method="rts")  # speed from the sensors
+    np.testing.assert_allclose(est.distance[-1] + exc.wheelbase, exc.distance[-1], rtol=1e-9)
+    assert _band_mac_in_distance(exc, est) > 0.99
+    s = est.summary()
+    assert (s["speed_min"], s["speed_max"]) == (8.0, 22.0) and s["speed"] == pytest.approx(15.0)
+    assert s["road_class"] == "C" and s["distance_m"] == pytest.approx(900.0)
+    # the same data read as a constant-speed drive at the mean speed misplaces the road
+    assert _band_mac_in_distance(exc, estimate_road(sens, float(sens.speed.mean()), model="full")) < 0.2
+
+
+def test_speed_must_come_from_somewhere(sensors):
+    with pytest.raises(ValueError, match="speed is needed"):
+        estimate_road(sensors, model="quarter", method="kalman")

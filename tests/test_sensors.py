@@ -45,6 +45,17 @@ def test_csv_round_trip(sensors, tmp_path):
     np.testing.assert_allclose(back.signals, sensors.signals, rtol=1e-8, atol=1e-14)
 
 
+def test_speed_column_round_trip_and_untouched_by_noise(sensors, tmp_path):
+    v = np.linspace(10.0, 20.0, sensors.time.size)
+    with_speed = SensorData(sensors.time, sensors.signals, sensors.names, v)
+    with_speed.with_noise(5.0, seed=0).to_csv(tmp_path / "v.csv")
+    back = read_sensor_csv(tmp_path / "v.csv")
+    assert back.names == sensors.names  # speed is not a sensor channel: observation sets never see it
+    np.testing.assert_allclose(back.speed, v, rtol=1e-9)
+    sensors.to_csv(tmp_path / "s.csv")
+    assert read_sensor_csv(tmp_path / "s.csv").speed is None
+
+
 def _write(tmp_path, header, rows):
     path = tmp_path / "bad.csv"
     path.write_text(header + "\n" + "\n".join(rows) + ("\n" if rows else ""))
@@ -67,6 +78,7 @@ def _rows(n=500, dt=0.01):
     ("decreasing", "strictly increasing"),
     ("nonuniform", "uniformly"),
     ("short", "at least 2 s"),
+    ("speed", "column 'speed' must be > 0 \\(m/s\\), got -1 at row 12"),
 ])
 def test_reader_rejects_bad_files(tmp_path, case, match):
     rows = _rows()
@@ -89,6 +101,10 @@ def test_reader_rejects_bad_files(tmp_path, case, match):
     elif case == "nonuniform":
         rows[10] = "0.1005,0.1,0.01,0.02,0.03,0.04"
         path = _write(tmp_path, HEADER, rows)
+    elif case == "speed":
+        rows = [r + ",12.5" for r in rows]
+        rows[10] = rows[10][:-4] + "-1"
+        path = _write(tmp_path, HEADER + ",speed", rows)
     else:
         path = _write(tmp_path, HEADER, _rows(n=150))
     with pytest.raises(ValueError, match=match):

@@ -376,9 +376,12 @@ class KalmanRoadEstimator(BaseEstimator):
         observations : Observations
             Measured outputs of the model (:func:`roadss.sensors.observation_set`; any names
             that are outputs of the model).
-        speed : float
-            Vehicle speed [m/s].
+        speed : float or array_like, shape (n_time,)
+            Vehicle speed [m/s], constant or per sample. The road filter is built for the mean
+            speed (the vehicle dynamics do not depend on speed; the road prior's time scale
+            does); class fits use the estimate resampled on a uniform distance grid.
         """
+        from ..road.distance import speed_profile
         from ..road.iso8608 import class_from_gd, class_gd_n0
         from ..sensors import Observations
 
@@ -386,9 +389,13 @@ class KalmanRoadEstimator(BaseEstimator):
             raise TypeError("observations must be an Observations object (see roadss.sensors.observation_set)")
         if self.backend not in ("fast", "filterpy"):
             raise ValueError(f"backend must be 'fast' or 'filterpy', got {self.backend!r}")
-        check_positive("speed", speed)
         z = observations.signals
         fs = 1.0 / float(observations.time[1] - observations.time[0])
+        if np.ndim(speed) == 0:
+            speed = profile = check_positive("speed", speed)
+        else:  # the road filter at the mean speed; class fits on the distance grid
+            profile = speed_profile(speed, z.shape[1])
+            speed = float(profile.mean())
         self._sensors = observations.names
         floor = noise_floor(z, fs)
         self.R_ = np.diag(np.maximum(floor, self.noise_floor_rel * z.var(axis=1)))
@@ -403,7 +410,7 @@ class KalmanRoadEstimator(BaseEstimator):
             factor = self._search_mass(z, fs, speed, gd)
         if self.gd_n0 is None and self.road_class == "auto":
             aug, _, xf, xs = self._run(z, fs, speed, gd, factor, smooth=True)
-            gd = self._road_level(xs[aug.road_index], speed / fs)
+            gd = self._road_level(xs[aug.road_index], profile, fs)
             if self.mass_factors is not None:
                 factor = self._search_mass(z, fs, speed, gd)
         aug, ss, xf, xs = self._run(z, fs, speed, gd, factor, smooth=self.smoother)
@@ -411,14 +418,16 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_ = self.states_[aug.road_index]
         self.road_names_ = self._vehicle(1.0).input_names
         self.gd_n0_, self.mass_factor_ = gd, factor
-        self.road_class_ = class_from_gd(self._road_level(self.road_, speed / fs))
+        self.road_class_ = class_from_gd(self._road_level(self.road_, profile, fs))
         self.log_likelihood_ = ss.log_likelihood(z, xf)
         return self
 
-    def _road_level(self, roads, dx):
+    def _road_level(self, roads, speed, fs):
+        from ..road.distance import along_distance
         from ..road.iso8608 import classify_roads
 
-        return classify_roads(roads, dx, band=self.class_band).gd_n0
+        dx, on_grid = along_distance(roads, speed, fs)
+        return classify_roads(on_grid, dx, band=self.class_band).gd_n0
 
     def _search_mass(self, z, fs, speed, gd):
         from scipy.optimize import minimize_scalar

@@ -1,4 +1,4 @@
-"""Roads: ISO 8608 classes and generators, wheel excitation, IRI (loaded on first use)."""
+"""Roads: ISO 8608 classes and generators, wheel excitation, distance along a drive, IRI (loaded on first use)."""
 
 from ..lazy import attach
 
@@ -7,6 +7,7 @@ _EXPORTS = {
                 "class_gd_n0", "classify_road", "classify_roads", "generate_road", "generate_shaping",
                 "generate_spectral", "iso_psd", "road_psd", "shaping_filter"],
     "excitation": ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"],
+    "distance": ["speed_profile", "distance_from_speed", "to_uniform_distance", "along_distance"],
     "roughness": ["iri", "IRIResult"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

@@ -9,6 +9,7 @@ import numpy as np
 from ..models import group_matrix
 from ..params import FullCarParams
 from ..validation import check_positive
+from .distance import distance_from_speed, speed_profile
 from .iso8608 import RoadProfile, generate_road
 
 __all__ = ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"]
@@ -22,64 +23,80 @@ class WheelExcitation:
 
     Attributes: ``time`` (n,) [s], ``inputs`` (4, n) [m] in the order ``input_names``
     (fl, fr, rl, rr), ``distance`` (n,) [m] travelled by the front axle along the profile,
-    ``speed`` [m/s], ``wheelbase`` [m], ``left``/``right`` the track profiles.
+    ``speed`` [m/s] (a float, or (n,) per sample for a varying speed), ``wheelbase`` [m],
+    ``left``/``right`` the track profiles.
     """
 
     time: np.ndarray
     inputs: np.ndarray
     distance: np.ndarray
-    speed: float
+    speed: float | np.ndarray
     wheelbase: float
     left: RoadProfile
     right: RoadProfile
     input_names: tuple = INPUT_NAMES
 
 
-def wheel_inputs(left: RoadProfile, right: RoadProfile, speed: float, wheelbase: float, fs: float,
+def wheel_inputs(left: RoadProfile, right: RoadProfile, speed, wheelbase: float, fs: float,
                  duration: float = None) -> WheelExcitation:
-    """Sample the tracks under the four wheels at constant speed.
+    """Sample the tracks under the four wheels at a constant or varying speed.
 
     The rear axle starts at distance 0 and the front axle at ``wheelbase``; both read the profile
-    by linear interpolation in distance, so a rear input is the front input exactly
-    ``wheelbase / speed`` later (a fractional delay, no rounding to samples).
+    by linear interpolation in distance, so a rear wheel reads exactly what the front wheel read
+    when it was at the same place (a fractional delay, ``wheelbase / speed`` at constant speed,
+    no rounding to samples).
 
     Parameters
     ----------
     left, right : RoadProfile
         Left and right wheel tracks on the same distance grid.
-    speed : float
-        Vehicle speed [m/s], > 0.
+    speed : float or array_like, shape (n_time,)
+        Vehicle speed [m/s], > 0; an array gives the speed of every sample (its length sets the
+        record, distance is its trapezoidal integral).
     wheelbase : float
         Front-to-rear axle distance [m], > 0.
     fs : float
         Sample rate [Hz], > 0.
     duration : float, optional
-        Record length [s]; default the longest the tracks allow.
+        Record length [s] at constant speed; default the longest the tracks allow. Not with a
+        speed array.
     """
-    for name, value in (("speed", speed), ("wheelbase", wheelbase), ("fs", fs)):
+    for name, value in (("wheelbase", wheelbase), ("fs", fs)):
         check_positive(name, value)
     if not (isinstance(left, RoadProfile) and isinstance(right, RoadProfile)):
         raise TypeError("left and right must be RoadProfile objects")
     if left.distance.shape != right.distance.shape or not np.allclose(left.distance, right.distance):
         raise ValueError("left and right must share one distance grid")
-    available = (left.distance[-1] - wheelbase) / speed
-    if available <= 0:
+    road_length = left.distance[-1] - wheelbase
+    if road_length <= 0:
         raise ValueError(f"tracks of {left.distance[-1]:.3g} m are shorter than the wheelbase {wheelbase} m")
-    duration = available if duration is None else check_positive("duration", duration)
-    if duration > available + 1e-12:
-        raise ValueError(f"duration {duration} s needs {duration * speed + wheelbase:.1f} m of road, "
-                         f"the tracks hold {left.distance[-1]:.1f} m")
-    t = np.arange(int(np.floor(duration * fs + 1e-9)) + 1) / fs
-    x_rear = speed * t
+    if np.ndim(speed) == 0:
+        speed = check_positive("speed", speed)
+        available = road_length / speed
+        duration = available if duration is None else check_positive("duration", duration)
+        if duration > available + 1e-12:
+            raise ValueError(f"duration {duration} s needs {duration * speed + wheelbase:.1f} m of road, "
+                             f"the tracks hold {left.distance[-1]:.1f} m")
+        t = np.arange(int(np.floor(duration * fs + 1e-9)) + 1) / fs
+        x_rear = speed * t
+    else:
+        if duration is not None:
+            raise ValueError("duration must be None with a speed array: the array's length sets the record")
+        speed = speed_profile(speed, np.size(speed))
+        t = np.arange(speed.size) / fs
+        x_rear = distance_from_speed(speed, fs)
+        if x_rear[-1] > road_length + 1e-9:
+            raise ValueError(f"the speed profile covers {x_rear[-1] + wheelbase:.1f} m of road, "
+                             f"the tracks hold {left.distance[-1]:.1f} m")
     x_front = x_rear + wheelbase
     u = np.vstack([np.interp(x_front, left.distance, left.elevation),
                    np.interp(x_front, right.distance, right.elevation),
                    np.interp(x_rear, left.distance, left.elevation),
                    np.interp(x_rear, right.distance, right.elevation)])
-    return WheelExcitation(t, u, x_front, float(speed), float(wheelbase), left, right)
+    return WheelExcitation(t, u, x_front, speed, float(wheelbase), left, right)
 
 
-def paper_excitation(road_class: str, speed: float = 15.0, duration: float = 60.0, fs: float = 500.0,
+def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: float = 500.0,
                      seed=None, wheelbase: float = None, dx: float = 0.02, method: str = "spectral",
                      convention: str = "iso") -> WheelExcitation:
     """The paper's four-wheel scheme: right track of class X, left track another realisation.
@@ -91,10 +108,10 @@ def paper_excitation(road_class: str, speed: float = 15.0, duration: float = 60.
     ----------
     road_class : str
         ISO class letter.
-    speed : float
-        Speed [m/s] (the paper: 15).
-    duration : float
-        Record length [s].
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s] (the paper: 15), or the speed of every sample (see :func:`wheel_inputs`).
+    duration : float, optional
+        Record length [s] at constant speed (default 60); not with a speed array.
     fs : float
         Sample rate [Hz].
     seed : int or numpy.random.Generator, optional
@@ -108,10 +125,16 @@ def paper_excitation(road_class: str, speed: float = 15.0, duration: float = 60.
     convention : {"iso", "paper"}
         Class value table.
     """
-    check_positive("duration", duration)
-    check_positive("speed", speed)
     wheelbase = FullCarParams().wheelbase if wheelbase is None else check_positive("wheelbase", wheelbase)
-    length = speed * duration + wheelbase + 2 * dx
+    check_positive("fs", fs)
+    if np.ndim(speed) == 0:
+        duration = 60.0 if duration is None else check_positive("duration", duration)
+        travel = check_positive("speed", speed) * duration
+    elif duration is not None:
+        raise ValueError("duration must be None with a speed array: the array's length sets the record")
+    else:
+        travel = distance_from_speed(speed, fs)[-1]
+    length = travel + wheelbase + 2 * dx
     right_seed, left_seed = np.random.default_rng(seed).spawn(2)
     right = generate_road(road_class, length, dx, right_seed, method=method, convention=convention)
     left = generate_road(road_class, length, dx, left_seed, method=method, convention=convention)

@@ -1,0 +1,122 @@
+"""Time and distance along a drive: speed profiles, distance travelled, uniform-distance resampling."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..validation import check_positive, check_signal
+
+__all__ = ["speed_profile", "distance_from_speed", "to_uniform_distance", "along_distance"]
+
+
+def speed_profile(speed, n_time: int) -> np.ndarray:
+    """Speed per sample: a constant broadcast to ``n_time`` samples, or a checked array.
+
+    Parameters
+    ----------
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s], > 0 everywhere.
+    n_time : int
+        Number of samples.
+
+    Returns
+    -------
+    ndarray, shape (n_time,)
+    """
+    if np.ndim(speed) == 0:
+        return np.full(n_time, check_positive("speed", speed))
+    v = check_signal("speed", speed, ndim=1)
+    if v.size != n_time:
+        raise ValueError(f"speed must be a number or hold one value per sample ({n_time}), got {v.size}")
+    if np.any(v <= 0):
+        i = int(np.argmax(v <= 0))
+        raise ValueError(f"speed must be > 0 everywhere, got {float(v[i]):g} at sample {i}")
+    return v
+
+
+def distance_from_speed(speed, fs: float) -> np.ndarray:
+    """Distance travelled [m] from the first sample: the trapezoidal integral of the speed.
+
+    Parameters
+    ----------
+    speed : array_like, shape (n_time,)
+        Speed [m/s], > 0.
+    fs : float
+        Sample rate [Hz].
+
+    Returns
+    -------
+    ndarray, shape (n_time,)
+        Strictly increasing, starting at 0.
+    """
+    check_positive("fs", fs)
+    v = speed_profile(speed, np.size(speed))
+    out = np.zeros(v.size)
+    np.cumsum(0.5 * (v[1:] + v[:-1]) / fs, out=out[1:])
+    return out
+
+
+def to_uniform_distance(distance, signals, dx: float = None):
+    """Resample signals given at increasing distances onto a uniform distance grid.
+
+    Linear interpolation; the grid starts at ``distance[0]`` and ends at or before
+    ``distance[-1]``.
+
+    Parameters
+    ----------
+    distance : array_like, shape (n_time,)
+        Strictly increasing distance of each sample [m].
+    signals : array_like, shape (n_signals, n_time) or (n_time,)
+        Signals (e.g. road elevations [m]).
+    dx : float, optional
+        Grid step [m]; default the mean step of ``distance``.
+
+    Returns
+    -------
+    grid : ndarray, shape (n_grid,)
+        Distances [m].
+    resampled : ndarray, shape (n_signals, n_grid) or (n_grid,)
+        The signals on the grid.
+    """
+    d = check_signal("distance", distance, ndim=1)
+    if np.any(np.diff(d) <= 0):
+        raise ValueError("distance must be strictly increasing")
+    x = check_signal("signals", signals)
+    if x.shape[-1] != d.size:
+        raise ValueError(f"signals must have {d.size} samples along the last axis, got {x.shape[-1]}")
+    span = d[-1] - d[0]
+    dx = span / (d.size - 1) if dx is None else check_positive("dx", dx)
+    grid = d[0] + dx * np.arange(int(np.floor(span / dx * (1 + 1e-12))) + 1)
+    rows = np.atleast_2d(x)
+    out = np.vstack([np.interp(grid, d, r) for r in rows])
+    return grid, out if x.ndim == 2 else out[0]
+
+
+def along_distance(signals, speed, fs: float):
+    """Signals sampled in time, put on a uniform distance grid of step mean speed / fs.
+
+    At constant speed the samples already are uniform in distance and are returned as they are.
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_signals, n_time) or (n_time,)
+        Signals sampled at ``fs`` (e.g. estimated road elevations [m]).
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s].
+    fs : float
+        Sample rate [Hz].
+
+    Returns
+    -------
+    dx : float
+        Grid step [m].
+    resampled : ndarray, shape (n_signals, n_grid) or (n_grid,)
+        The signals on the grid.
+    """
+    check_positive("fs", fs)
+    x = np.asarray(signals, dtype=float)
+    if np.ndim(speed) == 0:
+        return check_positive("speed", speed) / fs, x
+    v = speed_profile(speed, x.shape[-1])
+    dx = float(v.mean()) / fs
+    return dx, to_uniform_distance(distance_from_speed(v, fs), x, dx)[1]
