@@ -62,7 +62,7 @@ def _cmd_road_generate(args) -> int:
 def _cmd_road_classify(args) -> int:
     from .road import RoadProfile, classify_road
 
-    profile = RoadProfile.from_csv(args.profile)
+    profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
     fit = classify_road(profile.elevation, profile.dx, convention=args.convention)
     if args.json:
         print(json.dumps(fit.to_dict(), indent=2))
@@ -106,7 +106,7 @@ def _cmd_compare(args) -> int:
 def _cmd_iri(args) -> int:
     from .road import RoadProfile, iri
 
-    profile = RoadProfile.from_csv(args.profile)
+    profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
     result = iri(profile.elevation, profile.dx, segment=args.segment)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
@@ -166,6 +166,13 @@ def _positive_float(text):
     return value
 
 
+def _profile_options(p) -> None:
+    p.add_argument("--column", default="elevation",
+                   help="elevation column (default elevation; e.g. road_fl of an estimate's profile.csv)")
+    p.add_argument("--resample", action="store_true",
+                   help="accept a non-uniform distance (an estimate at varying speed) and resample it uniformly")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``roadss`` command."""
     parser = _Parser(prog="roadss", description="Road profile estimation from vehicle responses.")
@@ -196,6 +203,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = road_sub.add_parser("classify", help="ISO class of a profile CSV",
                             description="Fit Gd(n0) (w = 2) over 0.011-2.83 cycles/m and name the class.")
     p.add_argument("profile", help="CSV with columns distance,elevation (m)")
+    _profile_options(p)
     p.add_argument("--convention", choices=["iso", "paper"], default="iso", help="class values")
     p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
     p.set_defaults(func=_cmd_road_classify)
@@ -204,6 +212,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="IRI (ASTM E1926, golden car at 80 km/h, 250 mm moving average) of a "
                        "distance,elevation CSV (m), whole and per segment.")
     p.add_argument("profile", help="CSV with columns distance,elevation (m)")
+    _profile_options(p)
     p.add_argument("--segment", type=_positive_float, default=100.0, help="segment length in m (default 100)")
     p.add_argument("--json", action="store_true", help="print JSON (iri, segments)")
     p.set_defaults(func=_cmd_iri)

@@ -124,3 +124,9 @@ def test_estimate_reads_the_speed_column(tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert (summary["speed_min"], summary["speed_max"]) == (10.0, 20.0)
     assert summary["distance_m"] == pytest.approx(15.0 * 5.99, rel=1e-6)
+    # the estimate's profile.csv is not uniform in distance: iri reads it with --resample
+    profile = tmp_path / "out" / "profile.csv"
+    _check(run("iri", str(profile), "--column", "road"))
+    res = run("iri", str(profile), "--column", "road", "--resample", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=1e-6)

@@ -143,6 +143,19 @@ def test_profile_csv_round_trip(tmp_path):
         RoadProfile.from_csv(tmp_path / "bad.csv")
 
 
+def test_profile_csv_named_column_and_resampling(tmp_path):
+    d = np.cumsum(np.r_[0.0, np.linspace(0.04, 0.08, 199)])  # an estimate at varying speed
+    rows = "\n".join(f"{i * 0.01},{x:.10g},{np.sin(x):.10g}" for i, x in enumerate(d))
+    (tmp_path / "est.csv").write_text("time,distance,road_fl\n" + rows + "\n")
+    with pytest.raises(ValueError, match="uniform step.*--resample"):
+        RoadProfile.from_csv(tmp_path / "est.csv", column="road_fl")
+    p = RoadProfile.from_csv(tmp_path / "est.csv", column="road_fl", resample=True)
+    assert p.dx == pytest.approx(d[-1] / 199) and p.distance[-1] <= d[-1]
+    np.testing.assert_allclose(p.elevation, np.sin(p.distance), atol=(0.08**2) / 8)  # linear interpolation
+    with pytest.raises(ValueError, match="lacks column 'road_rr'"):
+        RoadProfile.from_csv(tmp_path / "est.csv", column="road_rr")
+
+
 def test_exact_sampling_of_shaping_filter_variance():
     # Stationary variance of y' = a y + b w with one-sided unit-PSD w is b^2 / (4 |a|).
     gd = 256e-6

@@ -121,18 +121,26 @@ class RoadProfile:
         return float(self.distance[1] - self.distance[0])
 
     @classmethod
-    def from_csv(cls, path) -> "RoadProfile":
+    def from_csv(cls, path, column: str = "elevation", resample: bool = False) -> "RoadProfile":
         """Read and validate a ``distance,elevation`` CSV (m); distance is shifted to start at 0.
 
         Raises ``ValueError`` naming the problem for a missing or empty file, missing columns,
-        non-numeric or NaN values, fewer than 64 samples, or a non-uniform distance step.
+        non-numeric or NaN values, fewer than 64 samples, or a non-uniform distance step (unless
+        ``resample``).
 
         Parameters
         ----------
         path : str or Path
             CSV file.
+        column : str
+            Elevation column [m], e.g. ``road_fl`` of an estimate's ``profile.csv``.
+        resample : bool
+            Accept a strictly increasing but non-uniform distance (an estimate at varying
+            speed) and interpolate linearly onto a uniform grid of the mean step.
         """
         import pandas as pd
+
+        from .distance import to_uniform_distance
 
         try:
             frame = pd.read_csv(path)
@@ -144,20 +152,26 @@ class RoadProfile:
             raise ValueError(f"profile file {str(path)!r} is not a valid CSV: {exc}") from None
         frame.columns = [str(c).strip() for c in frame.columns]
         columns = {}
-        for c in ("distance", "elevation"):
+        for c in ("distance", column):
             if c not in frame.columns:
-                raise ValueError(f"profile file {str(path)!r} lacks column {c!r}; expected distance,elevation")
+                raise ValueError(f"profile file {str(path)!r} lacks column {c!r}; expected distance,{column}")
             values = pd.to_numeric(frame[c], errors="coerce")
             if values.isna().any():
                 row = int(np.argmax(values.isna().to_numpy()))
                 raise ValueError(f"column {c!r} of {str(path)!r} holds a non-numeric or empty value "
                                  f"{frame[c].iloc[row]!r} at row {row + 2}")
             columns[c] = check_signal(c, values.to_numpy(), ndim=1, min_length=64)
-        x = columns["distance"]
+        x, z = columns["distance"], columns[column]
         step = np.diff(x)
-        if np.any(step <= 0) or not np.allclose(step, step[0], rtol=1e-3, atol=0):
-            raise ValueError(f"distance in {str(path)!r} must increase with a uniform step")
-        return cls(x - x[0], columns["elevation"])
+        if np.any(step <= 0):
+            raise ValueError(f"distance in {str(path)!r} must be strictly increasing "
+                             f"(row {int(np.argmax(step <= 0)) + 3})")
+        if not np.allclose(step, step[0], rtol=1e-3, atol=0):
+            if not resample:
+                raise ValueError(f"distance in {str(path)!r} must increase with a uniform step "
+                                 "(resample=True / --resample interpolates a non-uniform one)")
+            x, z = to_uniform_distance(x, z)
+        return cls(x - x[0], z)
 
     def to_csv(self, path) -> None:
         """Write columns ``distance,elevation`` (m) to ``path`` atomically.
