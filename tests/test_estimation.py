@@ -116,3 +116,19 @@ def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
 def test_speed_must_come_from_somewhere(sensors):
     with pytest.raises(ValueError, match="speed is needed"):
         estimate_road(sensors, model="quarter", method="kalman")
+
+
+@pytest.mark.parametrize("method,model", [("rts", "full"), ("kalman", "pitch"), ("ica", "quarter")])
+def test_static_sensor_offsets_do_not_matter(sensors, method, model):
+    """Gravity left in the accelerometer and arbitrary deflection-sensor zeros change nothing
+    (without centring, the full-car RTS band MAC falls from 0.997 to 0.13 on such data)."""
+    from roadss.sensors import SensorData
+
+    shifted = sensors.signals + np.array([9.81, 0.11, 0.12, 0.10, 0.13])[:, None]
+    offset = SensorData(sensors.time, shifted, sensors.names)
+    a = estimate_road(sensors, 15.0, model=model, method=method)
+    b = estimate_road(offset, 15.0, model=model, method=method)
+    # only the rounding of the shifted data differs (9.81 against accelerations of ~1 m/s^2,
+    # amplified by the filter): observed 2e-10 (rts), 5e-11 (kalman), 2e-15 (ica)
+    assert np.abs(a.roads - b.roads).max() < 1e-8 * np.abs(a.roads).max()
+    assert a.road_class == b.road_class

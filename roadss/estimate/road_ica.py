@@ -86,7 +86,8 @@ class RoadICA(BaseEstimator):
         Parameters
         ----------
         observations : Observations
-            The model's observation set (:func:`roadss.sensors.observation_set`).
+            The model's observation set (:func:`roadss.sensors.observation_set`); each
+            channel's mean is removed first, so static sensor offsets do not matter.
         reference : array_like, shape (n_roads, n_time), optional
             True roads, required by ``resolution="reference"``.
         """
@@ -102,7 +103,9 @@ class RoadICA(BaseEstimator):
         t = observations.time
         fs = 1.0 / (t[1] - t[0])
         names = observations.names
-        X = self._preprocess(observations.signals, names, fs)
+        # centred first: a static sensor offset (gravity in the accelerometer) would otherwise
+        # be integrated twice by the displacement variant
+        X = self._preprocess(observations.signals - observations.signals.mean(axis=1, keepdims=True), names, fs)
         self.ica_ = make_ica(self.method, random_state=self.random_state)
         self.sources_ = self.ica_.fit_transform(X.T).T
         self.road_names_ = vehicle.input_names
