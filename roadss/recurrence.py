@@ -52,10 +52,9 @@ def real_modal_form(Ad):
 
 @cache
 def _modal_scan():
-    """The compiled time loop (numba, cached on disk); compiled on first use."""
+    """The compiled time loop (numba); compiled on first use, cached on disk where possible."""
     from numba import njit
 
-    @njit(cache=True, nogil=True)
     def scan(a, b, pair, P0, P1, use0, use1, Z, reverse):
         n, N = Z.shape
         for s in range(N - 1):
@@ -85,7 +84,10 @@ def _modal_scan():
                     Z[r, nxt] = d
                     r += 1
 
-    return scan
+    try:
+        return njit(cache=True, nogil=True)(scan)
+    except RuntimeError:  # no writable cache location (read-only install, no home): compile per process
+        return njit(nogil=True)(scan)
 
 
 def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False) -> np.ndarray:

@@ -68,3 +68,18 @@ def test_real_modal_form_reconstructs():
 def test_defective_matrix_rejected():
     with pytest.raises(ValueError, match="defective"):
         discrete_recurrence([[0.5, 1.0], [0.0, 0.5]], np.zeros((2, 1)), np.ones((2, 1)), np.ones((1, 10)))
+
+
+def test_works_without_a_writable_numba_cache(tmp_path):
+    """A read-only install with no writable home: numba finds no cache location (emulated by
+    allowing only the zip-file locator), and the loop is compiled in memory instead."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from roadss.recurrence import discrete_recurrence; "
+            "print(discrete_recurrence([[0.5]], [[0.0]], [[1.0]], np.ones((1, 4)))[0].tolist())")
+    env = dict(os.environ, NUMBA_CACHE_LOCATOR_CLASSES="ZipCacheLocator")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[0.0, 1.0, 1.5, 1.75]"
