@@ -55,34 +55,48 @@ def _modal_scan():
     """The compiled time loop (numba); compiled on first use, cached on disk where possible."""
     from numba import njit
 
-    def scan(a, b, pair, P0, P1, use0, use1, Z, reverse):
+    def scan(a, b, pair, Z, z0, drive_next, reverse):
+        # In place: Z holds the modal drive d on entry and the modal states z on exit, with
+        # z[next] = L z[cur] + d[next] (drive_next) or + d[cur]; z[first] = z0.
         n, N = Z.shape
-        for s in range(N - 1):
-            cur = N - 1 - s if reverse else s
-            nxt = cur - 1 if reverse else cur + 1
-            r = 0
-            while r < n:
-                if pair[r]:
-                    zr, zi = Z[r, cur], Z[r + 1, cur]
-                    dr = a[r] * zr - b[r] * zi
-                    di = b[r] * zr + a[r] * zi
-                    if use0:
-                        dr += P0[r, cur]
-                        di += P0[r + 1, cur]
-                    if use1:
-                        dr += P1[r, nxt]
-                        di += P1[r + 1, nxt]
-                    Z[r, nxt] = dr
-                    Z[r + 1, nxt] = di
-                    r += 2
-                else:
-                    d = a[r] * Z[r, cur]
-                    if use0:
-                        d += P0[r, cur]
-                    if use1:
-                        d += P1[r, nxt]
-                    Z[r, nxt] = d
-                    r += 1
+        first = N - 1 if reverse else 0
+        step = -1 if reverse else 1
+        if drive_next:  # d[first] is never read: overwrite it with z0, then run on the states
+            for r in range(n):
+                Z[r, first] = z0[r]
+            cur = first
+            for _ in range(N - 1):
+                nxt = cur + step
+                r = 0
+                while r < n:
+                    if pair[r]:
+                        zr, zi = Z[r, cur], Z[r + 1, cur]
+                        Z[r, nxt] += a[r] * zr - b[r] * zi
+                        Z[r + 1, nxt] += b[r] * zr + a[r] * zi
+                        r += 2
+                    else:
+                        Z[r, nxt] += a[r] * Z[r, cur]
+                        r += 1
+                cur = nxt
+        else:  # read d[cur], store z[cur] in its place, advance
+            z = z0.copy()
+            cur = first
+            for _ in range(N):
+                r = 0
+                while r < n:
+                    if pair[r]:
+                        zr, zi = z[r], z[r + 1]
+                        dr, di = Z[r, cur], Z[r + 1, cur]
+                        Z[r, cur], Z[r + 1, cur] = zr, zi
+                        z[r] = a[r] * zr - b[r] * zi + dr
+                        z[r + 1] = b[r] * zr + a[r] * zi + di
+                        r += 2
+                    else:
+                        d = Z[r, cur]
+                        Z[r, cur] = z[r]
+                        z[r] = a[r] * z[r] + d
+                        r += 1
+                cur += step
 
     try:
         return njit(cache=True, nogil=True)(scan)
@@ -90,15 +104,16 @@ def _modal_scan():
         return njit(nogil=True)(scan)
 
 
-def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False) -> np.ndarray:
-    """States of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, by modal decomposition.
+def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False, C=None, D=None) -> np.ndarray:
+    """Outputs C x + D u of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, by modal decomposition.
 
     With ``reverse=True`` time runs backwards: x[k-1] = Ad x[k] + B0 u[k] + B1 u[k-1],
     x[n_time-1] = x0 (an RTS smoother's pass), without copying ``u`` reversed.
 
-    Ad is brought to real modal form (:func:`real_modal_form`); the inputs are projected on the
-    modes by one matrix product, the decoupled 1×1 and 2×2 recurrences run in one compiled loop
-    over time, and one matrix product maps the modes back to the states.
+    Ad is brought to real modal form (:func:`real_modal_form`). When both B0 and B1 act, the state
+    w = x - B1 u, with w[k+1] = Ad w[k] + (Ad B1 + B0) u[k], leaves one input term. One matrix
+    product projects the inputs on the modes, one compiled loop over time runs the decoupled 1×1
+    and 2×2 recurrences in place, and one matrix product gives the outputs.
 
     Parameters
     ----------
@@ -110,23 +125,42 @@ def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False)
         Inputs.
     x0 : array_like, shape (n,), optional
         Initial state (default zero); the last state with ``reverse``.
-    out : ndarray, shape (n, n_time), optional
-        Where to write the states.
+    out : ndarray, shape (p, n_time), optional
+        Where to write the outputs.
     reverse : bool
         Run the recurrence from the last sample to the first.
+    C : array_like, shape (p, n), optional
+        Output matrix (default identity: the states).
+    D : array_like, shape (p, m), optional
+        Feedthrough (default zero).
 
     Returns
     -------
-    ndarray, shape (n, n_time)
+    ndarray, shape (p, n_time)
     """
     B0, B1, u = (np.asarray(m, dtype=float) for m in (B0, B1, u))
     a, b, pair, T, T_inv = real_modal_form(Ad)
-    n, N = T.shape[0], u.shape[1]
+    Ad = np.asarray(Ad, dtype=float)
+    n, (m, N) = T.shape[0], u.shape
+    C = np.eye(n) if C is None else np.atleast_2d(np.asarray(C, dtype=float))
+    D = np.zeros((C.shape[0], m)) if D is None else np.atleast_2d(np.asarray(D, dtype=float))
+    x0 = np.zeros(n) if x0 is None else np.asarray(x0, dtype=float)
     use0, use1 = bool(np.any(B0)), bool(np.any(B1))
-    unused = np.zeros((n, 1))
-    P0 = (T_inv @ B0) @ u if use0 else unused
-    P1 = (T_inv @ B1) @ u if use1 else unused
-    Z = P1 if use1 else np.empty((n, N))  # the loop reads P1[:, k] just before overwriting it
-    Z[:, -1 if reverse else 0] = T_inv @ (np.zeros(n) if x0 is None else np.asarray(x0, dtype=float))
-    _modal_scan()(a, b, pair, P0, P1, use0, use1, Z, reverse)
-    return np.matmul(T, Z, out=out)
+    if use0 and use1:  # w = x - B1 u: one input term, at the current sample
+        first = -1 if reverse else 0
+        B, x0, D = Ad @ B1 + B0, x0 - B1 @ u[:, first], D + C @ B1
+        drive_next = False
+    else:
+        B, drive_next = (B1, True) if use1 else (B0, False)
+    feed = bool(np.any(D))
+    Zu = np.empty((n + m if feed else n, N))  # modal states, then the inputs for the feedthrough
+    Z = Zu[:n]
+    if use0 or use1:
+        np.matmul(T_inv @ B, u, out=Z)
+    else:
+        Z[...] = 0.0
+    _modal_scan()(a, b, pair, Z, T_inv @ x0, drive_next, reverse)
+    if not feed:
+        return np.matmul(C @ T, Z, out=out)
+    Zu[n:] = u
+    return np.matmul(np.hstack([C @ T, D]), Zu, out=out)

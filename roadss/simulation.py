@@ -12,7 +12,7 @@ from .models import VehicleModel
 from .recurrence import discrete_recurrence
 from .validation import check_signal
 
-__all__ = ["SimulationResult", "simulate", "series_system", "METHODS"]
+__all__ = ["SimulationResult", "simulate", "simulate_outputs", "series_system", "METHODS"]
 
 METHODS = ("lsim", "fast", "newmark")
 
@@ -84,9 +84,10 @@ def _check_time(t) -> tuple:
     return t, float(dt[0])
 
 
-def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
+def _fast(sys: control.StateSpace, dt: float, u: np.ndarray, states: bool = True):
     """Exact solution for inputs linear between samples (as control.forced_response assumes):
-    the first-order-hold discretisation run by :func:`discrete_recurrence`."""
+    the first-order-hold discretisation run by :func:`discrete_recurrence`. Returns (x, y), or
+    y alone with ``states=False``."""
     A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
     n, m = B.shape
     # exp([[A, B, 0], [0, 0, I], [0, 0, 0]] dt) = [[Ad, G1, G2], ...]: G1 = int_0^dt e^{As} ds B,
@@ -95,10 +96,36 @@ def _fast(sys: control.StateSpace, t: np.ndarray, dt: float, u: np.ndarray):
     big[:n, :n], big[:n, n:n + m], big[n:n + m, n + m:] = A * dt, B * dt, np.eye(m)
     E = linalg.expm(big)
     Ad, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
-    xu = np.empty((n + m, u.shape[1]))  # [x; u], so that y = [C D] [x; u] is one product
-    discrete_recurrence(Ad, G1 - G2, G2, u, out=xu[:n])
-    xu[n:] = u
-    return xu[:n], np.hstack([C, D]) @ xu
+    if not states:
+        return discrete_recurrence(Ad, G1 - G2, G2, u, C=C, D=D)
+    # states and outputs in one product: [x; y] = [I; C] x + [0; D] u
+    xy = discrete_recurrence(Ad, G1 - G2, G2, u, C=np.vstack([np.eye(n), C]), D=np.vstack([np.zeros((n, m)), D]))
+    return xy[:n], xy[n:]
+
+
+def simulate_outputs(system: control.StateSpace, t, u) -> np.ndarray:
+    """Outputs alone of ``simulate(system, t, u, method="fast")``, without the states.
+
+    Parameters
+    ----------
+    system : control.StateSpace
+        The system.
+    t : array_like, shape (n_time,)
+        Uniform time grid [s].
+    u : array_like, shape (n_inputs, n_time)
+        Inputs, linear between samples.
+
+    Returns
+    -------
+    ndarray, shape (n_outputs, n_time)
+    """
+    if not isinstance(system, control.StateSpace):
+        raise TypeError(f"system must be a control.StateSpace, got {type(system).__name__}")
+    t, dt = _check_time(t)
+    u = check_signal("u", u, ndim=2, min_length=t.size)
+    if u.shape != (system.ninputs, t.size):
+        raise ValueError(f"u must have shape ({system.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}")
+    return _fast(system, dt, u, states=False)
 
 
 def _newmark(model: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5):
@@ -155,7 +182,7 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
         res = control.forced_response(sys, t, u, return_states=True)
         x, y = np.asarray(res.states), np.asarray(res.outputs)
     elif method == "fast":
-        x, y = _fast(sys, t, dt, u)
+        x, y = _fast(sys, dt, u)
     else:
         x = _newmark(model, dt, u)
         y = np.asarray(sys.C) @ x + np.asarray(sys.D) @ u

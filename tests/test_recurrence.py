@@ -42,6 +42,22 @@ def test_matches_loop(reverse, terms):
     assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("reverse", [False, True])
+@pytest.mark.parametrize("terms", ["both", "B0", "B1"])
+def test_outputs_with_feedthrough(reverse, terms):
+    rng = np.random.default_rng(6)
+    n, m, p, N = 6, 2, 3, 300
+    Ad = stable_matrix(rng, n)
+    B0, B1 = rng.standard_normal((n, m)), rng.standard_normal((n, m))
+    B0, B1 = (B0, np.zeros_like(B1)) if terms == "B0" else (np.zeros_like(B0), B1) if terms == "B1" else (B0, B1)
+    C, D = rng.standard_normal((p, n)), rng.standard_normal((p, m))
+    u, x0 = rng.standard_normal((m, N)), rng.standard_normal(n)
+    ref = C @ loop(Ad, B0, B1, u, x0, reverse) + D @ u
+    got = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D)
+    assert got.shape == (p, N)
+    assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+
+
 def test_out_and_inputs_untouched():
     rng = np.random.default_rng(4)
     Ad, B1 = stable_matrix(rng, 5), rng.standard_normal((5, 2))

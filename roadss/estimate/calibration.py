@@ -12,7 +12,7 @@ import itertools
 
 import numpy as np
 
-from ..simulation import simulate
+from ..simulation import simulate_outputs
 
 __all__ = ["resolve_reference", "resolve_model", "model_responses"]
 
@@ -84,7 +84,7 @@ def model_responses(model, time, candidates, observation_names, preprocess):
         for i, c in enumerate(candidates):
             u = np.zeros((m, len(time)))
             u[j] = c
-            y = preprocess(simulate(sys, time, u, method="fast").outputs)
+            y = preprocess(simulate_outputs(sys, time, u))
             if out is None:
                 out = np.empty((m, len(candidates)) + y.shape)
             out[j, i] = y

@@ -78,8 +78,9 @@ def iri(elevation, dx: float, segment: float = 100.0) -> IRIResult:
     big = np.zeros((5, 5))
     big[:4, :4], big[:4, 4:] = A * dt, B * dt
     E = linalg.expm(big)  # zero-order hold on the slope: exact for a piecewise-linear profile
-    states = discrete_recurrence(E[:4, :4], E[:4, 4:], np.zeros((4, 1)), slope[None, :], x0=[s0, 0.0, s0, 0.0])
-    rel = np.abs(states[0] - states[2])  # z_s' - z_u' [m/m]: in the slope formulation the states are slopes
+    # z_s' - z_u' [m/m]: in the slope formulation the states are slopes
+    rel = np.abs(discrete_recurrence(E[:4, :4], E[:4, 4:], np.zeros((4, 1)), slope[None, :], x0=[s0, 0.0, s0, 0.0],
+                                     C=[[1.0, 0.0, -1.0, 0.0]])[0])
     distance = np.arange(slope.size) * dx
     segments = []
     start = 0.0
