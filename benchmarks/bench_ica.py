@@ -1,7 +1,8 @@
 """RobustICA vs scikit-learn FastICA: 3 non-Gaussian sources x 1e5 samples, instantaneous mixture.
 
 Prints one JSON line: robustica_s, fastica_s, ratio (robustica_s / fastica_s; <= 1 means
-RobustICA is no slower), amari_robustica, amari_fastica. Each side is the best of 3 fits.
+RobustICA is no slower), amari_robustica, amari_fastica. Each side is the best of 3 fits, both
+with one BLAS thread, as the roadss command and its studies run.
 """
 
 import json
@@ -23,6 +24,10 @@ def best_of(fn, repeat=3):
 
 
 def main():
+    import scipy.linalg  # noqa: F401  (SciPy's own BLAS too, so that the limit covers it)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
     rng = np.random.default_rng(0)
     n = 100_000
     S = np.column_stack([rng.laplace(size=n), rng.uniform(-1, 1, n), rng.exponential(size=n) - 1])

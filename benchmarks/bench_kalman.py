@@ -3,7 +3,9 @@
 Prints one JSON line: filterpy_s, fast_s, ratio (filterpy_s / fast_s), max_rel_diff (max |fast -
 filterpy| / max |filterpy| over the smoothed states). filterpy starts from the steady-state
 posterior covariance, so both use the same gains from the first sample. The fast side (Riccati
-solution, filter and smoother) is timed as the best of 5 runs, filterpy once. The first fast run
+solution, filter and smoother) is timed as the best of 5 runs, filterpy once. Both run with one
+BLAS thread, as the roadss command and its studies do (on small models a second thread slows both
+sides down: filterpy by ~20 %, the fast path by ~40 %). The first fast run
 also loads (or, on a fresh install, compiles) the numba loop: 0.4 s (0.7 s), once per process.
 """
 
@@ -20,6 +22,10 @@ from roadss.simulation import simulate
 
 
 def main():
+    import scipy.linalg  # noqa: F401  (SciPy's own BLAS too, so that the limit covers it)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
     n, fs = 100_000, 500.0
     exc = paper_excitation("C", speed=20.0, duration=(n - 1) / fs, fs=fs, seed=0)
     sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(20.0, seed=1)

@@ -1,7 +1,8 @@
 """Fast path vs control.forced_response: full car, 4 road inputs, 1e5 time steps.
 
 Prints one JSON line: lsim_s, fast_s, ratio (lsim_s / fast_s), max_rel_err (max over outputs of
-max |y_fast - y_lsim| / max |y_lsim|). Each side is timed as the best of 3 runs.
+max |y_fast - y_lsim| / max |y_lsim|). Each side is timed as the best of 3 runs, both with one BLAS
+thread, as the roadss command and its studies run.
 """
 
 import json
@@ -24,6 +25,10 @@ def best_of(fn, repeat=3):
 
 
 def main():
+    import scipy.linalg  # noqa: F401  (SciPy's own BLAS too, so that the limit covers it)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1)
     n_steps = 100_000
     exc = paper_excitation("C", speed=15.0, duration=(n_steps - 1) / 500.0, fs=500.0, seed=0)
     assert exc.time.size == n_steps

@@ -27,6 +27,18 @@ def test_robustica_separates_instantaneous_mixtures(k, deflation):
     assert ica.mixing_.shape == (k, k) and ica.n_iter_.shape == (k,)
 
 
+@pytest.mark.parametrize("k", [3, 4, 5])
+def test_reported_kurtosis_is_that_of_the_extracted_sources(k):
+    # The last component of orthogonal deflation has no freedom left (its gradient lies along w):
+    # it must stop at once with its true kurtosis, not take a step to the singular point
+    # w + mu g = 0, where rounding fakes an unbounded kurtosis.
+    S, A, X = _sources(k)
+    ica = RobustICA(deflation="orthogonal", random_state=1).fit(X)
+    sources = ica.transform(X)
+    np.testing.assert_allclose(ica.kurtosis_, [kurtosis(s - s.mean()) for s in sources.T], rtol=1e-6, atol=1e-9)
+    assert ica.n_iter_[-1] == 1
+
+
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # slow without whitening
 def test_robustica_without_prewhitening_needs_regression():
     S, A, X = _sources(3)

@@ -93,11 +93,13 @@ def kurtosis(y) -> float:
     return float((np.mean(np.abs(y) ** 4) - 2 * p2**2 - np.abs(np.mean(y * y)) ** 2) / p2**2)
 
 
-def _line_coefficients(a: np.ndarray, b: np.ndarray):
-    """Polynomials in mu of E y^4 (degree 4) and E y^2 (degree 2) for y = a + mu b (real)."""
-    a2, b2, ab = a * a, b * b, a * b
+def _line_coefficients(a: np.ndarray, b: np.ndarray, a2: np.ndarray = None):
+    """Polynomials in mu of E y^4 (degree 4) and E y^2 (degree 2) for y = a + mu b (real);
+    ``a2`` is ``a * a`` when the caller has it."""
+    a2 = a * a if a2 is None else a2
+    b2, ab = b * b, a * b
     m4 = np.array([np.dot(b2, b2), 4 * np.dot(ab, b2), 6 * np.dot(a2, b2), 4 * np.dot(a2, ab), np.dot(a2, a2)]) / a.size
-    m2 = np.array([np.dot(b, b), 2 * np.dot(a, b), np.dot(a, a)]) / a.size
+    m2 = np.array([b2.sum(), 2 * ab.sum(), a2.sum()]) / a.size
     return m4, m2  # highest power first (numpy.polyval order)
 
 
@@ -123,7 +125,11 @@ def optimal_step(a, b):
         Kurtosis at that step.
     """
     a, b = np.asarray(a, float), np.asarray(b, float)
-    P, Q = _line_coefficients(a, b)
+    return _best_step(*_line_coefficients(a, b))
+
+
+def _best_step(P, Q):
+    """``optimal_step`` from the line's polynomials (``_line_coefficients``)."""
     num = np.polysub(np.polymul(np.polyder(P), Q), 2 * np.polymul(P, np.polyder(Q)))
     num = np.trim_zeros(num[1:] if abs(num[0]) < 1e-12 * np.abs(num).max() else num, "f")
     roots = np.roots(num) if num.size > 1 else np.array([])
@@ -211,7 +217,7 @@ class RobustICA(TransformerMixin, BaseEstimator):
                 raise ValueError("X has constant or collinear features; remove redundant channels")
             Z, self.whitening_ = Xc, None
         n, p = Z.shape
-        residual = Z.copy()
+        residual = Z  # regression deflation replaces it, never changes it in place
         W = np.zeros((k, p))  # extracting vectors in Z space
         sources = np.zeros((n, k))
         kurt = np.zeros(k)
@@ -228,7 +234,14 @@ class RobustICA(TransformerMixin, BaseEstimator):
                 p4 = np.dot(y2, y2) / n
                 g = 4 * (residual.T @ (y2 * y_) / n) / p2**2 - 4 * p4 * (residual.T @ y_ / n) / p2**3
                 g = self._project(g, W[:i])  # search inside the orthogonal complement
-                mu, kurt[i] = optimal_step(y_, residual @ g)
+                # Only g's part tangent to the sphere at w moves w: the line w + mu g, normalised,
+                # reaches the same directions, without the singular step that sends w + mu g to 0
+                # (where rounding fakes an unbounded kurtosis).
+                g = g - np.dot(g, w) * w
+                if np.linalg.norm(g) <= 1e-12 * np.linalg.norm(w):  # stationary: w cannot improve
+                    kurt[i], change, converged = kurtosis(y_), 0.0, True
+                    break
+                mu, kurt[i] = _best_step(*_line_coefficients(y_, residual @ g, y2))
                 w_new = self._project(w + mu * g, W[:i])
                 w_new /= np.linalg.norm(w_new)
                 change = 1.0 - abs(np.dot(w_new, w))
@@ -251,7 +264,9 @@ class RobustICA(TransformerMixin, BaseEstimator):
         else:
             unmix = np.linalg.lstsq(Xc, sources, rcond=None)[0].T
         self.components_ = unmix
-        self.mixing_ = np.linalg.lstsq(sources, Xc, rcond=None)[0].T
+        # least squares by its normal equations: the sources are uncorrelated, so S^T S is
+        # well conditioned (a QR of the n x k sources costs 5x more)
+        self.mixing_ = np.linalg.solve(sources.T @ sources, sources.T @ Xc).T
         self.kurtosis_ = kurt
         self.n_iter_ = n_iter
         return self
