@@ -80,7 +80,7 @@ def _cmd_estimate(args) -> int:
     if args.speed is None and sensors.speed is None:
         raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
     est = estimate_road(sensors, args.speed, model=args.model, method=args.method,
-                        payload_search=args.payload_search)
+                        payload_search=args.payload_search, segment=args.segment)
     profile, summary = est.write(args.out)
     s = est.summary()
     speed = (f"{s['speed']:.1f} m/s" if s["speed_min"] == s["speed_max"]
@@ -229,6 +229,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="ICA (the paper), Kalman filter, or RTS smoother (default)")
     p.add_argument("--payload-search", action="store_true",
                    help="Kalman methods: identify an unknown payload (sprung mass 0.9-1.6x) by likelihood")
+    p.add_argument("--segment", type=_positive_float, default=100.0,
+                   help="segment length in m of the per-segment IRI in summary.json (default 100)")
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_estimate)
 

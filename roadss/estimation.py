@@ -50,6 +50,9 @@ class RoadEstimate:
         Estimation time [s].
     iri : dict
         IRI [m/km] of each estimated road (ASTM E1926 on a uniform grid in distance).
+    iri_segments : dict
+        Per road, the IRI of consecutive segments: a list of ``{"start", "end", "iri"}``
+        (m from the start of the record, m, m/km).
     mass_factor : float or None
         Identified sprung-mass factor (Kalman methods with a payload search).
     speed_range : (float, float) or None
@@ -67,19 +70,20 @@ class RoadEstimate:
     gd_n0: float
     elapsed_s: float
     iri: dict
+    iri_segments: dict
     mass_factor: float = None
     speed_range: tuple = None
 
     def summary(self) -> dict:
         """JSON-ready summary: ``method``, ``model``, ``speed`` (mean), ``speed_min``, ``speed_max``,
         ``road_class``, ``gd_n0``, ``iri`` (mean over the estimated roads, m/km),
-        ``iri_per_road``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
-        ``distance_m``."""
+        ``iri_per_road``, ``iri_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``,
+        ``duration_s``, ``distance_m``."""
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {"method": self.method, "model": self.model, "speed": self.speed,
                 "speed_min": lo, "speed_max": hi, "road_class": self.road_class,
                 "gd_n0": self.gd_n0, "iri": float(np.mean(list(self.iri.values()))), "iri_per_road": self.iri,
-                "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
+                "iri_segments": self.iri_segments, "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
                 "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0]),
                 "distance_m": float(self.distance[-1] - self.distance[0])}
 
@@ -105,7 +109,7 @@ class RoadEstimate:
 
 
 def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: str = "rts",
-                  payload_search: bool = False, random_state: int = 0) -> RoadEstimate:
+                  payload_search: bool = False, random_state: int = 0, segment: float = 100.0) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
     Parameters
@@ -123,6 +127,8 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
         Kalman methods: identify the sprung mass among ``PAYLOAD_FACTORS`` by likelihood.
     random_state : int
         ICA seed.
+    segment : float
+        Segment length [m] of the per-segment IRI.
     """
     from .road.distance import along_distance, distance_from_speed
 
@@ -147,10 +153,12 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
     roads = est.road_ - est.road_.mean(axis=1, keepdims=True)
     dx, on_grid = along_distance(roads, speed, sensors.fs)
     fit = classify_roads(on_grid, dx)
-    roughness = {name: iri(r, dx).iri for name, r in zip(est.road_names_, on_grid)}
+    check_positive("segment", segment)
+    roughness = {name: iri(r, dx, segment) for name, r in zip(est.road_names_, on_grid)}
     if np.ndim(speed) == 0:
         distance, speed_range = speed * obs.time, None
     else:
         distance, speed_range = distance_from_speed(speed, sensors.fs), (float(speed.min()), float(speed.max()))
     return RoadEstimate(obs.time, distance, roads, tuple(est.road_names_), method, model, float(np.mean(speed)),
-                        fit.road_class, fit.gd_n0, elapsed, roughness, mass, speed_range)
+                        fit.road_class, fit.gd_n0, elapsed, {k: r.iri for k, r in roughness.items()},
+                        {k: r.segments for k, r in roughness.items()}, mass, speed_range)

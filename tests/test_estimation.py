@@ -38,6 +38,25 @@ def test_full_rts_finds_the_class_and_distance(sensors):
     np.testing.assert_allclose(est.distance, 15.0 * est.time)
 
 
+def test_iri_per_segment(sensors):
+    # 30 s at 15 m/s, dx = 0.075 m: the IRI's slopes (over its 250 mm base, 3 samples) cover
+    # (n - 3) dx = 449.85 m, in segments of 90 m; the last one, 89.85 m, is kept (over half a segment)
+    est = estimate_road(sensors, 15.0, model="full", method="rts", segment=90.0)
+    summary = est.summary()
+    dx = 15.0 / sensors.fs
+    covered = (est.time.size - round(0.25 / dx)) * dx
+    for name in est.road_names:
+        segs = summary["iri_segments"][name]
+        assert [(s["start"], s["end"]) for s in segs][:4] == [(0, 90), (90, 180), (180, 270), (270, 360)]
+        assert len(segs) == 5 and segs[-1]["end"] == pytest.approx(covered, abs=1e-6)
+        # the whole-record IRI is the length-weighted mean of the segments'
+        lengths = np.array([s["end"] - s["start"] for s in segs])
+        mean = np.dot(lengths, [s["iri"] for s in segs]) / lengths.sum()
+        assert mean == pytest.approx(summary["iri_per_road"][name], rel=1e-6)
+    with pytest.raises(ValueError, match="segment"):
+        estimate_road(sensors, 15.0, model="quarter", method="kalman", segment=0.0)
+
+
 def test_sensor_csv_round_trip_through_estimate(sensors, tmp_path):
     sensors.to_csv(tmp_path / "s.csv")
     est = estimate_road(read_sensor_csv(tmp_path / "s.csv"), 15.0, model="quarter", method="ica")
