@@ -130,9 +130,7 @@ def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: fl
     if np.ndim(speed) == 0:
         duration = 60.0 if duration is None else check_positive("duration", duration)
         travel = check_positive("speed", speed) * duration
-    elif duration is not None:
-        raise ValueError("duration must be None with a speed array: the array's length sets the record")
-    else:
+    else:  # wheel_inputs refuses a duration with a speed array
         travel = distance_from_speed(speed, fs)[-1]
     length = travel + wheelbase + 2 * dx
     right_seed, left_seed = np.random.default_rng(seed).spawn(2)
