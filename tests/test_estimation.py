@@ -138,16 +138,19 @@ def test_speed_must_come_from_somewhere(sensors):
 
 
 @pytest.mark.parametrize("method,model", [("rts", "full"), ("kalman", "pitch"), ("ica", "quarter")])
-def test_static_sensor_offsets_do_not_matter(sensors, method, model):
-    """Gravity left in the accelerometer and arbitrary deflection-sensor zeros change nothing
-    (without centring, the full-car RTS band MAC falls from 0.997 to 0.13 on such data)."""
+def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
+    """Gravity left in the accelerometer, arbitrary deflection-sensor zeros and linear drifts
+    change nothing (untreated, offsets take the full-car RTS band MAC from 0.997 to 0.13, and a
+    20 mm drift the unbanded MAC from 0.92 to 0.02)."""
     from roadss.sensors import SensorData
 
-    shifted = sensors.signals + np.array([9.81, 0.11, 0.12, 0.10, 0.13])[:, None]
+    ramp = sensors.time / sensors.time[-1]
+    shifted = (sensors.signals + np.array([9.81, 0.11, 0.12, 0.10, 0.13])[:, None]
+               + np.array([0.2, 0.02, -0.02, 0.01, 0.02])[:, None] * ramp)
     offset = SensorData(sensors.time, shifted, sensors.names)
     a = estimate_road(sensors, 15.0, model=model, method=method)
     b = estimate_road(offset, 15.0, model=model, method=method)
     # only the rounding of the shifted data differs (9.81 against accelerations of ~1 m/s^2,
-    # amplified by the filter): observed 2e-10 (rts), 5e-11 (kalman), 2e-15 (ica)
+    # amplified by the filter): observed 9e-11 (rts), 6e-11 (kalman), 2e-14 (ica)
     assert np.abs(a.roads - b.roads).max() < 1e-8 * np.abs(a.roads).max()
     assert a.road_class == b.road_class

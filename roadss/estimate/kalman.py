@@ -375,8 +375,8 @@ class KalmanRoadEstimator(BaseEstimator):
         ----------
         observations : Observations
             Measured outputs of the model (:func:`roadss.sensors.observation_set`; any names
-            that are outputs of the model). Each channel's mean is removed first, so static
-            sensor offsets do not matter.
+            that are outputs of the model). Each channel's linear trend is removed first, so
+            sensor offsets and linear drifts do not matter.
         speed : float or array_like, shape (n_time,)
             Vehicle speed [m/s], constant or per sample. The road filter is built for the mean
             speed (the vehicle dynamics do not depend on speed; the road prior's time scale
@@ -390,9 +390,9 @@ class KalmanRoadEstimator(BaseEstimator):
             raise TypeError("observations must be an Observations object (see roadss.sensors.observation_set)")
         if self.backend not in ("fast", "filterpy"):
             raise ValueError(f"backend must be 'fast' or 'filterpy', got {self.backend!r}")
-        # The model describes deviations from static equilibrium: a sensor's static offset
-        # (gravity in an accelerometer, a deflection sensor's zero) is removed with the mean.
-        z = observations.signals - observations.signals.mean(axis=1, keepdims=True)
+        # The model describes deviations from static equilibrium: a sensor's offset (gravity in
+        # an accelerometer, a deflection sensor's zero) and linear drift are removed first.
+        z = signal.detrend(observations.signals, axis=1, type="linear")
         fs = 1.0 / float(observations.time[1] - observations.time[0])
         if np.ndim(speed) == 0:
             speed = profile = check_positive("speed", speed)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import signal
 from sklearn.base import BaseEstimator
 
 from ..models import build_model
@@ -87,7 +88,8 @@ class RoadICA(BaseEstimator):
         ----------
         observations : Observations
             The model's observation set (:func:`roadss.sensors.observation_set`); each
-            channel's mean is removed first, so static sensor offsets do not matter.
+            channel's linear trend is removed first, so sensor offsets and linear drifts do not
+            matter.
         reference : array_like, shape (n_roads, n_time), optional
             True roads, required by ``resolution="reference"``.
         """
@@ -103,9 +105,9 @@ class RoadICA(BaseEstimator):
         t = observations.time
         fs = 1.0 / (t[1] - t[0])
         names = observations.names
-        # centred first: a static sensor offset (gravity in the accelerometer) would otherwise
+        # detrended first: a sensor offset (gravity in the accelerometer) or drift would otherwise
         # be integrated twice by the displacement variant
-        X = self._preprocess(observations.signals - observations.signals.mean(axis=1, keepdims=True), names, fs)
+        X = self._preprocess(signal.detrend(observations.signals, axis=1, type="linear"), names, fs)
         self.ica_ = make_ica(self.method, random_state=self.random_state)
         self.sources_ = self.ica_.fit_transform(X.T).T
         self.road_names_ = vehicle.input_names
