@@ -134,6 +134,8 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
 
     if method not in ESTIMATION_METHODS:
         raise ValueError(f"method must be one of {', '.join(ESTIMATION_METHODS)}; got {method!r}")
+    if payload_search and method == "ica":
+        raise ValueError("payload_search applies to the Kalman methods (kalman, rts), not to ica")
     if speed is None:
         if sensors.speed is None:
             raise ValueError("speed is needed: give a constant speed or sensors with a measured speed")

@@ -68,7 +68,7 @@ def test_estimate_bad_files(tmp_path, case):
 
 @pytest.mark.parametrize("args", [
     ("--speed", "0"), ("--speed", "-3"), ("--speed", "fast"), ("--model", "bus", "--speed", "15"),
-    ("--method", "neural", "--speed", "15"), (),
+    ("--method", "neural", "--speed", "15"), (), ("--method", "ica", "--payload-search", "--speed", "15"),
 ])
 def test_estimate_bad_options(tmp_path, args):
     path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())

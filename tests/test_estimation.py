@@ -137,6 +137,11 @@ def test_speed_must_come_from_somewhere(sensors):
         estimate_road(sensors, model="quarter", method="kalman")
 
 
+def test_payload_search_is_for_kalman_methods(sensors):
+    with pytest.raises(ValueError, match="payload_search applies to the Kalman methods"):
+        estimate_road(sensors, 15.0, model="quarter", method="ica", payload_search=True)
+
+
 @pytest.mark.parametrize("method,model", [("rts", "full"), ("kalman", "pitch"), ("ica", "quarter")])
 def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
     """Gravity left in the accelerometer, arbitrary deflection-sensor zeros and linear drifts
