@@ -24,7 +24,7 @@ sim.with_noise(15.0, seed=2).to_csv(folder / "sensors.csv")
 
 sensors = roadss.read_sensor_csv(folder / "sensors.csv")  # validates columns, NaN, time steps
 estimate = roadss.estimate_road(sensors, speed=15.0, model="full", method="rts")
-profile, summary = estimate.write(folder / "result")
+profile, spatial, summary = estimate.write(folder / "result")
 print(summary.read_text())
 
 true_iri = [iri(track - track.mean(), 15.0 / 200.0).iri for track in drive.inputs]

@@ -81,13 +81,13 @@ def _cmd_estimate(args) -> int:
         raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
     est = estimate_road(sensors, args.speed, model=args.model, method=args.method,
                         payload_search=args.payload_search, segment=args.segment)
-    profile, summary = est.write(args.out)
+    profile, spatial, summary = est.write(args.out)
     s = est.summary()
     speed = (f"{s['speed']:.1f} m/s" if s["speed_min"] == s["speed_max"]
              else f"{s['speed_min']:.1f}-{s['speed_max']:.1f} m/s")
     print(f"{args.method} on the {args.model} model, {s['distance_m']:.0f} m at {speed}: class {s['road_class']} "
           f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), IRI {s['iri']:.2f} m/km, {s['elapsed_s']:.2f} s "
-          f"-> {profile}, {summary}")
+          f"-> {profile}, {spatial}, {summary}")
     return 0
 
 
@@ -220,7 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("estimate", help="estimate the road from a sensor CSV",
                        description="Estimate the road profile from full-car sensor data (CSV columns time, "
                        "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
-                       "wheel_acc_*, speed). Writes DIR/profile.csv and DIR/summary.json.")
+                       "wheel_acc_*, speed). Writes DIR/profile.csv, DIR/profile_distance.csv and DIR/summary.json.")
     p.add_argument("sensors", help="sensor CSV")
     p.add_argument("--speed", type=_positive_float,
                    help="constant vehicle speed in m/s (default: the CSV's speed column; this overrides it)")

@@ -87,25 +87,51 @@ class RoadEstimate:
                 "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0]),
                 "distance_m": float(self.distance[-1] - self.distance[0])}
 
-    def write(self, out) -> tuple:
-        """Write ``profile.csv`` (time, distance, roads) and ``summary.json`` into folder ``out``.
+    def on_distance_grid(self):
+        """The roads on a uniform distance grid (step: mean speed / sample rate), as the class and
+        IRI see them.
 
-        Both are written to temporary names first and renamed only when both are complete.
+        Returns
+        -------
+        distance : ndarray, shape (n_grid,)
+            Distance from the start of the record [m].
+        roads : ndarray, shape (n_roads, n_grid)
+            Elevations [m].
+        """
+        from .road.distance import to_uniform_distance
+
+        return to_uniform_distance(self.distance - self.distance[0], self.roads)
+
+    def write(self, out) -> tuple:
+        """Write ``profile.csv`` (time, distance, roads), ``profile_distance.csv`` (distance, roads
+        on a uniform distance grid, see :meth:`on_distance_grid`) and ``summary.json`` into
+        folder ``out``.
+
+        All are written to temporary names first and renamed only when all are complete.
 
         Parameters
         ----------
         out : str or Path
             Output folder (created if missing).
+
+        Returns
+        -------
+        (Path, Path, Path)
+            ``profile.csv``, ``profile_distance.csv``, ``summary.json``.
         """
         import pandas as pd
 
         out = Path(out)
         frame = pd.DataFrame({"time": self.time, "distance": self.distance, **dict(zip(self.road_names, self.roads))})
-        profile, summary = out / "profile.csv", out / "summary.json"
-        with atomic_path(profile) as tmp_profile, atomic_path(summary) as tmp_summary:
+        grid, on_grid = self.on_distance_grid()
+        spatial = pd.DataFrame({"distance": grid, **dict(zip(self.road_names, on_grid))})
+        paths = out / "profile.csv", out / "profile_distance.csv", out / "summary.json"
+        with atomic_path(paths[0]) as tmp_profile, atomic_path(paths[1]) as tmp_spatial, \
+                atomic_path(paths[2]) as tmp_summary:
             frame.to_csv(tmp_profile, index=False, float_format="%.9g")
+            spatial.to_csv(tmp_spatial, index=False, float_format="%.9g")
             tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
-        return profile, summary
+        return paths
 
 
 def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: str = "rts",

@@ -103,7 +103,7 @@ def test_good_estimate_writes_both_files(tmp_path):
     res = run("estimate", str(path), "--speed", "15", "--model", "quarter", "--method", "kalman", "--out",
               str(tmp_path / "out"))
     assert res.returncode == 0, res.stderr
-    assert {p.name for p in (tmp_path / "out").iterdir()} == {"profile.csv", "summary.json"}
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {"profile.csv", "profile_distance.csv", "summary.json"}
 
 
 def test_estimate_without_speed_names_the_option(tmp_path):
@@ -128,5 +128,9 @@ def test_estimate_reads_the_speed_column(tmp_path):
     profile = tmp_path / "out" / "profile.csv"
     _check(run("iri", str(profile), "--column", "road"))
     res = run("iri", str(profile), "--column", "road", "--resample", "--json")
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=1e-6)
+    # profile_distance.csv already is: the same IRI without --resample
+    res = run("iri", str(tmp_path / "out" / "profile_distance.csv"), "--column", "road", "--json")
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=1e-6)

@@ -23,8 +23,9 @@ def sensors():
 ])
 def test_estimate_writes_profile_and_summary(sensors, tmp_path, model, columns):
     est = estimate_road(sensors, 15.0, model=model, method="rts")
-    profile, summary = est.write(tmp_path / model)
+    profile, spatial, summary = est.write(tmp_path / model)
     assert profile.read_text().splitlines()[0].split(",") == columns
+    assert spatial.read_text().splitlines()[0].split(",") == columns[1:]
     data = json.loads(summary.read_text())
     for key in ("method", "model", "speed", "road_class", "gd_n0", "elapsed_s"):
         assert key in data
@@ -128,6 +129,10 @@ def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
     s = est.summary()
     assert (s["speed_min"], s["speed_max"]) == (8.0, 22.0) and s["speed"] == pytest.approx(15.0)
     assert s["road_class"] == "C" and s["distance_m"] == pytest.approx(900.0)
+    # the uniform distance grid: the step is the mean speed / fs, the roads are the estimate's
+    grid, on_grid = est.on_distance_grid()
+    assert np.allclose(np.diff(grid), 15.0 / sens.fs)
+    np.testing.assert_allclose(on_grid[0], np.interp(grid, est.distance, est.roads[0]), atol=1e-12)
     # the same data read as a constant-speed drive at the mean speed misplaces the road
     assert _band_mac_in_distance(exc, estimate_road(sens, float(sens.speed.mean()), model="full")) < 0.2
 
