@@ -80,6 +80,25 @@ def test_fast_path_equals_filterpy(noisy_drive, model):
     assert np.abs(xs - ref_s).max() <= 1e-8 * np.abs(ref_s).max()
 
 
+def test_observer_system_runs_the_causal_filter(noisy_drive):
+    # The fitted causal estimator as a discrete python-control system: its forced response from
+    # rest to the (detrended) measurements must be the estimator's road, to rounding.
+    from scipy import signal
+
+    import control
+
+    sensors, _ = noisy_drive
+    obs = observation_set(sensors, "full")
+    est = KalmanRoadEstimator("full", smoother=False).fit(obs, V)
+    sysd = est.observer_
+    assert isinstance(sysd, control.StateSpace) and sysd.dt == pytest.approx(1 / FS)
+    assert list(sysd.input_labels) == list(obs.names) and list(sysd.output_labels) == list(est.road_names_)
+    z = signal.detrend(obs.signals, axis=1, type="linear")
+    road = control.forced_response(sysd, U=z).outputs
+    assert np.abs(road - est.road_).max() <= 1e-9 * np.abs(est.road_).max()
+    assert np.all(np.abs(np.linalg.eigvals(sysd.A)) < 1)  # a stable filter
+
+
 def test_fast_path_equals_filterpy_after_the_transient():
     # From an uninformed start (stationary covariance) filterpy's gain converges to the
     # steady-state one. Measured: 2e-4 at 20 s, 6e-8 at 60 s, 4e-10 at 80 s (100 Hz); the

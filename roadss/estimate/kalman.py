@@ -191,6 +191,34 @@ class SteadyStateFilter:
         Af = (np.eye(n) - K @ H) @ F
         return discrete_recurrence(Af, np.zeros_like(K), K, z, x0=K @ z[:, 0])
 
+    def observer(self, outputs=None):
+        """The steady-state Kalman filter as a discrete python-control system, for real time.
+
+        Input: the measurements z[k] (``aug.sensors``); state: x[k-1|k-1]; output: the chosen
+        rows of x[k|k] = (I - KH) F x[k-1|k-1] + K z[k]. ``control.forced_response`` of it from
+        rest equals :meth:`filter`.
+
+        Parameters
+        ----------
+        outputs : sequence of int, optional
+            Rows of the augmented state to output (default: the road elevations,
+            ``aug.road_index``).
+
+        Returns
+        -------
+        control.StateSpace
+            Discrete, ``dt`` = the model's sample time, with named inputs, states and outputs.
+        """
+        import control
+
+        rows = self.aug.road_index if outputs is None else np.asarray(outputs, dtype=int)
+        n = self.aug.F.shape[0]
+        Af = (np.eye(n) - self.K @ self.aug.H) @ self.aug.F
+        names = self.aug.state_names
+        return control.ss(Af, self.K, Af[rows], self.K[rows], dt=self.aug.dt, inputs=list(self.aug.sensors),
+                          states=[f"{s}_prev" for s in names], outputs=[names[i] for i in rows],
+                          name="kalman_road_observer")
+
     def smooth(self, x_filtered) -> np.ndarray:
         """RTS-smoothed states x[k|N] from filtered states, shape (n, n_time).
 
@@ -336,6 +364,11 @@ class KalmanRoadEstimator(BaseEstimator):
         Measurement-noise covariance used.
     log_likelihood_ : float
         Innovation log-likelihood of the final pass.
+    observer_ : control.StateSpace
+        The final pass's causal filter as a discrete system, measurements in, road elevations
+        out (:meth:`SteadyStateFilter.observer`): a fixed-gain estimator to run in real time.
+        Feed it measurements without their static offsets (``fit`` removes each channel's
+        linear trend first).
     """
 
     def __init__(self, model="full", smoother=True, road_class="auto", gd_n0=None, noise_floor_rel=1e-3,
@@ -423,6 +456,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.gd_n0_, self.mass_factor_ = gd, factor
         self.road_class_ = class_from_gd(self._road_level(self.road_, profile, fs))
         self.log_likelihood_ = ss.log_likelihood(z, xf)
+        self.observer_ = ss.observer()
         return self
 
     def _road_level(self, roads, speed, fs):
