@@ -3,7 +3,8 @@
 CSV schema (one row per sample): ``time`` [s], ``body_acc`` [m/s^2] (heave at the centre of
 gravity), ``defl_fl``, ``defl_fr``, ``defl_rl``, ``defl_rr`` [m] (body corner - wheel); optional
 ``pitch_acc``, ``roll_acc`` [rad/s^2], ``wheel_acc_fl`` ... ``wheel_acc_rr`` [m/s^2], and
-``speed`` [m/s] (> 0) when the speed varies along the drive.
+``speed`` [m/s] (> 0) when the speed varies along the drive. A car without deflection sensors
+may give the four wheel accelerations instead of the four deflections (full model only).
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ __all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "SPEED_COLUMN", "SensorData",
            "add_noise", "read_sensor_csv", "MIN_DURATION_S"]
 
 DEFL_COLUMNS = tuple(f"defl_{c}" for c in FULL_CORNERS)
+WHEEL_ACC_COLUMNS = tuple(f"wheel_acc_{c}" for c in FULL_CORNERS)
 REQUIRED_COLUMNS = ("time", "body_acc") + DEFL_COLUMNS
-OPTIONAL_COLUMNS = ("pitch_acc", "roll_acc") + tuple(f"wheel_acc_{c}" for c in FULL_CORNERS)
+OPTIONAL_COLUMNS = ("pitch_acc", "roll_acc") + WHEEL_ACC_COLUMNS
 SPEED_COLUMN = "speed"
 MIN_DURATION_S = 2.0
 
@@ -31,7 +33,7 @@ class SensorData:
     """Measured (or simulated) full-car sensor signals.
 
     Attributes: ``time`` (n,) [s], uniform; ``signals`` (n_channels, n) in the order ``names``
-    (``body_acc``, ``defl_fl`` ... ``defl_rr``, then any optional channels); ``speed`` (n,)
+    (``body_acc``, ``defl_fl`` ... ``defl_rr`` when measured, then any optional channels); ``speed`` (n,)
     [m/s] when it was measured, else None.
     """
 
@@ -118,8 +120,8 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
 
     quarter: mean of the four deflections and the chassis acceleration; pitch: front and rear
     mean deflections and the acceleration; roll: left and right mean deflections and the
-    acceleration; full: the four deflections and the acceleration, plus the optional channels
-    (``pitch_acc``, ``roll_acc``, ``wheel_acc_*``) that were measured.
+    acceleration; full: the four deflections (when measured) and the acceleration, plus the
+    optional channels (``pitch_acc``, ``roll_acc``, ``wheel_acc_*``) that were measured.
 
     Parameters
     ----------
@@ -129,11 +131,17 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
         Target model.
     """
     G = group_matrix(model)
-    defl = G @ np.vstack([sensors[c] for c in DEFL_COLUMNS])
-    suffixes = {"quarter": ("",), "pitch": ("_front", "_rear"), "roll": ("_left", "_right"),
-                "full": tuple(f"_{c}" for c in FULL_CORNERS)}[model]
-    names = [f"defl{s}" for s in suffixes] + ["body_acc"]
-    rows = list(defl) + [sensors["body_acc"]]
+    if all(c in sensors.names for c in DEFL_COLUMNS):
+        defl = G @ np.vstack([sensors[c] for c in DEFL_COLUMNS])
+        suffixes = {"quarter": ("",), "pitch": ("_front", "_rear"), "roll": ("_left", "_right"),
+                    "full": tuple(f"_{c}" for c in FULL_CORNERS)}[model]
+        names = [f"defl{s}" for s in suffixes] + ["body_acc"]
+        rows = list(defl) + [sensors["body_acc"]]
+    elif model == "full":  # accelerometers only
+        names, rows = ["body_acc"], [sensors["body_acc"]]
+    else:
+        raise ValueError(f"the {model} model's observation set needs the four suspension deflections "
+                         f"({', '.join(DEFL_COLUMNS)}); from accelerations alone only the full model estimates")
     if model == "full":
         for extra in OPTIONAL_COLUMNS:
             if extra in sensors.names:
@@ -165,7 +173,8 @@ def add_noise(signals, snr_db: float, seed=None) -> np.ndarray:
 def read_sensor_csv(path) -> SensorData:
     """Read and validate a sensor CSV (see the module docstring for the schema).
 
-    Raises ``ValueError`` naming the problem for: a missing or empty file, missing columns,
+    Raises ``ValueError`` naming the problem for: a missing or empty file, missing columns (the
+    four deflections may be left out when the four wheel accelerations are given),
     non-numeric or NaN/infinite values, non-increasing or non-uniform time, fewer than 2 s, a
     ``speed`` that is not > 0.
 
@@ -186,11 +195,15 @@ def read_sensor_csv(path) -> SensorData:
     except pd.errors.ParserError as exc:
         raise ValueError(f"sensor file {str(path)!r} is not a valid CSV: {exc}") from None
     frame.columns = [str(c).strip() for c in frame.columns]
-    missing = [c for c in REQUIRED_COLUMNS if c not in frame.columns]
+    required = list(REQUIRED_COLUMNS)
+    if not any(c in frame.columns for c in DEFL_COLUMNS) and all(c in frame.columns for c in WHEEL_ACC_COLUMNS):
+        required = ["time", "body_acc"]  # a car without deflection sensors: its wheel accelerations instead
+    missing = [c for c in required if c not in frame.columns]
     if missing:
         raise ValueError(f"sensor file {str(path)!r} lacks column(s) {', '.join(missing)}; "
-                         f"required: {', '.join(REQUIRED_COLUMNS)}")
-    keep = list(REQUIRED_COLUMNS) + [c for c in OPTIONAL_COLUMNS + (SPEED_COLUMN,) if c in frame.columns]
+                         f"required: {', '.join(REQUIRED_COLUMNS)} "
+                         f"(or {', '.join(WHEEL_ACC_COLUMNS)} in place of the deflections)")
+    keep = required + [c for c in OPTIONAL_COLUMNS + (SPEED_COLUMN,) if c in frame.columns]
     for c in keep:
         values = pd.to_numeric(frame[c], errors="coerce")
         bad = values.isna() & frame[c].notna()

@@ -134,3 +134,16 @@ def test_estimate_reads_the_speed_column(tmp_path):
     res = run("iri", str(tmp_path / "out" / "profile_distance.csv"), "--column", "road", "--json")
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=1e-6)
+
+
+def test_estimate_from_accelerometers_only(tmp_path):
+    header = "time,body_acc,pitch_acc,roll_acc,wheel_acc_fl,wheel_acc_fr,wheel_acc_rl,wheel_acc_rr"
+    rng = np.random.default_rng(2)
+    rows = [f"{i * 0.01:.4f}," + ",".join(f"{v:.6g}" for v in rng.standard_normal(7)) for i in range(600)]
+    path = _write(tmp_path / "acc.csv", header, rows)
+    res = run("estimate", str(path), "--speed", "15", "--model", "full", "--out", str(tmp_path / "out"))
+    assert res.returncode == 0, res.stderr
+    out = tmp_path / "quarter"
+    res = run("estimate", str(path), "--speed", "15", "--model", "quarter", "--out", str(out))
+    _check(res, out)
+    assert "needs the four suspension deflections" in res.stderr

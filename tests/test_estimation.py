@@ -164,3 +164,26 @@ def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
     # amplified by the filter): observed 9e-11 (rts), 6e-11 (kalman), 2e-14 (ica)
     assert np.abs(a.roads - b.roads).max() < 1e-8 * np.abs(a.roads).max()
     assert a.road_class == b.road_class
+
+
+def test_accelerometers_only_full_car():
+    """A car without deflection sensors: body heave, pitch and roll accelerations and the four
+    wheel accelerations. The full-car smoother still finds the road (per wheel band MAC
+    0.915-0.945 here, against 0.996-0.998 with deflections); the reduced models cannot."""
+    from roadss import full_car
+    from roadss.metrics import compare
+    from roadss.road import paper_excitation
+    from roadss.sensors import OPTIONAL_COLUMNS, SensorData
+    from roadss.simulation import simulate
+
+    exc = paper_excitation("C", speed=15.0, duration=30.0, fs=200.0, seed=12)
+    full = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs),
+                                      optional=OPTIONAL_COLUMNS).with_noise(20.0, seed=2)
+    keep = [i for i, n in enumerate(full.names) if not n.startswith("defl")]
+    acc = SensorData(full.time, full.signals[keep], tuple(full.names[i] for i in keep))
+    est = estimate_road(acc, 15.0, model="full", method="rts")
+    macs = [compare(exc.inputs[j] - exc.inputs[j].mean(), est.roads[j], fs=200.0, speed=15.0,
+                    band_m=(1.0, 50.0))["mac"] for j in range(4)]
+    assert min(macs) > 0.9 and est.road_class == "C"
+    with pytest.raises(ValueError, match="needs the four suspension deflections"):
+        estimate_road(acc, 15.0, model="pitch", method="rts")

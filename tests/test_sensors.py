@@ -56,6 +56,19 @@ def test_speed_column_round_trip_and_untouched_by_noise(sensors, tmp_path):
     assert read_sensor_csv(tmp_path / "s.csv").speed is None
 
 
+def test_accelerometer_only_csv(tmp_path):
+    header = "time,body_acc,wheel_acc_fl,wheel_acc_fr,wheel_acc_rl,wheel_acc_rr,pitch_acc"
+    rows = [f"{i * 0.01},0.1,0.2,0.3,0.4,0.5,0.01" for i in range(300)]
+    s = read_sensor_csv(_write(tmp_path, header, rows))
+    assert s.names == ("body_acc", "pitch_acc", "wheel_acc_fl", "wheel_acc_fr", "wheel_acc_rl", "wheel_acc_rr")
+    assert observation_set(s, "full").names == s.names
+    with pytest.raises(ValueError, match="quarter model's observation set needs the four suspension deflections"):
+        observation_set(s, "quarter")
+    # neither the deflections nor all four wheel accelerations: named
+    with pytest.raises(ValueError, match=r"lacks column\(s\) defl_fl.*or wheel_acc_fl"):
+        read_sensor_csv(_write(tmp_path, "time,body_acc,wheel_acc_fl", [f"{i * 0.01},0.1,0.2" for i in range(300)]))
+
+
 def _write(tmp_path, header, rows):
     path = tmp_path / "bad.csv"
     path.write_text(header + "\n" + "\n".join(rows) + ("\n" if rows else ""))
