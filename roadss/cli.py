@@ -220,7 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("estimate", help="estimate the road from a sensor CSV",
                        description="Estimate the road profile from full-car sensor data (CSV columns time, "
                        "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
-                       "wheel_acc_*, speed). Writes DIR/profile.csv, DIR/profile_distance.csv and DIR/summary.json.")
+                       "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
+                       "only). Writes DIR/profile.csv, DIR/profile_distance.csv and DIR/summary.json.")
     p.add_argument("sensors", help="sensor CSV")
     p.add_argument("--speed", type=_positive_float,
                    help="constant vehicle speed in m/s (default: the CSV's speed column; this overrides it)")
