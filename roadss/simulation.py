@@ -84,6 +84,15 @@ def _check_time(t) -> tuple:
     return t, float(dt[0])
 
 
+def _check_inputs(sys: control.StateSpace, t, u) -> tuple:
+    """(t, dt, u) checked: a uniform time grid and one input row per system input."""
+    t, dt = _check_time(t)
+    u = check_signal("u", u, ndim=2, min_length=t.size)
+    if u.shape != (sys.ninputs, t.size):
+        raise ValueError(f"u must have shape ({sys.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}")
+    return t, dt, u
+
+
 def _fast(sys: control.StateSpace, dt: float, u: np.ndarray, states: bool = True):
     """Exact solution for inputs linear between samples (as control.forced_response assumes):
     the first-order-hold discretisation run by :func:`discrete_recurrence`. Returns (x, y), or
@@ -121,10 +130,7 @@ def simulate_outputs(system: control.StateSpace, t, u) -> np.ndarray:
     """
     if not isinstance(system, control.StateSpace):
         raise TypeError(f"system must be a control.StateSpace, got {type(system).__name__}")
-    t, dt = _check_time(t)
-    u = check_signal("u", u, ndim=2, min_length=t.size)
-    if u.shape != (system.ninputs, t.size):
-        raise ValueError(f"u must have shape ({system.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}")
+    t, dt, u = _check_inputs(system, t, u)
     return _fast(system, dt, u, states=False)
 
 
@@ -174,10 +180,7 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
     if method == "newmark" and model is None:
         raise ValueError("method='newmark' needs a VehicleModel (it integrates M, C, K)")
     sys = model.statespace() if model is not None else system
-    t, dt = _check_time(t)
-    u = check_signal("u", u, ndim=2, min_length=t.size)
-    if u.shape != (sys.ninputs, t.size):
-        raise ValueError(f"u must have shape ({sys.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}")
+    t, dt, u = _check_inputs(sys, t, u)
     if method == "lsim":
         res = control.forced_response(sys, t, u, return_states=True)
         x, y = np.asarray(res.states), np.asarray(res.outputs)
