@@ -4,7 +4,7 @@ import pytest
 
 from roadss import build_model, full_car, quarter_car
 from roadss.road import paper_excitation, reduced_inputs
-from roadss.simulation import SimulationResult, series_system, simulate
+from roadss.simulation import SimulationResult, series_system, simulate, simulate_outputs
 
 
 @pytest.fixture(scope="module")
@@ -21,6 +21,18 @@ def test_fast_matches_lsim_to_1e9(drive, name):
     scale = np.abs(ref.outputs).max(axis=1)
     assert np.max(np.abs(fast.outputs - ref.outputs).max(axis=1) / scale) < 1e-9
     np.testing.assert_allclose(fast.states, ref.states, rtol=0, atol=1e-9 * np.abs(ref.states).max())
+
+
+def test_outputs_alone_match_lsim(drive):
+    sys = full_car().statespace()
+    ref = simulate(sys, drive.time, drive.inputs, method="lsim").outputs
+    out = simulate_outputs(sys, drive.time, drive.inputs)
+    assert out.shape == ref.shape
+    assert np.max(np.abs(out - ref).max(axis=1) / np.abs(ref).max(axis=1)) < 1e-9
+    with pytest.raises(ValueError, match="u must have shape"):
+        simulate_outputs(sys, drive.time, drive.inputs[:2])
+    with pytest.raises(TypeError, match="control.StateSpace"):
+        simulate_outputs(full_car(), drive.time, drive.inputs)
 
 
 def test_newmark_agrees_with_lsim(drive):
