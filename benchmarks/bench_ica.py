@@ -12,6 +12,7 @@ import warnings
 import numpy as np
 
 from roadss.estimate import amari_index, make_ica
+from roadss.threads import one_blas_thread
 
 
 def best_of(fn, repeat=3):
@@ -24,10 +25,7 @@ def best_of(fn, repeat=3):
 
 
 def main():
-    import scipy.linalg  # noqa: F401  (SciPy's own BLAS too, so that the limit covers it)
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(1)
+    one_blas_thread()
     rng = np.random.default_rng(0)
     n = 100_000
     S = np.column_stack([rng.laplace(size=n), rng.uniform(-1, 1, n), rng.exponential(size=n) - 1])

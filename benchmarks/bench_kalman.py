@@ -19,13 +19,11 @@ from roadss.estimate.kalman import SteadyStateFilter, augment, filterpy_filter, 
 from roadss.road import class_gd_n0, paper_excitation
 from roadss.sensors import SensorData, observation_set
 from roadss.simulation import simulate
+from roadss.threads import one_blas_thread
 
 
 def main():
-    import scipy.linalg  # noqa: F401  (SciPy's own BLAS too, so that the limit covers it)
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(1)
+    one_blas_thread()
     n, fs = 100_000, 500.0
     exc = paper_excitation("C", speed=20.0, duration=(n - 1) / fs, fs=fs, seed=0)
     sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(20.0, seed=1)

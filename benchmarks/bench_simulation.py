@@ -13,6 +13,7 @@ import numpy as np
 from roadss import full_car
 from roadss.road import paper_excitation
 from roadss.simulation import simulate
+from roadss.threads import one_blas_thread
 
 
 def best_of(fn, repeat=3):
@@ -25,10 +26,7 @@ def best_of(fn, repeat=3):
 
 
 def main():
-    import scipy.linalg  # noqa: F401  (SciPy's own BLAS too, so that the limit covers it)
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(1)
+    one_blas_thread()
     n_steps = 100_000
     exc = paper_excitation("C", speed=15.0, duration=(n_steps - 1) / 500.0, fs=500.0, seed=0)
     assert exc.time.size == n_steps

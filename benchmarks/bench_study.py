@@ -14,15 +14,13 @@ import time
 import numpy as np
 
 from roadss.study import StudyConfig, run_scenario, run_study, scenarios
+from roadss.threads import one_blas_thread
 
 
 def main():
     fs = 200.0
     lengths = [10_000, 100_000, 1_000_000]
-    from threadpoolctl import threadpool_limits
-    import scipy.linalg  # noqa: F401
-
-    threadpool_limits(1)  # per-scenario timings with one BLAS thread, as the study runner uses
+    one_blas_thread()  # per-scenario timings with one BLAS thread, as the study runner uses
     run_scenario(scenarios(StudyConfig(road_classes=("C",), duration=5.0, settle=1.0, models=("quarter", "full"),
                                        methods=("ica", "rts")))[0])  # warm-up: imports, caches
     per_scenario = []

@@ -276,11 +276,10 @@ def main(argv=None) -> int:
     """Entry point; returns the exit status (2 on bad input, with one line on stderr)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    import scipy.linalg  # noqa: F401  (both BLAS libraries loaded, so the limit below covers them)
-    from threadpoolctl import threadpool_limits
+    from .threads import one_blas_thread
 
     try:
-        with threadpool_limits(1):  # small matrices: one BLAS thread is faster (and leaves a core free)
+        with one_blas_thread():
             return args.func(args)
     except (ValueError, TypeError, OSError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__

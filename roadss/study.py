@@ -236,10 +236,9 @@ _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THR
 
 def _local_map(todo, workers):
     if workers == 1:
-        from threadpoolctl import threadpool_limits
-        import scipy.linalg  # noqa: F401  (load SciPy's own BLAS too, so that the limit covers it)
+        from .threads import one_blas_thread
 
-        with threadpool_limits(1):  # the matrices are small: threads cost more than they give
+        with one_blas_thread():
             for s in todo:
                 yield run_scenario(s)
         return

@@ -16,9 +16,10 @@ import roadss.plotting
 import roadss.road
 import roadss.sensors
 import roadss.recurrence
+import roadss.threads
 import roadss.simulation
 
-MODULES = [roadss, roadss.lazy, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence,
+MODULES = [roadss, roadss.lazy, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence, roadss.threads,
            roadss.experiments, roadss.plotting, roadss.files, roadss.estimation, roadss.comparison]
 
 
