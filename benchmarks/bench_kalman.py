@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from roadss import full_car
-from roadss.estimate.kalman import SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.estimate import SteadyStateFilter, augment, filterpy_filter, noise_floor
 from roadss.road import class_gd_n0, paper_excitation
 from roadss.sensors import SensorData, observation_set
 from roadss.simulation import simulate
@@ -25,8 +25,8 @@ from roadss.threads import one_blas_thread
 def main():
     one_blas_thread()
     n, fs = 100_000, 500.0
-    exc = paper_excitation("C", speed=20.0, duration=(n - 1) / fs, fs=fs, seed=0)
-    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(20.0, seed=1)
+    exc = paper_excitation("C", speed=20.0, duration=(n - 1) / fs, fs=fs, random_state=0)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(20.0, random_state=1)
     obs = observation_set(sensors, "full")
     z = obs.signals
     aug = augment(full_car(), obs.names, fs, 20.0, class_gd_n0("C"))

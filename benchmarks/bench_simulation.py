@@ -28,7 +28,7 @@ def best_of(fn, repeat=3):
 def main():
     one_blas_thread()
     n_steps = 100_000
-    exc = paper_excitation("C", speed=15.0, duration=(n_steps - 1) / 500.0, fs=500.0, seed=0)
+    exc = paper_excitation("C", speed=15.0, duration=(n_steps - 1) / 500.0, fs=500.0, random_state=0)
     assert exc.time.size == n_steps
     model = full_car()
     lsim_s, ref = best_of(lambda: simulate(model, exc.time, exc.inputs, method="lsim"))

@@ -18,9 +18,9 @@ import roadss
 from roadss.road import iri
 
 folder = Path(tempfile.mkdtemp())
-drive = roadss.paper_excitation("D", speed=15.0, duration=60.0, fs=200.0, seed=11)
+drive = roadss.paper_excitation("D", speed=15.0, duration=60.0, fs=200.0, random_state=11)
 sim = roadss.SensorData.from_simulation(roadss.simulate(roadss.full_car(), drive.time, drive.inputs))
-sim.with_noise(15.0, seed=2).to_csv(folder / "sensors.csv")
+sim.with_noise(15.0, random_state=2).to_csv(folder / "sensors.csv")
 
 sensors = roadss.read_sensor_csv(folder / "sensors.csv")  # validates columns, NaN, time steps
 estimate = roadss.estimate_road(sensors, speed=15.0, model="full", method="rts")

@@ -13,7 +13,7 @@ import roadss
 from roadss.metrics import compare
 from roadss.road import reduced_inputs
 
-drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, seed=3)
+drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, random_state=3)
 result = roadss.simulate(roadss.full_car(), drive.time, drive.inputs)
 sensors = roadss.SensorData.from_simulation(result)
 

@@ -12,11 +12,11 @@ import numpy as np
 
 import roadss
 from roadss.metrics import compare
-from roadss.params import FullCarParams, scale_sprung_mass
+from roadss.vehicle import FullCarParams, scale_sprung_mass
 
-drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, seed=8)
+drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, random_state=8)
 real_car = roadss.full_car(scale_sprung_mass(FullCarParams(), 1.4))
-sensors = roadss.SensorData.from_simulation(roadss.simulate(real_car, drive.time, drive.inputs)).with_noise(5.0, seed=1)
+sensors = roadss.SensorData.from_simulation(roadss.simulate(real_car, drive.time, drive.inputs)).with_noise(5.0, random_state=1)
 obs = roadss.observation_set(sensors, "full")
 truth = drive.inputs - drive.inputs.mean(axis=1, keepdims=True)
 

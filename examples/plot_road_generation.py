@@ -15,7 +15,7 @@ from roadss.road import class_gd_n0, classify_road, generate_road, iri, iso_psd,
 fig, ax = plt.subplots(figsize=(7, 4.5), layout="constrained")
 for i, road_class in enumerate("ACE"):
     for method, style in (("spectral", "-"), ("shaping", "--"), ("shaping-paper", ":")):
-        profile = generate_road(road_class, 2000.0, 0.05, seed=i, method=method)
+        profile = generate_road(road_class, 2000.0, 0.05, random_state=i, method=method)
         n, g = road_psd(profile.elevation, profile.dx)
         fit = classify_road(profile.elevation, profile.dx)
         ax.loglog(n, g, style, color=f"C{i}", lw=1,

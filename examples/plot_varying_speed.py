@@ -18,9 +18,9 @@ from roadss.metrics import compare
 fs = 200.0
 t = np.arange(int(60 * fs) + 1) / fs
 speed = 8.0 + 14.0 * t / t[-1]  # m/s, per sample
-drive = roadss.paper_excitation("C", speed=speed, fs=fs, seed=3)
+drive = roadss.paper_excitation("C", speed=speed, fs=fs, random_state=3)
 sensors = roadss.SensorData.from_simulation(roadss.simulate(roadss.full_car(), drive.time, drive.inputs),
-                                            speed=speed).with_noise(20.0, seed=4)
+                                            speed=speed).with_noise(20.0, random_state=4)
 
 measured = roadss.estimate_road(sensors, model="full", method="rts")  # speed from the sensors
 assumed = roadss.estimate_road(sensors, float(speed.mean()), model="full", method="rts")

@@ -9,15 +9,19 @@ from .lazy import attach
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "params": ["QuarterCarParams", "PitchParams", "RollParams", "FullCarParams", "scale_sprung_mass"],
-    "models": ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car", "build_model",
-               "MODEL_NAMES"],
-    "modal": ["ModalResult", "modal_analysis", "frequency_response", "PAPER_TABLE2_HZ"],
+    "registry": ["MODEL_NAMES", "ROAD_CLASSES", "METHODS", "make_estimator"],
+    "vehicle.params": ["QuarterCarParams", "PitchParams", "RollParams", "FullCarParams",
+                       "scale_sprung_mass"],
+    "vehicle.models": ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model",
+                       "full_car", "build_model"],
+    "vehicle.modal": ["ModalResult", "modal_analysis", "frequency_response"],
     "road": ["RoadProfile", "generate_road", "classify_road", "paper_excitation", "iri"],
     "simulation": ["simulate", "SimulationResult"],
     "sensors": ["SensorData", "observation_set", "read_sensor_csv"],
+    "scenario": ["DriveSettings", "drive", "evaluate"],
     "estimate": ["RoadICA", "RobustICA", "make_ica", "KalmanRoadEstimator"],
-    "estimation": ["estimate_road", "RoadEstimate"],
+    "pipeline": ["estimate_road", "RoadEstimate"],
     "metrics": ["mac", "er", "ef", "compare"],
+    "reproduction": ["PAPER_TABLE2_HZ"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

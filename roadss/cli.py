@@ -9,8 +9,7 @@ import sys
 import numpy as np
 
 from . import __version__
-
-MODEL_NAMES = ("quarter", "pitch", "roll", "full")
+from .registry import CLASS_CONVENTIONS, GENERATORS, METHODS, MODEL_NAMES, ROAD_CLASSES
 
 
 class _Parser(argparse.ArgumentParser):
@@ -21,8 +20,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _cmd_modal(args) -> int:
-    from .modal import modal_analysis
-    from .models import build_model
+    from .vehicle import build_model, modal_analysis
 
     result = modal_analysis(build_model(args.model))
     if args.json:
@@ -39,7 +37,7 @@ def _cmd_modal(args) -> int:
 def _cmd_reproduce(args) -> int:
     import time
 
-    from .experiments import reproduce
+    from .reproduction import reproduce
 
     t0 = time.perf_counter()
     written = reproduce(args.out, quick=args.quick, progress=not args.quiet)
@@ -51,7 +49,7 @@ def _cmd_reproduce(args) -> int:
 def _cmd_road_generate(args) -> int:
     from .road import generate_road
 
-    profile = generate_road(args.road_class, args.length, args.dx, args.seed, method=args.method,
+    profile = generate_road(args.road_class, args.length, args.dx, random_state=args.seed, method=args.method,
                             convention=args.convention)
     profile.to_csv(args.out)
     print(f"{args.out}: class {args.road_class} ({args.convention}), {profile.distance.size} samples, "
@@ -73,14 +71,14 @@ def _cmd_road_classify(args) -> int:
 
 
 def _cmd_estimate(args) -> int:
-    from .estimation import estimate_road
+    from .pipeline import estimate_road
     from .sensors import read_sensor_csv
 
     sensors = read_sensor_csv(args.sensors)
     if args.speed is None and sensors.speed is None:
         raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
     est = estimate_road(sensors, args.speed, model=args.model, method=args.method,
-                        payload_search=args.payload_search, segment=args.segment)
+                        payload_search=args.payload_search, segment_length=args.segment)
     profile, spatial, summary = est.write(args.out)
     s = est.summary()
     speed = (f"{s['speed']:.1f} m/s" if s["speed_min"] == s["speed_max"]
@@ -107,7 +105,7 @@ def _cmd_iri(args) -> int:
     from .road import RoadProfile, iri
 
     profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
-    result = iri(profile.elevation, profile.dx, segment=args.segment)
+    result = iri(profile.elevation, profile.dx, segment_length=args.segment)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
@@ -175,6 +173,8 @@ def _profile_options(p) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``roadss`` command."""
+    from .study import SCHEDULERS
+
     parser = _Parser(prog="roadss", description="Road profile estimation from vehicle responses.")
     parser.add_argument("--version", action="version", version=f"roadss {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
@@ -190,13 +190,13 @@ def build_parser() -> argparse.ArgumentParser:
     road_sub = road.add_subparsers(dest="road_command", required=True, parser_class=_Parser, metavar="ACTION")
     p = road_sub.add_parser("generate", help="write a random profile of a class",
                             description="Random ISO 8608 profile, written as distance,elevation (m).")
-    p.add_argument("--class", dest="road_class", required=True, choices=list("ABCDEFGH"), help="road class")
+    p.add_argument("--class", dest="road_class", required=True, choices=ROAD_CLASSES, help="road class")
     p.add_argument("--length", type=_positive_float, default=1000.0, help="profile length in m (default 1000)")
     p.add_argument("--dx", type=_positive_float, default=0.05, help="sample spacing in m (default 0.05)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh randomness)")
-    p.add_argument("--method", choices=["spectral", "shaping", "shaping-paper"], default="spectral",
+    p.add_argument("--method", choices=GENERATORS, default="spectral",
                    help="spectral synthesis, ISO shaping filter, or the paper's literal Eq. 10")
-    p.add_argument("--convention", choices=["iso", "paper"], default="iso",
+    p.add_argument("--convention", choices=CLASS_CONVENTIONS, default="iso",
                    help="class values: ISO 8608 Gd(n0) or the paper's Table 1")
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=_cmd_road_generate)
@@ -204,7 +204,7 @@ def build_parser() -> argparse.ArgumentParser:
                             description="Fit Gd(n0) (w = 2) over 0.011-2.83 cycles/m and name the class.")
     p.add_argument("profile", help="CSV with columns distance,elevation (m)")
     _profile_options(p)
-    p.add_argument("--convention", choices=["iso", "paper"], default="iso", help="class values")
+    p.add_argument("--convention", choices=CLASS_CONVENTIONS, default="iso", help="class values")
     p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
     p.set_defaults(func=_cmd_road_classify)
 
@@ -226,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", type=_positive_float,
                    help="constant vehicle speed in m/s (default: the CSV's speed column; this overrides it)")
     p.add_argument("--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)")
-    p.add_argument("--method", choices=["ica", "kalman", "rts"], default="rts",
+    p.add_argument("--method", choices=list(METHODS), default="rts",
                    help="ICA (the paper), Kalman filter, or RTS smoother (default)")
     p.add_argument("--payload-search", action="store_true",
                    help="Kalman methods: identify an unknown payload (sprung mass 0.9-1.6x) by likelihood")
@@ -249,7 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="study TOML file with a [study] table")
     p.add_argument("--out", required=True, help="study folder")
     p.add_argument("--workers", type=_positive_int, default=1, help="local worker processes (default 1)")
-    p.add_argument("--scheduler", choices=["processes", "dask"], default="processes",
+    p.add_argument("--scheduler", choices=SCHEDULERS, default="processes",
                    help="local process pool (default) or a Dask distributed cluster")
     p.add_argument("--address", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

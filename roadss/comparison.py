@@ -7,33 +7,17 @@ the mean of the estimated roads, unbanded and inside road wavelengths 1-50 m, an
 
 from __future__ import annotations
 
-import time
-import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
 from tqdm.auto import tqdm
 
-from .estimate import KalmanRoadEstimator, RoadICA
-from .estimation import PAYLOAD_FACTORS
-from .experiments import ReproductionConfig, drive
 from .files import save_figure, write_table
-from .metrics import compare
-from .road import reduced_inputs
-from .sensors import observation_set
+from .registry import ESTIMATORS, make_estimator
+from .scenario import DriveSettings, drive, evaluate, scenario_seed
 
-__all__ = ["ComparisonConfig", "COMPARED_METHODS", "fit_estimator", "run_comparison", "headline_table",
-           "comparison_figure", "write_comparison"]
-
-#: Estimators compared: name -> description.
-COMPARED_METHODS = {
-    "ica": "RoadICA (displacement observations, model-span resolution)",
-    "kalman": "Kalman filter, nominal mass",
-    "rts": "RTS smoother, nominal mass",
-    "rts-payload": "RTS smoother, payload identified by likelihood",
-}
+__all__ = ["ComparisonConfig", "run_comparison", "headline_table", "comparison_figure", "write_comparison"]
 
 
 @dataclass(frozen=True)
@@ -41,8 +25,10 @@ class ComparisonConfig:
     """Grid of the comparison.
 
     Attributes: ``models``, ``classes``, ``snr_db`` (None = noise-free), ``mass_factors`` of
-    the real car, ``n_seeds``, and the drive settings ``duration`` [s], ``fs`` [Hz],
-    ``speed`` [m/s], ``seed``, ``band_m`` [m].
+    the real car, ``n_seeds``, ``drive`` the recording of every drive
+    (:class:`~roadss.scenario.DriveSettings`), ``seed`` base seed
+    (:func:`~roadss.scenario.scenario_seed`). Every estimator of
+    :data:`roadss.registry.ESTIMATORS` runs on every drive.
     """
 
     models: tuple = ("quarter", "pitch", "roll", "full")
@@ -50,52 +36,24 @@ class ComparisonConfig:
     snr_db: tuple = (None, 20.0, 10.0, 5.0, 0.9)
     mass_factors: tuple = (1.0, 1.2, 1.4)
     n_seeds: int = 2
-    duration: float = 60.0
-    fs: float = 200.0
-    speed: float = 15.0
+    drive: DriveSettings = field(default_factory=DriveSettings)
     seed: int = 7000
-    band_m: tuple = (1.0, 50.0)
 
     @classmethod
     def quick(cls) -> "ComparisonConfig":
-        """A reduced grid: classes A, C, E; SNR none and 5 dB; mass 1.0 and 1.4; 1 seed, 30 s."""
-        return cls(classes=("A", "C", "E"), snr_db=(None, 5.0), mass_factors=(1.0, 1.4), n_seeds=1, duration=30.0)
+        """A reduced grid: classes A, C, E; SNR none and 5 dB; mass 1.0 and 1.4; 1 seed, 30 s.
 
-    def drive_config(self) -> ReproductionConfig:
-        """The drive settings as a :class:`~roadss.experiments.ReproductionConfig`."""
-        return ReproductionConfig(n_seeds=self.n_seeds, duration=self.duration, fs=self.fs, speed=self.speed,
-                                  seed=self.seed, band_m=self.band_m)
-
-
-def fit_estimator(method: str, model: str, observations, speed: float, seed: int = 0):
-    """Fit one of ``COMPARED_METHODS`` to an observation set; returns the fitted estimator.
-
-    Parameters
-    ----------
-    method : {"ica", "kalman", "rts", "rts-payload"}
-        Estimator.
-    model : {"quarter", "pitch", "roll", "full"}
-        Model.
-    observations : Observations
-        The model's observation set.
-    speed : float
-        Speed [m/s].
-    seed : int
-        ICA seed.
-    """
-    if method == "ica":
-        return RoadICA(model, random_state=seed).fit(observations)
-    if method == "kalman":
-        return KalmanRoadEstimator(model, smoother=False).fit(observations, speed)
-    if method == "rts":
-        return KalmanRoadEstimator(model).fit(observations, speed)
-    if method == "rts-payload":
-        return KalmanRoadEstimator(model, mass_factors=PAYLOAD_FACTORS).fit(observations, speed)
-    raise ValueError(f"method must be one of {', '.join(COMPARED_METHODS)}; got {method!r}")
+        Returns
+        -------
+        ComparisonConfig
+            The reduced grid.
+        """
+        return cls(classes=("A", "C", "E"), snr_db=(None, 5.0), mass_factors=(1.0, 1.4), n_seeds=1,
+                   drive=DriveSettings(duration=30.0))
 
 
 def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
-    """Run the grid; one row per (scenario, model, method, road) plus one for the mean road.
+    """Run the grid; one row per (scenario, model, estimator, road) plus one for the mean road.
 
     Parameters
     ----------
@@ -103,48 +61,37 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
         The grid.
     progress : bool
         Show a progress bar.
+
+    Returns
+    -------
+    list of dict
+        Keys ``road_class``, ``seed``, ``snr_db`` (``"none"`` when noise-free), ``mass_factor``,
+        ``model``, ``method`` (a key of :data:`~roadss.registry.ESTIMATORS`), ``road``, ``mac``,
+        ``er``, ``ef``, ``mac_band``, ``er_band``, ``ef_band``, ``elapsed_s``, ``mass_found``.
     """
-    dcfg = cfg.drive_config()
     total = len(cfg.classes) * cfg.n_seeds * len(cfg.snr_db) * len(cfg.mass_factors) * len(cfg.models)
     rows = []
     with tqdm(total=total, desc="compare", unit="scenario", disable=not progress) as bar:
-        for ci, road_class in enumerate(cfg.classes):
+        for road_class in cfg.classes:
             for k in range(cfg.n_seeds):
-                seed = cfg.seed + 100 * ci + k
+                seed = scenario_seed(cfg.seed, road_class, k)
                 for mass in cfg.mass_factors:
-                    clean, inputs = drive(road_class, seed, dcfg, mass)
                     for snr in cfg.snr_db:
-                        sensors = clean if snr is None else clean.with_noise(snr, seed=seed + 1)
+                        sensors, inputs = drive(road_class, seed, cfg.drive, mass, snr)
                         for model in cfg.models:
-                            rows.extend(_scenario(cfg, model, sensors, inputs, road_class, seed, snr, mass))
+                            for label, (method, payload) in ESTIMATORS.items():
+                                est = make_estimator(method, model, payload_search=payload, random_state=seed)
+                                result = evaluate(est, sensors, inputs, cfg.drive)
+                                for r in result.rows:
+                                    rows.append({"road_class": road_class, "seed": seed,
+                                                 "snr_db": "none" if snr is None else snr, "mass_factor": mass,
+                                                 "model": model, "method": label, "road": r["road"],
+                                                 **{key: r[key] for key in ("mac", "er", "ef", "mac_band",
+                                                                            "er_band", "ef_band")},
+                                                 "elapsed_s": result.fit_s,
+                                                 "mass_found": getattr(result.estimator, "mass_factor_", None)})
                             bar.update(1)
     return rows
-
-
-def _scenario(cfg, model, sensors, inputs, road_class, seed, snr, mass):
-    obs = observation_set(sensors, model)
-    truth = reduced_inputs(inputs, model)
-    truth = truth - truth.mean(axis=1, keepdims=True)
-    out = []
-    for method in COMPARED_METHODS:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            t0 = time.perf_counter()
-            est = fit_estimator(method, model, obs, cfg.speed, seed)
-            elapsed = time.perf_counter() - t0
-        road = est.road_ - est.road_.mean(axis=1, keepdims=True)
-        pairs = [(name, truth[j], road[j]) for j, name in enumerate(est.road_names_)]
-        if len(pairs) > 1:
-            pairs.append(("mean", truth.mean(axis=0), road.mean(axis=0)))
-        for name, s, s_hat in pairs:
-            raw = compare(s, s_hat)
-            band = compare(s, s_hat, fs=cfg.fs, speed=cfg.speed, band_m=cfg.band_m)
-            out.append({"road_class": road_class, "seed": seed, "snr_db": "none" if snr is None else snr,
-                        "mass_factor": mass, "model": model, "method": method, "road": name,
-                        "mac": raw["mac"], "er": raw["er"], "ef": raw["ef"], "mac_band": band["mac"],
-                        "er_band": band["er"], "ef_band": band["ef"], "elapsed_s": elapsed,
-                        "mass_found": getattr(est, "mass_factor_", None)})
-    return out
 
 
 def _mean(rows, key):
@@ -166,7 +113,7 @@ def headline_table(rows) -> list:
     table = []
     models = list(dict.fromkeys(r["model"] for r in rows))
     for model in models:
-        for method in COMPARED_METHODS:
+        for method in ESTIMATORS:
             row = {"model": model, "method": method}
             for label, (snr, mass) in situations.items():
                 sel = [r for r in rows if r["model"] == model and r["method"] == method and r["snr_db"] == snr
@@ -183,7 +130,7 @@ def headline_table(rows) -> list:
 
 def _curves(rows, model, key, values, fixed):
     curves = {}
-    for method in COMPARED_METHODS:
+    for method in ESTIMATORS:
         pts = []
         for v in values:
             sel = [r for r in rows if r["model"] == model and r["method"] == method and r[key] == v

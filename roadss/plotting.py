@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .modal import frequency_response
+from .vehicle.modal import frequency_response
 
 __all__ = ["bode_figure", "traces_figure", "psd_figure", "metric_curves_figure"]
 
@@ -50,7 +50,7 @@ def traces_figure(rows, window_s: float = 10.0) -> Figure:
     Parameters
     ----------
     rows : list of dict
-        Rows of :func:`roadss.experiments.estimate_scenario` (keys ``time``, ``truth``,
+        Rows of :func:`roadss.reproduction.estimate_scenario` (keys ``time``, ``truth``,
         ``estimate``, ``road_class``, ``model``, ``excitation``, ``mac_band``).
     window_s : float
         Length of the shown window [s].

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .models import FULL_CORNERS, group_matrix
+from .vehicle.models import FULL_CORNERS, group_matrix
 from .validation import check_signal
 
 __all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "SPEED_COLUMN", "SensorData", "Observations", "observation_set",
@@ -74,17 +74,17 @@ class SensorData:
         v = None if speed is None else speed_profile(speed, result.time.size)
         return cls(result.time, np.vstack([result[n] for n in names]), names, v)
 
-    def with_noise(self, snr_db: float, seed=None) -> "SensorData":
+    def with_noise(self, snr_db: float, random_state=None) -> "SensorData":
         """A copy with Gaussian noise at ``snr_db`` on every channel (see :func:`add_noise`).
 
         Parameters
         ----------
         snr_db : float
             Signal-to-noise power ratio [dB].
-        seed : int or numpy.random.Generator, optional
+        random_state : int, numpy.random.Generator or None
             Randomness.
         """
-        return SensorData(self.time, add_noise(self.signals, snr_db, seed), self.names, self.speed)
+        return SensorData(self.time, add_noise(self.signals, snr_db, random_state), self.names, self.speed)
 
     def to_csv(self, path) -> None:
         """Write the CSV schema to ``path`` atomically.
@@ -150,7 +150,7 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
     return Observations(model, sensors.time, np.vstack(rows), tuple(names))
 
 
-def add_noise(signals, snr_db: float, seed=None) -> np.ndarray:
+def add_noise(signals, snr_db: float, random_state=None) -> np.ndarray:
     """Add white Gaussian noise with power var(signal) / 10^(snr_db / 10) to each row.
 
     Parameters
@@ -159,13 +159,13 @@ def add_noise(signals, snr_db: float, seed=None) -> np.ndarray:
         Clean signals.
     snr_db : float
         Signal-to-noise power ratio [dB] (the paper: 0.9-9.5 dB).
-    seed : int or numpy.random.Generator, optional
+    random_state : int, numpy.random.Generator or None
         Randomness.
     """
     x = np.asarray(signals, dtype=float)
     if not np.isfinite(snr_db):
         raise ValueError(f"snr_db must be finite, got {snr_db!r}")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(random_state)
     std = np.sqrt(np.var(x, axis=-1, keepdims=True) / 10.0 ** (snr_db / 10.0))
     return x + std * rng.standard_normal(x.shape)
 

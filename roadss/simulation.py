@@ -8,9 +8,9 @@ import control
 import numpy as np
 from scipy import linalg
 
-from .models import VehicleModel
+from .vehicle.models import VehicleModel
 from .recurrence import discrete_recurrence
-from .validation import check_signal
+from .validation import check_choice, check_signal
 
 __all__ = ["SimulationResult", "simulate", "simulate_outputs", "series_system", "METHODS"]
 
@@ -134,10 +134,10 @@ def simulate_outputs(system: control.StateSpace, t, u) -> np.ndarray:
     return _fast(system, dt, u, states=False)
 
 
-def _newmark(model: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5):
+def _newmark(vehicle: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5):
     """Newmark-beta (average acceleration by default) on M q'' + C q' + K q = B_road r(t)."""
-    M, Cd, K, Br = model.mass_matrix, model.damping_matrix, model.stiffness_matrix, model.road_input_matrix
-    n = model.n_dof
+    M, Cd, K, Br = vehicle.mass_matrix, vehicle.damping_matrix, vehicle.stiffness_matrix, vehicle.road_input_matrix
+    n = vehicle.n_dof
     force = Br @ u
     q = np.zeros((n, u.shape[1]))
     v = np.zeros_like(q)
@@ -172,14 +172,13 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
         recurrence (agrees with lsim to about 1e-12). ``"newmark"``: Newmark average-acceleration
         integration of the second-order equations (the paper's scheme; second-order accurate).
     """
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {', '.join(METHODS)}; got {method!r}")
-    model = system if isinstance(system, VehicleModel) else None
-    if model is None and not isinstance(system, control.StateSpace):
+    check_choice("method", method, METHODS)
+    vehicle = system if isinstance(system, VehicleModel) else None
+    if vehicle is None and not isinstance(system, control.StateSpace):
         raise TypeError(f"system must be a VehicleModel or control.StateSpace, got {type(system).__name__}")
-    if method == "newmark" and model is None:
+    if method == "newmark" and vehicle is None:
         raise ValueError("method='newmark' needs a VehicleModel (it integrates M, C, K)")
-    sys = model.statespace() if model is not None else system
+    sys = vehicle.statespace() if vehicle is not None else system
     t, dt, u = _check_inputs(sys, t, u)
     if method == "lsim":
         res = control.forced_response(sys, t, u, return_states=True)
@@ -187,14 +186,14 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
     elif method == "fast":
         x, y = _fast(sys, dt, u)
     else:
-        x = _newmark(model, dt, u)
+        x = _newmark(vehicle, dt, u)
         y = np.asarray(sys.C) @ x + np.asarray(sys.D) @ u
     y = np.atleast_2d(y)
     return SimulationResult(t, u, y, np.atleast_2d(x), tuple(sys.input_labels), tuple(sys.output_labels),
                             tuple(sys.state_labels))
 
 
-def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float = 0.011,
+def series_system(vehicle: VehicleModel, gd_n0: float, speed: float, n_low: float = 0.011,
                   delay_order: int = 24) -> control.StateSpace:
     """Road shaping filters in series with the vehicle: one system driven by white noise.
 
@@ -206,7 +205,7 @@ def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float 
 
     Parameters
     ----------
-    model : VehicleModel
+    vehicle : VehicleModel
         The vehicle.
     gd_n0 : float
         Road level [m^3].
@@ -219,11 +218,11 @@ def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float 
     """
     from .road.iso8608 import shaping_filter
 
-    if not isinstance(model, VehicleModel):
-        raise TypeError(f"model must be a VehicleModel, got {type(model).__name__}")
+    if not isinstance(vehicle, VehicleModel):
+        raise TypeError(f"vehicle must be a VehicleModel, got {type(vehicle).__name__}")
     base = shaping_filter(gd_n0, speed, n_low=n_low)
-    vehicle = model.statespace()
-    parts, noise = [vehicle], []
+    plant = vehicle.statespace()
+    parts, noise = [plant], []
 
     def track(name, out):
         noise.append(f"noise{name}")
@@ -231,7 +230,7 @@ def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float 
                                 states=[f"track{name}"], name=f"track{name}"))
 
     def delay(src, dst):
-        wheelbase = model.corners[0].x - model.corners[-1].x
+        wheelbase = vehicle.corners[0].x - vehicle.corners[-1].x
         sections = max(1, delay_order // 2)  # a cascade of 2nd-order Pade stays well conditioned
         num, den = control.pade(wheelbase / speed / sections, 2)
         section = control.ss(control.tf(num, den))
@@ -241,12 +240,12 @@ def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float 
         parts.append(control.ss(chain.A, chain.B, chain.C, chain.D, inputs=[src], outputs=[dst],
                                 name=f"delay_{dst}"))
 
-    if model.name == "quarter":
+    if vehicle.name == "quarter":
         track("", "road")
-    elif model.name == "roll":
+    elif vehicle.name == "roll":
         track("_left", "road_left")
         track("_right", "road_right")
-    elif model.name == "pitch":
+    elif vehicle.name == "pitch":
         track("", "road_front")
         delay("road_front", "road_rear")
     else:
@@ -254,6 +253,6 @@ def series_system(model: VehicleModel, gd_n0: float, speed: float, n_low: float 
         track("_right", "road_fr")
         delay("road_fl", "road_rl")
         delay("road_fr", "road_rr")
-    outputs = list(vehicle.output_labels) + list(vehicle.input_labels)
+    outputs = list(plant.output_labels) + list(plant.input_labels)
     return control.interconnect(parts, inplist=noise, outlist=outputs, inputs=noise, outputs=outputs,
-                                name=f"{model.name}_on_iso_road")
+                                name=f"{vehicle.name}_on_iso_road")

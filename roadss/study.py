@@ -20,14 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .validation import check_positive
+from .registry import ESTIMATORS, MODEL_NAMES, ROAD_CLASSES
+from .validation import check_choice, check_positive
 
 __all__ = ["StudyConfig", "load_study", "scenarios", "scenario_key", "run_scenario", "run_study", "read_results",
            "study_report", "SCHEDULERS"]
 
 SCHEDULERS = ("processes", "dask")
-_METHODS = ("ica", "kalman", "rts", "rts-payload")
-_MODELS = ("quarter", "pitch", "roll", "full")
 
 
 @dataclass(frozen=True)
@@ -54,8 +53,7 @@ class StudyConfig:
 
     def __post_init__(self):
         for c in self.road_classes:
-            if c not in "ABCDEFGH" or len(c) != 1:
-                raise ValueError(f"road_classes must hold ISO classes A-H, got {c!r}")
+            check_choice("road_classes", c, ROAD_CLASSES)
         if not (isinstance(self.seeds, int) and self.seeds >= 1):
             raise ValueError(f"seeds must be a positive integer (realisations per grid point), got {self.seeds!r}")
         check_positive("duration", self.duration)
@@ -67,11 +65,9 @@ class StudyConfig:
         for v in self.mass_factors:
             check_positive("mass_factors", v)
         for m in self.models:
-            if m not in _MODELS:
-                raise ValueError(f"models must be among {', '.join(_MODELS)}, got {m!r}")
+            check_choice("models", m, MODEL_NAMES)
         for m in self.methods:
-            if m not in _METHODS:
-                raise ValueError(f"methods must be among {', '.join(_METHODS)}, got {m!r}")
+            check_choice("methods", m, ESTIMATORS)
         for v in self.snr_db:
             if v is not None and not np.isfinite(v):
                 raise ValueError(f"snr_db values must be finite numbers or 'none', got {v!r}")
@@ -123,13 +119,15 @@ def scenarios(cfg: StudyConfig) -> list:
     cfg : StudyConfig
         The study.
     """
+    from .scenario import scenario_seed
+
     out = []
-    for ci, road_class in enumerate(cfg.road_classes):
+    for road_class in cfg.road_classes:
         for k in range(cfg.seeds):
             for speed in cfg.speeds:
                 for mass in cfg.mass_factors:
                     for snr in cfg.snr_db:
-                        out.append({"road_class": road_class, "seed": cfg.base_seed + 1000 * ci + k, "speed": float(speed),
+                        out.append({"road_class": road_class, "seed": scenario_seed(cfg.base_seed, road_class, k), "speed": float(speed),
                                     "duration": float(cfg.duration), "fs": float(cfg.fs), "settle": float(cfg.settle),
                                     "snr_db": None if snr is None else float(snr), "mass_factor": float(mass),
                                     "models": list(cfg.models), "methods": list(cfg.methods),
@@ -156,45 +154,30 @@ def run_scenario(scenario: dict) -> dict:
     scenario : dict
         One entry of :func:`scenarios`.
     """
-    from sklearn.exceptions import ConvergenceWarning
-
-    from .comparison import fit_estimator
-    from .experiments import ReproductionConfig, drive
-    from .metrics import compare
-    from .road import reduced_inputs
-    from .sensors import observation_set
+    from .registry import make_estimator
+    from .scenario import DriveSettings, drive, evaluate
 
     row = {"key": scenario_key(scenario), **{k: v for k, v in scenario.items() if k not in ("models", "methods")},
            "error": ""}
     row["band_m"] = "-".join(f"{b:g}" for b in scenario["band_m"])
     t_start = time.perf_counter()
     try:
-        cfg = ReproductionConfig(n_seeds=1, duration=scenario["duration"], settle=scenario["settle"], fs=scenario["fs"],
+        settings = DriveSettings(duration=scenario["duration"], settle=scenario["settle"], fs=scenario["fs"],
                                  speed=scenario["speed"], band_m=tuple(scenario["band_m"]))
-        clean, inputs = drive(scenario["road_class"], scenario["seed"], cfg, scenario["mass_factor"])
-        sensors = clean if scenario["snr_db"] is None else clean.with_noise(scenario["snr_db"], seed=scenario["seed"] + 1)
+        sensors, inputs = drive(scenario["road_class"], scenario["seed"], settings, scenario["mass_factor"],
+                                scenario["snr_db"])
         for model in scenario["models"]:
-            obs = observation_set(sensors, model)
-            truth = reduced_inputs(inputs, model)
-            truth = truth - truth.mean(axis=1, keepdims=True)
-            for method in scenario["methods"]:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", ConvergenceWarning)
-                    t0 = time.perf_counter()
-                    est = fit_estimator(method, model, obs, scenario["speed"], scenario["seed"])
-                    elapsed = time.perf_counter() - t0
-                road = est.road_ - est.road_.mean(axis=1, keepdims=True)
-                raw = compare(truth, road)
-                band = compare(truth, road, fs=cfg.fs, speed=cfg.speed, band_m=cfg.band_m)
-                mean_band = compare(truth.mean(axis=0), road.mean(axis=0), fs=cfg.fs, speed=cfg.speed,
-                                    band_m=cfg.band_m)
-                prefix = f"{model}.{method}"
-                row.update({f"{prefix}.mac": float(np.mean(raw["mac"])), f"{prefix}.er": float(np.mean(raw["er"])),
-                            f"{prefix}.ef": float(np.mean(raw["ef"])),
-                            f"{prefix}.mac_band": float(np.mean(band["mac"])),
-                            f"{prefix}.ef_band": float(np.mean(band["ef"])),
-                            f"{prefix}.mac_band_mean_road": float(mean_band["mac"]),
-                            f"{prefix}.elapsed_s": elapsed})
+            for label in scenario["methods"]:
+                method, payload = ESTIMATORS[label]
+                est = make_estimator(method, model, payload_search=payload, random_state=scenario["seed"])
+                result = evaluate(est, sensors, inputs, settings)
+                roads = result.per_road()
+                mean_road = result.rows[-1]  # the mean road, or the only road
+                prefix = f"{model}.{label}"
+                row.update({f"{prefix}.{key}": float(np.mean([r[key] for r in roads]))
+                            for key in ("mac", "er", "ef", "mac_band", "ef_band")})
+                row.update({f"{prefix}.mac_band_mean_road": mean_road["mac_band"],
+                            f"{prefix}.elapsed_s": result.fit_s})
     except Exception as exc:  # recorded, the study goes on
         row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
         row["traceback"] = traceback.format_exc(limit=5)

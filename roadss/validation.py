@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-__all__ = ["check_positive", "check_signal"]
+__all__ = ["check_positive", "check_signal", "check_choice"]
 
 
 def check_positive(name: str, value) -> float:
@@ -54,3 +54,31 @@ def check_signal(name: str, x, ndim: int = None, min_length: int = 2) -> np.ndar
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} contains NaN or infinite values")
     return arr
+
+
+def check_choice(name: str, value, choices) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise ``ValueError`` naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        Argument name used in the message.
+    value : object
+        The value to check.
+    choices : iterable of str
+        The valid values.
+
+    Returns
+    -------
+    str
+        ``value``.
+
+    Examples
+    --------
+    >>> check_choice("model", "full", ("quarter", "full"))
+    'full'
+    """
+    choices = tuple(choices)
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(choices)}; got {value!r}")
+    return value

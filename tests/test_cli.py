@@ -60,7 +60,22 @@ def test_reproduce_quick_writes_tables_and_figures(tmp_path):
     assert not list(r.glob(".*"))  # no temporary files left behind
 
 
-def test_cli_model_names_match_the_library():
-    from roadss import cli, models
+@pytest.mark.parametrize("argv,registry_name", [
+    (["modal", "--model"], "MODEL_NAMES"),
+    (["estimate", "s.csv", "--out", "o", "--model"], "MODEL_NAMES"),
+    (["estimate", "s.csv", "--out", "o", "--method"], "METHODS"),
+    (["road", "generate", "--out", "r.csv", "--class"], "ROAD_CLASSES"),
+    (["road", "generate", "--class", "C", "--out", "r.csv", "--method"], "GENERATORS"),
+])
+def test_cli_choices_are_the_registry(capsys, argv, registry_name):
+    """A wrong choice lists exactly the registry's names (the CLI keeps no list of its own)."""
+    import re
 
-    assert cli.MODEL_NAMES == models.MODEL_NAMES
+    from roadss import registry
+    from roadss.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(argv + ["no-such-choice"])
+    assert exit_.value.code == 2
+    listed = re.search(r"choose from (.*)\)", capsys.readouterr().err).group(1)
+    assert re.findall(r"'([^']+)'", listed) == list(getattr(registry, registry_name))

@@ -38,10 +38,10 @@ def test_uniform_resampling_is_exact_for_linear_signals():
 
 def test_along_distance_keeps_constant_speed_samples_and_regrids_varying_ones():
     x = np.random.default_rng(0).standard_normal((2, 300))
-    dx, same = along_distance(x, 10.0, 100.0)
+    dx, same = along_distance(x, 100.0, 10.0)
     assert dx == 0.1 and np.array_equal(same, x)
     v = np.linspace(5.0, 15.0, 300)
-    dx, y = along_distance(np.vstack([distance_from_speed(v, 100.0)] * 2), v, 100.0)
+    dx, y = along_distance(np.vstack([distance_from_speed(v, 100.0)] * 2), 100.0, v)
     assert dx == pytest.approx(v.mean() / 100.0)
     np.testing.assert_allclose(y[0], dx * np.arange(y.shape[1]), atol=1e-12)  # distance read at distance
 
@@ -55,7 +55,7 @@ def test_rear_wheel_reads_what_the_front_read_at_varying_speed():
     fs = 400.0
     t = np.arange(int(20 * fs) + 1) / fs
     v = 10.0 + 5.0 * np.sin(2 * np.pi * t / 20.0)
-    exc = wheel_inputs(track, track, v, wheelbase=2.87, fs=fs)
+    exc = wheel_inputs(track, track, fs, v, wheelbase=2.87)
     pos = 10.0 * t + 5.0 * 20.0 / (2 * np.pi) * (1 - np.cos(2 * np.pi * t / 20.0))  # exact integral
     np.testing.assert_allclose(exc.distance, pos + 2.87, atol=1e-4)  # trapezoid error ~ dt^2
     np.testing.assert_allclose(exc.inputs[0], np.sin(2 * np.pi * (pos + 2.87) / 5.0), atol=2e-4)
@@ -64,11 +64,11 @@ def test_rear_wheel_reads_what_the_front_read_at_varying_speed():
 
 
 def test_speed_array_matches_constant_speed_and_errors():
-    a = paper_excitation("C", speed=15.0, duration=10.0, fs=200.0, seed=2)
-    b = paper_excitation("C", speed=np.full(2001, 15.0), fs=200.0, seed=2)
+    a = paper_excitation("C", speed=15.0, duration=10.0, fs=200.0, random_state=2)
+    b = paper_excitation("C", speed=np.full(2001, 15.0), fs=200.0, random_state=2)
     np.testing.assert_allclose(b.inputs, a.inputs, rtol=0, atol=1e-10)
     with pytest.raises(ValueError, match="duration must be None"):
         paper_excitation("C", speed=np.full(2001, 15.0), duration=10.0, fs=200.0)
     p = RoadProfile(np.arange(100) * 0.1, np.zeros(100))
     with pytest.raises(ValueError, match="covers"):
-        wheel_inputs(p, p, np.full(200, 10.0), 2.0, 100.0)
+        wheel_inputs(p, p, 100.0, np.full(200, 10.0), 2.0)

@@ -7,8 +7,8 @@ import pytest
 import roadss
 import roadss.estimate
 import roadss.comparison
-import roadss.estimation
-import roadss.experiments
+import roadss.pipeline
+import roadss.reproduction
 import roadss.files
 import roadss.lazy
 import roadss.metrics
@@ -20,7 +20,7 @@ import roadss.threads
 import roadss.simulation
 
 MODULES = [roadss, roadss.lazy, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence, roadss.threads,
-           roadss.experiments, roadss.plotting, roadss.files, roadss.estimation, roadss.comparison]
+           roadss.reproduction, roadss.plotting, roadss.files, roadss.pipeline, roadss.comparison]
 
 
 def _public_callables():

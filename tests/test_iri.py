@@ -20,7 +20,7 @@ def test_sinusoid_matches_closed_form_steady_state(wavelength):
     dx, a = 0.01, 0.002
     x = np.arange(0, 600.0, dx)
     y = a * np.sin(2 * np.pi * x / wavelength)
-    res = iri(y, dx, segment=40.0)
+    res = iri(y, dx, segment_length=40.0)
     late = [s["iri"] for s in res.segments[5:]]  # the golden car's transient dies within 200 m
     sinc = np.sin(np.pi * 0.25 / wavelength) / (np.pi * 0.25 / wavelength)
     h = abs(_golden_rel_response(IRI_SPEED / wavelength))
@@ -34,7 +34,7 @@ def test_independent_continuous_time_formulation():
     # Elevation-driven golden car (python-control, input linear between samples) on the
     # 250 mm box-averaged profile, started on the initial grade: IRI = mean |z_s_dot - z_u_dot| / v.
     dx = 0.05
-    p = generate_road("C", 400.0, dx, seed=3)
+    p = generate_road("C", 400.0, dx, random_state=3)
     k = int(round(0.25 / dx))
     smooth = np.convolve(p.elevation, np.ones(k) / k, mode="valid")
     A, B = golden_car_matrices()
@@ -51,7 +51,7 @@ def test_independent_continuous_time_formulation():
 
 def test_offset_grade_and_scaling():
     dx = 0.1
-    p = generate_road("D", 500.0, dx, seed=9)
+    p = generate_road("D", 500.0, dx, random_state=9)
     base = iri(p.elevation, dx).iri
     assert iri(p.elevation + 3.0, dx).iri == pytest.approx(base, rel=1e-12)
     assert iri(p.elevation + 0.02 * p.distance, dx).iri == pytest.approx(base, rel=1e-9)
@@ -60,14 +60,14 @@ def test_offset_grade_and_scaling():
 
 
 def test_segments_and_levels():
-    p = generate_road("B", 1000.0, 0.05, seed=2)
-    res = iri(p.elevation, 0.05, segment=100.0)
+    p = generate_road("B", 1000.0, 0.05, random_state=2)
+    res = iri(p.elevation, 0.05, segment_length=100.0)
     assert len(res.segments) == 10
     # 20001 samples give 19996 slopes over the 250 mm base (5 samples): 999.8 m of IRI track
     assert res.segments[0]["start"] == 0.0 and res.segments[-1]["end"] == pytest.approx(999.8)
     assert np.mean([s["iri"] for s in res.segments]) == pytest.approx(res.iri, rel=0.01)
     # IRI grows as sqrt(Gd(n0)): one ISO class up doubles it
-    q = generate_road("C", 1000.0, 0.05, seed=2)
+    q = generate_road("C", 1000.0, 0.05, random_state=2)
     assert iri(q.elevation, 0.05).iri == pytest.approx(2 * res.iri, rel=1e-9)
     with pytest.raises(ValueError, match="dx"):
         iri(p.elevation, 0.0)

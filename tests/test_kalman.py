@@ -4,15 +4,15 @@ from scipy import integrate, linalg
 
 import roadss
 from roadss.estimate import KalmanRoadEstimator, SteadyStateFilter, augment, filterpy_filter, noise_floor
-from roadss.estimate.kalman import _riccati_doubling, steady_state_covariance
-from roadss.experiments import ReproductionConfig, drive
+from roadss.estimate.steady_state import _riccati_doubling, steady_state_covariance
 from roadss.metrics import band_limit, mac
 from roadss.road import class_gd_n0, paper_excitation, reduced_inputs
+from roadss.scenario import DriveSettings, drive
 from roadss.sensors import observation_set
 from roadss.simulation import simulate
 
 FS, V = 200.0, 15.0
-CFG = ReproductionConfig(n_seeds=1, duration=40.0, fs=FS, speed=V)
+CFG = DriveSettings(duration=40.0, fs=FS, speed=V)
 
 
 def _band_mac(truth, est):
@@ -61,7 +61,7 @@ def test_dare_and_doubling_agree_and_solve_the_riccati_equation(model):
 @pytest.fixture(scope="module")
 def noisy_drive():
     sensors, inputs = drive("C", 21, CFG)
-    return sensors.with_noise(10.0, seed=3), inputs
+    return sensors.with_noise(10.0, random_state=3), inputs
 
 
 @pytest.mark.parametrize("model", ["quarter", "full"])
@@ -103,7 +103,7 @@ def test_fast_path_equals_filterpy_after_the_transient():
     # From an uninformed start (stationary covariance) filterpy's gain converges to the
     # steady-state one. Measured: 2e-4 at 20 s, 6e-8 at 60 s, 4e-10 at 80 s (100 Hz); the
     # issue's 1e-8 must hold from 80 s on.
-    exc = paper_excitation("C", speed=V, duration=100.0, fs=100.0, seed=4)
+    exc = paper_excitation("C", speed=V, duration=100.0, fs=100.0, random_state=4)
     res = simulate(roadss.quarter_car(), exc.time, reduced_inputs(exc.inputs, "quarter"))
     z = np.vstack([res["defl"], res["body_acc"]])
     z = z + 0.1 * z.std(axis=1, keepdims=True) * np.random.default_rng(0).standard_normal(z.shape)
@@ -119,7 +119,7 @@ def test_fast_path_equals_filterpy_after_the_transient():
 def test_matched_model_recovers_the_road():
     # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling:
     # RTS band MAC > 0.995 (0.999 measured).
-    exc = paper_excitation("D", speed=V, duration=65.0, fs=FS, seed=5)
+    exc = paper_excitation("D", speed=V, duration=65.0, fs=FS, random_state=5)
     u = reduced_inputs(exc.inputs, "quarter")
     res = simulate(roadss.quarter_car(), exc.time, u)
     keep = exc.time >= 5.0
@@ -144,8 +144,8 @@ def test_full_car_rts_per_wheel_and_class(noisy_drive):
 def test_mass_search_finds_the_payload():
     # +40 % sprung mass and inertia, SNR 5 dB: the likelihood search finds the factor within
     # 5 % and the per-wheel band MAC reaches 0.9 (the target), against ~0.8 nominal.
-    sensors, inputs = drive("C", 5, ReproductionConfig(n_seeds=1, duration=60.0), 1.4)
-    obs = observation_set(sensors.with_noise(5.0, seed=2), "full")
+    sensors, inputs = drive("C", 5, DriveSettings(duration=60.0), 1.4)
+    obs = observation_set(sensors.with_noise(5.0, random_state=2), "full")
     nominal = KalmanRoadEstimator("full").fit(obs, V)
     search = KalmanRoadEstimator("full", mass_factors=(1.0, 1.2, 1.4, 1.6)).fit(obs, V)
     assert search.mass_factor_ == pytest.approx(1.4, rel=0.05)

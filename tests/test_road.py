@@ -27,7 +27,7 @@ def test_generated_psd_matches_iso_and_class_fit_recovers_class(method, road_cla
     # filter's 0.011 cut-off by 4.5x, so its 1/(1 + (n_low/n)^2) roll-off costs < 5 %). 20 %
     # is the issue's tolerance; Welch over 2 km with 100 m segments has ~5 % scatter per bin, the
     # band mean much less.
-    profile = generate_road(road_class, 2000.0, 0.05, seed=7, method=method)
+    profile = generate_road(road_class, 2000.0, 0.05, random_state=7, method=method)
     n, g = road_psd(profile.elevation, profile.dx)
     sel = (n >= 0.05) & (n <= 2.83)
     ratio = g[sel] / iso_psd(n[sel], class_gd_n0(road_class))
@@ -43,7 +43,7 @@ def test_psd_estimate_is_leakage_free_up_to_nyquist():
     # must show it within 5 %: a direct Welch estimate leaks ~10x too much power at 8-10
     # cycles/m for an n^-2 spectrum with a Hann window. The exactly sampled shaping filter
     # aliases there (its samples' PSD is ~2x the continuous one near Nyquist, by design).
-    p = generate_road("C", 2000.0, 0.05, seed=7, method="spectral")
+    p = generate_road("C", 2000.0, 0.05, random_state=7, method="spectral")
     n, g = road_psd(p.elevation, p.dx)
     for lo, hi in ((1.0, 4.0), (4.0, 8.0), (8.0, 9.9)):
         sel = (n >= lo) & (n < hi)
@@ -54,7 +54,7 @@ def test_paper_literal_filter_level():
     # The paper's Eq. 10 taken literally has PSD Sg / (4 pi^2 (n^2 + 0.1^2)): at n >> 0.1 that is
     # 1 / (2 pi n0)^2 = 2.533 times ISO for the same Sg. Check at 0.5-2.83 cycles/m where the
     # (1 + (0.1/n)^2) factor is below 4 %.
-    p = generate_road("C", 4000.0, 0.05, seed=3, method="shaping-paper")
+    p = generate_road("C", 4000.0, 0.05, random_state=3, method="shaping-paper")
     n, g = road_psd(p.elevation, p.dx)
     sel = (n >= 0.5) & (n <= 2.83)
     expected = class_gd_n0("C") / (4 * np.pi**2 * (n[sel] ** 2 + 0.01))
@@ -74,9 +74,9 @@ def test_shaping_filter_is_python_control_system_with_iso_gain():
 
 def test_same_seed_same_bytes_and_different_seed_differs():
     for method in ("spectral", "shaping"):
-        a = generate_road("B", 200.0, 0.1, seed=42, method=method)
-        b = generate_road("B", 200.0, 0.1, seed=42, method=method)
-        c = generate_road("B", 200.0, 0.1, seed=43, method=method)
+        a = generate_road("B", 200.0, 0.1, random_state=42, method=method)
+        b = generate_road("B", 200.0, 0.1, random_state=42, method=method)
+        c = generate_road("B", 200.0, 0.1, random_state=43, method=method)
         assert a.elevation.tobytes() == b.elevation.tobytes()
         assert not np.allclose(a.elevation, c.elevation)
 
@@ -107,7 +107,7 @@ def test_rear_input_is_front_input_delayed_by_wheelbase_over_speed():
 
 
 def test_paper_excitation_reads_both_tracks():
-    exc = paper_excitation("C", speed=15.0, duration=10.0, fs=400.0, seed=1)
+    exc = paper_excitation("C", speed=15.0, duration=10.0, fs=400.0, random_state=1)
     # the rear reads the profile exactly at the front's position minus the wheelbase
     # ((x + L) - L differs from x by rounding, ~1e-14 m)
     np.testing.assert_allclose(exc.inputs[3], np.interp(exc.distance - exc.wheelbase, exc.right.distance,
@@ -124,9 +124,9 @@ def test_paper_excitation_reads_both_tracks():
 def test_wheel_inputs_errors_and_reduced_inputs():
     p = RoadProfile(np.arange(100) * 0.1, np.zeros(100))
     with pytest.raises(ValueError, match="duration"):
-        wheel_inputs(p, p, 10.0, 2.0, 100.0, duration=5.0)
+        wheel_inputs(p, p, 100.0, 10.0, 2.0, duration=5.0)
     with pytest.raises(ValueError, match="speed"):
-        wheel_inputs(p, p, 0.0, 2.0, 100.0)
+        wheel_inputs(p, p, 100.0, 0.0, 2.0)
     u = np.arange(8.0).reshape(4, 2)
     np.testing.assert_allclose(reduced_inputs(u, "quarter"), [[3.0, 4.0]])
     np.testing.assert_allclose(reduced_inputs(u, "pitch"), [[1.0, 2.0], [5.0, 6.0]])
@@ -134,7 +134,7 @@ def test_wheel_inputs_errors_and_reduced_inputs():
 
 
 def test_profile_csv_round_trip(tmp_path):
-    p = generate_road("D", 100.0, 0.05, seed=1)
+    p = generate_road("D", 100.0, 0.05, random_state=1)
     p.to_csv(tmp_path / "r.csv")
     q = RoadProfile.from_csv(tmp_path / "r.csv")
     np.testing.assert_allclose(q.elevation, p.elevation, rtol=1e-8)
@@ -159,7 +159,7 @@ def test_profile_csv_named_column_and_resampling(tmp_path):
 def test_exact_sampling_of_shaping_filter_variance():
     # Stationary variance of y' = a y + b w with one-sided unit-PSD w is b^2 / (4 |a|).
     gd = 256e-6
-    p = generate_shaping(gd, 200000.0, 0.5, seed=0, n_low=0.05)
+    p = generate_shaping(gd, 200000.0, 0.5, random_state=0, n_low=0.05)
     a, b = -2 * np.pi * 0.05, 2 * np.pi * 0.1 * np.sqrt(gd)
     # 200 km / correlation length 1/|a| = 3.2 m: ~60000 independent samples -> var within ~2 %
     assert np.var(p.elevation) == pytest.approx(b**2 / (4 * abs(a)), rel=0.05)

@@ -1,12 +1,13 @@
 import numpy as np
 import pytest
 
-from roadss.experiments import ReproductionConfig, drive, estimate_scenario, table4
+from roadss.reproduction import ReproductionConfig, estimate_scenario, table4
+from roadss.scenario import DriveSettings, drive
 from roadss.road import reduced_inputs
 from roadss.sensors import observation_set
 from roadss.estimate import RoadICA, integrate_twice, resolve_model
 
-CFG = ReproductionConfig(n_seeds=1, duration=30.0)
+CFG = ReproductionConfig(n_seeds=1, drive=DriveSettings(duration=30.0))
 
 
 def _burst(f0, t, centre=30.0, width=6.0):
@@ -34,7 +35,7 @@ def test_integrate_twice_recovers_displacement_and_applies_the_highpass():
 
 @pytest.fixture(scope="module")
 def scenario():
-    sensors, inputs = drive("C", 11, CFG)
+    sensors, inputs = drive("C", 11, CFG.drive)
     return sensors, inputs
 
 

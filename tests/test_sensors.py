@@ -9,7 +9,7 @@ from roadss.simulation import simulate
 
 @pytest.fixture(scope="module")
 def sensors():
-    exc = paper_excitation("D", speed=15.0, duration=5.0, fs=200.0, seed=4)
+    exc = paper_excitation("D", speed=15.0, duration=5.0, fs=200.0, random_state=4)
     return SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), optional=("pitch_acc",))
 
 
@@ -31,11 +31,11 @@ def test_noise_has_requested_power():
     rng = np.random.default_rng(0)
     x = np.vstack([np.sin(np.linspace(0, 300, 200000)), 5 * rng.standard_normal(200000)])
     for snr in (0.9, 5.0, 9.5):
-        noisy = add_noise(x, snr, seed=1)
+        noisy = add_noise(x, snr, random_state=1)
         measured = 10 * np.log10(np.var(x, axis=1) / np.var(noisy - x, axis=1))
         # 2e5 samples: the noise variance estimate has relative std sqrt(2/2e5) = 0.3 % = 0.014 dB
         np.testing.assert_allclose(measured, snr, atol=0.05)
-    assert np.array_equal(add_noise(x, 3.0, seed=5), add_noise(x, 3.0, seed=5))
+    assert np.array_equal(add_noise(x, 3.0, random_state=5), add_noise(x, 3.0, random_state=5))
 
 
 def test_csv_round_trip(sensors, tmp_path):
@@ -48,7 +48,7 @@ def test_csv_round_trip(sensors, tmp_path):
 def test_speed_column_round_trip_and_untouched_by_noise(sensors, tmp_path):
     v = np.linspace(10.0, 20.0, sensors.time.size)
     with_speed = SensorData(sensors.time, sensors.signals, sensors.names, v)
-    with_speed.with_noise(5.0, seed=0).to_csv(tmp_path / "v.csv")
+    with_speed.with_noise(5.0, random_state=0).to_csv(tmp_path / "v.csv")
     back = read_sensor_csv(tmp_path / "v.csv")
     assert back.names == sensors.names  # speed is not a sensor channel: observation sets never see it
     np.testing.assert_allclose(back.speed, v, rtol=1e-9)

@@ -9,7 +9,7 @@ from roadss.simulation import SimulationResult, series_system, simulate, simulat
 
 @pytest.fixture(scope="module")
 def drive():
-    return paper_excitation("C", speed=15.0, duration=8.0, fs=500.0, seed=2)
+    return paper_excitation("C", speed=15.0, duration=8.0, fs=500.0, random_state=2)
 
 
 @pytest.mark.parametrize("name", ["quarter", "pitch", "roll", "full"])
@@ -46,7 +46,7 @@ def test_newmark_agrees_with_lsim(drive):
     for name, tol in (("body_acc", 0.02), ("defl_fl", 0.01), ("body_disp", 0.005)):
         err = np.abs(nm[name] - ref[name]).max() / np.abs(ref[name]).max()
         assert err < tol, (name, err)
-    fine = paper_excitation("C", speed=15.0, duration=8.0, fs=1000.0, seed=2)
+    fine = paper_excitation("C", speed=15.0, duration=8.0, fs=1000.0, random_state=2)
     e1 = np.abs(simulate(model, fine.time, fine.inputs, "newmark")["defl_fl"]
                 - simulate(model, fine.time, fine.inputs, "lsim")["defl_fl"]).max()
     e2 = np.abs(nm["defl_fl"] - ref["defl_fl"]).max()

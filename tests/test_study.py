@@ -82,20 +82,20 @@ def test_killed_study_resumes_to_exactly_all_rows(tmp_path):
 
 
 def test_failing_scenario_is_recorded_and_study_goes_on(tmp_path, monkeypatch):
-    import roadss.comparison
+    import roadss.registry
 
-    real = roadss.comparison.fit_estimator
+    real = roadss.registry.make_estimator
 
-    def flaky(method, model, obs, speed, seed=0):
-        if seed == 1:
+    def flaky(method, model, payload_search=False, random_state=0):
+        if random_state == 1001:  # class B (index 1), realisation 1
             raise RuntimeError("estimator exploded")
-        return real(method, model, obs, speed, seed)
+        return real(method, model, payload_search=payload_search, random_state=random_state)
 
-    monkeypatch.setattr(roadss.comparison, "fit_estimator", flaky)
+    monkeypatch.setattr(roadss.registry, "make_estimator", flaky)
     counts = run_study(SMALL, tmp_path, workers=1, progress=False)
-    assert counts["run"] == 8 and counts["errors"] == 2  # seed 1: class B x 2 SNR values
+    assert counts["run"] == 8 and counts["errors"] == 2  # seed 1001: class B x 2 SNR values
     bad = [r for r in read_results(tmp_path) if r["error"]]
-    assert {r["seed"] for r in bad} == {1} and "estimator exploded" in bad[0]["error"]
+    assert {r["seed"] for r in bad} == {1001} and "estimator exploded" in bad[0]["error"]
     written = study_report(tmp_path)
     assert any(p.name == "summary.csv" for p in written) and any(p.name == "mac_vs_snr.png" for p in written)
 
@@ -110,7 +110,7 @@ def test_run_scenario_never_raises():
     ("[study\n", "not valid TOML"),
     ("[other]\nseeds = 1\n", r"needs a \[study\] table"),
     ("[study]\nseeds = 0\n", "seeds must be a positive integer"),
-    ("[study]\nmethods = ['neural']\n", "methods must be among"),
+    ("[study]\nmethods = ['neural']\n", "methods must be one of"),
     ("[study]\nspeeds = [-5.0]\n", "speeds"),
 ])
 def test_load_study_errors(tmp_path, text, match):

@@ -6,9 +6,9 @@ import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
 
-from ..models import build_model
+from ..vehicle.models import build_model
 from ..sensors import Observations
-from .calibration import model_responses, resolve_model, resolve_reference
+from .resolution import model_responses, resolve_model, resolve_reference
 from .ica import make_ica
 from .integrate import integrate_twice
 
@@ -81,7 +81,7 @@ class RoadICA(BaseEstimator):
         out[i] = integrate_twice(out[i], fs, self.highpass_hz)
         return out
 
-    def fit(self, observations: Observations, reference=None):
+    def fit(self, observations: Observations, speed=None, reference=None):
         """Estimate the road(s).
 
         Parameters
@@ -90,13 +90,21 @@ class RoadICA(BaseEstimator):
             The model's observation set (:func:`roadss.sensors.observation_set`); each
             channel's linear trend is removed first, so sensor offsets and linear drifts do not
             matter.
+        speed : float or array_like, optional
+            Ignored: ICA works on the time signals alone (the argument keeps one ``fit``
+            signature for every estimator).
         reference : array_like, shape (n_roads, n_time), optional
             True roads, required by ``resolution="reference"``.
+
+        Returns
+        -------
+        RoadICA
+            ``self``, fitted.
         """
-        if self.variant not in VARIANTS:
-            raise ValueError(f"variant must be one of {', '.join(VARIANTS)}; got {self.variant!r}")
-        if self.resolution not in RESOLUTIONS:
-            raise ValueError(f"resolution must be one of {', '.join(RESOLUTIONS)}; got {self.resolution!r}")
+        from ..validation import check_choice
+
+        check_choice("variant", self.variant, VARIANTS)
+        check_choice("resolution", self.resolution, RESOLUTIONS)
         if not isinstance(observations, Observations):
             raise TypeError("observations must be an Observations object (see roadss.sensors.observation_set)")
         if observations.model != self.model:

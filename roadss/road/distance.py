@@ -92,7 +92,7 @@ def to_uniform_distance(distance, signals, dx: float = None):
     return grid, out if x.ndim == 2 else out[0]
 
 
-def along_distance(signals, speed, fs: float):
+def along_distance(signals, fs: float, speed):
     """Signals sampled in time, put on a uniform distance grid of step mean speed / fs.
 
     At constant speed the samples already are uniform in distance and are returned as they are.
@@ -101,10 +101,10 @@ def along_distance(signals, speed, fs: float):
     ----------
     signals : array_like, shape (n_signals, n_time) or (n_time,)
         Signals sampled at ``fs`` (e.g. estimated road elevations [m]).
-    speed : float or array_like, shape (n_time,)
-        Speed [m/s].
     fs : float
         Sample rate [Hz].
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s].
 
     Returns
     -------

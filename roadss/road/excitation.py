@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..models import group_matrix
-from ..params import FullCarParams
+from ..vehicle.models import group_matrix
+from ..vehicle.params import FullCarParams
 from ..validation import check_positive
 from .distance import distance_from_speed, speed_profile
 from .iso8608 import RoadProfile, generate_road
@@ -37,7 +37,7 @@ class WheelExcitation:
     input_names: tuple = INPUT_NAMES
 
 
-def wheel_inputs(left: RoadProfile, right: RoadProfile, speed, wheelbase: float, fs: float,
+def wheel_inputs(left: RoadProfile, right: RoadProfile, fs: float, speed, wheelbase: float,
                  duration: float = None) -> WheelExcitation:
     """Sample the tracks under the four wheels at a constant or varying speed.
 
@@ -50,13 +50,13 @@ def wheel_inputs(left: RoadProfile, right: RoadProfile, speed, wheelbase: float,
     ----------
     left, right : RoadProfile
         Left and right wheel tracks on the same distance grid.
+    fs : float
+        Sample rate [Hz], > 0.
     speed : float or array_like, shape (n_time,)
         Vehicle speed [m/s], > 0; an array gives the speed of every sample (its length sets the
         record, distance is its trapezoidal integral).
     wheelbase : float
         Front-to-rear axle distance [m], > 0.
-    fs : float
-        Sample rate [Hz], > 0.
     duration : float, optional
         Record length [s] at constant speed; default the longest the tracks allow. Not with a
         speed array.
@@ -97,7 +97,7 @@ def wheel_inputs(left: RoadProfile, right: RoadProfile, speed, wheelbase: float,
 
 
 def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: float = 500.0,
-                     seed=None, wheelbase: float = None, dx: float = 0.02, method: str = "spectral",
+                     random_state=None, wheelbase: float = None, dx: float = 0.02, method: str = "spectral",
                      convention: str = "iso") -> WheelExcitation:
     """The paper's four-wheel scheme: right track of class X, left track another realisation.
 
@@ -114,7 +114,7 @@ def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: fl
         Record length [s] at constant speed (default 60); not with a speed array.
     fs : float
         Sample rate [Hz].
-    seed : int or numpy.random.Generator, optional
+    random_state : int, numpy.random.Generator or None
         Randomness; the two tracks use independent child streams.
     wheelbase : float, optional
         Default: the paper's full car, a1 + a2 = 2.87 m.
@@ -133,23 +133,23 @@ def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: fl
     else:  # wheel_inputs refuses a duration with a speed array
         travel = distance_from_speed(speed, fs)[-1]
     length = travel + wheelbase + 2 * dx
-    right_seed, left_seed = np.random.default_rng(seed).spawn(2)
+    right_seed, left_seed = np.random.default_rng(random_state).spawn(2)
     right = generate_road(road_class, length, dx, right_seed, method=method, convention=convention)
     left = generate_road(road_class, length, dx, left_seed, method=method, convention=convention)
-    return wheel_inputs(left, right, speed, wheelbase, fs, duration)
+    return wheel_inputs(left, right, fs, speed, wheelbase, duration)
 
 
-def reduced_inputs(inputs, model_name: str) -> np.ndarray:
+def reduced_inputs(inputs, model: str) -> np.ndarray:
     """Reduced-model road inputs as the paper defines them: means of full-car wheel inputs.
 
     Parameters
     ----------
     inputs : array_like, shape (4, n)
         Wheel inputs fl, fr, rl, rr [m].
-    model_name : {"quarter", "pitch", "roll", "full"}
+    model : {"quarter", "pitch", "roll", "full"}
         Quarter: mean of four; pitch: front, rear; roll: left, right; full: unchanged.
     """
     u = np.asarray(inputs, dtype=float)
     if u.ndim != 2 or u.shape[0] != 4:
         raise ValueError(f"inputs must have shape (4, n_time), got {u.shape}")
-    return group_matrix(model_name) @ u
+    return group_matrix(model) @ u

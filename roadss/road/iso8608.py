@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import signal
 
-from ..validation import check_positive, check_signal
+from ..registry import CLASS_CONVENTIONS, GENERATORS, ROAD_CLASSES
+from ..validation import check_choice, check_positive, check_signal
 
 if TYPE_CHECKING:
     import control
@@ -23,17 +24,14 @@ __all__ = ["N0", "ISO_BAND", "ROAD_CLASSES", "class_gd_n0", "class_bounds", "iso
 
 N0 = 0.1  #: reference spatial frequency [cycles/m]
 ISO_BAND = (0.011, 2.83)  #: spatial-frequency band of the ISO class fit [cycles/m]
-ROAD_CLASSES = tuple("ABCDEFGH")
 
 _ISO_GD_N0 = {c: 16e-6 * 4.0**i for i, c in enumerate(ROAD_CLASSES)}  # A 16e-6 ... H 262144e-6 m^3
 _PAPER_GD_N0 = {c: 4e-6 * 4.0**i for i, c in enumerate("ABCDE")}  # the paper's Table 1
-_CONVENTIONS = {"iso": _ISO_GD_N0, "paper": _PAPER_GD_N0}
+_CONVENTIONS = dict(zip(CLASS_CONVENTIONS, (_ISO_GD_N0, _PAPER_GD_N0)))
 
 
 def _table(convention: str) -> dict:
-    if convention not in _CONVENTIONS:
-        raise ValueError(f"convention must be 'iso' or 'paper', got {convention!r}")
-    return _CONVENTIONS[convention]
+    return _CONVENTIONS[check_choice("convention", convention, _CONVENTIONS)]
 
 
 def class_gd_n0(road_class: str, convention: str = "iso") -> float:
@@ -48,10 +46,7 @@ def class_gd_n0(road_class: str, convention: str = "iso") -> float:
         quarter of the ISO values.
     """
     table = _table(convention)
-    if road_class not in table:
-        raise ValueError(f"road_class must be one of {', '.join(table)} for convention "
-                         f"{convention!r}, got {road_class!r}")
-    return table[road_class]
+    return table[check_choice("road_class", road_class, table)]
 
 
 def class_bounds(road_class: str, convention: str = "iso") -> tuple:
@@ -223,17 +218,15 @@ def shaping_filter(gd_n0: float, speed: float, n_low: float = 0.011, form: str =
     check_positive("gd_n0", gd_n0)
     check_positive("speed", speed)
     check_positive("n_low", n_low)
-    if form == "iso":
+    if check_choice("form", form, ("iso", "paper")) == "iso":
         a, b = -2 * np.pi * n_low * speed, 2 * np.pi * N0 * np.sqrt(gd_n0 * speed)
-    elif form == "paper":
-        a, b = -0.2 * np.pi * speed, np.sqrt(gd_n0 * speed)
     else:
-        raise ValueError(f"form must be 'iso' or 'paper', got {form!r}")
+        a, b = -0.2 * np.pi * speed, np.sqrt(gd_n0 * speed)
     return control.ss([[a]], [[b]], [[1.0]], [[0.0]], inputs=["noise"], outputs=["road"], states=["road"],
                       name=f"road_filter_{form}")
 
 
-def generate_shaping(gd_n0: float, length: float, dx: float, seed=None, n_low: float = 0.011,
+def generate_shaping(gd_n0: float, length: float, dx: float, random_state=None, n_low: float = 0.011,
                      form: str = "iso") -> RoadProfile:
     """Random profile from the shaping filter, sampled exactly (stationary start, no transient).
 
@@ -253,7 +246,7 @@ def generate_shaping(gd_n0: float, length: float, dx: float, seed=None, n_low: f
         Profile length [m].
     dx : float
         Sample spacing [m].
-    seed : int or numpy.random.Generator, optional
+    random_state : int, numpy.random.Generator or None
         Randomness.
     n_low : float
         Low cut-off [cycles/m] (ISO form).
@@ -265,14 +258,14 @@ def generate_shaping(gd_n0: float, length: float, dx: float, seed=None, n_low: f
     A, B = float(sys.A[0, 0]), float(sys.B[0, 0])
     a = np.exp(A * dx)
     stationary_var = B**2 / (4 * abs(A))  # (B^2/2) / (2|A|): one-sided unit PSD = intensity 1/2
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(random_state)
     e = rng.standard_normal(x.size) * np.sqrt(stationary_var * (1 - a * a))
     e[0] = rng.standard_normal() * np.sqrt(stationary_var)
     y = signal.lfilter([1.0], [1.0, -a], e)
     return RoadProfile(x, y)
 
 
-def generate_spectral(gd_n0: float, length: float, dx: float, seed=None, band=(0.011, None),
+def generate_spectral(gd_n0: float, length: float, dx: float, random_state=None, band=(0.011, None),
                       waviness: float = 2.0) -> RoadProfile:
     """Random profile by spectral synthesis: harmonics with ISO amplitudes and random phases.
 
@@ -287,7 +280,7 @@ def generate_spectral(gd_n0: float, length: float, dx: float, seed=None, band=(0
         Profile length [m].
     dx : float
         Sample spacing [m].
-    seed : int or numpy.random.Generator, optional
+    random_state : int, numpy.random.Generator or None
         Randomness.
     band : (float, float or None)
         Spatial-frequency band [cycles/m]; ``None`` as upper bound means the Nyquist 1/(2 dx).
@@ -307,13 +300,13 @@ def generate_spectral(gd_n0: float, length: float, dx: float, seed=None, band=(0
     inside = (n >= n_lo) & (n <= n_hi) & (n > 0) & (n < 0.5 / dx)
     amp = np.zeros(n.size)
     amp[inside] = np.sqrt(2.0 * iso_psd(n[inside], gd_n0, waviness) * dn)
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(random_state)
     phase = rng.uniform(0.0, 2 * np.pi, n.size)
     spectrum = 0.5 * N * amp * np.exp(1j * phase)
     return RoadProfile(x, np.fft.irfft(spectrum, n=N))
 
 
-def generate_road(road_class: str, length: float, dx: float, seed=None, method: str = "spectral",
+def generate_road(road_class: str, length: float, dx: float, random_state=None, method: str = "spectral",
                   convention: str = "iso") -> RoadProfile:
     """Random profile of an ISO 8608 class.
 
@@ -325,7 +318,7 @@ def generate_road(road_class: str, length: float, dx: float, seed=None, method: 
         Profile length [m].
     dx : float
         Sample spacing [m].
-    seed : int or numpy.random.Generator, optional
+    random_state : int, numpy.random.Generator or None
         Randomness.
     method : {"spectral", "shaping", "shaping-paper"}
         Spectral synthesis, the ISO-consistent shaping filter, or the paper's literal Eq. 10.
@@ -333,13 +326,9 @@ def generate_road(road_class: str, length: float, dx: float, seed=None, method: 
         Class value table (see :func:`class_gd_n0`).
     """
     gd = class_gd_n0(road_class, convention)
-    if method == "spectral":
-        return generate_spectral(gd, length, dx, seed)
-    if method == "shaping":
-        return generate_shaping(gd, length, dx, seed)
-    if method == "shaping-paper":
-        return generate_shaping(gd, length, dx, seed, form="paper")
-    raise ValueError(f"method must be 'spectral', 'shaping' or 'shaping-paper', got {method!r}")
+    if check_choice("method", method, GENERATORS) == "spectral":
+        return generate_spectral(gd, length, dx, random_state)
+    return generate_shaping(gd, length, dx, random_state, form="paper" if method == "shaping-paper" else "iso")
 
 
 def road_psd(elevation, dx: float, segment_length: float = 100.0):

@@ -51,7 +51,7 @@ class IRIResult:
         return {"iri": self.iri, "segments": self.segments}
 
 
-def iri(elevation, dx: float, segment: float = 100.0) -> IRIResult:
+def iri(elevation, dx: float, segment_length: float = 100.0) -> IRIResult:
     """IRI of a longitudinal profile, whole and per segment.
 
     Parameters
@@ -60,13 +60,13 @@ def iri(elevation, dx: float, segment: float = 100.0) -> IRIResult:
         Profile elevation [m], uniformly sampled.
     dx : float
         Sample spacing [m] (ASTM E1926 asks for 0.25 m or finer).
-    segment : float
+    segment_length : float
         Segment length [m] for the per-segment IRI; a last, shorter segment is kept when at
         least half as long.
     """
     y = check_signal("elevation", elevation, ndim=1, min_length=2)
     check_positive("dx", dx)
-    check_positive("segment", segment)
+    check_positive("segment_length", segment_length)
     k = max(1, int(round(_BASE / dx)))
     if y.size <= k + 1:
         raise ValueError(f"elevation must span more than the 250 mm base: {y.size} samples at dx={dx} m")
@@ -86,8 +86,8 @@ def iri(elevation, dx: float, segment: float = 100.0) -> IRIResult:
     start = 0.0
     total = slope.size * dx
     while start < total - 1e-9:
-        end = min(start + segment, total)
-        if end - start >= 0.5 * segment or not segments:
+        end = min(start + segment_length, total)
+        if end - start >= 0.5 * segment_length or not segments:
             sel = (distance >= start - 1e-9) & (distance < end - 1e-9)
             segments.append({"start": float(start), "end": float(end), "iri": float(1000 * rel[sel].mean())})
         start = end

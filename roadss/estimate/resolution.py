@@ -52,12 +52,12 @@ def resolve_reference(sources, reference):
     return roads, selection
 
 
-def model_responses(model, time, candidates, observation_names, preprocess):
+def model_responses(vehicle, time, candidates, observation_names, preprocess):
     """Observations the model predicts for each (road input, candidate) pair.
 
     Parameters
     ----------
-    model : VehicleModel
+    vehicle : VehicleModel
         Reduced model whose outputs include ``observation_names``.
     time : ndarray, shape (n_time,)
         Time [s].
@@ -75,8 +75,8 @@ def model_responses(model, time, candidates, observation_names, preprocess):
     """
     import control
 
-    m = len(model.input_names)
-    full = model.statespace()
+    m = len(vehicle.input_names)
+    full = vehicle.statespace()
     rows = [list(full.output_labels).index(n) for n in observation_names]
     sys = control.ss(full.A, full.B, full.C[rows], full.D[rows])  # only the observed outputs
     out = None

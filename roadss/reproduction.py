@@ -11,28 +11,32 @@ up to a constant only).
 from __future__ import annotations
 
 import time
-import warnings
-from dataclasses import dataclass, replace
-from functools import lru_cache
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
 from tqdm.auto import tqdm
 
 from .estimate import RoadICA
 from .files import save_figure, write_table
-from .metrics import DEFAULT_BAND_M, compare, ef_level, ef_pointwise
-from .modal import PAPER_TABLE2_HZ, modal_analysis
-from .models import MODEL_NAMES, build_model, full_car
-from .params import FullCarParams, scale_sprung_mass
+from .metrics import compare
 from .plotting import bode_figure, metric_curves_figure, psd_figure, traces_figure
-from .road import paper_excitation, reduced_inputs
-from .sensors import SensorData, observation_set
-from .simulation import simulate
+from .registry import MODEL_NAMES
+from .scenario import DriveSettings, drive, evaluate, scenario_seed
+from .sensors import observation_set
+from .vehicle import build_model, modal_analysis
 
-__all__ = ["ReproductionConfig", "table2", "drive", "estimate_scenario", "table3", "table4", "variants_table",
-           "rotation_table", "noise_study", "mass_study", "reproduce", "PAPER_TABLE3_S", "PAPER_TABLE4"]
+__all__ = ["PAPER_TABLE2_HZ", "PAPER_TABLE3_S", "PAPER_TABLE4", "ReproductionConfig", "table2",
+           "estimate_scenario", "table3", "table4", "variants_table", "rotation_table", "noise_study",
+           "mass_study", "reproduce"]
+
+#: The paper's Table 2 (natural frequencies in Hz, ascending) per model.
+PAPER_TABLE2_HZ = {
+    "full": (0.7, 0.95, 1.2, 8.25, 8.3, 9.86, 9.92),
+    "quarter": (0.96, 9.8),
+    "pitch": (1.01, 1.4, 8.16, 9.83),
+    "roll": (0.82, 1.01, 9.84, 9.88),
+}
 
 #: The paper's Table 3: estimation time [s] per model for roads A and E.
 PAPER_TABLE3_S = {("A", "quarter"): 0.52, ("A", "pitch"): 0.7014, ("A", "roll"): 0.8019,
@@ -64,34 +68,40 @@ _TABLE4_ORDER = [("quarter", "road"), ("pitch", "road_front"), ("pitch", "road_r
 class ReproductionConfig:
     """Settings of the reproduction.
 
-    Attributes: ``n_seeds`` realisations per scenario, ``duration`` record length [s] (after a
-    ``settle`` [s] that is simulated and discarded), ``fs`` [Hz], ``speed`` [m/s], ``snr_db``
-    values of the noise study, ``mass_factors`` of the payload study, ``band_m`` wavelength band
-    [m] of the banded metrics, ``seed`` base seed.
+    Attributes: ``n_seeds`` realisations per scenario, ``drive`` the recording of every drive
+    (:class:`~roadss.scenario.DriveSettings`: 60 s at 200 Hz and 15 m/s after 5 s of settling),
+    ``snr_db`` values of the noise study, ``mass_factors`` of the payload study, ``seed`` base
+    seed (:func:`~roadss.scenario.scenario_seed`).
     """
 
     n_seeds: int = 5
-    duration: float = 60.0
-    settle: float = 5.0
-    fs: float = 200.0
-    speed: float = 15.0
+    drive: DriveSettings = field(default_factory=DriveSettings)
     snr_db: tuple = (0.9, 2.0, 3.5, 5.0, 7.0, 9.5, 20.0)
     mass_factors: tuple = (1.0, 1.2, 1.4)
-    band_m: tuple = DEFAULT_BAND_M
     seed: int = 2024
 
     @classmethod
     def quick(cls) -> "ReproductionConfig":
-        """A reduced run: 2 seeds, 30 s records, fewer SNR values."""
-        return cls(n_seeds=2, duration=30.0, snr_db=(0.9, 5.0, 9.5))
+        """A reduced run: 2 seeds, 30 s records, fewer SNR values.
+
+        Returns
+        -------
+        ReproductionConfig
+            The reduced settings.
+        """
+        return cls(n_seeds=2, drive=DriveSettings(duration=30.0), snr_db=(0.9, 5.0, 9.5))
 
 
 def table2() -> list:
     """The paper's Table 2 beside ours: one row per model and mode.
 
-    Columns: ``model``, ``mode`` (F1...), ``label``, ``damped_hz``, ``undamped_hz``,
-    ``damping_ratio``, ``paper_hz``, ``rel_diff`` ((damped - paper) / paper). The paper's
-    frequencies are matched to ours in ascending order.
+    The paper's frequencies are matched to ours in ascending order.
+
+    Returns
+    -------
+    list of dict
+        Keys ``model``, ``mode`` (F1...), ``label``, ``damped_hz``, ``undamped_hz``,
+        ``damping_ratio``, ``paper_hz``, ``rel_diff`` ((damped - paper) / paper).
     """
     rows = []
     for name in MODEL_NAMES:
@@ -105,52 +115,15 @@ def table2() -> list:
     return rows
 
 
-@lru_cache(maxsize=64)
-def drive(road_class: str, seed: int, cfg: ReproductionConfig, mass_factor: float = 1.0):
-    """One full-car drive: sensors and wheel inputs after the settling time.
-
-    Parameters
-    ----------
-    road_class : str
-        ISO class.
-    seed : int
-        Realisation.
-    cfg : ReproductionConfig
-        Settings.
-    mass_factor : float
-        Sprung mass and inertias of the "real" car times this factor.
-
-    Returns
-    -------
-    sensors : SensorData
-        Full-car sensors (``time`` starts at 0 after settling).
-    inputs : ndarray, shape (4, n_time)
-        Wheel inputs fl, fr, rl, rr [m].
-    """
-    exc = paper_excitation(road_class, speed=cfg.speed, duration=cfg.duration + cfg.settle, fs=cfg.fs, seed=seed)
-    car = full_car(scale_sprung_mass(FullCarParams(), mass_factor))
-    res = simulate(car, exc.time, exc.inputs, method="fast")
-    keep = exc.time >= cfg.settle - 1e-9
-    sensors = SensorData.from_simulation(res)
-    sensors = SensorData(sensors.time[keep] - sensors.time[keep][0], sensors.signals[:, keep], sensors.names)
-    return sensors, exc.inputs[:, keep]
-
-
-def _seed(cfg, road_class, k):
-    # a different realisation per class: with a linear car and estimator, the same seed for
-    # two classes would only scale the signals and give identical MACs
-    return cfg.seed + 1000 * "ABCDEFGH".index(road_class) + k
-
-
 def estimate_scenario(road_class, seed, model, cfg, snr_db=None, mass_factor=1.0, **estimator) -> list:
-    """Estimate the road(s) of one drive with one reduced model; one row per estimated road.
+    """Estimate the road(s) of one drive with one reduced model by ICA; one row per estimated road.
 
     Parameters
     ----------
     road_class : str
         ISO class.
     seed : int
-        Realisation.
+        Scenario seed (also the ICA seed).
     model : {"quarter", "pitch", "roll"}
         Reduced model.
     cfg : ReproductionConfig
@@ -165,35 +138,18 @@ def estimate_scenario(road_class, seed, model, cfg, snr_db=None, mass_factor=1.0
     Returns
     -------
     list of dict
-        Keys ``road_class``, ``seed``, ``model``, ``excitation``, ``mac``, ``er``, ``ef``,
-        ``mac_band``, ``er_band``, ``ef_band``, ``ef_pointwise``, ``ef_level``, ``fit_s``,
-        ``converged`` (False when the ICA warned), and ``estimate``, ``truth``, ``time`` (arrays).
+        Keys ``road_class``, ``seed``, ``model``, ``excitation``, the metrics of
+        :func:`~roadss.scenario.evaluate`, ``fit_s``, ``converged`` (False when the ICA warned),
+        and ``estimate``, ``truth``, ``time`` (arrays).
     """
-    sensors, inputs = drive(road_class, seed, cfg, mass_factor)
-    if snr_db is not None:
-        sensors = sensors.with_noise(snr_db, seed=seed + 7)
-    truth = reduced_inputs(inputs, model)
-    truth = truth - truth.mean(axis=1, keepdims=True)
-    obs = observation_set(sensors, model)
-    est = RoadICA(model, random_state=seed, **estimator)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", ConvergenceWarning)
-        t0 = time.perf_counter()
-        est.fit(obs, reference=truth)
-        fit_s = time.perf_counter() - t0
-    converged = not any(issubclass(w.category, ConvergenceWarning) for w in caught)
-    raw = compare(truth, est.road_)
-    band = compare(truth, est.road_, fs=cfg.fs, speed=cfg.speed, band_m=cfg.band_m)
-    literal = ef_pointwise(truth, est.road_)
-    level = ef_level(truth, est.road_)
+    sensors, inputs = drive(road_class, seed, cfg.drive, mass_factor, snr_db)
+    result = evaluate(RoadICA(model, random_state=seed, **estimator), sensors, inputs, cfg.drive)
     rows = []
-    for j, name in enumerate(est.road_names_):
-        rows.append({"road_class": road_class, "seed": seed, "model": model, "excitation": _EXCITATION[name],
-                     "mac": float(raw["mac"][j]), "er": float(raw["er"][j]), "ef": float(raw["ef"][j]),
-                     "mac_band": float(band["mac"][j]), "er_band": float(band["er"][j]),
-                     "ef_band": float(band["ef"][j]), "ef_pointwise": float(literal[j]),
-                     "ef_level": float(level[j]), "fit_s": fit_s, "converged": converged,
-                     "estimate": est.road_[j], "truth": truth[j], "time": obs.time})
+    for j, metrics in enumerate(result.per_road()):
+        rows.append({"road_class": road_class, "seed": seed, "model": model,
+                     "excitation": _EXCITATION[metrics.pop("road")], **metrics, "fit_s": result.fit_s,
+                     "converged": result.converged, "estimate": result.road[j], "truth": result.truth[j],
+                     "time": result.time})
     return rows
 
 
@@ -207,7 +163,7 @@ def _runs(cfg, classes, models=ESTIMATED_MODELS, progress=None, **kw):
     for c in classes:
         for model in models:
             for k in range(cfg.n_seeds):
-                out.extend(estimate_scenario(c, _seed(cfg, c, k), model, cfg, **kw))
+                out.extend(estimate_scenario(c, scenario_seed(cfg.seed, c, k), model, cfg, **kw))
                 if progress is not None:
                     progress.update(1)
     return out
@@ -303,14 +259,15 @@ def rotation_table(cfg, n_random: int = 200) -> list:
         Random rotations per drive.
     """
     from .estimate import integrate_twice, whiten
+    from .road import reduced_inputs
 
     rng = np.random.default_rng(cfg.seed)
     table = []
     for road in ("A", "E"):
         for k in range(cfg.n_seeds):
-            sensors, inputs = drive(road, _seed(cfg, road, k), cfg)
+            sensors, inputs = drive(road, scenario_seed(cfg.seed, road, k), cfg.drive)
             obs = observation_set(sensors, "quarter")
-            X = np.vstack([obs.signals[0], integrate_twice(obs.signals[1], cfg.fs)])
+            X = np.vstack([obs.signals[0], integrate_twice(obs.signals[1], cfg.drive.fs)])
             truth = reduced_inputs(inputs, "quarter")[0]
             truth = truth - truth.mean()
             Z, _ = whiten((X - X.mean(axis=1, keepdims=True)).T)
@@ -338,7 +295,7 @@ def _curves(cfg, key_values, make_rows, progress):
             rows = []
             for k in range(cfg.n_seeds):
                 for model in ESTIMATED_MODELS:
-                    rows.extend(make_rows(road, _seed(cfg, road, k), model, value))
+                    rows.extend(make_rows(road, scenario_seed(cfg.seed, road, k), model, value))
                     if progress is not None:
                         progress.update(1)
             for model, name in _TABLE4_ORDER:
@@ -403,13 +360,13 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
     written += write_table(table3(rows_ae), out / "table3.csv")
     written += write_table(table4(rows_ae), out / "table4.csv")
     written += write_table(_strip(rows_ae), out / "runs_table4.csv", markdown=False)
-    written.append(save_figure(traces_figure([r for r in rows_ae if r["seed"] == _seed(cfg, r["road_class"], 0)]),
+    written.append(save_figure(traces_figure([r for r in rows_ae if r["seed"] == scenario_seed(cfg.seed, r["road_class"], 0)]),
                                out / "fig09_traces.png"))
 
-    rows_psd = [r for r in rows_ae if r["seed"] == _seed(cfg, r["road_class"], 0)]
+    rows_psd = [r for r in rows_ae if r["seed"] == scenario_seed(cfg.seed, r["road_class"], 0)]
     for c in "BCD":
         rows_psd += _runs(replace(cfg, n_seeds=1), (c,), progress=bar)
-    written.append(save_figure(psd_figure(rows_psd, cfg.fs), out / "fig10_psd.png"))
+    written.append(save_figure(psd_figure(rows_psd, cfg.drive.fs), out / "fig10_psd.png"))
 
     written += write_table(variants_table(cfg, progress=bar), out / "variants.csv")
     written += write_table(rotation_table(cfg), out / "rotation.csv")
@@ -440,11 +397,12 @@ def _curve_rows(curves, values, key):
 
 
 def _summary(cfg, quick, elapsed):
+    d = cfg.drive
     return (f"# Reproduction ({'quick' if quick else 'full'} run)\n\n"
-            f"{cfg.n_seeds} seeded realisations per scenario, {cfg.duration:g} s records at {cfg.fs:g} Hz "
-            f"after {cfg.settle:g} s of settling, {cfg.speed:g} m/s, ISO 8608 classes (ISO Gd(n0) values).\n"
+            f"{cfg.n_seeds} seeded realisations per scenario, {d.duration:g} s records at {d.fs:g} Hz "
+            f"after {d.settle:g} s of settling, {d.speed:g} m/s, ISO 8608 classes (ISO Gd(n0) values).\n"
             f"Estimator: RoadICA default (displacement observations, RobustICA, model-span resolution).\n"
-            f"Banded metrics: road wavelengths {cfg.band_m[0]:g}-{cfg.band_m[1]:g} m.\n\n"
+            f"Banded metrics: road wavelengths {d.band_m[0]:g}-{d.band_m[1]:g} m.\n\n"
             f"Run time: {elapsed:.1f} s.\n\n"
             "Files: table2 (natural frequencies), table3 (estimation time), table4 (MAC, Er, Ef; mean and std over "
             "seeds, with the paper's values), variants (every estimator variant), rotation (ICA vs random rotations), "

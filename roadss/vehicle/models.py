@@ -13,13 +13,12 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
+from ..registry import MODEL_NAMES
+from ..validation import check_choice
 from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
-__all__ = ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car", "CORNER_GROUPS",
-           "FULL_CORNERS", "group_matrix",
-           "build_model", "MODEL_NAMES"]
-
-MODEL_NAMES = ("quarter", "pitch", "roll", "full")
+__all__ = ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car",
+           "build_model", "CORNER_GROUPS", "FULL_CORNERS", "group_matrix"]
 
 
 @dataclass(frozen=True)
@@ -264,9 +263,7 @@ def build_model(name: str, params=None) -> VehicleModel:
     params : dataclass, optional
         Its parameter set; the paper's defaults when omitted.
     """
-    if name not in _BUILDERS:
-        raise ValueError(f"model must be one of {', '.join(MODEL_NAMES)}; got {name!r}")
-    return _BUILDERS[name](params)
+    return _BUILDERS[check_choice("model", name, MODEL_NAMES)](params)
 
 
 def _check_params(p, expected):
@@ -285,17 +282,20 @@ CORNER_GROUPS = {
 FULL_CORNERS = ("fl", "fr", "rl", "rr")
 
 
-def group_matrix(model_name: str) -> np.ndarray:
+def group_matrix(model: str) -> np.ndarray:
     """Averaging matrix G, shape (n_corners of the model, 4): reduced signal = G @ full-car signals.
 
     Parameters
     ----------
-    model_name : {"quarter", "pitch", "roll", "full"}
+    model : {"quarter", "pitch", "roll", "full"}
         Target model.
+
+    Returns
+    -------
+    ndarray, shape (n_corners, 4)
+        Row i averages the full-car corners (fl, fr, rl, rr) that corner i stands for.
     """
-    if model_name not in CORNER_GROUPS:
-        raise ValueError(f"model must be one of {', '.join(MODEL_NAMES)}; got {model_name!r}")
-    groups = CORNER_GROUPS[model_name]
+    groups = CORNER_GROUPS[check_choice("model", model, MODEL_NAMES)]
     G = np.zeros((len(groups), 4))
     for i, members in enumerate(groups.values()):
         for c in members:

@@ -9,15 +9,7 @@ import numpy as np
 
 from .models import VehicleModel
 
-__all__ = ["ModalResult", "modal_analysis", "frequency_response", "PAPER_TABLE2_HZ"]
-
-#: The paper's Table 2 (natural frequencies in Hz, ascending) per model.
-PAPER_TABLE2_HZ = {
-    "full": (0.7, 0.95, 1.2, 8.25, 8.3, 9.86, 9.92),
-    "quarter": (0.96, 9.8),
-    "pitch": (1.01, 1.4, 8.16, 9.83),
-    "roll": (0.82, 1.01, 9.84, 9.88),
-}
+__all__ = ["ModalResult", "modal_analysis", "frequency_response"]
 
 
 @dataclass(frozen=True)
@@ -59,16 +51,16 @@ class ModalResult:
         }
 
 
-def _label(model: VehicleModel, shape: np.ndarray) -> str:
+def _label(vehicle: VehicleModel, shape: np.ndarray) -> str:
     """Name a mode from the share of kinetic energy m_j |phi_j|^2 carried by each coordinate."""
-    energy = model.mass_matrix.diagonal() * np.abs(shape) ** 2
+    energy = vehicle.mass_matrix.diagonal() * np.abs(shape) ** 2
     energy = energy / energy.sum()
-    nb = len(model.body_dofs)
+    nb = len(vehicle.body_dofs)
     if energy[:nb].sum() >= 0.5:
-        return {"heave": "bounce", "pitch": "pitch", "roll": "roll"}[model.body_dofs[int(np.argmax(energy[:nb]))]]
+        return {"heave": "bounce", "pitch": "pitch", "roll": "roll"}[vehicle.body_dofs[int(np.argmax(energy[:nb]))]]
     wheel = energy[nb:] / energy[nb:].sum()
     active = [i for i in range(len(wheel)) if wheel[i] > 0.1]
-    names = [model.corners[i].name for i in active]
+    names = [vehicle.corners[i].name for i in active]
     if len(active) == 1:
         return f"wheel hop {names[0]}".strip()
     signs = np.sign(shape[nb:][active])
@@ -76,46 +68,46 @@ def _label(model: VehicleModel, shape: np.ndarray) -> str:
     return f"wheel hop {'+'.join(names)} ({phase})"
 
 
-def modal_analysis(model: VehicleModel) -> ModalResult:
-    """Natural frequencies, damping ratios and labelled mode shapes of ``model``.
+def modal_analysis(vehicle: VehicleModel) -> ModalResult:
+    """Natural frequencies, damping ratios and labelled mode shapes of ``vehicle``.
 
     Parameters
     ----------
-    model : VehicleModel
+    vehicle : VehicleModel
         The model to analyse.
     """
-    A, _ = model.state_matrices()
+    A, _ = vehicle.state_matrices()
     eigvals, eigvecs = np.linalg.eig(A)
     upper = eigvals.imag > 0
-    if upper.sum() != model.n_dof:
-        raise ValueError(f"model {model.name!r} has overdamped modes; every mode must oscillate")
-    eigvals, eigvecs = eigvals[upper], eigvecs[: model.n_dof, upper]
+    if upper.sum() != vehicle.n_dof:
+        raise ValueError(f"model {vehicle.name!r} has overdamped modes; every mode must oscillate")
+    eigvals, eigvecs = eigvals[upper], eigvecs[: vehicle.n_dof, upper]
     order = np.argsort(np.abs(eigvals))
     eigvals, eigvecs = eigvals[order], eigvecs[:, order]
-    shapes = np.empty((model.n_dof, model.n_dof))
-    for k in range(model.n_dof):
+    shapes = np.empty((vehicle.n_dof, vehicle.n_dof))
+    for k in range(vehicle.n_dof):
         v = eigvecs[:, k]
         v = v / v[np.argmax(np.abs(v))]  # rotate so the dominant coordinate is real, +1
         shapes[:, k] = v.real
     wn = np.abs(eigvals)
     return ModalResult(
-        model=model.name,
+        model=vehicle.name,
         damped_hz=eigvals.imag / (2 * np.pi),
         undamped_hz=wn / (2 * np.pi),
         damping_ratio=-eigvals.real / wn,
         mode_shapes=shapes,
-        mode_labels=tuple(_label(model, shapes[:, k]) for k in range(model.n_dof)),
-        dof_names=model.dof_names,
+        mode_labels=tuple(_label(vehicle, shapes[:, k]) for k in range(vehicle.n_dof)),
+        dof_names=vehicle.dof_names,
     )
 
 
-def frequency_response(model: VehicleModel, output: str, freqs_hz, inputs=None) -> np.ndarray:
+def frequency_response(vehicle: VehicleModel, output: str, freqs_hz, inputs=None) -> np.ndarray:
     """Complex frequency response from road elevation to a named output.
 
     Parameters
     ----------
-    model : VehicleModel
-        The model.
+    vehicle : VehicleModel
+        The vehicle.
     output : str
         Output name, e.g. ``"body_acc"`` or ``"defl_fl"`` (see ``VehicleModel.output_matrices``).
     freqs_hz : array_like, shape (n_freq,)
@@ -129,10 +121,10 @@ def frequency_response(model: VehicleModel, output: str, freqs_hz, inputs=None) 
     ndarray, shape (n_freq,), complex
         Output per metre of road elevation (units of the output per m).
     """
-    sys = model.statespace()
+    sys = vehicle.statespace()
     if output not in sys.output_labels:
         raise ValueError(f"output must be one of {', '.join(sys.output_labels)}; got {output!r}")
-    inputs = list(model.input_names if inputs is None else inputs)
+    inputs = list(vehicle.input_names if inputs is None else inputs)
     for name in inputs:
         if name not in sys.input_labels:
             raise ValueError(f"inputs must be among {', '.join(sys.input_labels)}; got {name!r}")

@@ -1,4 +1,5 @@
-"""One entry point from sensor data to an estimated road, for every method, and its output files."""
+"""The measured-data workflow: from sensor data to an estimated road, its ISO class, its IRI per
+segment, and its output files."""
 
 from __future__ import annotations
 
@@ -9,18 +10,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .estimate import KalmanRoadEstimator, RoadICA
 from .files import atomic_path
-from .road.roughness import iri
+from .registry import make_estimator
 from .road.iso8608 import classify_roads
+from .road.roughness import iri
 from .sensors import SensorData, observation_set
 from .validation import check_positive
 
-__all__ = ["ESTIMATION_METHODS", "RoadEstimate", "estimate_road", "PAYLOAD_FACTORS"]
-
-ESTIMATION_METHODS = ("ica", "kalman", "rts")
-#: Sprung-mass hypotheses searched when the payload is unknown.
-PAYLOAD_FACTORS = (0.9, 1.0, 1.2, 1.4, 1.6)
+__all__ = ["RoadEstimate", "estimate_road"]
 
 
 @dataclass(frozen=True)
@@ -135,7 +132,8 @@ class RoadEstimate:
 
 
 def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: str = "rts",
-                  payload_search: bool = False, random_state: int = 0, segment: float = 100.0) -> RoadEstimate:
+                  payload_search: bool = False, random_state: int = 0,
+                  segment_length: float = 100.0) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
     Parameters
@@ -150,18 +148,30 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
     method : {"ica", "kalman", "rts"}
         :class:`~roadss.estimate.RoadICA` (defaults), Kalman filter, or RTS smoother.
     payload_search : bool
-        Kalman methods: identify the sprung mass among ``PAYLOAD_FACTORS`` by likelihood.
+        Kalman methods: identify the sprung mass among
+        :data:`~roadss.registry.PAYLOAD_FACTORS` by likelihood.
     random_state : int
         ICA seed.
-    segment : float
+    segment_length : float
         Segment length [m] of the per-segment IRI.
+
+    Returns
+    -------
+    RoadEstimate
+        The roads, their class and IRI; :meth:`RoadEstimate.write` writes the files.
+
+    Examples
+    --------
+    >>> from roadss.scenario import DriveSettings, drive
+    >>> sensors, _ = drive("C", 1, DriveSettings(duration=30.0), snr_db=20.0)
+    >>> estimate = estimate_road(sensors, speed=15.0)
+    >>> estimate.road_names, estimate.road_class
+    (('road_fl', 'road_fr', 'road_rl', 'road_rr'), 'C')
     """
     from .road.distance import along_distance, distance_from_speed
 
-    if method not in ESTIMATION_METHODS:
-        raise ValueError(f"method must be one of {', '.join(ESTIMATION_METHODS)}; got {method!r}")
-    if payload_search and method == "ica":
-        raise ValueError("payload_search applies to the Kalman methods (kalman, rts), not to ica")
+    estimator = make_estimator(method, model, payload_search=payload_search, random_state=random_state)
+    check_positive("segment_length", segment_length)
     if speed is None:
         if sensors.speed is None:
             raise ValueError("speed is needed: give a constant speed or sensors with a measured speed")
@@ -170,23 +180,17 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
         speed = check_positive("speed", speed)
     obs = observation_set(sensors, model)
     t0 = time.perf_counter()
-    mass = None
-    if method == "ica":
-        est = RoadICA(model, random_state=random_state).fit(obs)
-    else:
-        est = KalmanRoadEstimator(model, smoother=method == "rts",
-                                  mass_factors=PAYLOAD_FACTORS if payload_search else None).fit(obs, speed)
-        mass = est.mass_factor_
+    estimator.fit(obs, speed=speed)
     elapsed = time.perf_counter() - t0
-    roads = est.road_ - est.road_.mean(axis=1, keepdims=True)
-    dx, on_grid = along_distance(roads, speed, sensors.fs)
+    roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
+    dx, on_grid = along_distance(roads, sensors.fs, speed)
     fit = classify_roads(on_grid, dx)
-    check_positive("segment", segment)
-    roughness = {name: iri(r, dx, segment) for name, r in zip(est.road_names_, on_grid)}
+    roughness = {name: iri(r, dx, segment_length) for name, r in zip(estimator.road_names_, on_grid)}
     if np.ndim(speed) == 0:
         distance, speed_range = speed * obs.time, None
     else:
         distance, speed_range = distance_from_speed(speed, sensors.fs), (float(speed.min()), float(speed.max()))
-    return RoadEstimate(obs.time, distance, roads, tuple(est.road_names_), method, model, float(np.mean(speed)),
-                        fit.road_class, fit.gd_n0, elapsed, {k: r.iri for k, r in roughness.items()},
-                        {k: r.segments for k, r in roughness.items()}, mass, speed_range)
+    return RoadEstimate(obs.time, distance, roads, tuple(estimator.road_names_), method, model,
+                        float(np.mean(speed)), fit.road_class, fit.gd_n0, elapsed,
+                        {k: r.iri for k, r in roughness.items()}, {k: r.segments for k, r in roughness.items()},
+                        getattr(estimator, "mass_factor_", None), speed_range)

@@ -1,0 +1,30 @@
+"""Sensor-noise level of measured channels, read off the high-frequency floor of their PSD."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+__all__ = ["noise_floor"]
+
+
+def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
+    """Per-channel white-noise variance from the high-frequency floor of the Welch PSD.
+
+    The vehicle's responses fall off steeply above the wheel-hop mode, so the median PSD in
+    ``band`` (fractions of the Nyquist frequency) is taken as the noise level N0 and the noise
+    variance as N0 fs / 2. For clean data it returns the response's own floor.
+
+    Parameters
+    ----------
+    signals : array_like, shape (n_z, n_time)
+        Measurements.
+    fs : float
+        Sample rate [Hz].
+    band : (float, float)
+        Fractions of the Nyquist frequency.
+    """
+    x = np.atleast_2d(np.asarray(signals, dtype=float))
+    f, p = signal.welch(x, fs=fs, nperseg=min(x.shape[1], 1024), axis=-1)
+    sel = (f >= band[0] * fs / 2) & (f <= band[1] * fs / 2)
+    return np.median(p[:, sel], axis=1) * fs / 2

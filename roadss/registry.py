@@ -1,0 +1,90 @@
+"""The one list of what roadss offers: vehicle models, road classes, estimators.
+
+The command line, the measured-data workflow, the comparison and the studies all read these
+names from here, and :func:`make_estimator` is the one place that turns a method name into an
+estimator. This module imports nothing heavy, so the command line can build its choices
+without loading NumPy or SciPy.
+"""
+
+from __future__ import annotations
+
+__all__ = ["MODEL_NAMES", "ROAD_CLASSES", "CLASS_CONVENTIONS", "GENERATORS", "METHODS", "ESTIMATORS", "PAYLOAD_FACTORS",
+           "make_estimator"]
+
+#: Vehicle models, from the simplest: quarter car (2 DOF), half car pitch and roll (4 DOF
+#: each), full car (7 DOF).
+MODEL_NAMES = ("quarter", "pitch", "roll", "full")
+
+#: ISO 8608 road classes, smoothest first.
+ROAD_CLASSES = tuple("ABCDEFGH")
+
+#: Tables of class values: ISO 8608's Gd(n0), or the paper's Table 1 (a quarter of them).
+CLASS_CONVENTIONS = ("iso", "paper")
+
+#: Random-profile generators: spectral synthesis, the ISO shaping filter, the paper's Eq. 10.
+GENERATORS = ("spectral", "shaping", "shaping-paper")
+
+#: Estimation methods: name -> description.
+METHODS = {
+    "ica": "ICA, the paper's method made to work (RoadICA: displacement observations, "
+           "model-span resolution)",
+    "kalman": "Kalman filter on the road-augmented model, causal",
+    "rts": "RTS smoother on the road-augmented model, offline",
+}
+
+#: Estimator configurations compared by ``roadss compare`` and run by studies:
+#: label -> (method, payload_search).
+ESTIMATORS = {
+    "ica": ("ica", False),
+    "kalman": ("kalman", False),
+    "rts": ("rts", False),
+    "rts-payload": ("rts", True),
+}
+
+#: Sprung-mass factors searched by the Kalman methods when the payload is unknown (the best
+#: is refined by a bounded scalar search between its neighbours).
+PAYLOAD_FACTORS = (0.9, 1.0, 1.2, 1.4, 1.6)
+
+
+def make_estimator(method: str, model: str = "full", payload_search: bool = False,
+                   random_state=0, params=None):
+    """An unfitted road estimator by method name.
+
+    Parameters
+    ----------
+    method : {"ica", "kalman", "rts"}
+        :class:`~roadss.estimate.RoadICA` with its defaults, the causal Kalman filter, or the
+        RTS smoother (:class:`~roadss.estimate.KalmanRoadEstimator`).
+    model : {"quarter", "pitch", "roll", "full"}
+        Vehicle model whose road inputs are estimated.
+    payload_search : bool
+        Kalman methods: identify the sprung mass among :data:`PAYLOAD_FACTORS` by likelihood.
+    random_state : int, numpy.random.Generator or None
+        ICA seed (the Kalman methods are deterministic).
+    params : dataclass, optional
+        Nominal parameters of the model (default: the paper's).
+
+    Returns
+    -------
+    RoadICA or KalmanRoadEstimator
+        Call ``fit(observations, speed=...)`` on it.
+
+    Examples
+    --------
+    >>> make_estimator("rts", "quarter")
+    KalmanRoadEstimator(model='quarter')
+    """
+    from .validation import check_choice
+
+    check_choice("method", method, METHODS)
+    check_choice("model", model, MODEL_NAMES)
+    if method == "ica":
+        if payload_search:
+            raise ValueError("payload_search applies to the Kalman methods (kalman, rts), not to ica")
+        from .estimate import RoadICA
+
+        return RoadICA(model, params=params, random_state=random_state)
+    from .estimate import KalmanRoadEstimator
+
+    return KalmanRoadEstimator(model, smoother=method == "rts", params=params,
+                               mass_factors=PAYLOAD_FACTORS if payload_search else None)
