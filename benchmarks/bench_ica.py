@@ -6,22 +6,13 @@ with one BLAS thread, as the roadss command and its studies run.
 """
 
 import json
-import time
 import warnings
 
 import numpy as np
+from timing import best_of
 
 from roadss.estimate import amari_index, make_ica
 from roadss.threads import one_blas_thread
-
-
-def best_of(fn, repeat=3):
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
 
 
 def main():
@@ -34,9 +25,18 @@ def main():
     warnings.simplefilter("ignore")
     rob_s, rob = best_of(lambda: make_ica("robustica", random_state=1, tol=1e-6).fit(X))
     fast_s, fast = best_of(lambda: make_ica("fastica", random_state=1).fit(X))
-    print(json.dumps({"n_samples": n, "robustica_s": round(rob_s, 4), "fastica_s": round(fast_s, 4),
-                      "ratio": round(rob_s / fast_s, 3), "amari_robustica": amari_index(rob.components_, A),
-                      "amari_fastica": amari_index(fast.components_, A)}))
+    print(
+        json.dumps(
+            {
+                "n_samples": n,
+                "robustica_s": round(rob_s, 4),
+                "fastica_s": round(fast_s, 4),
+                "ratio": round(rob_s / fast_s, 3),
+                "amari_robustica": amari_index(rob.components_, A),
+                "amari_fastica": amari_index(fast.components_, A),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -10,9 +10,9 @@ also loads (or, on a fresh install, compiles) the numba loop: 0.4 s (0.7 s), onc
 """
 
 import json
-import time
 
 import numpy as np
+from timing import best_of
 
 from roadss import full_car
 from roadss.estimate import SteadyStateFilter, augment, filterpy_filter, noise_floor
@@ -26,23 +26,35 @@ def main():
     one_blas_thread()
     n, fs = 100_000, 500.0
     exc = paper_excitation("C", speed=20.0, duration=(n - 1) / fs, fs=fs, random_state=0)
-    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(20.0, random_state=1)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs)).with_noise(
+        20.0, random_state=1
+    )
     obs = observation_set(sensors, "full")
     z = obs.signals
     aug = augment(full_car(), obs.names, fs, 20.0, class_gd_n0("C"))
     R = np.diag(np.maximum(noise_floor(z, fs), 1e-3 * z.var(axis=1)))
-    fast_s = np.inf
-    for _ in range(5):  # best of 5 (filterpy, ~10 s, runs once)
-        t0 = time.perf_counter()
+
+    def fast_path():
         ss = SteadyStateFilter(aug, R)
-        fast = ss.smooth(ss.filter(z))
-        fast_s = min(fast_s, time.perf_counter() - t0)
-    t0 = time.perf_counter()
-    _, ref = filterpy_filter(aug, R, z, ss.P_post, smooth=True)
-    filterpy_s = time.perf_counter() - t0
+        return ss, ss.smooth(ss.filter(z))
+
+    fast_s, (ss, fast) = best_of(fast_path, repeat=5)  # filterpy, ~10 s, runs once
+    filterpy_s, (_, ref) = best_of(
+        lambda: filterpy_filter(aug, R, z, ss.P_post, smooth=True), repeat=1
+    )
     diff = float(np.abs(fast - ref).max() / np.abs(ref).max())
-    print(json.dumps({"n_samples": n, "n_states": aug.F.shape[0], "filterpy_s": round(filterpy_s, 3),
-                      "fast_s": round(fast_s, 4), "ratio": round(filterpy_s / fast_s, 1), "max_rel_diff": diff}))
+    print(
+        json.dumps(
+            {
+                "n_samples": n,
+                "n_states": aug.F.shape[0],
+                "filterpy_s": round(filterpy_s, 3),
+                "fast_s": round(fast_s, 4),
+                "ratio": round(filterpy_s / fast_s, 1),
+                "max_rel_diff": diff,
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

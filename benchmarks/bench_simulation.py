@@ -6,9 +6,9 @@ thread, as the roadss command and its studies run.
 """
 
 import json
-import time
 
 import numpy as np
+from timing import best_of
 
 from roadss import full_car
 from roadss.road import paper_excitation
@@ -16,26 +16,28 @@ from roadss.simulation import simulate
 from roadss.threads import one_blas_thread
 
 
-def best_of(fn, repeat=3):
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), result
-
-
 def main():
     one_blas_thread()
     n_steps = 100_000
-    exc = paper_excitation("C", speed=15.0, duration=(n_steps - 1) / 500.0, fs=500.0, random_state=0)
+    exc = paper_excitation(
+        "C", speed=15.0, duration=(n_steps - 1) / 500.0, fs=500.0, random_state=0
+    )
     assert exc.time.size == n_steps
     model = full_car()
     lsim_s, ref = best_of(lambda: simulate(model, exc.time, exc.inputs, method="lsim"))
     fast_s, fast = best_of(lambda: simulate(model, exc.time, exc.inputs, method="fast"))
     err = np.abs(fast.outputs - ref.outputs).max(axis=1) / np.abs(ref.outputs).max(axis=1)
-    print(json.dumps({"n_steps": n_steps, "lsim_s": round(lsim_s, 4), "fast_s": round(fast_s, 4),
-                      "ratio": round(lsim_s / fast_s, 1), "max_rel_err": float(err.max())}))
+    print(
+        json.dumps(
+            {
+                "n_steps": n_steps,
+                "lsim_s": round(lsim_s, 4),
+                "fast_s": round(fast_s, 4),
+                "ratio": round(lsim_s / fast_s, 1),
+                "max_rel_err": float(err.max()),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -27,12 +27,16 @@ numpydoc_validation_checks = set()
 autodoc_member_order = "bysource"
 autodoc_default_options = {
     # scikit-learn's inherited machinery is documented by scikit-learn
-    "exclude-members": "set_fit_request, set_transform_request, set_output, set_params, get_params, "
-                       "get_metadata_routing, fit_transform, set_inverse_transform_request",
+    "exclude-members": "set_fit_request, set_transform_request, set_output, set_params, "
+    "get_params, "
+    "get_metadata_routing, fit_transform, set_inverse_transform_request",
 }
 exclude_patterns = ["_build", "reproduction/*.md", "comparison/*.md", "studies/*.md"]
 html_theme = "alabaster"
-html_theme_options = {"description": "road profiles from a vehicle's own responses", "fixed_sidebar": True}
+html_theme_options = {
+    "description": "road profiles from a vehicle's own responses",
+    "fixed_sidebar": True,
+}
 suppress_warnings = ["config.cache"]
 
 

@@ -19,7 +19,9 @@ from roadss.road import iri
 
 folder = Path(tempfile.mkdtemp())
 drive = roadss.paper_excitation("D", speed=15.0, duration=60.0, fs=200.0, random_state=11)
-sim = roadss.SensorData.from_simulation(roadss.simulate(roadss.full_car(), drive.time, drive.inputs))
+sim = roadss.SensorData.from_simulation(
+    roadss.simulate(roadss.full_car(), drive.time, drive.inputs)
+)
 sim.with_noise(15.0, random_state=2).to_csv(folder / "sensors.csv")
 
 sensors = roadss.read_sensor_csv(folder / "sensors.csv")  # validates columns, NaN, time steps
@@ -29,11 +31,19 @@ print(summary.read_text())
 
 true_iri = [iri(track - track.mean(), 15.0 / 200.0).iri for track in drive.inputs]
 fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
-ax.plot(estimate.distance, 1e3 * (drive.inputs[0] - drive.inputs[0].mean()), color="k", lw=1, label="real, front left")
+ax.plot(
+    estimate.distance,
+    1e3 * (drive.inputs[0] - drive.inputs[0].mean()),
+    color="k",
+    lw=1,
+    label="real, front left",
+)
 ax.plot(estimate.distance, 1e3 * estimate.roads[0], "--", label="RTS estimate")
 ax.set_xlim(200, 300)
 ax.set_xlabel("distance [m]")
 ax.set_ylabel("elevation [mm]")
-ax.set_title(f"class {estimate.road_class} (true D); IRI {estimate.summary()['iri']:.2f} m/km "
-             f"(true {sum(true_iri) / 4:.2f} m/km)")
+ax.set_title(
+    f"class {estimate.road_class} (true D); IRI {estimate.summary()['iri']:.2f} m/km "
+    f"(true {sum(true_iri) / 4:.2f} m/km)"
+)
 ax.legend()

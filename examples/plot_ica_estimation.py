@@ -20,7 +20,9 @@ sensors = roadss.SensorData.from_simulation(result)
 obs = roadss.observation_set(sensors, "quarter")
 truth = reduced_inputs(drive.inputs, "quarter")
 truth = truth - truth.mean()
-literal = roadss.RoadICA("quarter", variant="paper", resolution="reference").fit(obs, reference=truth)
+literal = roadss.RoadICA("quarter", variant="paper", resolution="reference").fit(
+    obs, reference=truth
+)
 default = roadss.RoadICA("quarter").fit(obs)
 
 fig, axes = plt.subplots(2, 1, figsize=(8, 5), sharex=True, layout="constrained")

@@ -16,7 +16,9 @@ from roadss.vehicle import FullCarParams, scale_sprung_mass
 
 drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, random_state=8)
 real_car = roadss.full_car(scale_sprung_mass(FullCarParams(), 1.4))
-sensors = roadss.SensorData.from_simulation(roadss.simulate(real_car, drive.time, drive.inputs)).with_noise(5.0, random_state=1)
+sensors = roadss.SensorData.from_simulation(
+    roadss.simulate(real_car, drive.time, drive.inputs)
+).with_noise(5.0, random_state=1)
 obs = roadss.observation_set(sensors, "full")
 truth = drive.inputs - drive.inputs.mean(axis=1, keepdims=True)
 
@@ -24,7 +26,9 @@ estimates = {
     "ICA": roadss.RoadICA("full").fit(obs).road_,
     "Kalman filter": roadss.KalmanRoadEstimator("full", smoother=False).fit(obs, 15.0).road_,
     "RTS smoother": roadss.KalmanRoadEstimator("full").fit(obs, 15.0).road_,
-    "RTS + payload search": roadss.KalmanRoadEstimator("full", mass_factors=(1.0, 1.2, 1.4, 1.6)).fit(obs, 15.0).road_,
+    "RTS + payload search": roadss.KalmanRoadEstimator("full", mass_factors=(1.0, 1.2, 1.4, 1.6))
+    .fit(obs, 15.0)
+    .road_,
 }
 
 fig, axes = plt.subplots(len(estimates), 1, figsize=(8, 8), sharex=True, layout="constrained")

@@ -16,7 +16,10 @@ from roadss.plotting import bode_figure
 models = [roadss.build_model(name) for name in roadss.MODEL_NAMES]
 for model in models:
     modes = roadss.modal_analysis(model)
-    print(f"{model.name:8s}", ", ".join(f"{f:.2f} Hz ({label})" for f, label in zip(modes.damped_hz, modes.mode_labels)))
+    print(
+        f"{model.name:8s}",
+        ", ".join(f"{f:.2f} Hz ({label})" for f, label in zip(modes.damped_hz, modes.mode_labels)),
+    )
 
 # %%
 # Heave transmissibility: body displacement per metre of road, all wheels in phase.
@@ -30,8 +33,13 @@ energy = full.mass_matrix.diagonal()[:, None] * modes.mode_shapes**2
 energy /= energy.sum(axis=0)
 fig2, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
 im = ax.imshow(energy, cmap="viridis", vmin=0, vmax=1)
-ax.set_xticks(range(full.n_dof), [f"{f:.2f} Hz\n{lab}" for f, lab in zip(modes.damped_hz, modes.mode_labels)],
-              fontsize=6, rotation=30, ha="right")
+ax.set_xticks(
+    range(full.n_dof),
+    [f"{f:.2f} Hz\n{lab}" for f, lab in zip(modes.damped_hz, modes.mode_labels)],
+    fontsize=6,
+    rotation=30,
+    ha="right",
+)
 ax.set_yticks(range(full.n_dof), full.dof_names)
 fig2.colorbar(im, ax=ax, label="kinetic energy share")
 ax.set_title("Full car: which coordinate moves in which mode")

@@ -18,8 +18,15 @@ for i, road_class in enumerate("ACE"):
         profile = generate_road(road_class, 2000.0, 0.05, random_state=i, method=method)
         n, g = road_psd(profile.elevation, profile.dx)
         fit = classify_road(profile.elevation, profile.dx)
-        ax.loglog(n, g, style, color=f"C{i}", lw=1,
-                  label=f"{road_class} {method}: fitted {fit.road_class}, IRI {iri(profile.elevation, 0.05).iri:.1f} m/km")
+        ax.loglog(
+            n,
+            g,
+            style,
+            color=f"C{i}",
+            lw=1,
+            label=f"{road_class} {method}: fitted {fit.road_class}, "
+            f"IRI {iri(profile.elevation, 0.05).iri:.1f} m/km",
+        )
     n = np.logspace(-2, 1, 50)
     ax.loglog(n, iso_psd(n, class_gd_n0(road_class)), color="k", lw=0.8)
 ax.set_xlabel("spatial frequency n [cycles/m]")

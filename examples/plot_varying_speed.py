@@ -19,8 +19,9 @@ fs = 200.0
 t = np.arange(int(60 * fs) + 1) / fs
 speed = 8.0 + 14.0 * t / t[-1]  # m/s, per sample
 drive = roadss.paper_excitation("C", speed=speed, fs=fs, random_state=3)
-sensors = roadss.SensorData.from_simulation(roadss.simulate(roadss.full_car(), drive.time, drive.inputs),
-                                            speed=speed).with_noise(20.0, random_state=4)
+sensors = roadss.SensorData.from_simulation(
+    roadss.simulate(roadss.full_car(), drive.time, drive.inputs), speed=speed
+).with_noise(20.0, random_state=4)
 
 measured = roadss.estimate_road(sensors, model="full", method="rts")  # speed from the sensors
 assumed = roadss.estimate_road(sensors, float(speed.mean()), model="full", method="rts")
@@ -46,11 +47,23 @@ fig, (ax0, ax1) = plt.subplots(2, 1, figsize=(8, 5.5), layout="constrained", hei
 ax0.plot(t, speed, color="k")
 ax0.set_xlabel("time [s]")
 ax0.set_ylabel("speed [m/s]")
-ax0.set_title(f"{measured.summary()['distance_m']:.0f} m at {speed.min():.0f}-{speed.max():.0f} m/s, "
-              f"class {measured.road_class} (true C)")
+ax0.set_title(
+    f"{measured.summary()['distance_m']:.0f} m at {speed.min():.0f}-{speed.max():.0f} m/s, "
+    f"class {measured.road_class} (true C)"
+)
 ax1.plot(grid, 1e3 * true, color="k", lw=1.2, label="real, front left")
-ax1.plot(grid, 1e3 * on_grid(measured), "--", label=f"RTS, measured speed (band MAC {band_mac(on_grid(measured)):.3f})")
-ax1.plot(grid, 1e3 * on_grid(assumed), ":", label=f"RTS, mean speed assumed (band MAC {band_mac(on_grid(assumed)):.2f})")
+ax1.plot(
+    grid,
+    1e3 * on_grid(measured),
+    "--",
+    label=f"RTS, measured speed (band MAC {band_mac(on_grid(measured)):.3f})",
+)
+ax1.plot(
+    grid,
+    1e3 * on_grid(assumed),
+    ":",
+    label=f"RTS, mean speed assumed (band MAC {band_mac(on_grid(assumed)):.2f})",
+)
 ax1.set_xlim(600, 660)
 ax1.set_xlabel("distance [m]")
 ax1.set_ylabel("elevation [mm]")

@@ -10,10 +10,22 @@ __version__ = "0.1.0"
 
 _EXPORTS = {
     "registry": ["MODEL_NAMES", "ROAD_CLASSES", "METHODS", "make_estimator"],
-    "vehicle.params": ["QuarterCarParams", "PitchParams", "RollParams", "FullCarParams",
-                       "scale_sprung_mass"],
-    "vehicle.models": ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model",
-                       "full_car", "build_model"],
+    "vehicle.params": [
+        "QuarterCarParams",
+        "PitchParams",
+        "RollParams",
+        "FullCarParams",
+        "scale_sprung_mass",
+    ],
+    "vehicle.models": [
+        "Corner",
+        "VehicleModel",
+        "quarter_car",
+        "pitch_model",
+        "roll_model",
+        "full_car",
+        "build_model",
+    ],
     "vehicle.modal": ["ModalResult", "modal_analysis", "frequency_response"],
     "road": ["RoadProfile", "generate_road", "classify_road", "paper_excitation", "iri"],
     "simulation": ["simulate", "SimulationResult"],

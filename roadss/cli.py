@@ -29,31 +29,50 @@ def _cmd_modal(args) -> int:
     print(f"{args.model} model: {len(result.damped_hz)} modes")
     print(f"{'mode':<5} {'damped Hz':>10} {'undamped Hz':>12} {'zeta':>7}  label")
     for k, label in enumerate(result.mode_labels):
-        print(f"F{k + 1:<4} {result.damped_hz[k]:10.3f} {result.undamped_hz[k]:12.3f} "
-              f"{result.damping_ratio[k]:7.3f}  {label}")
+        print(
+            f"F{k + 1:<4} {result.damped_hz[k]:10.3f} {result.undamped_hz[k]:12.3f} "
+            f"{result.damping_ratio[k]:7.3f}  {label}"
+        )
+    return 0
+
+
+def _write_run(write, args, pointer: str) -> int:
+    """Run a writer of result folders (reproduce, compare); say what it wrote, where, how fast."""
+    import time
+
+    t0 = time.perf_counter()
+    written = write(args.out, quick=args.quick, progress=not args.quiet)
+    print(
+        f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s ({pointer})"
+    )
     return 0
 
 
 def _cmd_reproduce(args) -> int:
-    import time
-
     from .reproduction import reproduce
 
-    t0 = time.perf_counter()
-    written = reproduce(args.out, quick=args.quick, progress=not args.quiet)
-    print(f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s "
-          f"(summary: {args.out}/README.md, Table 4: {args.out}/table4.md)")
-    return 0
+    return _write_run(
+        reproduce, args, f"summary: {args.out}/README.md, Table 4: {args.out}/table4.md"
+    )
 
 
 def _cmd_road_generate(args) -> int:
     from .road import generate_road
 
-    profile = generate_road(args.road_class, args.length, args.dx, random_state=args.seed, method=args.method,
-                            convention=args.convention)
+    profile = generate_road(
+        args.road_class,
+        args.length,
+        args.dx,
+        random_state=args.seed,
+        method=args.method,
+        convention=args.convention,
+    )
     profile.to_csv(args.out)
-    print(f"{args.out}: class {args.road_class} ({args.convention}), {profile.distance.size} samples, "
-          f"rms {np.std(profile.elevation) * 1e3:.2f} mm")
+    print(
+        f"{args.out}: class {args.road_class} ({args.convention}), {profile.distance.size} "
+        "samples, "
+        f"rms {np.std(profile.elevation) * 1e3:.2f} mm"
+    )
     return 0
 
 
@@ -65,8 +84,11 @@ def _cmd_road_classify(args) -> int:
     if args.json:
         print(json.dumps(fit.to_dict(), indent=2))
     else:
-        print(f"class {fit.road_class}: Gd(n0) = {fit.gd_n0 * 1e6:.1f}e-6 m^3, waviness {fit.waviness:.2f} "
-              f"(fit over {fit.band[0]:.3g}-{fit.band[1]:.3g} cycles/m)")
+        print(
+            f"class {fit.road_class}: Gd(n0) = {fit.gd_n0 * 1e6:.1f}e-6 m^3, waviness "
+            f"{fit.waviness:.2f} "
+            f"(fit over {fit.band[0]:.3g}-{fit.band[1]:.3g} cycles/m)"
+        )
     return 0
 
 
@@ -77,28 +99,35 @@ def _cmd_estimate(args) -> int:
     sensors = read_sensor_csv(args.sensors)
     if args.speed is None and sensors.speed is None:
         raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
-    est = estimate_road(sensors, args.speed, model=args.model, method=args.method,
-                        payload_search=args.payload_search, segment_length=args.segment)
+    est = estimate_road(
+        sensors,
+        args.speed,
+        model=args.model,
+        method=args.method,
+        payload_search=args.payload_search,
+        segment_length=args.segment,
+    )
     profile, spatial, summary = est.write(args.out)
     s = est.summary()
-    speed = (f"{s['speed']:.1f} m/s" if s["speed_min"] == s["speed_max"]
-             else f"{s['speed_min']:.1f}-{s['speed_max']:.1f} m/s")
-    print(f"{args.method} on the {args.model} model, {s['distance_m']:.0f} m at {speed}: class {s['road_class']} "
-          f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), IRI {s['iri']:.2f} m/km, {s['elapsed_s']:.2f} s "
-          f"-> {profile}, {spatial}, {summary}")
+    speed = (
+        f"{s['speed']:.1f} m/s"
+        if s["speed_min"] == s["speed_max"]
+        else f"{s['speed_min']:.1f}-{s['speed_max']:.1f} m/s"
+    )
+    print(
+        f"{args.method} on the {args.model} model, {s['distance_m']:.0f} m at {speed}: "
+        f"class {s['road_class']} "
+        f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), IRI {s['iri']:.2f} m/km, "
+        f"{s['elapsed_s']:.2f} s "
+        f"-> {profile}, {spatial}, {summary}"
+    )
     return 0
 
 
 def _cmd_compare(args) -> int:
-    import time
-
     from .comparison import write_comparison
 
-    t0 = time.perf_counter()
-    written = write_comparison(args.out, quick=args.quick, progress=not args.quiet)
-    print(f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s "
-          f"(headline: {args.out}/compare_headline.md)")
-    return 0
+    return _write_run(write_comparison, args, f"headline: {args.out}/compare_headline.md")
 
 
 def _cmd_iri(args) -> int:
@@ -123,16 +152,29 @@ def _cmd_study(args) -> int:
     if args.scheduler == "dask" and address is None:
         raise ValueError("--scheduler dask needs --address tcp://host:port")
     try:
-        counts = run_study(cfg, args.out, workers=args.workers, scheduler=args.scheduler, address=address,
-                           progress=not args.quiet)
+        counts = run_study(
+            cfg,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            address=address,
+            progress=not args.quiet,
+        )
     except KeyboardInterrupt:
         from .study import read_results
 
-        print(f"roadss study: interrupted; {len(read_results(args.out))} scenarios are saved in {args.out}/results.jsonl, "
-              "rerun the same command to finish", file=sys.stderr)
+        print(
+            f"roadss study: interrupted; {len(read_results(args.out))} scenarios are saved "
+            f"in {args.out}/results.jsonl, "
+            "rerun the same command to finish",
+            file=sys.stderr,
+        )
         return 130
-    print(f"{counts['run']} scenarios run ({counts['errors']} with errors), {counts['already_done']} already done, "
-          f"{counts['total']} in the study -> {args.out}/results.jsonl")
+    print(
+        f"{counts['run']} scenarios run ({counts['errors']} with errors), "
+        f"{counts['already_done']} already done, "
+        f"{counts['total']} in the study -> {args.out}/results.jsonl"
+    )
     return 0
 
 
@@ -165,10 +207,17 @@ def _positive_float(text):
 
 
 def _profile_options(p) -> None:
-    p.add_argument("--column", default="elevation",
-                   help="elevation column (default elevation; e.g. road_fl of an estimate's profile.csv)")
-    p.add_argument("--resample", action="store_true",
-                   help="accept a non-uniform distance (an estimate at varying speed) and resample it uniformly")
+    p.add_argument(
+        "--column",
+        default="elevation",
+        help="elevation column (default elevation; e.g. road_fl of an estimate's profile.csv)",
+    )
+    p.add_argument(
+        "--resample",
+        action="store_true",
+        help="accept a non-uniform distance (an estimate at varying speed) and resample it "
+        "uniformly",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -177,96 +226,177 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = _Parser(prog="roadss", description="Road profile estimation from vehicle responses.")
     parser.add_argument("--version", action="version", version=f"roadss {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    sub = parser.add_subparsers(
+        dest="command", required=True, parser_class=_Parser, metavar="COMMAND"
+    )
 
-    p = sub.add_parser("modal", help="natural frequencies, damping and mode labels of a model",
-                       description="Modal analysis of one vehicle model (the paper's Table 2).")
-    p.add_argument("--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)")
+    p = sub.add_parser(
+        "modal",
+        help="natural frequencies, damping and mode labels of a model",
+        description="Modal analysis of one vehicle model (the paper's Table 2).",
+    )
+    p.add_argument(
+        "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
+    )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
     p.set_defaults(func=_cmd_modal)
 
-    road = sub.add_parser("road", help="generate or classify ISO 8608 road profiles",
-                          description="ISO 8608 random road profiles (CSV columns distance,elevation in m).")
-    road_sub = road.add_subparsers(dest="road_command", required=True, parser_class=_Parser, metavar="ACTION")
-    p = road_sub.add_parser("generate", help="write a random profile of a class",
-                            description="Random ISO 8608 profile, written as distance,elevation (m).")
-    p.add_argument("--class", dest="road_class", required=True, choices=ROAD_CLASSES, help="road class")
-    p.add_argument("--length", type=_positive_float, default=1000.0, help="profile length in m (default 1000)")
-    p.add_argument("--dx", type=_positive_float, default=0.05, help="sample spacing in m (default 0.05)")
+    road = sub.add_parser(
+        "road",
+        help="generate or classify ISO 8608 road profiles",
+        description="ISO 8608 random road profiles (CSV columns distance,elevation in m).",
+    )
+    road_sub = road.add_subparsers(
+        dest="road_command", required=True, parser_class=_Parser, metavar="ACTION"
+    )
+    p = road_sub.add_parser(
+        "generate",
+        help="write a random profile of a class",
+        description="Random ISO 8608 profile, written as distance,elevation (m).",
+    )
+    p.add_argument(
+        "--class", dest="road_class", required=True, choices=ROAD_CLASSES, help="road class"
+    )
+    p.add_argument(
+        "--length", type=_positive_float, default=1000.0, help="profile length in m (default 1000)"
+    )
+    p.add_argument(
+        "--dx", type=_positive_float, default=0.05, help="sample spacing in m (default 0.05)"
+    )
     p.add_argument("--seed", type=int, default=None, help="random seed (default: fresh randomness)")
-    p.add_argument("--method", choices=GENERATORS, default="spectral",
-                   help="spectral synthesis, ISO shaping filter, or the paper's literal Eq. 10")
-    p.add_argument("--convention", choices=CLASS_CONVENTIONS, default="iso",
-                   help="class values: ISO 8608 Gd(n0) or the paper's Table 1")
+    p.add_argument(
+        "--method",
+        choices=GENERATORS,
+        default="spectral",
+        help="spectral synthesis, ISO shaping filter, or the paper's literal Eq. 10",
+    )
+    p.add_argument(
+        "--convention",
+        choices=CLASS_CONVENTIONS,
+        default="iso",
+        help="class values: ISO 8608 Gd(n0) or the paper's Table 1",
+    )
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=_cmd_road_generate)
-    p = road_sub.add_parser("classify", help="ISO class of a profile CSV",
-                            description="Fit Gd(n0) (w = 2) over 0.011-2.83 cycles/m and name the class.")
+    p = road_sub.add_parser(
+        "classify",
+        help="ISO class of a profile CSV",
+        description="Fit Gd(n0) (w = 2) over 0.011-2.83 cycles/m and name the class.",
+    )
     p.add_argument("profile", help="CSV with columns distance,elevation (m)")
     _profile_options(p)
     p.add_argument("--convention", choices=CLASS_CONVENTIONS, default="iso", help="class values")
     p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
     p.set_defaults(func=_cmd_road_classify)
 
-    p = sub.add_parser("iri", help="International Roughness Index of a profile CSV",
-                       description="IRI (ASTM E1926, golden car at 80 km/h, 250 mm moving average) of a "
-                       "distance,elevation CSV (m), whole and per segment.")
+    p = sub.add_parser(
+        "iri",
+        help="International Roughness Index of a profile CSV",
+        description="IRI (ASTM E1926, golden car at 80 km/h, 250 mm moving average) of a "
+        "distance,elevation CSV (m), whole and per segment.",
+    )
     p.add_argument("profile", help="CSV with columns distance,elevation (m)")
     _profile_options(p)
-    p.add_argument("--segment", type=_positive_float, default=100.0, help="segment length in m (default 100)")
+    p.add_argument(
+        "--segment", type=_positive_float, default=100.0, help="segment length in m (default 100)"
+    )
     p.add_argument("--json", action="store_true", help="print JSON (iri, segments)")
     p.set_defaults(func=_cmd_iri)
 
-    p = sub.add_parser("estimate", help="estimate the road from a sensor CSV",
-                       description="Estimate the road profile from full-car sensor data (CSV columns time, "
-                       "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
-                       "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
-                       "only). Writes DIR/profile.csv, DIR/profile_distance.csv and DIR/summary.json.")
+    p = sub.add_parser(
+        "estimate",
+        help="estimate the road from a sensor CSV",
+        description="Estimate the road profile from full-car sensor data (CSV columns time, "
+        "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
+        "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
+        "only). Writes DIR/profile.csv, DIR/profile_distance.csv and DIR/summary.json.",
+    )
     p.add_argument("sensors", help="sensor CSV")
-    p.add_argument("--speed", type=_positive_float,
-                   help="constant vehicle speed in m/s (default: the CSV's speed column; this overrides it)")
-    p.add_argument("--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)")
-    p.add_argument("--method", choices=list(METHODS), default="rts",
-                   help="ICA (the paper), Kalman filter, or RTS smoother (default)")
-    p.add_argument("--payload-search", action="store_true",
-                   help="Kalman methods: identify an unknown payload (sprung mass 0.9-1.6x) by likelihood")
-    p.add_argument("--segment", type=_positive_float, default=100.0,
-                   help="segment length in m of the per-segment IRI in summary.json (default 100)")
+    p.add_argument(
+        "--speed",
+        type=_positive_float,
+        help="constant vehicle speed in m/s (default: the CSV's speed column; this overrides it)",
+    )
+    p.add_argument(
+        "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
+    )
+    p.add_argument(
+        "--method",
+        choices=list(METHODS),
+        default="rts",
+        help="ICA (the paper), Kalman filter, or RTS smoother (default)",
+    )
+    p.add_argument(
+        "--payload-search",
+        action="store_true",
+        help="Kalman methods: identify an unknown payload (sprung mass 0.9-1.6x) by likelihood",
+    )
+    p.add_argument(
+        "--segment",
+        type=_positive_float,
+        default=100.0,
+        help="segment length in m of the per-segment IRI in summary.json (default 100)",
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_estimate)
 
-    p = sub.add_parser("compare", help="ICA vs Kalman filter vs RTS smoother on the same drives",
-                       description="Compare the estimators on full-car drives over road classes, sensor SNR "
-                       "and payload; writes compare_runs.csv, compare_headline.csv/.md and compare.png.")
-    p.add_argument("--out", default="results/compare", help="output folder (default: results/compare)")
+    p = sub.add_parser(
+        "compare",
+        help="ICA vs Kalman filter vs RTS smoother on the same drives",
+        description="Compare the estimators on full-car drives over road classes, sensor SNR "
+        "and payload; writes compare_runs.csv, compare_headline.csv/.md and compare.png.",
+    )
+    p.add_argument(
+        "--out", default="results/compare", help="output folder (default: results/compare)"
+    )
     p.add_argument("--quick", action="store_true", help="reduced grid (about a minute)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_compare)
 
-    p = sub.add_parser("study", help="run a study over many scenarios (resumable, parallel)",
-                       description="Run every scenario of a TOML study grid (see docs: Running studies). "
-                       "Finished scenarios are appended to OUT/results.jsonl; a rerun skips them.")
+    p = sub.add_parser(
+        "study",
+        help="run a study over many scenarios (resumable, parallel)",
+        description="Run every scenario of a TOML study grid (see docs: Running studies). "
+        "Finished scenarios are appended to OUT/results.jsonl; a rerun skips them.",
+    )
     p.add_argument("config", help="study TOML file with a [study] table")
     p.add_argument("--out", required=True, help="study folder")
-    p.add_argument("--workers", type=_positive_int, default=1, help="local worker processes (default 1)")
-    p.add_argument("--scheduler", choices=SCHEDULERS, default="processes",
-                   help="local process pool (default) or a Dask distributed cluster")
-    p.add_argument("--address", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786")
+    p.add_argument(
+        "--workers", type=_positive_int, default=1, help="local worker processes (default 1)"
+    )
+    p.add_argument(
+        "--scheduler",
+        choices=SCHEDULERS,
+        default="processes",
+        help="local process pool (default) or a Dask distributed cluster",
+    )
+    p.add_argument(
+        "--address", default=None, help="Dask scheduler address, e.g. tcp://10.0.0.5:8786"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_study)
 
-    p = sub.add_parser("study-report", help="aggregate tables and figures of a study folder",
-                       description="Write summary.csv/.md, results.csv, mac_vs_snr.png and mac_vs_mass.png.")
+    p = sub.add_parser(
+        "study-report",
+        help="aggregate tables and figures of a study folder",
+        description="Write summary.csv/.md, results.csv, mac_vs_snr.png and mac_vs_mass.png.",
+    )
     p.add_argument("folder", help="study folder (with results.jsonl)")
     p.set_defaults(func=_cmd_study_report)
 
-    p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures",
-                       description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "
-                       "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes about "
-                       "40 s.")
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's tables and figures",
+        description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "
+        "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes about "
+        "40 s.",
+    )
     p.add_argument("--out", default="results", help="output folder (default: results)")
-    p.add_argument("--quick", action="store_true",
-                   help="reduced run: 2 seeds, 30 s records, 3 SNR values (under a minute)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="reduced run: 2 seeds, 30 s records, 3 SNR values (under a minute)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     return parser

@@ -17,7 +17,13 @@ from .files import save_figure, write_table
 from .registry import ESTIMATORS, make_estimator
 from .scenario import DriveSettings, drive, evaluate, scenario_seed
 
-__all__ = ["ComparisonConfig", "run_comparison", "headline_table", "comparison_figure", "write_comparison"]
+__all__ = [
+    "ComparisonConfig",
+    "run_comparison",
+    "headline_table",
+    "comparison_figure",
+    "write_comparison",
+]
 
 
 @dataclass(frozen=True)
@@ -48,8 +54,13 @@ class ComparisonConfig:
         ComparisonConfig
             The reduced grid.
         """
-        return cls(classes=("A", "C", "E"), snr_db=(None, 5.0), mass_factors=(1.0, 1.4), n_seeds=1,
-                   drive=DriveSettings(duration=30.0))
+        return cls(
+            classes=("A", "C", "E"),
+            snr_db=(None, 5.0),
+            mass_factors=(1.0, 1.4),
+            n_seeds=1,
+            drive=DriveSettings(duration=30.0),
+        )
 
 
 def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
@@ -69,7 +80,9 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
         ``model``, ``method`` (a key of :data:`~roadss.registry.ESTIMATORS`), ``road``, ``mac``,
         ``er``, ``ef``, ``mac_band``, ``er_band``, ``ef_band``, ``elapsed_s``, ``mass_found``.
     """
-    total = len(cfg.classes) * cfg.n_seeds * len(cfg.snr_db) * len(cfg.mass_factors) * len(cfg.models)
+    total = (
+        len(cfg.classes) * cfg.n_seeds * len(cfg.snr_db) * len(cfg.mass_factors) * len(cfg.models)
+    )
     rows = []
     with tqdm(total=total, desc="compare", unit="scenario", disable=not progress) as bar:
         for road_class in cfg.classes:
@@ -80,16 +93,37 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
                         sensors, inputs = drive(road_class, seed, cfg.drive, mass, snr)
                         for model in cfg.models:
                             for label, (method, payload) in ESTIMATORS.items():
-                                est = make_estimator(method, model, payload_search=payload, random_state=seed)
+                                est = make_estimator(
+                                    method, model, payload_search=payload, random_state=seed
+                                )
                                 result = evaluate(est, sensors, inputs, cfg.drive)
                                 for r in result.rows:
-                                    rows.append({"road_class": road_class, "seed": seed,
-                                                 "snr_db": "none" if snr is None else snr, "mass_factor": mass,
-                                                 "model": model, "method": label, "road": r["road"],
-                                                 **{key: r[key] for key in ("mac", "er", "ef", "mac_band",
-                                                                            "er_band", "ef_band")},
-                                                 "elapsed_s": result.fit_s,
-                                                 "mass_found": getattr(result.estimator, "mass_factor_", None)})
+                                    rows.append(
+                                        {
+                                            "road_class": road_class,
+                                            "seed": seed,
+                                            "snr_db": "none" if snr is None else snr,
+                                            "mass_factor": mass,
+                                            "model": model,
+                                            "method": label,
+                                            "road": r["road"],
+                                            **{
+                                                key: r[key]
+                                                for key in (
+                                                    "mac",
+                                                    "er",
+                                                    "ef",
+                                                    "mac_band",
+                                                    "er_band",
+                                                    "ef_band",
+                                                )
+                                            },
+                                            "elapsed_s": result.fit_s,
+                                            "mass_found": getattr(
+                                                result.estimator, "mass_factor_", None
+                                            ),
+                                        }
+                                    )
                             bar.update(1)
     return rows
 
@@ -116,8 +150,14 @@ def headline_table(rows) -> list:
         for method in ESTIMATORS:
             row = {"model": model, "method": method}
             for label, (snr, mass) in situations.items():
-                sel = [r for r in rows if r["model"] == model and r["method"] == method and r["snr_db"] == snr
-                       and r["mass_factor"] == mass]
+                sel = [
+                    r
+                    for r in rows
+                    if r["model"] == model
+                    and r["method"] == method
+                    and r["snr_db"] == snr
+                    and r["mass_factor"] == mass
+                ]
                 per_road = [r for r in sel if r["road"] != "mean"]
                 mean_road = [r for r in sel if r["road"] == "mean"] or per_road
                 row[f"{label}_mac_band_road"] = _mean(per_road, "mac_band")
@@ -133,8 +173,15 @@ def _curves(rows, model, key, values, fixed):
     for method in ESTIMATORS:
         pts = []
         for v in values:
-            sel = [r for r in rows if r["model"] == model and r["method"] == method and r[key] == v
-                   and all(r[k] == fv for k, fv in fixed.items()) and r["road"] != "mean"]
+            sel = [
+                r
+                for r in rows
+                if r["model"] == model
+                and r["method"] == method
+                and r[key] == v
+                and all(r[k] == fv for k, fv in fixed.items())
+                and r["road"] != "mean"
+            ]
             pts.append(_mean(sel, "mac_band"))
         curves[method] = pts
     return curves
@@ -165,8 +212,9 @@ def comparison_figure(rows, cfg: ComparisonConfig):
         axes[0, j].set_title(f"{model} model, nominal mass")
         axes[0, j].set_xlabel("sensor SNR [dB] (50 = noise-free)")
         snr_label = "none" if noisy is None else noisy
-        for method, pts in _curves(rows, model, "mass_factor", list(cfg.mass_factors),
-                                   {"snr_db": snr_label}).items():
+        for method, pts in _curves(
+            rows, model, "mass_factor", list(cfg.mass_factors), {"snr_db": snr_label}
+        ).items():
             axes[1, j].plot(cfg.mass_factors, pts, marker="o", label=method)
         axes[1, j].set_title(f"{model} model, SNR {snr_label} dB")
         axes[1, j].set_xlabel("sprung-mass factor of the real car")

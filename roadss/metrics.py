@@ -12,7 +12,17 @@ from scipy import signal
 
 from .validation import check_positive, check_signal
 
-__all__ = ["mac", "er", "ef", "ef_pointwise", "ef_level", "band_limit", "psd", "compare", "DEFAULT_BAND_M"]
+__all__ = [
+    "mac",
+    "er",
+    "ef",
+    "ef_pointwise",
+    "ef_level",
+    "band_limit",
+    "psd",
+    "compare",
+    "DEFAULT_BAND_M",
+]
 
 DEFAULT_BAND_M = (1.0, 50.0)  #: evaluation band of road wavelengths [m]
 
@@ -129,10 +139,14 @@ def band_limit(x, fs: float, speed: float, band_m=DEFAULT_BAND_M):
     short, long_ = band_m
     check_positive("band_m[0]", short)
     if not long_ > short:
-        raise ValueError(f"band_m must be (shortest, longest) with longest > shortest, got {band_m!r}")
+        raise ValueError(
+            f"band_m must be (shortest, longest) with longest > shortest, got {band_m!r}"
+        )
     lo, hi = speed / long_, min(speed / short, 0.45 * fs)
     if not hi > lo:
-        raise ValueError(f"band {band_m} m at {speed} m/s lies above the Nyquist frequency of fs={fs} Hz")
+        raise ValueError(
+            f"band {band_m} m at {speed} m/s lies above the Nyquist frequency of fs={fs} Hz"
+        )
     sos = signal.butter(4, [lo, hi], btype="bandpass", fs=fs, output="sos")
     return signal.sosfiltfilt(sos, np.asarray(x, dtype=float), axis=-1)
 

@@ -72,17 +72,34 @@ class RoadEstimate:
     speed_range: tuple = None
 
     def summary(self) -> dict:
-        """JSON-ready summary: ``method``, ``model``, ``speed`` (mean), ``speed_min``, ``speed_max``,
-        ``road_class``, ``gd_n0``, ``iri`` (mean over the estimated roads, m/km),
-        ``iri_per_road``, ``iri_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``,
-        ``duration_s``, ``distance_m``."""
+        """JSON-ready summary of the estimate.
+
+        Returns
+        -------
+        dict
+            ``method``, ``model``, ``speed`` (mean), ``speed_min``, ``speed_max``,
+            ``road_class``, ``gd_n0``, ``iri`` (mean over the estimated roads, m/km),
+            ``iri_per_road``, ``iri_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``,
+            ``duration_s``, ``distance_m``.
+        """
         lo, hi = self.speed_range or (self.speed, self.speed)
-        return {"method": self.method, "model": self.model, "speed": self.speed,
-                "speed_min": lo, "speed_max": hi, "road_class": self.road_class,
-                "gd_n0": self.gd_n0, "iri": float(np.mean(list(self.iri.values()))), "iri_per_road": self.iri,
-                "iri_segments": self.iri_segments, "elapsed_s": self.elapsed_s, "mass_factor": self.mass_factor,
-                "n_samples": int(self.time.size), "duration_s": float(self.time[-1] - self.time[0]),
-                "distance_m": float(self.distance[-1] - self.distance[0])}
+        return {
+            "method": self.method,
+            "model": self.model,
+            "speed": self.speed,
+            "speed_min": lo,
+            "speed_max": hi,
+            "road_class": self.road_class,
+            "gd_n0": self.gd_n0,
+            "iri": float(np.mean(list(self.iri.values()))),
+            "iri_per_road": self.iri,
+            "iri_segments": self.iri_segments,
+            "elapsed_s": self.elapsed_s,
+            "mass_factor": self.mass_factor,
+            "n_samples": int(self.time.size),
+            "duration_s": float(self.time[-1] - self.time[0]),
+            "distance_m": float(self.distance[-1] - self.distance[0]),
+        }
 
     def on_distance_grid(self):
         """The roads on a uniform distance grid (step: mean speed / sample rate), as the class and
@@ -119,21 +136,32 @@ class RoadEstimate:
         import pandas as pd
 
         out = Path(out)
-        frame = pd.DataFrame({"time": self.time, "distance": self.distance, **dict(zip(self.road_names, self.roads))})
+        frame = pd.DataFrame(
+            {"time": self.time, "distance": self.distance, **dict(zip(self.road_names, self.roads))}
+        )
         grid, on_grid = self.on_distance_grid()
         spatial = pd.DataFrame({"distance": grid, **dict(zip(self.road_names, on_grid))})
         paths = out / "profile.csv", out / "profile_distance.csv", out / "summary.json"
-        with atomic_path(paths[0]) as tmp_profile, atomic_path(paths[1]) as tmp_spatial, \
-                atomic_path(paths[2]) as tmp_summary:
+        with (
+            atomic_path(paths[0]) as tmp_profile,
+            atomic_path(paths[1]) as tmp_spatial,
+            atomic_path(paths[2]) as tmp_summary,
+        ):
             frame.to_csv(tmp_profile, index=False, float_format="%.9g")
             spatial.to_csv(tmp_spatial, index=False, float_format="%.9g")
             tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
         return paths
 
 
-def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: str = "rts",
-                  payload_search: bool = False, random_state: int = 0,
-                  segment_length: float = 100.0) -> RoadEstimate:
+def estimate_road(
+    sensors: SensorData,
+    speed=None,
+    model: str = "full",
+    method: str = "rts",
+    payload_search: bool = False,
+    random_state: int = 0,
+    segment_length: float = 100.0,
+) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
     Parameters
@@ -170,11 +198,15 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
     """
     from .road.distance import along_distance, distance_from_speed
 
-    estimator = make_estimator(method, model, payload_search=payload_search, random_state=random_state)
+    estimator = make_estimator(
+        method, model, payload_search=payload_search, random_state=random_state
+    )
     check_positive("segment_length", segment_length)
     if speed is None:
         if sensors.speed is None:
-            raise ValueError("speed is needed: give a constant speed or sensors with a measured speed")
+            raise ValueError(
+                "speed is needed: give a constant speed or sensors with a measured speed"
+            )
         speed = sensors.speed
     else:
         speed = check_positive("speed", speed)
@@ -185,12 +217,29 @@ def estimate_road(sensors: SensorData, speed=None, model: str = "full", method: 
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     dx, on_grid = along_distance(roads, sensors.fs, speed)
     fit = classify_roads(on_grid, dx)
-    roughness = {name: iri(r, dx, segment_length) for name, r in zip(estimator.road_names_, on_grid)}
+    roughness = {
+        name: iri(r, dx, segment_length) for name, r in zip(estimator.road_names_, on_grid)
+    }
     if np.ndim(speed) == 0:
         distance, speed_range = speed * obs.time, None
     else:
-        distance, speed_range = distance_from_speed(speed, sensors.fs), (float(speed.min()), float(speed.max()))
-    return RoadEstimate(obs.time, distance, roads, tuple(estimator.road_names_), method, model,
-                        float(np.mean(speed)), fit.road_class, fit.gd_n0, elapsed,
-                        {k: r.iri for k, r in roughness.items()}, {k: r.segments for k, r in roughness.items()},
-                        getattr(estimator, "mass_factor_", None), speed_range)
+        distance, speed_range = (
+            distance_from_speed(speed, sensors.fs),
+            (float(speed.min()), float(speed.max())),
+        )
+    return RoadEstimate(
+        obs.time,
+        distance,
+        roads,
+        tuple(estimator.road_names_),
+        method,
+        model,
+        float(np.mean(speed)),
+        fit.road_class,
+        fit.gd_n0,
+        elapsed,
+        {k: r.iri for k, r in roughness.items()},
+        {k: r.segments for k, r in roughness.items()},
+        getattr(estimator, "mass_factor_", None),
+        speed_range,
+    )

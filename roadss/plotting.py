@@ -65,12 +65,19 @@ def traces_figure(rows, window_s: float = 10.0) -> Figure:
     for col, c in enumerate(classes):
         for row, (model, exc) in enumerate(keys):
             ax = axes[row, col]
-            r = next(x for x in rows if x["road_class"] == c and x["model"] == model and x["excitation"] == exc)
+            r = next(
+                x
+                for x in rows
+                if x["road_class"] == c and x["model"] == model and x["excitation"] == exc
+            )
             sel = r["time"] <= r["time"][0] + window_s
             ax.plot(r["time"][sel], 1e3 * r["truth"][sel], lw=1.2, label="real")
             ax.plot(r["time"][sel], 1e3 * r["estimate"][sel], lw=1.0, ls="--", label="estimated")
-            ax.set_title(f"road {c}, {_MODEL_TITLES.get(model, model)} ({exc}): MAC {r['mac']:.2f}, "
-                         f"band {r['mac_band']:.2f}", fontsize=9)
+            ax.set_title(
+                f"road {c}, {_MODEL_TITLES.get(model, model)} ({exc}): MAC {r['mac']:.2f}, "
+                f"band {r['mac_band']:.2f}",
+                fontsize=9,
+            )
             ax.set_ylabel("mm")
             ax.grid(alpha=0.3)
     for ax in axes[-1]:
@@ -80,7 +87,7 @@ def traces_figure(rows, window_s: float = 10.0) -> Figure:
 
 
 def psd_figure(rows, fs: float) -> Figure:
-    """PSDs of real and estimated roads for several classes (the paper's Fig. 10), one panel per model.
+    """PSDs of real and estimated roads of several classes (the paper's Fig. 10), a panel per model.
 
     Parameters
     ----------
@@ -95,14 +102,23 @@ def psd_figure(rows, fs: float) -> Figure:
     fig = Figure(figsize=(5 * len(models), 4.2), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(models)))
     for ax, model in zip(axes, models):
-        sel = [r for r in rows if r["model"] == model and r["excitation"] in ("mean", "front", "right")]
+        sel = [
+            r for r in rows if r["model"] == model and r["excitation"] in ("mean", "front", "right")
+        ]
         for i, r in enumerate(sorted(sel, key=lambda r: r["road_class"])):
             color = f"C{i}"
             f, p_true = psd(r["truth"], fs, nperseg=int(10 * fs))
             _, p_est = psd(r["estimate"], fs, nperseg=int(10 * fs))
             show = (f >= 0.1) & (f <= 30)
             ax.loglog(f[show], p_true[show], color=color, lw=1.2, label=f"real {r['road_class']}")
-            ax.loglog(f[show], p_est[show], color=color, lw=1.0, ls="--", label=f"estimated {r['road_class']}")
+            ax.loglog(
+                f[show],
+                p_est[show],
+                color=color,
+                lw=1.0,
+                ls="--",
+                label=f"estimated {r['road_class']}",
+            )
         ax.set_title(f"{_MODEL_TITLES[model]} ({sel[0]['excitation'] if sel else ''} road)")
         ax.set_xlabel("frequency [Hz]")
         ax.grid(True, which="both", alpha=0.3)
@@ -130,10 +146,20 @@ def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figur
     axes = np.atleast_1d(fig.subplots(1, len(roads), sharey=True))
     x = np.asarray(values, dtype=float)
     for ax, road in zip(axes, roads):
-        for i, ((_road, model, exc), pts) in enumerate((k, v) for k, v in curves.items() if k[0] == road):
+        for i, ((_road, model, exc), pts) in enumerate(
+            (k, v) for k, v in curves.items() if k[0] == road
+        ):
             pts = np.asarray(pts)
             label = f"{_MODEL_TITLES[model]} {exc}"
-            ax.errorbar(x, pts[:, 0], yerr=pts[:, 1], color=f"C{i}", marker="o", capsize=3, label=f"{label} (1-50 m)")
+            ax.errorbar(
+                x,
+                pts[:, 0],
+                yerr=pts[:, 1],
+                color=f"C{i}",
+                marker="o",
+                capsize=3,
+                label=f"{label} (1-50 m)",
+            )
             ax.plot(x, pts[:, 2], color=f"C{i}", ls=":", marker=".", label=f"{label} (unbanded)")
         ax.set_title(f"{title}, road {road}")
         ax.set_xlabel(xlabel)

@@ -1,4 +1,4 @@
-"""Linear time-invariant recurrences x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], run in real modal form."""
+"""Linear time-invariant recurrences x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] in real modal form."""
 
 from __future__ import annotations
 
@@ -33,7 +33,10 @@ def real_modal_form(Ad):
     n = Ad.shape[0]
     lam, V = np.linalg.eig(Ad)
     if np.linalg.cond(V) > 1e10:
-        raise ValueError("Ad is (nearly) defective: its eigenvectors are too ill-conditioned for a modal recurrence")
+        raise ValueError(
+            "Ad is (nearly) defective: its eigenvectors are too ill-conditioned for a modal "
+            "recurrence"
+        )
     W = np.linalg.inv(V)
     T, T_inv = np.empty((n, n)), np.empty((n, n))
     a, b, pair = np.empty(n), np.zeros(n), np.zeros(n, dtype=bool)
@@ -45,7 +48,7 @@ def real_modal_form(Ad):
         else:  # x = 2 Re(v z) = 2 v_r z_r - 2 v_i z_i with z = w x
             T[:, r], T[:, r + 1] = 2.0 * V[:, i].real, -2.0 * V[:, i].imag
             T_inv[r], T_inv[r + 1] = W[i].real, W[i].imag
-            a[r:r + 2], b[r:r + 2], pair[r] = lam[i].real, lam[i].imag, True
+            a[r : r + 2], b[r : r + 2], pair[r] = lam[i].real, lam[i].imag, True
             r += 2
     return a, b, pair, T, T_inv
 
@@ -100,12 +103,16 @@ def _modal_scan():
 
     try:
         return njit(cache=True, nogil=True)(scan)
-    except RuntimeError:  # no writable cache location (read-only install, no home): compile per process
+    except (
+        RuntimeError
+    ):  # no writable cache location (read-only install, no home): compile per process
         return njit(nogil=True)(scan)
 
 
-def discrete_recurrence(Ad, B0, B1, u, x0=None, out=None, reverse: bool = False, C=None, D=None) -> np.ndarray:
-    """Outputs C x + D u of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, by modal decomposition.
+def discrete_recurrence(
+    Ad, B0, B1, u, x0=None, out=None, reverse: bool = False, C=None, D=None
+) -> np.ndarray:
+    """Outputs C x + D u of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, in modal form.
 
     With ``reverse=True`` time runs backwards: x[k-1] = Ad x[k] + B0 u[k] + B1 u[k-1],
     x[n_time-1] = x0 (an RTS smoother's pass), without copying ``u`` reversed.

@@ -8,8 +8,16 @@ without loading NumPy or SciPy.
 
 from __future__ import annotations
 
-__all__ = ["MODEL_NAMES", "ROAD_CLASSES", "CLASS_CONVENTIONS", "GENERATORS", "METHODS", "ESTIMATORS", "PAYLOAD_FACTORS",
-           "make_estimator"]
+__all__ = [
+    "MODEL_NAMES",
+    "ROAD_CLASSES",
+    "CLASS_CONVENTIONS",
+    "GENERATORS",
+    "METHODS",
+    "ESTIMATORS",
+    "PAYLOAD_FACTORS",
+    "make_estimator",
+]
 
 #: Vehicle models, from the simplest: quarter car (2 DOF), half car pitch and roll (4 DOF
 #: each), full car (7 DOF).
@@ -27,7 +35,7 @@ GENERATORS = ("spectral", "shaping", "shaping-paper")
 #: Estimation methods: name -> description.
 METHODS = {
     "ica": "ICA, the paper's method made to work (RoadICA: displacement observations, "
-           "model-span resolution)",
+    "model-span resolution)",
     "kalman": "Kalman filter on the road-augmented model, causal",
     "rts": "RTS smoother on the road-augmented model, offline",
 }
@@ -46,8 +54,9 @@ ESTIMATORS = {
 PAYLOAD_FACTORS = (0.9, 1.0, 1.2, 1.4, 1.6)
 
 
-def make_estimator(method: str, model: str = "full", payload_search: bool = False,
-                   random_state=0, params=None):
+def make_estimator(
+    method: str, model: str = "full", payload_search: bool = False, random_state=0, params=None
+):
     """An unfitted road estimator by method name.
 
     Parameters
@@ -80,11 +89,17 @@ def make_estimator(method: str, model: str = "full", payload_search: bool = Fals
     check_choice("model", model, MODEL_NAMES)
     if method == "ica":
         if payload_search:
-            raise ValueError("payload_search applies to the Kalman methods (kalman, rts), not to ica")
+            raise ValueError(
+                "payload_search applies to the Kalman methods (kalman, rts), not to ica"
+            )
         from .estimate import RoadICA
 
         return RoadICA(model, params=params, random_state=random_state)
     from .estimate import KalmanRoadEstimator
 
-    return KalmanRoadEstimator(model, smoother=method == "rts", params=params,
-                               mass_factors=PAYLOAD_FACTORS if payload_search else None)
+    return KalmanRoadEstimator(
+        model,
+        smoother=method == "rts",
+        params=params,
+        mass_factors=PAYLOAD_FACTORS if payload_search else None,
+    )

@@ -26,9 +26,21 @@ from .scenario import DriveSettings, drive, evaluate, scenario_seed
 from .sensors import observation_set
 from .vehicle import build_model, modal_analysis
 
-__all__ = ["PAPER_TABLE2_HZ", "PAPER_TABLE3_S", "PAPER_TABLE4", "ReproductionConfig", "table2",
-           "estimate_scenario", "table3", "table4", "variants_table", "rotation_table", "noise_study",
-           "mass_study", "reproduce"]
+__all__ = [
+    "PAPER_TABLE2_HZ",
+    "PAPER_TABLE3_S",
+    "PAPER_TABLE4",
+    "ReproductionConfig",
+    "table2",
+    "estimate_scenario",
+    "table3",
+    "table4",
+    "variants_table",
+    "rotation_table",
+    "noise_study",
+    "mass_study",
+    "reproduce",
+]
 
 #: The paper's Table 2 (natural frequencies in Hz, ascending) per model.
 PAPER_TABLE2_HZ = {
@@ -39,8 +51,14 @@ PAPER_TABLE2_HZ = {
 }
 
 #: The paper's Table 3: estimation time [s] per model for roads A and E.
-PAPER_TABLE3_S = {("A", "quarter"): 0.52, ("A", "pitch"): 0.7014, ("A", "roll"): 0.8019,
-                  ("E", "quarter"): 0.52, ("E", "pitch"): 0.55, ("E", "roll"): 0.67}
+PAPER_TABLE3_S = {
+    ("A", "quarter"): 0.52,
+    ("A", "pitch"): 0.7014,
+    ("A", "roll"): 0.8019,
+    ("E", "quarter"): 0.52,
+    ("E", "pitch"): 0.55,
+    ("E", "roll"): 0.67,
+}
 
 #: The paper's Table 4: (road, model, excitation) -> (MAC, Er, Ef %). Excitation 1 is the front
 #: (pitch) or right (roll) road, excitation 2 the rear or left road.
@@ -58,10 +76,20 @@ PAPER_TABLE4 = {
 }
 
 ESTIMATED_MODELS = ("quarter", "pitch", "roll")
-_EXCITATION = {"road": "mean", "road_front": "front", "road_rear": "rear", "road_left": "left",
-               "road_right": "right"}
-_TABLE4_ORDER = [("quarter", "road"), ("pitch", "road_front"), ("pitch", "road_rear"), ("roll", "road_right"),
-                 ("roll", "road_left")]
+_EXCITATION = {
+    "road": "mean",
+    "road_front": "front",
+    "road_rear": "rear",
+    "road_left": "left",
+    "road_right": "right",
+}
+_TABLE4_ORDER = [
+    ("quarter", "road"),
+    ("pitch", "road_front"),
+    ("pitch", "road_rear"),
+    ("roll", "road_right"),
+    ("roll", "road_left"),
+]
 
 
 @dataclass(frozen=True)
@@ -109,13 +137,24 @@ def table2() -> list:
         paper = PAPER_TABLE2_HZ[name]
         for k in range(len(modes.damped_hz)):
             fd = float(modes.damped_hz[k])
-            rows.append({"model": name, "mode": f"F{k + 1}", "label": modes.mode_labels[k], "damped_hz": fd,
-                         "undamped_hz": float(modes.undamped_hz[k]), "damping_ratio": float(modes.damping_ratio[k]),
-                         "paper_hz": paper[k], "rel_diff": (fd - paper[k]) / paper[k]})
+            rows.append(
+                {
+                    "model": name,
+                    "mode": f"F{k + 1}",
+                    "label": modes.mode_labels[k],
+                    "damped_hz": fd,
+                    "undamped_hz": float(modes.undamped_hz[k]),
+                    "damping_ratio": float(modes.damping_ratio[k]),
+                    "paper_hz": paper[k],
+                    "rel_diff": (fd - paper[k]) / paper[k],
+                }
+            )
     return rows
 
 
-def estimate_scenario(road_class, seed, model, cfg, snr_db=None, mass_factor=1.0, **estimator) -> list:
+def estimate_scenario(
+    road_class, seed, model, cfg, snr_db=None, mass_factor=1.0, **estimator
+) -> list:
     """Estimate the road(s) of one drive with one reduced model by ICA; one row per estimated road.
 
     Parameters
@@ -146,10 +185,20 @@ def estimate_scenario(road_class, seed, model, cfg, snr_db=None, mass_factor=1.0
     result = evaluate(RoadICA(model, random_state=seed, **estimator), sensors, inputs, cfg.drive)
     rows = []
     for j, metrics in enumerate(result.per_road()):
-        rows.append({"road_class": road_class, "seed": seed, "model": model,
-                     "excitation": _EXCITATION[metrics.pop("road")], **metrics, "fit_s": result.fit_s,
-                     "converged": result.converged, "estimate": result.road[j], "truth": result.truth[j],
-                     "time": result.time})
+        rows.append(
+            {
+                "road_class": road_class,
+                "seed": seed,
+                "model": model,
+                "excitation": _EXCITATION[metrics.pop("road")],
+                **metrics,
+                "fit_s": result.fit_s,
+                "converged": result.converged,
+                "estimate": result.road[j],
+                "truth": result.truth[j],
+                "time": result.time,
+            }
+        )
     return rows
 
 
@@ -181,7 +230,11 @@ def table4(rows) -> list:
     for road in ("A", "E"):
         for model, name in _TABLE4_ORDER:
             exc = _EXCITATION[name]
-            sel = [r for r in rows if r["road_class"] == road and r["model"] == model and r["excitation"] == exc]
+            sel = [
+                r
+                for r in rows
+                if r["road_class"] == road and r["model"] == model and r["excitation"] == exc
+            ]
             paper = PAPER_TABLE4[(road, model, exc)]
             row = {"road": road, "model": model, "excitation": exc}
             for key in ("mac", "er", "ef"):
@@ -190,7 +243,14 @@ def table4(rows) -> list:
             row["ef_band"], _ = _stats(sel, "ef_band")
             row["ef_pointwise"], _ = _stats(sel, "ef_pointwise")
             row["ef_level"], _ = _stats(sel, "ef_level")
-            row.update({"paper_mac": paper[0], "paper_er": paper[1], "paper_ef": paper[2], "n_seeds": len(sel)})
+            row.update(
+                {
+                    "paper_mac": paper[0],
+                    "paper_er": paper[1],
+                    "paper_ef": paper[2],
+                    "n_seeds": len(sel),
+                }
+            )
             table.append(row)
     return table
 
@@ -206,15 +266,33 @@ def table3(rows) -> list:
     table = []
     for road in ("A", "E"):
         for model in ESTIMATED_MODELS:
-            sel = {(r["seed"], r["model"]): r for r in rows if r["road_class"] == road and r["model"] == model}
+            sel = {
+                (r["seed"], r["model"]): r
+                for r in rows
+                if r["road_class"] == road and r["model"] == model
+            }
             mean, std = _stats(list(sel.values()), "fit_s")
-            table.append({"road": road, "model": model, "fit_s": mean, "fit_s_std": std,
-                          "paper_s": PAPER_TABLE3_S[(road, model)], "n_seeds": len(sel)})
+            table.append(
+                {
+                    "road": road,
+                    "model": model,
+                    "fit_s": mean,
+                    "fit_s_std": std,
+                    "paper_s": PAPER_TABLE3_S[(road, model)],
+                    "n_seeds": len(sel),
+                }
+            )
     return table
 
 
-_VARIANTS = [("paper", "reference"), ("paper", "model"), ("displacement", "reference"), ("displacement", "model"),
-             ("displacement", "model-span"), ("paper", "model-span")]
+_VARIANTS = [
+    ("paper", "reference"),
+    ("paper", "model"),
+    ("displacement", "reference"),
+    ("displacement", "model"),
+    ("displacement", "model-span"),
+    ("paper", "model-span"),
+]
 
 
 def variants_table(cfg, progress=None) -> list:
@@ -230,11 +308,25 @@ def variants_table(cfg, progress=None) -> list:
     table = []
     for variant, resolution in _VARIANTS:
         for method in ("robustica", "fastica"):
-            rows = _runs(cfg, ("A", "E"), progress=progress, variant=variant, resolution=resolution, method=method)
+            rows = _runs(
+                cfg,
+                ("A", "E"),
+                progress=progress,
+                variant=variant,
+                resolution=resolution,
+                method=method,
+            )
             for model, name in _TABLE4_ORDER:
-                sel = [r for r in rows if r["model"] == model and r["excitation"] == _EXCITATION[name]]
-                row = {"variant": variant, "resolution": resolution, "method": method, "model": model,
-                       "excitation": _EXCITATION[name]}
+                sel = [
+                    r for r in rows if r["model"] == model and r["excitation"] == _EXCITATION[name]
+                ]
+                row = {
+                    "variant": variant,
+                    "resolution": resolution,
+                    "method": method,
+                    "model": model,
+                    "excitation": _EXCITATION[name],
+                }
                 row["mac"], row["mac_std"] = _stats(sel, "mac")
                 row["mac_band"], row["mac_band_std"] = _stats(sel, "mac_band")
                 row["ef"], _ = _stats(sel, "ef")
@@ -271,7 +363,9 @@ def rotation_table(cfg, n_random: int = 200) -> list:
             truth = reduced_inputs(inputs, "quarter")[0]
             truth = truth - truth.mean()
             Z, _ = whiten((X - X.mean(axis=1, keepdims=True)).T)
-            ica = RoadICA("quarter", resolution="reference", random_state=k).fit(obs, reference=truth[None])
+            ica = RoadICA("quarter", resolution="reference", random_state=k).fit(
+                obs, reference=truth[None]
+            )
             ica_mac = compare(truth, ica.road_[0])["mac"]
             best_random = []
             for _ in range(n_random):
@@ -279,12 +373,18 @@ def rotation_table(cfg, n_random: int = 200) -> list:
                 S = (Z @ q).T
                 best_random.append(max(compare(truth, s)["mac"] for s in S))
             coef, *_ = np.linalg.lstsq(Z, truth, rcond=None)
-            table.append({"road": road, "seed": k, "ica_best_mac": ica_mac,
-                          "random_best_mac_mean": float(np.mean(best_random)),
-                          "random_best_mac_p10": float(np.percentile(best_random, 10)),
-                          "random_best_mac_p90": float(np.percentile(best_random, 90)),
-                          "span_best_mac": compare(truth, Z @ coef)["mac"],
-                          "source_kurtosis": float(np.max(np.abs(ica.ica_.kurtosis_)))})
+            table.append(
+                {
+                    "road": road,
+                    "seed": k,
+                    "ica_best_mac": ica_mac,
+                    "random_best_mac_mean": float(np.mean(best_random)),
+                    "random_best_mac_p10": float(np.percentile(best_random, 10)),
+                    "random_best_mac_p90": float(np.percentile(best_random, 90)),
+                    "span_best_mac": compare(truth, Z @ coef)["mac"],
+                    "source_kurtosis": float(np.max(np.abs(ica.ica_.kurtosis_))),
+                }
+            )
     return table
 
 
@@ -299,13 +399,17 @@ def _curves(cfg, key_values, make_rows, progress):
                     if progress is not None:
                         progress.update(1)
             for model, name in _TABLE4_ORDER:
-                sel = [r for r in rows if r["model"] == model and r["excitation"] == _EXCITATION[name]]
-                curves.setdefault((road, model, _EXCITATION[name]), []).append(_stats(sel, "mac_band") + _stats(sel, "mac"))
+                sel = [
+                    r for r in rows if r["model"] == model and r["excitation"] == _EXCITATION[name]
+                ]
+                curves.setdefault((road, model, _EXCITATION[name]), []).append(
+                    _stats(sel, "mac_band") + _stats(sel, "mac")
+                )
     return curves
 
 
 def noise_study(cfg, progress=None) -> dict:
-    """MAC against sensor SNR (Fig. 11): {(road, model, excitation): [(mean_band, std_band, mean, std) per SNR]}.
+    """MAC against sensor SNR (Fig. 11).
 
     Parameters
     ----------
@@ -313,8 +417,15 @@ def noise_study(cfg, progress=None) -> dict:
         Settings.
     progress : tqdm, optional
         Progress bar.
+
+    Returns
+    -------
+    dict
+        ``{(road, model, excitation): [(mean_band, std_band, mean, std) per SNR]}``.
     """
-    return _curves(cfg, cfg.snr_db, lambda c, s, m, snr: estimate_scenario(c, s, m, cfg, snr_db=snr), progress)
+    return _curves(
+        cfg, cfg.snr_db, lambda c, s, m, snr: estimate_scenario(c, s, m, cfg, snr_db=snr), progress
+    )
 
 
 def mass_study(cfg, progress=None) -> dict:
@@ -327,7 +438,12 @@ def mass_study(cfg, progress=None) -> dict:
     progress : tqdm, optional
         Progress bar.
     """
-    return _curves(cfg, cfg.mass_factors, lambda c, s, m, f: estimate_scenario(c, s, m, cfg, mass_factor=f), progress)
+    return _curves(
+        cfg,
+        cfg.mass_factors,
+        lambda c, s, m, f: estimate_scenario(c, s, m, cfg, mass_factor=f),
+        progress,
+    )
 
 
 def _strip(rows):
@@ -354,14 +470,22 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
     total = n_models * (cfg.n_seeds * per_seed + 3)
     bar = tqdm(total=total, desc="reproduce", unit="fit", disable=not progress)
     written = list(write_table(table2(), out / "table2.csv"))
-    written.append(save_figure(bode_figure([build_model(m) for m in MODEL_NAMES]), out / "fig08_bode.png"))
+    written.append(
+        save_figure(bode_figure([build_model(m) for m in MODEL_NAMES]), out / "fig08_bode.png")
+    )
 
     rows_ae = _runs(cfg, ("A", "E"), progress=bar)
     written += write_table(table3(rows_ae), out / "table3.csv")
     written += write_table(table4(rows_ae), out / "table4.csv")
     written += write_table(_strip(rows_ae), out / "runs_table4.csv", markdown=False)
-    written.append(save_figure(traces_figure([r for r in rows_ae if r["seed"] == scenario_seed(cfg.seed, r["road_class"], 0)]),
-                               out / "fig09_traces.png"))
+    written.append(
+        save_figure(
+            traces_figure(
+                [r for r in rows_ae if r["seed"] == scenario_seed(cfg.seed, r["road_class"], 0)]
+            ),
+            out / "fig09_traces.png",
+        )
+    )
 
     rows_psd = [r for r in rows_ae if r["seed"] == scenario_seed(cfg.seed, r["road_class"], 0)]
     for c in "BCD":
@@ -372,12 +496,22 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
     written += write_table(rotation_table(cfg), out / "rotation.csv")
 
     noise = noise_study(cfg, progress=bar)
-    written.append(save_figure(metric_curves_figure(noise, cfg.snr_db, "sensor SNR [dB]", "Fig. 11: sensor noise"),
-                               out / "fig11_noise.png"))
+    written.append(
+        save_figure(
+            metric_curves_figure(noise, cfg.snr_db, "sensor SNR [dB]", "Fig. 11: sensor noise"),
+            out / "fig11_noise.png",
+        )
+    )
     written += write_table(_curve_rows(noise, cfg.snr_db, "snr_db"), out / "noise.csv")
     mass = mass_study(cfg, progress=bar)
-    written.append(save_figure(metric_curves_figure(mass, cfg.mass_factors, "sprung-mass factor of the real car",
-                                                    "Fig. 12: payload"), out / "fig12_mass.png"))
+    written.append(
+        save_figure(
+            metric_curves_figure(
+                mass, cfg.mass_factors, "sprung-mass factor of the real car", "Fig. 12: payload"
+            ),
+            out / "fig12_mass.png",
+        )
+    )
     written += write_table(_curve_rows(mass, cfg.mass_factors, "mass_factor"), out / "mass.csv")
     bar.close()
     elapsed = time.perf_counter() - t_start
@@ -391,19 +525,35 @@ def _curve_rows(curves, values, key):
     rows = []
     for (road, model, exc), points in curves.items():
         for v, (mb, sb, m, s) in zip(values, points):
-            rows.append({"road": road, "model": model, "excitation": exc, key: v, "mac_band": mb,
-                         "mac_band_std": sb, "mac": m, "mac_std": s})
+            rows.append(
+                {
+                    "road": road,
+                    "model": model,
+                    "excitation": exc,
+                    key: v,
+                    "mac_band": mb,
+                    "mac_band_std": sb,
+                    "mac": m,
+                    "mac_std": s,
+                }
+            )
     return rows
 
 
 def _summary(cfg, quick, elapsed):
     d = cfg.drive
-    return (f"# Reproduction ({'quick' if quick else 'full'} run)\n\n"
-            f"{cfg.n_seeds} seeded realisations per scenario, {d.duration:g} s records at {d.fs:g} Hz "
-            f"after {d.settle:g} s of settling, {d.speed:g} m/s, ISO 8608 classes (ISO Gd(n0) values).\n"
-            f"Estimator: RoadICA default (displacement observations, RobustICA, model-span resolution).\n"
-            f"Banded metrics: road wavelengths {d.band_m[0]:g}-{d.band_m[1]:g} m.\n\n"
-            f"Run time: {elapsed:.1f} s.\n\n"
-            "Files: table2 (natural frequencies), table3 (estimation time), table4 (MAC, Er, Ef; mean and std over "
-            "seeds, with the paper's values), variants (every estimator variant), rotation (ICA vs random rotations), "
-            "noise and mass (Figs. 11-12 data), runs_table4 (every run), fig08-fig12.\n")
+    return (
+        f"# Reproduction ({'quick' if quick else 'full'} run)\n\n"
+        f"{cfg.n_seeds} seeded realisations per scenario, {d.duration:g} s records at {d.fs:g} Hz "
+        f"after {d.settle:g} s of settling, {d.speed:g} m/s, ISO 8608 classes (ISO Gd(n0) "
+        "values).\n"
+        "Estimator: RoadICA default (displacement observations, RobustICA, model-span "
+        "resolution).\n"
+        f"Banded metrics: road wavelengths {d.band_m[0]:g}-{d.band_m[1]:g} m.\n\n"
+        f"Run time: {elapsed:.1f} s.\n\n"
+        "Files: table2 (natural frequencies), table3 (estimation time), table4 (MAC, Er, "
+        "Ef; mean and std over "
+        "seeds, with the paper's values), variants (every estimator variant), rotation (ICA "
+        "vs random rotations), "
+        "noise and mass (Figs. 11-12 data), runs_table4 (every run), fig08-fig12.\n"
+    )

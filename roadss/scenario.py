@@ -103,8 +103,13 @@ def _clean_drive(road_class, seed, settings, mass_factor):
     from .simulation import simulate
     from .vehicle import FullCarParams, full_car, scale_sprung_mass
 
-    exc = paper_excitation(road_class, speed=settings.speed, duration=settings.duration + settings.settle,
-                           fs=settings.fs, random_state=seed)
+    exc = paper_excitation(
+        road_class,
+        speed=settings.speed,
+        duration=settings.duration + settings.settle,
+        fs=settings.fs,
+        random_state=seed,
+    )
     car = full_car(scale_sprung_mass(FullCarParams(), mass_factor))
     res = simulate(car, exc.time, exc.inputs, method="fast")
     keep = exc.time >= settings.settle - 1e-9
@@ -116,8 +121,13 @@ def _clean_drive(road_class, seed, settings, mass_factor):
     return SensorData(time_kept, signals, sensors.names), inputs
 
 
-def drive(road_class: str, seed: int, settings: DriveSettings = DriveSettings(), mass_factor: float = 1.0,
-          snr_db: float = None):
+def drive(
+    road_class: str,
+    seed: int,
+    settings: DriveSettings = DriveSettings(),
+    mass_factor: float = 1.0,
+    snr_db: float = None,
+):
     """One full-car drive of the paper's scheme: sensors and wheel inputs after settling.
 
     The clean drive is cached (the same scenario is met by several estimators and studies);
@@ -152,7 +162,9 @@ def drive(road_class: str, seed: int, settings: DriveSettings = DriveSettings(),
     check_choice("road_class", road_class, ROAD_CLASSES)
     if not isinstance(settings, DriveSettings):
         raise TypeError(f"settings must be a DriveSettings, got {type(settings).__name__}")
-    sensors, inputs = _clean_drive(road_class, int(seed), settings, float(check_positive("mass_factor", mass_factor)))
+    sensors, inputs = _clean_drive(
+        road_class, int(seed), settings, float(check_positive("mass_factor", mass_factor))
+    )
     if snr_db is not None:
         sensors = sensors.with_noise(snr_db, random_state=noise_stream(seed))
     return sensors, inputs
@@ -257,7 +269,18 @@ def evaluate(estimator, sensors, inputs, settings: DriveSettings) -> Evaluation:
     raw = compare(*pairs)
     band = compare(*pairs, fs=settings.fs, speed=settings.speed, band_m=settings.band_m)
     pointwise, level = ef_pointwise(*pairs), ef_level(*pairs)
-    rows = [{"road": name, "mac": float(raw["mac"][j]), "er": float(raw["er"][j]), "ef": float(raw["ef"][j]),
-             "mac_band": float(band["mac"][j]), "er_band": float(band["er"][j]), "ef_band": float(band["ef"][j]),
-             "ef_pointwise": float(pointwise[j]), "ef_level": float(level[j])} for j, name in enumerate(names)]
+    rows = [
+        {
+            "road": name,
+            "mac": float(raw["mac"][j]),
+            "er": float(raw["er"][j]),
+            "ef": float(raw["ef"][j]),
+            "mac_band": float(band["mac"][j]),
+            "er_band": float(band["er"][j]),
+            "ef_band": float(band["ef"][j]),
+            "ef_pointwise": float(pointwise[j]),
+            "ef_level": float(level[j]),
+        }
+        for j, name in enumerate(names)
+    ]
     return Evaluation(estimator, obs.time, truth, road, fit_s, converged, rows)

@@ -14,11 +14,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .vehicle.models import FULL_CORNERS, group_matrix
 from .validation import check_signal
+from .vehicle.models import FULL_CORNERS, group_matrix
 
-__all__ = ["REQUIRED_COLUMNS", "OPTIONAL_COLUMNS", "SPEED_COLUMN", "SensorData", "Observations", "observation_set",
-           "add_noise", "read_sensor_csv", "MIN_DURATION_S"]
+__all__ = [
+    "REQUIRED_COLUMNS",
+    "OPTIONAL_COLUMNS",
+    "SPEED_COLUMN",
+    "SensorData",
+    "Observations",
+    "observation_set",
+    "add_noise",
+    "read_sensor_csv",
+    "MIN_DURATION_S",
+]
 
 DEFL_COLUMNS = tuple(f"defl_{c}" for c in FULL_CORNERS)
 WHEEL_ACC_COLUMNS = tuple(f"wheel_acc_{c}" for c in FULL_CORNERS)
@@ -33,8 +42,8 @@ class SensorData:
     """Measured (or simulated) full-car sensor signals.
 
     Attributes: ``time`` (n,) [s], uniform; ``signals`` (n_channels, n) in the order ``names``
-    (``body_acc``, ``defl_fl`` ... ``defl_rr`` when measured, then any optional channels); ``speed`` (n,)
-    [m/s] when it was measured, else None.
+    (``body_acc``, ``defl_fl`` ... ``defl_rr`` when measured, then any optional channels);
+    ``speed`` (n,) [m/s] when it was measured, else None.
     """
 
     time: np.ndarray
@@ -84,7 +93,9 @@ class SensorData:
         random_state : int, numpy.random.Generator or None
             Randomness.
         """
-        return SensorData(self.time, add_noise(self.signals, snr_db, random_state), self.names, self.speed)
+        return SensorData(
+            self.time, add_noise(self.signals, snr_db, random_state), self.names, self.speed
+        )
 
     def to_csv(self, path) -> None:
         """Write the CSV schema to ``path`` atomically.
@@ -107,7 +118,7 @@ class SensorData:
 
 @dataclass(frozen=True)
 class Observations:
-    """An observation set for one reduced model: ``time`` (n,), ``signals`` (n_obs, n), ``names``."""
+    """An observation set of one model: ``time`` (n,), ``signals`` (n_obs, n), ``names``."""
 
     model: str
     time: np.ndarray
@@ -133,15 +144,21 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
     G = group_matrix(model)
     if all(c in sensors.names for c in DEFL_COLUMNS):
         defl = G @ np.vstack([sensors[c] for c in DEFL_COLUMNS])
-        suffixes = {"quarter": ("",), "pitch": ("_front", "_rear"), "roll": ("_left", "_right"),
-                    "full": tuple(f"_{c}" for c in FULL_CORNERS)}[model]
+        suffixes = {
+            "quarter": ("",),
+            "pitch": ("_front", "_rear"),
+            "roll": ("_left", "_right"),
+            "full": tuple(f"_{c}" for c in FULL_CORNERS),
+        }[model]
         names = [f"defl{s}" for s in suffixes] + ["body_acc"]
         rows = list(defl) + [sensors["body_acc"]]
     elif model == "full":  # accelerometers only
         names, rows = ["body_acc"], [sensors["body_acc"]]
     else:
-        raise ValueError(f"the {model} model's observation set needs the four suspension deflections "
-                         f"({', '.join(DEFL_COLUMNS)}); from accelerations alone only the full model estimates")
+        raise ValueError(
+            f"the {model} model's observation set needs the four suspension deflections "
+            f"({', '.join(DEFL_COLUMNS)}); from accelerations alone only the full model estimates"
+        )
     if model == "full":
         for extra in OPTIONAL_COLUMNS:
             if extra in sensors.names:
@@ -196,24 +213,36 @@ def read_sensor_csv(path) -> SensorData:
         raise ValueError(f"sensor file {str(path)!r} is not a valid CSV: {exc}") from None
     frame.columns = [str(c).strip() for c in frame.columns]
     required = list(REQUIRED_COLUMNS)
-    if not any(c in frame.columns for c in DEFL_COLUMNS) and all(c in frame.columns for c in WHEEL_ACC_COLUMNS):
-        required = ["time", "body_acc"]  # a car without deflection sensors: its wheel accelerations instead
+    if not any(c in frame.columns for c in DEFL_COLUMNS) and all(
+        c in frame.columns for c in WHEEL_ACC_COLUMNS
+    ):
+        required = [
+            "time",
+            "body_acc",
+        ]  # a car without deflection sensors: its wheel accelerations instead
     missing = [c for c in required if c not in frame.columns]
     if missing:
-        raise ValueError(f"sensor file {str(path)!r} lacks column(s) {', '.join(missing)}; "
-                         f"required: {', '.join(REQUIRED_COLUMNS)} "
-                         f"(or {', '.join(WHEEL_ACC_COLUMNS)} in place of the deflections)")
+        raise ValueError(
+            f"sensor file {str(path)!r} lacks column(s) {', '.join(missing)}; "
+            f"required: {', '.join(REQUIRED_COLUMNS)} "
+            f"(or {', '.join(WHEEL_ACC_COLUMNS)} in place of the deflections)"
+        )
     keep = required + [c for c in OPTIONAL_COLUMNS + (SPEED_COLUMN,) if c in frame.columns]
     for c in keep:
         values = pd.to_numeric(frame[c], errors="coerce")
         bad = values.isna() & frame[c].notna()
         if bad.any():
             row = int(np.argmax(bad.to_numpy()))
-            raise ValueError(f"column {c!r} holds a non-numeric value {frame[c].iloc[row]!r} at row {row + 2}")
+            raise ValueError(
+                f"column {c!r} holds a non-numeric value {frame[c].iloc[row]!r} at row {row + 2}"
+            )
         frame[c] = values
     data = frame[keep].to_numpy(dtype=float)
     if data.shape[0] < 2:
-        raise ValueError(f"sensor file {str(path)!r} holds {data.shape[0]} row(s); at least 2 s of data are needed")
+        raise ValueError(
+            f"sensor file {str(path)!r} holds {data.shape[0]} row(s); at least 2 s of data "
+            "are needed"
+        )
     bad_rows = ~np.isfinite(data).all(axis=1)
     if bad_rows.any():
         row = int(np.argmax(bad_rows))
@@ -226,14 +255,18 @@ def read_sensor_csv(path) -> SensorData:
     if not np.allclose(dt, np.median(dt), rtol=1e-3, atol=0):
         raise ValueError("time must be uniformly sampled (steps differ by more than 0.1 %)")
     if t[-1] - t[0] < MIN_DURATION_S:
-        raise ValueError(f"sensor file covers {t[-1] - t[0]:.3g} s; at least {MIN_DURATION_S:g} s are needed")
+        raise ValueError(
+            f"sensor file covers {t[-1] - t[0]:.3g} s; at least {MIN_DURATION_S:g} s are needed"
+        )
     check_signal("sensor data", data.T, ndim=2)
     speed = None
     if SPEED_COLUMN in keep:
         speed = data[:, keep.index(SPEED_COLUMN)].copy()
         if np.any(speed <= 0):
             row = int(np.argmax(speed <= 0))
-            raise ValueError(f"column 'speed' must be > 0 (m/s), got {float(speed[row]):g} at row {row + 2}")
+            raise ValueError(
+                f"column 'speed' must be > 0 (m/s), got {float(speed[row]):g} at row {row + 2}"
+            )
         data = np.delete(data, keep.index(SPEED_COLUMN), axis=1)
         keep.remove(SPEED_COLUMN)
     return SensorData(t - t[0], data[:, 1:].T.copy(), tuple(keep[1:]), speed)

@@ -1,4 +1,4 @@
-"""Time simulation of vehicle models: lsim (python-control), an exact fast path, and Newmark-beta."""
+"""Time simulation of vehicle models: lsim (python-control), an exact fast path, Newmark-beta."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import control
 import numpy as np
 from scipy import linalg
 
-from .vehicle.models import VehicleModel
 from .recurrence import discrete_recurrence
 from .validation import check_choice, check_signal
+from .vehicle.models import VehicleModel
 
 __all__ = ["SimulationResult", "simulate", "simulate_outputs", "series_system", "METHODS"]
 
@@ -44,8 +44,11 @@ class SimulationResult:
     state_names: tuple
 
     def __getitem__(self, name: str) -> np.ndarray:
-        for names, data in ((self.output_names, self.outputs), (self.input_names, self.inputs),
-                            (self.state_names, self.states)):
+        for names, data in (
+            (self.output_names, self.outputs),
+            (self.input_names, self.inputs),
+            (self.state_names, self.states),
+        ):
             if name in names:
                 return data[names.index(name)]
         raise KeyError(f"{name!r} is not an output, input or state of this result")
@@ -89,7 +92,9 @@ def _check_inputs(sys: control.StateSpace, t, u) -> tuple:
     t, dt = _check_time(t)
     u = check_signal("u", u, ndim=2, min_length=t.size)
     if u.shape != (sys.ninputs, t.size):
-        raise ValueError(f"u must have shape ({sys.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}")
+        raise ValueError(
+            f"u must have shape ({sys.ninputs}, {t.size}) = (n_inputs, len(t)), got {u.shape}"
+        )
     return t, dt, u
 
 
@@ -102,13 +107,15 @@ def _fast(sys: control.StateSpace, dt: float, u: np.ndarray, states: bool = True
     # exp([[A, B, 0], [0, 0, I], [0, 0, 0]] dt) = [[Ad, G1, G2], ...]: G1 = int_0^dt e^{As} ds B,
     # G2 = int_0^dt e^{As} (dt - s)/dt ds B, so B0 = G1 - G2 and B1 = G2.
     big = np.zeros((n + 2 * m, n + 2 * m))
-    big[:n, :n], big[:n, n:n + m], big[n:n + m, n + m:] = A * dt, B * dt, np.eye(m)
+    big[:n, :n], big[:n, n : n + m], big[n : n + m, n + m :] = A * dt, B * dt, np.eye(m)
     E = linalg.expm(big)
-    Ad, G1, G2 = E[:n, :n], E[:n, n:n + m], E[:n, n + m:]
+    Ad, G1, G2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
     if not states:
         return discrete_recurrence(Ad, G1 - G2, G2, u, C=C, D=D)
     # states and outputs in one product: [x; y] = [I; C] x + [0; D] u
-    xy = discrete_recurrence(Ad, G1 - G2, G2, u, C=np.vstack([np.eye(n), C]), D=np.vstack([np.zeros((n, m)), D]))
+    xy = discrete_recurrence(
+        Ad, G1 - G2, G2, u, C=np.vstack([np.eye(n), C]), D=np.vstack([np.zeros((n, m)), D])
+    )
     return xy[:n], xy[n:]
 
 
@@ -134,9 +141,16 @@ def simulate_outputs(system: control.StateSpace, t, u) -> np.ndarray:
     return _fast(system, dt, u, states=False)
 
 
-def _newmark(vehicle: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5):
+def _newmark(
+    vehicle: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5
+):
     """Newmark-beta (average acceleration by default) on M q'' + C q' + K q = B_road r(t)."""
-    M, Cd, K, Br = vehicle.mass_matrix, vehicle.damping_matrix, vehicle.stiffness_matrix, vehicle.road_input_matrix
+    M, Cd, K, Br = (
+        vehicle.mass_matrix,
+        vehicle.damping_matrix,
+        vehicle.stiffness_matrix,
+        vehicle.road_input_matrix,
+    )
     n = vehicle.n_dof
     force = Br @ u
     q = np.zeros((n, u.shape[1]))
@@ -148,8 +162,11 @@ def _newmark(vehicle: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25
     a4, a5 = gamma / beta - 1.0, dt * (gamma / (2 * beta) - 1.0)
     lu = linalg.lu_factor(K + a0 * M + a1 * Cd)
     for k in range(u.shape[1] - 1):
-        rhs = (force[:, k + 1] + M @ (a0 * q[:, k] + a2 * v[:, k] + a3 * a[:, k])
-               + Cd @ (a1 * q[:, k] + a4 * v[:, k] + a5 * a[:, k]))
+        rhs = (
+            force[:, k + 1]
+            + M @ (a0 * q[:, k] + a2 * v[:, k] + a3 * a[:, k])
+            + Cd @ (a1 * q[:, k] + a4 * v[:, k] + a5 * a[:, k])
+        )
         q[:, k + 1] = linalg.lu_solve(lu, rhs)
         a[:, k + 1] = a0 * (q[:, k + 1] - q[:, k]) - a2 * v[:, k] - a3 * a[:, k]
         v[:, k + 1] = v[:, k] + dt * ((1 - gamma) * a[:, k] + gamma * a[:, k + 1])
@@ -175,7 +192,9 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
     check_choice("method", method, METHODS)
     vehicle = system if isinstance(system, VehicleModel) else None
     if vehicle is None and not isinstance(system, control.StateSpace):
-        raise TypeError(f"system must be a VehicleModel or control.StateSpace, got {type(system).__name__}")
+        raise TypeError(
+            f"system must be a VehicleModel or control.StateSpace, got {type(system).__name__}"
+        )
     if method == "newmark" and vehicle is None:
         raise ValueError("method='newmark' needs a VehicleModel (it integrates M, C, K)")
     sys = vehicle.statespace() if vehicle is not None else system
@@ -189,19 +208,27 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
         x = _newmark(vehicle, dt, u)
         y = np.asarray(sys.C) @ x + np.asarray(sys.D) @ u
     y = np.atleast_2d(y)
-    return SimulationResult(t, u, y, np.atleast_2d(x), tuple(sys.input_labels), tuple(sys.output_labels),
-                            tuple(sys.state_labels))
+    return SimulationResult(
+        t,
+        u,
+        y,
+        np.atleast_2d(x),
+        tuple(sys.input_labels),
+        tuple(sys.output_labels),
+        tuple(sys.state_labels),
+    )
 
 
-def series_system(vehicle: VehicleModel, gd_n0: float, speed: float, n_low: float = 0.011,
-                  delay_order: int = 24) -> control.StateSpace:
+def series_system(
+    vehicle: VehicleModel, gd_n0: float, speed: float, n_low: float = 0.011, delay_order: int = 24
+) -> control.StateSpace:
     """Road shaping filters in series with the vehicle: one system driven by white noise.
 
     One ISO shaping filter per independent track (quarter: one; pitch: one, the rear input being
     the front delayed by the wheelbase; roll: left and right; full: left and right, rears delayed).
-    Delays are cascades of ``delay_order // 2`` second-order Pade sections. Inputs ``noise`` or ``noise_left`` /
-    ``noise_right`` (one-sided unit PSD, see :func:`roadss.road.shaping_filter`); outputs: the
-    vehicle's outputs then its road inputs.
+    Delays are cascades of ``delay_order // 2`` second-order Pade sections. Inputs ``noise`` or
+    ``noise_left`` / ``noise_right`` (one-sided unit PSD, see :func:`roadss.road.shaping_filter`);
+    outputs: the vehicle's outputs then its road inputs.
 
     Parameters
     ----------
@@ -226,8 +253,18 @@ def series_system(vehicle: VehicleModel, gd_n0: float, speed: float, n_low: floa
 
     def track(name, out):
         noise.append(f"noise{name}")
-        parts.append(control.ss(base.A, base.B, base.C, base.D, inputs=[f"noise{name}"], outputs=[out],
-                                states=[f"track{name}"], name=f"track{name}"))
+        parts.append(
+            control.ss(
+                base.A,
+                base.B,
+                base.C,
+                base.D,
+                inputs=[f"noise{name}"],
+                outputs=[out],
+                states=[f"track{name}"],
+                name=f"track{name}",
+            )
+        )
 
     def delay(src, dst):
         wheelbase = vehicle.corners[0].x - vehicle.corners[-1].x
@@ -237,8 +274,11 @@ def series_system(vehicle: VehicleModel, gd_n0: float, speed: float, n_low: floa
         chain = section
         for _ in range(sections - 1):
             chain = control.series(chain, section)
-        parts.append(control.ss(chain.A, chain.B, chain.C, chain.D, inputs=[src], outputs=[dst],
-                                name=f"delay_{dst}"))
+        parts.append(
+            control.ss(
+                chain.A, chain.B, chain.C, chain.D, inputs=[src], outputs=[dst], name=f"delay_{dst}"
+            )
+        )
 
     if vehicle.name == "quarter":
         track("", "road")
@@ -254,5 +294,11 @@ def series_system(vehicle: VehicleModel, gd_n0: float, speed: float, n_low: floa
         delay("road_fl", "road_rl")
         delay("road_fr", "road_rr")
     outputs = list(plant.output_labels) + list(plant.input_labels)
-    return control.interconnect(parts, inplist=noise, outlist=outputs, inputs=noise, outputs=outputs,
-                                name=f"{vehicle.name}_on_iso_road")
+    return control.interconnect(
+        parts,
+        inplist=noise,
+        outlist=outputs,
+        inputs=noise,
+        outputs=outputs,
+        name=f"{vehicle.name}_on_iso_road",
+    )

@@ -14,7 +14,6 @@ import json
 import os
 import time
 import traceback
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,8 +22,17 @@ import numpy as np
 from .registry import ESTIMATORS, MODEL_NAMES, ROAD_CLASSES
 from .validation import check_choice, check_positive
 
-__all__ = ["StudyConfig", "load_study", "scenarios", "scenario_key", "run_scenario", "run_study", "read_results",
-           "study_report", "SCHEDULERS"]
+__all__ = [
+    "StudyConfig",
+    "load_study",
+    "scenarios",
+    "scenario_key",
+    "run_scenario",
+    "run_study",
+    "read_results",
+    "study_report",
+    "SCHEDULERS",
+]
 
 SCHEDULERS = ("processes", "dask")
 
@@ -55,7 +63,10 @@ class StudyConfig:
         for c in self.road_classes:
             check_choice("road_classes", c, ROAD_CLASSES)
         if not (isinstance(self.seeds, int) and self.seeds >= 1):
-            raise ValueError(f"seeds must be a positive integer (realisations per grid point), got {self.seeds!r}")
+            raise ValueError(
+                "seeds must be a positive integer (realisations per grid point), got "
+                f"{self.seeds!r}"
+            )
         check_positive("duration", self.duration)
         check_positive("fs", self.fs)
         if not self.settle >= 0:
@@ -100,11 +111,15 @@ def load_study(path) -> StudyConfig:
     known = set(StudyConfig.__dataclass_fields__)
     unknown = sorted(set(table) - known)
     if unknown:
-        raise ValueError(f"unknown key(s) {', '.join(unknown)} in [study]; known: {', '.join(sorted(known))}")
+        raise ValueError(
+            f"unknown key(s) {', '.join(unknown)} in [study]; known: {', '.join(sorted(known))}"
+        )
     values = {}
     for key, value in table.items():
         if key == "snr_db":
-            value = tuple(None if (isinstance(v, str) and v.lower() == "none") else v for v in value)
+            value = tuple(
+                None if (isinstance(v, str) and v.lower() == "none") else v for v in value
+            )
         elif isinstance(value, list):
             value = tuple(value)
         values[key] = value
@@ -127,11 +142,21 @@ def scenarios(cfg: StudyConfig) -> list:
             for speed in cfg.speeds:
                 for mass in cfg.mass_factors:
                     for snr in cfg.snr_db:
-                        out.append({"road_class": road_class, "seed": scenario_seed(cfg.base_seed, road_class, k), "speed": float(speed),
-                                    "duration": float(cfg.duration), "fs": float(cfg.fs), "settle": float(cfg.settle),
-                                    "snr_db": None if snr is None else float(snr), "mass_factor": float(mass),
-                                    "models": list(cfg.models), "methods": list(cfg.methods),
-                                    "band_m": list(cfg.band_m)})
+                        out.append(
+                            {
+                                "road_class": road_class,
+                                "seed": scenario_seed(cfg.base_seed, road_class, k),
+                                "speed": float(speed),
+                                "duration": float(cfg.duration),
+                                "fs": float(cfg.fs),
+                                "settle": float(cfg.settle),
+                                "snr_db": None if snr is None else float(snr),
+                                "mass_factor": float(mass),
+                                "models": list(cfg.models),
+                                "methods": list(cfg.methods),
+                                "band_m": list(cfg.band_m),
+                            }
+                        )
     return out
 
 
@@ -157,27 +182,50 @@ def run_scenario(scenario: dict) -> dict:
     from .registry import make_estimator
     from .scenario import DriveSettings, drive, evaluate
 
-    row = {"key": scenario_key(scenario), **{k: v for k, v in scenario.items() if k not in ("models", "methods")},
-           "error": ""}
+    row = {
+        "key": scenario_key(scenario),
+        **{k: v for k, v in scenario.items() if k not in ("models", "methods")},
+        "error": "",
+    }
     row["band_m"] = "-".join(f"{b:g}" for b in scenario["band_m"])
     t_start = time.perf_counter()
     try:
-        settings = DriveSettings(duration=scenario["duration"], settle=scenario["settle"], fs=scenario["fs"],
-                                 speed=scenario["speed"], band_m=tuple(scenario["band_m"]))
-        sensors, inputs = drive(scenario["road_class"], scenario["seed"], settings, scenario["mass_factor"],
-                                scenario["snr_db"])
+        settings = DriveSettings(
+            duration=scenario["duration"],
+            settle=scenario["settle"],
+            fs=scenario["fs"],
+            speed=scenario["speed"],
+            band_m=tuple(scenario["band_m"]),
+        )
+        sensors, inputs = drive(
+            scenario["road_class"],
+            scenario["seed"],
+            settings,
+            scenario["mass_factor"],
+            scenario["snr_db"],
+        )
         for model in scenario["models"]:
             for label in scenario["methods"]:
                 method, payload = ESTIMATORS[label]
-                est = make_estimator(method, model, payload_search=payload, random_state=scenario["seed"])
+                est = make_estimator(
+                    method, model, payload_search=payload, random_state=scenario["seed"]
+                )
                 result = evaluate(est, sensors, inputs, settings)
                 roads = result.per_road()
                 mean_road = result.rows[-1]  # the mean road, or the only road
                 prefix = f"{model}.{label}"
-                row.update({f"{prefix}.{key}": float(np.mean([r[key] for r in roads]))
-                            for key in ("mac", "er", "ef", "mac_band", "ef_band")})
-                row.update({f"{prefix}.mac_band_mean_road": mean_road["mac_band"],
-                            f"{prefix}.elapsed_s": result.fit_s})
+                row.update(
+                    {
+                        f"{prefix}.{key}": float(np.mean([r[key] for r in roads]))
+                        for key in ("mac", "er", "ef", "mac_band", "ef_band")
+                    }
+                )
+                row.update(
+                    {
+                        f"{prefix}.mac_band_mean_road": mean_road["mac_band"],
+                        f"{prefix}.elapsed_s": result.fit_s,
+                    }
+                )
     except Exception as exc:  # recorded, the study goes on
         row["error"] = f"{type(exc).__name__}: {exc}".splitlines()[0]
         row["traceback"] = traceback.format_exc(limit=5)
@@ -225,15 +273,17 @@ def _local_map(todo, workers):
             for s in todo:
                 yield run_scenario(s)
         return
-    from concurrent.futures import ProcessPoolExecutor, as_completed
     import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     # Workers are the parallelism: one BLAS thread each. Spawned processes inherit the
     # environment, and the variables act before NumPy and SciPy load their BLAS libraries.
     saved = {k: os.environ.get(k) for k in _ONE_THREAD}
     os.environ.update(_ONE_THREAD)
     try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        with ProcessPoolExecutor(
+            max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+        ) as pool:
             futures = [pool.submit(run_scenario, s) for s in todo]
             for f in as_completed(futures):
                 yield f.result()
@@ -258,8 +308,15 @@ def _dask_map(todo, address):
             client.close()
 
 
-def run_study(cfg: StudyConfig, out, workers: int = 1, scheduler: str = "processes", address=None,
-              progress: bool = True, limit: int = None) -> dict:
+def run_study(
+    cfg: StudyConfig,
+    out,
+    workers: int = 1,
+    scheduler: str = "processes",
+    address=None,
+    progress: bool = True,
+    limit: int = None,
+) -> dict:
     """Run the scenarios of ``cfg`` not yet in ``out/results.jsonl``; returns counts.
 
     Parameters
@@ -286,27 +343,41 @@ def run_study(cfg: StudyConfig, out, workers: int = 1, scheduler: str = "process
     if scheduler not in SCHEDULERS:
         raise ValueError(f"scheduler must be one of {', '.join(SCHEDULERS)}; got {scheduler!r}")
     if scheduler == "dask" and address is None:
-        raise ValueError("scheduler='dask' needs address (tcp://host:port or a dask.distributed.Client)")
+        raise ValueError(
+            "scheduler='dask' needs address (tcp://host:port or a dask.distributed.Client)"
+        )
     if not (isinstance(workers, int) and workers >= 1):
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     grid = scenarios(cfg)
-    write_text(out / "study.json", json.dumps({"config": cfg.__dict__, "n_scenarios": len(grid)}, indent=2, default=list))
+    write_text(
+        out / "study.json",
+        json.dumps({"config": cfg.__dict__, "n_scenarios": len(grid)}, indent=2, default=list),
+    )
     done = {r["key"] for r in read_results(out)}
     todo = [s for s in grid if scenario_key(s) not in done]
     if limit is not None:
         todo = todo[:limit]
-    counts = {"total": len(grid), "already_done": len(grid) - len([s for s in grid if scenario_key(s) not in done]),
-              "run": 0, "errors": 0}
+    counts = {
+        "total": len(grid),
+        "already_done": len(grid) - len([s for s in grid if scenario_key(s) not in done]),
+        "run": 0,
+        "errors": 0,
+    }
     fd = os.open(out / "results.jsonl", os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
     try:
         size = os.fstat(fd).st_size
         if size and os.pread(fd, 1, size - 1) != b"\n":
             os.write(fd, b"\n")  # seal a line torn by a crash, so the next row starts clean
         rows = _local_map(todo, workers) if scheduler == "processes" else _dask_map(todo, address)
-        with tqdm(total=len(grid), initial=counts["already_done"], desc="study", unit="scenario",
-                  disable=not progress) as bar:
+        with tqdm(
+            total=len(grid),
+            initial=counts["already_done"],
+            desc="study",
+            unit="scenario",
+            disable=not progress,
+        ) as bar:
             for row in rows:
                 _append(fd, row)
                 counts["run"] += 1
@@ -334,29 +405,51 @@ def study_report(folder) -> list:
     folder = Path(folder)
     rows = read_results(folder)
     if not rows:
-        raise ValueError(f"study folder {str(folder)!r} holds no results (results.jsonl missing or empty)")
+        raise ValueError(
+            f"study folder {str(folder)!r} holds no results (results.jsonl missing or empty)"
+        )
     ok = [r for r in rows if not r["error"]]
     estimators = sorted({k.rsplit(".", 1)[0] for r in ok for k in r if k.count(".") == 2})
     columns = sorted({k for r in rows for k in r if k != "traceback"})
-    written = list(write_table([{c: r.get(c) for c in columns} for r in rows], folder / "results.csv",
-                               markdown=False))
+    written = list(
+        write_table(
+            [{c: r.get(c) for c in columns} for r in rows], folder / "results.csv", markdown=False
+        )
+    )
     summary = []
     for est in estimators:
         model, method = est.split(".")
         groups = {}
         for r in ok:
             if f"{est}.mac_band" in r:
-                groups.setdefault((r["snr_db"], r["mass_factor"], r["road_class"]), []).append(r[f"{est}.mac_band"])
-        for (snr, mass, road_class), values in sorted(groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1], kv[0][2])):
+                groups.setdefault((r["snr_db"], r["mass_factor"], r["road_class"]), []).append(
+                    r[f"{est}.mac_band"]
+                )
+        for (snr, mass, road_class), values in sorted(
+            groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1], kv[0][2])
+        ):
             v = np.asarray(values)
-            summary.append({"model": model, "method": method, "snr_db": "none" if snr is None else snr,
-                            "mass_factor": mass, "road_class": road_class, "n": v.size, "mac_band_mean": v.mean(),
-                            "mac_band_std": v.std(ddof=1) if v.size > 1 else 0.0, "mac_band_q10": np.quantile(v, 0.1),
-                            "mac_band_median": np.median(v), "mac_band_q90": np.quantile(v, 0.9)})
+            summary.append(
+                {
+                    "model": model,
+                    "method": method,
+                    "snr_db": "none" if snr is None else snr,
+                    "mass_factor": mass,
+                    "road_class": road_class,
+                    "n": v.size,
+                    "mac_band_mean": v.mean(),
+                    "mac_band_std": v.std(ddof=1) if v.size > 1 else 0.0,
+                    "mac_band_q10": np.quantile(v, 0.1),
+                    "mac_band_median": np.median(v),
+                    "mac_band_q90": np.quantile(v, 0.9),
+                }
+            )
     if summary:
         written += write_table(summary, folder / "summary.csv")
-    for key, xlabel, name in (("snr_db", "sensor SNR [dB] (noise-free drawn at 50)", "mac_vs_snr.png"),
-                              ("mass_factor", "sprung-mass factor of the real car", "mac_vs_mass.png")):
+    for key, xlabel, name in (
+        ("snr_db", "sensor SNR [dB] (noise-free drawn at 50)", "mac_vs_snr.png"),
+        ("mass_factor", "sprung-mass factor of the real car", "mac_vs_mass.png"),
+    ):
         fig = Figure(figsize=(7, 4.5), layout="constrained")
         ax = fig.subplots()
         for est in estimators:
@@ -366,8 +459,14 @@ def study_report(folder) -> list:
                     x = 50.0 if (key == "snr_db" and r[key] is None) else r[key]
                     pts.setdefault(x, []).append(r[f"{est}.mac_band"])
             xs = sorted(pts)
-            ax.errorbar(xs, [np.mean(pts[x]) for x in xs], yerr=[np.std(pts[x]) for x in xs], marker="o", capsize=3,
-                        label=est)
+            ax.errorbar(
+                xs,
+                [np.mean(pts[x]) for x in xs],
+                yerr=[np.std(pts[x]) for x in xs],
+                marker="o",
+                capsize=3,
+                label=est,
+            )
         ax.set_xlabel(xlabel)
         ax.set_ylabel("band MAC (1-50 m), mean over roads")
         ax.set_ylim(0, 1.02)

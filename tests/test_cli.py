@@ -6,7 +6,9 @@ import pytest
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 def test_modal_json_keys_and_values():
@@ -19,7 +21,9 @@ def test_modal_json_keys_and_values():
     assert data["damped_hz"][0] == pytest.approx(1.01, rel=0.02)  # paper's Table 2
 
 
-@pytest.mark.parametrize("args", [("modal", "--model", "bus"), ("frobnicate",), ("modal", "--nope"), ()])
+@pytest.mark.parametrize(
+    "args", [("modal", "--model", "bus"), ("frobnicate",), ("modal", "--nope"), ()]
+)
 def test_bad_arguments_give_one_line_and_status_2(args):
     res = run(*args)
     assert res.returncode == 2
@@ -37,7 +41,20 @@ def test_help_reads():
 
 def test_road_generate_and_classify(tmp_path):
     out = tmp_path / "road.csv"
-    res = run("road", "generate", "--class", "C", "--length", "1000", "--dx", "0.05", "--seed", "1", "--out", str(out))
+    res = run(
+        "road",
+        "generate",
+        "--class",
+        "C",
+        "--length",
+        "1000",
+        "--dx",
+        "0.05",
+        "--seed",
+        "1",
+        "--out",
+        str(out),
+    )
     assert res.returncode == 0, res.stderr
     assert out.read_text().startswith("distance,elevation\n")
     res = run("road", "classify", str(out), "--json")
@@ -54,19 +71,32 @@ def test_reproduce_quick_writes_tables_and_figures(tmp_path):
     for fig in ("fig08_bode", "fig09_traces", "fig10_psd", "fig11_noise", "fig12_mass"):
         assert (r / f"{fig}.png").stat().st_size > 10_000
     header = (r / "table4.csv").read_text().splitlines()[0].split(",")
-    for col in ("road", "model", "excitation", "mac", "er", "ef", "paper_mac", "paper_er", "paper_ef"):
+    for col in (
+        "road",
+        "model",
+        "excitation",
+        "mac",
+        "er",
+        "ef",
+        "paper_mac",
+        "paper_er",
+        "paper_ef",
+    ):
         assert col in header
     assert len((r / "table4.csv").read_text().splitlines()) == 11
     assert not list(r.glob(".*"))  # no temporary files left behind
 
 
-@pytest.mark.parametrize("argv,registry_name", [
-    (["modal", "--model"], "MODEL_NAMES"),
-    (["estimate", "s.csv", "--out", "o", "--model"], "MODEL_NAMES"),
-    (["estimate", "s.csv", "--out", "o", "--method"], "METHODS"),
-    (["road", "generate", "--out", "r.csv", "--class"], "ROAD_CLASSES"),
-    (["road", "generate", "--class", "C", "--out", "r.csv", "--method"], "GENERATORS"),
-])
+@pytest.mark.parametrize(
+    "argv,registry_name",
+    [
+        (["modal", "--model"], "MODEL_NAMES"),
+        (["estimate", "s.csv", "--out", "o", "--model"], "MODEL_NAMES"),
+        (["estimate", "s.csv", "--out", "o", "--method"], "METHODS"),
+        (["road", "generate", "--out", "r.csv", "--class"], "ROAD_CLASSES"),
+        (["road", "generate", "--class", "C", "--out", "r.csv", "--method"], "GENERATORS"),
+    ],
+)
 def test_cli_choices_are_the_registry(capsys, argv, registry_name):
     """A wrong choice lists exactly the registry's names (the CLI keeps no list of its own)."""
     import re

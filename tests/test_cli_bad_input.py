@@ -10,12 +10,17 @@ HEADER = "time,body_acc,defl_fl,defl_fr,defl_rl,defl_rr"
 
 
 def run(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd)
+    return subprocess.run(
+        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd
+    )
 
 
 def _sensor_rows(n=600, dt=0.01):
     rng = np.random.default_rng(0)
-    return [f"{i * dt:.4f}," + ",".join(f"{v:.6g}" for v in rng.standard_normal(5) * 1e-3) for i in range(n)]
+    return [
+        f"{i * dt:.4f}," + ",".join(f"{v:.6g}" for v in rng.standard_normal(5) * 1e-3)
+        for i in range(n)
+    ]
 
 
 def _profile_rows(n=400, dx=0.1):
@@ -31,12 +36,22 @@ def _write(path, header, rows):
 SENSOR_CASES = {
     "missing": lambda p: p / "nope.csv",
     "empty": lambda p: (p / "empty.csv").write_text("") or p / "empty.csv",
-    "columns": lambda p: _write(p / "cols.csv", "time,body_acc,defl_fl", [r.rsplit(",", 3)[0] for r in _sensor_rows()]),
-    "nan": lambda p: _write(p / "nan.csv", HEADER, _sensor_rows()[:10] + ["0.1000,nan,0,0,0,0"] + _sensor_rows()[11:]),
-    "text": lambda p: _write(p / "text.csv", HEADER, _sensor_rows()[:10] + ["0.1000,abc,0,0,0,0"] + _sensor_rows()[11:]),
-    "nonuniform": lambda p: _write(p / "nonu.csv", HEADER, _sensor_rows()[:10] + ["0.1050,0,0,0,0,0"] + _sensor_rows()[11:]),
+    "columns": lambda p: _write(
+        p / "cols.csv", "time,body_acc,defl_fl", [r.rsplit(",", 3)[0] for r in _sensor_rows()]
+    ),
+    "nan": lambda p: _write(
+        p / "nan.csv", HEADER, _sensor_rows()[:10] + ["0.1000,nan,0,0,0,0"] + _sensor_rows()[11:]
+    ),
+    "text": lambda p: _write(
+        p / "text.csv", HEADER, _sensor_rows()[:10] + ["0.1000,abc,0,0,0,0"] + _sensor_rows()[11:]
+    ),
+    "nonuniform": lambda p: _write(
+        p / "nonu.csv", HEADER, _sensor_rows()[:10] + ["0.1050,0,0,0,0,0"] + _sensor_rows()[11:]
+    ),
     "short": lambda p: _write(p / "short.csv", HEADER, _sensor_rows(n=100)),
-    "speed": lambda p: _write(p / "speed.csv", HEADER + ",speed", [r + ",0" for r in _sensor_rows()]),
+    "speed": lambda p: _write(
+        p / "speed.csv", HEADER + ",speed", [r + ",0" for r in _sensor_rows()]
+    ),
     "directory": lambda p: p,
 }
 
@@ -44,9 +59,21 @@ PROFILE_CASES = {
     "missing": lambda p: p / "nope.csv",
     "empty": lambda p: (p / "empty.csv").write_text("") or p / "empty.csv",
     "columns": lambda p: _write(p / "cols.csv", "distance,height", _profile_rows()),
-    "nan": lambda p: _write(p / "nan.csv", "distance,elevation", _profile_rows()[:10] + ["1.000,nan"] + _profile_rows()[11:]),
-    "text": lambda p: _write(p / "text.csv", "distance,elevation", _profile_rows()[:10] + ["1.000,abc"] + _profile_rows()[11:]),
-    "nonuniform": lambda p: _write(p / "nonu.csv", "distance,elevation", _profile_rows()[:10] + ["1.050,0"] + _profile_rows()[11:]),
+    "nan": lambda p: _write(
+        p / "nan.csv",
+        "distance,elevation",
+        _profile_rows()[:10] + ["1.000,nan"] + _profile_rows()[11:],
+    ),
+    "text": lambda p: _write(
+        p / "text.csv",
+        "distance,elevation",
+        _profile_rows()[:10] + ["1.000,abc"] + _profile_rows()[11:],
+    ),
+    "nonuniform": lambda p: _write(
+        p / "nonu.csv",
+        "distance,elevation",
+        _profile_rows()[:10] + ["1.050,0"] + _profile_rows()[11:],
+    ),
     "short": lambda p: _write(p / "short.csv", "distance,elevation", _profile_rows(n=20)),
 }
 
@@ -66,10 +93,18 @@ def test_estimate_bad_files(tmp_path, case):
     _check(run("estimate", str(path), "--speed", "15", "--out", str(out)), out)
 
 
-@pytest.mark.parametrize("args", [
-    ("--speed", "0"), ("--speed", "-3"), ("--speed", "fast"), ("--model", "bus", "--speed", "15"),
-    ("--method", "neural", "--speed", "15"), (), ("--method", "ica", "--payload-search", "--speed", "15"),
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("--speed", "0"),
+        ("--speed", "-3"),
+        ("--speed", "fast"),
+        ("--model", "bus", "--speed", "15"),
+        ("--method", "neural", "--speed", "15"),
+        (),
+        ("--method", "ica", "--payload-search", "--speed", "15"),
+    ],
+)
 def test_estimate_bad_options(tmp_path, args):
     path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())
     out = tmp_path / "out"
@@ -84,15 +119,22 @@ def test_profile_commands_bad_files(tmp_path, command, case):
     _check(run(*args))
 
 
-@pytest.mark.parametrize("args", [
-    ("iri", "x.csv", "--segment", "0"), ("road", "classify", "x.csv", "--convention", "astm"),
-    ("road", "generate", "--class", "Z", "--out", "r.csv"), ("road", "generate", "--class", "A", "--dx", "0", "--out", "r.csv"),
-    ("road", "generate", "--class", "A", "--length", "-1", "--out", "r.csv"),
-    ("road", "generate", "--class", "F", "--convention", "paper", "--out", "r.csv"),
-    ("modal", "--model", "truck"), ("modal", "--json", "extra"),
-    ("study", "missing.toml", "--out", "s"), ("study", "missing.toml", "--out", "s", "--workers", "0"),
-    ("study-report", "nowhere"),
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("iri", "x.csv", "--segment", "0"),
+        ("road", "classify", "x.csv", "--convention", "astm"),
+        ("road", "generate", "--class", "Z", "--out", "r.csv"),
+        ("road", "generate", "--class", "A", "--dx", "0", "--out", "r.csv"),
+        ("road", "generate", "--class", "A", "--length", "-1", "--out", "r.csv"),
+        ("road", "generate", "--class", "F", "--convention", "paper", "--out", "r.csv"),
+        ("modal", "--model", "truck"),
+        ("modal", "--json", "extra"),
+        ("study", "missing.toml", "--out", "s"),
+        ("study", "missing.toml", "--out", "s", "--workers", "0"),
+        ("study-report", "nowhere"),
+    ],
+)
 def test_bad_options(tmp_path, args):
     _check(run(*args, cwd=tmp_path))
     assert not (tmp_path / "r.csv").exists()
@@ -100,10 +142,24 @@ def test_bad_options(tmp_path, args):
 
 def test_good_estimate_writes_both_files(tmp_path):
     path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())
-    res = run("estimate", str(path), "--speed", "15", "--model", "quarter", "--method", "kalman", "--out",
-              str(tmp_path / "out"))
+    res = run(
+        "estimate",
+        str(path),
+        "--speed",
+        "15",
+        "--model",
+        "quarter",
+        "--method",
+        "kalman",
+        "--out",
+        str(tmp_path / "out"),
+    )
     assert res.returncode == 0, res.stderr
-    assert {p.name for p in (tmp_path / "out").iterdir()} == {"profile.csv", "profile_distance.csv", "summary.json"}
+    assert {p.name for p in (tmp_path / "out").iterdir()} == {
+        "profile.csv",
+        "profile_distance.csv",
+        "summary.json",
+    }
 
 
 def test_estimate_without_speed_names_the_option(tmp_path):
@@ -118,7 +174,16 @@ def test_estimate_reads_the_speed_column(tmp_path):
 
     rows = [r + f",{10 + 10 * i / 599:.6f}" for i, r in enumerate(_sensor_rows())]
     path = _write(tmp_path / "v.csv", HEADER + ",speed", rows)
-    res = run("estimate", str(path), "--model", "quarter", "--method", "kalman", "--out", str(tmp_path / "out"))
+    res = run(
+        "estimate",
+        str(path),
+        "--model",
+        "quarter",
+        "--method",
+        "kalman",
+        "--out",
+        str(tmp_path / "out"),
+    )
     assert res.returncode == 0, res.stderr
     assert "10.0-20.0 m/s" in res.stdout
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -139,9 +204,14 @@ def test_estimate_reads_the_speed_column(tmp_path):
 def test_estimate_from_accelerometers_only(tmp_path):
     header = "time,body_acc,pitch_acc,roll_acc,wheel_acc_fl,wheel_acc_fr,wheel_acc_rl,wheel_acc_rr"
     rng = np.random.default_rng(2)
-    rows = [f"{i * 0.01:.4f}," + ",".join(f"{v:.6g}" for v in rng.standard_normal(7)) for i in range(600)]
+    rows = [
+        f"{i * 0.01:.4f}," + ",".join(f"{v:.6g}" for v in rng.standard_normal(7))
+        for i in range(600)
+    ]
     path = _write(tmp_path / "acc.csv", header, rows)
-    res = run("estimate", str(path), "--speed", "15", "--model", "full", "--out", str(tmp_path / "out"))
+    res = run(
+        "estimate", str(path), "--speed", "15", "--model", "full", "--out", str(tmp_path / "out")
+    )
     assert res.returncode == 0, res.stderr
     out = tmp_path / "quarter"
     res = run("estimate", str(path), "--speed", "15", "--model", "quarter", "--out", str(out))

@@ -3,8 +3,15 @@
 import numpy as np
 import pytest
 
-from roadss.road import (RoadProfile, along_distance, distance_from_speed, paper_excitation, speed_profile,
-                         to_uniform_distance, wheel_inputs)
+from roadss.road import (
+    RoadProfile,
+    along_distance,
+    distance_from_speed,
+    paper_excitation,
+    speed_profile,
+    to_uniform_distance,
+    wheel_inputs,
+)
 
 
 def test_distance_is_the_integral_of_speed():
@@ -12,7 +19,9 @@ def test_distance_is_the_integral_of_speed():
     t = np.arange(501) / fs
     np.testing.assert_allclose(distance_from_speed(np.full(t.size, 12.0), fs), 12.0 * t, rtol=1e-12)
     v = 8.0 + 1.5 * t  # the trapezoidal rule is exact for a linear speed
-    np.testing.assert_allclose(distance_from_speed(v, fs), 8.0 * t + 0.75 * t**2, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        distance_from_speed(v, fs), 8.0 * t + 0.75 * t**2, rtol=1e-12, atol=1e-12
+    )
 
 
 def test_speed_profile_checks():
@@ -43,7 +52,9 @@ def test_along_distance_keeps_constant_speed_samples_and_regrids_varying_ones():
     v = np.linspace(5.0, 15.0, 300)
     dx, y = along_distance(np.vstack([distance_from_speed(v, 100.0)] * 2), 100.0, v)
     assert dx == pytest.approx(v.mean() / 100.0)
-    np.testing.assert_allclose(y[0], dx * np.arange(y.shape[1]), atol=1e-12)  # distance read at distance
+    np.testing.assert_allclose(
+        y[0], dx * np.arange(y.shape[1]), atol=1e-12
+    )  # distance read at distance
 
 
 def test_rear_wheel_reads_what_the_front_read_at_varying_speed():

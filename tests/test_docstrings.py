@@ -5,22 +5,36 @@ import inspect
 import pytest
 
 import roadss
-import roadss.estimate
 import roadss.comparison
-import roadss.pipeline
-import roadss.reproduction
+import roadss.estimate
 import roadss.files
 import roadss.lazy
 import roadss.metrics
+import roadss.pipeline
 import roadss.plotting
+import roadss.recurrence
+import roadss.reproduction
 import roadss.road
 import roadss.sensors
-import roadss.recurrence
-import roadss.threads
 import roadss.simulation
+import roadss.threads
 
-MODULES = [roadss, roadss.lazy, roadss.estimate, roadss.road, roadss.metrics, roadss.sensors, roadss.simulation, roadss.recurrence, roadss.threads,
-           roadss.reproduction, roadss.plotting, roadss.files, roadss.pipeline, roadss.comparison]
+MODULES = [
+    roadss,
+    roadss.lazy,
+    roadss.estimate,
+    roadss.road,
+    roadss.metrics,
+    roadss.sensors,
+    roadss.simulation,
+    roadss.recurrence,
+    roadss.threads,
+    roadss.reproduction,
+    roadss.plotting,
+    roadss.files,
+    roadss.pipeline,
+    roadss.comparison,
+]
 
 
 def _public_callables():
@@ -50,6 +64,11 @@ def test_every_parameter_documented(name, func):
     assert doc, f"{name} has no docstring"
     params = [p for p in inspect.signature(func).parameters if p not in ("self", "cls")]
     params = [p for p in params if not p.startswith("_")]
-    missing = [p for p in params if f"{p} :" not in doc and f"{p}," not in doc.split("\n\n")[0]
-               and not any(line.strip().lstrip("*").startswith(p) for line in doc.splitlines())]
+    missing = [
+        p
+        for p in params
+        if f"{p} :" not in doc
+        and f"{p}," not in doc.split("\n\n")[0]
+        and not any(line.strip().lstrip("*").startswith(p) for line in doc.splitlines())
+    ]
     assert not missing, f"{name} does not document {missing}"

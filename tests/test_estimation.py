@@ -15,12 +15,15 @@ def sensors():
     return s.with_noise(15.0, random_state=1)
 
 
-@pytest.mark.parametrize("model,columns", [
-    ("quarter", ["time", "distance", "road"]),
-    ("pitch", ["time", "distance", "road_front", "road_rear"]),
-    ("roll", ["time", "distance", "road_left", "road_right"]),
-    ("full", ["time", "distance", "road_fl", "road_fr", "road_rl", "road_rr"]),
-])
+@pytest.mark.parametrize(
+    "model,columns",
+    [
+        ("quarter", ["time", "distance", "road"]),
+        ("pitch", ["time", "distance", "road_front", "road_rear"]),
+        ("roll", ["time", "distance", "road_left", "road_right"]),
+        ("full", ["time", "distance", "road_fl", "road_fr", "road_rl", "road_rr"]),
+    ],
+)
 def test_estimate_writes_profile_and_summary(sensors, tmp_path, model, columns):
     est = estimate_road(sensors, 15.0, model=model, method="rts")
     profile, spatial, summary = est.write(tmp_path / model)
@@ -41,14 +44,20 @@ def test_full_rts_finds_the_class_and_distance(sensors):
 
 def test_iri_per_segment(sensors):
     # 30 s at 15 m/s, dx = 0.075 m: the IRI's slopes (over its 250 mm base, 3 samples) cover
-    # (n - 3) dx = 449.85 m, in segments of 90 m; the last one, 89.85 m, is kept (over half a segment)
+    # (n - 3) dx = 449.85 m, in segments of 90 m; the last one, 89.85 m, is kept (over half a
+    # segment)
     est = estimate_road(sensors, 15.0, model="full", method="rts", segment_length=90.0)
     summary = est.summary()
     dx = 15.0 / sensors.fs
     covered = (est.time.size - round(0.25 / dx)) * dx
     for name in est.road_names:
         segs = summary["iri_segments"][name]
-        assert [(s["start"], s["end"]) for s in segs][:4] == [(0, 90), (90, 180), (180, 270), (270, 360)]
+        assert [(s["start"], s["end"]) for s in segs][:4] == [
+            (0, 90),
+            (90, 180),
+            (180, 270),
+            (270, 360),
+        ]
         assert len(segs) == 5 and segs[-1]["end"] == pytest.approx(covered, abs=1e-6)
         # the whole-record IRI is the length-weighted mean of the segments'
         lengths = np.array([s["end"] - s["start"] for s in segs])
@@ -70,8 +79,14 @@ def test_bad_method(sensors):
 
 
 def test_comparison_rows_and_headline():
-    cfg = ComparisonConfig(models=("quarter", "full"), classes=("C",), snr_db=(None, 5.0), mass_factors=(1.0, 1.4),
-                           n_seeds=1, drive=DriveSettings(duration=20.0))
+    cfg = ComparisonConfig(
+        models=("quarter", "full"),
+        classes=("C",),
+        snr_db=(None, 5.0),
+        mass_factors=(1.0, 1.4),
+        n_seeds=1,
+        drive=DriveSettings(duration=20.0),
+    )
     rows = run_comparison(cfg, progress=False)
     # quarter: 1 road; full: 4 roads + mean; 4 methods; 2 SNR x 2 masses
     assert len(rows) == 4 * 4 * (1 + 5)
@@ -89,7 +104,13 @@ def test_comparison_rows_and_headline():
 
 def test_payload_search_reports_the_mass_factor():
     heavy, _ = drive("C", 32, DriveSettings(duration=30.0), 1.4)
-    est = estimate_road(heavy.with_noise(15.0, random_state=3), 15.0, model="full", method="rts", payload_search=True)
+    est = estimate_road(
+        heavy.with_noise(15.0, random_state=3),
+        15.0,
+        model="full",
+        method="rts",
+        payload_search=True,
+    )
     # grid 0.9-1.6 in steps of 0.2, refined by a bounded search: 1.401 measured; 5 % would
     # still tell 1.4 from the neighbouring hypotheses
     assert est.summary()["mass_factor"] == pytest.approx(1.4, rel=0.05)
@@ -109,19 +130,25 @@ def accelerating():
     t = np.arange(int(60 * fs) + 1) / fs
     v = 8.0 + 14.0 * t / t[-1]
     exc = paper_excitation("C", speed=v, fs=fs, random_state=3)
-    sens = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v).with_noise(20.0, random_state=4)
+    sens = SensorData.from_simulation(
+        simulate(full_car(), exc.time, exc.inputs), speed=v
+    ).with_noise(20.0, random_state=4)
     return exc, sens
 
 
 def _band_mac_in_distance(exc, est):
-    """Band MAC (1-50 m) of the front-left estimate against the left track, both read in distance."""
+    """Band MAC (1-50 m) of the front-left estimate against the left track, both in distance."""
     from roadss.metrics import compare
 
     dx = 0.05
-    grid = np.arange(exc.wheelbase + 5.0, exc.wheelbase + est.distance[-1] - 5.0, dx)  # front axle positions
+    grid = np.arange(
+        exc.wheelbase + 5.0, exc.wheelbase + est.distance[-1] - 5.0, dx
+    )  # front axle positions
     true = np.interp(grid, exc.left.distance, exc.left.elevation)
     found = np.interp(grid, est.distance + exc.wheelbase, est.roads[0])
-    return compare(true - true.mean(), found - found.mean(), fs=1 / dx, speed=1.0, band_m=(1.0, 50.0))["mac"]
+    return compare(
+        true - true.mean(), found - found.mean(), fs=1 / dx, speed=1.0, band_m=(1.0, 50.0)
+    )["mac"]
 
 
 def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
@@ -137,7 +164,10 @@ def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
     assert np.allclose(np.diff(grid), 15.0 / sens.fs)
     np.testing.assert_allclose(on_grid[0], np.interp(grid, est.distance, est.roads[0]), atol=1e-12)
     # the same data read as a constant-speed drive at the mean speed misplaces the road
-    assert _band_mac_in_distance(exc, estimate_road(sens, float(sens.speed.mean()), model="full")) < 0.2
+    assert (
+        _band_mac_in_distance(exc, estimate_road(sens, float(sens.speed.mean()), model="full"))
+        < 0.2
+    )
 
 
 def test_speed_must_come_from_somewhere(sensors):
@@ -158,8 +188,11 @@ def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
     from roadss.sensors import SensorData
 
     ramp = sensors.time / sensors.time[-1]
-    shifted = (sensors.signals + np.array([9.81, 0.11, 0.12, 0.10, 0.13])[:, None]
-               + np.array([0.2, 0.02, -0.02, 0.01, 0.02])[:, None] * ramp)
+    shifted = (
+        sensors.signals
+        + np.array([9.81, 0.11, 0.12, 0.10, 0.13])[:, None]
+        + np.array([0.2, 0.02, -0.02, 0.01, 0.02])[:, None] * ramp
+    )
     offset = SensorData(sensors.time, shifted, sensors.names)
     a = estimate_road(sensors, 15.0, model=model, method=method)
     b = estimate_road(offset, 15.0, model=model, method=method)
@@ -180,13 +213,22 @@ def test_accelerometers_only_full_car():
     from roadss.simulation import simulate
 
     exc = paper_excitation("C", speed=15.0, duration=30.0, fs=200.0, random_state=12)
-    full = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs),
-                                      optional=OPTIONAL_COLUMNS).with_noise(20.0, random_state=2)
+    full = SensorData.from_simulation(
+        simulate(full_car(), exc.time, exc.inputs), optional=OPTIONAL_COLUMNS
+    ).with_noise(20.0, random_state=2)
     keep = [i for i, n in enumerate(full.names) if not n.startswith("defl")]
     acc = SensorData(full.time, full.signals[keep], tuple(full.names[i] for i in keep))
     est = estimate_road(acc, 15.0, model="full", method="rts")
-    macs = [compare(exc.inputs[j] - exc.inputs[j].mean(), est.roads[j], fs=200.0, speed=15.0,
-                    band_m=(1.0, 50.0))["mac"] for j in range(4)]
+    macs = [
+        compare(
+            exc.inputs[j] - exc.inputs[j].mean(),
+            est.roads[j],
+            fs=200.0,
+            speed=15.0,
+            band_m=(1.0, 50.0),
+        )["mac"]
+        for j in range(4)
+    ]
     assert min(macs) > 0.9 and est.road_class == "C"
     with pytest.raises(ValueError, match="needs the four suspension deflections"):
         estimate_road(acc, 15.0, model="pitch", method="rts")

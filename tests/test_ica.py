@@ -9,8 +9,13 @@ from roadss.estimate import RobustICA, amari_index, center, kurtosis, make_ica, 
 
 def _sources(k, n=20000, seed=0):
     rng = np.random.default_rng(seed)
-    pool = [rng.laplace(size=n), rng.uniform(-1, 1, n), np.sign(rng.standard_normal(n)),
-            rng.exponential(size=n) - 1, rng.standard_t(5, n)]
+    pool = [
+        rng.laplace(size=n),
+        rng.uniform(-1, 1, n),
+        np.sign(rng.standard_normal(n)),
+        rng.exponential(size=n) - 1,
+        rng.standard_t(5, n),
+    ]
     S = np.column_stack(pool[:k])
     A = rng.standard_normal((k, k))
     return S, A, S @ A.T
@@ -35,11 +40,15 @@ def test_reported_kurtosis_is_that_of_the_extracted_sources(k):
     S, A, X = _sources(k)
     ica = RobustICA(deflation="orthogonal", random_state=1).fit(X)
     sources = ica.transform(X)
-    np.testing.assert_allclose(ica.kurtosis_, [kurtosis(s - s.mean()) for s in sources.T], rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(
+        ica.kurtosis_, [kurtosis(s - s.mean()) for s in sources.T], rtol=1e-6, atol=1e-9
+    )
     assert ica.n_iter_[-1] == 1
 
 
-@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")  # slow without whitening
+@pytest.mark.filterwarnings(
+    "ignore::sklearn.exceptions.ConvergenceWarning"
+)  # slow without whitening
 def test_robustica_without_prewhitening_needs_regression():
     S, A, X = _sources(3)
     ica = RobustICA(deflation="regression", prewhiten=False, random_state=2).fit(X)
@@ -101,13 +110,16 @@ def test_whitening_gives_identity_covariance():
     np.testing.assert_allclose(Z.T @ Z / len(Z), np.eye(3), atol=1e-10)
 
 
-@pytest.mark.parametrize("bad,match", [
-    ("constant", "constant or collinear"),
-    ("collinear", "constant or collinear"),
-    ("nan", "NaN"),
-    ("short", "at least 10 samples"),
-    ("1d", "2-D"),
-])
+@pytest.mark.parametrize(
+    "bad,match",
+    [
+        ("constant", "constant or collinear"),
+        ("collinear", "constant or collinear"),
+        ("nan", "NaN"),
+        ("short", "at least 10 samples"),
+        ("1d", "2-D"),
+    ],
+)
 def test_degenerate_input_raises(bad, match):
     _, _, X = _sources(3)
     if bad == "constant":
@@ -126,7 +138,9 @@ def test_degenerate_input_raises(bad, match):
 
 def test_convergence_warning_and_seed_reproducibility():
     rng = np.random.default_rng(0)
-    X = rng.standard_normal((5000, 3))  # Gaussian: no kurtosis to climb, rarely converges in 2 steps
+    X = rng.standard_normal(
+        (5000, 3)
+    )  # Gaussian: no kurtosis to climb, rarely converges in 2 steps
     with pytest.warns(ConvergenceWarning):
         RobustICA(max_iter=2, tol=1e-14, random_state=0).fit(X)
     _, _, X = _sources(3)

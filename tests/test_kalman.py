@@ -3,7 +3,13 @@ import pytest
 from scipy import integrate, linalg
 
 import roadss
-from roadss.estimate import KalmanRoadEstimator, SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.estimate import (
+    KalmanRoadEstimator,
+    SteadyStateFilter,
+    augment,
+    filterpy_filter,
+    noise_floor,
+)
 from roadss.estimate.steady_state import _riccati_doubling, steady_state_covariance
 from roadss.metrics import band_limit, mac
 from roadss.road import class_gd_n0, paper_excitation, reduced_inputs
@@ -29,8 +35,13 @@ def test_van_loan_process_noise_matches_numerical_integral():
     alpha, beta = 2 * np.pi * 0.011 * V, 2 * np.pi * 0.1 * np.sqrt(class_gd_n0("C") * V)
     Aa = np.block([[A, B], [np.zeros((1, 4)), np.array([[-alpha]])]])
     G = np.vstack([np.zeros((4, 1)), [[beta]]])
-    Qd, _ = integrate.quad_vec(lambda s: linalg.expm(Aa * s) @ G @ G.T @ linalg.expm(Aa.T * s) * 0.5, 0, 1 / FS,
-                               epsabs=0, epsrel=1e-12)
+    Qd, _ = integrate.quad_vec(
+        lambda s: linalg.expm(Aa * s) @ G @ G.T @ linalg.expm(Aa.T * s) * 0.5,
+        0,
+        1 / FS,
+        epsabs=0,
+        epsrel=1e-12,
+    )
     np.testing.assert_allclose(aug.Q, Qd, rtol=1e-8, atol=1e-12 * np.abs(Qd).max())
     np.testing.assert_allclose(aug.F, linalg.expm(Aa / FS), rtol=1e-12, atol=1e-14)
 
@@ -46,7 +57,11 @@ def test_road_state_stationary_variance():
 @pytest.mark.parametrize("model", ["quarter", "full"])
 def test_dare_and_doubling_agree_and_solve_the_riccati_equation(model):
     m = roadss.build_model(model)
-    sensors = ("defl", "body_acc") if model == "quarter" else ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
+    sensors = (
+        ("defl", "body_acc")
+        if model == "quarter"
+        else ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
+    )
     aug = augment(m, sensors, FS, V, class_gd_n0("C"))
     R = np.diag(np.full(len(sensors), 1e-6))
     P = steady_state_covariance(aug, R)
@@ -83,16 +98,17 @@ def test_fast_path_equals_filterpy(noisy_drive, model):
 def test_observer_system_runs_the_causal_filter(noisy_drive):
     # The fitted causal estimator as a discrete python-control system: its forced response from
     # rest to the (detrended) measurements must be the estimator's road, to rounding.
-    from scipy import signal
-
     import control
+    from scipy import signal
 
     sensors, _ = noisy_drive
     obs = observation_set(sensors, "full")
     est = KalmanRoadEstimator("full", smoother=False).fit(obs, V)
     sysd = est.observer_
     assert isinstance(sysd, control.StateSpace) and sysd.dt == pytest.approx(1 / FS)
-    assert list(sysd.input_labels) == list(obs.names) and list(sysd.output_labels) == list(est.road_names_)
+    assert list(sysd.input_labels) == list(obs.names) and list(sysd.output_labels) == list(
+        est.road_names_
+    )
     z = signal.detrend(obs.signals, axis=1, type="linear")
     road = control.forced_response(sysd, U=z).outputs
     assert np.abs(road - est.road_).max() <= 1e-9 * np.abs(est.road_).max()
@@ -125,8 +141,12 @@ def test_matched_model_recovers_the_road():
     keep = exc.time >= 5.0
     from roadss.sensors import Observations
 
-    obs = Observations("quarter", exc.time[keep] - 5.0, np.vstack([res["defl"], res["body_acc"]])[:, keep],
-                       ("defl", "body_acc"))
+    obs = Observations(
+        "quarter",
+        exc.time[keep] - 5.0,
+        np.vstack([res["defl"], res["body_acc"]])[:, keep],
+        ("defl", "body_acc"),
+    )
     est = KalmanRoadEstimator("quarter", road_class="D").fit(obs, V)
     assert _band_mac(u[:, keep], est.road_)[0] > 0.995
 

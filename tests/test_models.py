@@ -26,7 +26,9 @@ def test_full_car_matches_papers_printed_entries_that_are_not_typos():
     p = FullCarParams()
     K = full_car(p).stiffness_matrix
     assert K[0, 0] == pytest.approx(2 * p.ks_front + 2 * p.ks_rear)
-    assert K[1, 1] == pytest.approx(2 * p.ks_front * p.a1**2 + 2 * p.ks_rear * p.a2**2)  # k33 (pitch)
+    assert K[1, 1] == pytest.approx(
+        2 * p.ks_front * p.a1**2 + 2 * p.ks_rear * p.a2**2
+    )  # k33 (pitch)
     assert K[2, 2] == pytest.approx((p.b1**2 + p.b2**2) * (p.ks_front + p.ks_rear))  # k22 (roll)
     assert abs(K[0, 1]) == pytest.approx(abs(2 * p.a2 * p.ks_rear - 2 * p.a1 * p.ks_front))  # k13
     # The paper prints K(6,6) = k_f + k_tr; the rear wheel carries k_r.
@@ -40,7 +42,11 @@ def test_constant_road_raise_lifts_everything_and_leaves_deflections_zero(name):
     dc = np.atleast_2d(control.dcgain(sys)) @ np.ones(sys.ninputs)
     outputs = dict(zip(sys.output_labels, dc))
     for label, value in outputs.items():
-        if label.startswith(("defl", "tyre_defl")) or label.endswith(("_acc", "_vel")) or label in ("pitch", "roll"):
+        if (
+            label.startswith(("defl", "tyre_defl"))
+            or label.endswith(("_acc", "_vel"))
+            or label in ("pitch", "roll")
+        ):
             assert abs(value) < 1e-9, label
         elif label == "body_disp":
             assert value == pytest.approx(1.0, abs=1e-9)
@@ -82,8 +88,18 @@ def test_quarter_car_undamped_frequencies_closed_form():
 def test_named_signals():
     sys = full_car().statespace()
     assert sys.input_labels == ["road_fl", "road_fr", "road_rl", "road_rr"]
-    for name in ("body_disp", "body_vel", "body_acc", "pitch", "pitch_acc", "roll", "roll_acc",
-                 "defl_fl", "tyre_defl_rr", "wheel_acc_rl"):
+    for name in (
+        "body_disp",
+        "body_vel",
+        "body_acc",
+        "pitch",
+        "pitch_acc",
+        "roll",
+        "roll_acc",
+        "defl_fl",
+        "tyre_defl_rr",
+        "wheel_acc_rl",
+    ):
         assert name in sys.output_labels
     assert quarter_car().statespace().input_labels == ["road"]
     assert build_model("pitch").input_names == ("road_front", "road_rear")
@@ -115,5 +131,7 @@ def test_mass_variant_lowers_body_frequency():
     from roadss import modal_analysis
 
     nominal = modal_analysis(quarter_car()).damped_hz[0]
-    heavy = modal_analysis(quarter_car(dataclasses.replace(QuarterCarParams(), ms=350))).damped_hz[0]
+    heavy = modal_analysis(quarter_car(dataclasses.replace(QuarterCarParams(), ms=350))).damped_hz[
+        0
+    ]
     assert heavy < nominal

@@ -14,7 +14,14 @@ def test_defaults_are_the_papers_appendix_tables():
     quarter = QuarterCarParams()
     assert (quarter.ms, quarter.mu, quarter.ks, quarter.kt, quarter.cs) == (250, 53, 1e4, 2e5, 1000)
     pitch = PitchParams()
-    assert (pitch.ms, pitch.iy, pitch.ks_front, pitch.ks_rear, pitch.a1, pitch.a2) == (500, 550, 13e3, 1e4, 1.5, 1.57)
+    assert (pitch.ms, pitch.iy, pitch.ks_front, pitch.ks_rear, pitch.a1, pitch.a2) == (
+        500,
+        550,
+        13e3,
+        1e4,
+        1.5,
+        1.57,
+    )
     roll = RollParams()
     assert (roll.ms, roll.ix, roll.ks_left, roll.b1, roll.b2) == (500, 410, 11.5e3, 0.7, 0.75)
     assert full.wheelbase == pytest.approx(2.87)

@@ -49,7 +49,13 @@ def test_outputs_with_feedthrough(reverse, terms):
     n, m, p, N = 6, 2, 3, 300
     Ad = stable_matrix(rng, n)
     B0, B1 = rng.standard_normal((n, m)), rng.standard_normal((n, m))
-    B0, B1 = (B0, np.zeros_like(B1)) if terms == "B0" else (np.zeros_like(B0), B1) if terms == "B1" else (B0, B1)
+    B0, B1 = (
+        (B0, np.zeros_like(B1))
+        if terms == "B0"
+        else (np.zeros_like(B0), B1)
+        if terms == "B1"
+        else (B0, B1)
+    )
     C, D = rng.standard_normal((p, n)), rng.standard_normal((p, m))
     u, x0 = rng.standard_normal((m, N)), rng.standard_normal(n)
     ref = C @ loop(Ad, B0, B1, u, x0, reverse) + D @ u
@@ -67,7 +73,9 @@ def test_out_and_inputs_untouched():
     x = discrete_recurrence(Ad, np.zeros_like(B1), B1, u, out=out)
     assert x is out
     np.testing.assert_array_equal(u, u_copy)
-    np.testing.assert_allclose(out, loop(Ad, np.zeros_like(B1), B1, u, np.zeros(5)), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        out, loop(Ad, np.zeros_like(B1), B1, u, np.zeros(5)), rtol=0, atol=1e-12
+    )
 
 
 def test_real_modal_form_reconstructs():
@@ -83,7 +91,9 @@ def test_real_modal_form_reconstructs():
 
 def test_defective_matrix_rejected():
     with pytest.raises(ValueError, match="defective"):
-        discrete_recurrence([[0.5, 1.0], [0.0, 0.5]], np.zeros((2, 1)), np.ones((2, 1)), np.ones((1, 10)))
+        discrete_recurrence(
+            [[0.5, 1.0], [0.0, 0.5]], np.zeros((2, 1)), np.ones((2, 1)), np.ones((1, 10))
+        )
 
 
 def test_works_without_a_writable_numba_cache(tmp_path):
@@ -93,9 +103,13 @@ def test_works_without_a_writable_numba_cache(tmp_path):
     import subprocess
     import sys
 
-    code = ("import numpy as np; from roadss.recurrence import discrete_recurrence; "
-            "print(discrete_recurrence([[0.5]], [[0.0]], [[1.0]], np.ones((1, 4)))[0].tolist())")
+    code = (
+        "import numpy as np; from roadss.recurrence import discrete_recurrence; "
+        "print(discrete_recurrence([[0.5]], [[0.0]], [[1.0]], np.ones((1, 4)))[0].tolist())"
+    )
     env = dict(os.environ, NUMBA_CACHE_LOCATOR_CLASSES="ZipCacheLocator")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path)
+    res = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tmp_path
+    )
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "[0.0, 1.0, 1.5, 1.75]"

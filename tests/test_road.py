@@ -1,19 +1,39 @@
 import numpy as np
 import pytest
 
-from roadss.road import (ROAD_CLASSES, RoadProfile, class_bounds, class_from_gd, class_gd_n0, classify_road,
-                         generate_road, generate_shaping, iso_psd, paper_excitation, reduced_inputs, road_psd,
-                         shaping_filter, wheel_inputs)
+from roadss.road import (
+    ROAD_CLASSES,
+    RoadProfile,
+    class_bounds,
+    class_from_gd,
+    class_gd_n0,
+    classify_road,
+    generate_road,
+    generate_shaping,
+    iso_psd,
+    paper_excitation,
+    reduced_inputs,
+    road_psd,
+    shaping_filter,
+    wheel_inputs,
+)
 
 
 def test_class_table_and_bounds():
-    # Source: ISO 8608 geometric means Gd(n0) in 1e-6 m^3 and bounds at the neighbours' geometric means.
-    assert [class_gd_n0(c) * 1e6 for c in ROAD_CLASSES] == pytest.approx([16, 64, 256, 1024, 4096, 16384, 65536, 262144])
+    # Source: ISO 8608 geometric means Gd(n0) in 1e-6 m^3, bounds at the neighbours' geometric
+    # means.
+    assert [class_gd_n0(c) * 1e6 for c in ROAD_CLASSES] == pytest.approx(
+        [16, 64, 256, 1024, 4096, 16384, 65536, 262144]
+    )
     assert class_bounds("A") == (0.0, pytest.approx(32e-6))
     assert class_bounds("B") == (pytest.approx(32e-6), pytest.approx(128e-6))
     assert class_bounds("H")[1] == np.inf
-    assert [class_gd_n0(c, "paper") * 1e6 for c in "ABCDE"] == pytest.approx([4, 16, 64, 256, 1024])  # paper Table 1
-    assert class_from_gd(31e-6) == "A" and class_from_gd(33e-6) == "B" and class_from_gd(1e-3) == "D"
+    assert [class_gd_n0(c, "paper") * 1e6 for c in "ABCDE"] == pytest.approx(
+        [4, 16, 64, 256, 1024]
+    )  # paper Table 1
+    assert (
+        class_from_gd(31e-6) == "A" and class_from_gd(33e-6) == "B" and class_from_gd(1e-3) == "D"
+    )
     with pytest.raises(ValueError, match="road_class must be one of"):
         class_gd_n0("F", "paper")
     with pytest.raises(ValueError, match="convention"):
@@ -102,22 +122,36 @@ def test_rear_input_is_front_input_delayed_by_wheelbase_over_speed():
     delay = 2.87 / 15.0  # 76.53 samples: not an integer number of samples
     assert abs(delay * 400 - round(delay * 400)) > 0.1
     t = exc.time
-    np.testing.assert_allclose(exc.inputs[0], np.sin(2 * np.pi * (2.87 + 15.0 * t) / 5.0), atol=2e-5)
-    np.testing.assert_allclose(exc.inputs[2], np.sin(2 * np.pi * (2.87 + 15.0 * (t - delay)) / 5.0), atol=2e-5)
+    np.testing.assert_allclose(
+        exc.inputs[0], np.sin(2 * np.pi * (2.87 + 15.0 * t) / 5.0), atol=2e-5
+    )
+    np.testing.assert_allclose(
+        exc.inputs[2], np.sin(2 * np.pi * (2.87 + 15.0 * (t - delay)) / 5.0), atol=2e-5
+    )
 
 
 def test_paper_excitation_reads_both_tracks():
     exc = paper_excitation("C", speed=15.0, duration=10.0, fs=400.0, random_state=1)
     # the rear reads the profile exactly at the front's position minus the wheelbase
     # ((x + L) - L differs from x by rounding, ~1e-14 m)
-    np.testing.assert_allclose(exc.inputs[3], np.interp(exc.distance - exc.wheelbase, exc.right.distance,
-                                                        exc.right.elevation), rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(exc.inputs[0], np.interp(exc.distance, exc.left.distance, exc.left.elevation))
+    np.testing.assert_allclose(
+        exc.inputs[3],
+        np.interp(exc.distance - exc.wheelbase, exc.right.distance, exc.right.elevation),
+        rtol=0,
+        atol=1e-12,
+    )
+    np.testing.assert_array_equal(
+        exc.inputs[0], np.interp(exc.distance, exc.left.distance, exc.left.elevation)
+    )
     # right and left tracks are two realisations from independent child streams of the seed
     right_seed, left_seed = np.random.default_rng(1).spawn(2)
     length = exc.right.distance[-1]
-    np.testing.assert_array_equal(exc.right.elevation, generate_road("C", length, 0.02, right_seed).elevation)
-    np.testing.assert_array_equal(exc.left.elevation, generate_road("C", length, 0.02, left_seed).elevation)
+    np.testing.assert_array_equal(
+        exc.right.elevation, generate_road("C", length, 0.02, right_seed).elevation
+    )
+    np.testing.assert_array_equal(
+        exc.left.elevation, generate_road("C", length, 0.02, left_seed).elevation
+    )
     assert not np.allclose(exc.left.elevation, exc.right.elevation)
 
 
@@ -151,7 +185,9 @@ def test_profile_csv_named_column_and_resampling(tmp_path):
         RoadProfile.from_csv(tmp_path / "est.csv", column="road_fl")
     p = RoadProfile.from_csv(tmp_path / "est.csv", column="road_fl", resample=True)
     assert p.dx == pytest.approx(d[-1] / 199) and p.distance[-1] <= d[-1]
-    np.testing.assert_allclose(p.elevation, np.sin(p.distance), atol=(0.08**2) / 8)  # linear interpolation
+    np.testing.assert_allclose(
+        p.elevation, np.sin(p.distance), atol=(0.08**2) / 8
+    )  # linear interpolation
     with pytest.raises(ValueError, match="lacks column 'road_rr'"):
         RoadProfile.from_csv(tmp_path / "est.csv", column="road_rr")
 

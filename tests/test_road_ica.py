@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
-from roadss.reproduction import ReproductionConfig, estimate_scenario, table4
-from roadss.scenario import DriveSettings, drive
-from roadss.road import reduced_inputs
-from roadss.sensors import observation_set
 from roadss.estimate import RoadICA, integrate_twice, resolve_model
+from roadss.reproduction import ReproductionConfig, estimate_scenario, table4
+from roadss.road import reduced_inputs
+from roadss.scenario import DriveSettings, drive
+from roadss.sensors import observation_set
 
 CFG = ReproductionConfig(n_seeds=1, drive=DriveSettings(duration=30.0))
 
@@ -26,7 +26,9 @@ def test_integrate_twice_recovers_displacement_and_applies_the_highpass():
     z, acc = _burst(1.3, t)
     # 1.3 Hz is 6.5x the 0.2 Hz corner: weight 1/sqrt(1 + 6.5^-8) = 1 - 3e-7; the burst's
     # spectrum (width ~0.05 Hz) stays far above the corner, so the round trip is exact to ~1e-6.
-    np.testing.assert_allclose(integrate_twice(acc, fs, highpass_hz=0.2), z, atol=1e-5 * np.abs(z).max())
+    np.testing.assert_allclose(
+        integrate_twice(acc, fs, highpass_hz=0.2), z, atol=1e-5 * np.abs(z).max()
+    )
     # At 0.1 Hz, half the corner, the order-4 weight is 1/sqrt(1 + 2^8) = 0.0624.
     z_low, acc_low = _burst(0.1, t, width=15.0)
     ratio = np.abs(integrate_twice(acc_low, fs, highpass_hz=0.2)).max() / np.abs(z_low).max()
@@ -47,7 +49,9 @@ def test_paper_literal_variant_fails_displacement_variant_works(scenario):
     obs = observation_set(sensors, "quarter")
     truth = reduced_inputs(inputs, "quarter")
     truth -= truth.mean(axis=1, keepdims=True)
-    literal = RoadICA("quarter", variant="paper", resolution="reference", random_state=0).fit(obs, reference=truth)
+    literal = RoadICA("quarter", variant="paper", resolution="reference", random_state=0).fit(
+        obs, reference=truth
+    )
     default = RoadICA("quarter", random_state=0).fit(obs)
     from roadss.metrics import mac
 
@@ -82,7 +86,17 @@ def test_table4_rows_hold_paper_columns():
             rows += estimate_scenario(road, 3, model, CFG)
     table = table4(rows)
     assert len(table) == 10
-    for key in ("road", "model", "excitation", "mac", "er", "ef", "paper_mac", "paper_er", "paper_ef"):
+    for key in (
+        "road",
+        "model",
+        "excitation",
+        "mac",
+        "er",
+        "ef",
+        "paper_mac",
+        "paper_er",
+        "paper_ef",
+    ):
         assert key in table[0]
     assert all(0.0 <= r["mac"] <= 1.0 for r in table)
 
@@ -92,7 +106,9 @@ def test_resolve_model_matches_explicit_least_squares():
     rng = np.random.default_rng(7)
     m, k, n_obs, n = 2, 3, 4, 2000
     sources = rng.standard_normal((k, n))
-    G = rng.standard_normal((m, k, n_obs, n)) * np.array([1.0, 10.0, 0.1, 3.0])[:, None]  # channel units differ
+    G = (
+        rng.standard_normal((m, k, n_obs, n)) * np.array([1.0, 10.0, 0.1, 3.0])[:, None]
+    )  # channel units differ
     true_w = np.array([[0.0, 2.0, 0.0], [-1.5, 0.0, 0.0]])  # road 0 = 2 s1, road 1 = -1.5 s0
     Y = np.einsum("jk,jkct->ct", true_w, G)
     Y += 0.05 * Y.std(axis=1, keepdims=True) * rng.standard_normal(Y.shape)
@@ -102,8 +118,12 @@ def test_resolve_model_matches_explicit_least_squares():
     coef, *_ = np.linalg.lstsq(design, target, rcond=None)
     _, weights, residual = resolve_model(sources, Y, G, span=True)
     np.testing.assert_allclose(weights, coef.reshape(m, k), rtol=1e-9, atol=1e-12)
-    assert residual == pytest.approx(np.linalg.norm(target - design @ coef) / np.linalg.norm(target), rel=1e-9)
-    _, weights, residual = resolve_model(sources, Y, G, span=False)  # picks s1 for road 0, s0 for road 1
+    assert residual == pytest.approx(
+        np.linalg.norm(target - design @ coef) / np.linalg.norm(target), rel=1e-9
+    )
+    _, weights, residual = resolve_model(
+        sources, Y, G, span=False
+    )  # picks s1 for road 0, s0 for road 1
     assert np.flatnonzero(weights[0]).tolist() == [1] and np.flatnonzero(weights[1]).tolist() == [0]
     np.testing.assert_allclose(weights[[0, 1], [1, 0]], [2.0, -1.5], rtol=0.01)
     with pytest.raises(ValueError, match="at least 4 sources"):

@@ -10,13 +10,17 @@ from roadss.simulation import simulate
 @pytest.fixture(scope="module")
 def sensors():
     exc = paper_excitation("D", speed=15.0, duration=5.0, fs=200.0, random_state=4)
-    return SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), optional=("pitch_acc",))
+    return SensorData.from_simulation(
+        simulate(full_car(), exc.time, exc.inputs), optional=("pitch_acc",)
+    )
 
 
 def test_observation_sets_follow_the_paper(sensors):
     q = observation_set(sensors, "quarter")
     assert q.names == ("defl", "body_acc")
-    np.testing.assert_allclose(q.signals[0], np.mean([sensors[f"defl_{c}"] for c in ("fl", "fr", "rl", "rr")], axis=0))
+    np.testing.assert_allclose(
+        q.signals[0], np.mean([sensors[f"defl_{c}"] for c in ("fl", "fr", "rl", "rr")], axis=0)
+    )
     p = observation_set(sensors, "pitch")
     assert p.names == ("defl_front", "defl_rear", "body_acc")
     np.testing.assert_allclose(p.signals[1], (sensors["defl_rl"] + sensors["defl_rr"]) / 2)
@@ -50,7 +54,9 @@ def test_speed_column_round_trip_and_untouched_by_noise(sensors, tmp_path):
     with_speed = SensorData(sensors.time, sensors.signals, sensors.names, v)
     with_speed.with_noise(5.0, random_state=0).to_csv(tmp_path / "v.csv")
     back = read_sensor_csv(tmp_path / "v.csv")
-    assert back.names == sensors.names  # speed is not a sensor channel: observation sets never see it
+    assert (
+        back.names == sensors.names
+    )  # speed is not a sensor channel: observation sets never see it
     np.testing.assert_allclose(back.speed, v, rtol=1e-9)
     sensors.to_csv(tmp_path / "s.csv")
     assert read_sensor_csv(tmp_path / "s.csv").speed is None
@@ -60,13 +66,26 @@ def test_accelerometer_only_csv(tmp_path):
     header = "time,body_acc,wheel_acc_fl,wheel_acc_fr,wheel_acc_rl,wheel_acc_rr,pitch_acc"
     rows = [f"{i * 0.01},0.1,0.2,0.3,0.4,0.5,0.01" for i in range(300)]
     s = read_sensor_csv(_write(tmp_path, header, rows))
-    assert s.names == ("body_acc", "pitch_acc", "wheel_acc_fl", "wheel_acc_fr", "wheel_acc_rl", "wheel_acc_rr")
+    assert s.names == (
+        "body_acc",
+        "pitch_acc",
+        "wheel_acc_fl",
+        "wheel_acc_fr",
+        "wheel_acc_rl",
+        "wheel_acc_rr",
+    )
     assert observation_set(s, "full").names == s.names
-    with pytest.raises(ValueError, match="quarter model's observation set needs the four suspension deflections"):
+    with pytest.raises(
+        ValueError, match="quarter model's observation set needs the four suspension deflections"
+    ):
         observation_set(s, "quarter")
     # neither the deflections nor all four wheel accelerations: named
     with pytest.raises(ValueError, match=r"lacks column\(s\) defl_fl.*or wheel_acc_fl"):
-        read_sensor_csv(_write(tmp_path, "time,body_acc,wheel_acc_fl", [f"{i * 0.01},0.1,0.2" for i in range(300)]))
+        read_sensor_csv(
+            _write(
+                tmp_path, "time,body_acc,wheel_acc_fl", [f"{i * 0.01},0.1,0.2" for i in range(300)]
+            )
+        )
 
 
 def _write(tmp_path, header, rows):
@@ -82,17 +101,20 @@ def _rows(n=500, dt=0.01):
     return [f"{i * dt},0.1,0.01,0.02,0.03,0.04" for i in range(n)]
 
 
-@pytest.mark.parametrize("case,match", [
-    ("missing", "does not exist"),
-    ("empty", "empty"),
-    ("columns", "lacks column"),
-    ("nan", "NaN"),
-    ("text", "non-numeric"),
-    ("decreasing", "strictly increasing"),
-    ("nonuniform", "uniformly"),
-    ("short", "at least 2 s"),
-    ("speed", "column 'speed' must be > 0 \\(m/s\\), got -1 at row 12"),
-])
+@pytest.mark.parametrize(
+    "case,match",
+    [
+        ("missing", "does not exist"),
+        ("empty", "empty"),
+        ("columns", "lacks column"),
+        ("nan", "NaN"),
+        ("text", "non-numeric"),
+        ("decreasing", "strictly increasing"),
+        ("nonuniform", "uniformly"),
+        ("short", "at least 2 s"),
+        ("speed", "column 'speed' must be > 0 \\(m/s\\), got -1 at row 12"),
+    ],
+)
 def test_reader_rejects_bad_files(tmp_path, case, match):
     rows = _rows()
     if case == "missing":

@@ -20,7 +20,9 @@ def test_fast_matches_lsim_to_1e9(drive, name):
     fast = simulate(model, drive.time, u, method="fast")
     scale = np.abs(ref.outputs).max(axis=1)
     assert np.max(np.abs(fast.outputs - ref.outputs).max(axis=1) / scale) < 1e-9
-    np.testing.assert_allclose(fast.states, ref.states, rtol=0, atol=1e-9 * np.abs(ref.states).max())
+    np.testing.assert_allclose(
+        fast.states, ref.states, rtol=0, atol=1e-9 * np.abs(ref.states).max()
+    )
 
 
 def test_outputs_alone_match_lsim(drive):
@@ -47,8 +49,10 @@ def test_newmark_agrees_with_lsim(drive):
         err = np.abs(nm[name] - ref[name]).max() / np.abs(ref[name]).max()
         assert err < tol, (name, err)
     fine = paper_excitation("C", speed=15.0, duration=8.0, fs=1000.0, random_state=2)
-    e1 = np.abs(simulate(model, fine.time, fine.inputs, "newmark")["defl_fl"]
-                - simulate(model, fine.time, fine.inputs, "lsim")["defl_fl"]).max()
+    e1 = np.abs(
+        simulate(model, fine.time, fine.inputs, "newmark")["defl_fl"]
+        - simulate(model, fine.time, fine.inputs, "lsim")["defl_fl"]
+    ).max()
     e2 = np.abs(nm["defl_fl"] - ref["defl_fl"]).max()
     assert 2.5 < e2 / e1 < 6.0
 

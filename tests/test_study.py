@@ -7,15 +7,35 @@ import time
 
 import pytest
 
-from roadss.study import StudyConfig, load_study, read_results, run_scenario, run_study, scenario_key, scenarios, study_report
+from roadss.study import (
+    StudyConfig,
+    load_study,
+    read_results,
+    run_scenario,
+    run_study,
+    scenario_key,
+    scenarios,
+    study_report,
+)
 
-SMALL = StudyConfig(road_classes=("B", "D"), seeds=2, duration=8.0, settle=2.0, snr_db=(None, 5.0),
-                    mass_factors=(1.0,), models=("quarter",), methods=("ica", "rts"))
+SMALL = StudyConfig(
+    road_classes=("B", "D"),
+    seeds=2,
+    duration=8.0,
+    settle=2.0,
+    snr_db=(None, 5.0),
+    mass_factors=(1.0,),
+    models=("quarter",),
+    methods=("ica", "rts"),
+)
 
 
 def _metrics(rows):
     """Everything but timings, keyed by scenario."""
-    return {r["key"]: {k: v for k, v in r.items() if not k.endswith("_s") and k != "traceback"} for r in rows}
+    return {
+        r["key"]: {k: v for k, v in r.items() if not k.endswith("_s") and k != "traceback"}
+        for r in rows
+    }
 
 
 def test_grid_and_keys():
@@ -38,7 +58,9 @@ def test_workers_do_not_change_results(tmp_path):
 def test_dask_local_cluster_gives_identical_metrics(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     run_study(SMALL, tmp_path / "local", workers=1, progress=False)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
         with distributed.Client(cluster) as client:
             run_study(SMALL, tmp_path / "dask", scheduler="dask", address=client, progress=False)
     assert _metrics(read_results(tmp_path / "local")) == _metrics(read_results(tmp_path / "dask"))
@@ -58,14 +80,34 @@ def test_rerun_skips_done_and_torn_lines_are_redone(tmp_path):
 
 def test_killed_study_resumes_to_exactly_all_rows(tmp_path):
     cfg = tmp_path / "study.toml"
-    cfg.write_text('[study]\nroad_classes = ["A", "B", "C", "D", "E"]\nseeds = 6\nduration = 8.0\nsettle = 2.0\n'
-                   'snr_db = ["none", 5.0]\nmodels = ["quarter"]\nmethods = ["rts"]\n')  # 60 scenarios
+    cfg.write_text(
+        '[study]\nroad_classes = ["A", "B", "C", "D", "E"]\nseeds = 6\nduration = '
+        "8.0\nsettle = 2.0\n"
+        'snr_db = ["none", 5.0]\nmodels = ["quarter"]\nmethods = ["rts"]\n'
+    )  # 60 scenarios
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "roadss.cli", "study", str(cfg), "--out", str(out), "--workers", "2", "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    cmd = [
+        sys.executable,
+        "-m",
+        "roadss.cli",
+        "study",
+        str(cfg),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True
+    )
     deadline = time.time() + 120
     while time.time() < deadline:
-        lines = (out / "results.jsonl").read_text().count("\n") if (out / "results.jsonl").exists() else 0
+        lines = (
+            (out / "results.jsonl").read_text().count("\n")
+            if (out / "results.jsonl").exists()
+            else 0
+        )
         if lines >= 3:
             break
         time.sleep(0.05)
@@ -97,7 +139,9 @@ def test_failing_scenario_is_recorded_and_study_goes_on(tmp_path, monkeypatch):
     bad = [r for r in read_results(tmp_path) if r["error"]]
     assert {r["seed"] for r in bad} == {1001} and "estimator exploded" in bad[0]["error"]
     written = study_report(tmp_path)
-    assert any(p.name == "summary.csv" for p in written) and any(p.name == "mac_vs_snr.png" for p in written)
+    assert any(p.name == "summary.csv" for p in written) and any(
+        p.name == "mac_vs_snr.png" for p in written
+    )
 
 
 def test_run_scenario_never_raises():
@@ -105,14 +149,17 @@ def test_run_scenario_never_raises():
     assert row["error"].startswith("ValueError") and "road_class" in row["error"]
 
 
-@pytest.mark.parametrize("text,match", [
-    ("[study]\nroad_clases = ['A']\n", "unknown key"),
-    ("[study\n", "not valid TOML"),
-    ("[other]\nseeds = 1\n", r"needs a \[study\] table"),
-    ("[study]\nseeds = 0\n", "seeds must be a positive integer"),
-    ("[study]\nmethods = ['neural']\n", "methods must be one of"),
-    ("[study]\nspeeds = [-5.0]\n", "speeds"),
-])
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        ("[study]\nroad_clases = ['A']\n", "unknown key"),
+        ("[study\n", "not valid TOML"),
+        ("[other]\nseeds = 1\n", r"needs a \[study\] table"),
+        ("[study]\nseeds = 0\n", "seeds must be a positive integer"),
+        ("[study]\nmethods = ['neural']\n", "methods must be one of"),
+        ("[study]\nspeeds = [-5.0]\n", "speeds"),
+    ],
+)
 def test_load_study_errors(tmp_path, text, match):
     path = tmp_path / "s.toml"
     path.write_text(text)

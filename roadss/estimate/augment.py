@@ -51,8 +51,9 @@ class AugmentedModel:
     dt: float
 
 
-def augment(vehicle: VehicleModel, sensors, fs: float, speed: float, gd_n0: float,
-            n_low: float = 0.011) -> AugmentedModel:
+def augment(
+    vehicle: VehicleModel, sensors, fs: float, speed: float, gd_n0: float, n_low: float = 0.011
+) -> AugmentedModel:
     """Augment ``vehicle`` with one ISO shaping filter per road input and discretise it.
 
     Road state: r' = -2 pi n_low v r + 2 pi n0 sqrt(gd_n0 v) w with w of one-sided unit PSD
@@ -79,7 +80,10 @@ def augment(vehicle: VehicleModel, sensors, fs: float, speed: float, gd_n0: floa
     names, C, D = vehicle.output_matrices()
     missing = [s for s in sensors if s not in names]
     if missing:
-        raise ValueError(f"sensors {missing} are not outputs of the {vehicle.name} model; outputs: {', '.join(names)}")
+        raise ValueError(
+            f"sensors {missing} are not outputs of the {vehicle.name} model; outputs: "
+            f"{', '.join(names)}"
+        )
     rows = [names.index(s) for s in sensors]
     n, m = A.shape[0], B.shape[1]
     alpha = 2 * np.pi * n_low * speed
@@ -96,4 +100,6 @@ def augment(vehicle: VehicleModel, sensors, fs: float, speed: float, gd_n0: floa
     Q = F @ E[:N, N:]
     Q = 0.5 * (Q + Q.T)
     H = np.hstack([C[rows], D[rows]])
-    return AugmentedModel(F, Q, H, tuple(sensors), np.arange(n, N), vehicle.state_names + vehicle.input_names, dt)
+    return AugmentedModel(
+        F, Q, H, tuple(sensors), np.arange(n, N), vehicle.state_names + vehicle.input_names, dt
+    )

@@ -13,7 +13,16 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.decomposition import FastICA
 from sklearn.exceptions import ConvergenceWarning
 
-__all__ = ["center", "whiten", "kurtosis", "optimal_step", "RobustICA", "make_ica", "amari_index", "ICA_METHODS"]
+__all__ = [
+    "center",
+    "whiten",
+    "kurtosis",
+    "optimal_step",
+    "RobustICA",
+    "make_ica",
+    "amari_index",
+    "ICA_METHODS",
+]
 
 ICA_METHODS = ("robustica", "fastica")
 
@@ -74,9 +83,11 @@ def whiten(X, rtol: float = 1e-10):
     cov = X.T @ X / X.shape[0]
     d, E = np.linalg.eigh(cov)
     if d.max() <= 0 or d.min() <= rtol * d.max():
-        raise ValueError(f"X has constant or collinear features (covariance eigenvalues {d}); "
-                         "remove redundant channels")
-    W = E @ np.diag(d ** -0.5) @ E.T
+        raise ValueError(
+            f"X has constant or collinear features (covariance eigenvalues {d}); "
+            "remove redundant channels"
+        )
+    W = E @ np.diag(d**-0.5) @ E.T
     return X @ W.T, W
 
 
@@ -98,7 +109,18 @@ def _line_coefficients(a: np.ndarray, b: np.ndarray, a2: np.ndarray = None):
     ``a2`` is ``a * a`` when the caller has it."""
     a2 = a * a if a2 is None else a2
     b2, ab = b * b, a * b
-    m4 = np.array([np.dot(b2, b2), 4 * np.dot(ab, b2), 6 * np.dot(a2, b2), 4 * np.dot(a2, ab), np.dot(a2, a2)]) / a.size
+    m4 = (
+        np.array(
+            [
+                np.dot(b2, b2),
+                4 * np.dot(ab, b2),
+                6 * np.dot(a2, b2),
+                4 * np.dot(a2, ab),
+                np.dot(a2, a2),
+            ]
+        )
+        / a.size
+    )
     m2 = np.array([b2.sum(), 2 * ab.sum(), a2.sum()]) / a.size
     return m4, m2  # highest power first (numpy.polyval order)
 
@@ -133,7 +155,9 @@ def _best_step(P, Q):
     num = np.polysub(np.polymul(np.polyder(P), Q), 2 * np.polymul(P, np.polyder(Q)))
     num = np.trim_zeros(num[1:] if abs(num[0]) < 1e-12 * np.abs(num).max() else num, "f")
     roots = np.roots(num) if num.size > 1 else np.array([])
-    cands = np.concatenate([roots[np.abs(roots.imag) < 1e-9 * (1 + np.abs(roots.real))].real, [0.0]])
+    cands = np.concatenate(
+        [roots[np.abs(roots.imag) < 1e-9 * (1 + np.abs(roots.real))].real, [0.0]]
+    )
     ks = np.polyval(P, cands) / np.polyval(Q, cands) ** 2 - 3.0
     best = int(np.argmax(np.abs(ks)))
     return float(cands[best]), float(ks[best])
@@ -175,8 +199,15 @@ class RobustICA(TransformerMixin, BaseEstimator):
         Iterations used per component.
     """
 
-    def __init__(self, n_components=None, deflation="orthogonal", prewhiten=True, max_iter=200, tol=1e-8,
-                 random_state=None):
+    def __init__(
+        self,
+        n_components=None,
+        deflation="orthogonal",
+        prewhiten=True,
+        max_iter=200,
+        tol=1e-8,
+        random_state=None,
+    ):
         self.n_components = n_components
         self.deflation = deflation
         self.prewhiten = prewhiten
@@ -186,12 +217,18 @@ class RobustICA(TransformerMixin, BaseEstimator):
 
     def _check_params(self, n_features):
         if self.deflation not in ("orthogonal", "regression"):
-            raise ValueError(f"deflation must be 'orthogonal' or 'regression', got {self.deflation!r}")
+            raise ValueError(
+                f"deflation must be 'orthogonal' or 'regression', got {self.deflation!r}"
+            )
         if self.deflation == "orthogonal" and not self.prewhiten:
-            raise ValueError("deflation='orthogonal' needs prewhiten=True; use deflation='regression'")
+            raise ValueError(
+                "deflation='orthogonal' needs prewhiten=True; use deflation='regression'"
+            )
         k = n_features if self.n_components is None else self.n_components
         if not isinstance(k, (int, np.integer)) or not 1 <= k <= n_features:
-            raise ValueError(f"n_components must be an int in 1..{n_features}, got {self.n_components!r}")
+            raise ValueError(
+                f"n_components must be an int in 1..{n_features}, got {self.n_components!r}"
+            )
         if not (isinstance(self.max_iter, (int, np.integer)) and self.max_iter >= 1):
             raise ValueError(f"max_iter must be a positive int, got {self.max_iter!r}")
         return int(k)
@@ -227,12 +264,15 @@ class RobustICA(TransformerMixin, BaseEstimator):
             w = self._project(w, W[:i])
             w /= np.linalg.norm(w)
             converged = False
-            for it in range(1, self.max_iter + 1):
+            for it in range(1, self.max_iter + 1):  # noqa: B007 (it counts the iterations, read below)
                 y_ = residual @ w
                 y2 = y_ * y_
                 p2 = y2.sum() / n
                 p4 = np.dot(y2, y2) / n
-                g = 4 * (residual.T @ (y2 * y_) / n) / p2**2 - 4 * p4 * (residual.T @ y_ / n) / p2**3
+                g = (
+                    4 * (residual.T @ (y2 * y_) / n) / p2**2
+                    - 4 * p4 * (residual.T @ y_ / n) / p2**3
+                )
                 g = self._project(g, W[:i])  # search inside the orthogonal complement
                 # Only g's part tangent to the sphere at w moves w: the line w + mu g, normalised,
                 # reaches the same directions, without the singular step that sends w + mu g to 0
@@ -251,8 +291,12 @@ class RobustICA(TransformerMixin, BaseEstimator):
                     break
             n_iter[i] = it
             if not converged:
-                warnings.warn(f"RobustICA component {i} did not converge in {self.max_iter} iterations "
-                              f"(last change {change:.2e} > tol {self.tol:g})", ConvergenceWarning, stacklevel=2)
+                warnings.warn(
+                    f"RobustICA component {i} did not converge in {self.max_iter} iterations "
+                    f"(last change {change:.2e} > tol {self.tol:g})",
+                    ConvergenceWarning,
+                    stacklevel=2,
+                )
             s = residual @ w
             W[i], sources[:, i] = w, s
             if self.deflation == "regression":

@@ -34,10 +34,14 @@ def integrate_twice(acc, fs: float, highpass_hz: float = 0.2, order: int = 4):
     check_positive("highpass_hz", highpass_hz)
     n = a.shape[-1]
     a = a - a.mean(axis=-1, keepdims=True)
-    size = next_fast_len(2 * n, real=True)  # 2n can have large prime factors (FFT cost n log n -> n^2)
+    size = next_fast_len(
+        2 * n, real=True
+    )  # 2n can have large prime factors (FFT cost n log n -> n^2)
     spec = np.fft.rfft(a, size, axis=-1)
     f = np.fft.rfftfreq(size, 1.0 / fs)
     gain = np.zeros_like(f)
     pos = f > 0
-    gain[pos] = -1.0 / (2 * np.pi * f[pos]) ** 2 / np.sqrt(1.0 + (highpass_hz / f[pos]) ** (2 * order))
+    gain[pos] = (
+        -1.0 / (2 * np.pi * f[pos]) ** 2 / np.sqrt(1.0 + (highpass_hz / f[pos]) ** (2 * order))
+    )
     return np.fft.irfft(spec * gain, size, axis=-1)[..., :n]

@@ -76,8 +76,19 @@ class KalmanRoadEstimator(BaseEstimator):
         linear trend first).
     """
 
-    def __init__(self, model="full", smoother=True, road_class="auto", gd_n0=None, noise_floor_rel=1e-3,
-                 mass_factors=None, n_low=0.011, class_band=(0.02, 1.0), backend="fast", params=None):
+    def __init__(
+        self,
+        model="full",
+        smoother=True,
+        road_class="auto",
+        gd_n0=None,
+        noise_floor_rel=1e-3,
+        mass_factors=None,
+        n_low=0.011,
+        class_band=(0.02, 1.0),
+        backend="fast",
+        params=None,
+    ):
         self.model = model
         self.smoother = smoother
         self.road_class = road_class
@@ -128,16 +139,20 @@ class KalmanRoadEstimator(BaseEstimator):
         KalmanRoadEstimator
             ``self``, fitted.
         """
-        from ..validation import check_choice
         from ..road.distance import speed_profile
         from ..road.iso8608 import class_from_gd, class_gd_n0
         from ..sensors import Observations
+        from ..validation import check_choice
 
         if not isinstance(observations, Observations):
-            raise TypeError("observations must be an Observations object (see roadss.sensors.observation_set)")
+            raise TypeError(
+                "observations must be an Observations object (see roadss.sensors.observation_set)"
+            )
         check_choice("backend", self.backend, ("fast", "filterpy"))
         if speed is None:
-            raise ValueError("speed is required by the Kalman methods: a number or one value per sample (m/s)")
+            raise ValueError(
+                "speed is required by the Kalman methods: a number or one value per sample (m/s)"
+            )
         # The model describes deviations from static equilibrium: a sensor's offset (gravity in
         # an accelerometer, a deflection sensor's zero) and linear drift are removed first.
         z = signal.detrend(observations.signals, axis=1, type="linear")

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
+
+from ..metrics import psd
 
 __all__ = ["noise_floor"]
 
@@ -25,6 +26,6 @@ def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
         Fractions of the Nyquist frequency.
     """
     x = np.atleast_2d(np.asarray(signals, dtype=float))
-    f, p = signal.welch(x, fs=fs, nperseg=min(x.shape[1], 1024), axis=-1)
+    f, p = psd(x, fs, nperseg=min(x.shape[1], 1024))
     sel = (f >= band[0] * fs / 2) & (f <= band[1] * fs / 2)
     return np.median(p[:, sel], axis=1) * fs / 2

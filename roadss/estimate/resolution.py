@@ -23,7 +23,7 @@ def _centred(x):
 
 
 def resolve_reference(sources, reference):
-    """Pick, for each reference road, the source with the largest MAC, and scale it by least squares.
+    """For each reference road, the source of largest MAC, scaled by least squares.
 
     Parameters
     ----------
@@ -41,7 +41,9 @@ def resolve_reference(sources, reference):
     """
     S, R = _centred(np.atleast_2d(sources)), _centred(np.atleast_2d(reference))
     if R.shape[0] > S.shape[0]:
-        raise ValueError(f"reference has {R.shape[0]} roads but only {S.shape[0]} sources were extracted")
+        raise ValueError(
+            f"reference has {R.shape[0]} roads but only {S.shape[0]} sources were extracted"
+        )
     corr = (R @ S.T) ** 2 / np.outer((R * R).sum(1), (S * S).sum(1))
     selection, taken = [None] * R.shape[0], set()
     for flat in np.argsort(corr, axis=None)[::-1]:  # greedy, best match first

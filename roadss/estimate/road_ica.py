@@ -6,11 +6,11 @@ import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
 
-from ..vehicle.models import build_model
 from ..sensors import Observations
-from .resolution import model_responses, resolve_model, resolve_reference
+from ..vehicle.models import build_model
 from .ica import make_ica
 from .integrate import integrate_twice
+from .resolution import model_responses, resolve_model, resolve_reference
 
 __all__ = ["RoadICA", "VARIANTS", "RESOLUTIONS"]
 
@@ -63,8 +63,16 @@ class RoadICA(BaseEstimator):
         The fitted ICA.
     """
 
-    def __init__(self, model="quarter", variant="displacement", method="robustica", resolution="model-span",
-                 highpass_hz=0.2, params=None, random_state=None):
+    def __init__(
+        self,
+        model="quarter",
+        variant="displacement",
+        method="robustica",
+        resolution="model-span",
+        highpass_hz=0.2,
+        params=None,
+        random_state=None,
+    ):
         self.model = model
         self.variant = variant
         self.method = method
@@ -106,9 +114,14 @@ class RoadICA(BaseEstimator):
         check_choice("variant", self.variant, VARIANTS)
         check_choice("resolution", self.resolution, RESOLUTIONS)
         if not isinstance(observations, Observations):
-            raise TypeError("observations must be an Observations object (see roadss.sensors.observation_set)")
+            raise TypeError(
+                "observations must be an Observations object (see roadss.sensors.observation_set)"
+            )
         if observations.model != self.model:
-            raise ValueError(f"observations are for model {observations.model!r}, estimator is for {self.model!r}")
+            raise ValueError(
+                f"observations are for model {observations.model!r}, estimator is for "
+                f"{self.model!r}"
+            )
         vehicle = build_model(self.model, self.params)
         t = observations.time
         fs = 1.0 / (t[1] - t[0])
@@ -125,14 +138,20 @@ class RoadICA(BaseEstimator):
                 raise ValueError("resolution='reference' needs the true roads as reference")
             ref = np.atleast_2d(np.asarray(reference, dtype=float))
             if ref.shape != (len(self.road_names_), t.size):
-                raise ValueError(f"reference must have shape ({len(self.road_names_)}, {t.size}), got {ref.shape}")
+                raise ValueError(
+                    f"reference must have shape ({len(self.road_names_)}, {t.size}), got "
+                    f"{ref.shape}"
+                )
             self.road_, selection = resolve_reference(self.sources_, ref)
             S = self.sources_ - self.sources_.mean(axis=1, keepdims=True)
             self.weights_ = np.zeros((len(selection), len(S)))
             for j, i in enumerate(selection):
                 self.weights_[j, i] = (self.road_[j] @ S[i]) / (S[i] @ S[i])
         else:
-            responses = model_responses(vehicle, t, self.sources_, names, lambda y: self._preprocess(y, names, fs))
-            self.road_, self.weights_, self.residual_ = resolve_model(self.sources_, X, responses,
-                                                                      span=self.resolution == "model-span")
+            responses = model_responses(
+                vehicle, t, self.sources_, names, lambda y: self._preprocess(y, names, fs)
+            )
+            self.road_, self.weights_, self.residual_ = resolve_model(
+                self.sources_, X, responses, span=self.resolution == "model-span"
+            )
         return self

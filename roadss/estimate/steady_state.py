@@ -26,7 +26,9 @@ def _riccati_doubling(F, H, Q, R, tol=1e-13, max_iter=200):
         if np.linalg.norm(P_new - P) <= tol * np.linalg.norm(P_new):
             return 0.5 * (P_new + P_new.T)
         A, G, P = A_new, G_new, P_new
-    raise ValueError("the Riccati iteration did not converge: is the model detectable from these sensors?")
+    raise ValueError(
+        "the Riccati iteration did not converge: is the model detectable from these sensors?"
+    )
 
 
 def steady_state_covariance(aug: AugmentedModel, R) -> np.ndarray:
@@ -125,9 +127,17 @@ class SteadyStateFilter:
         n = self.aug.F.shape[0]
         Af = (np.eye(n) - self.K @ self.aug.H) @ self.aug.F
         names = self.aug.state_names
-        return control.ss(Af, self.K, Af[rows], self.K[rows], dt=self.aug.dt, inputs=list(self.aug.sensors),
-                          states=[f"{s}_prev" for s in names], outputs=[names[i] for i in rows],
-                          name="kalman_road_observer")
+        return control.ss(
+            Af,
+            self.K,
+            Af[rows],
+            self.K[rows],
+            dt=self.aug.dt,
+            inputs=list(self.aug.sensors),
+            states=[f"{s}_prev" for s in names],
+            outputs=[names[i] for i in rows],
+            name="kalman_road_observer",
+        )
 
     def smooth(self, x_filtered) -> np.ndarray:
         """RTS-smoothed states x[k|N] from filtered states, shape (n, n_time).
@@ -158,7 +168,13 @@ class SteadyStateFilter:
         e = z - self.aug.H @ prior
         Sinv_e = np.linalg.solve(self.S, e)
         _, logdet = np.linalg.slogdet(self.S)
-        return float(-0.5 * (np.einsum("ij,ij->", e, Sinv_e) + e.shape[1] * (logdet + e.shape[0] * np.log(2 * np.pi))))
+        return float(
+            -0.5
+            * (
+                np.einsum("ij,ij->", e, Sinv_e)
+                + e.shape[1] * (logdet + e.shape[0] * np.log(2 * np.pi))
+            )
+        )
 
 
 def filterpy_filter(aug: AugmentedModel, R, z, P0, smooth: bool = True):

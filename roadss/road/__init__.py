@@ -1,11 +1,29 @@
-"""Roads: ISO 8608 classes and generators, wheel excitation, distance along a drive, IRI (loaded on first use)."""
+"""Roads: ISO 8608 classes and generators, wheel excitation, distance along a drive, IRI.
+
+Names are loaded on first use.
+"""
 
 from ..lazy import attach
 
 _EXPORTS = {
-    "iso8608": ["ISO_BAND", "N0", "ROAD_CLASSES", "ClassFit", "RoadProfile", "class_bounds", "class_from_gd",
-                "class_gd_n0", "classify_road", "classify_roads", "generate_road", "generate_shaping",
-                "generate_spectral", "iso_psd", "road_psd", "shaping_filter"],
+    "iso8608": [
+        "ISO_BAND",
+        "N0",
+        "ROAD_CLASSES",
+        "ClassFit",
+        "RoadProfile",
+        "class_bounds",
+        "class_from_gd",
+        "class_gd_n0",
+        "classify_road",
+        "classify_roads",
+        "generate_road",
+        "generate_shaping",
+        "generate_spectral",
+        "iso_psd",
+        "road_psd",
+        "shaping_filter",
+    ],
     "excitation": ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"],
     "distance": ["speed_profile", "distance_from_speed", "to_uniform_distance", "along_distance"],
     "roughness": ["iri", "IRIResult"],

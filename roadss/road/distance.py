@@ -1,4 +1,4 @@
-"""Time and distance along a drive: speed profiles, distance travelled, uniform-distance resampling."""
+"""Time and distance along a drive: speed profiles, distance travelled, uniform-distance grids."""
 
 from __future__ import annotations
 
@@ -27,7 +27,9 @@ def speed_profile(speed, n_time: int) -> np.ndarray:
         return np.full(n_time, check_positive("speed", speed))
     v = check_signal("speed", speed, ndim=1)
     if v.size != n_time:
-        raise ValueError(f"speed must be a number or hold one value per sample ({n_time}), got {v.size}")
+        raise ValueError(
+            f"speed must be a number or hold one value per sample ({n_time}), got {v.size}"
+        )
     if np.any(v <= 0):
         i = int(np.argmax(v <= 0))
         raise ValueError(f"speed must be > 0 everywhere, got {float(v[i]):g} at sample {i}")
@@ -83,7 +85,9 @@ def to_uniform_distance(distance, signals, dx: float = None):
         raise ValueError("distance must be strictly increasing")
     x = check_signal("signals", signals)
     if x.shape[-1] != d.size:
-        raise ValueError(f"signals must have {d.size} samples along the last axis, got {x.shape[-1]}")
+        raise ValueError(
+            f"signals must have {d.size} samples along the last axis, got {x.shape[-1]}"
+        )
     span = d[-1] - d[0]
     dx = span / (d.size - 1) if dx is None else check_positive("dx", dx)
     grid = d[0] + dx * np.arange(int(np.floor(span / dx * (1 + 1e-12))) + 1)

@@ -6,9 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..validation import check_positive
 from ..vehicle.models import group_matrix
 from ..vehicle.params import FullCarParams
-from ..validation import check_positive
 from .distance import distance_from_speed, speed_profile
 from .iso8608 import RoadProfile, generate_road
 
@@ -37,8 +37,14 @@ class WheelExcitation:
     input_names: tuple = INPUT_NAMES
 
 
-def wheel_inputs(left: RoadProfile, right: RoadProfile, fs: float, speed, wheelbase: float,
-                 duration: float = None) -> WheelExcitation:
+def wheel_inputs(
+    left: RoadProfile,
+    right: RoadProfile,
+    fs: float,
+    speed,
+    wheelbase: float,
+    duration: float = None,
+) -> WheelExcitation:
     """Sample the tracks under the four wheels at a constant or varying speed.
 
     The rear axle starts at distance 0 and the front axle at ``wheelbase``; both read the profile
@@ -65,40 +71,62 @@ def wheel_inputs(left: RoadProfile, right: RoadProfile, fs: float, speed, wheelb
         check_positive(name, value)
     if not (isinstance(left, RoadProfile) and isinstance(right, RoadProfile)):
         raise TypeError("left and right must be RoadProfile objects")
-    if left.distance.shape != right.distance.shape or not np.allclose(left.distance, right.distance):
+    if left.distance.shape != right.distance.shape or not np.allclose(
+        left.distance, right.distance
+    ):
         raise ValueError("left and right must share one distance grid")
     road_length = left.distance[-1] - wheelbase
     if road_length <= 0:
-        raise ValueError(f"tracks of {left.distance[-1]:.3g} m are shorter than the wheelbase {wheelbase} m")
+        raise ValueError(
+            f"tracks of {left.distance[-1]:.3g} m are shorter than the wheelbase {wheelbase} m"
+        )
     if np.ndim(speed) == 0:
         speed = check_positive("speed", speed)
         available = road_length / speed
         duration = available if duration is None else check_positive("duration", duration)
         if duration > available + 1e-12:
-            raise ValueError(f"duration {duration} s needs {duration * speed + wheelbase:.1f} m of road, "
-                             f"the tracks hold {left.distance[-1]:.1f} m")
+            raise ValueError(
+                f"duration {duration} s needs {duration * speed + wheelbase:.1f} m of road, "
+                f"the tracks hold {left.distance[-1]:.1f} m"
+            )
         t = np.arange(int(np.floor(duration * fs + 1e-9)) + 1) / fs
         x_rear = speed * t
     else:
         if duration is not None:
-            raise ValueError("duration must be None with a speed array: the array's length sets the record")
+            raise ValueError(
+                "duration must be None with a speed array: the array's length sets the record"
+            )
         speed = speed_profile(speed, np.size(speed))
         t = np.arange(speed.size) / fs
         x_rear = distance_from_speed(speed, fs)
         if x_rear[-1] > road_length + 1e-9:
-            raise ValueError(f"the speed profile covers {x_rear[-1] + wheelbase:.1f} m of road, "
-                             f"the tracks hold {left.distance[-1]:.1f} m")
+            raise ValueError(
+                f"the speed profile covers {x_rear[-1] + wheelbase:.1f} m of road, "
+                f"the tracks hold {left.distance[-1]:.1f} m"
+            )
     x_front = x_rear + wheelbase
-    u = np.vstack([np.interp(x_front, left.distance, left.elevation),
-                   np.interp(x_front, right.distance, right.elevation),
-                   np.interp(x_rear, left.distance, left.elevation),
-                   np.interp(x_rear, right.distance, right.elevation)])
+    u = np.vstack(
+        [
+            np.interp(x_front, left.distance, left.elevation),
+            np.interp(x_front, right.distance, right.elevation),
+            np.interp(x_rear, left.distance, left.elevation),
+            np.interp(x_rear, right.distance, right.elevation),
+        ]
+    )
     return WheelExcitation(t, u, x_front, speed, float(wheelbase), left, right)
 
 
-def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: float = 500.0,
-                     random_state=None, wheelbase: float = None, dx: float = 0.02, method: str = "spectral",
-                     convention: str = "iso") -> WheelExcitation:
+def paper_excitation(
+    road_class: str,
+    speed=15.0,
+    duration: float = None,
+    fs: float = 500.0,
+    random_state=None,
+    wheelbase: float = None,
+    dx: float = 0.02,
+    method: str = "spectral",
+    convention: str = "iso",
+) -> WheelExcitation:
     """The paper's four-wheel scheme: right track of class X, left track another realisation.
 
     Excitation 1 (front right) and 2 (front left) are independent realisations of the class;
@@ -125,7 +153,9 @@ def paper_excitation(road_class: str, speed=15.0, duration: float = None, fs: fl
     convention : {"iso", "paper"}
         Class value table.
     """
-    wheelbase = FullCarParams().wheelbase if wheelbase is None else check_positive("wheelbase", wheelbase)
+    wheelbase = (
+        FullCarParams().wheelbase if wheelbase is None else check_positive("wheelbase", wheelbase)
+    )
     check_positive("fs", fs)
     if np.ndim(speed) == 0:
         duration = 60.0 if duration is None else check_positive("duration", duration)

@@ -18,9 +18,24 @@ from ..validation import check_choice, check_positive, check_signal
 if TYPE_CHECKING:
     import control
 
-__all__ = ["N0", "ISO_BAND", "ROAD_CLASSES", "class_gd_n0", "class_bounds", "iso_psd",
-           "RoadProfile", "shaping_filter", "generate_shaping", "generate_spectral", "generate_road",
-           "road_psd", "ClassFit", "classify_road", "classify_roads", "class_from_gd"]
+__all__ = [
+    "N0",
+    "ISO_BAND",
+    "ROAD_CLASSES",
+    "class_gd_n0",
+    "class_bounds",
+    "iso_psd",
+    "RoadProfile",
+    "shaping_filter",
+    "generate_shaping",
+    "generate_spectral",
+    "generate_road",
+    "road_psd",
+    "ClassFit",
+    "classify_road",
+    "classify_roads",
+    "class_from_gd",
+]
 
 N0 = 0.1  #: reference spatial frequency [cycles/m]
 ISO_BAND = (0.011, 2.83)  #: spatial-frequency band of the ISO class fit [cycles/m]
@@ -149,22 +164,30 @@ class RoadProfile:
         columns = {}
         for c in ("distance", column):
             if c not in frame.columns:
-                raise ValueError(f"profile file {str(path)!r} lacks column {c!r}; expected distance,{column}")
+                raise ValueError(
+                    f"profile file {str(path)!r} lacks column {c!r}; expected distance,{column}"
+                )
             values = pd.to_numeric(frame[c], errors="coerce")
             if values.isna().any():
                 row = int(np.argmax(values.isna().to_numpy()))
-                raise ValueError(f"column {c!r} of {str(path)!r} holds a non-numeric or empty value "
-                                 f"{frame[c].iloc[row]!r} at row {row + 2}")
+                raise ValueError(
+                    f"column {c!r} of {str(path)!r} holds a non-numeric or empty value "
+                    f"{frame[c].iloc[row]!r} at row {row + 2}"
+                )
             columns[c] = check_signal(c, values.to_numpy(), ndim=1, min_length=64)
         x, z = columns["distance"], columns[column]
         step = np.diff(x)
         if np.any(step <= 0):
-            raise ValueError(f"distance in {str(path)!r} must be strictly increasing "
-                             f"(row {int(np.argmax(step <= 0)) + 3})")
+            raise ValueError(
+                f"distance in {str(path)!r} must be strictly increasing "
+                f"(row {int(np.argmax(step <= 0)) + 3})"
+            )
         if not np.allclose(step, step[0], rtol=1e-3, atol=0):
             if not resample:
-                raise ValueError(f"distance in {str(path)!r} must increase with a uniform step "
-                                 "(resample=True / --resample interpolates a non-uniform one)")
+                raise ValueError(
+                    f"distance in {str(path)!r} must increase with a uniform step "
+                    "(resample=True / --resample interpolates a non-uniform one)"
+                )
             x, z = to_uniform_distance(x, z)
         return cls(x - x[0], z)
 
@@ -178,7 +201,9 @@ class RoadProfile:
         """
         from ..files import write_text
 
-        lines = ["distance,elevation"] + [f"{x:.6f},{z:.9e}" for x, z in zip(self.distance, self.elevation)]
+        lines = ["distance,elevation"] + [
+            f"{x:.6f},{z:.9e}" for x, z in zip(self.distance, self.elevation)
+        ]
         write_text(path, "\n".join(lines) + "\n")
 
 
@@ -187,11 +212,15 @@ def _grid(length: float, dx: float) -> np.ndarray:
     check_positive("dx", dx)
     n = int(round(length / dx)) + 1
     if n < 16:
-        raise ValueError(f"length/dx must give at least 16 samples, got {n} (length={length}, dx={dx})")
+        raise ValueError(
+            f"length/dx must give at least 16 samples, got {n} (length={length}, dx={dx})"
+        )
     return np.arange(n) * dx
 
 
-def shaping_filter(gd_n0: float, speed: float, n_low: float = 0.011, form: str = "iso") -> control.StateSpace:
+def shaping_filter(
+    gd_n0: float, speed: float, n_low: float = 0.011, form: str = "iso"
+) -> control.StateSpace:
     """First-order road shaping filter (the paper's Eq. 10) as a python-control system.
 
     ``form="iso"``: y' = -2 pi n_low v y + 2 pi n0 sqrt(gd_n0 v) w, whose PSD is
@@ -222,12 +251,26 @@ def shaping_filter(gd_n0: float, speed: float, n_low: float = 0.011, form: str =
         a, b = -2 * np.pi * n_low * speed, 2 * np.pi * N0 * np.sqrt(gd_n0 * speed)
     else:
         a, b = -0.2 * np.pi * speed, np.sqrt(gd_n0 * speed)
-    return control.ss([[a]], [[b]], [[1.0]], [[0.0]], inputs=["noise"], outputs=["road"], states=["road"],
-                      name=f"road_filter_{form}")
+    return control.ss(
+        [[a]],
+        [[b]],
+        [[1.0]],
+        [[0.0]],
+        inputs=["noise"],
+        outputs=["road"],
+        states=["road"],
+        name=f"road_filter_{form}",
+    )
 
 
-def generate_shaping(gd_n0: float, length: float, dx: float, random_state=None, n_low: float = 0.011,
-                     form: str = "iso") -> RoadProfile:
+def generate_shaping(
+    gd_n0: float,
+    length: float,
+    dx: float,
+    random_state=None,
+    n_low: float = 0.011,
+    form: str = "iso",
+) -> RoadProfile:
     """Random profile from the shaping filter, sampled exactly (stationary start, no transient).
 
     The samples are those of the continuous process, so their PSD aliases near the Nyquist
@@ -236,7 +279,8 @@ def generate_shaping(gd_n0: float, length: float, dx: float, random_state=None, 
 
     The filter is evaluated in the spatial domain (speed 1 m/s, so time = distance); its
     Ornstein-Uhlenbeck process is sampled exactly: y_{k+1} = a y_k + e_k, a = exp(A dx),
-    ``var(e_k) = B^2 (1 - a^2) / (4 abs(A))`` for the one-sided unit-PSD noise of :func:`shaping_filter`.
+    ``var(e_k) = B^2 (1 - a^2) / (4 abs(A))`` for the one-sided unit-PSD noise of
+    :func:`shaping_filter`.
 
     Parameters
     ----------
@@ -265,8 +309,14 @@ def generate_shaping(gd_n0: float, length: float, dx: float, random_state=None, 
     return RoadProfile(x, y)
 
 
-def generate_spectral(gd_n0: float, length: float, dx: float, random_state=None, band=(0.011, None),
-                      waviness: float = 2.0) -> RoadProfile:
+def generate_spectral(
+    gd_n0: float,
+    length: float,
+    dx: float,
+    random_state=None,
+    band=(0.011, None),
+    waviness: float = 2.0,
+) -> RoadProfile:
     """Random profile by spectral synthesis: harmonics with ISO amplitudes and random phases.
 
     Each FFT bin n_k = k / (N dx) inside ``band`` gets amplitude sqrt(2 Gd(n_k) dn) and a
@@ -306,8 +356,14 @@ def generate_spectral(gd_n0: float, length: float, dx: float, random_state=None,
     return RoadProfile(x, np.fft.irfft(spectrum, n=N))
 
 
-def generate_road(road_class: str, length: float, dx: float, random_state=None, method: str = "spectral",
-                  convention: str = "iso") -> RoadProfile:
+def generate_road(
+    road_class: str,
+    length: float,
+    dx: float,
+    random_state=None,
+    method: str = "spectral",
+    convention: str = "iso",
+) -> RoadProfile:
     """Random profile of an ISO 8608 class.
 
     Parameters
@@ -328,7 +384,9 @@ def generate_road(road_class: str, length: float, dx: float, random_state=None, 
     gd = class_gd_n0(road_class, convention)
     if check_choice("method", method, GENERATORS) == "spectral":
         return generate_spectral(gd, length, dx, random_state)
-    return generate_shaping(gd, length, dx, random_state, form="paper" if method == "shaping-paper" else "iso")
+    return generate_shaping(
+        gd, length, dx, random_state, form="paper" if method == "shaping-paper" else "iso"
+    )
 
 
 def road_psd(elevation, dx: float, segment_length: float = 100.0):
@@ -404,7 +462,9 @@ def classify_roads(roads, dx: float, band=(0.02, 1.0), convention: str = "iso") 
     rows = np.atleast_2d(np.asarray(roads, dtype=float))
     fits = [classify_road(r - r.mean(), dx, band=band, convention=convention) for r in rows]
     gd = float(np.exp(np.mean([np.log(f.gd_n0) for f in fits])))
-    return ClassFit(class_from_gd(gd, convention), gd, float(np.mean([f.waviness for f in fits])), fits[0].band)
+    return ClassFit(
+        class_from_gd(gd, convention), gd, float(np.mean([f.waviness for f in fits])), fits[0].band
+    )
 
 
 def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") -> ClassFit:
@@ -430,7 +490,10 @@ def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") 
     n, g = road_psd(z, dx, segment_length=segment)
     lo, hi = max(band[0], 2 * n[0]), min(band[1], 0.4 / dx)
     if not hi > lo:
-        raise ValueError(f"elevation is too short or too coarse for the band {band}: resolves {lo:.3g}-{hi:.3g} cycles/m")
+        raise ValueError(
+            f"elevation is too short or too coarse for the band {band}: resolves "
+            f"{lo:.3g}-{hi:.3g} cycles/m"
+        )
     edges = lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)
     centres, levels = [], []
     for a, b in zip(edges[:-1], edges[1:]):

@@ -30,10 +30,14 @@ _INIT = 11.0  # initialisation length [m]
 def golden_car_matrices():
     """``(A, B)`` of the golden car, states [z_s, z_s_dot, z_u, z_u_dot], input road elevation."""
     k1, k2, mu, c = (GOLDEN_CAR[k] for k in ("k1", "k2", "mu", "c"))
-    A = np.array([[0.0, 1.0, 0.0, 0.0],
-                  [-k2, -c, k2, c],
-                  [0.0, 0.0, 0.0, 1.0],
-                  [k2 / mu, c / mu, -(k1 + k2) / mu, -c / mu]])
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0, 0.0],
+            [-k2, -c, k2, c],
+            [0.0, 0.0, 0.0, 1.0],
+            [k2 / mu, c / mu, -(k1 + k2) / mu, -c / mu],
+        ]
+    )
     B = np.array([[0.0], [0.0], [0.0], [k1 / mu]])
     return A, B
 
@@ -69,7 +73,9 @@ def iri(elevation, dx: float, segment_length: float = 100.0) -> IRIResult:
     check_positive("segment_length", segment_length)
     k = max(1, int(round(_BASE / dx)))
     if y.size <= k + 1:
-        raise ValueError(f"elevation must span more than the 250 mm base: {y.size} samples at dx={dx} m")
+        raise ValueError(
+            f"elevation must span more than the 250 mm base: {y.size} samples at dx={dx} m"
+        )
     slope = (y[k:] - y[:-k]) / (k * dx)  # 250 mm moving average, as a slope (m/m)
     n_init = min(slope.size, max(1, int(round(_INIT / dx))))
     s0 = (y[min(n_init, y.size - 1)] - y[0]) / (min(n_init, y.size - 1) * dx)
@@ -79,8 +85,16 @@ def iri(elevation, dx: float, segment_length: float = 100.0) -> IRIResult:
     big[:4, :4], big[:4, 4:] = A * dt, B * dt
     E = linalg.expm(big)  # zero-order hold on the slope: exact for a piecewise-linear profile
     # z_s' - z_u' [m/m]: in the slope formulation the states are slopes
-    rel = np.abs(discrete_recurrence(E[:4, :4], E[:4, 4:], np.zeros((4, 1)), slope[None, :], x0=[s0, 0.0, s0, 0.0],
-                                     C=[[1.0, 0.0, -1.0, 0.0]])[0])
+    rel = np.abs(
+        discrete_recurrence(
+            E[:4, :4],
+            E[:4, 4:],
+            np.zeros((4, 1)),
+            slope[None, :],
+            x0=[s0, 0.0, s0, 0.0],
+            C=[[1.0, 0.0, -1.0, 0.0]],
+        )[0]
+    )
     distance = np.arange(slope.size) * dx
     segments = []
     start = 0.0
@@ -89,6 +103,8 @@ def iri(elevation, dx: float, segment_length: float = 100.0) -> IRIResult:
         end = min(start + segment_length, total)
         if end - start >= 0.5 * segment_length or not segments:
             sel = (distance >= start - 1e-9) & (distance < end - 1e-9)
-            segments.append({"start": float(start), "end": float(end), "iri": float(1000 * rel[sel].mean())})
+            segments.append(
+                {"start": float(start), "end": float(end), "iri": float(1000 * rel[sel].mean())}
+            )
         start = end
     return IRIResult(float(1000 * rel.mean()), segments)

@@ -3,10 +3,25 @@
 from ..lazy import attach
 
 _EXPORTS = {
-    "params": ["QuarterCarParams", "PitchParams", "RollParams", "FullCarParams",
-               "scale_sprung_mass"],
-    "models": ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car",
-               "build_model", "CORNER_GROUPS", "FULL_CORNERS", "group_matrix"],
+    "params": [
+        "QuarterCarParams",
+        "PitchParams",
+        "RollParams",
+        "FullCarParams",
+        "scale_sprung_mass",
+    ],
+    "models": [
+        "Corner",
+        "VehicleModel",
+        "quarter_car",
+        "pitch_model",
+        "roll_model",
+        "full_car",
+        "build_model",
+        "CORNER_GROUPS",
+        "FULL_CORNERS",
+        "group_matrix",
+    ],
     "modal": ["ModalResult", "modal_analysis", "frequency_response"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

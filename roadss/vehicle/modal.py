@@ -57,7 +57,9 @@ def _label(vehicle: VehicleModel, shape: np.ndarray) -> str:
     energy = energy / energy.sum()
     nb = len(vehicle.body_dofs)
     if energy[:nb].sum() >= 0.5:
-        return {"heave": "bounce", "pitch": "pitch", "roll": "roll"}[vehicle.body_dofs[int(np.argmax(energy[:nb]))]]
+        return {"heave": "bounce", "pitch": "pitch", "roll": "roll"}[
+            vehicle.body_dofs[int(np.argmax(energy[:nb]))]
+        ]
     wheel = energy[nb:] / energy[nb:].sum()
     active = [i for i in range(len(wheel)) if wheel[i] > 0.1]
     names = [vehicle.corners[i].name for i in active]

@@ -17,8 +17,18 @@ from ..registry import MODEL_NAMES
 from ..validation import check_choice
 from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
-__all__ = ["Corner", "VehicleModel", "quarter_car", "pitch_model", "roll_model", "full_car",
-           "build_model", "CORNER_GROUPS", "FULL_CORNERS", "group_matrix"]
+__all__ = [
+    "Corner",
+    "VehicleModel",
+    "quarter_car",
+    "pitch_model",
+    "roll_model",
+    "full_car",
+    "build_model",
+    "CORNER_GROUPS",
+    "FULL_CORNERS",
+    "group_matrix",
+]
 
 
 @dataclass(frozen=True)
@@ -135,7 +145,12 @@ class VehicleModel:
         ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``, ``wheel_acc_<c>``.
         """
         n, nc = self.n_dof, len(self.corners)
-        M, K, Cd, B = self.mass_matrix, self.stiffness_matrix, self.damping_matrix, self.road_input_matrix
+        M, K, Cd, B = (
+            self.mass_matrix,
+            self.stiffness_matrix,
+            self.damping_matrix,
+            self.road_input_matrix,
+        )
         Minv = np.linalg.inv(M)
         acc_x = np.hstack([-Minv @ K, -Minv @ Cd])  # q_ddot = acc_x @ x + acc_u @ u
         acc_u = Minv @ B
@@ -176,7 +191,12 @@ class VehicleModel:
     def state_matrices(self):
         """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners)."""
         n = self.n_dof
-        M, K, Cd, Br = self.mass_matrix, self.stiffness_matrix, self.damping_matrix, self.road_input_matrix
+        M, K, Cd, Br = (
+            self.mass_matrix,
+            self.stiffness_matrix,
+            self.damping_matrix,
+            self.road_input_matrix,
+        )
         Minv = np.linalg.inv(M)
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ Cd]])
         B = np.vstack([np.zeros((n, len(self.corners))), Minv @ Br])
@@ -186,8 +206,16 @@ class VehicleModel:
         """The model as a ``control.StateSpace`` with named inputs, states and outputs."""
         A, B = self.state_matrices()
         names, C, D = self.output_matrices()
-        return control.ss(A, B, C, D, inputs=list(self.input_names), outputs=list(names),
-                          states=list(self.state_names), name=f"{self.name}_vehicle")
+        return control.ss(
+            A,
+            B,
+            C,
+            D,
+            inputs=list(self.input_names),
+            outputs=list(names),
+            states=list(self.state_names),
+            name=f"{self.name}_vehicle",
+        )
 
 
 def quarter_car(params: QuarterCarParams | None = None) -> VehicleModel:
@@ -200,7 +228,9 @@ def quarter_car(params: QuarterCarParams | None = None) -> VehicleModel:
     """
     p = params or QuarterCarParams()
     _check_params(p, QuarterCarParams)
-    return VehicleModel("quarter", ("heave",), (p.ms,), (Corner("", 0.0, 0.0, p.ks, p.cs, p.kt, p.mu),), p)
+    return VehicleModel(
+        "quarter", ("heave",), (p.ms,), (Corner("", 0.0, 0.0, p.ks, p.cs, p.kt, p.mu),), p
+    )
 
 
 def pitch_model(params: PitchParams | None = None) -> VehicleModel:
@@ -213,8 +243,10 @@ def pitch_model(params: PitchParams | None = None) -> VehicleModel:
     """
     p = params or PitchParams()
     _check_params(p, PitchParams)
-    corners = (Corner("front", p.a1, 0.0, p.ks_front, p.cs_front, p.kt_front, p.mu_front),
-               Corner("rear", -p.a2, 0.0, p.ks_rear, p.cs_rear, p.kt_rear, p.mu_rear))
+    corners = (
+        Corner("front", p.a1, 0.0, p.ks_front, p.cs_front, p.kt_front, p.mu_front),
+        Corner("rear", -p.a2, 0.0, p.ks_rear, p.cs_rear, p.kt_rear, p.mu_rear),
+    )
     return VehicleModel("pitch", ("heave", "pitch"), (p.ms, p.iy), corners, p)
 
 
@@ -228,8 +260,10 @@ def roll_model(params: RollParams | None = None) -> VehicleModel:
     """
     p = params or RollParams()
     _check_params(p, RollParams)
-    corners = (Corner("left", 0.0, p.b2, p.ks_left, p.cs_left, p.kt_left, p.mu_left),
-               Corner("right", 0.0, -p.b1, p.ks_right, p.cs_right, p.kt_right, p.mu_right))
+    corners = (
+        Corner("left", 0.0, p.b2, p.ks_left, p.cs_left, p.kt_left, p.mu_left),
+        Corner("right", 0.0, -p.b1, p.ks_right, p.cs_right, p.kt_right, p.mu_right),
+    )
     return VehicleModel("roll", ("heave", "roll"), (p.ms, p.ix), corners, p)
 
 
@@ -245,8 +279,12 @@ def full_car(params: FullCarParams | None = None) -> VehicleModel:
     _check_params(p, FullCarParams)
     front = dict(ks=p.ks_front, cs=p.cs_front, kt=p.kt_front, mu=p.mu_front)
     rear = dict(ks=p.ks_rear, cs=p.cs_rear, kt=p.kt_rear, mu=p.mu_rear)
-    corners = (Corner("fl", p.a1, p.b2, **front), Corner("fr", p.a1, -p.b1, **front),
-               Corner("rl", -p.a2, p.b2, **rear), Corner("rr", -p.a2, -p.b1, **rear))
+    corners = (
+        Corner("fl", p.a1, p.b2, **front),
+        Corner("fr", p.a1, -p.b1, **front),
+        Corner("rl", -p.a2, p.b2, **rear),
+        Corner("rr", -p.a2, -p.b1, **rear),
+    )
     return VehicleModel("full", ("heave", "pitch", "roll"), (p.ms, p.iy, p.ix), corners, p)
 
 

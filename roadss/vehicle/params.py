@@ -30,18 +30,21 @@ class _Validated:
             kind = f.metadata.get("kind")
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise TypeError(
-                    f"{type(self).__name__}.{f.name} must be a real number in {f.metadata.get('unit')}, "
+                    f"{type(self).__name__}.{f.name} must be a real number in "
+                    f"{f.metadata.get('unit')}, "
                     f"got {value!r}"
                 )
             if not math.isfinite(value):
                 raise ValueError(f"{type(self).__name__}.{f.name} must be finite, got {value!r}")
             if kind == "positive" and value <= 0:
                 raise ValueError(
-                    f"{type(self).__name__}.{f.name} must be > 0 {f.metadata['unit']}, got {value!r}"
+                    f"{type(self).__name__}.{f.name} must be > 0 {f.metadata['unit']}, got "
+                    f"{value!r}"
                 )
             if kind == "nonnegative" and value < 0:
                 raise ValueError(
-                    f"{type(self).__name__}.{f.name} must be >= 0 {f.metadata['unit']}, got {value!r}"
+                    f"{type(self).__name__}.{f.name} must be >= 0 {f.metadata['unit']}, got "
+                    f"{value!r}"
                 )
 
 
@@ -167,5 +170,7 @@ def scale_sprung_mass(params, factor: float):
     """
     if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not factor > 0:
         raise ValueError(f"factor must be a positive number, got {factor!r}")
-    changes = {name: factor * getattr(params, name) for name in ("ms", "ix", "iy") if hasattr(params, name)}
+    changes = {
+        name: factor * getattr(params, name) for name in ("ms", "ix", "iy") if hasattr(params, name)
+    }
     return dataclasses.replace(params, **changes)
