@@ -28,13 +28,24 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ComparisonConfig:
-    """Grid of the comparison.
+    """Grid of the comparison; every estimator of :data:`roadss.registry.ESTIMATORS` runs on it.
 
-    Attributes: ``models``, ``classes``, ``snr_db`` (None = noise-free), ``mass_factors`` of
-    the real car, ``n_seeds``, ``drive`` the recording of every drive
-    (:class:`~roadss.scenario.DriveSettings`), ``seed`` base seed
-    (:func:`~roadss.scenario.scenario_seed`). Every estimator of
-    :data:`roadss.registry.ESTIMATORS` runs on every drive.
+    Attributes
+    ----------
+    models : tuple of str
+        Vehicle models whose observation sets are estimated.
+    classes : tuple of str
+        ISO road classes.
+    snr_db : tuple of float or None
+        Sensor SNR values [dB]; None is noise-free.
+    mass_factors : tuple of float
+        Sprung-mass factors of the real car (the estimators keep the nominal car).
+    n_seeds : int
+        Realisations per grid point.
+    drive : DriveSettings
+        Recording of every drive (:class:`~roadss.scenario.DriveSettings`).
+    seed : int
+        Base seed (:func:`~roadss.scenario.scenario_seed`).
     """
 
     models: tuple = ("quarter", "pitch", "roll", "full")
@@ -142,6 +153,12 @@ def headline_table(rows) -> list:
     ----------
     rows : list of dict
         Output of :func:`run_comparison`.
+
+    Returns
+    -------
+    list of dict
+        One row per model and method: ``{situation}_mac_band_road`` (mean over roads),
+        ``{situation}_mac_band_mean`` (mean road) and ``elapsed_s``.
     """
     situations = {"clean": ("none", 1.0), "snr5": (5.0, 1.0), "payload40_snr5": (5.0, 1.4)}
     table = []
@@ -188,8 +205,10 @@ def _curves(rows, model, key, values, fixed):
 
 
 def comparison_figure(rows, cfg: ComparisonConfig):
-    """Band MAC per road against SNR (nominal mass) and against the payload (5 dB or the
-    noisiest SNR), one column per model.
+    """Band MAC per road against SNR and against the payload, one column per model.
+
+    Top row: against SNR at the nominal mass; bottom row: against the payload at 5 dB (or the
+    noisiest SNR of the grid).
 
     Parameters
     ----------
@@ -197,6 +216,11 @@ def comparison_figure(rows, cfg: ComparisonConfig):
         Output of :func:`run_comparison`.
     cfg : ComparisonConfig
         The grid.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two rows of panels, one column per model.
     """
     from matplotlib.figure import Figure
 
@@ -228,8 +252,10 @@ def comparison_figure(rows, cfg: ComparisonConfig):
 
 
 def write_comparison(out, quick: bool = False, progress: bool = True) -> list:
-    """Run the comparison and write ``compare_runs.csv``, ``compare_headline.csv`` (+ ``.md``) and
-    ``compare.png`` into ``out``.
+    """Run the comparison and write its tables and figure into ``out``.
+
+    Files: ``compare_runs.csv`` (every run), ``compare_headline.csv`` (+ ``.md``) and
+    ``compare.png``.
 
     Parameters
     ----------
@@ -239,6 +265,11 @@ def write_comparison(out, quick: bool = False, progress: bool = True) -> list:
         Reduced grid (:meth:`ComparisonConfig.quick`).
     progress : bool
         Show a progress bar.
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     cfg = ComparisonConfig.quick() if quick else ComparisonConfig()
     rows = run_comparison(cfg, progress=progress)

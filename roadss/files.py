@@ -20,6 +20,11 @@ def atomic_path(path):
     ----------
     path : str or Path
         Final file name. Its folder is created if missing.
+
+    Yields
+    ------
+    Path
+        The temporary file to write; it is removed if the block raises.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -47,6 +52,11 @@ def write_text(path, text: str) -> Path:
         Output file.
     text : str
         Content.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
@@ -72,6 +82,11 @@ def write_table(rows: list, path, digits: int = 4, markdown: bool = True) -> tup
         Significant digits in the Markdown table.
     markdown : bool
         Also write the Markdown twin (off for long per-run tables).
+
+    Returns
+    -------
+    tuple of Path
+        The CSV file, and the Markdown file with ``markdown``.
     """
     if not rows:
         raise ValueError("rows must hold at least one row")
@@ -100,6 +115,11 @@ def save_figure(fig, path, dpi: int = 120) -> Path:
         Output file, e.g. ``fig08_bode.png``.
     dpi : int
         Resolution.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
     path = Path(path)
     with atomic_path(path) as tmp:

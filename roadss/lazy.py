@@ -14,6 +14,13 @@ def attach(package: str, exports: dict):
         The package's ``__name__``.
     exports : dict
         ``{submodule: [names]}``, submodules relative to the package.
+
+    Returns
+    -------
+    __getattr__, __dir__ : callable
+        The package's module-level hooks.
+    __all__ : list of str
+        Every exported name.
     """
     where = {name: module for module, names in exports.items() for name in names}
 

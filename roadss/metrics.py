@@ -49,6 +49,11 @@ def mac(s, s_hat):
         True signal(s).
     s_hat : array_like, same shape
         Estimate(s).
+
+    Returns
+    -------
+    float or ndarray, shape (n_signals,)
+        MAC per signal.
     """
     a, b = _pair(s, s_hat)
     num = np.einsum("ij,ij->i", a, b) ** 2
@@ -65,6 +70,11 @@ def er(s, s_hat):
         True signal(s).
     s_hat : array_like, same shape
         Estimate(s).
+
+    Returns
+    -------
+    float or ndarray, shape (n_signals,)
+        Distance per signal.
     """
     a, b = _pair(s, s_hat)
     return _out(np.linalg.norm(a - b, axis=1), s)
@@ -79,6 +89,11 @@ def ef(s, s_hat):
         True signal(s).
     s_hat : array_like, same shape
         Estimate(s).
+
+    Returns
+    -------
+    float or ndarray, shape (n_signals,)
+        Relative error per signal [%].
     """
     a, b = _pair(s, s_hat)
     return _out(100.0 * np.linalg.norm(a - b, axis=1) / np.linalg.norm(a, axis=1), s)
@@ -96,6 +111,11 @@ def ef_pointwise(s, s_hat):
         True signal(s).
     s_hat : array_like, same shape
         Estimate(s).
+
+    Returns
+    -------
+    float or ndarray, shape (n_signals,)
+        Median pointwise relative error per signal [%].
     """
     a, b = _pair(s, s_hat)
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -114,6 +134,11 @@ def ef_level(s, s_hat):
         True signal(s).
     s_hat : array_like, same shape
         Estimate(s).
+
+    Returns
+    -------
+    float or ndarray, shape (n_signals,)
+        Level error per signal [%].
     """
     a, b = _pair(s, s_hat)
     na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
@@ -133,6 +158,11 @@ def band_limit(x, fs: float, speed: float, band_m=DEFAULT_BAND_M):
         Vehicle speed [m/s]: wavelength L maps to frequency speed / L.
     band_m : (float, float)
         Shortest and longest wavelength [m].
+
+    Returns
+    -------
+    ndarray, same shape as ``x``
+        The band-passed signals.
     """
     check_positive("fs", fs)
     check_positive("speed", speed)
@@ -190,6 +220,11 @@ def compare(s, s_hat, fs: float = None, speed: float = None, band_m=None) -> dic
         Speed [m/s] (needed with ``band_m``).
     band_m : (float, float), optional
         Wavelength band [m]; ``None`` for the raw signals.
+
+    Returns
+    -------
+    dict
+        ``mac``, ``er``, ``ef``: each a float, or an array with one value per signal.
     """
     if band_m is not None:
         if fs is None or speed is None:

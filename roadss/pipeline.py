@@ -1,5 +1,7 @@
-"""The measured-data workflow: from sensor data to an estimated road, its ISO class, its IRI per
-segment, and its output files."""
+"""The measured-data workflow: from sensor data to an estimated road and its files.
+
+The road under each wheel, its ISO class and its IRI per segment, written as CSV and JSON.
+"""
 
 from __future__ import annotations
 
@@ -102,8 +104,9 @@ class RoadEstimate:
         }
 
     def on_distance_grid(self):
-        """The roads on a uniform distance grid (step: mean speed / sample rate), as the class and
-        IRI see them.
+        """The roads on a uniform distance grid, as the class and IRI see them.
+
+        The step is the mean speed / the sample rate.
 
         Returns
         -------
@@ -117,9 +120,10 @@ class RoadEstimate:
         return to_uniform_distance(self.distance - self.distance[0], self.roads)
 
     def write(self, out) -> tuple:
-        """Write ``profile.csv`` (time, distance, roads), ``profile_distance.csv`` (distance, roads
-        on a uniform distance grid, see :meth:`on_distance_grid`) and ``summary.json`` into
-        folder ``out``.
+        """Write the estimate's three files into folder ``out``.
+
+        ``profile.csv`` (time, distance, roads), ``profile_distance.csv`` (distance, roads on a
+        uniform distance grid, see :meth:`on_distance_grid`) and ``summary.json``.
 
         All are written to temporary names first and renamed only when all are complete.
 

@@ -23,6 +23,11 @@ def bode_figure(models, output: str = "body_disp", freqs_hz=None) -> Figure:
         Output name present in every model (default ``"body_disp"``, heave at the CG).
     freqs_hz : array_like, optional
         Frequencies [Hz]; default 200 log-spaced points over 0.1-50 Hz.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Magnitude above, phase below.
     """
     f = np.logspace(-1, np.log10(50), 200) if freqs_hz is None else np.asarray(freqs_hz, float)
     fig = Figure(figsize=(7, 6), layout="constrained")
@@ -54,6 +59,11 @@ def traces_figure(rows, window_s: float = 10.0) -> Figure:
         ``estimate``, ``road_class``, ``model``, ``excitation``, ``mac_band``).
     window_s : float
         Length of the shown window [s].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One column per road class, one row per model and road.
     """
     classes = sorted({r["road_class"] for r in rows})
     keys = []
@@ -95,6 +105,11 @@ def psd_figure(rows, fs: float) -> Figure:
         Scenario rows with ``truth``, ``estimate``, ``road_class``, ``model``, ``excitation``.
     fs : float
         Sample rate [Hz].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per model.
     """
     from .metrics import psd
 
@@ -140,6 +155,11 @@ def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figur
         Axis label.
     title : str
         Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One panel per road class.
     """
     roads = sorted({k[0] for k in curves})
     fig = Figure(figsize=(5.5 * len(roads), 5.0), layout="constrained")

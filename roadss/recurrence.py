@@ -144,6 +144,7 @@ def discrete_recurrence(
     Returns
     -------
     ndarray, shape (p, n_time)
+        The outputs, or the states when ``C`` and ``D`` are not given.
     """
     B0, B1, u = (np.asarray(m, dtype=float) for m in (B0, B1, u))
     a, b, pair, T, T_inv = real_modal_form(Ad)

@@ -1,5 +1,6 @@
-"""The paper's studies: Table 2 (natural frequencies), Tables 3-4 and Figs. 9-12 (ICA estimation),
-the variant study, and the reproduction driver behind ``roadss reproduce``.
+"""The paper's tables and figures, and the reproduction behind ``roadss reproduce``.
+
+Table 2 (natural frequencies), Tables 3-4 and Figs. 9-12 (ICA estimation), the variant study.
 
 Every scenario follows the paper's Section 5: the full car (the "real" vehicle) drives at 15 m/s
 over two independent tracks of one ISO class (rears delayed by the wheelbase); its sensors give
@@ -96,10 +97,19 @@ _TABLE4_ORDER = [
 class ReproductionConfig:
     """Settings of the reproduction.
 
-    Attributes: ``n_seeds`` realisations per scenario, ``drive`` the recording of every drive
-    (:class:`~roadss.scenario.DriveSettings`: 60 s at 200 Hz and 15 m/s after 5 s of settling),
-    ``snr_db`` values of the noise study, ``mass_factors`` of the payload study, ``seed`` base
-    seed (:func:`~roadss.scenario.scenario_seed`).
+    Attributes
+    ----------
+    n_seeds : int
+        Realisations per scenario.
+    drive : DriveSettings
+        Recording of every drive (:class:`~roadss.scenario.DriveSettings`; default 60 s at
+        200 Hz and 15 m/s after 5 s of settling).
+    snr_db : tuple of float
+        SNR values of the noise study (Fig. 11) [dB].
+    mass_factors : tuple of float
+        Sprung-mass factors of the payload study (Fig. 12).
+    seed : int
+        Base seed (:func:`~roadss.scenario.scenario_seed`).
     """
 
     n_seeds: int = 5
@@ -225,6 +235,12 @@ def table4(rows) -> list:
     ----------
     rows : list of dict
         Output of :func:`estimate_scenario` for roads A and E and the three models.
+
+    Returns
+    -------
+    list of dict
+        Keys ``road``, ``model``, ``excitation``, mean and std of ``mac``, ``er``, ``ef``, the
+        banded and alternative metrics, ``paper_mac``, ``paper_er``, ``paper_ef``, ``n_seeds``.
     """
     table = []
     for road in ("A", "E"):
@@ -262,6 +278,11 @@ def table3(rows) -> list:
     ----------
     rows : list of dict
         Output of :func:`estimate_scenario`.
+
+    Returns
+    -------
+    list of dict
+        Keys ``road``, ``model``, ``fit_s``, ``fit_s_std``, ``paper_s``, ``n_seeds``.
     """
     table = []
     for road in ("A", "E"):
@@ -304,6 +325,12 @@ def variants_table(cfg, progress=None) -> list:
         Settings.
     progress : tqdm, optional
         Progress bar to advance per scenario.
+
+    Returns
+    -------
+    list of dict
+        Keys ``variant``, ``resolution``, ``method``, ``model``, ``excitation``, ``mac``,
+        ``mac_std``, ``mac_band``, ``mac_band_std``, ``ef``, ``n_runs``.
     """
     table = []
     for variant, resolution in _VARIANTS:
@@ -349,6 +376,12 @@ def rotation_table(cfg, n_random: int = 200) -> list:
         Settings.
     n_random : int
         Random rotations per drive.
+
+    Returns
+    -------
+    list of dict
+        Per drive: ``ica_best_mac``, the mean and 10/90 % quantiles of the random rotations' best
+        MAC, ``span_best_mac`` and the largest source ``source_kurtosis``.
     """
     from .estimate import integrate_twice, whiten
     from .road import reduced_inputs
@@ -437,6 +470,11 @@ def mass_study(cfg, progress=None) -> dict:
         Settings.
     progress : tqdm, optional
         Progress bar.
+
+    Returns
+    -------
+    dict
+        ``{(road, model, excitation): [(mean_band, std_band, mean, std) per mass factor]}``.
     """
     return _curves(
         cfg,
@@ -461,6 +499,11 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
         Reduced version (:meth:`ReproductionConfig.quick`).
     progress : bool
         Show a progress bar.
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     cfg = ReproductionConfig.quick() if quick else ReproductionConfig()
     out = Path(out)

@@ -31,9 +31,18 @@ __all__ = ["DriveSettings", "scenario_seed", "noise_stream", "drive", "Evaluatio
 class DriveSettings:
     """How a simulated drive is recorded.
 
-    Attributes: ``duration`` record length [s] (after ``settle`` [s] that is simulated and
-    discarded), ``fs`` sample rate [Hz], ``speed`` [m/s], ``band_m`` wavelength band [m] of the
-    banded metrics.
+    Attributes
+    ----------
+    duration : float
+        Record length [s], after the settling time.
+    settle : float
+        Time simulated first and discarded [s], so the record starts in steady state.
+    fs : float
+        Sample rate [Hz].
+    speed : float
+        Speed [m/s].
+    band_m : (float, float)
+        Wavelength band [m] of the banded metrics.
     """
 
     duration: float = 60.0

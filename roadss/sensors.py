@@ -41,9 +41,16 @@ MIN_DURATION_S = 2.0
 class SensorData:
     """Measured (or simulated) full-car sensor signals.
 
-    Attributes: ``time`` (n,) [s], uniform; ``signals`` (n_channels, n) in the order ``names``
-    (``body_acc``, ``defl_fl`` ... ``defl_rr`` when measured, then any optional channels);
-    ``speed`` (n,) [m/s] when it was measured, else None.
+    Attributes
+    ----------
+    time : ndarray, shape (n_time,)
+        Time [s], uniform.
+    signals : ndarray, shape (n_channels, n_time)
+        Channels in the order of ``names`` (SI units of each channel).
+    names : tuple of str
+        ``body_acc``, ``defl_fl`` ... ``defl_rr`` when measured, then any optional channels.
+    speed : ndarray, shape (n_time,) or None
+        Speed [m/s] when it was measured.
     """
 
     time: np.ndarray
@@ -92,6 +99,11 @@ class SensorData:
             Signal-to-noise power ratio [dB].
         random_state : int, numpy.random.Generator or None
             Randomness.
+
+        Returns
+        -------
+        SensorData
+            The noisy copy (same time, names and speed).
         """
         return SensorData(
             self.time, add_noise(self.signals, snr_db, random_state), self.names, self.speed
@@ -118,7 +130,19 @@ class SensorData:
 
 @dataclass(frozen=True)
 class Observations:
-    """An observation set of one model: ``time`` (n,), ``signals`` (n_obs, n), ``names``."""
+    """An observation set of one model (:func:`observation_set`).
+
+    Attributes
+    ----------
+    model : str
+        The model it is for.
+    time : ndarray, shape (n_time,)
+        Time [s].
+    signals : ndarray, shape (n_obs, n_time)
+        Observed channels.
+    names : tuple of str
+        Their names: outputs of the model (e.g. ``defl_front``, ``defl_rear``, ``body_acc``).
+    """
 
     model: str
     time: np.ndarray
@@ -140,6 +164,11 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
         Full-car sensor signals.
     model : {"quarter", "pitch", "roll", "full"}
         Target model.
+
+    Returns
+    -------
+    Observations
+        The model's observed channels.
     """
     G = group_matrix(model)
     if all(c in sensors.names for c in DEFL_COLUMNS):
@@ -178,6 +207,11 @@ def add_noise(signals, snr_db: float, random_state=None) -> np.ndarray:
         Signal-to-noise power ratio [dB] (the paper: 0.9-9.5 dB).
     random_state : int, numpy.random.Generator or None
         Randomness.
+
+    Returns
+    -------
+    ndarray, same shape as ``signals``
+        The noisy signals.
     """
     x = np.asarray(signals, dtype=float)
     if not np.isfinite(snr_db):
@@ -199,6 +233,11 @@ def read_sensor_csv(path) -> SensorData:
     ----------
     path : str or Path
         CSV file.
+
+    Returns
+    -------
+    SensorData
+        The channels, time from 0 at the first row.
     """
     import pandas as pd
 

@@ -54,7 +54,13 @@ class SimulationResult:
         raise KeyError(f"{name!r} is not an output, input or state of this result")
 
     def to_dataframe(self):
-        """A pandas DataFrame: ``time``, then inputs, outputs and states as columns."""
+        """A pandas DataFrame: ``time``, then inputs, outputs and states as columns.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per sample.
+        """
         import pandas as pd
 
         cols = {"time": self.time}
@@ -134,6 +140,7 @@ def simulate_outputs(system: control.StateSpace, t, u) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n_outputs, n_time)
+        The system's outputs.
     """
     if not isinstance(system, control.StateSpace):
         raise TypeError(f"system must be a control.StateSpace, got {type(system).__name__}")
@@ -188,6 +195,20 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
         ``"lsim"``: control.forced_response. ``"fast"``: the same exact solution by a modal
         recurrence (agrees with lsim to about 1e-12). ``"newmark"``: Newmark average-acceleration
         integration of the second-order equations (the paper's scheme; second-order accurate).
+
+    Returns
+    -------
+    SimulationResult
+        Time, inputs, outputs and states, named.
+
+    Examples
+    --------
+    >>> import roadss
+    >>> car = roadss.full_car()
+    >>> drive = roadss.paper_excitation("C", speed=15.0, duration=2.0, fs=200.0, random_state=1)
+    >>> result = roadss.simulate(car, drive.time, drive.inputs)
+    >>> result["body_acc"].shape, result.output_names[:3]
+    ((401,), ('body_disp', 'body_vel', 'body_acc'))
     """
     check_choice("method", method, METHODS)
     vehicle = system if isinstance(system, VehicleModel) else None
@@ -242,6 +263,11 @@ def series_system(
         Filter cut-off [cycles/m].
     delay_order : int
         Total Pade order of the wheelbase delay (pitch and full models).
+
+    Returns
+    -------
+    control.StateSpace
+        The interconnected system.
     """
     from .road.iso8608 import shaping_filter
 

@@ -41,9 +41,32 @@ SCHEDULERS = ("processes", "dask")
 class StudyConfig:
     """A study grid (see :func:`load_study` for the TOML form).
 
-    Attributes: ``road_classes``, ``seeds`` (realisations per point), ``speeds`` [m/s],
-    ``duration`` [s], ``fs`` [Hz], ``snr_db`` (None = noise-free), ``mass_factors``,
-    ``models``, ``methods``, ``settle`` [s], ``band_m`` [m], ``base_seed``.
+    Attributes
+    ----------
+    road_classes : tuple of str
+        ISO road classes.
+    seeds : int
+        Realisations per grid point.
+    speeds : tuple of float
+        Speeds [m/s].
+    duration : float
+        Record length [s], after ``settle``.
+    fs : float
+        Sample rate [Hz].
+    snr_db : tuple of float or None
+        Sensor SNR values [dB]; None is noise-free.
+    mass_factors : tuple of float
+        Sprung-mass factors of the real car.
+    models : tuple of str
+        Models estimated (:data:`roadss.registry.MODEL_NAMES`).
+    methods : tuple of str
+        Estimators run (keys of :data:`roadss.registry.ESTIMATORS`).
+    settle : float
+        Simulated and discarded time before the record [s].
+    band_m : (float, float)
+        Wavelength band [m] of the banded metrics.
+    base_seed : int
+        Base seed (:func:`roadss.scenario.scenario_seed`).
     """
 
     road_classes: tuple = ("C",)
@@ -93,6 +116,11 @@ def load_study(path) -> StudyConfig:
     ----------
     path : str or Path
         The TOML file.
+
+    Returns
+    -------
+    StudyConfig
+        The validated grid.
     """
     try:
         import tomllib
@@ -133,6 +161,11 @@ def scenarios(cfg: StudyConfig) -> list:
     ----------
     cfg : StudyConfig
         The study.
+
+    Returns
+    -------
+    list of dict
+        One dict per scenario: class, seed, speed, record, SNR, mass, models, methods, band.
     """
     from .scenario import scenario_seed
 
@@ -167,6 +200,11 @@ def scenario_key(scenario: dict) -> str:
     ----------
     scenario : dict
         One entry of :func:`scenarios`.
+
+    Returns
+    -------
+    str
+        16 hex digits.
     """
     return hashlib.sha256(json.dumps(scenario, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -178,6 +216,12 @@ def run_scenario(scenario: dict) -> dict:
     ----------
     scenario : dict
         One entry of :func:`scenarios`.
+
+    Returns
+    -------
+    dict
+        The scenario's parameters, ``key``, ``error`` (empty when it ran), per estimator
+        ``{model}.{method}.{metric}``, and ``scenario_s``.
     """
     from .registry import make_estimator
     from .scenario import DriveSettings, drive, evaluate
@@ -240,6 +284,11 @@ def read_results(folder) -> list:
     ----------
     folder : str or Path
         Study folder.
+
+    Returns
+    -------
+    list of dict
+        The saved result rows.
     """
     path = Path(folder) / "results.jsonl"
     if not path.is_file():
@@ -335,6 +384,11 @@ def run_study(
         Show a progress bar (scenarios done / total and rate).
     limit : int, optional
         Stop after this many new scenarios (for tests and trial runs).
+
+    Returns
+    -------
+    dict
+        ``total``, ``already_done``, ``run`` and ``errors``: scenario counts.
     """
     from tqdm.auto import tqdm
 
@@ -389,14 +443,21 @@ def run_study(
 
 
 def study_report(folder) -> list:
-    """Aggregate a study folder: ``summary.csv`` (+ ``.md``: mean, std and quantiles of the band
-    MAC by model x method x SNR x mass x class), ``results.csv`` (every row), and figures
-    ``mac_vs_snr.png`` and ``mac_vs_mass.png``. Returns the written paths.
+    """Aggregate a study folder into tables and figures.
+
+    ``summary.csv`` (+ ``.md``: mean, std and quantiles of the band MAC by model x method x SNR x
+    mass x class), ``results.csv`` (every row), and figures ``mac_vs_snr.png`` and
+    ``mac_vs_mass.png``.
 
     Parameters
     ----------
     folder : str or Path
         Study folder with ``results.jsonl``.
+
+    Returns
+    -------
+    list of Path
+        The files written.
     """
     from matplotlib.figure import Figure
 

@@ -15,6 +15,7 @@ def one_blas_thread():
     Returns
     -------
     threadpoolctl.threadpool_limits
+        The limit, usable as a context manager.
     """
     import scipy.linalg  # noqa: F401  (SciPy ships its own OpenBLAS: load it so the limit covers it)
     from threadpoolctl import threadpool_limits

@@ -18,6 +18,11 @@ def check_positive(name: str, value) -> float:
         Argument name used in the message.
     value : object
         The value to check.
+
+    Returns
+    -------
+    float
+        ``value``.
     """
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name} must be a positive number, got {value!r}")
@@ -40,6 +45,11 @@ def check_signal(name: str, x, ndim: int = None, min_length: int = 2) -> np.ndar
         returned as one row.
     min_length : int
         Minimum number of samples along the last axis.
+
+    Returns
+    -------
+    ndarray
+        A float copy of ``x`` (one row when 2-D was asked for and 1-D given).
     """
     try:
         arr = np.array(x, dtype=float)

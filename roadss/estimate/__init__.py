@@ -1,5 +1,7 @@
-"""Road estimators: ICA (RobustICA, FastICA) with permutation and scale resolution, and the Kalman
-filter and RTS smoother on the road-augmented model."""
+"""Road estimators: ICA with permutation and scale resolution, Kalman filter and RTS smoother.
+
+ICA is RobustICA or scikit-learn's FastICA; the Kalman methods run on the road-augmented model.
+"""
 
 from .augment import AugmentedModel, augment
 from .ica import (

@@ -73,6 +73,11 @@ def augment(
         Road level Gd(n0) [m^3].
     n_low : float
         Shaping-filter cut-off [cycles/m].
+
+    Returns
+    -------
+    AugmentedModel
+        The discrete road-augmented model.
     """
     for name, value in (("fs", fs), ("speed", speed), ("gd_n0", gd_n0), ("n_low", n_low)):
         check_positive(name, value)

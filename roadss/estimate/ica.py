@@ -1,5 +1,7 @@
-"""Independent component analysis: centering and EVD whitening (the paper's Eqs. 6-7), RobustICA
-(Zarzoso & Comon 2010) with the exact optimal step size, and scikit-learn's FastICA as a backend.
+"""Independent component analysis: centering, whitening, RobustICA, and FastICA as a backend.
+
+Centering and EVD whitening are the paper's Eqs. 6-7; RobustICA (Zarzoso & Comon 2010) takes
+the exact optimal step size; scikit-learn's FastICA is the other backend.
 
 Data follow scikit-learn's layout here: ``X`` has shape (n_samples, n_features).
 """
@@ -98,6 +100,11 @@ def kurtosis(y) -> float:
     ----------
     y : array_like, shape (n,)
         Zero-mean signal (real or complex).
+
+    Returns
+    -------
+    float
+        The kurtosis (0 for a Gaussian signal).
     """
     y = np.asarray(y)
     p2 = np.mean(np.abs(y) ** 2)
@@ -242,6 +249,11 @@ class RobustICA(TransformerMixin, BaseEstimator):
             Observations.
         y : None
             Ignored (scikit-learn convention).
+
+        Returns
+        -------
+        RobustICA
+            ``self``, fitted.
         """
         X = _check_data(X)
         k = self._check_params(X.shape[1])
@@ -327,14 +339,20 @@ class RobustICA(TransformerMixin, BaseEstimator):
         ----------
         X : array_like, shape (n_samples, n_features)
             Observations.
+
+        Returns
+        -------
+        ndarray, shape (n_samples, n_components)
+            The sources.
         """
         X = np.asarray(X, dtype=float)
         return (X - self.mean_) @ self.components_.T
 
 
 def make_ica(method: str = "robustica", n_components=None, random_state=None, **kwargs):
-    """An ICA estimator by name, with the scikit-learn interface (``fit``, ``transform``,
-    ``components_``, ``mixing_``, ``n_iter_``).
+    """An ICA estimator by name, with the scikit-learn interface.
+
+    Both have ``fit``, ``transform``, ``components_``, ``mixing_`` and ``n_iter_``.
 
     Parameters
     ----------
@@ -346,6 +364,11 @@ def make_ica(method: str = "robustica", n_components=None, random_state=None, **
         Seed.
     **kwargs
         Passed to the estimator.
+
+    Returns
+    -------
+    RobustICA or sklearn.decomposition.FastICA
+        The unfitted estimator.
     """
     if method == "robustica":
         return RobustICA(n_components=n_components, random_state=random_state, **kwargs)
@@ -366,6 +389,11 @@ def amari_index(W, A) -> float:
         Estimated unmixing matrix.
     A : array_like, shape (p, k)
         True mixing matrix.
+
+    Returns
+    -------
+    float
+        The index, in [0, 1].
     """
     P = np.abs(np.asarray(W) @ np.asarray(A))
     k = P.shape[0]

@@ -28,6 +28,11 @@ def integrate_twice(acc, fs: float, highpass_hz: float = 0.2, order: int = 4):
         Drift-control corner frequency [Hz] (0.2 Hz = 75 m wavelength at 15 m/s).
     order : int
         Steepness of the high-pass.
+
+    Returns
+    -------
+    ndarray, same shape as ``acc``
+        Displacement [m].
     """
     a = check_signal("acc", acc, min_length=8)
     check_positive("fs", fs)

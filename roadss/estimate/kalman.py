@@ -1,5 +1,7 @@
-"""The Kalman road estimator: filter or RTS smoother on the road-augmented model, road level and
-payload found from the data."""
+"""The Kalman road estimator: filter or RTS smoother on the road-augmented model.
+
+The road level (ISO class) and, optionally, the payload are found from the data.
+"""
 
 from __future__ import annotations
 
@@ -74,6 +76,15 @@ class KalmanRoadEstimator(BaseEstimator):
         out (:meth:`SteadyStateFilter.observer`): a fixed-gain estimator to run in real time.
         Feed it measurements without their static offsets (``fit`` removes each channel's
         linear trend first).
+
+    Examples
+    --------
+    >>> from roadss.scenario import DriveSettings, drive
+    >>> from roadss.sensors import observation_set
+    >>> sensors, inputs = drive("C", 1, DriveSettings(duration=20.0), snr_db=20.0)
+    >>> smoother = KalmanRoadEstimator("full").fit(observation_set(sensors, "full"), speed=15.0)
+    >>> smoother.road_.shape, smoother.road_class_
+    ((4, 4001), 'C')
     """
 
     def __init__(

@@ -24,6 +24,11 @@ def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
         Sample rate [Hz].
     band : (float, float)
         Fractions of the Nyquist frequency.
+
+    Returns
+    -------
+    ndarray, shape (n_z,)
+        Noise variance of each channel (channel unit squared).
     """
     x = np.atleast_2d(np.asarray(signals, dtype=float))
     f, p = psd(x, fs, nperseg=min(x.shape[1], 1024))

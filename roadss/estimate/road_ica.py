@@ -61,6 +61,15 @@ class RoadICA(BaseEstimator):
         Relative model-fit residual (model resolutions).
     ica_ : estimator
         The fitted ICA.
+
+    Examples
+    --------
+    >>> from roadss.scenario import DriveSettings, drive
+    >>> from roadss.sensors import observation_set
+    >>> sensors, inputs = drive("C", 1, DriveSettings(duration=20.0))
+    >>> ica = RoadICA("pitch", random_state=0).fit(observation_set(sensors, "pitch"))
+    >>> ica.road_names_, ica.road_.shape
+    (('road_front', 'road_rear'), (2, 4001))
     """
 
     def __init__(

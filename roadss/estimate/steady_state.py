@@ -1,5 +1,7 @@
-"""Steady-state Kalman filter and RTS smoother: the Riccati solution, the fast LTI recurrences,
-and filterpy's step-by-step filter and smoother as the reference they are tested against.
+"""Steady-state Kalman filter and RTS smoother, and filterpy's as the reference.
+
+The Riccati solution, the fast LTI recurrences, and filterpy's step-by-step filter and smoother
+that they are tested against.
 """
 
 from __future__ import annotations
@@ -44,6 +46,11 @@ def steady_state_covariance(aug: AugmentedModel, R) -> np.ndarray:
         The model.
     R : array_like, shape (n_z, n_z)
         Measurement-noise covariance.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The prior covariance, symmetric.
     """
     F, Q, H = aug.F, aug.Q, aug.H
     R = np.atleast_2d(np.asarray(R, dtype=float))
@@ -96,6 +103,11 @@ class SteadyStateFilter:
         ----------
         z : array_like, shape (n_z, n_time)
             Measurements.
+
+        Returns
+        -------
+        ndarray, shape (n, n_time)
+            Filtered states.
         """
         z = np.asarray(z, dtype=float)
         F, H, K = self.aug.F, self.aug.H, self.K
@@ -146,6 +158,11 @@ class SteadyStateFilter:
         ----------
         x_filtered : array_like, shape (n, n_time)
             Output of :meth:`filter`.
+
+        Returns
+        -------
+        ndarray, shape (n, n_time)
+            Smoothed states.
         """
         xf = np.asarray(x_filtered, dtype=float)
         n = xf.shape[0]
@@ -162,6 +179,11 @@ class SteadyStateFilter:
             Measurements.
         x_filtered : array_like, shape (n, n_time)
             Output of :meth:`filter`.
+
+        Returns
+        -------
+        float
+            Gaussian log-likelihood of the innovations.
         """
         z = np.asarray(z, dtype=float)
         prior = np.hstack([np.zeros((x_filtered.shape[0], 1)), self.aug.F @ x_filtered[:, :-1]])
@@ -197,7 +219,9 @@ def filterpy_filter(aug: AugmentedModel, R, z, P0, smooth: bool = True):
     Returns
     -------
     filtered : ndarray, shape (n, n_time)
+        Filtered states x[k|k].
     smoothed : ndarray, shape (n, n_time) or None
+        RTS-smoothed states x[k|N] (None unless ``smooth``).
     """
     from filterpy.kalman import KalmanFilter
 

@@ -22,6 +22,7 @@ def speed_profile(speed, n_time: int) -> np.ndarray:
     Returns
     -------
     ndarray, shape (n_time,)
+        Speed of every sample [m/s].
     """
     if np.ndim(speed) == 0:
         return np.full(n_time, check_positive("speed", speed))

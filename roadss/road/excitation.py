@@ -21,10 +21,22 @@ INPUT_NAMES = ("road_fl", "road_fr", "road_rl", "road_rr")
 class WheelExcitation:
     """Road elevation under the four wheels over time.
 
-    Attributes: ``time`` (n,) [s], ``inputs`` (4, n) [m] in the order ``input_names``
-    (fl, fr, rl, rr), ``distance`` (n,) [m] travelled by the front axle along the profile,
-    ``speed`` [m/s] (a float, or (n,) per sample for a varying speed), ``wheelbase`` [m],
-    ``left``/``right`` the track profiles.
+    Attributes
+    ----------
+    time : ndarray, shape (n_time,)
+        Time [s].
+    inputs : ndarray, shape (4, n_time)
+        Elevation under each wheel [m], in the order of ``input_names``.
+    distance : ndarray, shape (n_time,)
+        Position of the front axle along the profile [m].
+    speed : float or ndarray, shape (n_time,)
+        Speed [m/s], constant or per sample.
+    wheelbase : float
+        Front-to-rear axle distance [m].
+    left, right : RoadProfile
+        The two wheel tracks.
+    input_names : tuple of str
+        ``road_fl``, ``road_fr``, ``road_rl``, ``road_rr``.
     """
 
     time: np.ndarray
@@ -66,6 +78,11 @@ def wheel_inputs(
     duration : float, optional
         Record length [s] at constant speed; default the longest the tracks allow. Not with a
         speed array.
+
+    Returns
+    -------
+    WheelExcitation
+        Time, the four wheel inputs and the tracks they were read from.
     """
     for name, value in (("wheelbase", wheelbase), ("fs", fs)):
         check_positive(name, value)
@@ -152,6 +169,11 @@ def paper_excitation(
         Profile generator (see :func:`roadss.road.generate_road`).
     convention : {"iso", "paper"}
         Class value table.
+
+    Returns
+    -------
+    WheelExcitation
+        Time, the four wheel inputs and the two tracks.
     """
     wheelbase = (
         FullCarParams().wheelbase if wheelbase is None else check_positive("wheelbase", wheelbase)
@@ -178,6 +200,11 @@ def reduced_inputs(inputs, model: str) -> np.ndarray:
         Wheel inputs fl, fr, rl, rr [m].
     model : {"quarter", "pitch", "roll", "full"}
         Quarter: mean of four; pitch: front, rear; roll: left, right; full: unchanged.
+
+    Returns
+    -------
+    ndarray, shape (n_roads, n)
+        The model's road inputs [m].
     """
     u = np.asarray(inputs, dtype=float)
     if u.ndim != 2 or u.shape[0] != 4:

@@ -59,6 +59,11 @@ def class_gd_n0(road_class: str, convention: str = "iso") -> float:
     convention : {"iso", "paper"}
         ``"iso"``: ISO 8608 (A = 16e-6 m^3). ``"paper"``: the paper's Table 1 (A = 4e-6 m^3), a
         quarter of the ISO values.
+
+    Returns
+    -------
+    float
+        Gd(n0) [m^3].
     """
     table = _table(convention)
     return table[check_choice("road_class", road_class, table)]
@@ -73,6 +78,11 @@ def class_bounds(road_class: str, convention: str = "iso") -> tuple:
         Class letter.
     convention : {"iso", "paper"}
         Value table (see :func:`class_gd_n0`).
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper bound [m^3]; 0 and inf at the ends of the table.
     """
     gd = class_gd_n0(road_class, convention)
     classes = list(_table(convention))
@@ -90,6 +100,11 @@ def class_from_gd(gd_n0: float, convention: str = "iso") -> str:
         Displacement PSD at n0 [m^3], > 0.
     convention : {"iso", "paper"}
         Value table.
+
+    Returns
+    -------
+    str
+        The class letter.
     """
     check_positive("gd_n0", gd_n0)
     for c in _table(convention):
@@ -110,6 +125,11 @@ def iso_psd(n, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
         PSD at n0 = 0.1 cycles/m [m^3].
     waviness : float
         Slope w (2 in ISO 8608).
+
+    Returns
+    -------
+    ndarray, same shape as ``n``
+        Gd(n) [m^3].
     """
     n = np.asarray(n, dtype=float)
     return gd_n0 * (n / N0) ** (-waviness)
@@ -119,7 +139,12 @@ def iso_psd(n, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
 class RoadProfile:
     """A longitudinal road profile on a uniform distance grid.
 
-    Attributes: ``distance`` (n,) [m] from 0 with step ``dx``, ``elevation`` (n,) [m].
+    Attributes
+    ----------
+    distance : ndarray, shape (n,)
+        Distance [m] from 0 with step ``dx``.
+    elevation : ndarray, shape (n,)
+        Elevation [m].
     """
 
     distance: np.ndarray
@@ -241,6 +266,11 @@ def shaping_filter(
         Low cut-off [cycles/m] of the ISO form (ignored by the paper's form).
     form : {"iso", "paper"}
         Which filter.
+
+    Returns
+    -------
+    control.StateSpace
+        One state, input ``noise``, output ``road`` [m].
     """
     import control
 
@@ -296,6 +326,11 @@ def generate_shaping(
         Low cut-off [cycles/m] (ISO form).
     form : {"iso", "paper"}
         Filter form, see :func:`shaping_filter`.
+
+    Returns
+    -------
+    RoadProfile
+        The profile.
     """
     x = _grid(length, dx)
     sys = shaping_filter(gd_n0, 1.0, n_low=n_low, form=form)
@@ -336,6 +371,11 @@ def generate_spectral(
         Spatial-frequency band [cycles/m]; ``None`` as upper bound means the Nyquist 1/(2 dx).
     waviness : float
         PSD slope w.
+
+    Returns
+    -------
+    RoadProfile
+        The profile.
     """
     check_positive("gd_n0", gd_n0)
     x = _grid(length, dx)
@@ -380,6 +420,11 @@ def generate_road(
         Spectral synthesis, the ISO-consistent shaping filter, or the paper's literal Eq. 10.
     convention : {"iso", "paper"}
         Class value table (see :func:`class_gd_n0`).
+
+    Returns
+    -------
+    RoadProfile
+        The profile.
     """
     gd = class_gd_n0(road_class, convention)
     if check_choice("method", method, GENERATORS) == "spectral":
@@ -428,8 +473,16 @@ def road_psd(elevation, dx: float, segment_length: float = 100.0):
 class ClassFit:
     """Result of :func:`classify_road`.
 
-    Attributes: ``road_class``, ``gd_n0`` [m^3] (fit with w = 2), ``waviness`` (free fit of the
-    slope, for information), ``band`` (cycles/m actually used).
+    Attributes
+    ----------
+    road_class : str
+        ISO 8608 class letter.
+    gd_n0 : float
+        Fitted Gd(n0) [m^3], waviness fixed at 2.
+    waviness : float
+        Slope of a free fit, for information.
+    band : (float, float)
+        Spatial-frequency band actually used [cycles/m].
     """
 
     road_class: str
@@ -438,7 +491,13 @@ class ClassFit:
     band: tuple
 
     def to_dict(self) -> dict:
-        """JSON-ready dict with keys ``road_class``, ``gd_n0``, ``waviness``."""
+        """JSON-ready dict with keys ``road_class``, ``gd_n0``, ``waviness``.
+
+        Returns
+        -------
+        dict
+            Keys ``road_class``, ``gd_n0``, ``waviness``.
+        """
         return {"road_class": self.road_class, "gd_n0": self.gd_n0, "waviness": self.waviness}
 
 
@@ -458,6 +517,11 @@ def classify_roads(roads, dx: float, band=(0.02, 1.0), convention: str = "iso") 
         Fit band [cycles/m].
     convention : {"iso", "paper"}
         Class value table.
+
+    Returns
+    -------
+    ClassFit
+        The class of the geometric-mean level; ``waviness`` the mean of the roads'.
     """
     rows = np.atleast_2d(np.asarray(roads, dtype=float))
     fits = [classify_road(r - r.mean(), dx, band=band, convention=convention) for r in rows]
@@ -483,6 +547,17 @@ def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") 
         Fit band [cycles/m], default ISO 0.011-2.83; clipped to what the record resolves.
     convention : {"iso", "paper"}
         Class value table.
+
+    Returns
+    -------
+    ClassFit
+        Class, Gd(n0), waviness and the band used.
+
+    Examples
+    --------
+    >>> profile = generate_road("D", 2000.0, 0.05, random_state=1)
+    >>> classify_road(profile.elevation, profile.dx).road_class
+    'D'
     """
     z = check_signal("elevation", elevation, ndim=1, min_length=64)
     check_positive("dx", dx)

@@ -28,7 +28,15 @@ _INIT = 11.0  # initialisation length [m]
 
 
 def golden_car_matrices():
-    """``(A, B)`` of the golden car, states [z_s, z_s_dot, z_u, z_u_dot], input road elevation."""
+    """``(A, B)`` of the golden car, states [z_s, z_s_dot, z_u, z_u_dot], input road elevation.
+
+    Returns
+    -------
+    A : ndarray, shape (4, 4)
+        State matrix [s^-1, s^-2].
+    B : ndarray, shape (4, 1)
+        Input matrix.
+    """
     k1, k2, mu, c = (GOLDEN_CAR[k] for k in ("k1", "k2", "mu", "c"))
     A = np.array(
         [
@@ -44,14 +52,27 @@ def golden_car_matrices():
 
 @dataclass(frozen=True)
 class IRIResult:
-    """IRI of a profile: ``iri`` [m/km] over the whole profile and ``segments``, a list of
-    ``{"start", "end", "iri"}`` (m, m, m/km)."""
+    """IRI of a profile, whole and per segment.
+
+    Attributes
+    ----------
+    iri : float
+        IRI over the whole profile [m/km].
+    segments : list of dict
+        ``{"start", "end", "iri"}`` per segment (m, m, m/km).
+    """
 
     iri: float
     segments: list
 
     def to_dict(self) -> dict:
-        """JSON-ready dict with keys ``iri`` and ``segments``."""
+        """JSON-ready dict with keys ``iri`` and ``segments``.
+
+        Returns
+        -------
+        dict
+            Keys ``iri`` and ``segments``.
+        """
         return {"iri": self.iri, "segments": self.segments}
 
 
@@ -67,6 +88,21 @@ def iri(elevation, dx: float, segment_length: float = 100.0) -> IRIResult:
     segment_length : float
         Segment length [m] for the per-segment IRI; a last, shorter segment is kept when at
         least half as long.
+
+    Returns
+    -------
+    IRIResult
+        IRI [m/km] of the whole profile and of each segment.
+
+    Examples
+    --------
+    A sine of amplitude 5 mm and wavelength 10 m, in 100 m segments:
+
+    >>> import numpy as np
+    >>> x = np.arange(0.0, 500.0, 0.05)
+    >>> result = iri(0.005 * np.sin(2 * np.pi * x / 10.0), dx=0.05)
+    >>> round(result.iri, 2), len(result.segments)
+    (2.51, 5)
     """
     y = check_signal("elevation", elevation, ndim=1, min_length=2)
     check_positive("dx", dx)

@@ -40,8 +40,13 @@ class ModalResult:
     dof_names: tuple
 
     def to_dict(self) -> dict:
-        """JSON-ready dict with keys ``model``, ``damped_hz``, ``undamped_hz``, ``damping_ratio``,
-        ``mode_labels``."""
+        """The result as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            Keys ``model``, ``damped_hz``, ``undamped_hz``, ``damping_ratio``, ``mode_labels``.
+        """
         return {
             "model": self.model,
             "damped_hz": [float(v) for v in self.damped_hz],
@@ -77,6 +82,11 @@ def modal_analysis(vehicle: VehicleModel) -> ModalResult:
     ----------
     vehicle : VehicleModel
         The model to analyse.
+
+    Returns
+    -------
+    ModalResult
+        Frequencies, damping ratios, shapes and labels, ascending in frequency.
     """
     A, _ = vehicle.state_matrices()
     eigvals, eigvecs = np.linalg.eig(A)

@@ -35,8 +35,20 @@ __all__ = [
 class Corner:
     """One suspension corner: position, suspension, tyre and wheel.
 
-    Attributes: ``name`` (suffix such as ``"fl"``, ``"front"`` or ``""`` for the quarter car),
-    ``x``/``y`` position [m], ``ks`` [N/m], ``cs`` [N s/m], ``kt`` [N/m], ``mu`` wheel mass [kg].
+    Attributes
+    ----------
+    name : str
+        Suffix such as ``"fl"``, ``"front"``, or ``""`` for the quarter car.
+    x, y : float
+        Position forward and to the left of the centre of gravity [m].
+    ks : float
+        Suspension stiffness [N/m].
+    cs : float
+        Suspension damping [N s/m].
+    kt : float
+        Tyre stiffness [N/m].
+    mu : float
+        Wheel (unsprung) mass [kg].
     """
 
     name: str
@@ -56,9 +68,18 @@ def _suffix(name: str) -> str:
 class VehicleModel:
     """A linear vehicle model: rigid body (some of heave, pitch, roll) on suspension corners.
 
-    Attributes: ``name``, ``body_dofs`` (subset of ``("heave", "pitch", "roll")`` in that order),
-    ``body_inertia`` (mass [kg] or inertia [kg m^2] per body DOF), ``corners``, ``params`` (the
-    parameter dataclass the model was built from).
+    Attributes
+    ----------
+    name : str
+        Model name (:data:`roadss.registry.MODEL_NAMES`).
+    body_dofs : tuple of str
+        Subset of ``("heave", "pitch", "roll")``, in that order.
+    body_inertia : tuple of float
+        Mass [kg] or inertia [kg m^2] per body DOF.
+    corners : tuple of Corner
+        The suspension corners, in input order.
+    params : dataclass or None
+        The parameter set the model was built from.
     """
 
     name: str
@@ -143,6 +164,15 @@ class VehicleModel:
         Outputs: ``body_disp``, ``body_vel``, ``body_acc`` (heave at the centre of gravity), then
         ``pitch``, ``pitch_acc`` and/or ``roll``, ``roll_acc`` where present, then per corner
         ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``, ``wheel_acc_<c>``.
+
+        Returns
+        -------
+        names : tuple of str
+            Output names.
+        C : ndarray, shape (n_outputs, 2 n_dof)
+            Output matrix.
+        D : ndarray, shape (n_outputs, n_corners)
+            Feedthrough matrix.
         """
         n, nc = self.n_dof, len(self.corners)
         M, K, Cd, B = (
@@ -189,7 +219,15 @@ class VehicleModel:
         return tuple(names), np.array(rows_c), np.array(rows_d)
 
     def state_matrices(self):
-        """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners)."""
+        """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners).
+
+        Returns
+        -------
+        A : ndarray, shape (2 n_dof, 2 n_dof)
+            State matrix.
+        B : ndarray, shape (2 n_dof, n_corners)
+            Input matrix.
+        """
         n = self.n_dof
         M, K, Cd, Br = (
             self.mass_matrix,
@@ -203,7 +241,13 @@ class VehicleModel:
         return A, B
 
     def statespace(self) -> control.StateSpace:
-        """The model as a ``control.StateSpace`` with named inputs, states and outputs."""
+        """The model as a ``control.StateSpace`` with named inputs, states and outputs.
+
+        Returns
+        -------
+        control.StateSpace
+            Inputs ``input_names``, states ``state_names``, outputs of :meth:`output_matrices`.
+        """
         A, B = self.state_matrices()
         names, C, D = self.output_matrices()
         return control.ss(
@@ -225,6 +269,11 @@ def quarter_car(params: QuarterCarParams | None = None) -> VehicleModel:
     ----------
     params : QuarterCarParams, optional
         Defaults to the paper's Table A2.
+
+    Returns
+    -------
+    VehicleModel
+        The model.
     """
     p = params or QuarterCarParams()
     _check_params(p, QuarterCarParams)
@@ -240,6 +289,11 @@ def pitch_model(params: PitchParams | None = None) -> VehicleModel:
     ----------
     params : PitchParams, optional
         Defaults to the paper's Table A3.
+
+    Returns
+    -------
+    VehicleModel
+        The model.
     """
     p = params or PitchParams()
     _check_params(p, PitchParams)
@@ -257,6 +311,11 @@ def roll_model(params: RollParams | None = None) -> VehicleModel:
     ----------
     params : RollParams, optional
         Defaults to the paper's Table A4.
+
+    Returns
+    -------
+    VehicleModel
+        The model.
     """
     p = params or RollParams()
     _check_params(p, RollParams)
@@ -274,6 +333,19 @@ def full_car(params: FullCarParams | None = None) -> VehicleModel:
     ----------
     params : FullCarParams, optional
         Defaults to the paper's Table A1.
+
+    Returns
+    -------
+    VehicleModel
+        The model.
+
+    Examples
+    --------
+    >>> car = full_car()
+    >>> car.input_names
+    ('road_fl', 'road_fr', 'road_rl', 'road_rr')
+    >>> car.statespace().nstates
+    14
     """
     p = params or FullCarParams()
     _check_params(p, FullCarParams)
@@ -300,6 +372,11 @@ def build_model(name: str, params=None) -> VehicleModel:
         Which model.
     params : dataclass, optional
         Its parameter set; the paper's defaults when omitted.
+
+    Returns
+    -------
+    VehicleModel
+        The model.
     """
     return _BUILDERS[check_choice("model", name, MODEL_NAMES)](params)
 

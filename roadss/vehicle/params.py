@@ -7,6 +7,7 @@ Every field is in SI units. Build a variant with :func:`dataclasses.replace`, e.
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 from dataclasses import dataclass, field
 
@@ -19,6 +20,18 @@ def _positive(unit: str, doc: str, default: float):
 
 def _nonnegative(unit: str, doc: str, default: float):
     return field(default=default, metadata={"kind": "nonnegative", "unit": unit, "doc": doc})
+
+
+def _attributes_from_fields(cls):
+    """Append an Attributes section, built from each field's unit, meaning and default."""
+    lines = ["", "", "Attributes", "----------"]
+    for f in dataclasses.fields(cls):
+        lines += [
+            f"{f.name} : float",
+            f"    {f.metadata['doc'].capitalize()} [{f.metadata['unit']}], default {f.default:g}.",
+        ]
+    cls.__doc__ = inspect.cleandoc(cls.__doc__).rstrip() + "\n".join(lines)
+    return cls
 
 
 class _Validated:
@@ -48,13 +61,10 @@ class _Validated:
                 )
 
 
+@_attributes_from_fields
 @dataclass(frozen=True)
 class QuarterCarParams(_Validated):
-    """Quarter car (2 DOF), the paper's Table A2.
-
-    Fields: ``ms`` sprung mass [kg], ``mu`` unsprung mass [kg], ``ks`` suspension stiffness [N/m],
-    ``cs`` suspension damping [N s/m], ``kt`` tyre stiffness [N/m].
-    """
+    """Quarter car (2 DOF), the paper's Table A2."""
 
     ms: float = _positive("kg", "sprung mass", 250.0)
     mu: float = _positive("kg", "unsprung mass", 53.0)
@@ -63,15 +73,10 @@ class QuarterCarParams(_Validated):
     kt: float = _positive("N/m", "tyre stiffness", 2.0e5)
 
 
+@_attributes_from_fields
 @dataclass(frozen=True)
 class PitchParams(_Validated):
-    """Half car, pitch-bounce model (4 DOF), the paper's Table A3.
-
-    Fields: ``ms`` body mass [kg], ``iy`` pitch inertia [kg m^2], ``mu_front``/``mu_rear`` wheel
-    masses [kg], ``ks_front``/``ks_rear`` suspension stiffnesses [N/m], ``cs_front``/``cs_rear``
-    suspension damping [N s/m], ``kt_front``/``kt_rear`` tyre stiffnesses [N/m], ``a1``/``a2``
-    distances from the centre of gravity to the front/rear axle [m].
-    """
+    """Half car, pitch-bounce model (4 DOF), the paper's Table A3."""
 
     ms: float = _positive("kg", "body mass", 500.0)
     iy: float = _positive("kg m^2", "pitch moment of inertia", 550.0)
@@ -92,15 +97,10 @@ class PitchParams(_Validated):
         return self.a1 + self.a2
 
 
+@_attributes_from_fields
 @dataclass(frozen=True)
 class RollParams(_Validated):
-    """Half car, roll model (4 DOF), the paper's Table A4 (one value for both sides).
-
-    Fields: ``ms`` body mass [kg], ``ix`` roll inertia [kg m^2], ``mu_left``/``mu_right`` wheel
-    masses [kg], ``ks_left``/``ks_right`` [N/m], ``cs_left``/``cs_right`` [N s/m],
-    ``kt_left``/``kt_right`` [N/m], ``b1``/``b2`` distances from the centre of gravity to the
-    right/left wheel track [m].
-    """
+    """Half car, roll model (4 DOF), the paper's Table A4 (one value for both sides)."""
 
     ms: float = _positive("kg", "body mass", 500.0)
     ix: float = _positive("kg m^2", "roll moment of inertia", 410.0)
@@ -121,15 +121,10 @@ class RollParams(_Validated):
         return self.b1 + self.b2
 
 
+@_attributes_from_fields
 @dataclass(frozen=True)
 class FullCarParams(_Validated):
-    """Full car (7 DOF), the paper's Table A1.
-
-    Fields: ``ms`` body mass [kg], ``ix`` roll and ``iy`` pitch inertia [kg m^2],
-    ``mu_front``/``mu_rear`` wheel masses [kg], ``ks_front``/``ks_rear`` [N/m],
-    ``cs_front``/``cs_rear`` [N s/m], ``kt_front``/``kt_rear`` [N/m], ``a1``/``a2`` centre of
-    gravity to front/rear axle [m], ``b1``/``b2`` centre of gravity to right/left wheels [m].
-    """
+    """Full car (7 DOF), the paper's Table A1."""
 
     ms: float = _positive("kg", "body mass", 840.0)
     ix: float = _positive("kg m^2", "roll moment of inertia", 820.0)
@@ -167,6 +162,11 @@ def scale_sprung_mass(params, factor: float):
         The nominal parameter set.
     factor : float
         Mass factor, > 0 (1.4 for a +40 % payload spread like the body's own mass).
+
+    Returns
+    -------
+    dataclass
+        A copy of ``params`` of the same type.
     """
     if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not factor > 0:
         raise ValueError(f"factor must be a positive number, got {factor!r}")
