@@ -155,7 +155,7 @@ def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
     exc, sens = accelerating
     est = estimate_road(sens, model="full", method="rts")  # speed from the sensors
     np.testing.assert_allclose(est.distance[-1] + exc.wheelbase, exc.distance[-1], rtol=1e-9)
-    assert _band_mac_in_distance(exc, est) > 0.99
+    assert _band_mac_in_distance(exc, est) > 0.99  # regression guard: 0.9969 measured
     s = est.summary()
     assert (s["speed_min"], s["speed_max"]) == (8.0, 22.0) and s["speed"] == pytest.approx(15.0)
     assert s["road_class"] == "C" and s["distance_m"] == pytest.approx(900.0)
@@ -204,8 +204,8 @@ def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
 
 def test_accelerometers_only_full_car():
     """A car without deflection sensors: body heave, pitch and roll accelerations and the four
-    wheel accelerations. The full-car smoother still finds the road (per wheel band MAC
-    0.915-0.945 here, against 0.996-0.998 with deflections); the reduced models cannot."""
+    wheel accelerations. The full-car smoother still finds the road; the reduced models cannot.
+    Regression guard: per-wheel band MAC 0.915-0.945 measured (0.996-0.998 with deflections)."""
     from roadss import full_car
     from roadss.metrics import compare
     from roadss.road import paper_excitation

@@ -133,8 +133,9 @@ def test_fast_path_equals_filterpy_after_the_transient():
 
 
 def test_matched_model_recovers_the_road():
-    # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling:
-    # RTS band MAC > 0.995 (0.999 measured).
+    # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling.
+    # Regression guard: band MAC 0.9962 measured; short of 1 because the filter assumes the
+    # 30 dB noise floor (noise_floor_rel) on clean data and an ISO prior on a spectral road.
     exc = paper_excitation("D", speed=V, duration=65.0, fs=FS, random_state=5)
     u = reduced_inputs(exc.inputs, "quarter")
     res = simulate(roadss.quarter_car(), exc.time, u)
@@ -152,8 +153,8 @@ def test_matched_model_recovers_the_road():
 
 
 def test_full_car_rts_per_wheel_and_class(noisy_drive):
-    # Full-car data (SNR 10 dB on every sensor), full-car model: per-wheel band MAC > 0.95
-    # (0.97-0.98 measured), class C found from the data.
+    # Full-car data (SNR 10 dB on every sensor), full-car model. Regression guard: per-wheel
+    # band MAC 0.970-0.980 measured. The class is the drive's own (C), found from the data.
     sensors, inputs = noisy_drive
     est = KalmanRoadEstimator("full").fit(observation_set(sensors, "full"), V)
     assert np.all(_band_mac(inputs, est.road_) > 0.95)
@@ -162,8 +163,9 @@ def test_full_car_rts_per_wheel_and_class(noisy_drive):
 
 
 def test_mass_search_finds_the_payload():
-    # +40 % sprung mass and inertia, SNR 5 dB: the likelihood search finds the factor within
-    # 5 % and the per-wheel band MAC reaches 0.9 (the target), against ~0.8 nominal.
+    # +40 % sprung mass and inertia, SNR 5 dB: the likelihood search finds the true factor
+    # (1.4) within 5 %, and beats the nominal model. Regression guards: per-wheel band MAC
+    # 0.956-0.961 measured (0.82-0.86 nominal), mean road 0.970.
     sensors, inputs = drive("C", 5, DriveSettings(duration=60.0), 1.4)
     obs = observation_set(sensors.with_noise(5.0, random_state=2), "full")
     nominal = KalmanRoadEstimator("full").fit(obs, V)

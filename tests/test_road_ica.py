@@ -42,9 +42,9 @@ def scenario():
 
 
 def test_paper_literal_variant_fails_displacement_variant_works(scenario):
-    # The measured facts behind docs/reproduction.rst: the paper-literal observation set is a
-    # convolutive mixture (MAC ~0.01); with the body displacement and the model-span
-    # resolution the quarter car reaches the paper's MAC (0.65) or better.
+    # The facts behind docs/reproduction.rst: the paper-literal observation set is a
+    # convolutive mixture (regression guard: MAC 0.01 measured); with the body displacement and
+    # the model-span resolution the quarter car reaches the paper's MAC (0.65, its Table 4).
     sensors, inputs = scenario
     obs = observation_set(sensors, "quarter")
     truth = reduced_inputs(inputs, "quarter")

@@ -1,0 +1,34 @@
+"""The registry: one list of models, methods and classes, one estimator dispatcher."""
+
+import pytest
+
+from roadss import registry
+from roadss.estimate import KalmanRoadEstimator, RoadICA
+from roadss.registry import make_estimator
+
+
+def test_make_estimator_builds_each_method():
+    ica = make_estimator("ica", "pitch", random_state=3)
+    assert isinstance(ica, RoadICA) and ica.model == "pitch" and ica.random_state == 3
+    kalman = make_estimator("kalman", "full")
+    assert isinstance(kalman, KalmanRoadEstimator) and not kalman.smoother
+    rts = make_estimator("rts", "roll", payload_search=True)
+    assert rts.smoother and tuple(rts.mass_factors) == registry.PAYLOAD_FACTORS
+    assert make_estimator("rts", "quarter").mass_factors is None
+
+
+def test_every_compared_estimator_is_a_method():
+    assert {method for method, _ in registry.ESTIMATORS.values()} == set(registry.METHODS)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        ({"method": "neural"}, "method must be one of ica, kalman, rts"),
+        ({"method": "rts", "model": "bus"}, "model must be one of quarter, pitch, roll, full"),
+        ({"method": "ica", "payload_search": True}, "payload_search applies to the Kalman methods"),
+    ],
+)
+def test_bad_choices_are_named(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        make_estimator(**kwargs)
