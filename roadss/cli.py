@@ -388,8 +388,8 @@ def build_parser() -> argparse.ArgumentParser:
         "reproduce",
         help="reproduce the paper's tables and figures",
         description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "
-        "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes about "
-        "40 s.",
+        "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes 30-100 s "
+        "on a 2-core machine.",
     )
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument(
