@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .metrics import DEFAULT_BAND_M
 from .registry import ESTIMATORS, MODEL_NAMES, ROAD_CLASSES
 from .validation import check_choice, check_positive
 
@@ -79,7 +80,7 @@ class StudyConfig:
     models: tuple = ("full",)
     methods: tuple = ("rts",)
     settle: float = 5.0
-    band_m: tuple = (1.0, 50.0)
+    band_m: tuple = DEFAULT_BAND_M
     base_seed: int = 0
 
     def __post_init__(self):

@@ -9,6 +9,7 @@ import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
 
+from ..road.iso8608 import ESTIMATE_BAND
 from ..validation import check_positive
 from .augment import augment
 from .noise import noise_floor
@@ -96,7 +97,7 @@ class KalmanRoadEstimator(BaseEstimator):
         noise_floor_rel=1e-3,
         mass_factors=None,
         n_low=0.011,
-        class_band=(0.02, 1.0),
+        class_band=ESTIMATE_BAND,
         backend="fast",
         params=None,
     ):

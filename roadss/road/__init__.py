@@ -8,6 +8,7 @@ from ..lazy import attach
 _EXPORTS = {
     "iso8608": [
         "ISO_BAND",
+        "ESTIMATE_BAND",
         "N0",
         "ROAD_CLASSES",
         "ClassFit",

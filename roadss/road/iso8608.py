@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 __all__ = [
     "N0",
     "ISO_BAND",
+    "ESTIMATE_BAND",
     "ROAD_CLASSES",
     "class_gd_n0",
     "class_bounds",
@@ -39,6 +40,9 @@ __all__ = [
 
 N0 = 0.1  #: reference spatial frequency [cycles/m]
 ISO_BAND = (0.011, 2.83)  #: spatial-frequency band of the ISO class fit [cycles/m]
+#: Band of the class fit on estimated roads [cycles/m]: wavelengths 1-50 m, where a car's
+#: responses carry the road.
+ESTIMATE_BAND = (0.02, 1.0)
 
 _ISO_GD_N0 = {c: 16e-6 * 4.0**i for i, c in enumerate(ROAD_CLASSES)}  # A 16e-6 ... H 262144e-6 m^3
 _PAPER_GD_N0 = {c: 4e-6 * 4.0**i for i, c in enumerate("ABCDE")}  # the paper's Table 1
@@ -501,7 +505,7 @@ class ClassFit:
         return {"road_class": self.road_class, "gd_n0": self.gd_n0, "waviness": self.waviness}
 
 
-def classify_roads(roads, dx: float, band=(0.02, 1.0), convention: str = "iso") -> ClassFit:
+def classify_roads(roads, dx: float, band=ESTIMATE_BAND, convention: str = "iso") -> ClassFit:
     """One class for several estimated roads: geometric mean of their fitted Gd(n0).
 
     The default band (wavelengths 1-50 m) is where a car's responses carry the road; the ISO
