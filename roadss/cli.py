@@ -4,12 +4,21 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import warnings
 
 import numpy as np
 
 from . import __version__
-from .registry import CLASS_CONVENTIONS, GENERATORS, METHODS, MODEL_NAMES, ROAD_CLASSES
+from .registry import (
+    CLASS_CONVENTIONS,
+    GENERATORS,
+    METHODS,
+    MODEL_NAMES,
+    ROAD_AMPLITUDES,
+    ROAD_CLASSES,
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,6 +75,7 @@ def _cmd_road_generate(args) -> int:
         random_state=args.seed,
         method=args.method,
         convention=args.convention,
+        amplitudes=args.amplitudes,
     )
     profile.to_csv(args.out)
     print(
@@ -76,11 +86,36 @@ def _cmd_road_generate(args) -> int:
     return 0
 
 
+#: Beyond these a profile read as metres is no road: IRI of rough unpaved roads stays near
+#: 20 m/km (Sayers' IRI scale); Gd(n0) beyond class H's band.
+_MAX_IRI = 50.0
+_MAX_GD_N0 = 4 * 262144e-6
+
+
+def _warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
+    """Warn, in one line, about a profile's measures that no road in metres would give."""
+    from .validation import DataWarning
+
+    if (gd_n0 is not None and gd_n0 > _MAX_GD_N0) or (iri is not None and iri > _MAX_IRI):
+        what = f"IRI {iri:.4g} m/km" if iri is not None else f"Gd(n0) {gd_n0:.3g} m^3"
+        warnings.warn(
+            f"{what} is beyond any road's: are the elevations in mm (use m)?", DataWarning, 2
+        )
+    if waviness is not None and not 1.0 <= waviness <= 3.0:
+        warnings.warn(
+            f"the PSD falls with waviness {waviness:.2f}, far from ISO 8608's 2: the class "
+            "describes random roads, and this profile may not be one (a sine, a step?)",
+            DataWarning,
+            2,
+        )
+
+
 def _cmd_road_classify(args) -> int:
     from .road import RoadProfile, classify_road
 
     profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
     fit = classify_road(profile.elevation, profile.dx, convention=args.convention)
+    _warn_implausible_profile(gd_n0=fit.gd_n0, waviness=fit.waviness)
     if args.json:
         print(json.dumps(fit.to_dict(), indent=2))
     else:
@@ -106,6 +141,8 @@ def _cmd_estimate(args) -> int:
         method=args.method,
         payload_search=args.payload_search,
         segment_length=args.segment,
+        flip=args.flip,
+        check_signs=not args.no_sign_check,
     )
     profile, spatial, summary = est.write(args.out)
     s = est.summary()
@@ -114,13 +151,15 @@ def _cmd_estimate(args) -> int:
         if s["speed_min"] == s["speed_max"]
         else f"{s['speed_min']:.1f}-{s['speed_max']:.1f} m/s"
     )
+    roads = "the road" if len(est.road_names) == 1 else f"the {len(est.road_names)} roads together"
     print(
-        f"{args.method} on the {args.model} model, {s['distance_m']:.0f} m at {speed}: "
-        f"class {s['road_class']} "
-        f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3), IRI {s['iri']:.2f} m/km, "
-        f"{s['elapsed_s']:.2f} s "
-        f"-> {profile}, {spatial}, {summary}"
+        f"{args.method} on the {args.model} model, {s['distance_m']:.0f} m at {speed}, "
+        f"{s['elapsed_s']:.2f} s: class {s['road_class']} of {roads} "
+        f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3)"
     )
+    for name in est.road_names:
+        print(f"  {name:<11} IRI {s['iri_per_road'][name]:6.2f} m/km  ({s['roads'][name]})")
+    print(f"-> {profile}, {spatial}, {summary}")
     return 0
 
 
@@ -135,6 +174,7 @@ def _cmd_iri(args) -> int:
 
     profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
     result = iri(profile.elevation, profile.dx, segment_length=args.segment)
+    _warn_implausible_profile(iri=result.iri)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
         return 0
@@ -268,13 +308,21 @@ def build_parser() -> argparse.ArgumentParser:
         "--method",
         choices=GENERATORS,
         default="spectral",
-        help="spectral synthesis, ISO shaping filter, or the paper's literal Eq. 10",
+        help="spectral synthesis, ISO shaping filter, or the paper's literal Eq. 10 "
+        "(default: spectral)",
     )
     p.add_argument(
         "--convention",
         choices=CLASS_CONVENTIONS,
         default="iso",
-        help="class values: ISO 8608 Gd(n0) or the paper's Table 1",
+        help="class values: ISO 8608 Gd(n0) or the paper's Table 1 (default: iso)",
+    )
+    p.add_argument(
+        "--amplitudes",
+        choices=ROAD_AMPLITUDES,
+        default="fixed",
+        help="spectral synthesis: every harmonic at the ISO level, or Rayleigh amplitudes (a "
+        "Gaussian process realisation, whose rms varies with the seed) (default: fixed)",
     )
     p.add_argument("--out", required=True, help="output CSV")
     p.set_defaults(func=_cmd_road_generate)
@@ -285,7 +333,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("profile", help="CSV with columns distance,elevation (m)")
     _profile_options(p)
-    p.add_argument("--convention", choices=CLASS_CONVENTIONS, default="iso", help="class values")
+    p.add_argument(
+        "--convention",
+        choices=CLASS_CONVENTIONS,
+        default="iso",
+        help="class values: ISO 8608 Gd(n0) or the paper's Table 1 (default: iso)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON (road_class, gd_n0, waviness)")
     p.set_defaults(func=_cmd_road_classify)
 
@@ -337,6 +390,19 @@ def build_parser() -> argparse.ArgumentParser:
         default=100.0,
         help="segment length in m of the per-segment IRI in summary.json (default 100)",
     )
+    p.add_argument(
+        "--flip",
+        action="append",
+        default=[],
+        metavar="CHANNEL",
+        help="negate a channel whose sign is the opposite of the convention (repeat for several; "
+        "e.g. the four defl_* of compression-positive sensors)",
+    )
+    p.add_argument(
+        "--no-sign-check",
+        action="store_true",
+        help="do not refuse channels whose sign the model finds flipped",
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_estimate)
 
@@ -349,7 +415,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--out", default="results/compare", help="output folder (default: results/compare)"
     )
-    p.add_argument("--quick", action="store_true", help="reduced grid (about a minute)")
+    p.add_argument(
+        "--quick", action="store_true", help="reduced grid: classes A, C, E, 1 seed, 30 s records"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_compare)
 
@@ -388,14 +456,13 @@ def build_parser() -> argparse.ArgumentParser:
         "reproduce",
         help="reproduce the paper's tables and figures",
         description="Reproduce the paper's Tables 2-4 (CSV + Markdown, with the paper's values "
-        "beside ours) and Figs. 8-12 (PNG). The full run (5 seeds, 60 s records) takes 30-100 s "
-        "on a 2-core machine.",
+        "beside ours) and Figs. 8-12 (PNG): 5 seeds per scenario, 60 s records.",
     )
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument(
         "--quick",
         action="store_true",
-        help="reduced run: 2 seeds, 30 s records, 3 SNR values (under a minute)",
+        help="reduced run: 2 seeds, 30 s records, 3 SNR values",
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
@@ -407,13 +474,26 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     from .threads import one_blas_thread
+    from .validation import DataWarning
+
+    command = " ".join(c for c in (args.command, getattr(args, "road_command", None)) if c)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"roadss {command}: warning: {message}", file=sys.stderr)
 
     try:
-        with one_blas_thread():
+        with warnings.catch_warnings(), np.errstate(all="ignore"), one_blas_thread():
+            # numpy's and scipy's warnings are not for the user; roadss's own are one line
+            warnings.simplefilter("ignore")
+            warnings.simplefilter("always", DataWarning)
+            warnings.showwarning = show
             return args.func(args)
+    except BrokenPipeError:  # the reader went away (roadss iri ... | head): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except (ValueError, TypeError, OSError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"roadss {args.command}: error: {message}", file=sys.stderr)
+        print(f"roadss {command}: error: {message}", file=sys.stderr)
         return 2
 
 

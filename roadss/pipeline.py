@@ -19,30 +19,77 @@ from .road.roughness import iri
 from .sensors import SensorData, observation_set
 from .validation import check_positive
 
-__all__ = ["RoadEstimate", "estimate_road"]
+__all__ = ["ROAD_MEANING", "road_offsets", "RoadEstimate", "estimate_road"]
+
+
+#: What each estimated road is: the wheel track(s) it stands for.
+ROAD_MEANING = {
+    "road": "mean of the four wheel tracks (fl, fr, rl, rr)",
+    "road_front": "mean of the front wheel tracks (fl, fr)",
+    "road_rear": "mean of the rear wheel tracks (rl, rr)",
+    "road_left": "mean of the left wheel tracks (fl, rl)",
+    "road_right": "mean of the right wheel tracks (fr, rr)",
+    "road_fl": "front left wheel track",
+    "road_fr": "front right wheel track",
+    "road_rl": "rear left wheel track",
+    "road_rr": "rear right wheel track",
+}
+
+
+def road_offsets(model: str, wheelbase: float) -> dict:
+    """Where each road of a model lies, ahead of the rear axle [m].
+
+    Front roads lie a wheelbase ahead of the rear ones; a mean of front and rear tracks
+    (quarter, roll) is given at mid-wheelbase, although it is the mean of two places.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+    wheelbase : float
+        Front-to-rear axle distance [m].
+
+    Returns
+    -------
+    dict
+        ``{road name: offset [m]}``.
+
+    Examples
+    --------
+    >>> road_offsets("pitch", 2.87)
+    {'road_front': 2.87, 'road_rear': 0.0}
+    """
+    from .vehicle import build_model, group_matrix
+
+    offsets = group_matrix(model) @ np.array([wheelbase, wheelbase, 0.0, 0.0])
+    return {name: float(o) for name, o in zip(build_model(model).input_names, offsets)}
 
 
 @dataclass(frozen=True)
 class RoadEstimate:
     """An estimated road.
 
+    A row of the estimate is one instant: at ``distance`` the rear axle is there, and each
+    road lies at ``distance + offsets[road]`` (the front wheels a wheelbase ahead).
+
     Attributes
     ----------
     time : ndarray, shape (n_time,)
-        Time [s].
+        Time [s], on the input's time base.
     distance : ndarray, shape (n_time,)
-        Distance travelled [m]: speed x time, or the integral of a measured speed.
+        Distance travelled since the first sample [m] (speed x time, or the integral of a
+        measured speed): the rear axle's position.
     roads : ndarray, shape (n_roads, n_time)
         Estimated elevation(s) [m], zero mean.
     road_names : tuple of str
         ``road`` (quarter), ``road_front``/``road_rear`` (pitch), ``road_left``/``road_right``
-        (roll) or ``road_fl`` ... ``road_rr`` (full).
+        (roll) or ``road_fl`` ... ``road_rr`` (full); see :data:`ROAD_MEANING`.
     method, model : str
         How it was estimated.
     speed : float
         Speed [m/s], the mean when it varies.
     road_class : str
-        ISO 8608 class fitted to the estimate (wavelengths 1-50 m).
+        ISO 8608 class fitted to the estimated roads together (wavelengths 1-50 m).
     gd_n0 : float
         Fitted Gd(n0) [m^3].
     elapsed_s : float
@@ -51,9 +98,11 @@ class RoadEstimate:
         IRI [m/km] of each estimated road (ASTM E1926 on a uniform grid in distance).
     iri_segments : dict
         Per road, the IRI of consecutive segments: a list of ``{"start", "end", "iri"}``
-        (m from the start of the record, m, m/km).
+        (m of ``distance``, m, m/km).
+    offsets : dict
+        Position of each road ahead of the rear axle [m] (:func:`road_offsets`).
     mass_factor : float or None
-        Identified sprung-mass factor (Kalman methods with a payload search).
+        Sprung-mass factor used (Kalman methods; identified with a payload search).
     speed_range : (float, float) or None
         Lowest and highest measured speed [m/s]; None at constant speed.
     """
@@ -70,6 +119,7 @@ class RoadEstimate:
     elapsed_s: float
     iri: dict
     iri_segments: dict
+    offsets: dict
     mass_factor: float = None
     speed_range: tuple = None
 
@@ -79,22 +129,26 @@ class RoadEstimate:
         Returns
         -------
         dict
-            ``method``, ``model``, ``speed`` (mean), ``speed_min``, ``speed_max``,
-            ``road_class``, ``gd_n0``, ``iri`` (mean over the estimated roads, m/km),
-            ``iri_per_road``, ``iri_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``,
-            ``duration_s``, ``distance_m``.
+            ``method``, ``model``, ``roads`` (what each road is), ``road_offsets`` [m],
+            ``start_time`` [s], ``speed`` (mean), ``speed_min``, ``speed_max``, ``road_class``
+            and ``gd_n0`` (of the roads together), ``iri_per_road``, ``iri`` (the mean of
+            ``iri_per_road``, m/km), ``iri_segments``, ``elapsed_s``, ``mass_factor``,
+            ``n_samples``, ``duration_s``, ``distance_m``.
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
             "method": self.method,
             "model": self.model,
+            "roads": {name: ROAD_MEANING[name] for name in self.road_names},
+            "road_offsets": self.offsets,
+            "start_time": float(self.time[0]),
             "speed": self.speed,
             "speed_min": lo,
             "speed_max": hi,
             "road_class": self.road_class,
             "gd_n0": self.gd_n0,
-            "iri": float(np.mean(list(self.iri.values()))),
             "iri_per_road": self.iri,
+            "iri": float(np.mean(list(self.iri.values()))),
             "iri_segments": self.iri_segments,
             "elapsed_s": self.elapsed_s,
             "mass_factor": self.mass_factor,
@@ -104,14 +158,15 @@ class RoadEstimate:
         }
 
     def on_distance_grid(self):
-        """The roads on a uniform distance grid, as the class and IRI see them.
+        """The roads on a uniform grid of ``distance``, as the class and IRI see them.
 
         The step is the mean speed / the sample rate.
 
         Returns
         -------
         distance : ndarray, shape (n_grid,)
-            Distance from the start of the record [m].
+            Distance travelled since the first sample [m] (road ``r`` lies at
+            ``distance + offsets[r]``).
         roads : ndarray, shape (n_roads, n_grid)
             Elevations [m].
         """
@@ -119,11 +174,15 @@ class RoadEstimate:
 
         return to_uniform_distance(self.distance - self.distance[0], self.roads)
 
+    def _positions(self, distance):
+        return {f"position_{name}": distance + self.offsets[name] for name in self.road_names}
+
     def write(self, out) -> tuple:
         """Write the estimate's three files into folder ``out``.
 
-        ``profile.csv`` (time, distance, roads), ``profile_distance.csv`` (distance, roads on a
-        uniform distance grid, see :meth:`on_distance_grid`) and ``summary.json``.
+        ``profile.csv`` (time, distance, the roads, then ``position_<road>``: where each road
+        lies [m]), ``profile_distance.csv`` (the same on a uniform grid of distance, see
+        :meth:`on_distance_grid`) and ``summary.json``.
 
         All are written to temporary names first and renamed only when all are complete.
 
@@ -140,11 +199,23 @@ class RoadEstimate:
         import pandas as pd
 
         out = Path(out)
+        if out.exists() and not out.is_dir():
+            raise ValueError(
+                f"out {str(out)!r} is a file; expected a folder for the estimate's files"
+            )
+        roads = dict(zip(self.road_names, self.roads))
         frame = pd.DataFrame(
-            {"time": self.time, "distance": self.distance, **dict(zip(self.road_names, self.roads))}
+            {
+                "time": self.time,
+                "distance": self.distance,
+                **roads,
+                **self._positions(self.distance),
+            }
         )
         grid, on_grid = self.on_distance_grid()
-        spatial = pd.DataFrame({"distance": grid, **dict(zip(self.road_names, on_grid))})
+        spatial = pd.DataFrame(
+            {"distance": grid, **dict(zip(self.road_names, on_grid)), **self._positions(grid)}
+        )
         paths = out / "profile.csv", out / "profile_distance.csv", out / "summary.json"
         with (
             atomic_path(paths[0]) as tmp_profile,
@@ -165,8 +236,14 @@ def estimate_road(
     payload_search: bool = False,
     random_state: int = 0,
     segment_length: float = 100.0,
+    flip=(),
+    check_signs: bool = True,
 ) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
+
+    The data are checked first: magnitudes that betray a unit mistake
+    (:func:`~roadss.sensor_checks.check_units`) and channels whose sign is the opposite of the
+    convention (:func:`~roadss.sensor_checks.check_signs`) are errors that name the channel.
 
     Parameters
     ----------
@@ -186,6 +263,11 @@ def estimate_road(
         ICA seed.
     segment_length : float
         Segment length [m] of the per-segment IRI.
+    flip : sequence of str
+        Channels to negate first (e.g. ``("defl_fl", "defl_fr", "defl_rl", "defl_rr")`` for
+        compression-positive deflection sensors).
+    check_signs : bool
+        Refuse data in which a channel's sign is the opposite of the convention.
 
     Returns
     -------
@@ -200,7 +282,9 @@ def estimate_road(
     >>> estimate.road_names, estimate.road_class
     (('road_fl', 'road_fr', 'road_rl', 'road_rr'), 'C')
     """
+    from . import sensor_checks
     from .road.distance import along_distance, distance_from_speed
+    from .vehicle import FullCarParams
 
     estimator = make_estimator(
         method, model, payload_search=payload_search, random_state=random_state
@@ -214,6 +298,13 @@ def estimate_road(
         speed = sensors.speed
     else:
         speed = check_positive("speed", speed)
+    if flip:
+        sensors = sensor_checks.flip_channels(sensors, tuple(flip))
+    sensor_checks.check_units(sensors)
+    if check_signs:
+        found = sensor_checks.check_signs(sensors, speed)
+        if found.flipped:
+            raise ValueError(found.message())
     obs = observation_set(sensors, model)
     t0 = time.perf_counter()
     estimator.fit(obs, speed=speed)
@@ -225,7 +316,7 @@ def estimate_road(
         name: iri(r, dx, segment_length) for name, r in zip(estimator.road_names_, on_grid)
     }
     if np.ndim(speed) == 0:
-        distance, speed_range = speed * obs.time, None
+        distance, speed_range = speed * (obs.time - obs.time[0]), None
     else:
         distance, speed_range = (
             distance_from_speed(speed, sensors.fs),
@@ -244,6 +335,7 @@ def estimate_road(
         elapsed,
         {k: r.iri for k, r in roughness.items()},
         {k: r.segments for k, r in roughness.items()},
+        road_offsets(model, FullCarParams().wheelbase),
         getattr(estimator, "mass_factor_", None),
         speed_range,
     )

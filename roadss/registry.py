@@ -13,6 +13,7 @@ __all__ = [
     "ROAD_CLASSES",
     "CLASS_CONVENTIONS",
     "GENERATORS",
+    "ROAD_AMPLITUDES",
     "METHODS",
     "ESTIMATORS",
     "PAYLOAD_FACTORS",
@@ -31,6 +32,10 @@ CLASS_CONVENTIONS = ("iso", "paper")
 
 #: Random-profile generators: spectral synthesis, the ISO shaping filter, the paper's Eq. 10.
 GENERATORS = ("spectral", "shaping", "shaping-paper")
+
+#: Harmonic amplitudes of spectral synthesis: exactly the ISO level, or Rayleigh-distributed
+#: (a Gaussian process realisation).
+ROAD_AMPLITUDES = ("fixed", "random")
 
 #: Estimation methods: name -> description.
 METHODS = {

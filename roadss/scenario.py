@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 
 from .metrics import DEFAULT_BAND_M, compare, ef_level, ef_pointwise
-from .registry import ROAD_CLASSES
+from .registry import ROAD_AMPLITUDES, ROAD_CLASSES
 from .validation import check_choice, check_positive
 
 __all__ = ["DriveSettings", "scenario_seed", "noise_stream", "drive", "Evaluation", "evaluate"]
@@ -43,6 +43,9 @@ class DriveSettings:
         Speed [m/s].
     band_m : (float, float)
         Wavelength band [m] of the banded metrics.
+    road_amplitudes : {"fixed", "random"}
+        Harmonic amplitudes of the tracks (:func:`roadss.road.generate_spectral`): the
+        reproduction and the comparison keep the paper's fixed ones; studies draw random ones.
     """
 
     duration: float = 60.0
@@ -50,12 +53,14 @@ class DriveSettings:
     fs: float = 200.0
     speed: float = 15.0
     band_m: tuple = DEFAULT_BAND_M
+    road_amplitudes: str = "fixed"
 
     def __post_init__(self):
         for name in ("duration", "fs", "speed"):
             check_positive(name, getattr(self, name))
         if not self.settle >= 0:
             raise ValueError(f"settle must be >= 0 s, got {self.settle!r}")
+        check_choice("road_amplitudes", self.road_amplitudes, ROAD_AMPLITUDES)
 
 
 def scenario_seed(base_seed: int, road_class: str, k: int) -> int:
@@ -118,6 +123,7 @@ def _clean_drive(road_class, seed, settings, mass_factor):
         duration=settings.duration + settings.settle,
         fs=settings.fs,
         random_state=seed,
+        amplitudes=settings.road_amplitudes,
     )
     car = full_car(scale_sprung_mass(FullCarParams(), mass_factor))
     res = simulate(car, exc.time, exc.inputs, method="fast")

@@ -308,4 +308,4 @@ def read_sensor_csv(path) -> SensorData:
             )
         data = np.delete(data, keep.index(SPEED_COLUMN), axis=1)
         keep.remove(SPEED_COLUMN)
-    return SensorData(t - t[0], data[:, 1:].T.copy(), tuple(keep[1:]), speed)
+    return SensorData(t, data[:, 1:].T.copy(), tuple(keep[1:]), speed)

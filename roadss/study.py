@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from .metrics import DEFAULT_BAND_M
-from .registry import ESTIMATORS, MODEL_NAMES, ROAD_CLASSES
-from .validation import check_choice, check_positive
+from .registry import ESTIMATORS, MODEL_NAMES, ROAD_AMPLITUDES, ROAD_CLASSES
+from .validation import check_choice
 
 __all__ = [
     "StudyConfig",
@@ -68,6 +68,9 @@ class StudyConfig:
         Wavelength band [m] of the banded metrics.
     base_seed : int
         Base seed (:func:`roadss.scenario.scenario_seed`).
+    road_amplitudes : {"random", "fixed"}
+        Harmonic amplitudes of the tracks: Rayleigh-distributed by default, so the roads of a
+        class vary in rms as a Gaussian process's do; ``"fixed"`` for the paper's roads.
     """
 
     road_classes: tuple = ("C",)
@@ -82,30 +85,48 @@ class StudyConfig:
     settle: float = 5.0
     band_m: tuple = DEFAULT_BAND_M
     base_seed: int = 0
+    road_amplitudes: str = "random"
 
     def __post_init__(self):
+        for key in (
+            "road_classes",
+            "speeds",
+            "snr_db",
+            "mass_factors",
+            "models",
+            "methods",
+            "band_m",
+        ):
+            if not isinstance(getattr(self, key), (tuple, list)):
+                raise ValueError(f"{key} must be a list, got {getattr(self, key)!r}")
         for c in self.road_classes:
             check_choice("road_classes", c, ROAD_CLASSES)
-        if not (isinstance(self.seeds, int) and self.seeds >= 1):
+        if isinstance(self.seeds, bool) or not (isinstance(self.seeds, int) and self.seeds >= 1):
             raise ValueError(
                 "seeds must be a positive integer (realisations per grid point), got "
                 f"{self.seeds!r}"
             )
-        check_positive("duration", self.duration)
-        check_positive("fs", self.fs)
-        if not self.settle >= 0:
-            raise ValueError(f"settle must be >= 0 s, got {self.settle!r}")
-        for v in self.speeds:
-            check_positive("speeds", v)
-        for v in self.mass_factors:
-            check_positive("mass_factors", v)
+        for key in ("duration", "fs"):
+            _check_number(key, getattr(self, key), "a number > 0", lambda v: v > 0)
+        _check_number("settle", self.settle, "a number >= 0 [s]", lambda v: v >= 0)
+        for key in ("speeds", "mass_factors", "band_m"):
+            for v in getattr(self, key):
+                _check_number(key, v, "numbers > 0", lambda v: v > 0)
         for m in self.models:
             check_choice("models", m, MODEL_NAMES)
         for m in self.methods:
             check_choice("methods", m, ESTIMATORS)
+        check_choice("road_amplitudes", self.road_amplitudes, ROAD_AMPLITUDES)
         for v in self.snr_db:
-            if v is not None and not np.isfinite(v):
-                raise ValueError(f"snr_db values must be finite numbers or 'none', got {v!r}")
+            if v is not None:
+                _check_number("snr_db", v, "numbers [dB] or 'none'", lambda v: True)
+
+
+def _check_number(key, value, expected, ok):
+    """Raise ``ValueError`` naming ``key`` unless ``value`` is a finite number and ``ok(value)``."""
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if not (number and np.isfinite(value) and ok(value)):
+        raise ValueError(f"{key} must be {expected}, got {value!r}")
 
 
 def load_study(path) -> StudyConfig:
@@ -166,7 +187,8 @@ def scenarios(cfg: StudyConfig) -> list:
     Returns
     -------
     list of dict
-        One dict per scenario: class, seed, speed, record, SNR, mass, models, methods, band.
+        One dict per scenario: class, seed, speed, record, SNR, mass, models, methods, band,
+        road amplitudes.
     """
     from .scenario import scenario_seed
 
@@ -189,6 +211,7 @@ def scenarios(cfg: StudyConfig) -> list:
                                 "models": list(cfg.models),
                                 "methods": list(cfg.methods),
                                 "band_m": list(cfg.band_m),
+                                "road_amplitudes": cfg.road_amplitudes,
                             }
                         )
     return out
@@ -241,6 +264,7 @@ def run_scenario(scenario: dict) -> dict:
             fs=scenario["fs"],
             speed=scenario["speed"],
             band_m=tuple(scenario["band_m"]),
+            road_amplitudes=scenario.get("road_amplitudes", "fixed"),
         )
         sensors, inputs = drive(
             scenario["road_class"],

@@ -6,7 +6,14 @@ import math
 
 import numpy as np
 
-__all__ = ["check_positive", "check_signal", "check_choice"]
+__all__ = ["DataWarning", "check_positive", "check_signal", "check_choice"]
+
+
+class DataWarning(UserWarning):
+    """Data that are accepted but look wrong: a likely unit mistake, a profile not a random road.
+
+    The command line prints it as one line on stderr.
+    """
 
 
 def check_positive(name: str, value) -> float:

@@ -109,3 +109,35 @@ def test_cli_choices_are_the_registry(capsys, argv, registry_name):
     assert exit_.value.code == 2
     listed = re.search(r"choose from (.*)\)", capsys.readouterr().err).group(1)
     assert re.findall(r"'([^']+)'", listed) == list(getattr(registry, registry_name))
+
+
+def test_a_closed_pipe_ends_quietly(tmp_path):
+    """``roadss iri long.csv | head -1``: the reader goes away, the command stops without a
+    word (the output is larger than a pipe's buffer, so the write does fail)."""
+    from roadss.road import generate_road
+
+    generate_road("C", 10_000.0, 0.25, random_state=1).to_csv(tmp_path / "long.csv")
+    cmd = [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "long.csv"), "--segment", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout.readline().startswith(b"IRI ")
+    proc.stdout.close()
+    assert proc.wait(timeout=60) == 141
+    assert proc.stderr.read() == b""
+
+
+def test_data_warnings_are_one_line_and_errors_name_the_subcommand(tmp_path):
+    import numpy as np
+
+    x = np.arange(0.0, 200.0, 0.05)
+    lines = ["distance,elevation"] + [f"{d:.2f},{0.005 * np.sin(2 * np.pi * d / 7):.6e}" for d in x]
+    (tmp_path / "sine.csv").write_text("\n".join(lines) + "\n")
+    res = run("road", "classify", str(tmp_path / "sine.csv"))
+    assert res.returncode == 0
+    assert res.stderr.startswith("roadss road classify: warning: the PSD falls with waviness")
+    assert len(res.stderr.splitlines()) == 1  # nothing from numpy or scipy
+    res = run("road", "classify", str(tmp_path / "missing.csv"))
+    assert res.returncode == 2 and res.stderr.startswith("roadss road classify: error: ")
+    in_mm = ["distance,elevation"] + [f"{d:.2f},{5 * np.sin(2 * np.pi * d / 7):.6e}" for d in x]
+    (tmp_path / "mm.csv").write_text("\n".join(in_mm) + "\n")
+    res = run("iri", str(tmp_path / "mm.csv"))
+    assert "warning: IRI" in res.stderr and "in mm" in res.stderr

@@ -27,13 +27,17 @@ def sensors():
 def test_estimate_writes_profile_and_summary(sensors, tmp_path, model, columns):
     est = estimate_road(sensors, 15.0, model=model, method="rts")
     profile, spatial, summary = est.write(tmp_path / model)
-    assert profile.read_text().splitlines()[0].split(",") == columns
-    assert spatial.read_text().splitlines()[0].split(",") == columns[1:]
+    positions = [f"position_{road}" for road in columns[2:]]
+    assert profile.read_text().splitlines()[0].split(",") == columns + positions
+    assert spatial.read_text().splitlines()[0].split(",") == columns[1:] + positions
     data = json.loads(summary.read_text())
-    for key in ("method", "model", "speed", "road_class", "gd_n0", "elapsed_s"):
+    for key in ("method", "model", "speed", "road_class", "gd_n0", "elapsed_s", "start_time"):
         assert key in data
     assert data["model"] == model and data["speed"] == 15.0
+    assert set(data["roads"]) == set(columns[2:]) == set(data["road_offsets"])
     assert not list((tmp_path / model).glob(".*"))
+    with pytest.raises(ValueError, match="is a file; expected a folder"):
+        est.write(profile)
 
 
 def test_full_rts_finds_the_class_and_distance(sensors):

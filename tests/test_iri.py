@@ -71,5 +71,7 @@ def test_segments_and_levels():
     assert iri(q.elevation, 0.05).iri == pytest.approx(2 * res.iri, rel=1e-9)
     with pytest.raises(ValueError, match="dx"):
         iri(p.elevation, 0.0)
-    with pytest.raises(ValueError, match="250 mm"):
-        iri(p.elevation[:3], 0.1)
+    # ASTM E1926 starts the golden car on the first 11 m: a 10 m profile has no IRI
+    with pytest.raises(ValueError, match="covers 10 m; the IRI needs more than the 11 m"):
+        iri(p.elevation[:201], 0.05)
+    assert iri(p.elevation[:241], 0.05).iri > 0  # 12 m

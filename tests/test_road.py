@@ -199,3 +199,38 @@ def test_exact_sampling_of_shaping_filter_variance():
     a, b = -2 * np.pi * 0.05, 2 * np.pi * 0.1 * np.sqrt(gd)
     # 200 km / correlation length 1/|a| = 3.2 m: ~60000 independent samples -> var within ~2 %
     assert np.var(p.elevation) == pytest.approx(b**2 / (4 * abs(a)), rel=0.05)
+
+
+def test_random_amplitudes_give_a_gaussian_process():
+    """With Rayleigh amplitudes the mean square of a realisation is a sum of exponentials, one per
+    harmonic, of means A_k^2 / 2 (A_k^2 = 2 Gd(n_k) dn): its mean is sum(A_k^2) / 2 and its
+    coefficient of variation sqrt(sum(A_k^4)) / sum(A_k^2) (closed form). Fixed amplitudes give
+    every realisation the same mean square."""
+    gd, length, dx, n_seeds = class_gd_n0("C"), 200.0, 0.1, 400
+    ms = np.array(
+        [
+            np.mean(generate_road("C", length, dx, s, amplitudes="random").elevation ** 2)
+            for s in range(n_seeds)
+        ]
+    )
+    size = int(round(length / dx)) + 1
+    n = np.fft.rfftfreq(size, dx)
+    inside = (n >= 0.011) & (n < 0.5 / dx)
+    a2 = 2.0 * iso_psd(n[inside], gd) / (size * dx)
+    cv = np.sqrt(np.sum(a2**2)) / np.sum(a2)  # 0.357 here
+    # standard errors over 400 realisations: 1.8 % on the mean, 0.013 on the CV; 4 of each
+    assert ms.mean() == pytest.approx(a2.sum() / 2, rel=4 * cv / np.sqrt(n_seeds))
+    assert ms.std() / ms.mean() == pytest.approx(cv, abs=0.05)
+    fixed = [np.mean(generate_road("C", length, dx, s).elevation ** 2) for s in range(5)]
+    np.testing.assert_allclose(fixed, a2.sum() / 2, rtol=1e-9)
+    # the PSD still matches ISO 8608 on average (Welch of 20 realisations, 1-10 m wavelengths)
+    psds = [
+        road_psd(generate_road("C", 1000.0, 0.05, s, amplitudes="random").elevation, 0.05)
+        for s in range(20)
+    ]
+    f = psds[0][0]
+    sel = (f >= 0.1) & (f <= 1.0)
+    ratio = np.mean([g[sel] for _, g in psds], axis=0) / iso_psd(f[sel], gd)
+    assert abs(ratio.mean() - 1) < 0.05
+    with pytest.raises(ValueError, match="amplitudes must be one of fixed, random"):
+        generate_road("C", 100.0, 0.1, 1, amplitudes="gaussian")

@@ -49,6 +49,19 @@ def test_csv_round_trip(sensors, tmp_path):
     np.testing.assert_allclose(back.signals, sensors.signals, rtol=1e-8, atol=1e-14)
 
 
+def test_the_logger_time_base_is_kept(sensors, tmp_path):
+    """A logger's clock does not start at 0; the estimate's rows keep its times."""
+    from roadss.pipeline import estimate_road
+
+    logged = SensorData(sensors.time + 3600.0, sensors.signals, sensors.names)
+    logged.to_csv(tmp_path / "logged.csv")
+    back = read_sensor_csv(tmp_path / "logged.csv")
+    np.testing.assert_allclose(back.time, sensors.time + 3600.0, rtol=1e-12)
+    est = estimate_road(back, 15.0, model="quarter", method="kalman")
+    assert est.time[0] == pytest.approx(3600.0) and est.distance[0] == 0.0
+    assert est.summary()["start_time"] == pytest.approx(3600.0)
+
+
 def test_speed_column_round_trip_and_untouched_by_noise(sensors, tmp_path):
     v = np.linspace(10.0, 20.0, sensors.time.size)
     with_speed = SensorData(sensors.time, sensors.signals, sensors.names, v)

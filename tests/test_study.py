@@ -157,7 +157,11 @@ def test_run_scenario_never_raises():
         ("[other]\nseeds = 1\n", r"needs a \[study\] table"),
         ("[study]\nseeds = 0\n", "seeds must be a positive integer"),
         ("[study]\nmethods = ['neural']\n", "methods must be one of"),
-        ("[study]\nspeeds = [-5.0]\n", "speeds"),
+        ("[study]\nspeeds = [-5.0]\n", "speeds must be numbers > 0, got -5.0"),
+        ("[study]\nsnr_db = ['clean']\n", "snr_db must be numbers .dB. or 'none', got 'clean'"),
+        ("[study]\nduration = 'long'\n", "duration must be a number > 0, got 'long'"),
+        ("[study]\nspeeds = 15.0\n", "speeds must be a list"),
+        ("[study]\nroad_amplitudes = 'gaussian'\n", "road_amplitudes must be one of fixed, random"),
     ],
 )
 def test_load_study_errors(tmp_path, text, match):

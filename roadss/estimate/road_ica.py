@@ -131,6 +131,12 @@ class RoadICA(BaseEstimator):
                 f"observations are for model {observations.model!r}, estimator is for "
                 f"{self.model!r}"
             )
+        if not any(name.startswith("defl") for name in observations.names):
+            raise ValueError(
+                "RoadICA needs suspension deflections in the observation set (the paper's "
+                f"observation sets); got {', '.join(observations.names)}: without deflections "
+                "use a Kalman method on the full model"
+            )
         vehicle = build_model(self.model, self.params)
         t = observations.time
         fs = 1.0 / (t[1] - t[0])

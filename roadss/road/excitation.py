@@ -143,6 +143,7 @@ def paper_excitation(
     dx: float = 0.02,
     method: str = "spectral",
     convention: str = "iso",
+    amplitudes: str = "fixed",
 ) -> WheelExcitation:
     """The paper's four-wheel scheme: right track of class X, left track another realisation.
 
@@ -169,6 +170,9 @@ def paper_excitation(
         Profile generator (see :func:`roadss.road.generate_road`).
     convention : {"iso", "paper"}
         Class value table.
+    amplitudes : {"fixed", "random"}
+        Spectral synthesis: fixed or Rayleigh amplitudes (see
+        :func:`roadss.road.generate_spectral`).
 
     Returns
     -------
@@ -186,8 +190,9 @@ def paper_excitation(
         travel = distance_from_speed(speed, fs)[-1]
     length = travel + wheelbase + 2 * dx
     right_seed, left_seed = np.random.default_rng(random_state).spawn(2)
-    right = generate_road(road_class, length, dx, right_seed, method=method, convention=convention)
-    left = generate_road(road_class, length, dx, left_seed, method=method, convention=convention)
+    options = dict(method=method, convention=convention, amplitudes=amplitudes)
+    right = generate_road(road_class, length, dx, right_seed, **options)
+    left = generate_road(road_class, length, dx, left_seed, **options)
     return wheel_inputs(left, right, fs, speed, wheelbase, duration)
 
 

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import signal
 
-from ..registry import CLASS_CONVENTIONS, GENERATORS, ROAD_CLASSES
+from ..registry import CLASS_CONVENTIONS, GENERATORS, ROAD_AMPLITUDES, ROAD_CLASSES
 from ..validation import check_choice, check_positive, check_signal
 
 if TYPE_CHECKING:
@@ -355,11 +355,16 @@ def generate_spectral(
     random_state=None,
     band=(0.011, None),
     waviness: float = 2.0,
+    amplitudes: str = "fixed",
 ) -> RoadProfile:
-    """Random profile by spectral synthesis: harmonics with ISO amplitudes and random phases.
+    """Random profile by spectral synthesis: harmonics of ISO level with random phases.
 
-    Each FFT bin n_k = k / (N dx) inside ``band`` gets amplitude sqrt(2 Gd(n_k) dn) and a
-    uniform random phase (inverse real FFT), so the profile's PSD equals Gd inside the band.
+    Each FFT bin n_k = k / (N dx) inside ``band`` gets a uniform random phase (inverse real
+    FFT) and an amplitude of mean square 2 Gd(n_k) dn, so the profile's PSD is Gd inside the
+    band. ``amplitudes="fixed"`` gives every bin exactly that amplitude: each realisation's PSD
+    is Gd and every realisation of a class has the same rms. ``"random"`` draws each amplitude
+    from a Rayleigh law of that mean square: a realisation of the Gaussian process whose PSD is
+    Gd, whose rms varies from one realisation to the next (what a Monte Carlo study needs).
 
     Parameters
     ----------
@@ -375,6 +380,9 @@ def generate_spectral(
         Spatial-frequency band [cycles/m]; ``None`` as upper bound means the Nyquist 1/(2 dx).
     waviness : float
         PSD slope w.
+    amplitudes : {"fixed", "random"}
+        Deterministic amplitudes, or Rayleigh-distributed ones (a Gaussian process). The phases
+        are the same for one ``random_state`` either way.
 
     Returns
     -------
@@ -382,6 +390,7 @@ def generate_spectral(
         The profile.
     """
     check_positive("gd_n0", gd_n0)
+    check_choice("amplitudes", amplitudes, ROAD_AMPLITUDES)
     x = _grid(length, dx)
     n_lo, n_hi = band
     n_hi = 0.5 / dx if n_hi is None else n_hi
@@ -396,6 +405,8 @@ def generate_spectral(
     amp[inside] = np.sqrt(2.0 * iso_psd(n[inside], gd_n0, waviness) * dn)
     rng = np.random.default_rng(random_state)
     phase = rng.uniform(0.0, 2 * np.pi, n.size)
+    if amplitudes == "random":  # Rayleigh: R^2 is exponential with mean amp^2
+        amp = amp * np.sqrt(rng.exponential(1.0, n.size))
     spectrum = 0.5 * N * amp * np.exp(1j * phase)
     return RoadProfile(x, np.fft.irfft(spectrum, n=N))
 
@@ -407,6 +418,7 @@ def generate_road(
     random_state=None,
     method: str = "spectral",
     convention: str = "iso",
+    amplitudes: str = "fixed",
 ) -> RoadProfile:
     """Random profile of an ISO 8608 class.
 
@@ -424,6 +436,9 @@ def generate_road(
         Spectral synthesis, the ISO-consistent shaping filter, or the paper's literal Eq. 10.
     convention : {"iso", "paper"}
         Class value table (see :func:`class_gd_n0`).
+    amplitudes : {"fixed", "random"}
+        Spectral synthesis: fixed or Rayleigh amplitudes (see :func:`generate_spectral`). The
+        shaping filters always give a Gaussian process realisation.
 
     Returns
     -------
@@ -431,8 +446,9 @@ def generate_road(
         The profile.
     """
     gd = class_gd_n0(road_class, convention)
+    check_choice("amplitudes", amplitudes, ROAD_AMPLITUDES)
     if check_choice("method", method, GENERATORS) == "spectral":
-        return generate_spectral(gd, length, dx, random_state)
+        return generate_spectral(gd, length, dx, random_state, amplitudes=amplitudes)
     return generate_shaping(
         gd, length, dx, random_state, form="paper" if method == "shaping-paper" else "iso"
     )

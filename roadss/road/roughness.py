@@ -108,9 +108,10 @@ def iri(elevation, dx: float, segment_length: float = 100.0) -> IRIResult:
     check_positive("dx", dx)
     check_positive("segment_length", segment_length)
     k = max(1, int(round(_BASE / dx)))
-    if y.size <= k + 1:
+    if (y.size - 1) * dx <= _INIT:
         raise ValueError(
-            f"elevation must span more than the 250 mm base: {y.size} samples at dx={dx} m"
+            f"elevation covers {(y.size - 1) * dx:.3g} m; the IRI needs more than the {_INIT:g} m "
+            "of its start-up (ASTM E1926)"
         )
     slope = (y[k:] - y[:-k]) / (k * dx)  # 250 mm moving average, as a slope (m/m)
     n_init = min(slope.size, max(1, int(round(_INIT / dx))))
