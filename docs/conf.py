@@ -38,6 +38,12 @@ html_theme_options = {
     "fixed_sidebar": True,
 }
 suppress_warnings = ["config.cache"]
+# Cross-references are checked (sphinx-build -n). Other libraries' inventories cannot be fetched
+# offline, so their names are left unresolved rather than reported.
+nitpick_ignore_regex = [
+    (r"py:.*", r"(numpy|np|matplotlib|control|pathlib|dataclasses|pandas|sklearn|scipy)\..*"),
+    (r"py:.*", r"threadpoolctl\..*"),
+]
 
 
 def _figure_scraper(block, block_vars, gallery_conf):

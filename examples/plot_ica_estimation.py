@@ -3,8 +3,9 @@ The paper's ICA estimator on a full-car drive
 =============================================
 
 The full car drives at 15 m/s over a class C road; the quarter-car and pitch-model observation
-sets feed :class:`roadss.RoadICA`. The paper-literal variant (ICA on deflection and chassis
-acceleration) fails; the default (body displacement, model-based resolution) works.
+sets feed :class:`roadss.estimate.road_ica.RoadICA`. The paper-literal variant (ICA on
+deflection and chassis acceleration) fails; the default (body displacement, model-based
+resolution) works.
 """
 
 import matplotlib.pyplot as plt

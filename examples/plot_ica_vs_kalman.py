@@ -31,14 +31,14 @@ estimates = {
     .road_,
 }
 
-fig, axes = plt.subplots(len(estimates), 1, figsize=(8, 8), sharex=True, layout="constrained")
+fig, axes = plt.subplots(len(estimates), 1, figsize=(9, 9), sharex=True, layout="constrained")
 window = (drive.time >= 10) & (drive.time <= 20)
 for ax, (name, road) in zip(axes, estimates.items()):
     road = road - road.mean(axis=1, keepdims=True)
     macs = compare(truth, road, fs=200.0, speed=15.0, band_m=(1, 50))["mac"]
     ax.plot(drive.time[window], 1e3 * truth[0, window], color="k", lw=1.2, label="real, front left")
     ax.plot(drive.time[window], 1e3 * road[0, window], "--", label=name)
-    ax.set_title(f"{name}: band MAC per wheel {np.round(macs, 3)}", fontsize=9)
-    ax.set_ylabel("mm")
-    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(f"{name}: band MAC per wheel (fl, fr, rl, rr) {np.round(macs, 3)}", fontsize=9)
+    ax.set_ylabel("elevation [mm]")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
 axes[-1].set_xlabel("time [s]")

@@ -31,16 +31,23 @@ full = roadss.full_car()
 modes = roadss.modal_analysis(full)
 energy = full.mass_matrix.diagonal()[:, None] * modes.mode_shapes**2
 energy /= energy.sum(axis=0)
-fig2, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
-im = ax.imshow(energy, cmap="viridis", vmin=0, vmax=1)
-ax.set_xticks(
+fig2, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+im = ax.imshow(energy.T, cmap="viridis", vmin=0, vmax=1, aspect="auto")
+for k in range(full.n_dof):  # the share in each cell, readable at the published size
+    for i in range(full.n_dof):
+        if energy[i, k] >= 0.05:
+            color = "k" if energy[i, k] > 0.6 else "w"
+            ax.text(i, k, f"{energy[i, k]:.2f}", ha="center", va="center", fontsize=9, color=color)
+ax.set_yticks(
     range(full.n_dof),
-    [f"{f:.2f} Hz\n{lab}" for f, lab in zip(modes.damped_hz, modes.mode_labels)],
-    fontsize=6,
-    rotation=30,
-    ha="right",
+    [
+        f"F{k + 1}  {f:.2f} Hz  {lab}"
+        for k, (f, lab) in enumerate(zip(modes.damped_hz, modes.mode_labels))
+    ],
+    fontsize=9,
 )
-ax.set_yticks(range(full.n_dof), full.dof_names)
-fig2.colorbar(im, ax=ax, label="kinetic energy share")
+ax.set_xticks(range(full.n_dof), full.dof_names, fontsize=9)
+ax.set_xlabel("coordinate")
+fig2.colorbar(im, ax=ax, label="share of the mode's kinetic energy")
 ax.set_title("Full car: which coordinate moves in which mode")
 print("largest share per mode:", np.round(energy.max(axis=0), 2))

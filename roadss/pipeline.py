@@ -255,7 +255,7 @@ def estimate_road(
     model : {"quarter", "pitch", "roll", "full"}
         Model whose road inputs are estimated (the paper's observation set for it).
     method : {"ica", "kalman", "rts"}
-        :class:`~roadss.estimate.RoadICA` (defaults), Kalman filter, or RTS smoother.
+        :class:`~roadss.estimate.road_ica.RoadICA` (defaults), Kalman filter, or RTS smoother.
     payload_search : bool
         Kalman methods: identify the sprung mass among
         :data:`~roadss.registry.PAYLOAD_FACTORS` by likelihood.

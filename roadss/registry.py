@@ -67,8 +67,8 @@ def make_estimator(
     Parameters
     ----------
     method : {"ica", "kalman", "rts"}
-        :class:`~roadss.estimate.RoadICA` with its defaults, the causal Kalman filter, or the
-        RTS smoother (:class:`~roadss.estimate.KalmanRoadEstimator`).
+        :class:`~roadss.estimate.road_ica.RoadICA` with its defaults, the causal Kalman filter,
+        or the RTS smoother (:class:`~roadss.estimate.kalman.KalmanRoadEstimator`).
     model : {"quarter", "pitch", "roll", "full"}
         Vehicle model whose road inputs are estimated.
     payload_search : bool

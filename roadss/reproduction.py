@@ -182,7 +182,8 @@ def estimate_scenario(
     mass_factor : float
         Payload factor of the real car (the estimator keeps the nominal model).
     **estimator
-        :class:`~roadss.estimate.RoadICA` arguments (``variant``, ``resolution``, ``method``).
+        :class:`~roadss.estimate.road_ica.RoadICA` arguments (``variant``, ``resolution``,
+        ``method``).
 
     Returns
     -------

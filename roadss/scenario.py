@@ -8,7 +8,7 @@ centred road -> raw and banded metrics).
 Seed rule: realisation ``k`` of class ``c`` in a run whose base seed is ``base`` has the scenario
 seed ``base + 1000 * index(c) + k`` (:func:`scenario_seed`). A scenario seed is a
 ``numpy.random.SeedSequence``: its children 0 and 1 are the right and left tracks
-(:func:`roadss.road.paper_excitation`), child 2 the sensor noise (:func:`noise_stream`).
+(:func:`roadss.road.excitation.paper_excitation`), child 2 the sensor noise (:func:`noise_stream`).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class DriveSettings:
     band_m : (float, float)
         Wavelength band [m] of the banded metrics.
     road_amplitudes : {"fixed", "random"}
-        Harmonic amplitudes of the tracks (:func:`roadss.road.generate_spectral`): the
+        Harmonic amplitudes of the tracks (:func:`roadss.road.iso8608.generate_spectral`): the
         reproduction and the comparison keep the paper's fixed ones; studies draw random ones.
     """
 
@@ -235,7 +235,8 @@ def evaluate(estimator, sensors, inputs, settings: DriveSettings) -> Evaluation:
 
     The estimator gets the observation set of its model, the drive's speed and the true roads
     (used only by ``RoadICA(resolution="reference")``, the paper's evaluation); the true roads
-    are the model's wheel inputs (means of the full car's, :func:`roadss.road.reduced_inputs`).
+    are the model's wheel inputs (means of the full car's,
+    :func:`roadss.road.excitation.reduced_inputs`).
 
     Parameters
     ----------

@@ -248,8 +248,9 @@ def series_system(
     One ISO shaping filter per independent track (quarter: one; pitch: one, the rear input being
     the front delayed by the wheelbase; roll: left and right; full: left and right, rears delayed).
     Delays are cascades of ``delay_order // 2`` second-order Pade sections. Inputs ``noise`` or
-    ``noise_left`` / ``noise_right`` (one-sided unit PSD, see :func:`roadss.road.shaping_filter`);
-    outputs: the vehicle's outputs then its road inputs.
+    ``noise_left`` / ``noise_right`` (one-sided unit PSD, see
+    :func:`roadss.road.iso8608.shaping_filter`); outputs: the vehicle's outputs then its road
+    inputs.
 
     Parameters
     ----------

@@ -532,16 +532,37 @@ def study_report(folder) -> list:
             )
     if summary:
         written += write_table(summary, folder / "summary.csv")
-    for key, xlabel, name in (
-        ("snr_db", "sensor SNR [dB] (noise-free drawn at 50)", "mac_vs_snr.png"),
-        ("mass_factor", "sprung-mass factor of the real car", "mac_vs_mass.png"),
+    # Each curve holds one factor fixed (the other would be averaged in): SNR at the lightest
+    # payload of the study, payload at its cleanest sensors; pooled over the rest.
+    lightest = min(r["mass_factor"] for r in ok)
+    cleanest = None if any(r["snr_db"] is None for r in ok) else max(r["snr_db"] for r in ok)
+    pooled = (
+        f"{len({r['road_class'] for r in ok})} classes, "
+        f"{len({r['seed'] for r in ok})} drives, speeds "
+        f"{', '.join(f'{v:g}' for v in sorted({r['speed'] for r in ok}))} m/s"
+    )
+    for key, fixed, xlabel, title, name in (
+        (
+            "snr_db",
+            ("mass_factor", lightest),
+            "sensor SNR [dB] (noise-free drawn at 50)",
+            f"sprung-mass factor {lightest:g}",
+            "mac_vs_snr.png",
+        ),
+        (
+            "mass_factor",
+            ("snr_db", cleanest),
+            "sprung-mass factor of the real car",
+            "noise-free sensors" if cleanest is None else f"SNR {cleanest:g} dB",
+            "mac_vs_mass.png",
+        ),
     ):
-        fig = Figure(figsize=(7, 4.5), layout="constrained")
+        fig = Figure(figsize=(7.5, 4.8), layout="constrained")
         ax = fig.subplots()
         for est in estimators:
             pts = {}
             for r in ok:
-                if f"{est}.mac_band" in r:
+                if f"{est}.mac_band" in r and r[fixed[0]] == fixed[1]:
                     x = 50.0 if (key == "snr_db" and r[key] is None) else r[key]
                     pts.setdefault(x, []).append(r[f"{est}.mac_band"])
             xs = sorted(pts)
@@ -551,12 +572,33 @@ def study_report(folder) -> list:
                 yerr=[np.std(pts[x]) for x in xs],
                 marker="o",
                 capsize=3,
-                label=est,
+                label=_label(est),
             )
         ax.set_xlabel(xlabel)
-        ax.set_ylabel("band MAC (1-50 m), mean over roads")
+        ax.set_ylabel("band MAC (1-50 m), mean over roads ± std")
+        ax.set_title(f"{title}; pooled over {pooled}", fontsize=9)
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         written.append(save_figure(fig, folder / name))
     return written
+
+
+_MODEL_LABELS = {
+    "quarter": "quarter car",
+    "pitch": "pitch model",
+    "roll": "roll model",
+    "full": "full car",
+}
+_METHOD_LABELS = {
+    "ica": "ICA",
+    "kalman": "Kalman filter",
+    "rts": "RTS smoother",
+    "rts-payload": "RTS smoother, payload identified",
+}
+
+
+def _label(estimator: str) -> str:
+    """``full.rts`` -> ``full car, RTS smoother``."""
+    model, method = estimator.split(".")
+    return f"{_MODEL_LABELS[model]}, {_METHOD_LABELS[method]}"

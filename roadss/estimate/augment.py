@@ -57,7 +57,7 @@ def augment(
     """Augment ``vehicle`` with one ISO shaping filter per road input and discretise it.
 
     Road state: r' = -2 pi n_low v r + 2 pi n0 sqrt(gd_n0 v) w with w of one-sided unit PSD
-    (intensity 1/2), as :func:`roadss.road.shaping_filter`.
+    (intensity 1/2), as :func:`roadss.road.iso8608.shaping_filter`.
 
     Parameters
     ----------

@@ -29,14 +29,14 @@ class KalmanRoadEstimator(BaseEstimator):
         True: RTS smoother (offline, uses the whole record); False: causal Kalman filter.
     road_class : str
         ``"auto"`` (default): a first pass with class C, then the class fitted to that estimate
-        (:func:`roadss.road.classify_road`) sets the road filter for the final pass; or an ISO
-        class letter, or ignored when ``gd_n0`` is given.
+        (:func:`roadss.road.iso8608.classify_road`) sets the road filter for the final pass; or
+        an ISO class letter, or ignored when ``gd_n0`` is given.
     gd_n0 : float, optional
         Road level [m^3] of the shaping filter (overrides ``road_class``).
     noise_floor_rel : float
         Lower bound of each channel's noise variance, relative to the channel's variance (the
-        noise itself comes from :func:`noise_floor`). 1e-3 (30 dB) keeps the filter from
-        trusting a channel beyond what the model's accuracy supports.
+        noise itself comes from :func:`roadss.estimate.noise.noise_floor`). 1e-3 (30 dB) keeps
+        the filter from trusting a channel beyond what the model's accuracy supports.
     mass_factors : sequence of float, optional
         Sprung-mass hypotheses (factors on the nominal mass and inertias). The factor with the
         largest innovation likelihood is kept, refined by a bounded scalar search between its
@@ -74,7 +74,8 @@ class KalmanRoadEstimator(BaseEstimator):
         Innovation log-likelihood of the final pass.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
-        out (:meth:`SteadyStateFilter.observer`): a fixed-gain estimator to run in real time.
+        out (:meth:`roadss.estimate.steady_state.SteadyStateFilter.observer`): a fixed-gain
+        estimator to run in real time.
         Feed it measurements without their static offsets (``fit`` removes each channel's
         linear trend first).
 

@@ -29,8 +29,9 @@ class RoadICA(BaseEstimator):
     variant : {"displacement", "paper"}
         ``"paper"``: ICA on the observations as measured (deflections and chassis acceleration),
         the paper literally. ``"displacement"``: the chassis acceleration is replaced by the body
-        displacement (:func:`integrate_twice`), which makes the road an (almost) instantaneous
-        mixture: road = body displacement - deflection + tyre deflection.
+        displacement (:func:`roadss.estimate.integrate.integrate_twice`), which makes the road
+        an (almost) instantaneous mixture: road = body displacement - deflection + tyre
+        deflection.
     method : {"robustica", "fastica"}
         ICA algorithm.
     resolution : {"model-span", "model", "reference"}

@@ -167,12 +167,12 @@ def paper_excitation(
     dx : float
         Profile sample spacing [m].
     method : {"spectral", "shaping", "shaping-paper"}
-        Profile generator (see :func:`roadss.road.generate_road`).
+        Profile generator (see :func:`roadss.road.iso8608.generate_road`).
     convention : {"iso", "paper"}
         Class value table.
     amplitudes : {"fixed", "random"}
         Spectral synthesis: fixed or Rayleigh amplitudes (see
-        :func:`roadss.road.generate_spectral`).
+        :func:`roadss.road.iso8608.generate_spectral`).
 
     Returns
     -------
