@@ -217,3 +217,17 @@ def test_estimate_from_accelerometers_only(tmp_path):
     res = run("estimate", str(path), "--speed", "15", "--model", "quarter", "--out", str(out))
     _check(res, out)
     assert "needs the four suspension deflections" in res.stderr
+
+
+def test_out_that_is_the_wrong_kind_of_path(tmp_path):
+    """A file where a folder is expected, or a folder where a file is: one clear line."""
+    (tmp_path / "taken").write_text("x")
+    (tmp_path / "folder").mkdir()
+    res = run("road", "generate", "--class", "C", "--out", str(tmp_path / "folder"))
+    assert res.returncode == 2 and "is a folder; expected a file name" in res.stderr
+    res = run("reproduce", "--quick", "--quiet", "--out", str(tmp_path / "taken"))
+    assert res.returncode == 2 and "is a file; expected a folder" in res.stderr
+    path = _write(tmp_path / "ok.csv", HEADER, _sensor_rows())
+    res = run("estimate", str(path), "--speed", "15", "--out", str(tmp_path / "taken"))
+    assert res.returncode == 2 and "is a file; expected a folder" in res.stderr
+    assert (tmp_path / "taken").read_text() == "x"
