@@ -19,6 +19,7 @@ from .registry import (
     ROAD_AMPLITUDES,
     ROAD_CLASSES,
 )
+from .road.files import UNITS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -111,18 +112,29 @@ def _warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
 
 
 def _cmd_road_classify(args) -> int:
-    from .road import RoadProfile, classify_road
+    from .road import classify_road
+    from .road.distance import to_uniform_distance
 
-    profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
-    fit = classify_road(profile.elevation, profile.dx, convention=args.convention)
-    _warn_implausible_profile(gd_n0=fit.gd_n0, waviness=fit.waviness)
+    profile, tracks = _read_profile_args(args)
+    if not profile.uniform and not args.resample:
+        raise ValueError(
+            f"distance in {args.profile!r} must increase with a uniform step for the "
+            "class fit (--resample interpolates a non-uniform one)"
+        )
+    fits = {}
+    for name, z in tracks.items():
+        grid, z = to_uniform_distance(profile.distance, z)
+        fits[name] = fit = classify_road(z, grid[1] - grid[0], convention=args.convention)
+        _warn_implausible_profile(gd_n0=fit.gd_n0, waviness=fit.waviness)
     if args.json:
-        print(json.dumps(fit.to_dict(), indent=2))
-    else:
+        out = {n: f.to_dict() for n, f in fits.items()}
+        print(json.dumps(next(iter(out.values())) if len(out) == 1 else out, indent=2))
+        return 0
+    for name, fit in fits.items():
+        label = f"{name}: " if len(fits) > 1 else ""
         print(
-            f"class {fit.road_class}: Gd(n0) = {fit.gd_n0 * 1e6:.1f}e-6 m^3, waviness "
-            f"{fit.waviness:.2f} "
-            f"(fit over {fit.band[0]:.3g}-{fit.band[1]:.3g} cycles/m)"
+            f"{label}class {fit.road_class}: Gd(n0) = {fit.gd_n0 * 1e6:.1f}e-6 m^3, waviness "
+            f"{fit.waviness:.2f} (fit over {fit.band[0]:.3g}-{fit.band[1]:.3g} cycles/m)"
         )
     return 0
 
@@ -170,15 +182,36 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_iri(args) -> int:
-    from .road import RoadProfile, iri
+    from .road import iri, track_pair_iri
 
-    profile = RoadProfile.from_csv(args.profile, args.column, args.resample)
-    result = iri(profile.elevation, profile.dx, segment_length=args.segment)
+    profile, tracks = _read_profile_args(args)
+    options = dict(distance=profile.distance, segment_length=args.segment, start=args.start)
+    length = profile.distance[-1] - profile.distance[0]
+    if len(tracks) == 2:
+        (left, zl), (right, zr) = tracks.items()
+        pair = track_pair_iri(zl, zr, **options)
+        _warn_implausible_profile(iri=max(pair.left.iri, pair.right.iri))
+        if args.json:
+            print(json.dumps({"left": left, "right": right, **pair.to_dict()}, indent=2))
+            return 0
+        print(
+            f"{left} IRI {pair.left.iri:.3f}, {right} IRI {pair.right.iri:.3f}, "
+            f"MRI {pair.mri:.3f}, HRI {pair.hri:.3f} m/km over {length:.1f} m"
+        )
+        print(f"  {'start':>9}   {'end':>9}   {left[:11]:>11} {right[:11]:>11}      MRI      HRI")
+        for seg in pair.to_dict()["segments"]:
+            print(
+                f"  {seg['start']:9.1f} - {seg['end']:9.1f} m {seg['iri_left']:11.3f} "
+                f"{seg['iri_right']:11.3f} {seg['mri']:8.3f} {seg['hri']:8.3f}"
+            )
+        return 0
+    ((name, z),) = tracks.items()
+    result = iri(z, **options)
     _warn_implausible_profile(iri=result.iri)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
+        print(json.dumps({"column": name, **result.to_dict()}, indent=2))
         return 0
-    print(f"IRI {result.iri:.3f} m/km over {profile.distance[-1]:.1f} m")
+    print(f"IRI {result.iri:.3f} m/km over {length:.1f} m")
     for seg in result.segments:
         print(f"  {seg['start']:9.1f} - {seg['end']:9.1f} m   {seg['iri']:7.3f} m/km")
     return 0
@@ -248,16 +281,49 @@ def _positive_float(text):
 
 def _profile_options(p) -> None:
     p.add_argument(
+        "profile",
+        help="profile file: ERD, CSV with a header, or text columns "
+        "(distance, then elevations; comma or whitespace)",
+    )
+    p.add_argument(
         "--column",
-        default="elevation",
-        help="elevation column (default elevation; e.g. road_fl of an estimate's profile.csv)",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="elevation column (default: the first; e.g. road_fl of an estimate's files); "
+        "give two for a left and a right track",
+    )
+    p.add_argument(
+        "--units",
+        choices=UNITS,
+        default=None,
+        help="unit of the elevations where the file does not say (default m; ERD files say)",
+    )
+    p.add_argument(
+        "--distance-units",
+        choices=UNITS,
+        default="m",
+        help="unit of a CSV or text file's distance column (default m)",
     )
     p.add_argument(
         "--resample",
         action="store_true",
-        help="accept a non-uniform distance (an estimate at varying speed) and resample it "
-        "uniformly",
+        help="road classify: accept a non-uniform distance and resample it uniformly (the IRI "
+        "needs no resampling)",
     )
+
+
+def _read_profile_args(args):
+    """The profile file of a command and the tracks it names (one, or a left and a right)."""
+    from .road.files import read_profile
+
+    profile = read_profile(args.profile, units=args.units, distance_units=args.distance_units)
+    columns = args.column or (
+        list(profile.names) if len(profile.names) == 2 else [profile.names[0]]
+    )
+    if len(columns) > 2:
+        raise ValueError(f"--column names {len(columns)} tracks; give one, or a left and a right")
+    return profile, {name: profile.track(name) for name in columns}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -328,10 +394,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_road_generate)
     p = road_sub.add_parser(
         "classify",
-        help="ISO class of a profile CSV",
+        help="ISO class of a profile file",
         description="Fit Gd(n0) (w = 2) over 0.011-2.83 cycles/m and name the class.",
     )
-    p.add_argument("profile", help="CSV with columns distance,elevation (m)")
     _profile_options(p)
     p.add_argument(
         "--convention",
@@ -344,16 +409,27 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "iri",
-        help="International Roughness Index of a profile CSV",
-        description="IRI (ASTM E1926, golden car at 80 km/h, 250 mm moving average) of a "
-        "distance,elevation CSV (m), whole and per segment.",
+        help="International Roughness Index of a profile file",
+        description="IRI (ASTM E1926, golden car at 80 km/h, 250 mm moving average) of a profile "
+        "(ERD, CSV or text columns; any sampling, no resampling), whole and per segment; with two "
+        "tracks also MRI (their mean IRI) and HRI (the IRI of their mean).",
     )
-    p.add_argument("profile", help="CSV with columns distance,elevation (m)")
     _profile_options(p)
+    p.add_argument(
+        "--start",
+        choices=("continuous", "segment"),
+        default="continuous",
+        help="continuous: one run from the first 11 m's slope (ASTM E1926); segment: each "
+        "segment run on its own (default: continuous)",
+    )
     p.add_argument(
         "--segment", type=_positive_float, default=100.0, help="segment length in m (default 100)"
     )
-    p.add_argument("--json", action="store_true", help="print JSON (iri, segments)")
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="print JSON (iri or iri_left, iri_right, mri, hri; segments)",
+    )
     p.set_defaults(func=_cmd_iri)
 
     p = sub.add_parser(

@@ -58,7 +58,28 @@ SENSOR_CASES = {
 PROFILE_CASES = {
     "missing": lambda p: p / "nope.csv",
     "empty": lambda p: (p / "empty.csv").write_text("") or p / "empty.csv",
-    "columns": lambda p: _write(p / "cols.csv", "distance,height", _profile_rows()),
+    "duplicate": lambda p: _write(
+        p / "dup.csv", "distance,elevation,elevation", [r + ",0" for r in _profile_rows()]
+    ),
+    "ragged": lambda p: _write(
+        p / "ragged.csv",
+        "distance,elevation",
+        _profile_rows()[:10] + ["1.0,0,3"] + _profile_rows()[11:],
+    ),
+    "folder": lambda p: (p / "dir.csv").mkdir() or p / "dir.csv",
+    "binary": lambda p: (p / "bin.csv").write_bytes(b"\x00\x01\x02" * 400) or p / "bin.csv",
+    "erd_count": lambda p: _write(
+        p / "bad.erd",
+        "ERDFILEV2.00\n      1,    100,     -1,      1,      5,       0.2500,     -1,\n"
+        "SHORTNAMleft\nUNITSNAMmm\nEND",
+        [f"{0.1 * i:.3f}" for i in range(99)],
+    ),
+    "erd_units": lambda p: _write(
+        p / "units.erd",
+        "ERDFILEV2.00\n      1,    100,     -1,      1,      5,       0.2500,     -1,\n"
+        "SHORTNAMleft\nUNITSNAMfurlong\nEND",
+        [f"{0.1 * i:.3f}" for i in range(100)],
+    ),
     "nan": lambda p: _write(
         p / "nan.csv",
         "distance,elevation",
@@ -69,10 +90,10 @@ PROFILE_CASES = {
         "distance,elevation",
         _profile_rows()[:10] + ["1.000,abc"] + _profile_rows()[11:],
     ),
-    "nonuniform": lambda p: _write(
-        p / "nonu.csv",
+    "decreasing": lambda p: _write(
+        p / "dec.csv",
         "distance,elevation",
-        _profile_rows()[:10] + ["1.050,0"] + _profile_rows()[11:],
+        _profile_rows()[:10] + ["0.850,0"] + _profile_rows()[11:],
     ),
     "short": lambda p: _write(p / "short.csv", "distance,elevation", _profile_rows(n=20)),
 }
@@ -189,12 +210,15 @@ def test_estimate_reads_the_speed_column(tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert (summary["speed_min"], summary["speed_max"]) == (10.0, 20.0)
     assert summary["distance_m"] == pytest.approx(15.0 * 5.99, rel=1e-6)
-    # the estimate's profile.csv is not uniform in distance: iri reads it with --resample
+    # the estimate's profile.csv is not uniform in distance: iri reads it as it is (the class
+    # fit needs --resample). The summary's IRI is the ASTM rule on the uniform resampling, whose
+    # 0.15 m step makes the moving average 2 samples = 0.30 m long instead of 0.25 m: 1.5 %
+    # apart on this white-noise road, so a 3 % bound
     profile = tmp_path / "out" / "profile.csv"
-    _check(run("iri", str(profile), "--column", "road"))
-    res = run("iri", str(profile), "--column", "road", "--resample", "--json")
+    _check(run("road", "classify", str(profile), "--column", "road"))
+    res = run("iri", str(profile), "--column", "road", "--json")
     assert res.returncode == 0, res.stderr
-    assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=1e-6)
+    assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=0.03)
     # profile_distance.csv already is: the same IRI without --resample
     res = run("iri", str(tmp_path / "out" / "profile_distance.csv"), "--column", "road", "--json")
     assert res.returncode == 0, res.stderr

@@ -172,9 +172,12 @@ def test_profile_csv_round_trip(tmp_path):
     p.to_csv(tmp_path / "r.csv")
     q = RoadProfile.from_csv(tmp_path / "r.csv")
     np.testing.assert_allclose(q.elevation, p.elevation, rtol=1e-8)
-    (tmp_path / "bad.csv").write_text("distance,height\n" + "\n".join(f"{i},0" for i in range(100)))
-    with pytest.raises(ValueError, match="lacks column 'elevation'"):
-        RoadProfile.from_csv(tmp_path / "bad.csv")
+    (tmp_path / "other.csv").write_text(
+        "distance,height\n" + "\n".join(f"{i},0" for i in range(100))
+    )
+    assert RoadProfile.from_csv(tmp_path / "other.csv").elevation.size == 100  # the first column
+    with pytest.raises(ValueError, match="lacks column 'elevation'; its elevation columns: height"):
+        RoadProfile.from_csv(tmp_path / "other.csv", column="elevation")
 
 
 def test_profile_csv_named_column_and_resampling(tmp_path):

@@ -160,58 +160,32 @@ class RoadProfile:
         return float(self.distance[1] - self.distance[0])
 
     @classmethod
-    def from_csv(cls, path, column: str = "elevation", resample: bool = False) -> "RoadProfile":
-        """Read and validate a ``distance,elevation`` CSV (m); distance is shifted to start at 0.
-
-        Raises ``ValueError`` naming the problem for a missing or empty file, missing columns,
-        non-numeric or NaN values, fewer than 64 samples, or a non-uniform distance step (unless
-        ``resample``).
+    def from_csv(cls, path, column: str = None, resample: bool = False) -> "RoadProfile":
+        """Read one track of a profile file (:func:`roadss.road.files.read_profile`) as a
+        uniform profile; distance is shifted to start at 0.
 
         Parameters
         ----------
         path : str or Path
-            CSV file.
-        column : str
-            Elevation column [m], e.g. ``road_fl`` of an estimate's ``profile.csv``.
+            Profile file (CSV, text columns or ERD), elevations in m.
+        column : str, optional
+            Elevation column, e.g. ``road_fl`` of an estimate's ``profile.csv``; default the
+            first.
         resample : bool
             Accept a strictly increasing but non-uniform distance (an estimate at varying
             speed) and interpolate linearly onto a uniform grid of the mean step.
+
+        Returns
+        -------
+        RoadProfile
+            The track on a uniform grid.
         """
-        import pandas as pd
-
         from .distance import to_uniform_distance
+        from .files import read_profile
 
-        try:
-            frame = pd.read_csv(path)
-        except FileNotFoundError:
-            raise ValueError(f"profile file {str(path)!r} does not exist") from None
-        except pd.errors.EmptyDataError:
-            raise ValueError(f"profile file {str(path)!r} is empty") from None
-        except pd.errors.ParserError as exc:
-            raise ValueError(f"profile file {str(path)!r} is not a valid CSV: {exc}") from None
-        frame.columns = [str(c).strip() for c in frame.columns]
-        columns = {}
-        for c in ("distance", column):
-            if c not in frame.columns:
-                raise ValueError(
-                    f"profile file {str(path)!r} lacks column {c!r}; expected distance,{column}"
-                )
-            values = pd.to_numeric(frame[c], errors="coerce")
-            if values.isna().any():
-                row = int(np.argmax(values.isna().to_numpy()))
-                raise ValueError(
-                    f"column {c!r} of {str(path)!r} holds a non-numeric or empty value "
-                    f"{frame[c].iloc[row]!r} at row {row + 2}"
-                )
-            columns[c] = check_signal(c, values.to_numpy(), ndim=1, min_length=64)
-        x, z = columns["distance"], columns[column]
-        step = np.diff(x)
-        if np.any(step <= 0):
-            raise ValueError(
-                f"distance in {str(path)!r} must be strictly increasing "
-                f"(row {int(np.argmax(step <= 0)) + 3})"
-            )
-        if not np.allclose(step, step[0], rtol=1e-3, atol=0):
+        data = read_profile(path)
+        x, z = data.distance, data.track(column)
+        if not data.uniform:
             if not resample:
                 raise ValueError(
                     f"distance in {str(path)!r} must increase with a uniform step "

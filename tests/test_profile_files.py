@@ -1,0 +1,143 @@
+"""Profile files (ERD, CSV, text columns), exact IRI on any sampling, MRI and HRI."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from roadss.road import generate_road, iri, read_profile, track_pair_iri, write_erd
+
+# An ERD file written by hand after the layout of the ERD specification (UMTRI; as in LTPP's
+# published profiles): magic line, NCHAN, NSCAN, ..., DX on line 2, keyword lines in 8-column
+# fields, END, then one scan per line. Elevations in mm, distance in ft.
+HAND_ERD = (
+    """ERDFILEV2.00
+      2,    120,     -1,      1,      5,       0.5000,     -1,
+TITLE   Test section 1: Run 1
+SHORTNAMLeft    Right
+UNITSNAMmm      mm
+XUNITS  ft
+DATE    11/Apr/1997
+
+END
+"""
+    + "\n".join(f"{0.5 * i:8.3f} {-0.25 * i:8.3f}" for i in range(120))
+    + "\n"
+)
+
+
+def test_hand_written_erd(tmp_path):
+    (tmp_path / "hand.erd").write_text(HAND_ERD)
+    p = read_profile(tmp_path / "hand.erd")
+    assert p.names == ("Left", "Right") and p.uniform
+    np.testing.assert_allclose(p.distance[:3], [0.0, 0.1524, 0.3048])  # 0.5 ft steps, in m
+    np.testing.assert_allclose(p.track("Left")[:3], [0.0, 0.0005, 0.001])  # mm, in m
+    np.testing.assert_allclose(p.track("Right")[-1], -0.25 * 119 / 1000)
+    with pytest.raises(ValueError, match="gives its units"):
+        read_profile(tmp_path / "hand.erd", units="in")
+
+
+def test_erd_round_trip_and_text_formats(tmp_path):
+    road = generate_road("C", 200.0, 0.05, random_state=4)
+    tracks = {"road_fl": road.elevation, "road_fr": -road.elevation}
+    write_erd(tmp_path / "r.erd", 0.05, tracks)
+    back = read_profile(tmp_path / "r.erd")
+    assert back.names == ("road_fl", "road_fr")
+    np.testing.assert_allclose(back.track("road_fr"), -road.elevation, rtol=1e-8, atol=1e-15)
+    np.testing.assert_allclose(back.distance, road.distance, atol=1e-12)
+    # the same profile as headerless whitespace text in mm with a comment line, as CSV, as
+    # comma text in ft
+    rows = [f"{x:.3f} {1000 * z:.6f}" for x, z in zip(road.distance, road.elevation)]
+    (tmp_path / "p.txt").write_text("# a profiler export\n" + "\n".join(rows) + "\n")
+    text = read_profile(tmp_path / "p.txt", units="mm")
+    np.testing.assert_allclose(text.track(), road.elevation, atol=1e-9)
+    road.to_csv(tmp_path / "p.csv")
+    assert read_profile(tmp_path / "p.csv").names == ("elevation",)
+    rows = [f"{x / 0.3048:.6f},{z / 0.3048:.9e}" for x, z in zip(road.distance, road.elevation)]
+    (tmp_path / "ft.txt").write_text("\n".join(rows))
+    feet = read_profile(tmp_path / "ft.txt", units="ft", distance_units="ft")
+    np.testing.assert_allclose(feet.distance, road.distance, atol=1e-6)
+    np.testing.assert_allclose(feet.track(), road.elevation, rtol=1e-6, atol=1e-12)
+
+
+@pytest.mark.parametrize("dx", [0.05, 0.1, 0.3])
+def test_exact_iri_equals_the_astm_rule_on_uniform_points(dx):
+    p = generate_road("C", 400.0, dx, random_state=5)
+    a = iri(p.elevation, dx, segment_length=50.0)
+    b = iri(p.elevation, distance=p.distance + 1234.5, segment_length=50.0)  # any origin
+    assert b.iri == pytest.approx(a.iri, rel=1e-9)
+    for sa, sb in zip(a.segments, b.segments):
+        assert sb["iri"] == pytest.approx(sa["iri"], rel=1e-9)
+
+
+def _smooth(x):
+    """Wavelengths 1.3-41 m and a 1 % grade."""
+    waves = [
+        (0.002, 1.3, 0.1),
+        (0.003, 2.7, 1.0),
+        (0.004, 6.1, 2.0),
+        (0.008, 17.0, 0.5),
+        (0.02, 41.0, 0.3),
+    ]
+    return sum(a * np.sin(2 * np.pi * x / wl + ph) for a, wl, ph in waves) + 0.01 * x
+
+
+@pytest.mark.parametrize("lo,hi", [(0.05, 0.15), (0.02, 0.24)])
+def test_exact_iri_on_irregular_points(lo, hi):
+    """The IRI of a piecewise-linear profile given on irregular points, computed on those
+    points, against the ASTM rule on a 5 mm resampling of the same piecewise-linear profile
+    (its 250 mm average is then exact, its held slope 5 mm long): within 0.2 % per 100 m
+    segment (0.03-0.05 % measured)."""
+    rng = np.random.default_rng(0)
+    x = np.cumsum(np.concatenate([[0.0], rng.uniform(lo, hi, 20000)]))
+    x = x[x <= 600.0]
+    got = iri(_smooth(x), distance=x)
+    fine = np.arange(0.0, x[-1], 0.005)
+    ref = iri(np.interp(fine, x, _smooth(x)), 0.005)
+    assert len(got.segments) == len(ref.segments) == 6
+    for a, b in zip(ref.segments, got.segments):
+        assert b["iri"] == pytest.approx(a["iri"], rel=2e-3)
+
+
+def test_segment_start_convention():
+    """Started segment by segment, each segment's IRI depends only on its own points; run
+    continuously, it carries the car's state in from the segment before."""
+    p = generate_road("C", 300.0, 0.05, random_state=6)
+    cont = iri(p.elevation, 0.05, segment_length=100.0)
+    alone = iri(p.elevation, 0.05, segment_length=100.0, start="segment")
+    second = iri(p.elevation[2000:4001], 0.05, segment_length=100.0)
+    first = iri(p.elevation[:2001], 0.05, segment_length=100.0)
+    assert alone.segments[1]["iri"] == pytest.approx(second.iri, rel=1e-9)
+    assert alone.segments[0]["iri"] == pytest.approx(first.iri, rel=1e-9)
+    assert cont.segments[1]["iri"] != pytest.approx(alone.segments[1]["iri"], rel=1e-6)
+
+
+def test_mri_and_hri_on_constructed_tracks():
+    left = generate_road("C", 300.0, 0.05, random_state=7).elevation
+    right = generate_road("C", 300.0, 0.05, random_state=8).elevation
+    same = track_pair_iri(left, left, dx=0.05)
+    assert same.hri == pytest.approx(same.mri, rel=1e-12) == same.left.iri  # identical tracks
+    opposite = track_pair_iri(left, -left, dx=0.05)
+    assert opposite.hri == pytest.approx(0.0, abs=1e-12)  # the mean track is flat
+    pair = track_pair_iri(left, right, dx=0.05)
+    assert pair.mri == pytest.approx(0.5 * (iri(left, 0.05).iri + iri(right, 0.05).iri))
+    # independent tracks: the mean track is smoother than either (HRI < MRI)
+    assert pair.hri < pair.mri
+    d = pair.to_dict()
+    assert set(d["segments"][0]) == {"start", "end", "iri_left", "iri_right", "mri", "hri"}
+
+
+def test_cli_two_tracks(tmp_path):
+    left = generate_road("C", 300.0, 0.05, random_state=7).elevation
+    right = generate_road("C", 300.0, 0.05, random_state=8).elevation
+    write_erd(tmp_path / "two.erd", 0.05, {"left": left, "right": right})
+    cmd = [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "two.erd"), "--json"]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    pair = track_pair_iri(left, right, dx=0.05)
+    assert (data["left"], data["right"]) == ("left", "right")
+    assert data["mri"] == pytest.approx(pair.mri, rel=1e-6)
+    assert data["hri"] == pytest.approx(pair.hri, rel=1e-6)
