@@ -15,6 +15,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 import roadss
+import roadss.plotting
 from roadss.road import iri
 
 folder = Path(tempfile.mkdtemp())
@@ -26,8 +27,8 @@ sim.with_noise(15.0, random_state=2).to_csv(folder / "sensors.csv")
 
 sensors = roadss.read_sensor_csv(folder / "sensors.csv")  # validates columns, NaN, time steps
 estimate = roadss.estimate_road(sensors, speed=15.0, model="full", method="rts")
-profile, spatial, summary = estimate.write(folder / "result")
-print(summary.read_text())
+written = estimate.write(folder / "result")  # profile.csv, ..., profile.erd, report.png
+print((folder / "result" / "summary.json").read_text()[:1500])
 
 true_iri = [iri(track - track.mean(), 15.0 / 200.0).iri for track in drive.inputs]
 fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
@@ -47,3 +48,8 @@ ax.set_title(
     f"(true {sum(true_iri) / 4:.2f} m/km)"
 )
 ax.legend()
+
+# %%
+# The road report that ``roadss estimate`` writes as ``report.png``: the estimated profiles, the
+# IRI of every 100 m against the FHWA's condition bands, the ISO class of each segment.
+report = roadss.plotting.report_figure(estimate)

@@ -78,7 +78,17 @@ def _cmd_road_generate(args) -> int:
         convention=args.convention,
         amplitudes=args.amplitudes,
     )
-    profile.to_csv(args.out)
+    if str(args.out).lower().endswith(".erd"):
+        from .road.files import write_erd
+
+        write_erd(
+            args.out,
+            profile.dx,
+            {"profile": profile.elevation},
+            title=f"ISO 8608 class {args.road_class}, {args.method}",
+        )
+    else:
+        profile.to_csv(args.out)
     print(
         f"{args.out}: class {args.road_class} ({args.convention}), {profile.distance.size} "
         "samples, "
@@ -156,7 +166,7 @@ def _cmd_estimate(args) -> int:
         flip=args.flip,
         check_signs=not args.no_sign_check,
     )
-    profile, spatial, summary = est.write(args.out)
+    written = est.write(args.out)
     s = est.summary()
     speed = (
         f"{s['speed']:.1f} m/s"
@@ -171,7 +181,7 @@ def _cmd_estimate(args) -> int:
     )
     for name in est.road_names:
         print(f"  {name:<11} IRI {s['iri_per_road'][name]:6.2f} m/km  ({s['roads'][name]})")
-    print(f"-> {profile}, {spatial}, {summary}")
+    print("-> " + ", ".join(str(p) for p in written))
     return 0
 
 
@@ -390,7 +400,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="spectral synthesis: every harmonic at the ISO level, or Rayleigh amplitudes (a "
         "Gaussian process realisation, whose rms varies with the seed) (default: fixed)",
     )
-    p.add_argument("--out", required=True, help="output CSV")
+    p.add_argument("--out", required=True, help="output file: CSV, or ERD when it ends in .erd")
     p.set_defaults(func=_cmd_road_generate)
     p = road_sub.add_parser(
         "classify",
@@ -438,7 +448,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Estimate the road profile from full-car sensor data (CSV columns time, "
         "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
         "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
-        "only). Writes DIR/profile.csv, DIR/profile_distance.csv and DIR/summary.json.",
+        "only). Writes DIR/profile.csv, DIR/profile_distance.csv, DIR/summary.json, "
+        "DIR/profile.erd and DIR/report.png.",
     )
     p.add_argument("sensors", help="sensor CSV")
     p.add_argument(

@@ -15,11 +15,11 @@ import numpy as np
 from .files import atomic_path
 from .registry import make_estimator
 from .road.iso8608 import classify_roads
-from .road.roughness import iri
+from .road.roughness import iri, track_pair_iri
 from .sensors import SensorData, observation_set
 from .validation import check_positive
 
-__all__ = ["ROAD_MEANING", "road_offsets", "RoadEstimate", "estimate_road"]
+__all__ = ["ROAD_MEANING", "TRACK_PAIRS", "road_offsets", "RoadEstimate", "estimate_road"]
 
 
 #: What each estimated road is: the wheel track(s) it stands for.
@@ -33,6 +33,13 @@ ROAD_MEANING = {
     "road_fr": "front right wheel track",
     "road_rl": "rear left wheel track",
     "road_rr": "rear right wheel track",
+}
+
+
+#: Left and right tracks each model estimates, for the two-track measures (MRI, HRI).
+TRACK_PAIRS = {
+    "full": {"front axle": ("road_fl", "road_fr"), "rear axle": ("road_rl", "road_rr")},
+    "roll": {"both axles": ("road_left", "road_right")},
 }
 
 
@@ -101,6 +108,14 @@ class RoadEstimate:
         (m of ``distance``, m, m/km).
     offsets : dict
         Position of each road ahead of the rear axle [m] (:func:`road_offsets`).
+    track_pairs : dict
+        For models that estimate a left and a right track (:data:`TRACK_PAIRS`): per axle the
+        two tracks' IRI, MRI and HRI, whole and per segment
+        (:meth:`roadss.road.roughness.TrackPairIRI.to_dict` plus the ``left`` and ``right``
+        road names).
+    class_segments : dict
+        Per road, the ISO class of each segment: ``{"start", "end", "road_class", "gd_n0"}``
+        (fitted over wavelengths 1-50 m; None where a segment is too short to fit).
     mass_factor : float or None
         Sprung-mass factor used (Kalman methods; identified with a payload search).
     speed_range : (float, float) or None
@@ -120,6 +135,8 @@ class RoadEstimate:
     iri: dict
     iri_segments: dict
     offsets: dict
+    track_pairs: dict
+    class_segments: dict
     mass_factor: float = None
     speed_range: tuple = None
 
@@ -132,8 +149,9 @@ class RoadEstimate:
             ``method``, ``model``, ``roads`` (what each road is), ``road_offsets`` [m],
             ``start_time`` [s], ``speed`` (mean), ``speed_min``, ``speed_max``, ``road_class``
             and ``gd_n0`` (of the roads together), ``iri_per_road``, ``iri`` (the mean of
-            ``iri_per_road``, m/km), ``iri_segments``, ``elapsed_s``, ``mass_factor``,
-            ``n_samples``, ``duration_s``, ``distance_m``.
+            ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
+            ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
+            ``distance_m``.
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -151,6 +169,8 @@ class RoadEstimate:
             "iri": float(np.mean(list(self.iri.values()))),
             "iri_segments": self.iri_segments,
             "elapsed_s": self.elapsed_s,
+            "track_pairs": self.track_pairs,
+            "class_segments": self.class_segments,
             "mass_factor": self.mass_factor,
             "n_samples": int(self.time.size),
             "duration_s": float(self.time[-1] - self.time[0]),
@@ -178,7 +198,7 @@ class RoadEstimate:
         return {f"position_{name}": distance + self.offsets[name] for name in self.road_names}
 
     def write(self, out) -> tuple:
-        """Write the estimate's three files into folder ``out``.
+        """Write the estimate's files into folder ``out``.
 
         ``profile.csv`` (time, distance, the roads, then ``position_<road>``: where each road
         lies [m]), ``profile_distance.csv`` (the same on a uniform grid of distance, see
@@ -193,8 +213,10 @@ class RoadEstimate:
 
         Returns
         -------
-        (Path, Path, Path)
-            ``profile.csv``, ``profile_distance.csv``, ``summary.json``.
+        tuple of Path
+            ``profile.csv``, ``profile_distance.csv``, ``summary.json``, ``profile.erd`` (the
+            roads of ``profile_distance.csv`` as an ERD file) and ``report.png``
+            (:func:`roadss.plotting.report_figure`).
         """
         import pandas as pd
 
@@ -216,15 +238,28 @@ class RoadEstimate:
         spatial = pd.DataFrame(
             {"distance": grid, **dict(zip(self.road_names, on_grid)), **self._positions(grid)}
         )
-        paths = out / "profile.csv", out / "profile_distance.csv", out / "summary.json"
+        from .plotting import report_figure
+        from .road.files import write_erd
+
+        names = ("profile.csv", "profile_distance.csv", "summary.json", "profile.erd", "report.png")
+        paths = tuple(out / n for n in names)
         with (
             atomic_path(paths[0]) as tmp_profile,
             atomic_path(paths[1]) as tmp_spatial,
             atomic_path(paths[2]) as tmp_summary,
+            atomic_path(paths[3]) as tmp_erd,
+            atomic_path(paths[4]) as tmp_report,
         ):
             frame.to_csv(tmp_profile, index=False, float_format="%.9g")
             spatial.to_csv(tmp_spatial, index=False, float_format="%.9g")
             tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
+            write_erd(
+                tmp_erd,
+                float(grid[1] - grid[0]),
+                dict(zip(self.road_names, on_grid)),
+                title=f"roadss estimate: {self.method} on the {self.model} model",
+            )
+            report_figure(self).savefig(tmp_report, dpi=110, format="png")
         return paths
 
 
@@ -312,8 +347,16 @@ def estimate_road(
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     dx, on_grid = along_distance(roads, sensors.fs, speed)
     fit = classify_roads(on_grid, dx)
-    roughness = {
-        name: iri(r, dx, segment_length) for name, r in zip(estimator.road_names_, on_grid)
+    names = tuple(estimator.road_names_)
+    roughness = {name: iri(r, dx, segment_length) for name, r in zip(names, on_grid)}
+    pairs = {}
+    for axle, (left, right) in TRACK_PAIRS.get(model, {}).items():
+        pair = track_pair_iri(
+            on_grid[names.index(left)], on_grid[names.index(right)], dx, segment_length
+        )
+        pairs[axle] = {"left": left, "right": right, **pair.to_dict()}
+    class_segments = {
+        name: _segment_classes(r, dx, roughness[name].segments) for name, r in zip(names, on_grid)
     }
     if np.ndim(speed) == 0:
         distance, speed_range = speed * (obs.time - obs.time[0]), None
@@ -326,7 +369,7 @@ def estimate_road(
         obs.time,
         distance,
         roads,
-        tuple(estimator.road_names_),
+        names,
         method,
         model,
         float(np.mean(speed)),
@@ -336,6 +379,24 @@ def estimate_road(
         {k: r.iri for k, r in roughness.items()},
         {k: r.segments for k, r in roughness.items()},
         road_offsets(model, FullCarParams().wheelbase),
+        pairs,
+        class_segments,
         getattr(estimator, "mass_factor_", None),
         speed_range,
     )
+
+
+def _segment_classes(road, dx, segments):
+    """The ISO class of each IRI segment of a road on a uniform grid (None where too short)."""
+    from .road.iso8608 import ESTIMATE_BAND, classify_road
+
+    out = []
+    for seg in segments:
+        part = road[int(round(seg["start"] / dx)) : int(round(seg["end"] / dx)) + 1]
+        try:
+            fit = classify_road(part - part.mean(), dx, band=ESTIMATE_BAND)
+            value = {"road_class": fit.road_class, "gd_n0": fit.gd_n0}
+        except ValueError:
+            value = {"road_class": None, "gd_n0": None}
+        out.append({"start": seg["start"], "end": seg["end"], **value})
+    return out

@@ -7,7 +7,14 @@ from matplotlib.figure import Figure
 
 from .vehicle.modal import frequency_response
 
-__all__ = ["bode_figure", "traces_figure", "psd_figure", "metric_curves_figure"]
+__all__ = [
+    "FHWA_IRI_BANDS",
+    "bode_figure",
+    "traces_figure",
+    "psd_figure",
+    "metric_curves_figure",
+    "report_figure",
+]
 
 
 def bode_figure(models, output: str = "body_disp", freqs_hz=None) -> Figure:
@@ -188,4 +195,121 @@ def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figur
     axes[0].set_ylabel("MAC")
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, loc="outside lower center", ncol=5, fontsize=7)
+    return fig
+
+
+#: IRI condition bands of the FHWA for highways [m/km]: good below 95 in/mi (1.50 m/km),
+#: acceptable to 170 in/mi (2.68 m/km), poor above (FHWA, Highway Performance Monitoring).
+FHWA_IRI_BANDS = (1.50, 2.68)
+
+
+def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
+    """A road report: profiles, IRI per segment against condition bands, class per segment.
+
+    Also what the estimate assumed: method, model, speed, identified payload.
+
+    Parameters
+    ----------
+    estimate : RoadEstimate
+        An estimate (:func:`roadss.pipeline.estimate_road`).
+    thresholds : (float, float)
+        IRI limits [m/km] of good/acceptable and acceptable/poor; default the FHWA's for
+        highways (:data:`FHWA_IRI_BANDS`). Agencies' bands differ: give yours.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels sharing the distance axis.
+    """
+    from .registry import ROAD_CLASSES
+
+    good, poor = thresholds
+    if not 0 < good < poor:
+        raise ValueError(
+            f"thresholds must be (good, poor) with 0 < good < poor m/km, got {thresholds!r}"
+        )
+    grid, on_grid = estimate.on_distance_grid()
+    names = estimate.road_names
+    segments = estimate.iri_segments[names[0]]
+    fig = Figure(figsize=(10, 8.5), layout="constrained")
+    ax_p, ax_i, ax_c = fig.subplots(
+        3, 1, sharex=True, height_ratios=(2.2, 2.2, 0.25 + 0.3 * len(names))
+    )
+    for name, road in zip(names, on_grid):
+        ax_p.plot(grid, 1e3 * road, lw=0.8, label=name)
+    ax_p.set_ylabel("estimated elevation [mm]")
+    ax_p.legend(fontsize=8, ncol=len(names), loc="upper right")
+    ax_p.grid(alpha=0.3)
+    top = max(poor * 1.4, max(s["iri"] for n in names for s in estimate.iri_segments[n]) * 1.15)
+    for lo, hi, color, label in (
+        (0, good, "#c8e6c9", "good"),
+        (good, poor, "#fff3c4", "acceptable"),
+        (poor, top, "#ffcdd2", "poor"),
+    ):
+        ax_i.axhspan(lo, hi, color=color, zorder=0)
+        ax_i.text(
+            1.002,
+            (lo + min(hi, top)) / 2,
+            label,
+            transform=ax_i.get_yaxis_transform(),
+            fontsize=8,
+            va="center",
+        )
+    width = [(s["end"] - s["start"]) / (len(names) + 1) for s in segments]
+    for j, name in enumerate(names):
+        segs = estimate.iri_segments[name]
+        left = [s["start"] + (j + 0.5) * w for s, w in zip(segs, width)]
+        ax_i.bar(left, [s["iri"] for s in segs], width=width, align="edge", label=name, zorder=2)
+    ax_i.set_ylim(0, top)
+    ax_i.set_ylabel("IRI per segment [m/km]")
+    ax_i.legend(fontsize=8, ncol=len(names), loc="upper left")
+    classes = np.array(
+        [
+            [
+                ROAD_CLASSES.index(c["road_class"]) if c["road_class"] else np.nan
+                for c in estimate.class_segments[n]
+            ]
+            for n in names
+        ]
+    )
+    edges = [s["start"] for s in segments] + [segments[-1]["end"]]
+    ax_c.pcolormesh(
+        edges,
+        np.arange(len(names) + 1),
+        classes,
+        cmap="RdYlGn_r",
+        vmin=0,
+        vmax=len(ROAD_CLASSES) - 1,
+        shading="flat",
+    )
+    for i, name in enumerate(names):
+        for seg in estimate.class_segments[name]:
+            ax_c.text(
+                0.5 * (seg["start"] + seg["end"]),
+                i + 0.5,
+                seg["road_class"] or "-",
+                ha="center",
+                va="center",
+                fontsize=9,
+            )
+    ax_c.set_yticks(np.arange(len(names)) + 0.5, names, fontsize=8)
+    ax_c.set_ylabel("ISO 8608", fontsize=8)
+    ahead = max(estimate.offsets.values())
+    note = f" (front roads lie {ahead:.2f} m ahead)" if ahead > 0 else ""
+    ax_c.set_xlabel(f"distance travelled [m]{note}")
+    s = estimate.summary()
+    payload = (
+        f", sprung mass x{estimate.mass_factor:.2f}" if estimate.mass_factor is not None else ""
+    )
+    speed = (
+        f"{s['speed']:.1f} m/s"
+        if s["speed_min"] == s["speed_max"]
+        else f"{s['speed_min']:.1f}-{s['speed_max']:.1f} m/s"
+    )
+    fig.suptitle(
+        f"{estimate.method} on the {estimate.model} model: {s['distance_m']:.0f} m at "
+        f"{speed}{payload}; class {estimate.road_class} overall (wavelengths 1-50 m)",
+        fontsize=10,
+    )
+    ax_i.set_title(f"condition bands: good < {good:g}, poor > {poor:g} m/km", fontsize=8)
     return fig

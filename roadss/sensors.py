@@ -237,15 +237,34 @@ def read_sensor_csv(path) -> SensorData:
     Returns
     -------
     SensorData
-        The channels, time from 0 at the first row.
+        The channels, on the file's own time base.
     """
     import pandas as pd
 
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"sensor file {str(path)!r} is a folder; expected a CSV file")
     if not path.is_file():
         raise ValueError(f"sensor file {str(path)!r} does not exist")
+    with open(path, "rb") as handle:
+        if b"\x00" in handle.read(65536):
+            raise ValueError(f"sensor file {str(path)!r} is binary; expected a CSV text file")
     try:
-        frame = pd.read_csv(path)
+        header = pd.read_csv(path, nrows=0, encoding_errors="replace").columns
+        names = [str(c).strip() for c in header]
+        duplicates = sorted(
+            {n for n in names if names.count(n) > 1}
+            | {
+                n.rsplit(".", 1)[0]
+                for n in names
+                if n.rsplit(".", 1)[-1].isdigit() and n.rsplit(".", 1)[0] in names
+            }
+        )
+        if duplicates:
+            raise ValueError(
+                f"sensor file {str(path)!r} names column(s) {', '.join(duplicates)} more than once"
+            )
+        frame = pd.read_csv(path, encoding_errors="replace")
     except pd.errors.EmptyDataError:
         raise ValueError(f"sensor file {str(path)!r} is empty") from None
     except pd.errors.ParserError as exc:

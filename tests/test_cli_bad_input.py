@@ -35,6 +35,12 @@ def _write(path, header, rows):
 
 SENSOR_CASES = {
     "missing": lambda p: p / "nope.csv",
+    "folder": lambda p: (p / "dir.csv").mkdir() or p / "dir.csv",
+    "binary": lambda p: (p / "bin.csv").write_bytes(b"PK\x03\x04\x00\x00" * 300) or p / "bin.csv",
+    "duplicate": lambda p: _write(
+        p / "dup.csv", HEADER + ",defl_fl", [r + ",0" for r in _sensor_rows()]
+    ),
+    "slow": lambda p: _write(p / "slow.csv", HEADER, _sensor_rows(dt=0.2)),  # 5 Hz
     "empty": lambda p: (p / "empty.csv").write_text("") or p / "empty.csv",
     "columns": lambda p: _write(
         p / "cols.csv", "time,body_acc,defl_fl", [r.rsplit(",", 3)[0] for r in _sensor_rows()]
@@ -180,6 +186,8 @@ def test_good_estimate_writes_both_files(tmp_path):
         "profile.csv",
         "profile_distance.csv",
         "summary.json",
+        "profile.erd",
+        "report.png",
     }
 
 

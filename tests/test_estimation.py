@@ -26,7 +26,7 @@ def sensors():
 )
 def test_estimate_writes_profile_and_summary(sensors, tmp_path, model, columns):
     est = estimate_road(sensors, 15.0, model=model, method="rts")
-    profile, spatial, summary = est.write(tmp_path / model)
+    profile, spatial, summary, *_ = est.write(tmp_path / model)
     positions = [f"position_{road}" for road in columns[2:]]
     assert profile.read_text().splitlines()[0].split(",") == columns + positions
     assert spatial.read_text().splitlines()[0].split(",") == columns[1:] + positions

@@ -141,3 +141,41 @@ def test_cli_two_tracks(tmp_path):
     assert (data["left"], data["right"]) == ("left", "right")
     assert data["mri"] == pytest.approx(pair.mri, rel=1e-6)
     assert data["hri"] == pytest.approx(pair.hri, rel=1e-6)
+
+
+def test_estimate_writes_an_erd_whose_iri_is_the_summary_s(tmp_path):
+    """ERD round trip: ``roadss iri DIR/profile.erd --column road_fl`` equals the IRI of
+    ``profile_distance.csv`` and of ``summary.json``; the summary holds MRI and HRI per axle
+    and a class per segment; the report is drawn."""
+    from roadss.pipeline import estimate_road
+    from roadss.scenario import DriveSettings, drive
+
+    sensors, _ = drive("C", 9, DriveSettings(duration=30.0), snr_db=20.0)
+    est = estimate_road(sensors, 15.0)
+    files = {p.name: p for p in est.write(tmp_path)}
+    summary = json.loads(files["summary.json"].read_text())
+    runs = {}
+    for name in ("profile.erd", "profile_distance.csv"):
+        cmd = [
+            sys.executable,
+            "-m",
+            "roadss.cli",
+            "iri",
+            str(files[name]),
+            "--column",
+            "road_fl",
+            "--json",
+        ]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        runs[name] = json.loads(res.stdout)["iri"]
+    assert runs["profile.erd"] == pytest.approx(runs["profile_distance.csv"], rel=1e-6)
+    assert runs["profile.erd"] == pytest.approx(summary["iri_per_road"]["road_fl"], rel=1e-6)
+    front = summary["track_pairs"]["front axle"]
+    assert (front["left"], front["right"]) == ("road_fl", "road_fr")
+    assert front["mri"] == pytest.approx(
+        0.5 * (summary["iri_per_road"]["road_fl"] + summary["iri_per_road"]["road_fr"]), rel=1e-9
+    )
+    assert front["hri"] < front["mri"]  # independent left and right tracks
+    assert [c["road_class"] for c in summary["class_segments"]["road_fl"]][:4] == ["C"] * 4
+    assert files["report.png"].stat().st_size > 20_000

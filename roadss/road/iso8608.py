@@ -161,8 +161,9 @@ class RoadProfile:
 
     @classmethod
     def from_csv(cls, path, column: str = None, resample: bool = False) -> "RoadProfile":
-        """Read one track of a profile file (:func:`roadss.road.files.read_profile`) as a
-        uniform profile; distance is shifted to start at 0.
+        """Read one track of a profile file as a uniform profile, distance from 0.
+
+        The file is read by :func:`roadss.road.files.read_profile` (CSV, text columns, ERD).
 
         Parameters
         ----------
