@@ -181,6 +181,11 @@ def _cmd_estimate(args) -> int:
     )
     for name in est.road_names:
         print(f"  {name:<11} IRI {s['iri_per_road'][name]:6.2f} m/km  ({s['roads'][name]})")
+    for axle, pair in s["track_pairs"].items():
+        print(
+            f"  {axle}: MRI {pair['mri']:.2f} m/km, HRI {pair['hri']:.2f} m/km "
+            f"({pair['left']} and {pair['right']})"
+        )
     print("-> " + ", ".join(str(p) for p in written))
     return 0
 
