@@ -27,6 +27,7 @@ _EXPORTS = {
         "build_model",
     ],
     "vehicle.modal": ["ModalResult", "modal_analysis", "frequency_response"],
+    "vehicle.files": ["Vehicle", "read_vehicle", "vehicle_template"],
     "road": ["RoadProfile", "generate_road", "classify_road", "paper_excitation", "iri"],
     "simulation": ["simulate", "SimulationResult"],
     "sensors": ["SensorData", "observation_set", "read_sensor_csv"],

@@ -29,20 +29,70 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _cmd_modal(args) -> int:
-    from .vehicle import build_model, modal_analysis
+def _vehicle_params(args):
+    """The parameters of ``--vehicle FILE`` for ``--model`` (None without a file)."""
+    if args.vehicle is None:
+        return None
+    from .vehicle import read_vehicle
 
-    result = modal_analysis(build_model(args.model))
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
-        return 0
-    print(f"{args.model} model: {len(result.damped_hz)} modes")
+    vehicle = read_vehicle(args.vehicle)
+    if vehicle.model != args.model:
+        raise ValueError(
+            f"--vehicle {args.vehicle} describes a {vehicle.model} car; give "
+            f"--model {vehicle.model}"
+        )
+    if not vehicle.linear and args.command == "estimate":
+        from .validation import DataWarning
+
+        warnings.warn(
+            f"{args.vehicle} has nonlinear springs or dampers: the estimate uses the "
+            "linearised car (mean rates)",
+            DataWarning,
+            2,
+        )
+    return vehicle.params()
+
+
+def _print_modes(name, result) -> None:
+    print(f"{name} model: {len(result.damped_hz)} modes")
     print(f"{'mode':<5} {'damped Hz':>10} {'undamped Hz':>12} {'zeta':>7}  label")
     for k, label in enumerate(result.mode_labels):
         print(
             f"F{k + 1:<4} {result.damped_hz[k]:10.3f} {result.undamped_hz[k]:12.3f} "
             f"{result.damping_ratio[k]:7.3f}  {label}"
         )
+
+
+def _cmd_vehicle_template(args) -> int:
+    from .vehicle import vehicle_template
+
+    vehicle_template(args.model).write(args.out)
+    print(
+        f"{args.out}: the paper's {args.model} car; edit it, then roadss vehicle check {args.out}"
+    )
+    return 0
+
+
+def _cmd_vehicle_check(args) -> int:
+    from .vehicle import build_model, modal_analysis, read_vehicle
+
+    vehicle = read_vehicle(args.file)
+    kind = (
+        "linear" if vehicle.linear else "nonlinear springs or dampers; modes of the linearised car"
+    )
+    print(f"{args.file}: a valid {vehicle.model} car ({kind})")
+    _print_modes(vehicle.model, modal_analysis(build_model(vehicle.model, vehicle.params())))
+    return 0
+
+
+def _cmd_modal(args) -> int:
+    from .vehicle import build_model, modal_analysis
+
+    result = modal_analysis(build_model(args.model, _vehicle_params(args)))
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0
+    _print_modes(args.model, result)
     return 0
 
 
@@ -165,6 +215,7 @@ def _cmd_estimate(args) -> int:
         segment_length=args.segment,
         flip=args.flip,
         check_signs=not args.no_sign_check,
+        params=_vehicle_params(args),
     )
     written = est.write(args.out)
     s = est.summary()
@@ -328,6 +379,15 @@ def _profile_options(p) -> None:
     )
 
 
+def _vehicle_option(p) -> None:
+    p.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        default=None,
+        help="your car as a vehicle file (roadss vehicle template); default the paper's car",
+    )
+
+
 def _read_profile_args(args):
     """The profile file of a command and the tracks it names (one, or a left and a right)."""
     from .road.files import read_profile
@@ -360,7 +420,29 @@ def build_parser() -> argparse.ArgumentParser:
         "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
     )
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    _vehicle_option(p)
     p.set_defaults(func=_cmd_modal)
+
+    vehicle = sub.add_parser(
+        "vehicle",
+        help="write or check a vehicle file (TOML)",
+        description="Vehicle files: the model, masses, springs, dampers, tyres and geometry of "
+        "your car (see docs: Your own vehicle).",
+    )
+    vehicle_sub = vehicle.add_subparsers(
+        dest="road_command", required=True, parser_class=_Parser, metavar="ACTION"
+    )
+    p = vehicle_sub.add_parser(
+        "template", help="write the paper's car as a commented vehicle file to edit"
+    )
+    p.add_argument("--model", choices=MODEL_NAMES, default="full", help="model (default: full)")
+    p.add_argument("--out", required=True, help="output TOML file")
+    p.set_defaults(func=_cmd_vehicle_template)
+    p = vehicle_sub.add_parser(
+        "check", help="validate a vehicle file and print the modes of its linearised car"
+    )
+    p.add_argument("file", help="vehicle TOML file")
+    p.set_defaults(func=_cmd_vehicle_check)
 
     road = sub.add_parser(
         "road",
@@ -490,6 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="negate a channel whose sign is the opposite of the convention (repeat for several; "
         "e.g. the four defl_* of compression-positive sensors)",
     )
+    _vehicle_option(p)
     p.add_argument(
         "--no-sign-check",
         action="store_true",

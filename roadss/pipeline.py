@@ -273,6 +273,7 @@ def estimate_road(
     segment_length: float = 100.0,
     flip=(),
     check_signs: bool = True,
+    params=None,
 ) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
@@ -303,6 +304,9 @@ def estimate_road(
         compression-positive deflection sensors).
     check_signs : bool
         Refuse data in which a channel's sign is the opposite of the convention.
+    params : dataclass, optional
+        The car's parameters for ``model`` (e.g. ``read_vehicle(path).params()``); default
+        the paper's.
 
     Returns
     -------
@@ -322,7 +326,7 @@ def estimate_road(
     from .vehicle import FullCarParams
 
     estimator = make_estimator(
-        method, model, payload_search=payload_search, random_state=random_state
+        method, model, payload_search=payload_search, random_state=random_state, params=params
     )
     check_positive("segment_length", segment_length)
     if speed is None:
@@ -337,7 +341,8 @@ def estimate_road(
         sensors = sensor_checks.flip_channels(sensors, tuple(flip))
     sensor_checks.check_units(sensors)
     if check_signs:
-        found = sensor_checks.check_signs(sensors, speed)
+        full = params if isinstance(params, FullCarParams) else None
+        found = sensor_checks.check_signs(sensors, speed, params=full)
         if found.flipped:
             raise ValueError(found.message())
     obs = observation_set(sensors, model)
@@ -378,7 +383,7 @@ def estimate_road(
         elapsed,
         {k: r.iri for k, r in roughness.items()},
         {k: r.segments for k, r in roughness.items()},
-        road_offsets(model, FullCarParams().wheelbase),
+        road_offsets(model, getattr(params, "wheelbase", FullCarParams().wheelbase)),
         pairs,
         class_segments,
         getattr(estimator, "mass_factor_", None),

@@ -129,7 +129,7 @@ def _log_likelihoods(ss, z, names):
     return gains
 
 
-def check_signs(sensors, speed, max_samples: int = 30_000) -> SignCheck:
+def check_signs(sensors, speed, max_samples: int = 30_000, params=None) -> SignCheck:
     """Find channels whose sign is the opposite of the convention, by the full-car model.
 
     Parameters
@@ -141,6 +141,8 @@ def check_signs(sensors, speed, max_samples: int = 30_000) -> SignCheck:
     max_samples : int
         The check uses at most this many samples from the start of the record (the evidence
         grows with the record; 30 000 samples is 150 s at 200 Hz).
+    params : FullCarParams, optional
+        The car (default: the paper's).
 
     Returns
     -------
@@ -156,7 +158,7 @@ def check_signs(sensors, speed, max_samples: int = 30_000) -> SignCheck:
     obs = observation_set(sensors, "full")
     z = signal.detrend(obs.signals[:, :max_samples], axis=1, type="linear")
     fs = sensors.fs
-    aug = augment(full_car(), obs.names, fs, float(np.mean(speed)), class_gd_n0("C"))
+    aug = augment(full_car(params), obs.names, fs, float(np.mean(speed)), class_gd_n0("C"))
     R = np.diag(np.maximum(noise_floor(z, fs), 1e-3 * z.var(axis=1)))
     ss = SteadyStateFilter(aug, R)
     names = list(obs.names)

@@ -23,5 +23,7 @@ _EXPORTS = {
         "group_matrix",
     ],
     "modal": ["ModalResult", "modal_analysis", "frequency_response"],
+    "files": ["Vehicle", "read_vehicle", "vehicle_template", "PARAM_CLASSES"],
+    "characteristics": ["Linear", "Bilinear", "Table"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

@@ -1,0 +1,258 @@
+"""Spring and damper characteristics: linear, bilinear (dampers), tabulated; their linearisation.
+
+Sign convention: deflection = body corner - wheel, positive in rebound (extension); a spring's
+or damper's force is positive when it pulls the body down towards the wheel, i.e. it has the
+sign of the deflection (springs) or of the deflection rate (dampers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Linear", "Bilinear", "Table", "characteristic_from_toml"]
+
+
+@dataclass(frozen=True)
+class Linear:
+    """A linear spring [N/m] or damper [N s/m].
+
+    Attributes
+    ----------
+    rate : float
+        Stiffness or damping coefficient.
+    """
+
+    rate: float
+
+    def force_at(self, x):
+        """Force [N] at deflection [m] or deflection rate [m/s] ``x``.
+
+        Parameters
+        ----------
+        x : array_like
+            Deflection or its rate.
+
+        Returns
+        -------
+        ndarray
+            Force [N].
+        """
+        return self.rate * np.asarray(x, dtype=float)
+
+    def linear_rate(self) -> float:
+        """The rate of the linearised car.
+
+        Returns
+        -------
+        float
+            ``rate``.
+        """
+        return float(self.rate)
+
+    def to_toml(self) -> str:
+        """The TOML value.
+
+        Returns
+        -------
+        str
+            The number.
+        """
+        return repr(float(self.rate))
+
+
+@dataclass(frozen=True)
+class Bilinear:
+    """A damper with one coefficient in compression and another in rebound [N s/m].
+
+    Attributes
+    ----------
+    compression : float
+        Coefficient for negative deflection rates (the wheel moving towards the body).
+    rebound : float
+        Coefficient for positive rates (the body corner moving away from the wheel).
+    """
+
+    compression: float
+    rebound: float
+
+    def force_at(self, v):
+        """Force [N] at deflection rate ``v`` [m/s].
+
+        Parameters
+        ----------
+        v : array_like
+            Deflection rate [m/s].
+
+        Returns
+        -------
+        ndarray
+            Force [N].
+        """
+        v = np.asarray(v, dtype=float)
+        return np.where(v > 0, self.rebound, self.compression) * v
+
+    def linear_rate(self) -> float:
+        """The mean of the two coefficients: the linearised car's damping.
+
+        For a rate symmetric about zero it is the least-squares linear fit of the force.
+
+        Returns
+        -------
+        float
+            ``(compression + rebound) / 2`` [N s/m].
+        """
+        return 0.5 * (self.compression + self.rebound)
+
+    def to_toml(self) -> str:
+        """The TOML value.
+
+        Returns
+        -------
+        str
+            An inline table.
+        """
+        return f"{{ compression = {self.compression!r}, rebound = {self.rebound!r} }}"
+
+
+@dataclass(frozen=True)
+class Table:
+    """A piecewise-linear characteristic through the origin, extrapolated by its end slopes.
+
+    Attributes
+    ----------
+    x : tuple of float
+        Deflections [m] or deflection rates [m/s], strictly increasing, 0 among them.
+    force : tuple of float
+        Forces [N] at ``x``, 0 at 0, positive in rebound.
+    kind : {"spring", "damper"}
+        What it describes (the TOML keys are ``deflection`` or ``velocity``).
+    """
+
+    x: tuple
+    force: tuple
+    kind: str = "damper"
+
+    def force_at(self, x):
+        """Force [N] at ``x``, linear between the points and beyond the ends.
+
+        Parameters
+        ----------
+        x : array_like
+            Deflection [m] or rate [m/s].
+
+        Returns
+        -------
+        ndarray
+            Force [N].
+        """
+        xs, fs = np.asarray(self.x), np.asarray(self.force)
+        x = np.asarray(x, dtype=float)
+        out = np.interp(x, xs, fs)
+        lo = (fs[1] - fs[0]) / (xs[1] - xs[0])
+        hi = (fs[-1] - fs[-2]) / (xs[-1] - xs[-2])
+        out = np.where(x < xs[0], fs[0] + lo * (x - xs[0]), out)
+        return np.where(x > xs[-1], fs[-1] + hi * (x - xs[-1]), out)
+
+    def linear_rate(self) -> float:
+        """The mean of the slopes either side of the origin: the linearised car's rate.
+
+        Returns
+        -------
+        float
+            Rate [N/m or N s/m].
+        """
+        xs, fs = np.asarray(self.x), np.asarray(self.force)
+        i = int(np.flatnonzero(xs == 0.0)[0])
+        slopes = []
+        if i > 0:
+            slopes.append((fs[i] - fs[i - 1]) / (xs[i] - xs[i - 1]))
+        if i < xs.size - 1:
+            slopes.append((fs[i + 1] - fs[i]) / (xs[i + 1] - xs[i]))
+        return float(np.mean(slopes))
+
+    def to_toml(self) -> str:
+        """The TOML value.
+
+        Returns
+        -------
+        str
+            An inline table.
+        """
+        key = "deflection" if self.kind == "spring" else "velocity"
+        xs = ", ".join(repr(float(v)) for v in self.x)
+        fs = ", ".join(repr(float(v)) for v in self.force)
+        return f"{{ {key} = [{xs}], force = [{fs}] }}"
+
+
+def _number(key, value, unit, positive=True):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{key} must be a number in {unit}, got {value!r}")
+    if not np.isfinite(value) or (positive and not value > 0) or value < 0:
+        raise ValueError(
+            f"{key} must be a finite number {'> 0' if positive else '>= 0'} {unit}, got {value!r}"
+        )
+    return float(value)
+
+
+def characteristic_from_toml(key: str, value, kind: str):
+    """A spring's or damper's characteristic from its TOML value, validated.
+
+    Parameters
+    ----------
+    key : str
+        The key (named in errors), e.g. ``cs_front``.
+    value : float or dict
+        A number (linear), ``{compression, rebound}`` (dampers) or a table
+        (``{deflection, force}`` for springs, ``{velocity, force}`` for dampers).
+    kind : {"spring", "damper"}
+        What the key describes.
+
+    Returns
+    -------
+    Linear, Bilinear or Table
+        The characteristic.
+    """
+    unit = "N/m" if kind == "spring" else "N s/m"
+    if not isinstance(value, dict):
+        return Linear(_number(key, value, unit, positive=kind == "spring"))
+    table_key = "deflection" if kind == "spring" else "velocity"
+    allowed = {table_key, "force"} | ({"compression", "rebound"} if kind == "damper" else set())
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise ValueError(
+            f"{key} has unknown key(s) {', '.join(unknown)}; a {kind} is a number, "
+            + ("{ compression, rebound } or " if kind == "damper" else "")
+            + f"{{ {table_key}, force }}"
+        )
+    if set(value) == {"compression", "rebound"}:
+        return Bilinear(
+            _number(f"{key}.compression", value["compression"], unit),
+            _number(f"{key}.rebound", value["rebound"], unit),
+        )
+    if set(value) != {table_key, "force"}:
+        raise ValueError(f"{key} must give both {table_key} and force, got {', '.join(value)}")
+    x_unit = "m" if kind == "spring" else "m/s"
+    xs, fs = value[table_key], value["force"]
+    for name, seq in ((table_key, xs), ("force", fs)):
+        if not isinstance(seq, list) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in seq
+        ):
+            raise ValueError(f"{key}.{name} must be a list of numbers, got {seq!r}")
+    if len(xs) != len(fs) or len(xs) < 2:
+        raise ValueError(
+            f"{key}: {table_key} and force must hold as many values, at least 2; got "
+            f"{len(xs)} and {len(fs)}"
+        )
+    x, f = np.asarray(xs, dtype=float), np.asarray(fs, dtype=float)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(f))):
+        raise ValueError(f"{key} holds NaN or infinite values")
+    if np.any(np.diff(x) <= 0):
+        raise ValueError(f"{key}.{table_key} must be strictly increasing ({x_unit}), got {xs}")
+    zero = np.flatnonzero(x == 0.0)
+    if zero.size != 1 or f[zero[0]] != 0.0:
+        raise ValueError(
+            f"{key} must pass through the origin: {table_key} 0 {x_unit} with force 0 N"
+        )
+    return Table(tuple(float(v) for v in x), tuple(float(v) for v in f), kind)

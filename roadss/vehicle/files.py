@@ -1,0 +1,215 @@
+"""Vehicle files (TOML): a user's car, its springs and dampers linear or not.
+
+A vehicle file has a top-level ``model`` (``quarter``, ``pitch``, ``roll`` or ``full``) and a
+``[vehicle]`` table whose keys are the model's parameter fields (:mod:`roadss.vehicle.params`).
+Masses, inertias, tyre stiffnesses and lengths are numbers. A spring (``ks*``) is a number [N/m]
+or ``{ deflection = [...], force = [...] }`` (m, N: progressive springs, bump and rebound stops);
+a damper (``cs*``) is a number [N s/m], ``{ compression = C1, rebound = C2 }`` (bilinear) or
+``{ velocity = [...], force = [...] }`` (m/s, N), force positive in rebound. Keys left out take
+the paper's values. The linear models are built from the linearised characteristics
+(:meth:`Vehicle.params`); the characteristics themselves are kept for nonlinear work.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..registry import MODEL_NAMES
+from ..validation import check_choice
+from .characteristics import Linear, characteristic_from_toml
+from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
+
+__all__ = ["PARAM_CLASSES", "Vehicle", "read_vehicle", "vehicle_template"]
+
+#: The parameter set of each model.
+PARAM_CLASSES = {
+    "quarter": QuarterCarParams,
+    "pitch": PitchParams,
+    "roll": RollParams,
+    "full": FullCarParams,
+}
+
+
+def _kind(field: str) -> str:
+    return "spring" if field.startswith("ks") else "damper" if field.startswith("cs") else "number"
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A vehicle described by a file: a model and its characteristics.
+
+    Attributes
+    ----------
+    model : str
+        Model name.
+    values : dict
+        ``{field: number or characteristic}`` for every parameter field of the model, the
+        springs and dampers as :class:`~roadss.vehicle.characteristics.Linear`,
+        :class:`~roadss.vehicle.characteristics.Bilinear` or
+        :class:`~roadss.vehicle.characteristics.Table`.
+    """
+
+    model: str
+    values: dict
+
+    @property
+    def linear(self) -> bool:
+        """Whether every spring and damper is linear."""
+        return all(isinstance(v, Linear) for k, v in self.values.items() if _kind(k) != "number")
+
+    def params(self):
+        """The parameter set of the linearised car (each characteristic's ``linear_rate``).
+
+        Returns
+        -------
+        QuarterCarParams, PitchParams, RollParams or FullCarParams
+            The parameters.
+        """
+        numbers = {
+            k: v.linear_rate() if _kind(k) != "number" else v for k, v in self.values.items()
+        }
+        return PARAM_CLASSES[self.model](**numbers)
+
+    def to_toml(self) -> str:
+        """The vehicle as a commented TOML file (units in comments); reads back identically.
+
+        Returns
+        -------
+        str
+            The file's text.
+        """
+        cls = PARAM_CLASSES[self.model]
+        lines = [
+            "# roadss vehicle file. Units: SI. Springs: a number [N/m] or",
+            "# { deflection = [m...], force = [N...] }; dampers: a number [N s/m],",
+            "# { compression = ..., rebound = ... } [N s/m] or",
+            "# { velocity = [m/s...], force = [N...] };",
+            "# deflection = body corner - wheel, force positive in rebound.",
+            f'model = "{self.model}"',
+            "",
+            "[vehicle]",
+        ]
+        for f in dataclasses.fields(cls):
+            value = self.values[f.name]
+            text = value.to_toml() if _kind(f.name) != "number" else repr(float(value))
+            lines.append(f"{f.name} = {text}  # {f.metadata['doc']} [{f.metadata['unit']}]")
+        return "\n".join(lines) + "\n"
+
+    def write(self, path) -> Path:
+        """Write :meth:`to_toml` to ``path`` atomically.
+
+        Parameters
+        ----------
+        path : str or Path
+            Output file.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
+        from ..files import write_text
+
+        return write_text(path, self.to_toml())
+
+
+def vehicle_template(model: str = "full") -> Vehicle:
+    """The paper's car for ``model``, as a vehicle (write it with :meth:`Vehicle.write`).
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+
+    Returns
+    -------
+    Vehicle
+        Every spring and damper linear, at the paper's values.
+
+    Examples
+    --------
+    >>> car = vehicle_template("quarter")
+    >>> car.params().ks, car.linear
+    (10000.0, True)
+    """
+    params = PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]()
+    values = {
+        f.name: Linear(getattr(params, f.name))
+        if _kind(f.name) != "number"
+        else getattr(params, f.name)
+        for f in dataclasses.fields(params)
+    }
+    return Vehicle(model, values)
+
+
+def read_vehicle(path) -> Vehicle:
+    """Read and validate a vehicle file (see the module docstring for the format).
+
+    Raises ``ValueError`` naming the key for an unknown key (with the closest valid one), a
+    wrong type, a non-positive mass, stiffness or length, a table that is not strictly
+    increasing or does not pass through zero; nothing is read half.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+
+    Returns
+    -------
+    Vehicle
+        The vehicle.
+    """
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"vehicle file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"vehicle file {str(path)!r} is not valid TOML: {exc}") from None
+    unknown = sorted(set(data) - {"model", "vehicle"})
+    if unknown:
+        raise ValueError(
+            f"vehicle file {str(path)!r}: unknown top-level key(s) {', '.join(unknown)}; "
+            "expected model and [vehicle]"
+        )
+    model = data.get("model")
+    if model is None:
+        raise ValueError(
+            f"vehicle file {str(path)!r} needs model = one of {', '.join(MODEL_NAMES)}"
+        )
+    check_choice("model", model, MODEL_NAMES)
+    table = data.get("vehicle", {})
+    if not isinstance(table, dict):
+        raise ValueError(f"vehicle file {str(path)!r}: [vehicle] must be a table")
+    cls = PARAM_CLASSES[model]
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in table:
+        if key not in fields:
+            close = difflib.get_close_matches(key, fields, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ValueError(
+                f"unknown key {key!r} in [vehicle] of a {model} car{hint} "
+                f"(keys: {', '.join(fields)})"
+            )
+    defaults = vehicle_template(model).values
+    values = {}
+    for name, f in fields.items():
+        if name not in table:
+            values[name] = defaults[name]
+        elif _kind(name) == "number":
+            value = table[name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{name} must be a number in {f.metadata['unit']}, got {value!r}")
+            values[name] = float(value)
+        else:
+            values[name] = characteristic_from_toml(name, table[name], _kind(name))
+    vehicle = Vehicle(model, values)
+    vehicle.params()  # the parameter set checks signs and finiteness, naming the field
+    return vehicle
