@@ -150,14 +150,15 @@ def _cmd_road_generate(args) -> int:
 #: Beyond these a profile read as metres is no road: IRI of rough unpaved roads stays near
 #: 20 m/km (Sayers' IRI scale); Gd(n0) beyond class H's band.
 _MAX_IRI = 50.0
-_MAX_GD_N0 = 4 * 262144e-6
 
 
 def _warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
     """Warn, in one line, about a profile's measures that no road in metres would give."""
+    from .road.iso8608 import class_gd_n0
     from .validation import DataWarning
 
-    if (gd_n0 is not None and gd_n0 > _MAX_GD_N0) or (iri is not None and iri > _MAX_IRI):
+    beyond_h = 4 * class_gd_n0("H")  # a class above the top class's geometric mean
+    if (gd_n0 is not None and gd_n0 > beyond_h) or (iri is not None and iri > _MAX_IRI):
         what = f"IRI {iri:.4g} m/km" if iri is not None else f"Gd(n0) {gd_n0:.3g} m^3"
         warnings.warn(
             f"{what} is beyond any road's: are the elevations in mm (use m)?", DataWarning, 2
