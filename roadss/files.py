@@ -1,4 +1,7 @@
-"""Atomic file output: write to a temporary file in the target folder, then rename."""
+"""Files: atomic output and the TOML input of study and vehicle files.
+
+Output is written to a temporary file in the target folder, then renamed.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +12,35 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_path", "write_text", "write_table", "save_figure"]
+__all__ = ["atomic_path", "write_text", "write_table", "save_figure", "read_toml"]
+
+
+def read_toml(path, what: str) -> dict:
+    """Read a TOML file, with errors that say which file and what is wrong.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for the messages (``"study file"``, ``"vehicle file"``).
+
+    Returns
+    -------
+    dict
+        The parsed document.
+    """
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{what} {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
 
 
 @contextlib.contextmanager

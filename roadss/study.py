@@ -144,17 +144,10 @@ def load_study(path) -> StudyConfig:
     StudyConfig
         The validated grid.
     """
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
+    from .files import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"study file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"study file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "study file")
     table = data.get("study")
     if not isinstance(table, dict):
         raise ValueError(f"study file {str(path)!r} needs a [study] table")

@@ -162,17 +162,10 @@ def read_vehicle(path) -> Vehicle:
     Vehicle
         The vehicle.
     """
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
+    from ..files import read_toml
+
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"vehicle file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"vehicle file {str(path)!r} is not valid TOML: {exc}") from None
+    data = read_toml(path, "vehicle file")
     unknown = sorted(set(data) - {"model", "vehicle"})
     if unknown:
         raise ValueError(
