@@ -6,6 +6,8 @@ from functools import cache
 
 import numpy as np
 
+from .compiled import jit
+
 __all__ = ["discrete_recurrence", "real_modal_form"]
 
 
@@ -56,7 +58,6 @@ def real_modal_form(Ad):
 @cache
 def _modal_scan():
     """The compiled time loop (numba); compiled on first use, cached on disk where possible."""
-    from numba import njit
 
     def scan(a, b, pair, Z, z0, drive_next, reverse):
         # In place: Z holds the modal drive d on entry and the modal states z on exit, with
@@ -101,12 +102,7 @@ def _modal_scan():
                         r += 1
                 cur += step
 
-    try:
-        return njit(cache=True, nogil=True)(scan)
-    except (
-        RuntimeError
-    ):  # no writable cache location (read-only install, no home): compile per process
-        return njit(nogil=True)(scan)
+    return jit(scan)
 
 
 def discrete_recurrence(

@@ -12,7 +12,14 @@ from .recurrence import discrete_recurrence
 from .validation import check_choice, check_signal
 from .vehicle.models import VehicleModel
 
-__all__ = ["SimulationResult", "simulate", "simulate_outputs", "series_system", "METHODS"]
+__all__ = [
+    "SimulationResult",
+    "simulate",
+    "simulate_outputs",
+    "foh_matrices",
+    "series_system",
+    "METHODS",
+]
 
 METHODS = ("lsim", "fast", "newmark")
 
@@ -104,11 +111,29 @@ def _check_inputs(sys: control.StateSpace, t, u) -> tuple:
     return t, dt, u
 
 
-def _fast(sys: control.StateSpace, dt: float, u: np.ndarray, states: bool = True):
-    """Exact solution for inputs linear between samples (as control.forced_response assumes):
-    the first-order-hold discretisation run by :func:`discrete_recurrence`. Returns (x, y), or
-    y alone with ``states=False``."""
-    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+def foh_matrices(A, B, dt: float):
+    """Exact discretisation for inputs linear between samples (first-order hold).
+
+    x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] is exact for x_dot = A x + B u when u is linear
+    between samples, as ``control.forced_response`` assumes.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n, m)
+        Input matrix.
+    dt : float
+        Sample time [s].
+
+    Returns
+    -------
+    Ad : ndarray, shape (n, n)
+        Transition over one sample.
+    B0, B1 : ndarray, shape (n, m)
+        Input matrices of u[k] and u[k+1].
+    """
+    A, B = np.asarray(A, dtype=float), np.asarray(B, dtype=float)
     n, m = B.shape
     # exp([[A, B, 0], [0, 0, I], [0, 0, 0]] dt) = [[Ad, G1, G2], ...]: G1 = int_0^dt e^{As} ds B,
     # G2 = int_0^dt e^{As} (dt - s)/dt ds B, so B0 = G1 - G2 and B1 = G2.
@@ -116,11 +141,20 @@ def _fast(sys: control.StateSpace, dt: float, u: np.ndarray, states: bool = True
     big[:n, :n], big[:n, n : n + m], big[n : n + m, n + m :] = A * dt, B * dt, np.eye(m)
     E = linalg.expm(big)
     Ad, G1, G2 = E[:n, :n], E[:n, n : n + m], E[:n, n + m :]
+    return Ad, G1 - G2, G2
+
+
+def _fast(sys: control.StateSpace, dt: float, u: np.ndarray, states: bool = True):
+    """Exact solution for inputs linear between samples (:func:`foh_matrices`) run by
+    :func:`discrete_recurrence`. Returns (x, y), or y alone with ``states=False``."""
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n, m = B.shape
+    Ad, B0, B1 = foh_matrices(A, B, dt)
     if not states:
-        return discrete_recurrence(Ad, G1 - G2, G2, u, C=C, D=D)
+        return discrete_recurrence(Ad, B0, B1, u, C=C, D=D)
     # states and outputs in one product: [x; y] = [I; C] x + [0; D] u
     xy = discrete_recurrence(
-        Ad, G1 - G2, G2, u, C=np.vstack([np.eye(n), C]), D=np.vstack([np.zeros((n, m)), D])
+        Ad, B0, B1, u, C=np.vstack([np.eye(n), C]), D=np.vstack([np.zeros((n, m)), D])
     )
     return xy[:n], xy[n:]
 

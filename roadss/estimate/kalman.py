@@ -51,6 +51,14 @@ class KalmanRoadEstimator(BaseEstimator):
         Steady-state LTI recurrences, or filterpy's KalmanFilter and rts_smoother.
     params : dataclass, optional
         Nominal parameters of the model (default: the paper's).
+    vehicle : Vehicle, optional
+        The car as a vehicle file describes it (:func:`roadss.vehicle.files.read_vehicle`),
+        instead of ``params``. Nonlinear springs or dampers are estimated through the
+        linearised car: the model's response to the residual suspension forces, evaluated at
+        the smoothed states, is subtracted from the measurements and the road smoothed again
+        (:mod:`roadss.estimate.nonlinear`), ``nonlinear_passes`` times.
+    nonlinear_passes : int
+        Passes of that correction for a nonlinear ``vehicle``.
 
     Attributes
     ----------
@@ -101,6 +109,8 @@ class KalmanRoadEstimator(BaseEstimator):
         class_band=ESTIMATE_BAND,
         backend="fast",
         params=None,
+        vehicle=None,
+        nonlinear_passes=2,
     ):
         self.model = model
         self.smoother = smoother
@@ -112,13 +122,30 @@ class KalmanRoadEstimator(BaseEstimator):
         self.class_band = class_band
         self.backend = backend
         self.params = params
+        self.vehicle = vehicle
+        self.nonlinear_passes = nonlinear_passes
+
+    def _nominal(self):
+        if self.vehicle is None:
+            return self.params
+        if self.params is not None:
+            raise ValueError("give params or vehicle, not both")
+        if self.vehicle.model != self.model:
+            raise ValueError(
+                f"vehicle describes a {self.vehicle.model} car; the estimator's model is "
+                f"{self.model!r}"
+            )
+        return self.vehicle.params()
 
     def _vehicle(self, factor):
         from ..vehicle.models import build_model
         from ..vehicle.params import scale_sprung_mass
 
-        nominal = build_model(self.model, self.params).params
+        nominal = build_model(self.model, self._nominal()).params
         return build_model(self.model, scale_sprung_mass(nominal, factor))
+
+    def _nonlinear(self):
+        return self.vehicle is not None and not self.vehicle.linear
 
     def _run(self, z, names, R, fs, speed, gd, factor, smooth):
         aug = augment(self._vehicle(factor), names, fs, speed, gd, self.n_low)
@@ -187,21 +214,49 @@ class KalmanRoadEstimator(BaseEstimator):
         factor = 1.0
         if self.mass_factors is not None:
             factor = self._search_mass(z, names, R, fs, speed, gd)
+        first = None  # the first pass's states: where a nonlinear car's correction starts
         if self.gd_n0 is None and self.road_class == "auto":
             aug, _, xf, xs = self._run(z, names, R, fs, speed, gd, factor, smooth=True)
             gd = self._road_level(xs[aug.road_index], fs, profile)
+            first = xs if self.smoother else xf
             if self.mass_factors is not None:
                 factor = self._search_mass(z, names, R, fs, speed, gd)
-        aug, ss, xf, xs = self._run(z, names, R, fs, speed, gd, factor, smooth=self.smoother)
+        response, z_fit, added = None, z, 0.0
+        if self._nonlinear():
+            from .nonlinear import ResidualResponse
+
+            check_positive("nonlinear_passes", self.nonlinear_passes)
+            response = ResidualResponse(self.vehicle, self._vehicle(factor), names, fs)
+            if first is not None:
+                z_fit, added = self._correct(z, response, first[: response.n_states])
+        aug, ss, xf, xs = self._run(z_fit, names, R, fs, speed, gd, factor, self.smoother)
+        if response is not None:
+            n = response.n_states
+            cov = (ss.smoothed_covariance() if self.smoother else ss.P_post)[:n, :n]
+            # each pass is causal for the filter (filtered states in, filtered states out)
+            for _ in range(int(self.nonlinear_passes) - (first is not None)):
+                est = xs if self.smoother else xf
+                z_fit, added = self._correct(z, response, est[:n] + added, cov)
+                xf = ss.filter(z_fit)
+                xs = ss.smooth(xf) if self.smoother else None
+        self.log_likelihood_ = ss.log_likelihood(z_fit, xf)
+        if response is not None:
+            (xs if self.smoother else xf)[: response.n_states] += added
         self.R_ = R
         self.states_ = xs if self.smoother else xf
         self.road_ = self.states_[aug.road_index]
         self.road_names_ = self._vehicle(1.0).input_names
         self.gd_n0_, self.mass_factor_ = gd, factor
         self.road_class_ = class_from_gd(self._road_level(self.road_, fs, profile))
-        self.log_likelihood_ = ss.log_likelihood(z, xf)
         self.observer_ = ss.observer()
         return self
+
+    @staticmethod
+    def _correct(z, response, states, covariance=None):
+        """Measurements less the response to the residual forces at ``states`` (expected over
+        ``covariance``); that response's states."""
+        added, outputs = response(states, covariance)
+        return signal.detrend(z - outputs, axis=1, type="linear"), added
 
     def _road_level(self, roads, fs, speed):
         from ..road.distance import along_distance

@@ -170,6 +170,22 @@ class SteadyStateFilter:
         # x_s[k] = J x_s[k+1] + (I - J F) x_f[k], x_s[N-1] = x_f[N-1]: a backward recurrence
         return discrete_recurrence(self.J, np.zeros_like(B1), B1, xf, x0=xf[:, -1], reverse=True)
 
+    def smoothed_covariance(self) -> np.ndarray:
+        """Steady-state error covariance of the smoothed states, far from the record's ends.
+
+        P_s = P_post + J (P_s - P_prior) J^T, a discrete Lyapunov equation.
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            The covariance.
+        """
+        from scipy.linalg import solve_discrete_lyapunov
+
+        J = self.J
+        P = solve_discrete_lyapunov(J, self.P_post - J @ self.P_prior @ J.T)
+        return 0.5 * (P + P.T)
+
     def log_likelihood(self, z, x_filtered) -> float:
         """Innovation log-likelihood of the measurements under the model (steady state).
 

@@ -51,6 +51,18 @@ class Linear:
         """
         return float(self.rate)
 
+    def piecewise(self):
+        """The characteristic as knots, forces there and the slopes beyond the end knots.
+
+        Returns
+        -------
+        knots, forces : tuple of float
+            ``(0.0,)`` and ``(0.0,)``.
+        slope_below, slope_above : float
+            Both ``rate``.
+        """
+        return (0.0,), (0.0,), float(self.rate), float(self.rate)
+
     def to_toml(self) -> str:
         """The TOML value.
 
@@ -104,6 +116,18 @@ class Bilinear:
             ``(compression + rebound) / 2`` [N s/m].
         """
         return 0.5 * (self.compression + self.rebound)
+
+    def piecewise(self):
+        """The characteristic as knots, forces there and the slopes beyond the end knots.
+
+        Returns
+        -------
+        knots, forces : tuple of float
+            ``(0.0,)`` and ``(0.0,)``.
+        slope_below, slope_above : float
+            ``compression`` and ``rebound``.
+        """
+        return (0.0,), (0.0,), float(self.compression), float(self.rebound)
 
     def to_toml(self) -> str:
         """The TOML value.
@@ -171,6 +195,21 @@ class Table:
         if i < xs.size - 1:
             slopes.append((fs[i + 1] - fs[i]) / (xs[i + 1] - xs[i]))
         return float(np.mean(slopes))
+
+    def piecewise(self):
+        """The characteristic as knots, forces there and the slopes beyond the end knots.
+
+        Returns
+        -------
+        knots, forces : tuple of float
+            ``x`` and ``force``.
+        slope_below, slope_above : float
+            The first and the last segment's slope.
+        """
+        xs, fs = self.x, self.force
+        below = (fs[1] - fs[0]) / (xs[1] - xs[0])
+        above = (fs[-1] - fs[-2]) / (xs[-1] - xs[-2])
+        return tuple(xs), tuple(fs), float(below), float(above)
 
     def to_toml(self) -> str:
         """The TOML value.

@@ -174,6 +174,31 @@ class VehicleModel:
         D : ndarray, shape (n_outputs, n_corners)
             Feedthrough matrix.
         """
+        return self._outputs()[:3]
+
+    def force_matrices(self):
+        """How forces between body corners and wheels enter the state space: ``(B_f, D_f)``.
+
+        A force f_i [N] at corner i acts like the suspension's own force: positive, it pulls
+        the body corner down and the wheel up. Then x_dot = A x + B u + B_f f and the outputs of
+        :meth:`output_matrices` gain D_f f (the accelerations).
+
+        Returns
+        -------
+        B_f : ndarray, shape (2 n_dof, n_corners)
+            State input matrix of the forces.
+        D_f : ndarray, shape (n_outputs, n_corners)
+            Feedthrough of the forces to the outputs.
+        """
+        n = self.n_dof
+        acc_f = -np.linalg.inv(self.mass_matrix) @ self._corner_vectors().T
+        acc_dof = self._outputs()[3]
+        D_f = np.where(acc_dof[:, None] >= 0, acc_f[np.maximum(acc_dof, 0)], 0.0)
+        return np.vstack([np.zeros((n, len(self.corners))), acc_f]), D_f
+
+    def _outputs(self):
+        """(names, C, D, acc_dof): acc_dof is the coordinate an output is the acceleration of,
+        -1 for the others."""
         n, nc = self.n_dof, len(self.corners)
         M, K, Cd, B = (
             self.mass_matrix,
@@ -185,12 +210,13 @@ class VehicleModel:
         acc_x = np.hstack([-Minv @ K, -Minv @ Cd])  # q_ddot = acc_x @ x + acc_u @ u
         acc_u = Minv @ B
         zero_x, zero_u = np.zeros(2 * n), np.zeros(nc)
-        names, rows_c, rows_d = [], [], []
+        names, rows_c, rows_d, acc_dof = [], [], [], []
 
-        def add(name, c, d=zero_u):
+        def add(name, c, d=zero_u, dof=-1):
             names.append(name)
             rows_c.append(c)
             rows_d.append(d)
+            acc_dof.append(dof)
 
         def pos(i):
             e = zero_x.copy()
@@ -202,10 +228,10 @@ class VehicleModel:
 
         add("body_disp", pos(0))
         add("body_vel", vel(0))
-        add("body_acc", acc_x[0], acc_u[0])
+        add("body_acc", acc_x[0], acc_u[0], 0)
         for j, dof in enumerate(self.body_dofs[1:], start=1):
             add(dof, pos(j))
-            add(f"{dof}_acc", acc_x[j], acc_u[j])
+            add(f"{dof}_acc", acc_x[j], acc_u[j], j)
         Dc = self._corner_vectors()
         nb = len(self.body_dofs)
         for i, c in enumerate(self.corners):
@@ -215,8 +241,8 @@ class VehicleModel:
             d_tyre = zero_u.copy()
             d_tyre[i] = -1.0
             add(f"tyre_defl{s}", pos(nb + i), d_tyre)
-            add(f"wheel_acc{s}", acc_x[nb + i], acc_u[nb + i])
-        return tuple(names), np.array(rows_c), np.array(rows_d)
+            add(f"wheel_acc{s}", acc_x[nb + i], acc_u[nb + i], nb + i)
+        return tuple(names), np.array(rows_c), np.array(rows_d), np.array(acc_dof)
 
     def state_matrices(self):
         """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners).

@@ -1,0 +1,227 @@
+"""A nonlinear car as its linearised model plus residual suspension forces.
+
+Corner i's suspension force is f_s(d) + f_d(v), with d its deflection [m] and v the deflection
+rate [m/s]. The linearised model (:meth:`roadss.vehicle.files.Vehicle.params`) carries
+k d + c v; the rest, the residual f_s(d) - k d + f_d(v) - c v [N], acts between body corner and
+wheel as the suspension does (:meth:`roadss.vehicle.models.VehicleModel.force_matrices`). The
+linear model driven by the road and by the residuals is the nonlinear car, exactly; the
+residuals follow from d and v alone. Every characteristic is piecewise linear (a linear one has
+no knot), so the residual is too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import numpy as np
+
+from ..compiled import jit
+from .models import VehicleModel
+
+__all__ = ["ResidualForces", "residual_forces", "corner_keys"]
+
+_SIDES = {"fl": "front", "fr": "front", "rl": "rear", "rr": "rear"}
+
+
+def corner_keys(model: VehicleModel) -> tuple:
+    """The spring and damper keys of each corner, e.g. ``("ks_front", "cs_front")`` for ``fl``.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The model.
+
+    Returns
+    -------
+    tuple of (str, str)
+        One (spring key, damper key) per corner, in the model's corner order.
+    """
+    keys = []
+    for corner in model.corners:
+        side = _SIDES.get(corner.name, corner.name)
+        suffix = f"_{side}" if side else ""
+        keys.append((f"ks{suffix}", f"cs{suffix}"))
+    return tuple(keys)
+
+
+@dataclass(frozen=True)
+class ResidualForces:
+    """Residual suspension forces of a car on its linearised model, as piecewise-linear curves.
+
+    Rows 0 .. n_corners - 1 are the springs' residuals (functions of the deflection), rows
+    n_corners .. 2 n_corners - 1 the dampers' (functions of the deflection rate).
+
+    Attributes
+    ----------
+    model : VehicleModel
+        The linear model the residuals complete.
+    knots : ndarray, shape (2 n_corners, n_knots)
+        Knots [m or m/s] of each curve, padded by repeating the last one.
+    forces : ndarray, shape (2 n_corners, n_knots)
+        Residual force [N] at the knots.
+    counts : ndarray of int, shape (2 n_corners,)
+        Number of knots of each curve.
+    slope_below, slope_above : ndarray, shape (2 n_corners,)
+        Residual slope [N/m or N s/m] below the first and above the last knot.
+    """
+
+    model: VehicleModel
+    knots: np.ndarray
+    forces: np.ndarray
+    counts: np.ndarray
+    slope_below: np.ndarray
+    slope_above: np.ndarray
+
+    @property
+    def linear(self) -> bool:
+        """Whether every residual is zero (a linear car)."""
+        return not (np.any(self.forces) or np.any(self.slope_below) or np.any(self.slope_above))
+
+    def deflection_matrix(self) -> np.ndarray:
+        """P with [d; v] = P x for the model's state x = [q; q_dot].
+
+        Returns
+        -------
+        ndarray, shape (2 n_corners, 2 n_dof)
+            Deflections, then deflection rates.
+        """
+        D = self.model._corner_vectors()
+        Z = np.zeros_like(D)
+        return np.block([[D, Z], [Z, D]])
+
+    def at(self, deflection, rate, std=None) -> np.ndarray:
+        """Residual force [N] per corner, spring and damper summed.
+
+        Parameters
+        ----------
+        deflection, rate : array_like, shape (n_corners, n_time)
+            Suspension deflections [m] and their rates [m/s].
+        std : array_like, shape (2 n_corners,), optional
+            Standard deviations of the deflections and rates when they are Gaussian estimates:
+            the expected residual is returned (statistical linearisation). A curve's kink is
+            then felt over a few standard deviations, not at one point.
+
+        Returns
+        -------
+        ndarray, shape (n_corners, n_time)
+            The residual forces.
+        """
+        p = np.vstack([np.asarray(deflection, dtype=float), np.asarray(rate, dtype=float)])
+        nc = len(self.model.corners)
+        if std is not None:
+            values = self._expected(p, np.asarray(std, dtype=float))
+            return values[:nc] + values[nc:]
+        values = np.empty_like(p)
+        _evaluate()(
+            p, self.knots, self.forces, self.counts, self.slope_below, self.slope_above, values
+        )
+        return values[:nc] + values[nc:]
+
+    def _expected(self, mean, std):
+        """E r(X) for X ~ N(mean, std^2) row by row: r(x) = r(k_0) + s_below (x - k_0) plus a
+        ramp (x - k_i)+ per knot with the slope's change, E (X - k)+ = s phi(z) + (m - k) Phi(z)
+        with z = (m - k) / s."""
+        from scipy.special import ndtr
+
+        out = np.empty_like(mean)
+        for j, (m, s) in enumerate(zip(mean, std)):
+            n = self.counts[j]
+            knots, forces = self.knots[j, :n], self.forces[j, :n]
+            slopes = np.concatenate(
+                [[self.slope_below[j]], np.diff(forces) / np.diff(knots), [self.slope_above[j]]]
+            )
+            out[j] = forces[0] + slopes[0] * (m - knots[0])
+            for k, change in zip(knots, np.diff(slopes)):
+                if change == 0.0:
+                    continue
+                if s > 0:
+                    z = (m - k) / s
+                    ramp = s * np.exp(-0.5 * z * z) / np.sqrt(2 * np.pi) + (m - k) * ndtr(z)
+                else:
+                    ramp = np.maximum(m - k, 0.0)
+                out[j] += change * ramp
+        return out
+
+
+def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForces:
+    """The residual forces of ``vehicle`` on a linear model of it.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car (:func:`roadss.vehicle.files.read_vehicle`).
+    model : VehicleModel, optional
+        The linear model whose spring and damper rates the residuals complete; default the
+        linearised car. (Another, e.g. with a different sprung mass, keeps the residuals right
+        as long as its rates are the linearised car's.)
+
+    Returns
+    -------
+    ResidualForces
+        The residuals.
+    """
+    from .models import build_model
+
+    if model is None:
+        model = build_model(vehicle.model, vehicle.params())
+    curves = []  # (knots, residual forces, slope below, slope above)
+    for kind in ("spring", "damper"):
+        for corner, keys in zip(model.corners, corner_keys(model)):
+            rate = corner.ks if kind == "spring" else corner.cs
+            characteristic = vehicle.values[keys[0] if kind == "spring" else keys[1]]
+            knots, forces, below, above = characteristic.piecewise()
+            x = np.asarray(knots)
+            curves.append((x, np.asarray(forces) - rate * x, below - rate, above - rate))
+    width = max(c[0].size for c in curves)
+    knots = np.array([np.pad(c[0], (0, width - c[0].size), mode="edge") for c in curves])
+    forces = np.array([np.pad(c[1], (0, width - c[1].size), mode="edge") for c in curves])
+    return ResidualForces(
+        model,
+        knots,
+        forces,
+        np.array([c[0].size for c in curves]),
+        np.array([c[2] for c in curves], dtype=float),
+        np.array([c[3] for c in curves], dtype=float),
+    )
+
+
+@cache
+def piecewise_kernel():
+    """The compiled scalar curve: ``(value, slope)`` of row j at x (numba).
+
+    Returns
+    -------
+    callable
+        ``kernel(x, j, knots, forces, counts, slope_below, slope_above)``.
+    """
+
+    def kernel(x, j, knots, forces, counts, below, above):
+        n = counts[j]
+        if x <= knots[j, 0]:
+            return forces[j, 0] + below[j] * (x - knots[j, 0]), below[j]
+        if x >= knots[j, n - 1]:
+            return forces[j, n - 1] + above[j] * (x - knots[j, n - 1]), above[j]
+        lo, hi = 0, n - 1  # bisection: knots[lo] < x < knots[hi]
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if knots[j, mid] <= x:
+                lo = mid
+            else:
+                hi = mid
+        slope = (forces[j, hi] - forces[j, lo]) / (knots[j, hi] - knots[j, lo])
+        return forces[j, lo] + slope * (x - knots[j, lo]), slope
+
+    return jit(kernel)
+
+
+@cache
+def _evaluate():
+    kernel = piecewise_kernel()
+
+    def evaluate(p, knots, forces, counts, below, above, out):
+        for j in range(p.shape[0]):
+            for k in range(p.shape[1]):
+                out[j, k] = kernel(p[j, k], j, knots, forces, counts, below, above)[0]
+
+    return jit(evaluate)
