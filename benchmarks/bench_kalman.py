@@ -36,11 +36,11 @@ def main():
 
     def fast_path():
         ss = SteadyStateFilter(aug, R)
-        return ss, ss.smooth(ss.filter(z))
+        return ss, ss.smooth_stationary(z)[1]
 
     fast_s, (ss, fast) = best_of(fast_path, repeat=5)  # filterpy, ~10 s, runs once
-    filterpy_s, (_, ref) = best_of(
-        lambda: filterpy_filter(aug, R, z, ss.P_post, smooth=True), repeat=1
+    filterpy_s, (_, ref, _) = best_of(
+        lambda: filterpy_filter(aug, R, z, ss.stationary_covariance(), smooth=True), repeat=1
     )
     diff = float(np.abs(fast - ref).max() / np.abs(ref).max())
     print(

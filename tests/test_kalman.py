@@ -90,7 +90,7 @@ def test_fast_path_equals_filterpy(noisy_drive, model):
     ss = SteadyStateFilter(aug, R)
     xf = ss.filter(obs.signals)
     xs = ss.smooth(xf)
-    ref_f, ref_s = filterpy_filter(aug, R, obs.signals, ss.P_post)
+    ref_f, ref_s, _ = filterpy_filter(aug, R, obs.signals, ss.P_post)
     assert np.abs(xf - ref_f).max() <= 1e-8 * np.abs(ref_f).max()
     assert np.abs(xs - ref_s).max() <= 1e-8 * np.abs(ref_s).max()
 
@@ -127,7 +127,9 @@ def test_fast_path_equals_filterpy_after_the_transient():
     R = np.diag(0.01 * z.var(axis=1))
     ss = SteadyStateFilter(aug, R)
     xf = ss.filter(z)
-    ref, _ = filterpy_filter(aug, R, z, linalg.solve_discrete_lyapunov(aug.F, aug.Q), smooth=False)
+    ref, _, _ = filterpy_filter(
+        aug, R, z, linalg.solve_discrete_lyapunov(aug.F, aug.Q), smooth=False
+    )
     late = exc.time >= 80.0
     assert np.abs(xf[:, late] - ref[:, late]).max() <= 1e-8 * np.abs(ref).max()
 

@@ -150,12 +150,23 @@ class KalmanRoadEstimator(BaseEstimator):
     def _run(self, z, names, R, fs, speed, gd, factor, smooth):
         aug = augment(self._vehicle(factor), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
+        return (aug, ss) + self._pass(ss, z, smooth)
+
+    def _pass(self, ss, z, smooth):
+        """Filtered states, smoothed states (or None) and log-likelihood of measurements z.
+
+        The fast smoother is the exact one for a record that starts as a stationary draw, with
+        each sensor's offset and linear drift fitted with the states; filterpy's smoother
+        starts from the stationary covariance on detrended data (it has no trend terms); the
+        causal filter runs on detrended data from rest with the steady-state gain."""
+        if self.backend == "fast" and smooth:
+            return ss.smooth_stationary(z, trend=1)[:3]
+        z = signal.detrend(z, axis=1, type="linear")
         if self.backend == "filterpy":
-            xf, xs = filterpy_filter(aug, R, z, ss.P_post, smooth=smooth)
-        else:
-            xf = ss.filter(z)
-            xs = ss.smooth(xf) if smooth else None
-        return aug, ss, xf, xs
+            P0 = ss.stationary_covariance() if smooth else ss.P_post
+            return filterpy_filter(ss.aug, ss.R, z, P0, smooth=smooth)
+        xf = ss.filter(z)
+        return xf, None, ss.log_likelihood(z, xf)
 
     def fit(self, observations, speed=None, reference=None):
         """Estimate the road(s) from an observation set.
@@ -164,8 +175,9 @@ class KalmanRoadEstimator(BaseEstimator):
         ----------
         observations : Observations
             Measured outputs of the model (:func:`roadss.sensors.observation_set`; any names
-            that are outputs of the model). Each channel's linear trend is removed first, so
-            sensor offsets and linear drifts do not matter.
+            that are outputs of the model). Sensor offsets and linear drifts do not matter: the
+            smoother fits each channel's offset and drift with the road, the causal filter
+            runs on detrended channels.
         speed : float or array_like, shape (n_time,)
             Vehicle speed [m/s], constant or per sample (required). The road filter is built
             for the mean speed (the vehicle dynamics do not depend on speed; the road prior's
@@ -194,8 +206,10 @@ class KalmanRoadEstimator(BaseEstimator):
                 "speed is required by the Kalman methods: a number or one value per sample (m/s)"
             )
         # The model describes deviations from static equilibrium: a sensor's offset (gravity in
-        # an accelerometer, a deflection sensor's zero) and linear drift are removed first.
-        z = signal.detrend(observations.signals, axis=1, type="linear")
+        # an accelerometer, a deflection sensor's zero) and linear drift are fitted with the
+        # road (_pass); the noise levels are those of the detrended channels.
+        z = np.asarray(observations.signals, dtype=float)
+        detrended = signal.detrend(z, axis=1, type="linear")
         names = observations.names
         fs = 1.0 / float(observations.time[1] - observations.time[0])
         if np.ndim(speed) == 0:
@@ -203,8 +217,8 @@ class KalmanRoadEstimator(BaseEstimator):
         else:  # the road filter at the mean speed; class fits on the distance grid
             profile = speed_profile(speed, z.shape[1])
             speed = float(profile.mean())
-        floor = noise_floor(z, fs)
-        R = np.diag(np.maximum(floor, self.noise_floor_rel * z.var(axis=1)))
+        floor = noise_floor(detrended, fs)
+        R = np.diag(np.maximum(floor, self.noise_floor_rel * detrended.var(axis=1)))
         if self.gd_n0 is not None:
             gd = check_positive("gd_n0", self.gd_n0)
         elif self.road_class == "auto":
@@ -214,11 +228,11 @@ class KalmanRoadEstimator(BaseEstimator):
         factor = 1.0
         if self.mass_factors is not None:
             factor = self._search_mass(z, names, R, fs, speed, gd)
-        first = None  # the first pass's states: where a nonlinear car's correction starts
+        first = None  # the first smoothed states: where a nonlinear car's correction starts
         if self.gd_n0 is None and self.road_class == "auto":
-            aug, _, xf, xs = self._run(z, names, R, fs, speed, gd, factor, smooth=True)
+            aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, factor, smooth=True)
             gd = self._road_level(xs[aug.road_index], fs, profile)
-            first = xs if self.smoother else xf
+            first = xs if self.smoother else None
             if self.mass_factors is not None:
                 factor = self._search_mass(z, names, R, fs, speed, gd)
         response, z_fit, added = None, z, 0.0
@@ -229,7 +243,7 @@ class KalmanRoadEstimator(BaseEstimator):
             response = ResidualResponse(self.vehicle, self._vehicle(factor), names, fs)
             if first is not None:
                 z_fit, added = self._correct(z, response, first[: response.n_states])
-        aug, ss, xf, xs = self._run(z_fit, names, R, fs, speed, gd, factor, self.smoother)
+        aug, ss, xf, xs, ll = self._run(z_fit, names, R, fs, speed, gd, factor, self.smoother)
         if response is not None:
             n = response.n_states
             cov = (ss.smoothed_covariance() if self.smoother else ss.P_post)[:n, :n]
@@ -237,9 +251,8 @@ class KalmanRoadEstimator(BaseEstimator):
             for _ in range(int(self.nonlinear_passes) - (first is not None)):
                 est = xs if self.smoother else xf
                 z_fit, added = self._correct(z, response, est[:n] + added, cov)
-                xf = ss.filter(z_fit)
-                xs = ss.smooth(xf) if self.smoother else None
-        self.log_likelihood_ = ss.log_likelihood(z_fit, xf)
+                xf, xs, ll = self._pass(ss, z_fit, self.smoother)
+        self.log_likelihood_ = ll
         if response is not None:
             (xs if self.smoother else xf)[: response.n_states] += added
         self.R_ = R
@@ -256,7 +269,7 @@ class KalmanRoadEstimator(BaseEstimator):
         """Measurements less the response to the residual forces at ``states`` (expected over
         ``covariance``); that response's states."""
         added, outputs = response(states, covariance)
-        return signal.detrend(z - outputs, axis=1, type="linear"), added
+        return z - outputs, added
 
     def _road_level(self, roads, fs, speed):
         from ..road.distance import along_distance
@@ -270,8 +283,7 @@ class KalmanRoadEstimator(BaseEstimator):
 
         def nll(f):
             aug = augment(self._vehicle(f), names, fs, speed, gd, self.n_low)
-            ss = SteadyStateFilter(aug, R)
-            return -ss.log_likelihood(z, ss.filter(z))
+            return -SteadyStateFilter(aug, R).smooth_stationary(z, trend=1, smooth=False)[2]
 
         grid = np.sort(np.asarray(self.mass_factors, dtype=float))
         if grid.size == 0 or np.any(grid <= 0):

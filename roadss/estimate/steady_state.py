@@ -2,6 +2,22 @@
 
 The Riccati solution, the fast LTI recurrences, and filterpy's step-by-step filter and smoother
 that they are tested against.
+
+A record does not start at rest: its first state is a draw of the stationary process, of
+covariance Pi (the discrete Lyapunov solution), not of the steady-state prior P that the
+constant gains assume. Started at zero, the constant-gain smoother keeps the start's error in
+the weakly observable states (the car's and the road's slow common heave) for the whole record.
+The exact smoother needs no time-varying gains: split x[0] ~ N(0, Pi) as m + d with
+d ~ N(0, P) and m ~ N(0, Pi - P). Given m the steady-state filter started at m is the exact
+filter, its innovations e(m) = e(0) - H M^k m (M = F (I - K H)) are white of covariance S, so
+the posterior mean of m is a least-squares fit, m = C0 (I + G C0)^-1 g with C0 = Pi - P,
+G = sum_k (M^k)' H' S^-1 H M^k (a Lyapunov sum) and g = sum_k (M^k)' H' S^-1 e_k(0) (a backward
+recurrence). The filter and smoother started at m give the exact posterior means
+(:meth:`SteadyStateFilter.smooth_stationary`), as filterpy's time-varying filter and RTS
+smoother started from Pi do. Sensor offsets and drifts (polynomials in time of unknown
+coefficients) enter the innovations linearly too, and are fitted in the same least squares:
+removing them first (a detrend) would remove the true mean and slope of the accelerations with
+them, and their double integral would be read as a road drift.
 """
 
 from __future__ import annotations
@@ -96,13 +112,15 @@ class SteadyStateFilter:
         self.P_post = 0.5 * (self.P_post + self.P_post.T)
         self.J = self.P_post @ F.T @ np.linalg.inv(self.P_prior)
 
-    def filter(self, z) -> np.ndarray:
+    def filter(self, z, prior_mean=None) -> np.ndarray:
         """Filtered states x[k|k] for measurements z, shape (n, n_time), from x[-1] = 0.
 
         Parameters
         ----------
         z : array_like, shape (n_z, n_time)
             Measurements.
+        prior_mean : array_like, shape (n,), optional
+            Prior mean of x[0] (default zero, the causal filter from rest).
 
         Returns
         -------
@@ -113,7 +131,122 @@ class SteadyStateFilter:
         F, H, K = self.aug.F, self.aug.H, self.K
         n = F.shape[0]
         Af = (np.eye(n) - K @ H) @ F
-        return discrete_recurrence(Af, np.zeros_like(K), K, z, x0=K @ z[:, 0])
+        x0 = K @ z[:, 0]
+        if prior_mean is not None:
+            x0 = x0 + (np.eye(n) - K @ H) @ np.asarray(prior_mean, dtype=float)
+        return discrete_recurrence(Af, np.zeros_like(K), K, z, x0=x0)
+
+    def stationary_covariance(self) -> np.ndarray:
+        """Covariance Pi of the model's stationary state, Pi = F Pi F' + Q.
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+            Symmetric.
+        """
+        P = linalg.solve_discrete_lyapunov(self.aug.F, self.aug.Q)
+        return 0.5 * (P + P.T)
+
+    def _start(self, z, trend):
+        """Posterior mean m of x[0]'s part that the steady-state prior leaves out, the sensor
+        trends' coefficients c, and the marginal log-likelihood's terms for them (module
+        docstring)."""
+        F, H = self.aug.F, self.aug.H
+        n, (nz, N) = F.shape[0], z.shape
+        M = F @ (np.eye(n) - self.K @ H)
+        W = H.T @ np.linalg.solve(self.S, H)
+        G = linalg.solve_discrete_lyapunov(M.T, W)  # the sum to infinity, less its tail
+        MN = np.linalg.matrix_power(M, N)
+        G = G - MN.T @ G @ MN
+        C0 = self.stationary_covariance() - self.P_prior
+
+        def back(e):  # sum_k (M^k)' H' S^-1 e_k, by a backward recurrence
+            h = H.T @ np.linalg.solve(self.S, e)
+            y = discrete_recurrence(M.T, np.zeros((n, n)), np.eye(n), h, x0=h[:, -1], reverse=True)
+            return y[:, 0]
+
+        def innovations(signals):
+            return self._innovations(signals, self.filter(signals), np.zeros(n))
+
+        e0 = innovations(z)
+        basis = self.trend_basis(N, trend)  # (n_terms, N)
+        columns = []
+        for i in range(nz):
+            for row in basis:
+                signal = np.zeros((nz, N))
+                signal[i] = row
+                columns.append(innovations(signal))
+        p = len(columns)
+        # normal equations in (y, c) with m = C0 y: no inverse of C0 is needed
+        A = np.zeros((n + p, n + p))
+        rhs = np.zeros(n + p)
+        A[:n, :n] = np.eye(n) + G @ C0
+        rhs[:n] = back(e0)
+        if p:
+            Psi = np.stack(columns, axis=-1)  # (nz, N, p)
+            SPsi = np.linalg.solve(self.S, Psi.reshape(nz, -1)).reshape(Psi.shape)
+            G_mc = np.column_stack([back(c) for c in columns])
+            A[:n, n:] = G_mc
+            A[n:, :n] = G_mc.T @ C0
+            A[n:, n:] = np.einsum("ikp,ikq->pq", Psi, SPsi)
+            rhs[n:] = np.einsum("ikp,ik->p", SPsi, e0)
+        sol = np.linalg.solve(A, rhs)
+        y, c = sol[:n], sol[n:]
+        m = C0 @ y
+        _, logdet = np.linalg.slogdet(A)
+        return m, c.reshape(nz, -1) @ basis, -0.5 * (m @ y + logdet)
+
+    @staticmethod
+    def trend_basis(n_time: int, degree) -> np.ndarray:
+        """Powers 0 .. degree of the time normalised to [-1, 1], the sensor trends' basis.
+
+        Parameters
+        ----------
+        n_time : int
+            Number of samples.
+        degree : int or None
+            Polynomial degree (None: no trend).
+
+        Returns
+        -------
+        ndarray, shape (degree + 1, n_time)
+            The basis (no rows for None).
+        """
+        if degree is None:
+            return np.zeros((0, n_time))
+        tau = np.linspace(-1.0, 1.0, n_time)
+        return np.vstack([tau**k for k in range(int(degree) + 1)])
+
+    def smooth_stationary(self, z, trend=None, smooth: bool = True) -> tuple:
+        """Exact smoother for a record whose first state is a stationary draw (module docstring).
+
+        Parameters
+        ----------
+        z : array_like, shape (n_z, n_time)
+            Measurements.
+        trend : int, optional
+            Each sensor also carries an unknown polynomial of this degree in time (0: an
+            offset, 1: an offset and a linear drift), estimated with the states (flat prior).
+        smooth : bool
+            Also return the smoothed states.
+
+        Returns
+        -------
+        filtered : ndarray, shape (n, n_time)
+            x[k|k] given x[0]'s posterior part from the whole record (not causal).
+        smoothed : ndarray, shape (n, n_time) or None
+            x[k|N], the exact posterior means.
+        log_likelihood : float
+            Exact marginal log-likelihood of z (restricted, with a trend).
+        sensor_trend : ndarray, shape (n_z, n_time)
+            The estimated trends (zeros without ``trend``).
+        """
+        z = np.asarray(z, dtype=float)
+        m, trends, extra = self._start(z, trend)
+        zc = z - trends
+        xf = self.filter(zc, m)
+        xs = self.smooth(xf) if smooth else None
+        return xf, xs, self.log_likelihood(zc, xf, m) + extra, trends
 
     def observer(self, outputs=None):
         """The steady-state Kalman filter as a discrete python-control system, for real time.
@@ -186,7 +319,11 @@ class SteadyStateFilter:
         P = solve_discrete_lyapunov(J, self.P_post - J @ self.P_prior @ J.T)
         return 0.5 * (P + P.T)
 
-    def log_likelihood(self, z, x_filtered) -> float:
+    def _innovations(self, z, x_filtered, prior_mean):
+        prior = np.hstack([prior_mean[:, None], self.aug.F @ x_filtered[:, :-1]])
+        return z - self.aug.H @ prior
+
+    def log_likelihood(self, z, x_filtered, prior_mean=None) -> float:
         """Innovation log-likelihood of the measurements under the model (steady state).
 
         Parameters
@@ -195,6 +332,8 @@ class SteadyStateFilter:
             Measurements.
         x_filtered : array_like, shape (n, n_time)
             Output of :meth:`filter`.
+        prior_mean : array_like, shape (n,), optional
+            The prior mean of x[0] that :meth:`filter` was given.
 
         Returns
         -------
@@ -202,8 +341,9 @@ class SteadyStateFilter:
             Gaussian log-likelihood of the innovations.
         """
         z = np.asarray(z, dtype=float)
-        prior = np.hstack([np.zeros((x_filtered.shape[0], 1)), self.aug.F @ x_filtered[:, :-1]])
-        e = z - self.aug.H @ prior
+        n = x_filtered.shape[0]
+        m = np.zeros(n) if prior_mean is None else np.asarray(prior_mean, dtype=float)
+        e = self._innovations(z, x_filtered, m)
         Sinv_e = np.linalg.solve(self.S, e)
         _, logdet = np.linalg.slogdet(self.S)
         return float(
@@ -228,7 +368,8 @@ def filterpy_filter(aug: AugmentedModel, R, z, P0, smooth: bool = True):
         Measurements.
     P0 : array_like, shape (n, n)
         Covariance of x[-1] = 0; filterpy predicts first, so the steady-state *posterior*
-        ``SteadyStateFilter.P_post`` makes its gain the steady-state gain from the first sample.
+        ``SteadyStateFilter.P_post`` makes its gain the steady-state gain from the first sample,
+        and the stationary covariance makes x[0] a stationary draw.
     smooth : bool
         Also run the RTS smoother.
 
@@ -238,17 +379,25 @@ def filterpy_filter(aug: AugmentedModel, R, z, P0, smooth: bool = True):
         Filtered states x[k|k].
     smoothed : ndarray, shape (n, n_time) or None
         RTS-smoothed states x[k|N] (None unless ``smooth``).
+    log_likelihood : float
+        Gaussian log-likelihood of the innovations.
     """
     from filterpy.kalman import KalmanFilter
 
     n, nz = aug.F.shape[0], aug.H.shape[0]
+    z = np.asarray(z, dtype=float)
     kf = KalmanFilter(dim_x=n, dim_z=nz)
     kf.F, kf.H, kf.Q, kf.R = aug.F, aug.H, aug.Q, np.atleast_2d(R)
     kf.x = np.zeros(n)
     kf.P = np.array(P0, dtype=float)
-    means, covs, _, _ = kf.batch_filter(np.asarray(z, dtype=float).T)
+    means, covs, means_p, covs_p = kf.batch_filter(z.T)
+    e = z.T - means_p @ aug.H.T
+    S = aug.H @ covs_p @ aug.H.T + kf.R
+    _, logdet = np.linalg.slogdet(S)
+    quadratic = np.einsum("ki,ki->", e, np.linalg.solve(S, e[..., None])[..., 0])
+    log_likelihood = -0.5 * float(quadratic + logdet.sum() + e.size * np.log(2 * np.pi))
     filtered = means.T
     if not smooth:
-        return filtered, None
+        return filtered, None, log_likelihood
     xs, _, _, _ = kf.rts_smoother(means, covs)
-    return filtered, xs.T
+    return filtered, xs.T, log_likelihood
