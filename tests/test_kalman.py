@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from scipy import integrate, linalg
+from scipy import integrate, linalg, signal
 
 import roadss
 from roadss.estimate import (
@@ -134,10 +134,46 @@ def test_fast_path_equals_filterpy_after_the_transient():
     assert np.abs(xf[:, late] - ref[:, late]).max() <= 1e-8 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("model", ["quarter", "full"])
+def test_stationary_start_equals_filterpy_from_the_stationary_covariance(noisy_drive, model):
+    # The constant-gain smoother with the start's posterior mean is the exact smoother: it must
+    # equal filterpy's time-varying filter and RTS smoother started from the stationary
+    # covariance, states and log-likelihood, to rounding (1e-8; we see ~1e-10 and ~1e-13).
+    sensors, _ = noisy_drive
+    obs = observation_set(sensors, model)
+    z = signal.detrend(obs.signals, axis=1)
+    aug = augment(roadss.build_model(model), obs.names, FS, V, class_gd_n0("C"))
+    R = np.diag(1e-2 * z.var(axis=1))
+    ss = SteadyStateFilter(aug, R)
+    _, xs, ll, trend = ss.smooth_stationary(z)
+    _, ref, ref_ll = filterpy_filter(aug, R, z, ss.stationary_covariance())
+    assert np.abs(xs - ref).max() <= 1e-8 * np.abs(ref).max()
+    assert ll == pytest.approx(ref_ll, rel=1e-10)
+    assert not np.any(trend)
+
+
+def test_sensor_offsets_and_drifts_do_not_change_the_road():
+    # The smoother fits each channel's offset and drift with the states, so adding them (an
+    # accelerometer reading gravity, a deflection sensor's zero, slow drifts) changes nothing:
+    # by linearity the road must be the same to rounding (1e-6 of its range; we see 1e-8,
+    # the offsets being 10^4 times the signals' scale).
+    sensors, _ = drive("C", 21, CFG)
+    obs = observation_set(sensors, "full")
+    est = KalmanRoadEstimator("full", road_class="C").fit(obs, V)
+    offsets = np.array([9.81, 0.01, -0.02, 0.015, 0.0])[:, None]
+    drifts = np.array([0.002, 1e-4, 0.0, -2e-4, 5e-5])[:, None]
+    z = obs.signals + offsets + drifts * obs.time
+    shifted = KalmanRoadEstimator("full", road_class="C").fit(
+        type(obs)(obs.model, obs.time, z, obs.names), V
+    )
+    assert np.abs(shifted.road_ - est.road_).max() <= 1e-6 * np.ptp(est.road_)
+
+
 def test_matched_model_recovers_the_road():
-    # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling.
-    # Regression guard: band MAC 0.9962 measured; short of 1 because the filter assumes the
-    # 30 dB noise floor (noise_floor_rel) on clean data and an ISO prior on a spectral road.
+    # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling: the
+    # exact smoother recovers the road; what is left comes from the 30 dB noise floor it
+    # assumes (noise_floor_rel) and from its ISO prior on a spectral road. Regression guard:
+    # band MAC 0.99999 measured (0.9962 when the smoother started at rest and detrended).
     exc = paper_excitation("D", speed=V, duration=65.0, fs=FS, random_state=5)
     u = reduced_inputs(exc.inputs, "quarter")
     res = simulate(roadss.quarter_car(), exc.time, u)
@@ -151,12 +187,12 @@ def test_matched_model_recovers_the_road():
         ("defl", "body_acc"),
     )
     est = KalmanRoadEstimator("quarter", road_class="D").fit(obs, V)
-    assert _band_mac(u[:, keep], est.road_)[0] > 0.995
+    assert _band_mac(u[:, keep], est.road_)[0] > 0.9999
 
 
 def test_full_car_rts_per_wheel_and_class(noisy_drive):
     # Full-car data (SNR 10 dB on every sensor), full-car model. Regression guard: per-wheel
-    # band MAC 0.970-0.980 measured. The class is the drive's own (C), found from the data.
+    # band MAC 0.970-0.982 measured. The class is the drive's own (C), found from the data.
     sensors, inputs = noisy_drive
     est = KalmanRoadEstimator("full").fit(observation_set(sensors, "full"), V)
     assert np.all(_band_mac(inputs, est.road_) > 0.95)
@@ -167,7 +203,7 @@ def test_full_car_rts_per_wheel_and_class(noisy_drive):
 def test_mass_search_finds_the_payload():
     # +40 % sprung mass and inertia, SNR 5 dB: the likelihood search finds the true factor
     # (1.4) within 5 %, and beats the nominal model. Regression guards: per-wheel band MAC
-    # 0.956-0.961 measured (0.82-0.86 nominal), mean road 0.970.
+    # 0.958-0.961 measured (0.82-0.86 nominal), mean road 0.972.
     sensors, inputs = drive("C", 5, DriveSettings(duration=60.0), 1.4)
     obs = observation_set(sensors.with_noise(5.0, random_state=2), "full")
     nominal = KalmanRoadEstimator("full").fit(obs, V)
