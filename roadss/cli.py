@@ -29,8 +29,8 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _vehicle_params(args):
-    """The parameters of ``--vehicle FILE`` for ``--model`` (None without a file)."""
+def _vehicle(args):
+    """The car of ``--vehicle FILE``, checked against ``--model`` (None without a file)."""
     if args.vehicle is None:
         return None
     from .vehicle import read_vehicle
@@ -41,16 +41,22 @@ def _vehicle_params(args):
             f"--vehicle {args.vehicle} describes a {vehicle.model} car; give "
             f"--model {vehicle.model}"
         )
-    if not vehicle.linear and args.command == "estimate":
+    if not vehicle.linear and getattr(args, "method", None) == "ica":
         from .validation import DataWarning
 
         warnings.warn(
-            f"{args.vehicle} has nonlinear springs or dampers: the estimate uses the "
-            "linearised car (mean rates)",
+            f"{args.vehicle} has nonlinear springs or dampers: ICA uses the linearised car "
+            "(mean rates); the Kalman methods (rts, kalman) use the characteristics",
             DataWarning,
             2,
         )
-    return vehicle.params()
+    return vehicle
+
+
+def _vehicle_params(args):
+    """The parameters of ``--vehicle FILE``'s linearised car (None without a file)."""
+    vehicle = _vehicle(args)
+    return None if vehicle is None else vehicle.params()
 
 
 def _print_modes(name, result) -> None:
@@ -216,7 +222,7 @@ def _cmd_estimate(args) -> int:
         segment_length=args.segment,
         flip=args.flip,
         check_signs=not args.no_sign_check,
-        params=_vehicle_params(args),
+        vehicle=_vehicle(args),
     )
     written = est.write(args.out)
     s = est.summary()
@@ -238,6 +244,46 @@ def _cmd_estimate(args) -> int:
             f"  {axle}: MRI {pair['mri']:.2f} m/km, HRI {pair['hri']:.2f} m/km "
             f"({pair['left']} and {pair['right']})"
         )
+    print("-> " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _cmd_simulate(args) -> int:
+    from .drive_simulation import simulate_drive
+
+    args.model = "full"
+    tracks = None
+    if args.road is not None:
+        from .road import RoadProfile
+        from .road.files import read_profile
+
+        profile = read_profile(args.road, units=args.units, distance_units=args.distance_units)
+        columns = args.column or list(profile.names[:2])
+        if len(columns) > 2:
+            raise ValueError(
+                f"--column names {len(columns)} tracks; give one, or a left and a right"
+            )
+        distance = profile.distance - profile.distance[0]
+        left, right = (profile.track(c) for c in (columns * 2)[:2])
+        tracks = (RoadProfile(distance, left), RoadProfile(distance, right))
+    drive = simulate_drive(
+        _vehicle(args),
+        road_class=args.road_class,
+        seed=args.seed,
+        tracks=tracks,
+        speed=args.speed,
+        duration=args.duration,
+        fs=args.fs,
+        snr_db=args.snr_db,
+        settle=args.settle,
+    )
+    written = drive.write(args.out)
+    road = f"--road {args.road}" if tracks is not None else f"class {args.road_class}"
+    noise = "clean" if args.snr_db is None else f"SNR {args.snr_db:g} dB"
+    print(
+        f"{drive.sensors.time[-1]:.1f} s at {args.speed:g} m/s over {road}, {args.fs:g} Hz, "
+        f"{noise} (after a {args.settle:g} s run-up)"
+    )
     print("-> " + ", ".join(str(p) for p in written))
     return 0
 
@@ -529,6 +575,62 @@ def build_parser() -> argparse.ArgumentParser:
         help="print JSON (iri or iri_left, iri_right, mri, hri; segments)",
     )
     p.set_defaults(func=_cmd_iri)
+
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a drive of your car: sensor CSV and true road, as test data",
+        description="Simulate a full car (your vehicle file, nonlinear parts included) driving "
+        "over an ISO 8608 road or a measured profile. Writes DIR/sensors.csv (time, body_acc, "
+        "defl_fl, defl_fr, defl_rl, defl_rr: what roadss estimate reads) and DIR/truth.csv "
+        "(time, road_fl, road_fr, road_rl, road_rr). A run-up (--settle) is simulated and "
+        "dropped, so the record starts in steady state.",
+    )
+    _vehicle_option(p)
+    road = p.add_mutually_exclusive_group()
+    road.add_argument(
+        "--class",
+        dest="road_class",
+        choices=ROAD_CLASSES,
+        default="C",
+        help="ISO class of a random road (default C)",
+    )
+    road.add_argument(
+        "--road",
+        metavar="FILE",
+        default=None,
+        help="measured profile (ERD, CSV, text columns, as roadss iri reads): distance and "
+        "one elevation column (both tracks) or two (left, right); its first settle x speed "
+        "metres are the run-up",
+    )
+    p.add_argument("--seed", type=int, default=1, help="road and noise seed (default 1)")
+    p.add_argument(
+        "--column", action="append", default=None, metavar="NAME", help="--road's track column(s)"
+    )
+    p.add_argument("--units", choices=UNITS, default=None, help="--road's elevation unit")
+    p.add_argument(
+        "--distance-units", choices=UNITS, default="m", help="--road's distance unit (default m)"
+    )
+    p.add_argument("--speed", type=_positive_float, default=15.0, help="m/s (default 15)")
+    p.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=None,
+        help="record length in s after the run-up (default 60, or all of --road)",
+    )
+    p.add_argument(
+        "--fs", type=_positive_float, default=500.0, help="sample rate, Hz (default 500)"
+    )
+    p.add_argument(
+        "--snr-db",
+        type=float,
+        default=None,
+        help="sensor noise on every channel, dB (default none)",
+    )
+    p.add_argument(
+        "--settle", type=float, default=3.0, help="run-up simulated and dropped, s (default 3)"
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_cmd_simulate)
 
     p = sub.add_parser(
         "estimate",

@@ -274,6 +274,7 @@ def estimate_road(
     flip=(),
     check_signs: bool = True,
     params=None,
+    vehicle=None,
 ) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
@@ -305,8 +306,10 @@ def estimate_road(
     check_signs : bool
         Refuse data in which a channel's sign is the opposite of the convention.
     params : dataclass, optional
-        The car's parameters for ``model`` (e.g. ``read_vehicle(path).params()``); default
-        the paper's.
+        The car's parameters for ``model``; default the paper's.
+    vehicle : Vehicle, optional
+        The car of a vehicle file (:func:`roadss.vehicle.files.read_vehicle`), instead of
+        ``params``: the Kalman methods use its nonlinear springs and dampers.
 
     Returns
     -------
@@ -326,8 +329,15 @@ def estimate_road(
     from .vehicle import FullCarParams
 
     estimator = make_estimator(
-        method, model, payload_search=payload_search, random_state=random_state, params=params
+        method,
+        model,
+        payload_search=payload_search,
+        random_state=random_state,
+        params=params,
+        vehicle=vehicle,
     )
+    if vehicle is not None:
+        params = vehicle.params()
     check_positive("segment_length", segment_length)
     if speed is None:
         if sensors.speed is None:

@@ -60,7 +60,12 @@ PAYLOAD_FACTORS = (0.9, 1.0, 1.2, 1.4, 1.6)
 
 
 def make_estimator(
-    method: str, model: str = "full", payload_search: bool = False, random_state=0, params=None
+    method: str,
+    model: str = "full",
+    payload_search: bool = False,
+    random_state=0,
+    params=None,
+    vehicle=None,
 ):
     """An unfitted road estimator by method name.
 
@@ -77,6 +82,9 @@ def make_estimator(
         ICA seed (the Kalman methods are deterministic).
     params : dataclass, optional
         Nominal parameters of the model (default: the paper's).
+    vehicle : Vehicle, optional
+        The car of a vehicle file, instead of ``params``: the Kalman methods estimate with its
+        nonlinear springs and dampers, ICA with its linearised car.
 
     Returns
     -------
@@ -92,7 +100,10 @@ def make_estimator(
 
     check_choice("method", method, METHODS)
     check_choice("model", model, MODEL_NAMES)
+    if vehicle is not None and params is not None:
+        raise ValueError("give params or vehicle, not both")
     if method == "ica":
+        params = vehicle.params() if vehicle is not None else params
         if payload_search:
             raise ValueError(
                 "payload_search applies to the Kalman methods (kalman, rts), not to ica"
@@ -106,5 +117,6 @@ def make_estimator(
         model,
         smoother=method == "rts",
         params=params,
+        vehicle=vehicle,
         mass_factors=PAYLOAD_FACTORS if payload_search else None,
     )

@@ -110,7 +110,7 @@ class KalmanRoadEstimator(BaseEstimator):
         backend="fast",
         params=None,
         vehicle=None,
-        nonlinear_passes=2,
+        nonlinear_passes=4,
     ):
         self.model = model
         self.smoother = smoother
@@ -147,21 +147,25 @@ class KalmanRoadEstimator(BaseEstimator):
     def _nonlinear(self):
         return self.vehicle is not None and not self.vehicle.linear
 
-    def _run(self, z, names, R, fs, speed, gd, factor, smooth):
+    def _run(self, z, names, R, fs, speed, gd, factor, smooth, trend=True):
         aug = augment(self._vehicle(factor), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
-        return (aug, ss) + self._pass(ss, z, smooth)
+        return (aug, ss) + self._pass(ss, z, smooth, trend)
 
-    def _pass(self, ss, z, smooth):
+    def _pass(self, ss, z, smooth, trend=True):
         """Filtered states, smoothed states (or None) and log-likelihood of measurements z.
 
         The fast smoother is the exact one for a record that starts as a stationary draw, with
         each sensor's offset and linear drift fitted with the states; filterpy's smoother
         starts from the stationary covariance on detrended data (it has no trend terms); the
-        causal filter runs on detrended data from rest with the steady-state gain."""
-        if self.backend == "fast" and smooth:
+        causal filter runs on detrended data from rest with the steady-state gain. Without
+        ``trend`` (a first pass, whose road only sets the road level) the fast smoother too
+        runs on detrended data."""
+        if self.backend == "fast" and smooth and trend:
             return ss.smooth_stationary(z, trend=1)[:3]
         z = signal.detrend(z, axis=1, type="linear")
+        if self.backend == "fast" and smooth:
+            return ss.smooth_stationary(z)[:3]
         if self.backend == "filterpy":
             P0 = ss.stationary_covariance() if smooth else ss.P_post
             return filterpy_filter(ss.aug, ss.R, z, P0, smooth=smooth)
@@ -230,7 +234,7 @@ class KalmanRoadEstimator(BaseEstimator):
             factor = self._search_mass(z, names, R, fs, speed, gd)
         first = None  # the first smoothed states: where a nonlinear car's correction starts
         if self.gd_n0 is None and self.road_class == "auto":
-            aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, factor, smooth=True)
+            aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, factor, True, trend=False)
             gd = self._road_level(xs[aug.road_index], fs, profile)
             first = xs if self.smoother else None
             if self.mass_factors is not None:

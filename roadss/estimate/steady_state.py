@@ -111,6 +111,8 @@ class SteadyStateFilter:
         self.P_post = self.P_prior - self.K @ H @ self.P_prior
         self.P_post = 0.5 * (self.P_post + self.P_post.T)
         self.J = self.P_post @ F.T @ np.linalg.inv(self.P_prior)
+        self._start_cache = {}
+        self._HtSinv = H.T @ np.linalg.inv(self.S)
 
     def filter(self, z, prior_mean=None) -> np.ndarray:
         """Filtered states x[k|k] for measurements z, shape (n, n_time), from x[-1] = 0.
@@ -147,48 +149,58 @@ class SteadyStateFilter:
         P = linalg.solve_discrete_lyapunov(self.aug.F, self.aug.Q)
         return 0.5 * (P + P.T)
 
-    def _start(self, z, trend):
-        """Posterior mean m of x[0]'s part that the steady-state prior leaves out, the sensor
-        trends' coefficients c, and the marginal log-likelihood's terms for them (module
-        docstring)."""
+    def _start_system(self, n_time: int, trend):
+        """What the start's least squares needs besides the data, cached per record length and
+        trend: M, the normal matrix A (unknowns y with m = C0 y, then the trend coefficients),
+        C0 and the trend terms' innovations Psi, S^-1 Psi."""
+        key = (n_time, trend)
+        if key in self._start_cache:
+            return self._start_cache[key]
         F, H = self.aug.F, self.aug.H
-        n, (nz, N) = F.shape[0], z.shape
+        n, nz, N = F.shape[0], H.shape[0], n_time
         M = F @ (np.eye(n) - self.K @ H)
         W = H.T @ np.linalg.solve(self.S, H)
         G = linalg.solve_discrete_lyapunov(M.T, W)  # the sum to infinity, less its tail
         MN = np.linalg.matrix_power(M, N)
         G = G - MN.T @ G @ MN
         C0 = self.stationary_covariance() - self.P_prior
-
-        def back(e):  # sum_k (M^k)' H' S^-1 e_k, by a backward recurrence
-            h = H.T @ np.linalg.solve(self.S, e)
-            y = discrete_recurrence(M.T, np.zeros((n, n)), np.eye(n), h, x0=h[:, -1], reverse=True)
-            return y[:, 0]
-
-        def innovations(signals):
-            return self._innovations(signals, self.filter(signals), np.zeros(n))
-
-        e0 = innovations(z)
         basis = self.trend_basis(N, trend)  # (n_terms, N)
         columns = []
         for i in range(nz):
             for row in basis:
                 signal = np.zeros((nz, N))
                 signal[i] = row
-                columns.append(innovations(signal))
+                columns.append(self._innovations(signal, self.filter(signal), np.zeros(n)))
         p = len(columns)
-        # normal equations in (y, c) with m = C0 y: no inverse of C0 is needed
         A = np.zeros((n + p, n + p))
-        rhs = np.zeros(n + p)
         A[:n, :n] = np.eye(n) + G @ C0
-        rhs[:n] = back(e0)
+        Psi = SPsi = None
         if p:
             Psi = np.stack(columns, axis=-1)  # (nz, N, p)
             SPsi = np.linalg.solve(self.S, Psi.reshape(nz, -1)).reshape(Psi.shape)
-            G_mc = np.column_stack([back(c) for c in columns])
+            G_mc = np.column_stack([self._back(M, c) for c in columns])
             A[:n, n:] = G_mc
             A[n:, :n] = G_mc.T @ C0
             A[n:, n:] = np.einsum("ikp,ikq->pq", Psi, SPsi)
+        self._start_cache = {key: (M, A, C0, basis, SPsi)}  # one record length at a time
+        return self._start_cache[key]
+
+    def _back(self, M, e):
+        """sum_k (M^k)' H' S^-1 e_k, by a backward recurrence."""
+        n = M.shape[0]
+        h = self._HtSinv @ e
+        y = discrete_recurrence(M.T, np.zeros((n, n)), np.eye(n), h, x0=h[:, -1], reverse=True)
+        return y[:, 0]
+
+    def _start(self, z, trend):
+        """Posterior mean m of x[0]'s part that the steady-state prior leaves out, the sensor
+        trends, and the marginal log-likelihood's terms for them (module docstring)."""
+        n, (nz, N) = self.aug.F.shape[0], z.shape
+        M, A, C0, basis, SPsi = self._start_system(N, trend)
+        e0 = self._innovations(z, self.filter(z), np.zeros(n))
+        rhs = np.zeros(A.shape[0])
+        rhs[:n] = self._back(M, e0)
+        if SPsi is not None:
             rhs[n:] = np.einsum("ikp,ik->p", SPsi, e0)
         sol = np.linalg.solve(A, rhs)
         y, c = sol[:n], sol[n:]

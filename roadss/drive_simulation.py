@@ -1,0 +1,166 @@
+"""Test data for a user's car: a drive over an ISO road or a measured profile, as files.
+
+The car (a vehicle file's, nonlinear or not) is simulated by
+:func:`roadss.nonlinear_simulation.simulate_nonlinear` at an internal rate of at least
+:data:`INTERNAL_RATE` (a whole multiple of the output rate), and the sensors are its samples at
+the output rate: what an ideal data logger would record. The record starts in steady state:
+``settle`` seconds are simulated first and dropped (over a measured profile they are its first
+``settle x speed`` metres).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .validation import check_positive
+
+__all__ = ["INTERNAL_RATE", "Drive", "simulate_drive"]
+
+INTERNAL_RATE = 2000.0  # Hz: the scheme's RMS error is ~1e-4 there (tests/test_nonlinear_...)
+TRUTH_NAMES = ("road_fl", "road_fr", "road_rl", "road_rr")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """A simulated drive: what the sensors read and the road under the wheels.
+
+    Attributes
+    ----------
+    sensors : SensorData
+        ``body_acc``, ``defl_fl`` ... ``defl_rr`` (noisy when asked), time from 0.
+    roads : ndarray, shape (4, n_time)
+        Road elevation [m] under the wheels fl, fr, rl, rr.
+    """
+
+    sensors: object
+    roads: np.ndarray
+
+    def write(self, out) -> tuple:
+        """Write ``out/sensors.csv`` (the sensor schema) and ``out/truth.csv``, each atomically.
+
+        Parameters
+        ----------
+        out : str or Path
+            Output folder (created if missing).
+
+        Returns
+        -------
+        tuple of Path
+            The two files.
+        """
+        from pathlib import Path
+
+        import pandas as pd
+
+        from .files import atomic_path
+
+        out = Path(out)
+        if out.exists() and not out.is_dir():
+            raise ValueError(f"--out {str(out)!r} is a file; expected a folder")
+        sensors_path, truth_path = out / "sensors.csv", out / "truth.csv"
+        self.sensors.to_csv(sensors_path)
+        frame = pd.DataFrame({"time": self.sensors.time, **dict(zip(TRUTH_NAMES, self.roads))})
+        with atomic_path(truth_path) as tmp:
+            frame.to_csv(tmp, index=False, float_format="%.10g")
+        return sensors_path, truth_path
+
+
+def simulate_drive(
+    vehicle=None,
+    road_class: str = "C",
+    seed: int = 1,
+    tracks=None,
+    speed: float = 15.0,
+    duration: float = None,
+    fs: float = 500.0,
+    snr_db: float = None,
+    settle: float = 3.0,
+) -> Drive:
+    """Simulate a full car driving at constant speed over an ISO road or given tracks.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        A full-car vehicle file's car (:func:`roadss.vehicle.files.read_vehicle`); default
+        the paper's car.
+    road_class : str
+        ISO 8608 class of the two tracks (:func:`roadss.road.excitation.paper_excitation`),
+        when ``tracks`` is not given.
+    seed : int
+        Randomness of the tracks and of the sensor noise.
+    tracks : (RoadProfile, RoadProfile), optional
+        Left and right tracks on one distance grid (a measured profile); the first
+        ``settle x speed`` metres are the run-up.
+    speed : float
+        Speed [m/s].
+    duration : float, optional
+        Record length [s] after the run-up; default 60 s, or all the tracks allow.
+    fs : float
+        Output sample rate [Hz].
+    snr_db : float, optional
+        Gaussian sensor noise on every channel [dB]; none when omitted.
+    settle : float
+        Run-up simulated and dropped [s].
+
+    Returns
+    -------
+    Drive
+        The sensors and the roads under the wheels.
+
+    Examples
+    --------
+    >>> drive = simulate_drive(duration=2.0, fs=200.0)
+    >>> drive.sensors.names[:2], drive.roads.shape
+    (('body_acc', 'defl_fl'), (4, 401))
+    """
+    from .nonlinear_simulation import simulate_nonlinear
+    from .road import paper_excitation, wheel_inputs
+    from .scenario import noise_stream
+    from .sensors import SensorData
+    from .vehicle import vehicle_template
+
+    vehicle = vehicle_template("full") if vehicle is None else vehicle
+    if vehicle.model != "full":
+        raise ValueError(
+            f"vehicle describes a {vehicle.model} car; a drive's sensors are a full car's "
+            "(write one with roadss vehicle template --model full)"
+        )
+    check_positive("speed", speed)
+    check_positive("fs", fs)
+    if not settle >= 0:
+        raise ValueError(f"settle must be >= 0 s, got {settle!r}")
+    over = int(np.ceil(INTERNAL_RATE / fs))
+    rate = fs * over
+    wheelbase = vehicle.params().wheelbase
+    if tracks is None:
+        duration = 60.0 if duration is None else check_positive("duration", duration)
+        exc = paper_excitation(
+            road_class,
+            speed=speed,
+            duration=duration + settle,
+            fs=rate,
+            random_state=seed,
+            wheelbase=wheelbase,
+        )
+    else:
+        left, right = tracks
+        if duration is not None:
+            duration = check_positive("duration", duration) + settle
+        exc = wheel_inputs(left, right, rate, speed, wheelbase, duration)
+    n_settle = int(round(settle * rate))
+    n_keep = (exc.time.size - 1 - n_settle) // over + 1
+    if n_keep < 2:
+        raise ValueError(
+            f"the tracks leave no record after the {settle} s run-up at {speed} m/s "
+            f"({left.distance[-1]:.1f} m of road, wheelbase {wheelbase:.2f} m)"
+        )
+    res = simulate_nonlinear(vehicle, exc.time, exc.inputs)
+    keep = slice(n_settle, n_settle + (n_keep - 1) * over + 1, over)
+    full = SensorData.from_simulation(res)
+    time = exc.time[keep] - exc.time[n_settle]
+    sensors = SensorData(np.arange(time.size) / fs, full.signals[:, keep], full.names)
+    if snr_db is not None:
+        sensors = sensors.with_noise(snr_db, random_state=noise_stream(seed))
+    return Drive(sensors, exc.inputs[:, keep])
