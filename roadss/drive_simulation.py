@@ -19,6 +19,7 @@ from .validation import check_positive
 __all__ = ["INTERNAL_RATE", "Drive", "simulate_drive"]
 
 INTERNAL_RATE = 2000.0  # Hz: the scheme's RMS error is ~1e-4 there (tests/test_nonlinear_...)
+MAX_SAMPLES = 10_000_000  # internal samples of one drive (~4 GB of states and outputs)
 TRUTH_NAMES = ("road_fl", "road_fr", "road_rl", "road_rr")
 
 
@@ -65,6 +66,14 @@ class Drive:
         with atomic_path(truth_path) as tmp:
             frame.to_csv(tmp, index=False, float_format="%.10g")
         return sensors_path, truth_path
+
+
+def _check_size(seconds, rate):
+    if seconds * rate > MAX_SAMPLES:
+        raise ValueError(
+            f"the drive needs {seconds * rate:.3g} samples at the internal {rate:g} Hz, more "
+            f"than {MAX_SAMPLES:.0e}: simulate shorter drives"
+        )
 
 
 def simulate_drive(
@@ -136,6 +145,7 @@ def simulate_drive(
     wheelbase = vehicle.params().wheelbase
     if tracks is None:
         duration = 60.0 if duration is None else check_positive("duration", duration)
+        _check_size(duration + settle, rate)
         exc = paper_excitation(
             road_class,
             speed=speed,
@@ -148,6 +158,7 @@ def simulate_drive(
         left, right = tracks
         if duration is not None:
             duration = check_positive("duration", duration) + settle
+        _check_size((left.distance[-1] - wheelbase) / speed if duration is None else duration, rate)
         exc = wheel_inputs(left, right, rate, speed, wheelbase, duration)
     n_settle = int(round(settle * rate))
     n_keep = (exc.time.size - 1 - n_settle) // over + 1

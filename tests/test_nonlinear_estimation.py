@@ -1,0 +1,99 @@
+"""The Kalman smoother on cars with nonlinear dampers and springs, given their vehicle file.
+
+Drives: randomised cars (masses, tyres +-15 %, springs and mean damping +-20 %, rebound /
+compression 2-3.5) simulated by :func:`roadss.drive_simulation.simulate_drive` (2 kHz inside,
+sampled at 200 Hz), class C at 15 m/s, 40 s, SNR 20 dB.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from roadss.drive_simulation import simulate_drive
+from roadss.estimate import KalmanRoadEstimator
+from roadss.metrics import band_limit, mac
+from roadss.sensors import observation_set
+from roadss.vehicle.characteristics import Bilinear, Linear, Table
+from roadss.vehicle.files import vehicle_template
+
+FS, V = 200.0, 15.0
+
+
+def _random_car(rng, kind):
+    car = vehicle_template("full")
+    values = dict(car.values)
+    p = car.params()
+    for key in ("ms", "ix", "iy", "mu_front", "mu_rear", "kt_front", "kt_rear"):
+        values[key] = getattr(p, key) * rng.uniform(0.85, 1.15)
+    for key in ("ks_front", "ks_rear"):
+        values[key] = Linear(getattr(p, key) * rng.uniform(0.8, 1.2))
+    for key in ("cs_front", "cs_rear"):
+        c, ratio = getattr(p, key) * rng.uniform(0.8, 1.2), rng.uniform(2.0, 3.5)
+        if kind == "bilinear":
+            values[key] = Bilinear(2 * c / (1 + ratio), 2 * c * ratio / (1 + ratio))
+        else:  # knees at +-0.1 m/s: steep low-speed damping, blow-off above
+            force = np.array([-0.45, -0.1, 0.0, 0.2, 0.9]) * 1.6 * c
+            values[key] = Table((-1.0, -0.1, 0.0, 0.1, 1.0), tuple(force))
+    return dataclasses.replace(car, values=values)
+
+
+def _band_mac(truth, road):
+    truth = truth - truth.mean(axis=1, keepdims=True)
+    road = road - road.mean(axis=1, keepdims=True)
+    return mac(band_limit(truth, FS, V), band_limit(road, FS, V))
+
+
+@pytest.mark.parametrize("kind", ["bilinear", "table"])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_vehicle_file_recovers_what_the_linearised_car_loses(kind, seed):
+    # The linearised car (mean rates) reads the residual forces as road: 0.55-0.80 per wheel
+    # measured on these drives. With the characteristics, 0.978-0.995 per wheel measured
+    # (about 0.995 on the equivalent linear cars; the gap is the noise of the states the
+    # residuals are evaluated at: with the true states they give 0.992-0.996). Regression
+    # guards: >= 0.96 per wheel, and >= 0.2 above the linearised car on average.
+    car = _random_car(np.random.default_rng(seed), kind)
+    drive = simulate_drive(car, "C", seed, speed=V, duration=40.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    linearised = KalmanRoadEstimator("full", params=car.params()).fit(obs, V)
+    aware = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
+    lin, nl = _band_mac(drive.roads, linearised.road_), _band_mac(drive.roads, aware.road_)
+    assert np.all(nl >= 0.96), nl
+    assert nl.mean() >= lin.mean() + 0.2, (lin, nl)
+
+
+def test_clean_bilinear_drive_is_recovered():
+    # Without noise the residuals are evaluated at nearly exact states: 0.9993-0.9997 per
+    # wheel measured at 500 Hz. Regression guard: >= 0.998.
+    car = _random_car(np.random.default_rng(5), "bilinear")
+    drive = simulate_drive(car, "C", 5, speed=V, duration=30.0, fs=500.0)
+    est = KalmanRoadEstimator("full", vehicle=car).fit(observation_set(drive.sensors, "full"), V)
+    truth, road = drive.roads, est.road_
+    truth, road = truth - truth.mean(1, keepdims=True), road - road.mean(1, keepdims=True)
+    got = mac(band_limit(truth, 500.0, V), band_limit(road, 500.0, V))
+    assert np.all(got >= 0.998), got
+
+
+def test_a_linear_vehicle_file_is_its_parameters():
+    # No residual: the estimate with the vehicle must be the estimate with its parameters.
+    car = _random_car(np.random.default_rng(7), "bilinear")
+    car = dataclasses.replace(
+        car,
+        values={
+            k: Linear(v.linear_rate()) if isinstance(v, Bilinear) else v
+            for k, v in car.values.items()
+        },
+    )
+    drive = simulate_drive(car, "C", 7, speed=V, duration=20.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    a = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
+    b = KalmanRoadEstimator("full", params=car.params()).fit(obs, V)
+    np.testing.assert_array_equal(a.road_, b.road_)
+
+
+def test_vehicle_errors():
+    car = vehicle_template("quarter")
+    with pytest.raises(ValueError, match="quarter car; the estimator's model is 'full'"):
+        KalmanRoadEstimator("full", vehicle=car)._nominal()
+    with pytest.raises(ValueError, match="params or vehicle"):
+        KalmanRoadEstimator("quarter", vehicle=car, params=car.params())._nominal()
