@@ -30,6 +30,8 @@ _EXPORTS = {
     "vehicle.files": ["Vehicle", "read_vehicle", "vehicle_template"],
     "road": ["RoadProfile", "generate_road", "classify_road", "paper_excitation", "iri"],
     "simulation": ["simulate", "SimulationResult"],
+    "nonlinear_simulation": ["simulate_nonlinear"],
+    "drive_simulation": ["simulate_drive", "Drive"],
     "sensors": ["SensorData", "observation_set", "read_sensor_csv"],
     "scenario": ["DriveSettings", "drive", "evaluate"],
     "estimate": ["RoadICA", "RobustICA", "make_ica", "KalmanRoadEstimator"],

@@ -86,6 +86,7 @@ def simulate_drive(
     fs: float = 500.0,
     snr_db: float = None,
     settle: float = 3.0,
+    amplitudes: str = "fixed",
 ) -> Drive:
     """Simulate a full car driving at constant speed over an ISO road or given tracks.
 
@@ -112,6 +113,8 @@ def simulate_drive(
         Gaussian sensor noise on every channel [dB]; none when omitted.
     settle : float
         Run-up simulated and dropped [s].
+    amplitudes : {"fixed", "random"}
+        Harmonic amplitudes of an ISO road (:func:`roadss.road.iso8608.generate_spectral`).
 
     Returns
     -------
@@ -153,6 +156,7 @@ def simulate_drive(
             fs=rate,
             random_state=seed,
             wheelbase=wheelbase,
+            amplitudes=amplitudes,
         )
     else:
         left, right = tracks

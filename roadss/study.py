@@ -71,6 +71,10 @@ class StudyConfig:
     road_amplitudes : {"random", "fixed"}
         Harmonic amplitudes of the tracks: Rayleigh-distributed by default, so the roads of a
         class vary in rms as a Gaussian process's do; ``"fixed"`` for the paper's roads.
+    vehicle : str, optional
+        A full-car vehicle file (relative paths from the study file's folder): the drives are
+        that car's (:func:`roadss.drive_simulation.simulate_drive`, nonlinear parts included)
+        and the estimators use it; only the ``full`` model then.
     """
 
     road_classes: tuple = ("C",)
@@ -86,6 +90,7 @@ class StudyConfig:
     band_m: tuple = DEFAULT_BAND_M
     base_seed: int = 0
     road_amplitudes: str = "random"
+    vehicle: str = None
 
     def __post_init__(self):
         for key in (
@@ -120,6 +125,29 @@ class StudyConfig:
         for v in self.snr_db:
             if v is not None:
                 _check_number("snr_db", v, "numbers [dB] or 'none'", lambda v: True)
+        if self.vehicle is not None:
+            car = self.car()
+            if car.model != "full" or tuple(self.models) != ("full",):
+                raise ValueError(
+                    f"vehicle: {self.vehicle!r} describes a {car.model} car; a study with a "
+                    'vehicle file needs a full car and models = ["full"]'
+                )
+
+    def car(self):
+        """The vehicle file's car (None without one).
+
+        Returns
+        -------
+        Vehicle or None
+            The car.
+        """
+        if self.vehicle is None:
+            return None
+        from .vehicle import read_vehicle
+
+        if not isinstance(self.vehicle, str):
+            raise ValueError(f"vehicle must be a file name, got {self.vehicle!r}")
+        return read_vehicle(self.vehicle)
 
 
 def _check_number(key, value, expected, ok):
@@ -159,7 +187,9 @@ def load_study(path) -> StudyConfig:
         )
     values = {}
     for key, value in table.items():
-        if key == "snr_db":
+        if key == "vehicle" and isinstance(value, str):
+            value = str(path.parent / value)
+        elif key == "snr_db":
             value = tuple(
                 None if (isinstance(v, str) and v.lower() == "none") else v for v in value
             )
@@ -185,6 +215,8 @@ def scenarios(cfg: StudyConfig) -> list:
     """
     from .scenario import scenario_seed
 
+    car = cfg.car()
+    vehicle = {} if car is None else {"vehicle": car.to_toml()}
     out = []
     for road_class in cfg.road_classes:
         for k in range(cfg.seeds):
@@ -205,6 +237,7 @@ def scenarios(cfg: StudyConfig) -> list:
                                 "methods": list(cfg.methods),
                                 "band_m": list(cfg.band_m),
                                 "road_amplitudes": cfg.road_amplitudes,
+                                **vehicle,
                             }
                         )
     return out
@@ -245,9 +278,11 @@ def run_scenario(scenario: dict) -> dict:
 
     row = {
         "key": scenario_key(scenario),
-        **{k: v for k, v in scenario.items() if k not in ("models", "methods")},
+        **{k: v for k, v in scenario.items() if k not in ("models", "methods", "vehicle")},
         "error": "",
     }
+    if "vehicle" in scenario:  # the car's file text: in the row, its hash
+        row["vehicle"] = hashlib.sha256(scenario["vehicle"].encode()).hexdigest()[:16]
     row["band_m"] = "-".join(f"{b:g}" for b in scenario["band_m"])
     t_start = time.perf_counter()
     try:
@@ -259,18 +294,26 @@ def run_scenario(scenario: dict) -> dict:
             band_m=tuple(scenario["band_m"]),
             road_amplitudes=scenario.get("road_amplitudes", "fixed"),
         )
-        sensors, inputs = drive(
-            scenario["road_class"],
-            scenario["seed"],
-            settings,
-            scenario["mass_factor"],
-            scenario["snr_db"],
-        )
+        car = None
+        if "vehicle" in scenario:
+            sensors, inputs, car = _vehicle_drive(scenario, settings)
+        else:
+            sensors, inputs = drive(
+                scenario["road_class"],
+                scenario["seed"],
+                settings,
+                scenario["mass_factor"],
+                scenario["snr_db"],
+            )
         for model in scenario["models"]:
             for label in scenario["methods"]:
                 method, payload = ESTIMATORS[label]
                 est = make_estimator(
-                    method, model, payload_search=payload, random_state=scenario["seed"]
+                    method,
+                    model,
+                    payload_search=payload,
+                    random_state=scenario["seed"],
+                    vehicle=car,
                 )
                 result = evaluate(est, sensors, inputs, settings)
                 roads = result.per_road()
@@ -293,6 +336,32 @@ def run_scenario(scenario: dict) -> dict:
         row["traceback"] = traceback.format_exc(limit=5)
     row["scenario_s"] = time.perf_counter() - t_start
     return row
+
+
+def _vehicle_drive(scenario, settings):
+    """A scenario's drive of its vehicle file's car (the estimators get the nominal car)."""
+    import dataclasses
+
+    from .drive_simulation import simulate_drive
+    from .vehicle import vehicle_from_toml
+
+    car = vehicle_from_toml(scenario["vehicle"])
+    f = scenario["mass_factor"]
+    real = dataclasses.replace(
+        car, values={**car.values, **{k: f * car.values[k] for k in ("ms", "ix", "iy")}}
+    )
+    result = simulate_drive(
+        real,
+        scenario["road_class"],
+        scenario["seed"],
+        speed=settings.speed,
+        duration=settings.duration,
+        fs=settings.fs,
+        snr_db=scenario["snr_db"],
+        settle=settings.settle,
+        amplitudes=settings.road_amplitudes,
+    )
+    return result.sensors, result.roads, car
 
 
 def read_results(folder) -> list:

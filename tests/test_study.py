@@ -128,7 +128,7 @@ def test_failing_scenario_is_recorded_and_study_goes_on(tmp_path, monkeypatch):
 
     real = roadss.registry.make_estimator
 
-    def flaky(method, model, payload_search=False, random_state=0):
+    def flaky(method, model, payload_search=False, random_state=0, vehicle=None):
         if random_state == 1001:  # class B (index 1), realisation 1
             raise RuntimeError("estimator exploded")
         return real(method, model, payload_search=payload_search, random_state=random_state)
@@ -176,3 +176,49 @@ def test_load_study_example():
 
     cfg = load_study(Path(__file__).parents[1] / "examples" / "studies" / "robustness.toml")
     assert len(scenarios(cfg)) == 200 and cfg.snr_db[0] is None
+
+
+def test_a_study_of_the_users_car(tmp_path):
+    # vehicle = "car.toml" (beside the study file): the drives are that car's, bilinear
+    # dampers included, and the smoother uses it. Regression guard on the band MAC (clean,
+    # 10 s: 0.980-0.994 per wheel, 0.988 on average measured; the linearised car gives
+    # 0.20-0.61 on this drive); the row names the car by its file's hash, and a changed car is
+    # another scenario.
+    from roadss.vehicle import Bilinear, vehicle_template
+
+    car = vehicle_template("full")
+    damper = Bilinear(500.0, 1500.0)
+    car = type(car)(car.model, {**car.values, "cs_front": damper, "cs_rear": damper})
+    car.write(tmp_path / "car.toml")
+    (tmp_path / "study.toml").write_text(
+        '[study]\nvehicle = "car.toml"\nroad_classes = ["C"]\nduration = 10.0\nsettle = 2.0\n'
+        'methods = ["rts"]\n'
+    )
+    cfg = load_study(tmp_path / "study.toml")
+    grid = scenarios(cfg)
+    assert len(grid) == 1 and "cs_front = { compression = 500.0" in grid[0]["vehicle"]
+    row = run_scenario(grid[0])
+    assert row["error"] == "", row.get("traceback")
+    assert len(row["vehicle"]) == 16 and "cs_front" not in json.dumps(row)
+    assert row["full.rts.mac_band"] > 0.98
+    other = dict(grid[0], vehicle=grid[0]["vehicle"].replace("1500.0", "1400.0"))
+    assert scenario_key(other) != scenario_key(grid[0])
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ('vehicle = "missing.toml"', "missing.toml' does not exist"),
+        ('vehicle = "q.toml"', "a quarter car; a study with a vehicle file needs a full car"),
+        ('vehicle = "car.toml"\nmodels = ["quarter", "full"]', 'models = \\["full"\\]'),
+        ("vehicle = 3", "vehicle must be a file name"),
+    ],
+)
+def test_study_vehicle_errors(tmp_path, text, match):
+    from roadss.vehicle import vehicle_template
+
+    vehicle_template("full").write(tmp_path / "car.toml")
+    vehicle_template("quarter").write(tmp_path / "q.toml")
+    (tmp_path / "study.toml").write_text(f"[study]\n{text}\n")
+    with pytest.raises(ValueError, match=match):
+        load_study(tmp_path / "study.toml")

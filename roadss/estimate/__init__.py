@@ -17,6 +17,7 @@ from .ica import (
 from .integrate import integrate_twice
 from .kalman import KalmanRoadEstimator
 from .noise import noise_floor
+from .nonlinear import ResidualResponse
 from .resolution import model_responses, resolve_model, resolve_reference
 from .road_ica import RESOLUTIONS, VARIANTS, RoadICA
 from .steady_state import SteadyStateFilter, filterpy_filter, steady_state_covariance
@@ -44,4 +45,5 @@ __all__ = [
     "steady_state_covariance",
     "filterpy_filter",
     "noise_floor",
+    "ResidualResponse",
 ]

@@ -285,9 +285,13 @@ class KalmanRoadEstimator(BaseEstimator):
     def _search_mass(self, z, names, R, fs, speed, gd):
         from scipy.optimize import minimize_scalar
 
+        # the exact likelihood of the detrended data: the same for every candidate, and
+        # without the trend terms' cost (one filter pass per candidate)
+        z = signal.detrend(z, axis=1, type="linear")
+
         def nll(f):
             aug = augment(self._vehicle(f), names, fs, speed, gd, self.n_low)
-            return -SteadyStateFilter(aug, R).smooth_stationary(z, trend=1, smooth=False)[2]
+            return -SteadyStateFilter(aug, R).smooth_stationary(z, smooth=False)[2]
 
         grid = np.sort(np.asarray(self.mass_factors, dtype=float))
         if grid.size == 0 or np.any(grid <= 0):

@@ -23,7 +23,8 @@ _EXPORTS = {
         "group_matrix",
     ],
     "modal": ["ModalResult", "modal_analysis", "frequency_response"],
-    "files": ["Vehicle", "read_vehicle", "vehicle_template", "PARAM_CLASSES"],
+    "files": ["Vehicle", "read_vehicle", "vehicle_from_toml", "vehicle_template", "PARAM_CLASSES"],
     "characteristics": ["Linear", "Bilinear", "Table"],
+    "residual": ["ResidualForces", "residual_forces"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

@@ -22,7 +22,7 @@ from ..validation import check_choice
 from .characteristics import Linear, characteristic_from_toml
 from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
-__all__ = ["PARAM_CLASSES", "Vehicle", "read_vehicle", "vehicle_template"]
+__all__ = ["PARAM_CLASSES", "Vehicle", "read_vehicle", "vehicle_template", "vehicle_from_toml"]
 
 #: The parameter set of each model.
 PARAM_CLASSES = {
@@ -165,22 +165,47 @@ def read_vehicle(path) -> Vehicle:
     from ..files import read_toml
 
     path = Path(path)
-    data = read_toml(path, "vehicle file")
+    return _vehicle_from(read_toml(path, "vehicle file"), f"vehicle file {str(path)!r}")
+
+
+def vehicle_from_toml(text: str) -> Vehicle:
+    """A vehicle from the text of a vehicle file (:meth:`Vehicle.to_toml`), validated.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text.
+
+    Returns
+    -------
+    Vehicle
+        The vehicle.
+    """
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"the vehicle text is not valid TOML: {exc}") from None
+    return _vehicle_from(data, "the vehicle text")
+
+
+def _vehicle_from(data: dict, where: str) -> Vehicle:
+    """Validate a parsed vehicle file; ``where`` names it in the messages."""
     unknown = sorted(set(data) - {"model", "vehicle"})
     if unknown:
         raise ValueError(
-            f"vehicle file {str(path)!r}: unknown top-level key(s) {', '.join(unknown)}; "
-            "expected model and [vehicle]"
+            f"{where}: unknown top-level key(s) {', '.join(unknown)}; expected model and [vehicle]"
         )
     model = data.get("model")
     if model is None:
-        raise ValueError(
-            f"vehicle file {str(path)!r} needs model = one of {', '.join(MODEL_NAMES)}"
-        )
+        raise ValueError(f"{where} needs model = one of {', '.join(MODEL_NAMES)}")
     check_choice("model", model, MODEL_NAMES)
     table = data.get("vehicle", {})
     if not isinstance(table, dict):
-        raise ValueError(f"vehicle file {str(path)!r}: [vehicle] must be a table")
+        raise ValueError(f"{where}: [vehicle] must be a table")
     cls = PARAM_CLASSES[model]
     fields = {f.name: f for f in dataclasses.fields(cls)}
     for key in table:
