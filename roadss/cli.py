@@ -102,12 +102,12 @@ def _cmd_modal(args) -> int:
     return 0
 
 
-def _write_run(write, args, pointer: str) -> int:
+def _write_run(write, args, pointer: str, **options) -> int:
     """Run a writer of result folders (reproduce, compare); say what it wrote, where, how fast."""
     import time
 
     t0 = time.perf_counter()
-    written = write(args.out, quick=args.quick, progress=not args.quiet)
+    written = write(args.out, quick=args.quick, progress=not args.quiet, **options)
     print(
         f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s ({pointer})"
     )
@@ -291,7 +291,13 @@ def _cmd_simulate(args) -> int:
 def _cmd_compare(args) -> int:
     from .comparison import write_comparison
 
-    return _write_run(write_comparison, args, f"headline: {args.out}/compare_headline.md")
+    args.model = "full"
+    return _write_run(
+        write_comparison,
+        args,
+        f"headline: {args.out}/compare_headline.md",
+        vehicle=_vehicle(args),
+    )
 
 
 def _cmd_iri(args) -> int:
@@ -426,12 +432,13 @@ def _profile_options(p) -> None:
     )
 
 
-def _vehicle_option(p) -> None:
+def _vehicle_option(p, what="") -> None:
     p.add_argument(
         "--vehicle",
         metavar="FILE",
         default=None,
-        help="your car as a vehicle file (roadss vehicle template); default the paper's car",
+        help="your car as a vehicle file (roadss vehicle template); default the paper's car"
+        + (f"; {what}" if what else ""),
     )
 
 
@@ -697,6 +704,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--quick", action="store_true", help="reduced grid: classes A, C, E, 1 seed, 30 s records"
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _vehicle_option(p, "drives of your car (a full car; the full model only)")
     p.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser(

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from .drive_simulation import vehicle_drive
 from .files import save_figure, write_table
 from .registry import ESTIMATORS, make_estimator
 from .scenario import DriveSettings, drive, evaluate, scenario_seed
@@ -46,6 +47,9 @@ class ComparisonConfig:
         Recording of every drive (:class:`~roadss.scenario.DriveSettings`).
     seed : int
         Base seed (:func:`~roadss.scenario.scenario_seed`).
+    vehicle : Vehicle, optional
+        A full car of a vehicle file: the drives are that car's
+        (:func:`roadss.drive_simulation.vehicle_drive`) and the estimators use it.
     """
 
     models: tuple = ("quarter", "pitch", "roll", "full")
@@ -55,6 +59,16 @@ class ComparisonConfig:
     n_seeds: int = 2
     drive: DriveSettings = field(default_factory=DriveSettings)
     seed: int = 7000
+    vehicle: object = None
+
+    def __post_init__(self):
+        if self.vehicle is not None and (
+            self.vehicle.model != "full" or tuple(self.models) != ("full",)
+        ):
+            raise ValueError(
+                f"vehicle describes a {self.vehicle.model} car; a comparison with a vehicle "
+                "file needs a full car and models = ('full',)"
+            )
 
     @classmethod
     def quick(cls) -> "ComparisonConfig":
@@ -101,11 +115,20 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
                 seed = scenario_seed(cfg.seed, road_class, k)
                 for mass in cfg.mass_factors:
                     for snr in cfg.snr_db:
-                        sensors, inputs = drive(road_class, seed, cfg.drive, mass, snr)
+                        if cfg.vehicle is None:
+                            sensors, inputs = drive(road_class, seed, cfg.drive, mass, snr)
+                        else:
+                            sensors, inputs = vehicle_drive(
+                                cfg.vehicle, road_class, seed, cfg.drive, mass, snr
+                            )
                         for model in cfg.models:
                             for label, (method, payload) in ESTIMATORS.items():
                                 est = make_estimator(
-                                    method, model, payload_search=payload, random_state=seed
+                                    method,
+                                    model,
+                                    payload_search=payload,
+                                    random_state=seed,
+                                    vehicle=cfg.vehicle,
                                 )
                                 result = evaluate(est, sensors, inputs, cfg.drive)
                                 for r in result.rows:
@@ -251,7 +274,7 @@ def comparison_figure(rows, cfg: ComparisonConfig):
     return fig
 
 
-def write_comparison(out, quick: bool = False, progress: bool = True) -> list:
+def write_comparison(out, quick: bool = False, progress: bool = True, vehicle=None) -> list:
     """Run the comparison and write its tables and figure into ``out``.
 
     Files: ``compare_runs.csv`` (every run), ``compare_headline.csv`` (+ ``.md``) and
@@ -265,13 +288,19 @@ def write_comparison(out, quick: bool = False, progress: bool = True) -> list:
         Reduced grid (:meth:`ComparisonConfig.quick`).
     progress : bool
         Show a progress bar.
+    vehicle : Vehicle, optional
+        Compare on drives of this full car (the full model only).
 
     Returns
     -------
     list of Path
         The files written.
     """
+    import dataclasses
+
     cfg = ComparisonConfig.quick() if quick else ComparisonConfig()
+    if vehicle is not None:
+        cfg = dataclasses.replace(cfg, models=("full",), vehicle=vehicle)
     rows = run_comparison(cfg, progress=progress)
     out = Path(out)
     written = list(write_table(rows, out / "compare_runs.csv", markdown=False))

@@ -16,7 +16,7 @@ import numpy as np
 
 from .validation import check_positive
 
-__all__ = ["INTERNAL_RATE", "Drive", "simulate_drive"]
+__all__ = ["INTERNAL_RATE", "Drive", "simulate_drive", "vehicle_drive"]
 
 INTERNAL_RATE = 2000.0  # Hz: the scheme's RMS error is ~1e-4 there (tests/test_nonlinear_...)
 MAX_SAMPLES = 10_000_000  # internal samples of one drive (~4 GB of states and outputs)
@@ -179,3 +179,49 @@ def simulate_drive(
     if snr_db is not None:
         sensors = sensors.with_noise(snr_db, random_state=noise_stream(seed))
     return Drive(sensors, exc.inputs[:, keep])
+
+
+def vehicle_drive(vehicle, road_class: str, seed: int, settings, mass_factor=1.0, snr_db=None):
+    """A study's or comparison's drive of ``vehicle``, as :func:`roadss.scenario.drive` makes
+    the paper's car's.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The nominal car (full model).
+    road_class : str
+        ISO class letter.
+    seed : int
+        Scenario seed: the tracks and the sensor noise.
+    settings : DriveSettings
+        Record length, run-up, sample rate, speed, road amplitudes.
+    mass_factor : float
+        Sprung mass and inertias of the real car times this factor.
+    snr_db : float, optional
+        Sensor noise [dB]; none when omitted.
+
+    Returns
+    -------
+    sensors : SensorData
+        The sensors.
+    roads : ndarray, shape (4, n_time)
+        Road under the wheels fl, fr, rl, rr [m].
+    """
+    import dataclasses
+
+    f = check_positive("mass_factor", mass_factor)
+    real = dataclasses.replace(
+        vehicle, values={**vehicle.values, **{k: f * vehicle.values[k] for k in ("ms", "ix", "iy")}}
+    )
+    result = simulate_drive(
+        real,
+        road_class,
+        seed,
+        speed=settings.speed,
+        duration=settings.duration,
+        fs=settings.fs,
+        snr_db=snr_db,
+        settle=settings.settle,
+        amplitudes=settings.road_amplitudes,
+    )
+    return result.sensors, result.roads

@@ -296,7 +296,18 @@ def run_scenario(scenario: dict) -> dict:
         )
         car = None
         if "vehicle" in scenario:
-            sensors, inputs, car = _vehicle_drive(scenario, settings)
+            from .drive_simulation import vehicle_drive
+            from .vehicle import vehicle_from_toml
+
+            car = vehicle_from_toml(scenario["vehicle"])
+            sensors, inputs = vehicle_drive(
+                car,
+                scenario["road_class"],
+                scenario["seed"],
+                settings,
+                scenario["mass_factor"],
+                scenario["snr_db"],
+            )
         else:
             sensors, inputs = drive(
                 scenario["road_class"],
@@ -336,32 +347,6 @@ def run_scenario(scenario: dict) -> dict:
         row["traceback"] = traceback.format_exc(limit=5)
     row["scenario_s"] = time.perf_counter() - t_start
     return row
-
-
-def _vehicle_drive(scenario, settings):
-    """A scenario's drive of its vehicle file's car (the estimators get the nominal car)."""
-    import dataclasses
-
-    from .drive_simulation import simulate_drive
-    from .vehicle import vehicle_from_toml
-
-    car = vehicle_from_toml(scenario["vehicle"])
-    f = scenario["mass_factor"]
-    real = dataclasses.replace(
-        car, values={**car.values, **{k: f * car.values[k] for k in ("ms", "ix", "iy")}}
-    )
-    result = simulate_drive(
-        real,
-        scenario["road_class"],
-        scenario["seed"],
-        speed=settings.speed,
-        duration=settings.duration,
-        fs=settings.fs,
-        snr_db=scenario["snr_db"],
-        settle=settings.settle,
-        amplitudes=settings.road_amplitudes,
-    )
-    return result.sensors, result.roads, car
 
 
 def read_results(folder) -> list:

@@ -99,7 +99,8 @@ def test_comparison_rows_and_headline():
     full_rts = next(r for r in table if r["model"] == "full" and r["method"] == "rts")
     full_ica = next(r for r in table if r["model"] == "full" and r["method"] == "ica")
     # The ordering is the claim (docs/comparison.rst); 0.97 is a regression guard on this one
-    # 20 s drive (0.978 measured; 0.997 over the 60 s drives of docs/comparison).
+    # 20 s drive (0.978 measured before the exact start, now 0.9988; 0.9995 over the 60 s drives
+    # of docs/comparison).
     assert full_rts["clean_mac_band_road"] > 0.97
     assert full_rts["clean_mac_band_road"] > full_ica["clean_mac_band_road"] + 0.3
     payload = next(r for r in table if r["model"] == "full" and r["method"] == "rts-payload")
@@ -236,3 +237,27 @@ def test_accelerometers_only_full_car():
     assert min(macs) > 0.9 and est.road_class == "C"
     with pytest.raises(ValueError, match="needs the four suspension deflections"):
         estimate_road(acc, 15.0, model="pitch", method="rts")
+
+
+def test_comparison_on_the_users_car():
+    # --vehicle: drives of a bilinear-damped car, the estimators given it; the full model only.
+    # Regression guard: the smoother's band MAC 0.998 clean measured on this 20 s drive.
+    from roadss.vehicle import Bilinear, vehicle_template
+
+    car = vehicle_template("full")
+    damper = Bilinear(500.0, 1500.0)
+    car = type(car)(car.model, {**car.values, "cs_front": damper, "cs_rear": damper})
+    cfg = ComparisonConfig(
+        models=("full",),
+        classes=("C",),
+        snr_db=(None,),
+        mass_factors=(1.0,),
+        n_seeds=1,
+        drive=DriveSettings(duration=20.0),
+        vehicle=car,
+    )
+    table = headline_table(run_comparison(cfg, progress=False))
+    rts = next(r for r in table if r["method"] == "rts")
+    assert rts["clean_mac_band_road"] > 0.99
+    with pytest.raises(ValueError, match="models = \\('full',\\)"):
+        ComparisonConfig(vehicle=car)
