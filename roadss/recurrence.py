@@ -106,7 +106,7 @@ def _modal_scan():
 
 
 def discrete_recurrence(
-    Ad, B0, B1, u, x0=None, out=None, reverse: bool = False, C=None, D=None
+    Ad, B0, B1, u, x0=None, out=None, reverse: bool = False, C=None, D=None, last: bool = False
 ) -> np.ndarray:
     """Outputs C x + D u of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, in modal form.
 
@@ -136,6 +136,8 @@ def discrete_recurrence(
         Output matrix (default identity: the states).
     D : array_like, shape (p, m), optional
         Feedthrough (default zero).
+    last : bool
+        Return only the outputs at the last step (the first with ``reverse``), shape (p,).
 
     Returns
     -------
@@ -164,6 +166,9 @@ def discrete_recurrence(
     else:
         Z[...] = 0.0
     _modal_scan()(a, b, pair, Z, T_inv @ x0, drive_next, reverse)
+    if last:
+        k = 0 if reverse else N - 1
+        return C @ (T @ Z[:, k]) + (D @ u[:, k] if feed else 0.0)
     if not feed:
         return np.matmul(C @ T, Z, out=out)
     Zu[n:] = u

@@ -62,6 +62,9 @@ def test_outputs_with_feedthrough(reverse, terms):
     got = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D)
     assert got.shape == (p, N)
     assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+    # only the last step's outputs (the first with reverse)
+    end = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D, last=True)
+    np.testing.assert_allclose(end, ref[:, 0 if reverse else -1], rtol=0, atol=1e-12)
 
 
 def test_out_and_inputs_untouched():

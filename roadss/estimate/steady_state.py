@@ -170,7 +170,7 @@ class SteadyStateFilter:
             for row in basis:
                 signal = np.zeros((nz, N))
                 signal[i] = row
-                columns.append(self._innovations(signal, self.filter(signal), np.zeros(n)))
+                columns.append(self._innovations_of(M, signal))
         p = len(columns)
         A = np.zeros((n + p, n + p))
         A[:n, :n] = np.eye(n) + G @ C0
@@ -185,19 +185,26 @@ class SteadyStateFilter:
         self._start_cache = {key: (M, A, C0, basis, SPsi)}  # one record length at a time
         return self._start_cache[key]
 
+    def _innovations_of(self, M, z):
+        """Innovations of the filter from rest in one recurrence on the prior mean p:
+        p[k+1] = M p[k] + F K z[k], e[k] = z[k] - H p[k]."""
+        F, H, K = self.aug.F, self.aug.H, self.K
+        nz = H.shape[0]
+        return discrete_recurrence(M, F @ K, np.zeros_like(K), z, C=-H, D=np.eye(nz))
+
     def _back(self, M, e):
         """sum_k (M^k)' H' S^-1 e_k, by a backward recurrence."""
-        n = M.shape[0]
-        h = self._HtSinv @ e
-        y = discrete_recurrence(M.T, np.zeros((n, n)), np.eye(n), h, x0=h[:, -1], reverse=True)
-        return y[:, 0]
+        B = self._HtSinv
+        return discrete_recurrence(
+            M.T, np.zeros_like(B), B, e, x0=B @ e[:, -1], reverse=True, last=True
+        )
 
     def _start(self, z, trend):
         """Posterior mean m of x[0]'s part that the steady-state prior leaves out, the sensor
         trends, and the marginal log-likelihood's terms for them (module docstring)."""
         n, (nz, N) = self.aug.F.shape[0], z.shape
         M, A, C0, basis, SPsi = self._start_system(N, trend)
-        e0 = self._innovations(z, self.filter(z), np.zeros(n))
+        e0 = self._innovations_of(M, z)
         rhs = np.zeros(A.shape[0])
         rhs[:n] = self._back(M, e0)
         if SPsi is not None:
