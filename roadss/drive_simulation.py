@@ -182,8 +182,7 @@ def simulate_drive(
 
 
 def vehicle_drive(vehicle, road_class: str, seed: int, settings, mass_factor=1.0, snr_db=None):
-    """A study's or comparison's drive of ``vehicle``, as :func:`roadss.scenario.drive` makes
-    the paper's car's.
+    """A study's or comparison's drive of ``vehicle`` (as :func:`roadss.scenario.drive`'s).
 
     Parameters
     ----------

@@ -103,7 +103,13 @@ def write_text(path, text: str) -> Path:
 
 def _fmt(value, digits: int) -> str:
     if isinstance(value, float):
-        return f"{value:.{digits}g}"
+        text = f"{value:.{digits}g}"
+        # a MAC of 0.9997 is not 1: add digits until a non-integral value shows as one
+        for more in range(1, 4):
+            if "." in text or "e" in text or value == float(text):
+                break
+            text = f"{value:.{digits + more}g}"
+        return text
     return "" if value is None else str(value)
 
 
