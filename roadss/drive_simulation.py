@@ -18,8 +18,11 @@ from .validation import check_positive
 
 __all__ = ["INTERNAL_RATE", "Drive", "simulate_drive", "vehicle_drive"]
 
-INTERNAL_RATE = 2000.0  # Hz: the scheme's RMS error is ~1e-4 there (tests/test_nonlinear_...)
-MAX_SAMPLES = 10_000_000  # internal samples of one drive (~4 GB of states and outputs)
+#: Lowest internal simulation rate [Hz]: the scheme's RMS error is about 1e-4 there
+#: (``tests/test_nonlinear_simulation.py``).
+INTERNAL_RATE = 2000.0
+#: Most internal samples of one drive (about 4 GB of states and outputs).
+MAX_SAMPLES = 10_000_000
 TRUTH_NAMES = ("road_fl", "road_fr", "road_rl", "road_rr")
 
 

@@ -13,6 +13,7 @@ import pytest
 from roadss.drive_simulation import simulate_drive
 from roadss.estimate import KalmanRoadEstimator
 from roadss.metrics import band_limit, mac
+from roadss.road import class_gd_n0
 from roadss.sensors import observation_set
 from roadss.vehicle.characteristics import Bilinear, Linear, Table
 from roadss.vehicle.files import vehicle_template
@@ -60,6 +61,10 @@ def test_the_vehicle_file_recovers_what_the_linearised_car_loses(kind, seed):
     lin, nl = _band_mac(drive.roads, linearised.road_), _band_mac(drive.roads, aware.road_)
     assert np.all(nl >= 0.96), nl
     assert nl.mean() >= lin.mean() + 0.2, (lin, nl)
+    # the road level of the final pass is the drive's (fixed-amplitude class C: 256e-6 m^3);
+    # the linearised car's first road, which carries the residual forces, reads high (3.0e-4
+    # to 3.7e-4 on the 500 Hz drives of docs/own_vehicle.rst)
+    assert aware.gd_n0_ == pytest.approx(class_gd_n0("C"), rel=0.15), aware.gd_n0_
 
 
 def test_clean_bilinear_drive_is_recovered():

@@ -247,6 +247,10 @@ class KalmanRoadEstimator(BaseEstimator):
             response = ResidualResponse(self.vehicle, self._vehicle(factor), names, fs)
             if first is not None:
                 z_fit, added = self._correct(z, response, first[: response.n_states])
+                # the road level again: the linearised car's first road is too rough (it
+                # carries the residual forces' response)
+                aug, _, _, xs, _ = self._run(z_fit, names, R, fs, speed, gd, factor, True, False)
+                gd = self._road_level(xs[aug.road_index], fs, profile)
         aug, ss, xf, xs, ll = self._run(z_fit, names, R, fs, speed, gd, factor, self.smoother)
         if response is not None:
             n = response.n_states
