@@ -207,10 +207,20 @@ def _cmd_road_classify(args) -> int:
 
 
 def _cmd_estimate(args) -> int:
+    import dataclasses
+    from pathlib import Path
+
     from .pipeline import estimate_road
     from .sensors import read_sensor_csv
 
-    sensors = read_sensor_csv(args.sensors)
+    source = None
+    if args.channels is not None or Path(args.sensors).suffix.lower() != ".csv" or args.fs:
+        from .logs import read_channel_map, read_log
+
+        channels = None if args.channels is None else read_channel_map(args.channels)
+        sensors, source = read_log(args.sensors, channels, fs=args.fs)
+    else:
+        sensors = read_sensor_csv(args.sensors)
     if args.speed is None and sensors.speed is None:
         raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
     est = estimate_road(
@@ -224,6 +234,8 @@ def _cmd_estimate(args) -> int:
         check_signs=not args.no_sign_check,
         vehicle=_vehicle(args),
     )
+    if source is not None:
+        est = dataclasses.replace(est, source=source)
     written = est.write(args.out)
     s = est.summary()
     speed = (
@@ -645,10 +657,24 @@ def build_parser() -> argparse.ArgumentParser:
         description="Estimate the road profile from full-car sensor data (CSV columns time, "
         "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
         "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
-        "only). Writes DIR/profile.csv, DIR/profile_distance.csv, DIR/summary.json, "
-        "DIR/profile.erd and DIR/report.png.",
+        "only), or a vehicle log (MDF4 .mf4, Parquet, CSV) with its own channel names, units "
+        "and rates through --channels map.toml. Writes DIR/profile.csv, "
+        "DIR/profile_distance.csv, DIR/summary.json, DIR/profile.erd and DIR/report.png, on the "
+        "input's time base.",
     )
-    p.add_argument("sensors", help="sensor CSV")
+    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
+    p.add_argument(
+        "--channels",
+        metavar="MAP",
+        default=None,
+        help="channel map (TOML): which log channel is body_acc, defl_fl, ..., speed, and units",
+    )
+    p.add_argument(
+        "--fs",
+        type=_positive_float,
+        default=None,
+        help="rate of a log's common time base, Hz (default: its fastest mapped channel's)",
+    )
     p.add_argument(
         "--speed",
         type=_positive_float,

@@ -120,6 +120,9 @@ class RoadEstimate:
         Sprung-mass factor used (Kalman methods; identified with a payload search).
     speed_range : (float, float) or None
         Lowest and highest measured speed [m/s]; None at constant speed.
+    source : dict or None
+        How a vehicle log was read (:func:`roadss.logs.read_log`'s report): channels, units,
+        rates, resampling.
     """
 
     time: np.ndarray
@@ -139,6 +142,7 @@ class RoadEstimate:
     class_segments: dict
     mass_factor: float = None
     speed_range: tuple = None
+    source: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -151,7 +155,7 @@ class RoadEstimate:
             and ``gd_n0`` (of the roads together), ``iri_per_road``, ``iri`` (the mean of
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
-            ``distance_m``.
+            ``distance_m``, and ``source`` for a vehicle log.
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -175,6 +179,7 @@ class RoadEstimate:
             "n_samples": int(self.time.size),
             "duration_s": float(self.time[-1] - self.time[0]),
             "distance_m": float(self.distance[-1] - self.distance[0]),
+            **({} if self.source is None else {"source": self.source}),
         }
 
     def on_distance_grid(self):

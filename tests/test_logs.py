@@ -1,0 +1,228 @@
+"""Vehicle logs: MDF4 and Parquet, channel maps, units, multi-rate channels, gaps, time base."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from roadss.logs import ChannelMap, read_channel_map, read_log
+
+MAP = """[channels]
+body_acc = "AccZ_Body"
+defl_fl = "SuspTravel_FL"
+defl_fr = "SuspTravel_FR"
+defl_rl = "SuspTravel_RL"
+defl_rr = "SuspTravel_RR"
+speed = "GPS_Speed"
+"""
+NAMES = {
+    "body_acc": "AccZ_Body",
+    "defl_fl": "SuspTravel_FL",
+    "defl_fr": "SuspTravel_FR",
+    "defl_rl": "SuspTravel_RL",
+    "defl_rr": "SuspTravel_RR",
+    "speed": "GPS_Speed",
+}
+
+
+def _write_mdf(path, channels):
+    """channels: {name: (timestamps, samples, unit)}; each channel its own group (own rate)."""
+    from asammdf import MDF, Signal
+
+    mdf = MDF(version="4.10")
+    for name, (t, x, unit) in channels.items():
+        mdf.append([Signal(samples=np.asarray(x), timestamps=np.asarray(t), name=name, unit=unit)])
+    mdf.save(path, overwrite=True)
+    mdf.close()
+
+
+def _sines(t0=100.0, duration=20.0):
+    """Closed-form channels: acc in g at 500 Hz, deflections in mm at 250 Hz, speed in km/h at
+    10 Hz, on a logger time base starting at t0."""
+    t_acc = t0 + np.arange(int(duration * 500) + 1) / 500
+    t_defl = t0 + 0.001 + np.arange(int(duration * 250)) / 250  # not aligned with the IMU
+    t_gps = t0 - 0.05 + np.arange(int(duration * 10) + 2) / 10
+
+    def acc(t):
+        return 0.1 * np.sin(2 * np.pi * 1.3 * t)  # g
+
+    def defl(t, k):
+        return 10.0 * np.sin(2 * np.pi * (1.5 + 0.2 * k) * t + k)  # mm
+
+    def kmh(t):
+        return 72.0 + 3.6 * np.sin(2 * np.pi * 0.05 * t)
+
+    channels = {"AccZ_Body": (t_acc, acc(t_acc), "g")}
+    for k, c in enumerate(("FL", "FR", "RL", "RR")):
+        channels[f"SuspTravel_{c}"] = (t_defl, defl(t_defl, k), "mm")
+    channels["GPS_Speed"] = (t_gps, kmh(t_gps), "km/h")
+    return channels, acc, defl, kmh
+
+
+def test_mdf4_multi_rate_units_and_time_base(tmp_path):
+    # The IMU's 500 Hz is the time base; the 250 Hz deflections (offset by 1 ms) and the 10 Hz
+    # speed are interpolated by cubic splines: for these sinusoids the spline's error bound,
+    # (w h)^4 / 384 of the amplitude, is below 1e-7, so they must recombine to 1e-6.
+    channels, acc, defl, kmh = _sines()
+    _write_mdf(tmp_path / "log.mf4", channels)
+    (tmp_path / "map.toml").write_text(MAP)
+    sensors, report = read_log(tmp_path / "log.mf4", read_channel_map(tmp_path / "map.toml"))
+    t = sensors.time
+    assert report["fs"] == pytest.approx(500.0) and sensors.fs == pytest.approx(500.0)
+    # the common span only (deflections 100.001-119.997 s), on the IMU's own samples
+    assert t[0] == pytest.approx(100.002) and t[-1] == pytest.approx(119.996)
+    assert report["start_time"] == pytest.approx(t[0])
+    np.testing.assert_allclose(sensors["body_acc"], 9.80665 * acc(t), rtol=0, atol=1e-12)
+    for k, c in enumerate(("fl", "fr", "rl", "rr")):
+        assert np.abs(sensors[f"defl_{c}"] - 1e-3 * defl(t, k)).max() <= 1e-6 * 1e-2
+    assert np.abs(sensors.speed - kmh(t) / 3.6).max() <= 1e-6 * 20.0
+    assert report["channels"]["body_acc"]["resampled"] == "as recorded"
+    assert report["channels"]["defl_fl"] == {
+        "name": "SuspTravel_FL",
+        "unit": "mm",
+        "rate_hz": pytest.approx(250.0),
+        "resampled": "interpolated",
+    }
+    assert report["deflection_band_hz"] == pytest.approx(125.0)
+
+
+def test_a_faster_channel_is_low_passed_before_decimation(tmp_path):
+    # 1 kHz acceleration onto a 200 Hz base: a 300 Hz tone would alias to 100 Hz; the 8th-order
+    # filter at 80 Hz takes it down by (300/80)^8 ~ 4e4, while the 2 Hz content passes (1e-6).
+    t = 50.0 + np.arange(10001) / 1000
+    slow = np.sin(2 * np.pi * 2.0 * t)
+    channels = {"AccZ_Body": (t, slow + 0.5 * np.sin(2 * np.pi * 300.0 * t), "m/s^2")}
+    for c in ("FL", "FR", "RL", "RR"):
+        channels[f"SuspTravel_{c}"] = (t, 0.01 * slow, "m")
+    _write_mdf(tmp_path / "log.mf4", channels)
+    cmap = ChannelMap({k: v for k, v in NAMES.items() if k != "speed"}, {})
+    sensors, report = read_log(tmp_path / "log.mf4", cmap, fs=200.0)
+    truth = np.sin(2 * np.pi * 2.0 * sensors.time)
+    inner = slice(20, -20)  # the zero-phase filter's end transients, 0.1 s
+    assert np.abs(sensors["body_acc"] - truth)[inner].max() <= 1e-4
+    assert report["channels"]["body_acc"]["resampled"] == "low-passed and interpolated"
+    assert report["time_base"] == "given"
+
+
+def test_parquet_with_a_time_column_and_units_in_the_map(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    t = 3.0 + np.arange(2001) / 200
+    cols = {"t": t, "acc": 0.2 * np.sin(t), **{f"d{c}": 5.0 * np.cos(t) for c in "1234"}}
+    pq.write_table(pa.table(cols), tmp_path / "log.parquet")
+    (tmp_path / "map.toml").write_text(
+        '[channels]\ntime = "t"\nbody_acc = { name = "acc", unit = "g" }\n'
+        + "".join(
+            f'defl_{c} = {{ name = "d{i}", unit = "mm" }}\n'
+            for i, c in zip("1234", ("fl", "fr", "rl", "rr"))
+        )
+    )
+    sensors, report = read_log(tmp_path / "log.parquet", read_channel_map(tmp_path / "map.toml"))
+    np.testing.assert_allclose(sensors.time, t)
+    np.testing.assert_allclose(sensors["body_acc"], 9.80665 * 0.2 * np.sin(t), rtol=1e-12)
+    np.testing.assert_allclose(sensors["defl_rr"], 5e-3 * np.cos(t), rtol=1e-12)
+    assert sensors.speed is None and report["channels"]["defl_fl"]["unit"] == "mm"
+
+
+@pytest.mark.parametrize(
+    "change, match",
+    [
+        ({"SuspTravel_FL": "mm/h"}, "defl_fl: unit 'mm/h' is not a unit of length"),
+        ({"AccZ_Body": "km/h"}, "body_acc: unit 'km/h' is not a unit of acceleration"),
+    ],
+)
+def test_unknown_or_wrong_units_name_the_channel(tmp_path, change, match):
+    channels, *_ = _sines(duration=4.0)
+    for name, unit in change.items():
+        t, x, _ = channels[name]
+        channels[name] = (t, x, unit)
+    _write_mdf(tmp_path / "log.mf4", channels)
+    with pytest.raises(ValueError, match=match):
+        read_log(tmp_path / "log.mf4", ChannelMap(NAMES, {}))
+
+
+def test_map_and_file_disagreeing_on_a_unit(tmp_path):
+    channels, *_ = _sines(duration=4.0)
+    _write_mdf(tmp_path / "log.mf4", channels)
+    with pytest.raises(ValueError, match="the file says 'mm', the map 'cm'"):
+        read_log(tmp_path / "log.mf4", ChannelMap(NAMES, {"defl_fl": "cm"}))
+
+
+def test_a_missing_channel_lists_the_closest_names(tmp_path):
+    channels, *_ = _sines(duration=4.0)
+    _write_mdf(tmp_path / "log.mf4", channels)
+    names = dict(NAMES, defl_fl="SuspTravl_FL")
+    with pytest.raises(ValueError, match="no channel 'SuspTravl_FL' .*closest: SuspTravel_FL"):
+        read_log(tmp_path / "log.mf4", ChannelMap(names, {}))
+
+
+def test_a_gap_is_an_error_with_its_times(tmp_path):
+    channels, *_ = _sines(duration=6.0)
+    t, x, unit = channels["SuspTravel_RL"]
+    drop = (t > 102.0) & (t < 102.5)
+    channels["SuspTravel_RL"] = (t[~drop], x[~drop], unit)
+    _write_mdf(tmp_path / "log.mf4", channels)
+    with pytest.raises(
+        ValueError, match=r"'SuspTravel_RL' \(defl_rl\) has 1 gap.*101\.99\d-102\.50\d s"
+    ):
+        read_log(tmp_path / "log.mf4", ChannelMap(NAMES, {}))
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (
+            '[channels]\nbody_ac = "x"\n',
+            "unknown roadss channel 'body_ac'; did you mean 'body_acc'",
+        ),
+        ('[channels]\ndefl_fl = { name = "x", unit = "parsec" }\n', "defl_fl: unit 'parsec'"),
+        ("[channels]\ndefl_fl = 3\n", "defl_fl must be a channel name"),
+        ('[chanels]\nbody_acc = "x"\n', "needs one \\[channels\\] table"),
+    ],
+)
+def test_channel_map_errors(tmp_path, text, match):
+    (tmp_path / "map.toml").write_text(text)
+    with pytest.raises(ValueError, match=match):
+        read_channel_map(tmp_path / "map.toml")
+
+
+def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
+    # A drive of the paper's car logged as a data logger would: own channel names, g / mm /
+    # km/h, a 500 Hz IMU, 250 Hz suspension potentiometers, 10 Hz GPS speed, time from 100 s.
+    # roadss estimate with the map and no --speed: the road on the logger's time base.
+    # Band MAC 0.9983-0.9999 per wheel measured, the same as the same drive given directly at
+    # one rate (0.9983-0.9999): the log's rates, units and time base cost nothing. >= 0.995.
+    from roadss.drive_simulation import simulate_drive
+    from roadss.metrics import band_limit, mac
+
+    drive = simulate_drive(speed=15.0, duration=40.0, fs=500.0, seed=4)
+    t = 100.0 + drive.sensors.time
+    channels = {"AccZ_Body": (t, drive.sensors["body_acc"] / 9.80665, "g")}
+    for c in ("fl", "fr", "rl", "rr"):
+        channels[f"SuspTravel_{c.upper()}"] = (t[::2], 1e3 * drive.sensors[f"defl_{c}"][::2], "mm")
+    t_gps = t[::50]
+    channels["GPS_Speed"] = (t_gps, np.full(t_gps.size, 15.0 * 3.6), "km/h")
+    _write_mdf(tmp_path / "drive.mf4", channels)
+    (tmp_path / "map.toml").write_text(MAP)
+    res = subprocess.run(
+        [sys.executable, "-m", "roadss.cli", "estimate", str(tmp_path / "drive.mf4"),
+         "--channels", str(tmp_path / "map.toml"), "--out", str(tmp_path / "out")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    import pandas as pd
+
+    profile = pd.read_csv(tmp_path / "out" / "profile.csv")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert profile["time"].iloc[0] == pytest.approx(100.0, abs=0.01)
+    assert summary["start_time"] == pytest.approx(profile["time"].iloc[0])
+    assert summary["source"]["channels"]["defl_fl"]["rate_hz"] == pytest.approx(250.0)
+    keep = np.isin(np.round(t, 6), np.round(profile["time"].to_numpy(), 6))
+    truth = drive.roads[:, keep]
+    est = profile[["road_fl", "road_fr", "road_rl", "road_rr"]].to_numpy().T
+    truth, est = truth - truth.mean(1, keepdims=True), est - est.mean(1, keepdims=True)
+    band = mac(band_limit(truth, 500.0, 15.0), band_limit(est, 500.0, 15.0))
+    assert np.all(band >= 0.995), band
