@@ -56,18 +56,17 @@ class Drive:
         """
         from pathlib import Path
 
-        import pandas as pd
-
-        from .files import atomic_path
+        from .files import atomic_path, write_columns
 
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out {str(out)!r} is a file; expected a folder")
         sensors_path, truth_path = out / "sensors.csv", out / "truth.csv"
         self.sensors.to_csv(sensors_path)
-        frame = pd.DataFrame({"time": self.sensors.time, **dict(zip(TRUTH_NAMES, self.roads))})
         with atomic_path(truth_path) as tmp:
-            frame.to_csv(tmp, index=False, float_format="%.10g")
+            write_columns(
+                tmp, {"time": self.sensors.time, **dict(zip(TRUTH_NAMES, self.roads))}, 10
+            )
         return sensors_path, truth_path
 
 

@@ -223,7 +223,7 @@ class RoadEstimate:
             roads of ``profile_distance.csv`` as an ERD file) and ``report.png``
             (:func:`roadss.plotting.report_figure`).
         """
-        import pandas as pd
+        from .files import write_columns
 
         out = Path(out)
         if out.exists() and not out.is_dir():
@@ -231,18 +231,18 @@ class RoadEstimate:
                 f"out {str(out)!r} is a file; expected a folder for the estimate's files"
             )
         roads = dict(zip(self.road_names, self.roads))
-        frame = pd.DataFrame(
-            {
-                "time": self.time,
-                "distance": self.distance,
-                **roads,
-                **self._positions(self.distance),
-            }
-        )
+        frame = {
+            "time": self.time,
+            "distance": self.distance,
+            **roads,
+            **self._positions(self.distance),
+        }
         grid, on_grid = self.on_distance_grid()
-        spatial = pd.DataFrame(
-            {"distance": grid, **dict(zip(self.road_names, on_grid)), **self._positions(grid)}
-        )
+        spatial = {
+            "distance": grid,
+            **dict(zip(self.road_names, on_grid)),
+            **self._positions(grid),
+        }
         from .plotting import report_figure
         from .road.files import write_erd
 
@@ -255,8 +255,8 @@ class RoadEstimate:
             atomic_path(paths[3]) as tmp_erd,
             atomic_path(paths[4]) as tmp_report,
         ):
-            frame.to_csv(tmp_profile, index=False, float_format="%.9g")
-            spatial.to_csv(tmp_spatial, index=False, float_format="%.9g")
+            write_columns(tmp_profile, frame)
+            write_columns(tmp_spatial, spatial)
             tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
             write_erd(
                 tmp_erd,

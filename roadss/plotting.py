@@ -203,6 +203,17 @@ def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figur
 FHWA_IRI_BANDS = (1.50, 2.68)
 
 
+def _envelope(x, y, bins: int = 4000):
+    """A long line as the minimum and maximum of each of ``bins`` stretches, in order: the
+    same picture at a page's resolution, without drawing every point."""
+    if y.size <= 2 * bins:
+        return x, y
+    edges = np.linspace(0, y.size, bins + 1).astype(int)
+    lo, hi = np.minimum.reduceat(y, edges[:-1]), np.maximum.reduceat(y, edges[:-1])
+    xs = x[(edges[:-1] + edges[1:]) // 2]
+    return np.repeat(xs, 2), np.column_stack([lo, hi]).ravel()
+
+
 def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     """A road report: profiles, IRI per segment against condition bands, class per segment.
 
@@ -236,7 +247,7 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
         3, 1, sharex=True, height_ratios=(2.2, 2.2, 0.25 + 0.3 * len(names))
     )
     for name, road in zip(names, on_grid):
-        ax_p.plot(grid, 1e3 * road, lw=0.8, label=name)
+        ax_p.plot(*_envelope(grid, 1e3 * road), lw=0.8, label=name)
     ax_p.set_ylabel("estimated elevation [mm]")
     ax_p.legend(fontsize=8, ncol=len(names), loc="upper right")
     ax_p.grid(alpha=0.3)
@@ -283,7 +294,8 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
         shading="flat",
     )
     for i, name in enumerate(names):
-        for seg in estimate.class_segments[name]:
+        # the class letters where they can be read: up to 40 segments across the page
+        for seg in estimate.class_segments[name] if len(segments) <= 40 else ():
             ax_c.text(
                 0.5 * (seg["start"] + seg["end"]),
                 i + 0.5,

@@ -117,15 +117,13 @@ class SensorData:
         path : str or Path
             Output CSV.
         """
-        import pandas as pd
+        from .files import atomic_path, write_columns
 
-        from .files import atomic_path
-
-        frame = pd.DataFrame({"time": self.time, **dict(zip(self.names, self.signals))})
+        columns = {"time": self.time, **dict(zip(self.names, self.signals))}
         if self.speed is not None:
-            frame[SPEED_COLUMN] = self.speed
+            columns[SPEED_COLUMN] = self.speed
         with atomic_path(path) as tmp:
-            frame.to_csv(tmp, index=False, float_format="%.10g")
+            write_columns(tmp, columns, digits=10)
 
 
 @dataclass(frozen=True)

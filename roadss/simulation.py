@@ -84,10 +84,11 @@ class SimulationResult:
         path : str or Path
             Output CSV.
         """
-        from .files import atomic_path
+        from .files import atomic_path, write_columns
 
+        frame = self.to_dataframe()
         with atomic_path(path) as tmp:
-            self.to_dataframe().to_csv(tmp, index=False, float_format="%.10g")
+            write_columns(tmp, {c: frame[c].to_numpy() for c in frame.columns}, digits=10)
 
 
 def _check_time(t) -> tuple:

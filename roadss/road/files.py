@@ -339,7 +339,7 @@ def write_erd(
     Path
         ``path``.
     """
-    from ..files import write_text
+    from ..files import atomic_path, write_columns
     from ..validation import check_positive
 
     check_positive("dx", dx)
@@ -360,5 +360,13 @@ def write_erd(
         f"{'HISTORY':<8}written by roadss; first sample at {x0:.6f} m",
         "END",
     ]
-    rows = [" ".join(f"{v: .9e}" for v in row) for row in table]
-    return write_text(path, "\n".join(header + rows) + "\n")
+    # the elevations to 10 significant digits, space-separated, in their shortest exact form
+    with atomic_path(path) as tmp:
+        write_columns(
+            tmp,
+            {f"c{i}": table[:, i] for i in range(len(names))},
+            digits=10,
+            delimiter=" ",
+            preamble="\n".join(header) + "\n",
+        )
+    return Path(path)

@@ -1,0 +1,49 @@
+"""I/O against estimation on a big record, as ``roadss estimate`` does them: 1e6 rows.
+
+A 1000 s drive of the paper's car at 1 kHz (1e6 rows, SNR 20 dB) is written once as a sensor
+CSV. Then, timed as the command runs them (best of 3): ``read_s`` (reading and validating the
+CSV), ``estimate_s`` (``estimate_road``: checks, RTS smoother, class, IRI), ``write_s``
+(``RoadEstimate.write``: profile.csv, profile_distance.csv, summary.json, profile.erd,
+report.png). Prints one JSON line with ``rows``, the three times and ``io_over_estimate``
+((read_s + write_s) / estimate_s; target <= 1). One BLAS thread, as the command runs.
+"""
+
+import json
+import tempfile
+from pathlib import Path
+
+from timing import best_of
+
+from roadss.pipeline import estimate_road
+from roadss.road import paper_excitation
+from roadss.sensors import SensorData, read_sensor_csv
+from roadss.simulation import simulate
+from roadss.threads import one_blas_thread
+from roadss.vehicle import full_car
+
+
+def main():
+    one_blas_thread()
+    fs, speed, duration = 1000.0, 20.0, 999.999
+    exc = paper_excitation("C", speed=speed, duration=duration, fs=fs, random_state=5)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs))
+    folder = Path(tempfile.mkdtemp())
+    sensors.with_noise(20.0, random_state=6).to_csv(folder / "sensors.csv")
+    read_s, data = best_of(lambda: read_sensor_csv(folder / "sensors.csv"), repeat=3)
+    estimate_s, est = best_of(lambda: estimate_road(data, speed), repeat=3)
+    write_s, _ = best_of(lambda: est.write(folder / "out"), repeat=3)
+    print(
+        json.dumps(
+            {
+                "rows": int(data.time.size),
+                "read_s": round(read_s, 3),
+                "estimate_s": round(estimate_s, 3),
+                "write_s": round(write_s, 3),
+                "io_over_estimate": round((read_s + write_s) / estimate_s, 2),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
