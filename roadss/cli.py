@@ -236,7 +236,7 @@ def _cmd_estimate(args) -> int:
     )
     if source is not None:
         est = dataclasses.replace(est, source=source)
-    written = est.write(args.out)
+    written = est.write(args.out, format=args.format)
     s = est.summary()
     speed = (
         f"{s['speed']:.1f} m/s"
@@ -674,6 +674,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive_float,
         default=None,
         help="rate of a log's common time base, Hz (default: its fastest mapped channel's)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default="csv",
+        help="format of profile and profile_distance (default csv)",
     )
     p.add_argument(
         "--speed",

@@ -31,7 +31,14 @@ __all__ = ["UNITS", "GAP_STEPS", "ChannelMap", "read_channel_map", "read_log"]
 
 #: Unit names and their factor to SI, by quantity.
 UNITS = {
-    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "m/s²": 1.0, "g": 9.80665, "mm/s^2": 1e-3},
+    "acceleration": {
+        "m/s^2": 1.0,
+        "m/s2": 1.0,
+        "m/s²": 1.0,
+        "m/s/s": 1.0,
+        "g": 9.80665,
+        "mm/s^2": 1e-3,
+    },
     "length": {"m": 1.0, "mm": 1e-3, "cm": 1e-2},
     "speed": {"m/s": 1.0, "km/h": 1.0 / 3.6, "kph": 1.0 / 3.6, "mph": 0.44704},
     "angular acceleration": {
@@ -139,6 +146,8 @@ def _si_factor(channel: str, unit) -> float:
     quantity = _QUANTITY[channel]
     known = UNITS[quantity]
     text = str(unit).strip()
+    if text not in known:  # "KM/H", "MM": the same units in capitals
+        text = {k.lower(): k for k in known}.get(text.lower(), text)
     if text not in known:
         raise ValueError(
             f"channel {channel}: unit {unit!r} is not a unit of {quantity} "
@@ -159,6 +168,12 @@ def _read_mdf(path, wanted: dict) -> dict:
                 continue
             if name not in mdf.channels_db:
                 raise ValueError(_missing(path, channel, name, available))
+            if len(mdf.channels_db[name]) > 1:
+                groups = ", ".join(str(g) for g, _ in mdf.channels_db[name])
+                raise ValueError(
+                    f"{path}: channel {name!r} ({channel}) is in several groups ({groups}); "
+                    "give a name that occurs once"
+                )
             signal = mdf.get(name)
             unit = str(signal.unit).strip() or None
             out[channel] = (

@@ -202,7 +202,7 @@ class RoadEstimate:
     def _positions(self, distance):
         return {f"position_{name}": distance + self.offsets[name] for name in self.road_names}
 
-    def write(self, out) -> tuple:
+    def write(self, out, format: str = "csv") -> tuple:
         """Write the estimate's files into folder ``out``.
 
         ``profile.csv`` (time, distance, the roads, then ``position_<road>``: where each road
@@ -215,6 +215,9 @@ class RoadEstimate:
         ----------
         out : str or Path
             Output folder (created if missing).
+        format : {"csv", "parquet"}
+            Format of the two profile tables: CSV (9 significant digits) or Parquet (float64,
+            as computed; ``profile.parquet``, ``profile_distance.parquet``).
 
         Returns
         -------
@@ -224,6 +227,9 @@ class RoadEstimate:
             (:func:`roadss.plotting.report_figure`).
         """
         from .files import write_columns
+        from .validation import check_choice
+
+        check_choice("format", format, ("csv", "parquet"))
 
         out = Path(out)
         if out.exists() and not out.is_dir():
@@ -246,7 +252,14 @@ class RoadEstimate:
         from .plotting import report_figure
         from .road.files import write_erd
 
-        names = ("profile.csv", "profile_distance.csv", "summary.json", "profile.erd", "report.png")
+        table = f".{format}"
+        names = (
+            "profile" + table,
+            "profile_distance" + table,
+            "summary.json",
+            "profile.erd",
+            "report.png",
+        )
         paths = tuple(out / n for n in names)
         with (
             atomic_path(paths[0]) as tmp_profile,
@@ -255,8 +268,14 @@ class RoadEstimate:
             atomic_path(paths[3]) as tmp_erd,
             atomic_path(paths[4]) as tmp_report,
         ):
-            write_columns(tmp_profile, frame)
-            write_columns(tmp_spatial, spatial)
+            for tmp, columns in ((tmp_profile, frame), (tmp_spatial, spatial)):
+                if format == "csv":
+                    write_columns(tmp, columns)
+                else:
+                    import pyarrow as pa
+                    import pyarrow.parquet as pq
+
+                    pq.write_table(pa.table(columns), tmp)
             tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
             write_erd(
                 tmp_erd,

@@ -226,3 +226,44 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     truth, est = truth - truth.mean(1, keepdims=True), est - est.mean(1, keepdims=True)
     band = mac(band_limit(truth, 500.0, 15.0), band_limit(est, 500.0, 15.0))
     assert np.all(band >= 0.995), band
+
+
+def test_parquet_output_is_the_csv_output_at_full_precision(tmp_path):
+    import pandas as pd
+    import pyarrow.parquet as pq
+
+    from roadss.drive_simulation import simulate_drive
+    from roadss.pipeline import estimate_road
+
+    drive = simulate_drive(speed=15.0, duration=10.0, fs=200.0, seed=2)
+    est = estimate_road(drive.sensors, 15.0)
+    csv_paths = est.write(tmp_path / "csv")
+    parquet_paths = est.write(tmp_path / "pq", format="parquet")
+    assert [p.name for p in parquet_paths[:2]] == ["profile.parquet", "profile_distance.parquet"]
+    for a, b in zip(csv_paths[:2], parquet_paths[:2]):
+        text, table = pd.read_csv(a), pq.read_table(b).to_pandas()
+        assert list(text.columns) == list(table.columns)
+        np.testing.assert_allclose(text.to_numpy(), table.to_numpy(), rtol=5e-9, atol=1e-15)
+    np.testing.assert_array_equal(pq.read_table(parquet_paths[0])["time"], drive.sensors.time)
+    with pytest.raises(ValueError, match="format"):
+        est.write(tmp_path / "x", format="xlsx")
+
+
+def test_units_in_capitals_and_a_name_in_two_groups(tmp_path):
+    channels, _, _, kmh = _sines(duration=4.0)
+    t, x, _ = channels["GPS_Speed"]
+    channels["GPS_Speed"] = (t, x, "KM/H")
+    _write_mdf(tmp_path / "log.mf4", channels)
+    sensors, report = read_log(tmp_path / "log.mf4", ChannelMap(NAMES, {}))
+    assert np.abs(sensors.speed - kmh(sensors.time) / 3.6).max() <= 1e-5
+    t, x, unit = channels["AccZ_Body"]
+    channels["AccZ_Body_copy"] = (t, x, unit)
+    _write_mdf(tmp_path / "twice.mf4", {**channels})
+    from asammdf import MDF, Signal
+
+    mdf = MDF(tmp_path / "twice.mf4")
+    mdf.append([Signal(x, t, name="AccZ_Body", unit="g")])
+    mdf.save(tmp_path / "twice.mf4", overwrite=True)
+    mdf.close()
+    with pytest.raises(ValueError, match="'AccZ_Body' .* is in several groups"):
+        read_log(tmp_path / "twice.mf4", ChannelMap(NAMES, {}))
