@@ -156,12 +156,29 @@ def _si_factor(channel: str, unit) -> float:
     return known[text]
 
 
+def _open(path, kind: str):
+    """The file opened by its library (asammdf's MDF, a pyarrow Table); a file the library
+    cannot read is a ValueError naming it."""
+    try:
+        if kind == "mdf":
+            from asammdf import MDF
+
+            return MDF(path)
+        if kind == "parquet":
+            import pyarrow.parquet as pq
+
+            return pq.read_table(path)
+        import pyarrow.csv as pcsv
+
+        return pcsv.read_csv(path)
+    except Exception as exc:  # the libraries raise their own types for a bad file
+        raise ValueError(f"log {str(path)!r} is not a readable {kind} file: {exc}") from None
+
+
 def _read_mdf(path, wanted: dict) -> dict:
     """``{roadss channel: (time, values, unit or None)}`` of an MDF4 file."""
-    from asammdf import MDF
-
     out = {}
-    with MDF(path) as mdf:
+    with _open(path, "mdf") as mdf:
         available = list(mdf.channels_db)
         for channel, name in wanted.items():
             if channel == "time":
@@ -189,14 +206,7 @@ def _read_table(path, wanted: dict, kind: str) -> dict:
     column for all channels; Parquet field metadata ``unit`` is read where present)."""
     import pyarrow as pa
 
-    if kind == "parquet":
-        import pyarrow.parquet as pq
-
-        table = pq.read_table(path)
-    else:
-        import pyarrow.csv as pcsv
-
-        table = pcsv.read_csv(path)
+    table = _open(path, kind)
     available = table.column_names
     time_name = wanted.get("time", "time")
     if time_name not in available:
@@ -281,18 +291,10 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
     kind = kinds[suffix]
     if channels is None:
         if kind == "mdf":
-            from asammdf import MDF
-
-            with MDF(path) as mdf:
+            with _open(path, "mdf") as mdf:
                 available = list(mdf.channels_db)
         else:
-            import pyarrow.parquet as pq
-
-            available = (
-                pq.read_schema(path).names
-                if kind == "parquet"
-                else open(path, encoding="utf-8", errors="replace").readline().strip().split(",")
-            )
+            available = _open(path, kind).column_names
         channels = ChannelMap.identity(available)
     missing = [c for c in REQUIRED_COLUMNS[1:] if c not in channels.names]
     if missing:

@@ -267,3 +267,17 @@ def test_units_in_capitals_and_a_name_in_two_groups(tmp_path):
     mdf.close()
     with pytest.raises(ValueError, match="'AccZ_Body' .* is in several groups"):
         read_log(tmp_path / "twice.mf4", ChannelMap(NAMES, {}))
+
+
+@pytest.mark.parametrize("suffix", [".mf4", ".parquet"])
+def test_a_file_the_library_cannot_read(tmp_path, suffix):
+    (tmp_path / f"bad{suffix}").write_bytes(b"not a log at all\x00\x01")
+    with pytest.raises(ValueError, match="is not a readable"):
+        read_log(tmp_path / f"bad{suffix}", ChannelMap(NAMES, {}))
+    res = subprocess.run(
+        [sys.executable, "-m", "roadss.cli", "estimate", str(tmp_path / f"bad{suffix}"),
+         "--out", str(tmp_path / "out")],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert res.returncode == 2 and len(res.stderr.splitlines()) == 1, res.stderr
+    assert not (tmp_path / "out").exists()
