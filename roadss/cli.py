@@ -653,7 +653,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "estimate",
-        help="estimate the road from a sensor CSV",
+        help="estimate the road from a sensor CSV or a vehicle log (MDF4, Parquet)",
         description="Estimate the road profile from full-car sensor data (CSV columns time, "
         "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
         "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
@@ -684,7 +684,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--speed",
         type=_positive_float,
-        help="constant vehicle speed in m/s (default: the CSV's speed column; this overrides it)",
+        help="constant vehicle speed in m/s (default: the file's speed channel; this overrides it)",
     )
     p.add_argument(
         "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
