@@ -267,16 +267,10 @@ def _cmd_simulate(args) -> int:
     tracks = None
     if args.road is not None:
         from .road import RoadProfile
-        from .road.files import read_profile
 
-        profile = read_profile(args.road, units=args.units, distance_units=args.distance_units)
-        columns = args.column or list(profile.names[:2])
-        if len(columns) > 2:
-            raise ValueError(
-                f"--column names {len(columns)} tracks; give one, or a left and a right"
-            )
+        profile, named = _read_profile_args(args, args.road)
         distance = profile.distance - profile.distance[0]
-        left, right = (profile.track(c) for c in (columns * 2)[:2])
+        left, right = (list(named.values()) * 2)[:2]  # one track drives both
         tracks = (RoadProfile(distance, left), RoadProfile(distance, right))
     drive = simulate_drive(
         _vehicle(args),
@@ -454,11 +448,13 @@ def _vehicle_option(p, what="") -> None:
     )
 
 
-def _read_profile_args(args):
-    """The profile file of a command and the tracks it names (one, or a left and a right)."""
+def _read_profile_args(args, path=None):
+    """The profile file of a command (``path``, default ``args.profile``) and the tracks it
+    names (one, or a left and a right)."""
     from .road.files import read_profile
 
-    profile = read_profile(args.profile, units=args.units, distance_units=args.distance_units)
+    path = args.profile if path is None else path
+    profile = read_profile(path, units=args.units, distance_units=args.distance_units)
     columns = args.column or (
         list(profile.names) if len(profile.names) == 2 else [profile.names[0]]
     )

@@ -42,7 +42,9 @@ class Drive:
     roads: np.ndarray
 
     def write(self, out) -> tuple:
-        """Write ``out/sensors.csv`` (the sensor schema) and ``out/truth.csv``, each atomically.
+        """Write ``out/sensors.csv`` (the sensor schema) and ``out/truth.csv``.
+
+        Both are written to temporary names first and renamed only when both are complete.
 
         Parameters
         ----------
@@ -62,11 +64,10 @@ class Drive:
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out {str(out)!r} is a file; expected a folder")
         sensors_path, truth_path = out / "sensors.csv", out / "truth.csv"
-        self.sensors.to_csv(sensors_path)
-        with atomic_path(truth_path) as tmp:
-            write_columns(
-                tmp, {"time": self.sensors.time, **dict(zip(TRUTH_NAMES, self.roads))}, 10
-            )
+        roads = {"time": self.sensors.time, **dict(zip(TRUTH_NAMES, self.roads))}
+        with atomic_path(sensors_path) as tmp_sensors, atomic_path(truth_path) as tmp_truth:
+            self.sensors.to_csv(tmp_sensors)
+            write_columns(tmp_truth, roads, 10)
         return sensors_path, truth_path
 
 
