@@ -27,7 +27,7 @@ _EXPORTS = {
         "build_model",
     ],
     "vehicle.modal": ["ModalResult", "modal_analysis", "frequency_response"],
-    "vehicle.files": ["Vehicle", "read_vehicle", "vehicle_template"],
+    "vehicle.files": ["Vehicle", "read_vehicle", "vehicle_template", "linear_vehicle"],
     "road": ["RoadProfile", "generate_road", "classify_road", "paper_excitation", "iri"],
     "simulation": ["simulate", "SimulationResult"],
     "nonlinear_simulation": ["simulate_nonlinear"],
@@ -36,6 +36,7 @@ _EXPORTS = {
     "scenario": ["DriveSettings", "drive", "evaluate"],
     "estimate": ["RoadICA", "RobustICA", "make_ica", "KalmanRoadEstimator"],
     "pipeline": ["estimate_road", "RoadEstimate"],
+    "identification": ["identify_vehicle", "Identification"],
     "metrics": ["mac", "er", "ef", "compare"],
     "reproduction": ["PAPER_TABLE2_HZ"],
 }

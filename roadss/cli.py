@@ -14,6 +14,7 @@ from . import __version__
 from .registry import (
     CLASS_CONVENTIONS,
     GENERATORS,
+    IDENTIFY,
     METHODS,
     MODEL_NAMES,
     ROAD_AMPLITUDES,
@@ -206,11 +207,10 @@ def _cmd_road_classify(args) -> int:
     return 0
 
 
-def _cmd_estimate(args) -> int:
-    import dataclasses
+def _read_sensors(args):
+    """The sensors of ``args.sensors`` (a sensor CSV or a vehicle log) and the log's report."""
     from pathlib import Path
 
-    from .pipeline import estimate_road
     from .sensors import read_sensor_csv
 
     source = None
@@ -223,12 +223,30 @@ def _cmd_estimate(args) -> int:
         sensors = read_sensor_csv(args.sensors)
     if args.speed is None and sensors.speed is None:
         raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
+    return sensors, source
+
+
+def _print_identified(summary) -> None:
+    """One line per identified parameter: prior, value, standard error."""
+    for name, p in summary["parameters"].items():
+        print(
+            f"  {name:<9} {p['prior']:12.5g} -> {p['value']:12.5g} +- {p['standard_error']:.2g}"
+            f"  (x{p['value'] / p['prior']:.3f})"
+        )
+
+
+def _cmd_estimate(args) -> int:
+    import dataclasses
+
+    from .pipeline import estimate_road
+
+    sensors, source = _read_sensors(args)
     est = estimate_road(
         sensors,
         args.speed,
         model=args.model,
         method=args.method,
-        payload_search=args.payload_search,
+        identify=args.identify,
         segment_length=args.segment,
         flip=args.flip,
         check_signs=not args.no_sign_check,
@@ -249,6 +267,9 @@ def _cmd_estimate(args) -> int:
         f"{s['elapsed_s']:.2f} s: class {s['road_class']} of {roads} "
         f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3)"
     )
+    if "identified" in s:
+        print(f"identified from the drive ({', '.join(s['identified']['parameters'])}):")
+        _print_identified(s["identified"])
     for name in est.road_names:
         print(f"  {name:<11} IRI {s['iri_per_road'][name]:6.2f} m/km  ({s['roads'][name]})")
     for axle, pair in s["track_pairs"].items():
@@ -256,6 +277,39 @@ def _cmd_estimate(args) -> int:
             f"  {axle}: MRI {pair['mri']:.2f} m/km, HRI {pair['hri']:.2f} m/km "
             f"({pair['left']} and {pair['right']})"
         )
+    print("-> " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def _cmd_identify(args) -> int:
+    from .identification import identify_vehicle
+    from .sensor_checks import check_units
+    from .sensors import observation_set
+
+    sensors, _ = _read_sensors(args)
+    check_units(sensors)
+    reference = None
+    if args.reference is not None:
+        from .road.files import read_profile
+
+        reference = read_profile(args.reference, units=args.units)
+    speed = args.speed if args.speed is not None else sensors.speed
+    found = identify_vehicle(
+        observation_set(sensors, args.model),
+        speed,
+        _vehicle(args),
+        free=args.free,
+        fixed=args.fix,
+        reference=reference,
+    )
+    written = found.write(args.out)
+    how = "with the reference road" if reference is not None else "from the responses alone"
+    state = "converged" if found.converged else "NOT converged"
+    print(
+        f"identified {how}, {found.fs:g} Hz, {found.iterations} iterations, {state}; "
+        f"log-likelihood {found.log_likelihood:.1f} ({found.fixed} held for the scale)"
+    )
+    _print_identified(found.summary())
     print("-> " + ", ".join(str(p) for p in written))
     return 0
 
@@ -692,9 +746,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="ICA (the paper), Kalman filter, or RTS smoother (default)",
     )
     p.add_argument(
+        "--identify",
+        choices=IDENTIFY,
+        default=None,
+        help="Kalman methods: identify from the drive first (maximum likelihood): nothing, the "
+        "payload (default: sprung mass and inertias), or all (every mass, spring, damper and "
+        "tyre rate but the front wheel mass); ignored default for ica",
+    )
+    p.add_argument(
         "--payload-search",
-        action="store_true",
-        help="Kalman methods: identify an unknown payload (sprung mass 0.9-1.6x) by likelihood",
+        action="store_const",
+        dest="identify",
+        const="payload",
+        help="the same as --identify payload",
     )
     p.add_argument(
         "--segment",
@@ -718,6 +782,54 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_cmd_estimate)
+
+    p = sub.add_parser(
+        "identify",
+        help="identify your car (payload, springs, dampers, tyres) from a drive",
+        description="Identify a car's parameters from its own drive by maximum likelihood of "
+        "the road-augmented model, starting from --vehicle (default the paper's car), or over a "
+        "profiled calibration section with --reference. Writes the identified vehicle file OUT "
+        "and beside it OUT's .json (each parameter: prior, value, standard error; correlations, "
+        "log-likelihood, iterations, converged). Use the file on other drives with roadss "
+        "estimate --vehicle OUT --identify none.",
+    )
+    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
+    p.add_argument("--channels", metavar="MAP", default=None, help="a log's channel map (TOML)")
+    p.add_argument(
+        "--fs", type=_positive_float, default=None, help="rate of a log's common time base, Hz"
+    )
+    p.add_argument(
+        "--speed",
+        type=_positive_float,
+        help="constant vehicle speed in m/s (default: the file's speed channel)",
+    )
+    p.add_argument(
+        "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
+    )
+    _vehicle_option(p, "the prior: where the identification starts and what it leaves fixed")
+    p.add_argument(
+        "--free",
+        default="all",
+        metavar="NAMES",
+        help="what to identify: all (default: every mass, spring, damper and tyre rate but "
+        "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...)",
+    )
+    p.add_argument(
+        "--fix",
+        default=None,
+        metavar="NAME",
+        help="the parameter held for the scale no drive can tell (default the front wheel mass)",
+    )
+    p.add_argument(
+        "--reference",
+        metavar="ROAD",
+        default=None,
+        help="profile of the road driven (distance, left, right in m; front axle at distance 0 "
+        "at the first sample): calibration over a known road",
+    )
+    p.add_argument("--units", choices=UNITS, default=None, help="--reference's elevation unit")
+    p.add_argument("--out", required=True, help="identified vehicle file (.toml) to write")
+    p.set_defaults(func=_cmd_identify)
 
     p = sub.add_parser(
         "compare",

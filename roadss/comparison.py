@@ -122,11 +122,11 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
                                 cfg.vehicle, road_class, seed, cfg.drive, mass, snr
                             )
                         for model in cfg.models:
-                            for label, (method, payload) in ESTIMATORS.items():
+                            for label, (method, identify) in ESTIMATORS.items():
                                 est = make_estimator(
                                     method,
                                     model,
-                                    payload_search=payload,
+                                    identify=identify,
                                     random_state=seed,
                                     vehicle=cfg.vehicle,
                                 )

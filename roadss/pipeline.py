@@ -117,12 +117,15 @@ class RoadEstimate:
         Per road, the ISO class of each segment: ``{"start", "end", "road_class", "gd_n0"}``
         (fitted over wavelengths 1-50 m; None where a segment is too short to fit).
     mass_factor : float or None
-        Sprung-mass factor used (Kalman methods; identified with a payload search).
+        Sprung-mass factor used (Kalman methods; the payload identified, 1 without).
     speed_range : (float, float) or None
         Lowest and highest measured speed [m/s]; None at constant speed.
     source : dict or None
         How a vehicle log was read (:func:`roadss.logs.read_log`'s report): channels, units,
         rates, resampling.
+    identified : dict or None
+        What was identified from the drive
+        (:meth:`roadss.identification.Identification.summary`).
     """
 
     time: np.ndarray
@@ -143,6 +146,7 @@ class RoadEstimate:
     mass_factor: float = None
     speed_range: tuple = None
     source: dict = None
+    identified: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -155,7 +159,8 @@ class RoadEstimate:
             and ``gd_n0`` (of the roads together), ``iri_per_road``, ``iri`` (the mean of
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
-            ``distance_m``, and ``source`` for a vehicle log.
+            ``distance_m``, ``source`` for a vehicle log, and ``identified`` (what was identified
+            from the drive: :meth:`roadss.identification.Identification.summary`).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -180,6 +185,7 @@ class RoadEstimate:
             "duration_s": float(self.time[-1] - self.time[0]),
             "distance_m": float(self.distance[-1] - self.distance[0]),
             **({} if self.source is None else {"source": self.source}),
+            **({} if self.identified is None else {"identified": self.identified}),
         }
 
     def on_distance_grid(self):
@@ -292,7 +298,7 @@ def estimate_road(
     speed=None,
     model: str = "full",
     method: str = "rts",
-    payload_search: bool = False,
+    identify=None,
     random_state: int = 0,
     segment_length: float = 100.0,
     flip=(),
@@ -317,9 +323,10 @@ def estimate_road(
         Model whose road inputs are estimated (the paper's observation set for it).
     method : {"ica", "kalman", "rts"}
         :class:`~roadss.estimate.road_ica.RoadICA` (defaults), Kalman filter, or RTS smoother.
-    payload_search : bool
-        Kalman methods: identify the sprung mass among
-        :data:`~roadss.registry.PAYLOAD_FACTORS` by likelihood.
+    identify : {"none", "payload", "all"} or sequence of str, optional
+        Kalman methods: what to identify from the drive first
+        (:func:`roadss.identification.identify_vehicle`); default ``"payload"`` for them and
+        ``"none"`` for ICA.
     random_state : int
         ICA seed.
     segment_length : float
@@ -355,7 +362,7 @@ def estimate_road(
     estimator = make_estimator(
         method,
         model,
-        payload_search=payload_search,
+        identify=("none" if method == "ica" else "payload") if identify is None else identify,
         random_state=random_state,
         params=params,
         vehicle=vehicle,
@@ -422,7 +429,14 @@ def estimate_road(
         class_segments,
         getattr(estimator, "mass_factor_", None),
         speed_range,
+        identified=_identified(estimator),
     )
+
+
+def _identified(estimator):
+    """The estimator's identification as JSON-ready data, or None."""
+    found = getattr(estimator, "identification_", None)
+    return None if found is None else found.summary()
 
 
 def _segment_classes(road, dx, segments):

@@ -16,7 +16,7 @@ __all__ = [
     "ROAD_AMPLITUDES",
     "METHODS",
     "ESTIMATORS",
-    "PAYLOAD_FACTORS",
+    "IDENTIFY",
     "make_estimator",
 ]
 
@@ -46,23 +46,24 @@ METHODS = {
 }
 
 #: Estimator configurations compared by ``roadss compare`` and run by studies:
-#: label -> (method, payload_search).
+#: label -> (method, identify).
 ESTIMATORS = {
-    "ica": ("ica", False),
-    "kalman": ("kalman", False),
-    "rts": ("rts", False),
-    "rts-payload": ("rts", True),
+    "ica": ("ica", "none"),
+    "kalman": ("kalman", "none"),
+    "rts": ("rts", "none"),
+    "rts-payload": ("rts", "payload"),
 }
 
-#: Sprung-mass factors searched by the Kalman methods when the payload is unknown (the best
-#: is refined by a bounded scalar search between its neighbours).
-PAYLOAD_FACTORS = (0.9, 1.0, 1.2, 1.4, 1.6)
+#: What the Kalman methods can identify from the drive before estimating
+#: (:func:`roadss.identification.identify_vehicle`): nothing, the payload (sprung mass and
+#: inertias, one factor), or the whole car but the scale.
+IDENTIFY = ("none", "payload", "all")
 
 
 def make_estimator(
     method: str,
     model: str = "full",
-    payload_search: bool = False,
+    identify="none",
     random_state=0,
     params=None,
     vehicle=None,
@@ -76,8 +77,9 @@ def make_estimator(
         or the RTS smoother (:class:`~roadss.estimate.kalman.KalmanRoadEstimator`).
     model : {"quarter", "pitch", "roll", "full"}
         Vehicle model whose road inputs are estimated.
-    payload_search : bool
-        Kalman methods: identify the sprung mass among :data:`PAYLOAD_FACTORS` by likelihood.
+    identify : {"none", "payload", "all"} or sequence of str
+        Kalman methods: the parameters identified from the drive by maximum likelihood
+        (:func:`roadss.identification.free_parameters`).
     random_state : int, numpy.random.Generator or None
         ICA seed (the Kalman methods are deterministic).
     params : dataclass, optional
@@ -104,9 +106,9 @@ def make_estimator(
         raise ValueError("give params or vehicle, not both")
     if method == "ica":
         params = vehicle.params() if vehicle is not None else params
-        if payload_search:
+        if identify != "none":
             raise ValueError(
-                "payload_search applies to the Kalman methods (kalman, rts), not to ica"
+                f"identify={identify!r} applies to the Kalman methods (kalman, rts), not to ica"
             )
         from .estimate import RoadICA
 
@@ -118,5 +120,5 @@ def make_estimator(
         smoother=method == "rts",
         params=params,
         vehicle=vehicle,
-        mass_factors=PAYLOAD_FACTORS if payload_search else None,
+        identify=identify,
     )

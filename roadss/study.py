@@ -318,11 +318,11 @@ def run_scenario(scenario: dict) -> dict:
             )
         for model in scenario["models"]:
             for label in scenario["methods"]:
-                method, payload = ESTIMATORS[label]
+                method, identify = ESTIMATORS[label]
                 est = make_estimator(
                     method,
                     model,
-                    payload_search=payload,
+                    identify=identify,
                     random_state=scenario["seed"],
                     vehicle=car,
                 )

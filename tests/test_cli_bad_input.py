@@ -210,6 +210,8 @@ def test_estimate_reads_the_speed_column(tmp_path):
         "quarter",
         "--method",
         "kalman",
+        "--identify",
+        "none",
         "--out",
         str(tmp_path / "out"),
     )

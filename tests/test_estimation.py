@@ -107,20 +107,22 @@ def test_comparison_rows_and_headline():
     assert payload["payload40_snr5_mac_band_road"] > full_rts["payload40_snr5_mac_band_road"]
 
 
-def test_payload_search_reports_the_mass_factor():
+def test_default_identifies_the_payload():
     heavy, _ = drive("C", 32, DriveSettings(duration=30.0), 1.4)
     est = estimate_road(
         heavy.with_noise(15.0, random_state=3),
         15.0,
         model="full",
         method="rts",
-        payload_search=True,
     )
-    # grid 0.9-1.6 in steps of 0.2, refined by a bounded search: 1.401 measured; 5 % would
-    # still tell 1.4 from the neighbouring hypotheses
-    assert est.summary()["mass_factor"] == pytest.approx(1.4, rel=0.05)
-    nominal = estimate_road(heavy, 15.0, model="full", method="rts")
-    assert nominal.summary()["mass_factor"] == 1.0
+    # the default identifies the payload: 1.4 within 5 % (a 5 % error in the sprung mass
+    # alone moves the body mode by 2.5 %); summary.json says what was identified
+    summary = est.summary()
+    assert summary["mass_factor"] == pytest.approx(1.4, rel=0.05)
+    assert set(summary["identified"]["parameters"]) == {"payload", "gd_n0"}
+    assert summary["identified"]["converged"]
+    nominal = estimate_road(heavy, 15.0, model="full", method="rts", identify="none")
+    assert nominal.summary()["mass_factor"] == 1.0 and "identified" not in nominal.summary()
 
 
 @pytest.fixture(scope="module")
@@ -180,9 +182,9 @@ def test_speed_must_come_from_somewhere(sensors):
         estimate_road(sensors, model="quarter", method="kalman")
 
 
-def test_payload_search_is_for_kalman_methods(sensors):
-    with pytest.raises(ValueError, match="payload_search applies to the Kalman methods"):
-        estimate_road(sensors, 15.0, model="quarter", method="ica", payload_search=True)
+def test_identification_is_for_kalman_methods(sensors):
+    with pytest.raises(ValueError, match="identify='payload' applies to the Kalman methods"):
+        estimate_road(sensors, 15.0, model="quarter", method="ica", identify="payload")
 
 
 @pytest.mark.parametrize("method,model", [("rts", "full"), ("kalman", "pitch"), ("ica", "quarter")])
@@ -199,8 +201,10 @@ def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
         + np.array([0.2, 0.02, -0.02, 0.01, 0.02])[:, None] * ramp
     )
     offset = SensorData(sensors.time, shifted, sensors.names)
-    a = estimate_road(sensors, 15.0, model=model, method=method)
-    b = estimate_road(offset, 15.0, model=model, method=method)
+    # the estimators themselves (the payload identification detrends first: its factor agrees
+    # to 1e-9, and the road with it to 3e-8 of the range)
+    a = estimate_road(sensors, 15.0, model=model, method=method, identify="none")
+    b = estimate_road(offset, 15.0, model=model, method=method, identify="none")
     # only the rounding of the shifted data differs (9.81 against accelerations of ~1 m/s^2,
     # amplified by the filter): observed 9e-11 (rts), 6e-11 (kalman), 2e-14 (ica)
     assert np.abs(a.roads - b.roads).max() < 1e-8 * np.abs(a.roads).max()

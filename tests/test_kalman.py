@@ -200,14 +200,14 @@ def test_full_car_rts_per_wheel_and_class(noisy_drive):
     assert est.road_names_ == ("road_fl", "road_fr", "road_rl", "road_rr")
 
 
-def test_mass_search_finds_the_payload():
-    # +40 % sprung mass and inertia, SNR 5 dB: the likelihood search finds the true factor
-    # (1.4) within 5 %, and beats the nominal model. Regression guards: per-wheel band MAC
-    # 0.958-0.961 measured (0.82-0.86 nominal), mean road 0.972.
+def test_payload_identification_finds_the_payload():
+    # +40 % sprung mass and inertia, SNR 5 dB: maximum likelihood finds the true factor (1.4)
+    # within 5 %, and beats the nominal model. Regression guards: per-wheel band MAC
+    # 0.958-0.961 measured with the former grid search (0.82-0.86 nominal), mean road 0.972.
     sensors, inputs = drive("C", 5, DriveSettings(duration=60.0), 1.4)
     obs = observation_set(sensors.with_noise(5.0, random_state=2), "full")
     nominal = KalmanRoadEstimator("full").fit(obs, V)
-    search = KalmanRoadEstimator("full", mass_factors=(1.0, 1.2, 1.4, 1.6)).fit(obs, V)
+    search = KalmanRoadEstimator("full", identify="payload").fit(obs, V)
     assert search.mass_factor_ == pytest.approx(1.4, rel=0.05)
     assert np.all(_band_mac(inputs, search.road_) > 0.9)
     assert _band_mac(inputs.mean(axis=0), search.road_.mean(axis=0)) > 0.95

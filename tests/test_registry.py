@@ -12,9 +12,9 @@ def test_make_estimator_builds_each_method():
     assert isinstance(ica, RoadICA) and ica.model == "pitch" and ica.random_state == 3
     kalman = make_estimator("kalman", "full")
     assert isinstance(kalman, KalmanRoadEstimator) and not kalman.smoother
-    rts = make_estimator("rts", "roll", payload_search=True)
-    assert rts.smoother and tuple(rts.mass_factors) == registry.PAYLOAD_FACTORS
-    assert make_estimator("rts", "quarter").mass_factors is None
+    rts = make_estimator("rts", "roll", identify="payload")
+    assert rts.smoother and rts.identify == "payload"
+    assert make_estimator("rts", "quarter").identify == "none"
 
 
 def test_every_compared_estimator_is_a_method():
@@ -26,7 +26,7 @@ def test_every_compared_estimator_is_a_method():
     [
         ({"method": "neural"}, "method must be one of ica, kalman, rts"),
         ({"method": "rts", "model": "bus"}, "model must be one of quarter, pitch, roll, full"),
-        ({"method": "ica", "payload_search": True}, "payload_search applies to the Kalman methods"),
+        ({"method": "ica", "identify": "payload"}, "applies to the Kalman methods"),
     ],
 )
 def test_bad_choices_are_named(kwargs, match):

@@ -1,6 +1,7 @@
 """The Kalman road estimator: filter or RTS smoother on the road-augmented model.
 
-The road level (ISO class) and, optionally, the payload are found from the data.
+The road level (ISO class) and, optionally, the payload or the whole car
+(:mod:`roadss.identification`) are found from the data.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from sklearn.base import BaseEstimator
 from ..road.iso8608 import ESTIMATE_BAND
 from ..validation import check_positive
 from .augment import augment
-from .noise import noise_floor
+from .noise import measurement_covariance
 from .steady_state import SteadyStateFilter, filterpy_filter
 
 __all__ = ["KalmanRoadEstimator"]
@@ -37,10 +38,14 @@ class KalmanRoadEstimator(BaseEstimator):
         Lower bound of each channel's noise variance, relative to the channel's variance (the
         noise itself comes from :func:`roadss.estimate.noise.noise_floor`). 1e-3 (30 dB) keeps
         the filter from trusting a channel beyond what the model's accuracy supports.
-    mass_factors : sequence of float, optional
-        Sprung-mass hypotheses (factors on the nominal mass and inertias). The factor with the
-        largest innovation likelihood is kept, refined by a bounded scalar search between its
-        neighbours. None: the nominal mass.
+    identify : {"none", "payload", "all"} or sequence of str
+        Parameters identified from the drive by maximum likelihood before estimating
+        (:func:`roadss.identification.identify_vehicle`): ``"payload"`` a factor on the sprung
+        mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but ``fixed``.
+        For a linear car the identified road level then sets the road filter.
+    fixed : str, optional
+        The parameter held for the scale when identifying (default
+        :data:`roadss.identification.FIXED`).
     n_low : float
         Shaping-filter cut-off [cycles/m].
     class_band : (float, float)
@@ -75,7 +80,11 @@ class KalmanRoadEstimator(BaseEstimator):
         models each road is a mean of wheel tracks, whose level is lower than one track's
         (about 1/5 for the quarter car's mean of four independent-left/right wheels).
     mass_factor_ : float
-        Sprung-mass factor used by the final pass.
+        Payload factor used by the final pass (1 unless the payload was identified).
+    identification_ : Identification or None
+        What was identified (:class:`roadss.identification.Identification`).
+    vehicle_ : Vehicle
+        The car the final pass used.
     R_ : ndarray, shape (n_z, n_z)
         Measurement-noise covariance used.
     log_likelihood_ : float
@@ -104,7 +113,8 @@ class KalmanRoadEstimator(BaseEstimator):
         road_class="auto",
         gd_n0=None,
         noise_floor_rel=1e-3,
-        mass_factors=None,
+        identify="none",
+        fixed=None,
         n_low=0.011,
         class_band=ESTIMATE_BAND,
         backend="fast",
@@ -117,7 +127,8 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_class = road_class
         self.gd_n0 = gd_n0
         self.noise_floor_rel = noise_floor_rel
-        self.mass_factors = mass_factors
+        self.identify = identify
+        self.fixed = fixed
         self.n_low = n_low
         self.class_band = class_band
         self.backend = backend
@@ -125,9 +136,13 @@ class KalmanRoadEstimator(BaseEstimator):
         self.vehicle = vehicle
         self.nonlinear_passes = nonlinear_passes
 
-    def _nominal(self):
+    def _prior(self):
+        """The car before identification, as a vehicle."""
+        from ..vehicle.files import linear_vehicle
+        from ..vehicle.models import build_model
+
         if self.vehicle is None:
-            return self.params
+            return linear_vehicle(build_model(self.model, self.params).params)
         if self.params is not None:
             raise ValueError("give params or vehicle, not both")
         if self.vehicle.model != self.model:
@@ -135,20 +150,12 @@ class KalmanRoadEstimator(BaseEstimator):
                 f"vehicle describes a {self.vehicle.model} car; the estimator's model is "
                 f"{self.model!r}"
             )
-        return self.vehicle.params()
+        return self.vehicle
 
-    def _vehicle(self, factor):
+    def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True):
         from ..vehicle.models import build_model
-        from ..vehicle.params import scale_sprung_mass
 
-        nominal = build_model(self.model, self._nominal()).params
-        return build_model(self.model, scale_sprung_mass(nominal, factor))
-
-    def _nonlinear(self):
-        return self.vehicle is not None and not self.vehicle.linear
-
-    def _run(self, z, names, R, fs, speed, gd, factor, smooth, trend=True):
-        aug = augment(self._vehicle(factor), names, fs, speed, gd, self.n_low)
+        aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
         return (aug, ss) + self._pass(ss, z, smooth, trend)
 
@@ -199,6 +206,7 @@ class KalmanRoadEstimator(BaseEstimator):
         from ..road.iso8608 import class_from_gd, class_gd_n0
         from ..sensors import Observations
         from ..validation import check_choice
+        from ..vehicle.models import build_model
 
         if not isinstance(observations, Observations):
             raise TypeError(
@@ -221,37 +229,49 @@ class KalmanRoadEstimator(BaseEstimator):
         else:  # the road filter at the mean speed; class fits on the distance grid
             profile = speed_profile(speed, z.shape[1])
             speed = float(profile.mean())
-        floor = noise_floor(detrended, fs)
-        R = np.diag(np.maximum(floor, self.noise_floor_rel * detrended.var(axis=1)))
+        R = measurement_covariance(detrended, fs, self.noise_floor_rel)
         if self.gd_n0 is not None:
             gd = check_positive("gd_n0", self.gd_n0)
         elif self.road_class == "auto":
             gd = class_gd_n0("C")
         else:
             gd = class_gd_n0(self.road_class)
-        factor = 1.0
-        if self.mass_factors is not None:
-            factor = self._search_mass(z, names, R, fs, speed, gd)
+        car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
+        if self.identify != "none":
+            from ..identification import identify_vehicle
+
+            found = identify_vehicle(
+                observations,
+                profile,
+                car,
+                free=self.identify,
+                fixed=self.fixed,
+                noise_floor_rel=self.noise_floor_rel,
+                n_low=self.n_low,
+                gd_n0=gd,
+            )
+            car = found.vehicle
+            if auto and car.linear:  # the likelihood's road level: no class pass needed
+                gd, auto = found.gd_n0, False
         first = None  # the first smoothed states: where a nonlinear car's correction starts
-        if self.gd_n0 is None and self.road_class == "auto":
-            aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, factor, True, trend=False)
+        if auto:
+            aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
             gd = self._road_level(xs[aug.road_index], fs, profile)
             first = xs if self.smoother else None
-            if self.mass_factors is not None:
-                factor = self._search_mass(z, names, R, fs, speed, gd)
         response, z_fit, added = None, z, 0.0
-        if self._nonlinear():
+        if not car.linear:
             from .nonlinear import ResidualResponse
 
             check_positive("nonlinear_passes", self.nonlinear_passes)
-            response = ResidualResponse(self.vehicle, self._vehicle(factor), names, fs)
+            model = build_model(self.model, car.params())
+            response = ResidualResponse(car, model, names, fs)
             if first is not None:
                 z_fit, added = self._correct(z, response, first[: response.n_states])
                 # the road level again: the linearised car's first road is too rough (it
                 # carries the residual forces' response)
-                aug, _, _, xs, _ = self._run(z_fit, names, R, fs, speed, gd, factor, True, False)
+                aug, _, _, xs, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
                 gd = self._road_level(xs[aug.road_index], fs, profile)
-        aug, ss, xf, xs, ll = self._run(z_fit, names, R, fs, speed, gd, factor, self.smoother)
+        aug, ss, xf, xs, ll = self._run(z_fit, names, R, fs, speed, gd, car, self.smoother)
         if response is not None:
             n = response.n_states
             cov = (ss.smoothed_covariance() if self.smoother else ss.P_post)[:n, :n]
@@ -266,8 +286,9 @@ class KalmanRoadEstimator(BaseEstimator):
         self.R_ = R
         self.states_ = xs if self.smoother else xf
         self.road_ = self.states_[aug.road_index]
-        self.road_names_ = self._vehicle(1.0).input_names
-        self.gd_n0_, self.mass_factor_ = gd, factor
+        self.road_names_ = build_model(self.model).input_names
+        self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found
+        self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
         self.road_class_ = class_from_gd(self._road_level(self.road_, fs, profile))
         self.observer_ = ss.observer()
         return self
@@ -285,25 +306,3 @@ class KalmanRoadEstimator(BaseEstimator):
 
         dx, on_grid = along_distance(roads, fs, speed)
         return classify_roads(on_grid, dx, band=self.class_band).gd_n0
-
-    def _search_mass(self, z, names, R, fs, speed, gd):
-        from scipy.optimize import minimize_scalar
-
-        # the exact likelihood of the detrended data: the same for every candidate, and
-        # without the trend terms' cost (one filter pass per candidate)
-        z = signal.detrend(z, axis=1, type="linear")
-
-        def nll(f):
-            aug = augment(self._vehicle(f), names, fs, speed, gd, self.n_low)
-            return -SteadyStateFilter(aug, R).smooth_stationary(z, smooth=False)[2]
-
-        grid = np.sort(np.asarray(self.mass_factors, dtype=float))
-        if grid.size == 0 or np.any(grid <= 0):
-            raise ValueError(f"mass_factors must be positive numbers, got {self.mass_factors!r}")
-        costs = [nll(f) for f in grid]
-        i = int(np.argmin(costs))
-        if grid.size < 2:
-            return float(grid[0])
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-        res = minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-3})
-        return float(res.x) if res.fun <= costs[i] else float(grid[i])

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..metrics import psd
 
-__all__ = ["noise_floor"]
+__all__ = ["measurement_covariance", "noise_floor"]
 
 
 def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
@@ -34,3 +34,27 @@ def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
     f, p = psd(x, fs, nperseg=min(x.shape[1], 1024))
     sel = (f >= band[0] * fs / 2) & (f <= band[1] * fs / 2)
     return np.median(p[:, sel], axis=1) * fs / 2
+
+
+def measurement_covariance(detrended, fs: float, floor_rel: float = 1e-3) -> np.ndarray:
+    """Diagonal measurement-noise covariance of detrended channels.
+
+    Each channel's noise floor (:func:`noise_floor`), but no less than ``floor_rel`` times its
+    variance.
+
+    Parameters
+    ----------
+    detrended : array_like, shape (n_z, n_time)
+        Measurements without their offsets and drifts.
+    fs : float
+        Sample rate [Hz].
+    floor_rel : float
+        Lower bound relative to each channel's variance (1e-3: 30 dB, the model's accuracy).
+
+    Returns
+    -------
+    ndarray, shape (n_z, n_z)
+        Diagonal covariance.
+    """
+    x = np.atleast_2d(np.asarray(detrended, dtype=float))
+    return np.diag(np.maximum(noise_floor(x, fs), floor_rel * x.var(axis=1)))

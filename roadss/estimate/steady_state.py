@@ -267,6 +267,41 @@ class SteadyStateFilter:
         xs = self.smooth(xf) if smooth else None
         return xf, xs, self.log_likelihood(zc, xf, m) + extra, trends
 
+    def stationary_innovations(self, z) -> tuple:
+        """Innovations and exact log-likelihood of z, a record that starts as a stationary draw.
+
+        The innovations are e(m)[k] = e(0)[k] - H M^k m at the start's posterior mean m (module
+        docstring); the log-likelihood is ``smooth_stationary(z, smooth=False)[2]``'s, from
+        three recurrences instead of four (the likelihood that identification maximises).
+
+        Parameters
+        ----------
+        z : array_like, shape (n_z, n_time)
+            Measurements (no sensor trend is fitted: detrend them first).
+
+        Returns
+        -------
+        innovations : ndarray, shape (n_z, n_time)
+            Their covariance is ``S`` at every sample.
+        log_likelihood : float
+            The exact marginal log-likelihood.
+        """
+        z = np.asarray(z, dtype=float)
+        nz, N = z.shape
+        M, A, C0, _, _ = self._start_system(N, None)
+        e0 = self._innovations_of(M, z)
+        y = np.linalg.solve(A, self._back(M, e0))
+        m = C0 @ y
+        zero = np.zeros((1, N))
+        e = e0 - discrete_recurrence(
+            M, np.zeros((len(m), 1)), np.zeros((len(m), 1)), zero, m, C=self.aug.H
+        )
+        _, logdet_A = np.linalg.slogdet(A)
+        _, logdet_S = np.linalg.slogdet(self.S)
+        quadratic = np.einsum("ik,ik->", e, np.linalg.solve(self.S, e))
+        ll = -0.5 * (quadratic + N * (logdet_S + nz * np.log(2 * np.pi)) + m @ y + logdet_A)
+        return e, float(ll)
+
     def observer(self, outputs=None):
         """The steady-state Kalman filter as a discrete python-control system, for real time.
 

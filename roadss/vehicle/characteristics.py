@@ -41,6 +41,21 @@ class Linear:
         """
         return self.rate * np.asarray(x, dtype=float)
 
+    def scaled(self, factor: float):
+        """The characteristic with every force multiplied by ``factor`` (identification's rate).
+
+        Parameters
+        ----------
+        factor : float
+            Positive factor.
+
+        Returns
+        -------
+        Linear
+            The scaled characteristic.
+        """
+        return Linear(self.rate * factor)
+
     def linear_rate(self) -> float:
         """The rate of the linearised car.
 
@@ -104,6 +119,21 @@ class Bilinear:
         """
         v = np.asarray(v, dtype=float)
         return np.where(v > 0, self.rebound, self.compression) * v
+
+    def scaled(self, factor: float):
+        """The characteristic with every force multiplied by ``factor`` (identification's rate).
+
+        Parameters
+        ----------
+        factor : float
+            Positive factor.
+
+        Returns
+        -------
+        Bilinear
+            The scaled characteristic.
+        """
+        return Bilinear(self.compression * factor, self.rebound * factor)
 
     def linear_rate(self) -> float:
         """The mean of the two coefficients: the linearised car's damping.
@@ -178,6 +208,21 @@ class Table:
         hi = (fs[-1] - fs[-2]) / (xs[-1] - xs[-2])
         out = np.where(x < xs[0], fs[0] + lo * (x - xs[0]), out)
         return np.where(x > xs[-1], fs[-1] + hi * (x - xs[-1]), out)
+
+    def scaled(self, factor: float):
+        """The characteristic with every force multiplied by ``factor`` (identification's rate).
+
+        Parameters
+        ----------
+        factor : float
+            Positive factor.
+
+        Returns
+        -------
+        Table
+            The scaled characteristic.
+        """
+        return Table(self.x, tuple(f * factor for f in self.force), self.kind)
 
     def linear_rate(self) -> float:
         """The mean of the slopes either side of the origin: the linearised car's rate.

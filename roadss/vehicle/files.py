@@ -22,7 +22,14 @@ from ..validation import check_choice
 from .characteristics import Linear, characteristic_from_toml
 from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
-__all__ = ["PARAM_CLASSES", "Vehicle", "read_vehicle", "vehicle_template", "vehicle_from_toml"]
+__all__ = [
+    "PARAM_CLASSES",
+    "Vehicle",
+    "linear_vehicle",
+    "read_vehicle",
+    "vehicle_template",
+    "vehicle_from_toml",
+]
 
 #: The parameter set of each model.
 PARAM_CLASSES = {
@@ -135,11 +142,29 @@ def vehicle_template(model: str = "full") -> Vehicle:
     >>> car.params().ks, car.linear
     (10000.0, True)
     """
-    params = PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]()
+    return linear_vehicle(PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]())
+
+
+def linear_vehicle(params) -> Vehicle:
+    """A parameter set as a vehicle with linear springs and dampers.
+
+    Parameters
+    ----------
+    params : QuarterCarParams, PitchParams, RollParams or FullCarParams
+        The parameters.
+
+    Returns
+    -------
+    Vehicle
+        Its ``params()`` equal ``params``.
+    """
+    model = next((m for m, cls in PARAM_CLASSES.items() if type(params) is cls), None)
+    if model is None:
+        raise TypeError(f"params must be one of the models' parameter sets, got {params!r}")
     values = {
         f.name: Linear(getattr(params, f.name))
         if _kind(f.name) != "number"
-        else getattr(params, f.name)
+        else float(getattr(params, f.name))
         for f in dataclasses.fields(params)
     }
     return Vehicle(model, values)

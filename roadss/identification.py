@@ -1,0 +1,546 @@
+"""Grey-box identification of a car from its own drive: maximum likelihood of the innovations.
+
+The road-augmented model (:mod:`roadss.estimate.augment`) says how a car of given masses,
+springs, dampers and tyres responds to an ISO-shaped random road of level Gd(n0). Its exact
+log-likelihood (:meth:`~roadss.estimate.steady_state.SteadyStateFilter.stationary_innovations`)
+is maximised over the log of chosen parameters and of Gd(n0), from the vehicle file's values
+(or the paper's car), inside bounds. The maximisation is Fisher scoring with a
+Levenberg-Marquardt safeguard: one run per parameter, at a small step, gives both the gradient
+and the innovations' sensitivities, from which the Fisher information is
+
+    I_ij = sum_k de_k/dθ_i' S^-1 de_k/dθ_j + N/2 tr(S^-1 dS/dθ_i S^-1 dS/dθ_j).
+
+Its inverse at the optimum gives the standard errors and the correlations of the estimates.
+
+Identifiability: scaling every mass, inertia, stiffness and damping rate by one factor leaves
+the equations of motion, hence every response to the road, unchanged, so no drive can tell the
+scale; one parameter is held at its prior value (the front unsprung mass by default: wheel, hub
+and brake are design data that no payload or tyre pressure changes) and the others are
+identified relative to it. The road estimate does not depend on that choice, since the responses
+do not. The payload alone (``"payload"``: the sprung mass and its inertias by one factor) is
+identifiable against the fixed rest of the car.
+
+``"all"`` frees the payload with the wheel masses, springs, dampers and tyres, but not the
+roll and pitch inertias on their own: the road model treats the four wheel roads as independent,
+while the rear wheels follow the front ones a wheelbase later, so the pitch and roll
+excitation the model expects is not the car's, and inertias freed separately absorb the
+difference (measured: +14 % and -16 % at z-scores of 2.4 and 3.4 on a 60 s, 20 dB drive, band
+MAC 0.959 against 0.997 with the car's own inertias; with the payload factor instead, the road
+estimate equals the true car's to 1e-4).
+
+A profiled calibration section (``reference``) makes the road a measured input: the road states
+are observed with a small noise, so the likelihood becomes the road's own (which depends on
+Gd(n0) only) times the responses' given the road.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy import signal
+
+from .estimate.augment import AugmentedModel, augment
+from .estimate.noise import measurement_covariance
+from .estimate.steady_state import SteadyStateFilter
+from .validation import check_positive
+
+__all__ = [
+    "FIXED",
+    "IDENTIFY_RATE",
+    "Identification",
+    "Parameter",
+    "free_parameters",
+    "identify_vehicle",
+    "scaled_vehicle",
+]
+
+#: Records are decimated to about this rate [Hz] before identification: a car's body and wheel
+#: modes lie below 20 Hz, so the likelihood at a higher rate costs more and says no more.
+IDENTIFY_RATE = 200.0
+
+#: The parameter held at its prior value by default, per model (the scale no drive can tell).
+FIXED = {"quarter": "mu", "pitch": "mu_front", "roll": "mu_left", "full": "mu_front"}
+
+#: Fields scaled together by the ``payload`` parameter (those the model has).
+PAYLOAD = ("ms", "ix", "iy")
+
+#: Geometry: known from the drawing, never identified.
+GEOMETRY = ("a1", "a2", "b1", "b2")
+
+#: Default bounds of every factor on the prior value.
+BOUNDS = (1.0 / 3.0, 3.0)
+
+_STEP = 1e-5  # finite-difference step in the log of a parameter
+
+
+def _dynamic_fields(model: str) -> tuple:
+    from .vehicle.files import PARAM_CLASSES
+
+    return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]) if f.name not in GEOMETRY)
+
+
+def free_parameters(model: str, identify="payload", fixed: str = None) -> tuple:
+    """The parameters a choice of ``identify`` frees, checked.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+    identify : {"none", "payload", "all"} or sequence of str
+        ``"payload"``: the sprung mass and its inertias by one factor; ``"all"``: the payload
+        and every wheel mass, spring, damper and tyre rate but ``fixed``; or field names of the
+        model's parameters (:mod:`roadss.vehicle.params`), ``"payload"`` among them if wanted
+        (the inertias ``ix``, ``iy`` on their own are biased: module docstring).
+    fixed : str, optional
+        The parameter held for the scale (default :data:`FIXED` of the model).
+
+    Returns
+    -------
+    tuple of str
+        The free parameters.
+    """
+    dynamic = _dynamic_fields(model)
+    fixed = FIXED[model] if fixed is None else fixed
+    if fixed not in dynamic:
+        raise ValueError(f"fixed must be one of {', '.join(dynamic)}; got {fixed!r}")
+    if isinstance(identify, str):
+        if identify == "none":
+            return ()
+        if identify == "payload":
+            return ("payload",)
+        if identify == "all":
+            if fixed in PAYLOAD:
+                return tuple(n for n in dynamic if n != fixed)
+            return ("payload",) + tuple(n for n in dynamic if n not in PAYLOAD and n != fixed)
+        identify = [s.strip() for s in identify.split(",") if s.strip()]
+    names = tuple(identify)
+    for name in names:
+        if name not in dynamic and name != "payload":
+            raise ValueError(
+                f"cannot identify {name!r} of a {model} car: choose among payload, "
+                f"{', '.join(dynamic)} (geometry is not identified)"
+            )
+    if len(set(names)) != len(names):
+        raise ValueError(f"a parameter is named twice in {', '.join(names)}")
+    covered = set(names) - {"payload"}
+    if "payload" in names:
+        both = covered & set(PAYLOAD)
+        if both:
+            raise ValueError(
+                f"payload already scales {', '.join(sorted(both))}: name one or the other"
+            )
+        covered |= set(PAYLOAD) & set(dynamic)
+    if covered == set(dynamic):
+        raise ValueError(
+            "these free parameters leave the scale undetermined: the responses do not change when "
+            "every mass, stiffness and damping rate is scaled together, so one must stay fixed "
+            f"(e.g. leave out {fixed})"
+        )
+    return names
+
+
+def scaled_vehicle(vehicle, factors: dict):
+    """The vehicle with parameters multiplied by factors (a spring or damper: all its forces).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    factors : dict
+        ``{name: factor}``; ``"payload"`` scales the sprung mass and its inertias.
+
+    Returns
+    -------
+    Vehicle
+        The scaled car.
+    """
+    from .vehicle.files import Vehicle
+
+    values = dict(vehicle.values)
+    for name, factor in factors.items():
+        targets = [n for n in PAYLOAD if n in values] if name == "payload" else [name]
+        for target in targets:
+            value = values[target]
+            values[target] = value * factor if isinstance(value, float) else value.scaled(factor)
+    return Vehicle(vehicle.model, values)
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One identified parameter.
+
+    Attributes
+    ----------
+    name : str
+        Field name, or ``"payload"`` (a factor on the sprung mass and inertias).
+    prior : float
+        Its value in the prior vehicle (a bilinear or tabulated characteristic: its linearised
+        rate; the payload: 1).
+    value : float
+        The identified value, same unit.
+    standard_error : float
+        From the Fisher information, same unit (``nan`` where it is singular).
+    """
+
+    name: str
+    prior: float
+    value: float
+    standard_error: float
+
+
+@dataclass(frozen=True)
+class Identification:
+    """What :func:`identify_vehicle` found.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The identified car (the prior with the free parameters set).
+    parameters : tuple of Parameter
+        The free parameters, then ``gd_n0`` (the road level [m^3]).
+    correlation : ndarray, shape (n_free + 1, n_free + 1)
+        Correlation matrix of the estimates (log parameters), in the order of ``parameters``.
+    log_likelihood : float
+        At the optimum, of the decimated record.
+    iterations : int
+        Scoring iterations.
+    converged : bool
+        Whether the expected gain of a further step fell below 1e-3 nats.
+    fixed : str
+        The parameter held for the scale.
+    fs : float
+        Rate of the record identified [Hz].
+    reference : bool
+        Whether a profiled reference road was used.
+    """
+
+    vehicle: object
+    parameters: tuple
+    correlation: np.ndarray
+    log_likelihood: float
+    iterations: int
+    converged: bool
+    fixed: str
+    fs: float
+    reference: bool
+
+    @property
+    def gd_n0(self) -> float:
+        """The identified road level Gd(n0) [m^3]."""
+        return self.parameters[-1].value
+
+    @property
+    def factors(self) -> dict:
+        """``{name: value / prior}`` of the free parameters."""
+        return {p.name: p.value / p.prior for p in self.parameters[:-1]}
+
+    def summary(self) -> dict:
+        """The identification as JSON-ready data.
+
+        Returns
+        -------
+        dict
+            Parameters (prior, value, standard error), correlation, log-likelihood, iterations,
+            convergence, the fixed parameter, rate and whether a reference was used.
+        """
+        return {
+            "parameters": {
+                p.name: {"prior": p.prior, "value": p.value, "standard_error": p.standard_error}
+                for p in self.parameters
+            },
+            "correlation": np.round(self.correlation, 4).tolist(),
+            "log_likelihood": self.log_likelihood,
+            "iterations": self.iterations,
+            "converged": self.converged,
+            "fixed": self.fixed,
+            "fs": self.fs,
+            "reference": self.reference,
+        }
+
+    def write(self, path) -> tuple:
+        """Write the identified vehicle file and, beside it, ``<stem>.json`` (:meth:`summary`).
+
+        Parameters
+        ----------
+        path : str or Path
+            The vehicle file to write (``.toml``).
+
+        Returns
+        -------
+        (Path, Path)
+            The vehicle file and the JSON file.
+        """
+        from .files import write_text
+
+        path = Path(path)
+        report = path.with_suffix(".json")
+        text = json.dumps(self.summary(), indent=2, allow_nan=True) + "\n"
+        return self.vehicle.write(path), write_text(report, text)
+
+
+class _Likelihood:
+    """The log-likelihood of the record as a function of the log factors and of the log of
+    Gd(n0) / gd0."""
+
+    def __init__(self, vehicle, free, gd0, z, names, R, fs, speed, n_low, reference):
+        self.vehicle, self.free, self.gd0, self.z = vehicle, free, gd0, z
+        self.names, self.R, self.fs, self.speed, self.n_low = names, R, fs, speed, n_low
+        self.reference = reference  # (road samples, noise variance) or None
+        self.evaluations = 0
+
+    def model(self, theta) -> AugmentedModel:
+        from .vehicle.models import build_model
+
+        factors = dict(zip(self.free, np.exp(theta[:-1])))
+        car = scaled_vehicle(self.vehicle, factors)
+        aug = augment(
+            build_model(car.model, car.params()),
+            self.names,
+            self.fs,
+            self.speed,
+            self.gd0 * float(np.exp(theta[-1])),
+            self.n_low,
+        )
+        if self.reference is None:
+            return aug
+        rows = np.zeros((len(aug.road_index), aug.F.shape[0]))
+        rows[np.arange(len(aug.road_index)), aug.road_index] = 1.0
+        return dataclasses.replace(aug, H=np.vstack([aug.H, rows]))
+
+    def __call__(self, theta) -> tuple:
+        """Log-likelihood, innovations and their covariance at ``theta``."""
+        self.evaluations += 1
+        aug = self.model(theta)
+        R = self.R
+        if self.reference is not None:
+            roads, var = self.reference
+            n_r = roads.shape[0]
+            R = np.block(
+                [[R, np.zeros((R.shape[0], n_r))], [np.zeros((n_r, R.shape[0])), var * np.eye(n_r)]]
+            )
+        ss = SteadyStateFilter(aug, R)
+        e, ll = ss.stationary_innovations(self.z)
+        return ll, e, ss.S
+
+
+def _information(base, runs, h):
+    """Gradient and Fisher information from the base run and one run per coordinate."""
+    ll0, e0, S0 = base
+    N = e0.shape[1]
+    Sinv = np.linalg.inv(S0)
+    grad = np.array([(r[0] - ll0) / h for r in runs])
+    de = [(r[1] - e0) / h for r in runs]
+    dS = [Sinv @ (r[2] - S0) / h for r in runs]
+    p = len(runs)
+    info = np.empty((p, p))
+    Sde = [Sinv @ d for d in de]
+    for i in range(p):
+        for j in range(i, p):
+            info[i, j] = info[j, i] = np.einsum("ik,ik->", de[i], Sde[j]) + 0.5 * N * np.trace(
+                dS[i] @ dS[j]
+            )
+    return grad, info
+
+
+def _maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
+    """Fisher scoring with a Levenberg-Marquardt safeguard inside bounds."""
+    p = theta.size
+    base = loglik(theta)
+    lam, converged, iterations = 1e-3, False, 0
+
+    def runs_at(theta):
+        points = [theta + _STEP * np.eye(p)[i] for i in range(p)]
+        with ThreadPoolExecutor(2) as pool:
+            return list(pool.map(loglik, points))
+
+    while iterations < max_iter:
+        iterations += 1
+        grad, info = _information(base, runs_at(theta), _STEP)
+        blocked = ((theta <= lo) & (grad < 0)) | ((theta >= hi) & (grad > 0))
+        free = ~blocked
+        if not np.any(free):
+            converged = True
+            break
+        accepted = False
+        for _ in range(12):
+            step = np.zeros(p)
+            A = info[np.ix_(free, free)]
+            A = A + lam * np.diag(np.diag(A))
+            step[free] = np.linalg.solve(A, grad[free])
+            new = np.clip(theta + step, lo, hi)
+            gain = grad @ (new - theta)
+            if gain < tol:
+                converged = True
+                break
+            trial = loglik(new)
+            if np.isfinite(trial[0]) and trial[0] > base[0]:
+                theta, base, accepted = new, trial, True
+                lam = max(lam / 10, 1e-6)
+                break
+            lam *= 10
+        if converged or not accepted:
+            converged = converged or lam > 1e6
+            break
+    _, info = _information(base, runs_at(theta), _STEP)
+    return theta, base[0], info, iterations, converged
+
+
+def _reference_roads(reference, model, wheelbase, distance):
+    """The reference road under each of the model's roads at each sample, and the samples."""
+    from .vehicle.models import group_matrix
+
+    tracks = reference.tracks
+    if "left" in tracks and "right" in tracks:
+        left, right = tracks["left"], tracks["right"]
+    elif len(tracks) == 1:
+        left = right = next(iter(tracks.values()))
+    else:
+        raise ValueError(
+            f"reference {reference.path!r} needs columns left and right (or one elevation "
+            f"column for both tracks); it has {', '.join(tracks)}"
+        )
+    x = reference.distance
+    front, rear = distance, distance - wheelbase
+    keep = (rear >= x[0]) & (front <= x[-1])
+    if keep.sum() < 64:
+        raise ValueError(
+            f"reference {reference.path!r} covers {x[0]:g}-{x[-1]:g} m, and under both axles "
+            f"only {int(keep.sum())} samples of the drive (front axle at 0 m at the first sample, "
+            f"rear axle {wheelbase:g} m behind): at least 64 are needed"
+        )
+    wheels = np.vstack(
+        [
+            np.interp(pos[keep], x, track)
+            for pos, track in ((front, left), (front, right), (rear, left), (rear, right))
+        ]
+    )
+    return group_matrix(model) @ wheels, keep
+
+
+def identify_vehicle(
+    observations,
+    speed,
+    vehicle=None,
+    free="all",
+    fixed: str = None,
+    reference=None,
+    reference_noise: float = 1e-4,
+    bounds=BOUNDS,
+    noise_floor_rel: float = 1e-3,
+    n_low: float = 0.011,
+    gd_n0: float = None,
+) -> Identification:
+    """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
+
+    Parameters
+    ----------
+    observations : Observations
+        Measured outputs of the model (:func:`roadss.sensors.observation_set`); each channel is
+        detrended first (offsets and drifts do not carry the dynamics).
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s]; the road filter uses its mean.
+    vehicle : Vehicle, optional
+        The prior car (default the paper's car of the observations' model). Nonlinear springs
+        and dampers enter through their linearised rates; identifying one scales its whole
+        characteristic.
+    free : {"all", "payload"} or sequence of str
+        What to identify (:func:`free_parameters`).
+    fixed : str, optional
+        The parameter held for the scale (default :data:`FIXED`).
+    reference : ProfileData, optional
+        The road driven (:func:`roadss.road.files.read_profile`: columns ``left`` and ``right``,
+        or one for both tracks) with the front axle at distance 0 at the first sample and the
+        rear axle a wheelbase behind; samples before the rear axle is on it or after the front
+        axle leaves it are dropped.
+    reference_noise : float
+        Standard deviation [m] of the reference profile's error.
+    bounds : (float, float)
+        Bounds of each factor on the prior value (the road level is bounded by classes A-H).
+    noise_floor_rel : float
+        Lower bound of each channel's noise variance relative to its variance
+        (:func:`roadss.estimate.noise.measurement_covariance`).
+    n_low : float
+        Shaping-filter cut-off [cycles/m].
+    gd_n0 : float, optional
+        Starting road level [m^3] (default class C's).
+
+    Returns
+    -------
+    Identification
+        The identified car, the estimates with standard errors and correlations.
+    """
+    from .road.distance import distance_from_speed, speed_profile
+    from .road.iso8608 import class_gd_n0
+    from .sensors import Observations
+    from .vehicle.files import vehicle_template
+
+    if not isinstance(observations, Observations):
+        raise TypeError(
+            "observations must be an Observations object (see roadss.sensors.observation_set)"
+        )
+    model = observations.model
+    vehicle = vehicle_template(model) if vehicle is None else vehicle
+    if vehicle.model != model:
+        raise ValueError(
+            f"vehicle describes a {vehicle.model} car; the observations are of {model}"
+        )
+    names = free_parameters(model, free, fixed)
+    fixed = FIXED[model] if fixed is None else fixed
+    lo_f, hi_f = (float(b) for b in bounds)
+    if not 0 < lo_f < 1 < hi_f:
+        raise ValueError(f"bounds must be (low < 1 < high) factors, got {bounds!r}")
+    z = np.asarray(observations.signals, dtype=float)
+    fs = 1.0 / float(observations.time[1] - observations.time[0])
+    v = speed_profile(check_positive("speed", speed) if np.ndim(speed) == 0 else speed, z.shape[1])
+    keep = slice(None)
+    ref = None
+    if reference is not None:
+        params = vehicle.params()
+        wheelbase = getattr(params, "wheelbase", None)
+        if wheelbase is None:
+            from .vehicle.params import FullCarParams
+
+            wheelbase = FullCarParams().wheelbase
+        roads, keep = _reference_roads(reference, model, wheelbase, distance_from_speed(v, fs))
+        z = np.vstack([z[:, keep], roads])
+        v = v[keep]
+    q = int(fs // IDENTIFY_RATE)
+    if q >= 2:
+        z = signal.decimate(z, q, n=8, axis=1, zero_phase=True)
+        fs, v = fs / q, v[::q][: z.shape[1]]
+    z = signal.detrend(z, axis=1, type="linear")
+    n_meas = len(observations.names)
+    R = measurement_covariance(z[:n_meas], fs, noise_floor_rel)
+    if reference is not None:
+        ref = (z[n_meas:], check_positive("reference_noise", reference_noise) ** 2)
+    gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)
+    loglik = _Likelihood(
+        vehicle, names, gd0, z, observations.names, R, fs, float(v.mean()), n_low, ref
+    )
+    # the log factors on the prior values, then the log of the road level relative to gd0
+    theta0 = np.zeros(len(names) + 1)
+    lo = np.append(np.full(len(names), np.log(lo_f)), np.log(class_gd_n0("A") / 4 / gd0))
+    hi = np.append(np.full(len(names), np.log(hi_f)), np.log(class_gd_n0("H") * 4 / gd0))
+    theta, ll, info, iterations, converged = _maximise(loglik, theta0, lo, hi)
+    try:
+        cov = np.linalg.inv(info)
+        se = np.sqrt(np.maximum(np.diag(cov), 0.0))
+        corr = cov / np.outer(se, se)
+    except np.linalg.LinAlgError:
+        se = np.full(theta.size, np.nan)
+        corr = np.full((theta.size, theta.size), np.nan)
+    identified = scaled_vehicle(vehicle, dict(zip(names, np.exp(theta[:-1]))))
+    params = vehicle.params()
+    priors = [1.0 if n == "payload" else float(getattr(params, n)) for n in names] + [gd0]
+    parameters = tuple(
+        Parameter(n, p, p * float(np.exp(t)), p * float(np.exp(t)) * s)
+        for n, p, t, s in zip(names + ("gd_n0",), priors, theta, se)
+    )
+    return Identification(
+        identified, parameters, corr, ll, iterations, converged, fixed, fs, reference is not None
+    )
