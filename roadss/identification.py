@@ -56,6 +56,7 @@ __all__ = [
     "Parameter",
     "free_parameters",
     "identify_vehicle",
+    "log_likelihood",
     "scaled_vehicle",
 ]
 
@@ -287,23 +288,24 @@ class _Likelihood:
     """The log-likelihood of the record as a function of the log factors and of the log of
     Gd(n0) / gd0."""
 
-    def __init__(self, vehicle, free, gd0, z, names, R, fs, speed, n_low, reference):
-        self.vehicle, self.free, self.gd0, self.z = vehicle, free, gd0, z
-        self.names, self.R, self.fs, self.speed, self.n_low = names, R, fs, speed, n_low
-        self.reference = reference  # (road samples, noise variance) or None
-        self.evaluations = 0
+    def __init__(self, vehicle, free, gd0, fit_level, data, names, n_low):
+        self.vehicle, self.free, self.gd0, self.fit_level = vehicle, free, gd0, fit_level
+        # reference: (road samples, their noise variance) or None
+        self.z, self.R, self.fs, self.speed, self.reference = data
+        self.names, self.n_low = names, n_low
 
     def model(self, theta) -> AugmentedModel:
         from .vehicle.models import build_model
 
-        factors = dict(zip(self.free, np.exp(theta[:-1])))
+        factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
+        level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
         aug = augment(
             build_model(car.model, car.params()),
             self.names,
             self.fs,
             self.speed,
-            self.gd0 * float(np.exp(theta[-1])),
+            self.gd0 * level,
             self.n_low,
         )
         if self.reference is None:
@@ -314,7 +316,6 @@ class _Likelihood:
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood, innovations and their covariance at ``theta``."""
-        self.evaluations += 1
         aug = self.model(theta)
         R = self.R
         if self.reference is not None:
@@ -434,6 +435,7 @@ def identify_vehicle(
     noise_floor_rel: float = 1e-3,
     n_low: float = 0.011,
     gd_n0: float = None,
+    fit_road_level: bool = True,
 ) -> Identification:
     """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
 
@@ -468,13 +470,14 @@ def identify_vehicle(
         Shaping-filter cut-off [cycles/m].
     gd_n0 : float, optional
         Starting road level [m^3] (default class C's).
+    fit_road_level : bool
+        Identify the road level too (False: hold it at ``gd_n0``).
 
     Returns
     -------
     Identification
         The identified car, the estimates with standard errors and correlations.
     """
-    from .road.distance import distance_from_speed, speed_profile
     from .road.iso8608 import class_gd_n0
     from .sensors import Observations
     from .vehicle.files import vehicle_template
@@ -494,39 +497,17 @@ def identify_vehicle(
     lo_f, hi_f = (float(b) for b in bounds)
     if not 0 < lo_f < 1 < hi_f:
         raise ValueError(f"bounds must be (low < 1 < high) factors, got {bounds!r}")
-    z = np.asarray(observations.signals, dtype=float)
-    fs = 1.0 / float(observations.time[1] - observations.time[0])
-    v = speed_profile(check_positive("speed", speed) if np.ndim(speed) == 0 else speed, z.shape[1])
-    keep = slice(None)
-    ref = None
-    if reference is not None:
-        params = vehicle.params()
-        wheelbase = getattr(params, "wheelbase", None)
-        if wheelbase is None:
-            from .vehicle.params import FullCarParams
-
-            wheelbase = FullCarParams().wheelbase
-        roads, keep = _reference_roads(reference, model, wheelbase, distance_from_speed(v, fs))
-        z = np.vstack([z[:, keep], roads])
-        v = v[keep]
-    q = int(fs // IDENTIFY_RATE)
-    if q >= 2:
-        z = signal.decimate(z, q, n=8, axis=1, zero_phase=True)
-        fs, v = fs / q, v[::q][: z.shape[1]]
-    z = signal.detrend(z, axis=1, type="linear")
-    n_meas = len(observations.names)
-    R = measurement_covariance(z[:n_meas], fs, noise_floor_rel)
-    if reference is not None:
-        ref = (z[n_meas:], check_positive("reference_noise", reference_noise) ** 2)
+    data = _prepare(observations, speed, vehicle, reference, reference_noise, noise_floor_rel)
     gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)
-    loglik = _Likelihood(
-        vehicle, names, gd0, z, observations.names, R, fs, float(v.mean()), n_low, ref
-    )
+    loglik = _Likelihood(vehicle, names, gd0, fit_road_level, data, observations.names, n_low)
     # the log factors on the prior values, then the log of the road level relative to gd0
-    theta0 = np.zeros(len(names) + 1)
-    lo = np.append(np.full(len(names), np.log(lo_f)), np.log(class_gd_n0("A") / 4 / gd0))
-    hi = np.append(np.full(len(names), np.log(hi_f)), np.log(class_gd_n0("H") * 4 / gd0))
-    theta, ll, info, iterations, converged = _maximise(loglik, theta0, lo, hi)
+    lo, hi = np.full(len(names), np.log(lo_f)), np.full(len(names), np.log(hi_f))
+    if fit_road_level:
+        lo = np.append(lo, np.log(class_gd_n0("A") / 4 / gd0))
+        hi = np.append(hi, np.log(class_gd_n0("H") * 4 / gd0))
+    if lo.size == 0:
+        raise ValueError("nothing to identify: free no parameter and fit_road_level=False")
+    theta, ll, info, iterations, converged = _maximise(loglik, np.zeros(lo.size), lo, hi)
     try:
         cov = np.linalg.inv(info)
         se = np.sqrt(np.maximum(np.diag(cov), 0.0))
@@ -534,13 +515,95 @@ def identify_vehicle(
     except np.linalg.LinAlgError:
         se = np.full(theta.size, np.nan)
         corr = np.full((theta.size, theta.size), np.nan)
-    identified = scaled_vehicle(vehicle, dict(zip(names, np.exp(theta[:-1]))))
+    identified = scaled_vehicle(vehicle, dict(zip(names, np.exp(theta[: len(names)]))))
     params = vehicle.params()
-    priors = [1.0 if n == "payload" else float(getattr(params, n)) for n in names] + [gd0]
+    priors = [1.0 if n == "payload" else float(getattr(params, n)) for n in names]
     parameters = tuple(
         Parameter(n, p, p * float(np.exp(t)), p * float(np.exp(t)) * s)
-        for n, p, t, s in zip(names + ("gd_n0",), priors, theta, se)
+        for n, p, t, s in zip(names, priors, theta, se)
     )
+    level = float(np.exp(theta[-1])) if fit_road_level else 1.0
+    se_level = float(se[-1]) if fit_road_level else 0.0
+    parameters += (Parameter("gd_n0", gd0, gd0 * level, gd0 * level * se_level),)
     return Identification(
-        identified, parameters, corr, ll, iterations, converged, fixed, fs, reference is not None
+        identified,
+        parameters,
+        corr,
+        ll,
+        iterations,
+        converged,
+        fixed,
+        data[2],
+        reference is not None,
     )
+
+
+def _prepare(observations, speed, vehicle, reference, reference_noise, noise_floor_rel):
+    """The record as the likelihood sees it: measurements (and reference roads) cut to the
+    reference's span, decimated to about :data:`IDENTIFY_RATE`, detrended; the noise
+    covariance, rate, mean speed, and (reference roads, their noise variance) or None."""
+    from .road.distance import distance_from_speed, speed_profile
+
+    z = np.asarray(observations.signals, dtype=float)
+    fs = 1.0 / float(observations.time[1] - observations.time[0])
+    v = speed_profile(check_positive("speed", speed) if np.ndim(speed) == 0 else speed, z.shape[1])
+    n_meas = z.shape[0]
+    if reference is not None:
+        wheelbase = getattr(vehicle.params(), "wheelbase", None)
+        if wheelbase is None:  # quarter and roll models: the paper's car's
+            from .vehicle.params import FullCarParams
+
+            wheelbase = FullCarParams().wheelbase
+        roads, keep = _reference_roads(
+            reference, observations.model, wheelbase, distance_from_speed(v, fs)
+        )
+        z, v = np.vstack([z[:, keep], roads]), v[keep]
+    q = int(fs // IDENTIFY_RATE)
+    if q >= 2:
+        z = signal.decimate(z, q, n=8, axis=1, zero_phase=True)
+        fs, v = fs / q, v[::q][: z.shape[1]]
+    z = signal.detrend(z, axis=1, type="linear")
+    R = measurement_covariance(z[:n_meas], fs, noise_floor_rel)
+    ref = None
+    if reference is not None:
+        ref = (z[n_meas:], check_positive("reference_noise", reference_noise) ** 2)
+    return z, R, fs, float(v.mean()), ref
+
+
+def log_likelihood(
+    observations,
+    speed,
+    vehicle=None,
+    gd_n0: float = None,
+    reference=None,
+    reference_noise: float = 1e-4,
+    noise_floor_rel: float = 1e-3,
+    n_low: float = 0.011,
+) -> float:
+    """The log-likelihood that :func:`identify_vehicle` maximises, for one car and road level.
+
+    Parameters
+    ----------
+    observations : Observations
+        Measured outputs of the model.
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s].
+    vehicle : Vehicle, optional
+        The car (default the paper's car of the observations' model).
+    gd_n0 : float, optional
+        Road level [m^3] (default class C's).
+    reference, reference_noise, noise_floor_rel, n_low
+        As for :func:`identify_vehicle`.
+
+    Returns
+    -------
+    float
+        The exact log-likelihood of the decimated, detrended record [nats].
+    """
+    from .road.iso8608 import class_gd_n0
+    from .vehicle.files import vehicle_template
+
+    vehicle = vehicle_template(observations.model) if vehicle is None else vehicle
+    gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)
+    data = _prepare(observations, speed, vehicle, reference, reference_noise, noise_floor_rel)
+    return _Likelihood(vehicle, (), gd0, False, data, observations.names, n_low)(np.zeros(0))[0]

@@ -1,0 +1,242 @@
+"""Grey-box identification: the scale ambiguity, recovery of random cars, calibration."""
+
+import json
+
+import numpy as np
+import pytest
+
+from roadss.drive_simulation import simulate_drive
+from roadss.estimate import KalmanRoadEstimator
+from roadss.identification import (
+    FIXED,
+    free_parameters,
+    identify_vehicle,
+    log_likelihood,
+    scaled_vehicle,
+)
+from roadss.metrics import band_limit, mac
+from roadss.road.files import ProfileData
+from roadss.road.iso8608 import class_gd_n0
+from roadss.sensors import observation_set
+from roadss.vehicle import build_model, modal_analysis, read_vehicle, vehicle_template
+
+V, FS = 20.0, 200.0
+WHEEL_FIELDS = ("mu_front", "mu_rear", "ks_front", "ks_rear", "cs_front", "cs_rear")
+TYRES = ("kt_front", "kt_rear")
+
+
+def random_car(seed):
+    """The paper's car with springs, dampers, tyres and wheel masses off by up to 25 % and a
+    10-40 % payload."""
+    rng = np.random.default_rng(seed)
+    factors = dict(zip(WHEEL_FIELDS + TYRES, rng.uniform(0.75, 1.25, 8)))
+    factors["payload"] = rng.uniform(1.1, 1.4)
+    return scaled_vehicle(vehicle_template("full"), factors)
+
+
+def band_macs(estimate, roads, speed):
+    return np.array(
+        [
+            mac(band_limit(r_hat, FS, speed), band_limit(r, FS, speed))
+            for r_hat, r in zip(estimate, roads)
+        ]
+    )
+
+
+def reference_of(drive, speed):
+    """The road under the front wheels as a profile: front axle at 0 m at the first sample."""
+    t = drive.sensors.time - drive.sensors.time[0]
+    return ProfileData(speed * t, {"left": drive.roads[0], "right": drive.roads[1]}, "reference")
+
+
+@pytest.fixture(scope="module")
+def drives():
+    """Three random cars, each on a 60 s class C drive at 20 dB."""
+    out = []
+    for seed in (11, 12, 13):
+        car = random_car(seed)
+        drive = simulate_drive(car, "C", seed, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+        out.append((car, drive))
+    return out
+
+
+def test_scaling_the_whole_car_leaves_the_likelihood_unchanged():
+    car = vehicle_template("full")
+    drive = simulate_drive(car, "C", 4, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    fields = [n for n in car.values if n not in ("a1", "a2", "b1", "b2")]
+    bigger = scaled_vehicle(car, {n: 1.3 for n in fields})
+    base = log_likelihood(obs, V, car)
+    # the same equations of motion divided by 1.3: equal to rounding (2e-9 nats measured)
+    assert log_likelihood(obs, V, bigger) == pytest.approx(base, abs=1e-6)
+    # while 1 % on the sprung mass alone is seen (3.8 nats measured)
+    assert base - log_likelihood(obs, V, scaled_vehicle(car, {"ms": 1.01})) > 1.0
+    # and freeing every parameter is refused with the reason
+    with pytest.raises(ValueError, match="scale undetermined"):
+        free_parameters("full", ["payload", "mu_front", "mu_rear", *WHEEL_FIELDS[2:], *TYRES])
+
+
+def test_free_parameter_choices():
+    assert free_parameters("full", "none") == ()
+    assert free_parameters("full", "payload") == ("payload",)
+    everything = free_parameters("full", "all")
+    assert everything[0] == "payload" and FIXED["full"] not in everything
+    assert set(everything) == {"payload", "mu_rear", *WHEEL_FIELDS[2:], *TYRES}
+    assert free_parameters("quarter", "all") == ("payload", "ks", "cs", "kt")
+    assert free_parameters("full", "ks_front, cs_rear") == ("ks_front", "cs_rear")
+    with pytest.raises(ValueError, match="cannot identify 'a1'"):
+        free_parameters("full", ["a1"])
+    with pytest.raises(ValueError, match="payload already scales ms"):
+        free_parameters("full", ["payload", "ms"])
+    with pytest.raises(ValueError, match="fixed must be one of"):
+        free_parameters("full", "all", fixed="wheelbase")
+
+
+def test_one_parameter_agrees_with_a_likelihood_scan():
+    """The maximum and the curvature of a 1-D scan of the likelihood are where the scoring
+    iteration stops and what its Fisher information says (observed and expected information
+    agree asymptotically)."""
+    truth = vehicle_template("full")
+    prior = scaled_vehicle(truth, {"ks_front": 1.2})
+    drive = simulate_drive(truth, "C", 5, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    gd = class_gd_n0("C")
+    found = identify_vehicle(obs, V, prior, free=["ks_front"], gd_n0=gd, fit_road_level=False)
+    assert found.converged
+    p = found.parameters[0]
+    x = np.linspace(-3, 3, 13)
+    scan = [
+        log_likelihood(
+            obs,
+            V,
+            scaled_vehicle(prior, {"ks_front": (p.value + xi * p.standard_error) / p.prior}),
+            gd,
+        )
+        for xi in x
+    ]
+    a, b, _ = np.polyfit(x, scan, 2)
+    assert abs(-b / (2 * a)) < 0.1  # the maximum, in standard errors
+    assert np.sqrt(-1 / (2 * a)) == pytest.approx(1.0, abs=0.1)  # the curvature's SE
+    assert abs(p.value - 1e4) < 4 * p.standard_error  # and the truth is within reach
+
+
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_random_cars_are_recovered(drives, index):
+    """Output-only identification of a random car from the paper's car: every parameter within
+    4 standard errors of the truth (in the scale of the fixed front wheel mass), the body and
+    wheel modes within 5 %, and the road as good as with the true car."""
+    car, drive = drives[index]
+    obs = observation_set(drive.sensors, "full")
+    found = identify_vehicle(obs, V, free="all")
+    assert found.converged
+    truth, got = car.params(), found.vehicle.params()
+    scale = got.mu_front / truth.mu_front  # the identified car is the truth times this
+    payload = car.values["ms"] / vehicle_template("full").values["ms"]
+    for p in found.parameters[:-1]:
+        true = payload if p.name == "payload" else getattr(truth, p.name)
+        assert abs(p.value - true * scale) < 4 * p.standard_error, p
+    true_modes = modal_analysis(build_model("full", truth))
+    modes = modal_analysis(build_model("full", got))
+    np.testing.assert_allclose(modes.undamped_hz, true_modes.undamped_hz, rtol=0.05)
+    np.testing.assert_allclose(modes.damping_ratio, true_modes.damping_ratio, rtol=0.05)
+    with_truth = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
+    identified = KalmanRoadEstimator("full", vehicle=found.vehicle).fit(obs, V)
+    # as good as the true car (within 3e-4 measured); the true car itself reaches 0.9886-0.993
+    # on the rear wheels of these cars, 0.995-0.997 on the front ones
+    assert np.all(
+        band_macs(identified.road_, drive.roads, V)
+        > band_macs(with_truth.road_, drive.roads, V) - 0.002
+    )
+
+
+def test_a_reference_road_beats_the_responses_alone(drives):
+    car, drive = drives[0]
+    obs = observation_set(drive.sensors, "full")
+    alone = identify_vehicle(obs, V, free="all")
+    calibrated = identify_vehicle(obs, V, free="all", reference=reference_of(drive, V))
+    assert calibrated.reference and not alone.reference
+    truth, payload = car.params(), car.values["ms"] / vehicle_template("full").values["ms"]
+
+    def errors(found):
+        scale = found.vehicle.params().mu_front / truth.mu_front
+        return np.array(
+            [
+                p.value / ((payload if p.name == "payload" else getattr(truth, p.name)) * scale) - 1
+                for p in found.parameters[:-1]
+            ]
+        )
+
+    se = lambda found: np.array([p.standard_error / p.value for p in found.parameters[:-1]])  # noqa: E731
+    # measured: standard errors 10x smaller, errors 2-10x
+    assert np.all(se(calibrated) < se(alone) / 3)
+    assert np.abs(errors(calibrated)).max() < np.abs(errors(alone)).max() / 2
+
+
+def test_a_calibrated_car_estimates_another_drive(drives, tmp_path):
+    """Calibrated on one drive over its profiled road, then used on another road class and
+    speed without identification: >= 0.99 band MAC on every wheel (the issue's target)."""
+    car, drive = drives[1]
+    found = identify_vehicle(
+        observation_set(drive.sensors, "full"), V, free="all", reference=reference_of(drive, V)
+    )
+    toml, report = found.write(tmp_path / "identified.toml")
+    summary = json.loads(report.read_text())
+    assert summary["reference"] and summary["converged"]
+    assert set(summary["parameters"]) == {*found.factors, "gd_n0"}
+    assert np.array(summary["correlation"]).shape == (len(found.parameters),) * 2
+    other = simulate_drive(car, "D", 21, speed=14.0, duration=60.0, fs=FS, snr_db=20.0)
+    est = KalmanRoadEstimator("full", vehicle=read_vehicle(toml)).fit(
+        observation_set(other.sensors, "full"), 14.0
+    )
+    assert np.all(band_macs(est.road_, other.roads, 14.0) > 0.99)
+
+
+def test_reference_errors(drives):
+    _, drive = drives[0]
+    obs = observation_set(drive.sensors, "full")
+    short = ProfileData(np.linspace(0, 2, 50), {"left": np.zeros(50), "right": np.zeros(50)}, "x")
+    with pytest.raises(ValueError, match="at least 64 are needed"):
+        identify_vehicle(obs, V, reference=short)
+    three = ProfileData(np.linspace(0, 1300, 999), {k: np.zeros(999) for k in "abc"}, "y")
+    with pytest.raises(ValueError, match="needs columns left and right"):
+        identify_vehicle(obs, V, reference=three)
+
+
+def test_identify_command(drives, tmp_path):
+    from roadss.cli import main
+
+    car, drive = drives[2]
+    drive.write(tmp_path / "drive")
+    out = tmp_path / "car.toml"
+    assert (
+        main(
+            [
+                "identify",
+                str(tmp_path / "drive" / "sensors.csv"),
+                "--speed",
+                "20",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    identified = read_vehicle(out)
+    assert identified.values["mu_front"] == vehicle_template("full").values["mu_front"]  # held
+    summary = json.loads(out.with_suffix(".json").read_text())
+    assert summary["fixed"] == "mu_front" and not summary["reference"]
+    assert (
+        main(
+            [
+                "identify",
+                str(tmp_path / "drive" / "sensors.csv"),
+                "--speed",
+                "20",
+                "--free",
+                "ks_front,wheelbase",
+                "--out",
+                str(out),
+            ]
+        )
+        == 2
+    )
