@@ -26,7 +26,7 @@ estimates = {
     "ICA": roadss.RoadICA("full").fit(obs).road_,
     "Kalman filter": roadss.KalmanRoadEstimator("full", smoother=False).fit(obs, speed=15.0).road_,
     "RTS smoother": roadss.KalmanRoadEstimator("full").fit(obs, speed=15.0).road_,
-    "RTS + payload search": roadss.KalmanRoadEstimator("full", mass_factors=(1.0, 1.2, 1.4, 1.6))
+    "RTS + payload identified": roadss.KalmanRoadEstimator("full", identify="payload")
     .fit(obs, speed=15.0)
     .road_,
 }

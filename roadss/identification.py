@@ -204,8 +204,9 @@ class Identification:
         The identified car (the prior with the free parameters set).
     parameters : tuple of Parameter
         The free parameters, then ``gd_n0`` (the road level [m^3]).
-    correlation : ndarray, shape (n_free + 1, n_free + 1)
-        Correlation matrix of the estimates (log parameters), in the order of ``parameters``.
+    covariance : ndarray, shape (n, n)
+        Covariance of the estimates' logarithms (the inverse Fisher information), in the order
+        of ``parameters`` (the road level last, when it was fitted).
     log_likelihood : float
         At the optimum, of the decimated record.
     iterations : int
@@ -222,7 +223,7 @@ class Identification:
 
     vehicle: object
     parameters: tuple
-    correlation: np.ndarray
+    covariance: np.ndarray
     log_likelihood: float
     iterations: int
     converged: bool
@@ -234,6 +235,12 @@ class Identification:
     def gd_n0(self) -> float:
         """The identified road level Gd(n0) [m^3]."""
         return self.parameters[-1].value
+
+    @property
+    def correlation(self) -> np.ndarray:
+        """Correlation matrix of the estimates, shape of :attr:`covariance`."""
+        se = np.sqrt(np.diag(self.covariance))
+        return self.covariance / np.outer(se, se)
 
     @property
     def factors(self) -> dict:
@@ -510,11 +517,9 @@ def identify_vehicle(
     theta, ll, info, iterations, converged = _maximise(loglik, np.zeros(lo.size), lo, hi)
     try:
         cov = np.linalg.inv(info)
-        se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-        corr = cov / np.outer(se, se)
     except np.linalg.LinAlgError:
-        se = np.full(theta.size, np.nan)
-        corr = np.full((theta.size, theta.size), np.nan)
+        cov = np.full((theta.size, theta.size), np.nan)
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     identified = scaled_vehicle(vehicle, dict(zip(names, np.exp(theta[: len(names)]))))
     params = vehicle.params()
     priors = [1.0 if n == "payload" else float(getattr(params, n)) for n in names]
@@ -528,7 +533,7 @@ def identify_vehicle(
     return Identification(
         identified,
         parameters,
-        corr,
+        cov,
         ll,
         iterations,
         converged,
