@@ -152,7 +152,8 @@ class SteadyStateFilter:
     def _start_system(self, n_time: int, trend):
         """What the start's least squares needs besides the data, cached per record length and
         trend: M, the normal matrix A (unknowns y with m = C0 y, then the trend coefficients),
-        C0 and the trend terms' innovations Psi, S^-1 Psi."""
+        C0, the trend basis and S^-1 Psi, shape (n_terms, n_z, n_time), of the trend terms'
+        innovations Psi."""
         key = (n_time, trend)
         if key in self._start_cache:
             return self._start_cache[key]
@@ -165,23 +166,38 @@ class SteadyStateFilter:
         G = G - MN.T @ G @ MN
         C0 = self.stationary_covariance() - self.P_prior
         basis = self.trend_basis(N, trend)  # (n_terms, N)
-        columns = []
-        for i in range(nz):
-            for row in basis:
-                signal = np.zeros((nz, N))
-                signal[i] = row
-                columns.append(self._innovations_of(M, signal))
-        p = len(columns)
+        p = nz * basis.shape[0]
         A = np.zeros((n + p, n + p))
         A[:n, :n] = np.eye(n) + G @ C0
-        Psi = SPsi = None
+        SPsi = None
         if p:
-            Psi = np.stack(columns, axis=-1)  # (nz, N, p)
-            SPsi = np.linalg.solve(self.S, Psi.reshape(nz, -1)).reshape(Psi.shape)
-            G_mc = np.column_stack([self._back(M, c) for c in columns])
+            # the innovations of each channel's trend terms, column c = (channel i, term j): the
+            # response sigma to a unit step by a recurrence; the response to k is the sum of
+            # sigma up to k - 1 (time invariance), so that to tau = -1 + 2k/(N-1) is a cumsum
+            Psi = np.empty((p, nz, N))
+            FK, terms = F @ self.K, basis.shape[0]
+            for i in range(nz):
+                sigma = Psi[i * terms]
+                discrete_recurrence(
+                    M,
+                    FK[:, [i]],
+                    np.zeros((n, 1)),
+                    np.ones((1, N)),
+                    C=-H,
+                    D=np.eye(nz)[:, [i]],
+                    out=sigma,
+                )
+                if terms == 2:
+                    ramp = Psi[i * terms + 1]
+                    ramp[:, 0] = 0.0
+                    np.cumsum(sigma[:, :-1], axis=1, out=ramp[:, 1:])
+                    ramp *= 2.0 / (N - 1)
+                    ramp -= sigma
+            SPsi = np.linalg.inv(self.S) @ Psi
+            G_mc = np.column_stack([self._back(M, c) for c in Psi])
             A[:n, n:] = G_mc
             A[n:, :n] = G_mc.T @ C0
-            A[n:, n:] = np.einsum("ikp,ikq->pq", Psi, SPsi)
+            A[n:, n:] = Psi.reshape(p, -1) @ SPsi.reshape(p, -1).T
         self._start_cache = {key: (M, A, C0, basis, SPsi)}  # one record length at a time
         return self._start_cache[key]
 
@@ -208,7 +224,7 @@ class SteadyStateFilter:
         rhs = np.zeros(A.shape[0])
         rhs[:n] = self._back(M, e0)
         if SPsi is not None:
-            rhs[n:] = np.einsum("ikp,ik->p", SPsi, e0)
+            rhs[n:] = SPsi.reshape(SPsi.shape[0], -1) @ e0.ravel()
         sol = np.linalg.solve(A, rhs)
         y, c = sol[:n], sol[n:]
         m = C0 @ y
@@ -223,8 +239,8 @@ class SteadyStateFilter:
         ----------
         n_time : int
             Number of samples.
-        degree : int or None
-            Polynomial degree (None: no trend).
+        degree : {None, 0, 1}
+            Polynomial degree (None: no trend; 0: an offset; 1: an offset and a drift).
 
         Returns
         -------
@@ -233,6 +249,8 @@ class SteadyStateFilter:
         """
         if degree is None:
             return np.zeros((0, n_time))
+        if degree not in (0, 1):
+            raise ValueError(f"trend must be None, 0 or 1, got {degree!r}")
         tau = np.linspace(-1.0, 1.0, n_time)
         return np.vstack([tau**k for k in range(int(degree) + 1)])
 
@@ -243,7 +261,7 @@ class SteadyStateFilter:
         ----------
         z : array_like, shape (n_z, n_time)
             Measurements.
-        trend : int, optional
+        trend : {None, 0, 1}
             Each sensor also carries an unknown polynomial of this degree in time (0: an
             offset, 1: an offset and a linear drift), estimated with the states (flat prior).
         smooth : bool
