@@ -443,6 +443,7 @@ def identify_vehicle(
     n_low: float = 0.011,
     gd_n0: float = None,
     fit_road_level: bool = True,
+    nonlinear_rounds: int = 3,
 ) -> Identification:
     """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
 
@@ -454,9 +455,12 @@ def identify_vehicle(
     speed : float or array_like, shape (n_time,)
         Speed [m/s]; the road filter uses its mean.
     vehicle : Vehicle, optional
-        The prior car (default the paper's car of the observations' model). Nonlinear springs
-        and dampers enter through their linearised rates; identifying one scales its whole
-        characteristic.
+        The prior car (default the paper's car of the observations' model). Identifying a
+        nonlinear spring or damper scales its whole characteristic. For a nonlinear car the
+        likelihood is that of the measurements less the response to the residual suspension
+        forces at the states the nonlinear estimator finds
+        (:attr:`~roadss.estimate.kalman.KalmanRoadEstimator.linear_measurements_`), and
+        estimation and identification alternate ``nonlinear_rounds`` times.
     free : {"all", "payload"} or sequence of str
         What to identify (:func:`free_parameters`).
     fixed : str, optional
@@ -479,6 +483,8 @@ def identify_vehicle(
         Starting road level [m^3] (default class C's).
     fit_road_level : bool
         Identify the road level too (False: hold it at ``gd_n0``).
+    nonlinear_rounds : int
+        Rounds of estimation and identification for a nonlinear car.
 
     Returns
     -------
@@ -504,31 +510,59 @@ def identify_vehicle(
     lo_f, hi_f = (float(b) for b in bounds)
     if not 0 < lo_f < 1 < hi_f:
         raise ValueError(f"bounds must be (low < 1 < high) factors, got {bounds!r}")
-    data = _prepare(observations, speed, vehicle, reference, reference_noise, noise_floor_rel)
     gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)
-    loglik = _Likelihood(vehicle, names, gd0, fit_road_level, data, observations.names, n_low)
-    # the log factors on the prior values, then the log of the road level relative to gd0
-    lo, hi = np.full(len(names), np.log(lo_f)), np.full(len(names), np.log(hi_f))
-    if fit_road_level:
+    args = (vehicle, speed, names, fixed, gd0, fit_road_level, np.log([lo_f, hi_f]))
+    options = (reference, reference_noise, noise_floor_rel, n_low)
+    if vehicle.linear:
+        return _identify(observations, *args, np.zeros(len(names) + fit_road_level), *options)
+    from .estimate.kalman import KalmanRoadEstimator
+
+    check_positive("nonlinear_rounds", nonlinear_rounds)
+    car, gd, theta = vehicle, gd0, np.zeros(len(names) + fit_road_level)
+    for _ in range(int(nonlinear_rounds)):
+        # the measurements the current car's linearised model explains, then the car again
+        estimator = KalmanRoadEstimator(
+            model, vehicle=car, gd_n0=gd, noise_floor_rel=noise_floor_rel, n_low=n_low
+        )
+        linear = estimator.fit(observations, speed).linear_measurements_
+        corrected = dataclasses.replace(observations, signals=linear)
+        found = _identify(corrected, *args, theta, *options)
+        car, gd = found.vehicle, found.gd_n0
+        theta = np.log([p.value / p.prior for p in found.parameters][: theta.size])
+    return found
+
+
+def _identify(
+    observations, prior, speed, names, fixed, gd0, fit_level, log_bounds, theta0, *options
+) -> Identification:
+    """Maximise the likelihood of the linearised car over log factors on ``prior`` (and the log
+    of Gd(n0) / gd0), from ``theta0``."""
+    from .road.iso8608 import class_gd_n0
+
+    reference, reference_noise, noise_floor_rel, n_low = options
+    data = _prepare(observations, speed, prior, reference, reference_noise, noise_floor_rel)
+    loglik = _Likelihood(prior, names, gd0, fit_level, data, observations.names, n_low)
+    lo, hi = np.full(len(names), log_bounds[0]), np.full(len(names), log_bounds[1])
+    if fit_level:
         lo = np.append(lo, np.log(class_gd_n0("A") / 4 / gd0))
         hi = np.append(hi, np.log(class_gd_n0("H") * 4 / gd0))
     if lo.size == 0:
         raise ValueError("nothing to identify: free no parameter and fit_road_level=False")
-    theta, ll, info, iterations, converged = _maximise(loglik, np.zeros(lo.size), lo, hi)
+    theta, ll, info, iterations, converged = _maximise(loglik, np.clip(theta0, lo, hi), lo, hi)
     try:
         cov = np.linalg.inv(info)
     except np.linalg.LinAlgError:
         cov = np.full((theta.size, theta.size), np.nan)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    identified = scaled_vehicle(vehicle, dict(zip(names, np.exp(theta[: len(names)]))))
-    params = vehicle.params()
+    identified = scaled_vehicle(prior, dict(zip(names, np.exp(theta[: len(names)]))))
+    params = prior.params()
     priors = [1.0 if n == "payload" else float(getattr(params, n)) for n in names]
     parameters = tuple(
         Parameter(n, p, p * float(np.exp(t)), p * float(np.exp(t)) * s)
         for n, p, t, s in zip(names, priors, theta, se)
     )
-    level = float(np.exp(theta[-1])) if fit_road_level else 1.0
-    se_level = float(se[-1]) if fit_road_level else 0.0
+    level = float(np.exp(theta[-1])) if fit_level else 1.0
+    se_level = float(se[-1]) if fit_level else 0.0
     parameters += (Parameter("gd_n0", gd0, gd0 * level, gd0 * level * se_level),)
     return Identification(
         identified,

@@ -240,3 +240,34 @@ def test_identify_command(drives, tmp_path):
         )
         == 2
     )
+
+
+def test_a_nonlinear_car_is_identified_through_its_residual_forces():
+    """A car with 1:3 bilinear dampers: the linear likelihood alone runs to the bounds (payload
+    3, tyres 1/3, band MAC 0.22-0.34 measured); alternating the nonlinear estimator's
+    correction and the identification recovers a car whose road is the true car's (within
+    0.0012 measured; 0.003 allowed)."""
+    import dataclasses
+
+    from roadss.vehicle import Bilinear
+
+    base = vehicle_template("full")
+    damper = Bilinear(500.0, 1500.0)
+    prior = dataclasses.replace(base, values={**base.values, "cs_front": damper, "cs_rear": damper})
+    rng = np.random.default_rng(1)
+    factors = {**dict(zip(WHEEL_FIELDS + TYRES, rng.uniform(0.8, 1.2, 8))), "payload": 1.3}
+    truth = scaled_vehicle(prior, factors)
+    fs = 500.0
+    drive = simulate_drive(truth, "C", 1, speed=V, duration=60.0, fs=fs, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    found = identify_vehicle(obs, V, prior, free="all")
+    assert found.converged and not found.vehicle.linear
+    assert isinstance(found.vehicle.values["cs_front"], Bilinear)  # its shape kept
+
+    def band(car):
+        road = KalmanRoadEstimator("full", vehicle=car).fit(obs, V).road_
+        return np.array(
+            [mac(band_limit(e, fs, V), band_limit(r, fs, V)) for e, r in zip(road, drive.roads)]
+        )
+
+    assert np.all(band(found.vehicle) > band(truth) - 0.003)

@@ -89,6 +89,10 @@ class KalmanRoadEstimator(BaseEstimator):
         Measurement-noise covariance used.
     log_likelihood_ : float
         Innovation log-likelihood of the final pass.
+    linear_measurements_ : ndarray, shape (n_z, n_time)
+        The measurements less the modelled response to a nonlinear car's residual suspension
+        forces at the final states (what the linearised car explains); the measurements
+        themselves for a linear car.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
         out (:meth:`roadss.estimate.steady_state.SteadyStateFilter.observer`): a fixed-gain
@@ -283,7 +287,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.log_likelihood_ = ll
         if response is not None:
             (xs if self.smoother else xf)[: response.n_states] += added
-        self.R_ = R
+        self.R_, self.linear_measurements_ = R, z_fit
         self.states_ = xs if self.smoother else xf
         self.road_ = self.states_[aug.road_index]
         self.road_names_ = build_model(self.model).input_names
