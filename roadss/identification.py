@@ -48,6 +48,7 @@ from .estimate.augment import AugmentedModel, augment
 from .estimate.noise import measurement_covariance
 from .estimate.steady_state import SteadyStateFilter
 from .validation import check_positive
+from .vehicle.characteristics import Bilinear, Linear
 
 __all__ = [
     "FIXED",
@@ -85,7 +86,7 @@ def _dynamic_fields(model: str) -> tuple:
     return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]) if f.name not in GEOMETRY)
 
 
-def free_parameters(model: str, identify="payload", fixed: str = None) -> tuple:
+def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=None) -> tuple:
     """The parameters a choice of ``identify`` frees, checked.
 
     Parameters
@@ -96,9 +97,13 @@ def free_parameters(model: str, identify="payload", fixed: str = None) -> tuple:
         ``"payload"``: the sprung mass and its inertias by one factor; ``"all"``: the payload
         and every wheel mass, spring, damper and tyre rate but ``fixed``; or field names of the
         model's parameters (:mod:`roadss.vehicle.params`), ``"payload"`` among them if wanted
-        (the inertias ``ix``, ``iy`` on their own are biased: module docstring).
+        (the inertias ``ix``, ``iy`` on their own are biased: module docstring), and
+        ``<damper>_ratio`` (e.g. ``cs_front_ratio``) for a damper's rebound-to-compression
+        ratio.
     fixed : str, optional
         The parameter held for the scale (default :data:`FIXED` of the model).
+    vehicle : Vehicle, optional
+        The prior car: with ``"all"``, each of its bilinear dampers' ratios is free too.
 
     Returns
     -------
@@ -115,20 +120,27 @@ def free_parameters(model: str, identify="payload", fixed: str = None) -> tuple:
         if identify == "payload":
             return ("payload",)
         if identify == "all":
+            ratios = tuple(
+                f"{n}_ratio"
+                for n in dynamic
+                if vehicle is not None and isinstance(vehicle.values[n], Bilinear)
+            )
             if fixed in PAYLOAD:
-                return tuple(n for n in dynamic if n != fixed)
-            return ("payload",) + tuple(n for n in dynamic if n not in PAYLOAD and n != fixed)
+                return tuple(n for n in dynamic if n != fixed) + ratios
+            rest = tuple(n for n in dynamic if n not in PAYLOAD and n != fixed)
+            return ("payload",) + rest + ratios
         identify = [s.strip() for s in identify.split(",") if s.strip()]
     names = tuple(identify)
+    dampers = [f"{n}_ratio" for n in dynamic if n.startswith("cs")]
     for name in names:
-        if name not in dynamic and name != "payload":
+        if name not in dynamic and name != "payload" and name not in dampers:
             raise ValueError(
                 f"cannot identify {name!r} of a {model} car: choose among payload, "
                 f"{', '.join(dynamic)} (geometry is not identified)"
             )
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
-    covered = set(names) - {"payload"}
+    covered = set(names) - {"payload"} - set(dampers)
     if "payload" in names:
         both = covered & set(PAYLOAD)
         if both:
@@ -153,7 +165,9 @@ def scaled_vehicle(vehicle, factors: dict):
     vehicle : Vehicle
         The car.
     factors : dict
-        ``{name: factor}``; ``"payload"`` scales the sprung mass and its inertias.
+        ``{name: factor}``; ``"payload"`` scales the sprung mass and its inertias;
+        ``"<damper>_ratio"`` is not a factor but the damper's rebound-to-compression ratio (a
+        bilinear damper of the same mean rate).
 
     Returns
     -------
@@ -164,6 +178,11 @@ def scaled_vehicle(vehicle, factors: dict):
 
     values = dict(vehicle.values)
     for name, factor in factors.items():
+        if name.endswith("_ratio"):  # a damper's rebound/compression ratio, its mean kept
+            field = name[: -len("_ratio")]
+            mean = values[field].linear_rate()
+            values[field] = Bilinear(2 * mean / (1 + factor), 2 * mean * factor / (1 + factor))
+            continue
         targets = [n for n in PAYLOAD if n in values] if name == "payload" else [name]
         for target in targets:
             value = values[target]
@@ -505,31 +524,108 @@ def identify_vehicle(
         raise ValueError(
             f"vehicle describes a {vehicle.model} car; the observations are of {model}"
         )
-    names = free_parameters(model, free, fixed)
+    names = free_parameters(model, free, fixed, vehicle)
     fixed = FIXED[model] if fixed is None else fixed
     lo_f, hi_f = (float(b) for b in bounds)
     if not 0 < lo_f < 1 < hi_f:
         raise ValueError(f"bounds must be (low < 1 < high) factors, got {bounds!r}")
     gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)
-    args = (vehicle, speed, names, fixed, gd0, fit_road_level, np.log([lo_f, hi_f]))
+    ratios = tuple(n for n in names if n.endswith("_ratio"))
+    rates = tuple(n for n in names if n not in ratios)
+    ratio = {n: _ratio_of(vehicle.values[n[: -len("_ratio")]]) for n in ratios}
+    vehicle = scaled_vehicle(vehicle, ratio)  # a linear damper whose ratio is free: bilinear
+    log_bounds = np.log([lo_f, hi_f])
     options = (reference, reference_noise, noise_floor_rel, n_low)
+    theta = np.zeros(len(rates) + fit_road_level)
     if vehicle.linear:
-        return _identify(observations, *args, np.zeros(len(names) + fit_road_level), *options)
+        args = (vehicle, speed, rates, fixed, gd0, fit_road_level, log_bounds)
+        return _identify(observations, *args, theta, *options)
     from .estimate.kalman import KalmanRoadEstimator
 
     check_positive("nonlinear_rounds", nonlinear_rounds)
-    car, gd, theta = vehicle, gd0, np.zeros(len(names) + fit_road_level)
+    car, gd, ratio_se, start = vehicle, gd0, {}, dict(ratio)
     for _ in range(int(nonlinear_rounds)):
         # the measurements the current car's linearised model explains, then the car again
         estimator = KalmanRoadEstimator(
             model, vehicle=car, gd_n0=gd, noise_floor_rel=noise_floor_rel, n_low=n_low
-        )
-        linear = estimator.fit(observations, speed).linear_measurements_
-        corrected = dataclasses.replace(observations, signals=linear)
-        found = _identify(corrected, *args, theta, *options)
+        ).fit(observations, speed)
+        linear = estimator.linear_measurements_
+        if ratios:
+            linear, ratio, ratio_se = _damper_ratios(
+                estimator, car, ratios, observations, speed, gd
+            )
+        prior = scaled_vehicle(vehicle, ratio)
+        args = (prior, speed, rates, fixed, gd0, fit_road_level, log_bounds)
+        found = _identify(dataclasses.replace(observations, signals=linear), *args, theta, *options)
         car, gd = found.vehicle, found.gd_n0
         theta = np.log([p.value / p.prior for p in found.parameters][: theta.size])
-    return found
+    if not ratios:
+        return found
+    # the ratios' errors are taken as uncorrelated with the rates' (a separate least squares)
+    k = len(rates)
+    added = tuple(Parameter(n, start[n], ratio[n], ratio_se[n]) for n in ratios)
+    variances = [(ratio_se[n] / ratio[n]) ** 2 for n in ratios]
+    m = found.covariance.shape[0]
+    cov = np.zeros((m + len(ratios),) * 2)
+    order = list(range(k)) + list(range(m, m + len(ratios))) + list(range(k, m))
+    cov[:m, :m] = found.covariance
+    cov[m:, m:] = np.diag(variances)
+    cov = cov[np.ix_(order, order)]
+    parameters = found.parameters[:k] + added + found.parameters[k:]
+    return dataclasses.replace(found, parameters=parameters, covariance=cov)
+
+
+def _ratio_of(damper) -> float:
+    """Rebound-to-compression ratio of a damper (1 unless bilinear)."""
+    return damper.rebound / damper.compression if isinstance(damper, Bilinear) else 1.0
+
+
+def _damper_ratios(estimator, car, ratios, observations, speed, gd):
+    """Each bilinear damper's asymmetry by least squares at the estimator's states.
+
+    A bilinear damper of mean rate c and rebound - compression = 2 b adds the residual force
+    b |v| to its linearised car: the measurements are the linear car's response plus
+    sum_j b_j Y_j, with Y_j the response to |v| at damper j's corners. Given the states, the
+    b_j are a generalised least squares on the innovations of the stationary filter (linear in
+    its data). Returns the measurements less every residual, the ratios and their standard
+    errors."""
+    from .estimate.nonlinear import ResidualResponse
+    from .vehicle.files import Vehicle
+    from .vehicle.models import build_model
+
+    model = build_model(car.model, car.params())
+    names, z = observations.names, np.asarray(observations.signals, dtype=float)
+    fs = 1.0 / float(observations.time[1] - observations.time[0])
+    fields = [n[: -len("_ratio")] for n in ratios]
+    rate = {f: car.values[f].linear_rate() for f in fields}
+    plain = Vehicle(car.model, {**car.values, **{f: Linear(rate[f]) for f in fields}})
+    x = estimator.states_[: ResidualResponse(plain, model, names, fs).n_states]
+    other = 0.0 if plain.linear else ResidualResponse(plain, model, names, fs)(x)[1]
+    z_other = z - other
+    Y = [
+        ResidualResponse(
+            Vehicle(car.model, {**plain.values, f: Bilinear(rate[f] - 1.0, rate[f] + 1.0)}),
+            model,
+            names,
+            fs,
+        )(x)[1]
+        - other
+        for f in fields
+    ]
+    aug = augment(model, names, fs, float(np.mean(speed)), gd, estimator.n_low)
+    detrend = lambda v: signal.detrend(v, axis=1, type="linear")  # noqa: E731
+    ss = SteadyStateFilter(aug, estimator.R_)
+    e = ss.stationary_innovations(detrend(z_other))[0]
+    psi = [ss.stationary_innovations(detrend(y))[0] for y in Y]
+    Sinv = np.linalg.inv(ss.S)
+    normal = np.array([[np.sum(a * (Sinv @ b)) for b in psi] for a in psi])
+    b = np.linalg.solve(normal, [np.sum(a * (Sinv @ e)) for a in psi])
+    se_b = np.sqrt(np.diag(np.linalg.inv(normal)))
+    b = np.clip(b, [-0.9 * rate[f] for f in fields], [0.9 * rate[f] for f in fields])
+    linear = z_other - sum(bj * y for bj, y in zip(b, Y))
+    ratio = {r: (rate[f] + bj) / (rate[f] - bj) for r, f, bj in zip(ratios, fields, b)}
+    se = {r: 2 * rate[f] / (rate[f] - bj) ** 2 * s for r, f, bj, s in zip(ratios, fields, b, se_b)}
+    return linear, ratio, se
 
 
 def _identify(

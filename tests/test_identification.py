@@ -90,6 +90,15 @@ def test_free_parameter_choices():
         free_parameters("full", ["payload", "ms"])
     with pytest.raises(ValueError, match="fixed must be one of"):
         free_parameters("full", "all", fixed="wheelbase")
+    import dataclasses
+
+    from roadss.vehicle import Bilinear
+
+    base = vehicle_template("full")
+    bilinear = dataclasses.replace(base, values={**base.values, "cs_rear": Bilinear(500.0, 1500.0)})
+    assert free_parameters("full", "all", vehicle=bilinear)[-1] == "cs_rear_ratio"
+    with pytest.raises(ValueError, match="cannot identify 'ks_front_ratio'"):
+        free_parameters("full", ["ks_front_ratio"])
 
 
 def test_one_parameter_agrees_with_a_likelihood_scan():
@@ -243,26 +252,35 @@ def test_identify_command(drives, tmp_path):
 
 
 def test_a_nonlinear_car_is_identified_through_its_residual_forces():
-    """A car with 1:3 bilinear dampers: the linear likelihood alone runs to the bounds (payload
-    3, tyres 1/3, band MAC 0.22-0.34 measured); alternating the nonlinear estimator's
-    correction and the identification recovers a car whose road is the true car's (within
-    0.0012 measured; 0.003 allowed)."""
+    """Dampers 1:3 in front and 1:4 at the rear, the prior's 1:2. The linear likelihood alone
+    runs to the bounds on such a car (payload 3, tyres 1/3, band MAC 0.22-0.34 measured);
+    alternating the nonlinear estimator's correction with the identification, and the ratios'
+    least squares, recovers the ratios (2.97 and 3.95 measured) and a car whose road is the
+    true car's (within 0.001 measured; 0.003 allowed), where holding the prior's ratios gives
+    0.906-0.965."""
     import dataclasses
 
     from roadss.vehicle import Bilinear
 
     base = vehicle_template("full")
-    damper = Bilinear(500.0, 1500.0)
-    prior = dataclasses.replace(base, values={**base.values, "cs_front": damper, "cs_rear": damper})
+
+    def with_dampers(front, rear):
+        return dataclasses.replace(base, values={**base.values, "cs_front": front, "cs_rear": rear})
+
+    prior = with_dampers(Bilinear(2000 / 3, 4000 / 3), Bilinear(2000 / 3, 4000 / 3))
     rng = np.random.default_rng(1)
     factors = {**dict(zip(WHEEL_FIELDS + TYRES, rng.uniform(0.8, 1.2, 8))), "payload": 1.3}
-    truth = scaled_vehicle(prior, factors)
+    truth = scaled_vehicle(with_dampers(Bilinear(500.0, 1500.0), Bilinear(400.0, 1600.0)), factors)
     fs = 500.0
     drive = simulate_drive(truth, "C", 1, speed=V, duration=60.0, fs=fs, snr_db=20.0)
     obs = observation_set(drive.sensors, "full")
     found = identify_vehicle(obs, V, prior, free="all")
-    assert found.converged and not found.vehicle.linear
-    assert isinstance(found.vehicle.values["cs_front"], Bilinear)  # its shape kept
+    assert found.converged
+    ratios = {p.name: p for p in found.parameters if p.name.endswith("_ratio")}
+    assert ratios["cs_front_ratio"].value == pytest.approx(3.0, rel=0.05)
+    assert ratios["cs_rear_ratio"].value == pytest.approx(4.0, rel=0.05)
+    assert ratios["cs_front_ratio"].prior == pytest.approx(2.0)
+    assert np.diag(found.covariance).size == len(found.parameters)
 
     def band(car):
         road = KalmanRoadEstimator("full", vehicle=car).fit(obs, V).road_
