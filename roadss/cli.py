@@ -310,6 +310,15 @@ def _cmd_identify(args) -> int:
         f"log-likelihood {found.log_likelihood:.1f} ({found.fixed} held for the scale)"
     )
     _print_identified(found.summary())
+    if found.at_bounds:
+        from .validation import DataWarning
+
+        warnings.warn(
+            f"{', '.join(found.at_bounds)} ended at a bound (a factor 1/3 or 3 on the prior, or a "
+            "road level beyond classes A-H): check the prior vehicle file and the sensors",
+            DataWarning,
+            2,
+        )
     print("-> " + ", ".join(str(p) for p in written))
     return 0
 

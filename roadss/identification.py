@@ -238,6 +238,9 @@ class Identification:
         Rate of the record identified [Hz].
     reference : bool
         Whether a profiled reference road was used.
+    at_bounds : tuple of str
+        Parameters that ended at a bound (their standard errors do not hold: widen ``bounds``
+        or question the prior).
     """
 
     vehicle: object
@@ -249,6 +252,7 @@ class Identification:
     fixed: str
     fs: float
     reference: bool
+    at_bounds: tuple = ()
 
     @property
     def gd_n0(self) -> float:
@@ -273,7 +277,8 @@ class Identification:
         -------
         dict
             Parameters (prior, value, standard error), correlation, log-likelihood, iterations,
-            convergence, the fixed parameter, rate and whether a reference was used.
+            convergence, the fixed parameter, rate, whether a reference was used and the
+            parameters at a bound.
         """
         return {
             "parameters": {
@@ -287,6 +292,7 @@ class Identification:
             "fixed": self.fixed,
             "fs": self.fs,
             "reference": self.reference,
+            "at_bounds": list(self.at_bounds),
         }
 
     def write(self, path) -> tuple:
@@ -410,8 +416,7 @@ def _maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
                 lam = max(lam / 10, 1e-6)
                 break
             lam *= 10
-        if converged or not accepted:
-            converged = converged or lam > 1e6
+        if converged or not accepted:  # no step improves the likelihood: not converged
             break
     _, info = _information(base, runs_at(theta), _STEP)
     return theta, base[0], info, iterations, converged
@@ -660,6 +665,8 @@ def _identify(
     level = float(np.exp(theta[-1])) if fit_level else 1.0
     se_level = float(se[-1]) if fit_level else 0.0
     parameters += (Parameter("gd_n0", gd0, gd0 * level, gd0 * level * se_level),)
+    edge = (theta <= lo + 1e-9) | (theta >= hi - 1e-9)
+    at_bounds = tuple(p.name for p, e in zip(parameters, edge) if e)
     return Identification(
         identified,
         parameters,
@@ -670,6 +677,7 @@ def _identify(
         fixed,
         data[2],
         reference is not None,
+        at_bounds,
     )
 
 
