@@ -206,6 +206,7 @@ class KalmanRoadEstimator(BaseEstimator):
         KalmanRoadEstimator
             ``self``, fitted.
         """
+        from ..identification import IDENTIFY_RATE
         from ..road.distance import speed_profile
         from ..road.iso8608 import class_from_gd, class_gd_n0
         from ..sensors import Observations
@@ -258,7 +259,16 @@ class KalmanRoadEstimator(BaseEstimator):
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
         first = None  # the first smoothed states: where a nonlinear car's correction starts
-        if auto:
+        if auto and car.linear and fs >= 2 * IDENTIFY_RATE:
+            # the road level only: a first pass on the record decimated to about 200 Hz (the
+            # class band's wavelengths, 1-50 m, lie far below its Nyquist frequency)
+            q = int(fs // IDENTIFY_RATE)
+            zq = signal.decimate(detrended, q, n=8, axis=1, zero_phase=True)
+            Rq = measurement_covariance(zq, fs / q, self.noise_floor_rel)
+            coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
+            aug, _, _, xs, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
+            gd = self._road_level(xs[aug.road_index], fs / q, coarse)
+        elif auto:
             aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
             gd = self._road_level(xs[aug.road_index], fs, profile)
             first = xs if self.smoother else None

@@ -22,6 +22,8 @@ them, and their double integral would be read as a road drift.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 from scipy import linalg
 
@@ -176,7 +178,8 @@ class SteadyStateFilter:
             # sigma up to k - 1 (time invariance), so that to tau = -1 + 2k/(N-1) is a cumsum
             Psi = np.empty((p, nz, N))
             FK, terms = F @ self.K, basis.shape[0]
-            for i in range(nz):
+
+            def channel(i):
                 sigma = Psi[i * terms]
                 discrete_recurrence(
                     M,
@@ -193,8 +196,11 @@ class SteadyStateFilter:
                     np.cumsum(sigma[:, :-1], axis=1, out=ramp[:, 1:])
                     ramp *= 2.0 / (N - 1)
                     ramp -= sigma
+
+            with ThreadPoolExecutor(2) as pool:  # the compiled loops release the GIL
+                list(pool.map(channel, range(nz)))
+                G_mc = np.column_stack(list(pool.map(lambda c: self._back(M, c), Psi)))
             SPsi = np.linalg.inv(self.S) @ Psi
-            G_mc = np.column_stack([self._back(M, c) for c in Psi])
             A[:n, n:] = G_mc
             A[n:, :n] = G_mc.T @ C0
             A[n:, n:] = Psi.reshape(p, -1) @ SPsi.reshape(p, -1).T
