@@ -99,6 +99,6 @@ def test_a_linear_vehicle_file_is_its_parameters():
 def test_vehicle_errors():
     car = vehicle_template("quarter")
     with pytest.raises(ValueError, match="quarter car; the estimator's model is 'full'"):
-        KalmanRoadEstimator("full", vehicle=car)._nominal()
+        KalmanRoadEstimator("full", vehicle=car)._prior()
     with pytest.raises(ValueError, match="params or vehicle"):
-        KalmanRoadEstimator("quarter", vehicle=car, params=car.params())._nominal()
+        KalmanRoadEstimator("quarter", vehicle=car, params=car.params())._prior()

@@ -128,10 +128,10 @@ def test_failing_scenario_is_recorded_and_study_goes_on(tmp_path, monkeypatch):
 
     real = roadss.registry.make_estimator
 
-    def flaky(method, model, payload_search=False, random_state=0, vehicle=None):
+    def flaky(method, model, identify="none", random_state=0, vehicle=None):
         if random_state == 1001:  # class B (index 1), realisation 1
             raise RuntimeError("estimator exploded")
-        return real(method, model, payload_search=payload_search, random_state=random_state)
+        return real(method, model, identify=identify, random_state=random_state)
 
     monkeypatch.setattr(roadss.registry, "make_estimator", flaky)
     counts = run_study(SMALL, tmp_path, workers=1, progress=False)
