@@ -136,7 +136,7 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         if name not in dynamic and name != "payload" and name not in dampers:
             raise ValueError(
                 f"cannot identify {name!r} of a {model} car: choose among payload, "
-                f"{', '.join(dynamic)} (geometry is not identified)"
+                f"{', '.join(dynamic)}, {', '.join(dampers)} (geometry is not identified)"
             )
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
