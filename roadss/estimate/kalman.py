@@ -46,6 +46,12 @@ class KalmanRoadEstimator(BaseEstimator):
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identification.FIXED`).
+    preview : bool
+        RTS smoother of the full or pitch model at constant speed (within 1 %), on records of
+        10 s or more: take the roads from the wheelbase-preview smoother
+        (:mod:`roadss.estimate.preview`), in which the rear wheels follow the front wheels'
+        road a wheelbase later, keeping the exact smoother's roads in the first and last
+        second (crossfaded over the next) and at wavelengths longer than ``class_band``'s.
     n_low : float
         Shaping-filter cut-off [cycles/m].
     class_band : (float, float)
@@ -119,6 +125,7 @@ class KalmanRoadEstimator(BaseEstimator):
         noise_floor_rel=1e-3,
         identify="none",
         fixed=None,
+        preview=True,
         n_low=0.011,
         class_band=ESTIMATE_BAND,
         backend="fast",
@@ -133,6 +140,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.noise_floor_rel = noise_floor_rel
         self.identify = identify
         self.fixed = fixed
+        self.preview = preview
         self.n_low = n_low
         self.class_band = class_band
         self.backend = backend
@@ -164,7 +172,8 @@ class KalmanRoadEstimator(BaseEstimator):
         return (aug, ss) + self._pass(ss, z, smooth, trend)
 
     def _pass(self, ss, z, smooth, trend=True):
-        """Filtered states, smoothed states (or None) and log-likelihood of measurements z.
+        """Filtered states, smoothed states (or None), log-likelihood of measurements z, and
+        the sensor trends fitted or removed.
 
         The fast smoother is the exact one for a record that starts as a stationary draw, with
         each sensor's offset and linear drift fitted with the states; filterpy's smoother
@@ -173,15 +182,16 @@ class KalmanRoadEstimator(BaseEstimator):
         ``trend`` (a first pass, whose road only sets the road level) the fast smoother too
         runs on detrended data."""
         if self.backend == "fast" and smooth and trend:
-            return ss.smooth_stationary(z, trend=1)[:3]
-        z = signal.detrend(z, axis=1, type="linear")
+            return ss.smooth_stationary(z, trend=1)
+        detrended = signal.detrend(z, axis=1, type="linear")
+        removed = z - detrended
         if self.backend == "fast" and smooth:
-            return ss.smooth_stationary(z)[:3]
+            return ss.smooth_stationary(detrended)[:3] + (removed,)
         if self.backend == "filterpy":
             P0 = ss.stationary_covariance() if smooth else ss.P_post
-            return filterpy_filter(ss.aug, ss.R, z, P0, smooth=smooth)
-        xf = ss.filter(z)
-        return xf, None, ss.log_likelihood(z, xf)
+            return filterpy_filter(ss.aug, ss.R, detrended, P0, smooth=smooth) + (removed,)
+        xf = ss.filter(detrended)
+        return xf, None, ss.log_likelihood(detrended, xf), removed
 
     def fit(self, observations, speed=None, reference=None):
         """Estimate the road(s) from an observation set.
@@ -266,10 +276,10 @@ class KalmanRoadEstimator(BaseEstimator):
             zq = signal.decimate(detrended, q, n=8, axis=1, zero_phase=True)
             Rq = measurement_covariance(zq, fs / q, self.noise_floor_rel)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
-            aug, _, _, xs, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
+            aug, _, _, xs, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
             gd = self._road_level(xs[aug.road_index], fs / q, coarse)
         elif auto:
-            aug, _, _, xs, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
+            aug, _, _, xs, _, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
             gd = self._road_level(xs[aug.road_index], fs, profile)
             first = xs if self.smoother else None
         response, z_fit, added = None, z, 0.0
@@ -283,9 +293,9 @@ class KalmanRoadEstimator(BaseEstimator):
                 z_fit, added = self._correct(z, response, first[: response.n_states])
                 # the road level again: the linearised car's first road is too rough (it
                 # carries the residual forces' response)
-                aug, _, _, xs, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
+                aug, _, _, xs, _, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
                 gd = self._road_level(xs[aug.road_index], fs, profile)
-        aug, ss, xf, xs, ll = self._run(z_fit, names, R, fs, speed, gd, car, self.smoother)
+        aug, ss, xf, xs, ll, trends = self._run(z_fit, names, R, fs, speed, gd, car, self.smoother)
         if response is not None:
             n = response.n_states
             cov = (ss.smoothed_covariance() if self.smoother else ss.P_post)[:n, :n]
@@ -293,12 +303,25 @@ class KalmanRoadEstimator(BaseEstimator):
             for _ in range(int(self.nonlinear_passes) - (first is not None)):
                 est = xs if self.smoother else xf
                 z_fit, added = self._correct(z, response, est[:n] + added, cov)
-                xf, xs, ll = self._pass(ss, z_fit, self.smoother)
+                xf, xs, ll, trends = self._pass(ss, z_fit, self.smoother)
         self.log_likelihood_ = ll
         if response is not None:
             (xs if self.smoother else xf)[: response.n_states] += added
         self.R_, self.linear_measurements_ = R, z_fit
         self.states_ = xs if self.smoother else xf
+        if self._previews(profile, fs):
+            from .preview import blend_ends, preview_roads
+
+            model = build_model(self.model, car.params())
+            wheelbase = model.params.wheelbase
+            ahead = preview_roads(
+                model, names, z_fit - trends, fs, speed, gd, R, wheelbase, self.n_low
+            )
+            rows = aug.road_index
+            # wavelengths beyond the class band (the car does not carry them) stay the exact
+            # smoother's, so that the crossfade near the ends joins two comparable estimates
+            cutoff = self.class_band[0] * speed
+            self.states_[rows] = blend_ends(ahead, self.states_[rows], fs, cutoff)
         self.road_ = self.states_[aug.road_index]
         self.road_names_ = build_model(self.model).input_names
         self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found
@@ -306,6 +329,21 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_class_ = class_from_gd(self._road_level(self.road_, fs, profile))
         self.observer_ = ss.observer()
         return self
+
+    def _previews(self, profile, fs) -> bool:
+        """Whether the final roads come from the wheelbase-preview smoother."""
+        from .preview import PREVIEW_TRACKS
+
+        steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * np.mean(profile)
+        long_enough = self.states_.shape[1] / fs >= 10.0
+        return bool(
+            self.preview
+            and self.smoother
+            and self.backend == "fast"
+            and self.model in PREVIEW_TRACKS
+            and steady
+            and long_enough
+        )
 
     @staticmethod
     def _correct(z, response, states, covariance=None):
