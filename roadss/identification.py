@@ -483,7 +483,7 @@ def identify_vehicle(
         nonlinear spring or damper scales its whole characteristic. For a nonlinear car the
         likelihood is that of the measurements less the response to the residual suspension
         forces at the states the nonlinear estimator finds
-        (:attr:`~roadss.estimate.kalman.KalmanRoadEstimator.linear_measurements_`), and
+        (``linear_measurements_`` of :class:`~roadss.estimate.kalman.KalmanRoadEstimator`), and
         estimation and identification alternate ``nonlinear_rounds`` times.
     free : {"all", "payload"} or sequence of str
         What to identify (:func:`free_parameters`).
