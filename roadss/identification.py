@@ -261,7 +261,7 @@ class Identification:
 
     @property
     def correlation(self) -> np.ndarray:
-        """Correlation matrix of the estimates, shape of :attr:`covariance`."""
+        """Correlation matrix of the estimates, shape of ``covariance``."""
         se = np.sqrt(np.diag(self.covariance))
         return self.covariance / np.outer(se, se)
 

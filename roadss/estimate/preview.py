@@ -10,8 +10,8 @@ smoother is, frequency by frequency,
 
     s_hat = (S^-1 + P^H T^H N^-1 T P)^-1 P^H T^H N^-1 z,   r_hat = P s_hat.
 
-Without the delay (P = I) it is the RTS smoother's estimate away from the record's ends (band
-MAC equal to 1e-4); with it, every wheel's road is estimated from both axles' responses. The
+Without the delay (P = I) it gives the RTS smoother's band MAC away from the record's ends (to
+1e-4, measured); with it, every wheel's road is estimated from both axles' responses. The
 record is zero-padded to twice its length; near its ends, where the transform's periodic
 record is wrong, :func:`blend_ends` keeps the exact time-domain smoother's estimate.
 """
