@@ -37,7 +37,7 @@ def test_blend_keeps_the_exact_ends_and_the_long_wavelengths():
     n = 4000
     ends = np.cumsum(rng.standard_normal((2, n)), axis=1) * 1e-3
     interior = ends + 1e-3 * rng.standard_normal((2, n)) + 0.05  # another estimate, offset
-    out = blend_ends(interior, ends, FS, cutoff=0.4)
+    out = blend_ends(interior, ends, FS, (0.4, None))
     first = slice(0, int(FS))  # the first second is the exact smoother's
     np.testing.assert_array_equal(out[:, first], ends[:, first])
     np.testing.assert_array_equal(out[:, -int(FS) :], ends[:, -int(FS) :])

@@ -51,7 +51,8 @@ class KalmanRoadEstimator(BaseEstimator):
         10 s or more: take the roads from the wheelbase-preview smoother
         (:mod:`roadss.estimate.preview`), in which the rear wheels follow the front wheels'
         road a wheelbase later, keeping the exact smoother's roads in the first and last
-        second (crossfaded over the next) and at wavelengths longer than ``class_band``'s.
+        second (crossfaded over the next), at wavelengths longer than ``class_band``'s and
+        shorter than half its shortest.
     n_low : float
         Shaping-filter cut-off [cycles/m].
     class_band : (float, float)
@@ -314,14 +315,15 @@ class KalmanRoadEstimator(BaseEstimator):
 
             model = build_model(self.model, car.params())
             wheelbase = model.params.wheelbase
+            # the preview acts from the class band's longest wavelength to half its shortest;
+            # outside, the exact smoother's roads (the car does not carry the long wavelengths,
+            # and the crossfade near the ends then joins two comparable estimates)
+            band = (self.class_band[0] * speed, 2 * self.class_band[1] * speed)
             ahead = preview_roads(
-                model, names, z_fit - trends, fs, speed, gd, R, wheelbase, self.n_low
+                model, names, z_fit - trends, fs, speed, gd, R, wheelbase, self.n_low, 2 * band[1]
             )
             rows = aug.road_index
-            # wavelengths beyond the class band (the car does not carry them) stay the exact
-            # smoother's, so that the crossfade near the ends joins two comparable estimates
-            cutoff = self.class_band[0] * speed
-            self.states_[rows] = blend_ends(ahead, self.states_[rows], fs, cutoff)
+            self.states_[rows] = blend_ends(ahead, self.states_[rows], fs, band)
         self.road_ = self.states_[aug.road_index]
         self.road_names_ = build_model(self.model).input_names
         self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found

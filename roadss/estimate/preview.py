@@ -12,7 +12,7 @@ smoother is, frequency by frequency,
 
 Without the delay (P = I) it gives the RTS smoother's band MAC away from the record's ends (to
 1e-4, measured); with it, every wheel's road is estimated from both axles' responses. The
-record is zero-padded to twice its length; near its ends, where the transform's periodic
+record is zero-padded to at least twice its length; near its ends, where the transform's periodic
 record is wrong, :func:`blend_ends` keeps the exact time-domain smoother's estimate.
 """
 
@@ -41,7 +41,10 @@ def _transfer(model: VehicleModel, sensors, omega) -> np.ndarray:
     lam, V = np.linalg.eig(A)
     CV, VinvB = C[rows] @ V, np.linalg.solve(V, B)
     resolvent = 1.0 / (1j * omega[:, None] - lam[None, :])  # (n_freq, n_states)
-    return np.einsum("sk,fk,kr->fsr", CV, resolvent, VinvB) + D[rows][None]
+    # T[f, s, r] = sum_k CV[s, k] resolvent[f, k] VinvB[k, r]: one matrix product over k
+    weights = (CV.T[:, :, None] * VinvB[:, None, :]).reshape(lam.size, -1)
+    T = (resolvent @ weights).reshape(omega.size, len(rows), B.shape[1])
+    return T + D[rows][None]
 
 
 def preview_roads(
@@ -54,6 +57,7 @@ def preview_roads(
     R,
     wheelbase: float,
     n_low: float = 0.011,
+    f_max: float = None,
 ) -> np.ndarray:
     """The wheel roads by the frequency-domain smoother with the wheelbase delay.
 
@@ -78,42 +82,52 @@ def preview_roads(
         Front-to-rear axle distance [m].
     n_low : float
         Shaping-filter cut-off [cycles/m].
+    f_max : float, optional
+        Highest frequency [Hz] estimated (the roads carry none above it); default the
+        Nyquist frequency.
 
     Returns
     -------
     ndarray, shape (n_roads, n_time)
         The roads in the model's input order.
     """
+    from scipy import fft
+
     tracks = PREVIEW_TRACKS[model.name]
     z = np.asarray(z, dtype=float)
     n_time = z.shape[1]
-    n_fft = 2 * n_time
-    Z = np.fft.rfft(z, n=n_fft, axis=1).T  # (n_freq, n_sensors)
-    omega = 2 * np.pi * np.fft.rfftfreq(n_fft, 1.0 / fs)
+    n_fft = fft.next_fast_len(2 * n_time, real=True)
+    Z = fft.rfft(z, n=n_fft, axis=1, workers=2).T  # (n_freq, n_sensors)
+    omega = 2 * np.pi * fft.rfftfreq(n_fft, 1.0 / fs)
+    n_freq = omega.size
+    if f_max is not None:
+        used = int(np.searchsorted(omega, 2 * np.pi * f_max, side="right"))
+        omega, Z = omega[:used], Z[:used]
     T = _transfer(model, sensors, omega)
     roads = model.input_names
-    P = np.zeros((omega.size, len(roads), len(tracks)), dtype=complex)
     delay = np.exp(-1j * omega * wheelbase / speed)
-    for j, (front, rear) in enumerate(tracks):
-        P[:, roads.index(front), j] = 1.0
-        P[:, roads.index(rear), j] = delay
+    front = [roads.index(f) for f, _ in tracks]
+    rear = [roads.index(r) for _, r in tracks]
+    TP = T[:, :, front] + delay[:, None, None] * T[:, :, rear]  # T P, (n_freq, n_sensors, n_tracks)
     alpha, beta = 2 * np.pi * n_low * speed, 2 * np.pi * N0 * np.sqrt(gd_n0 * speed)
     prior = 0.5 * beta**2 / (alpha**2 + omega**2)  # two-sided, as the noise R / fs
     weight = fs / np.diag(np.asarray(R, dtype=float))  # N^-1
-    TP = T @ P
-    TPh_Ninv = np.conj(np.swapaxes(TP, 1, 2)) * weight[None, None, :]
-    normal = TPh_Ninv @ TP + np.eye(len(tracks))[None] / prior[:, None, None]
-    s_hat = np.linalg.solve(normal, (TPh_Ninv @ Z[:, :, None]))
-    return np.fft.irfft((P @ s_hat)[:, :, 0].T, n=n_fft, axis=1)[:, :n_time]
+    TPh_Ninv = np.conj(TP) * weight[None, :, None]
+    normal = np.einsum("fsi,fsj->fij", TPh_Ninv, TP)
+    normal += np.eye(len(tracks))[None] / prior[:, None, None]
+    s_hat = np.linalg.solve(normal, np.einsum("fsi,fs->fi", TPh_Ninv, Z)[:, :, None])[:, :, 0]
+    R_hat = np.zeros((n_freq, len(roads)), dtype=complex)
+    R_hat[: omega.size, front] = s_hat
+    R_hat[: omega.size, rear] = delay[:, None] * s_hat
+    return fft.irfft(R_hat.T, n=n_fft, axis=1, workers=2)[:, :n_time]
 
 
-def blend_ends(
-    interior, ends, fs: float, cutoff: float, keep: float = 1.0, fade: float = 1.0
-) -> np.ndarray:
+def blend_ends(interior, ends, fs: float, band, keep: float = 1.0, fade: float = 1.0) -> np.ndarray:
     """``interior`` in the middle of the record, ``ends`` near its ends, crossfaded.
 
-    Below ``cutoff`` both take ``ends``' content (the exact smoother's longest wavelengths),
-    so that the crossfade joins two estimates that differ only by their errors.
+    Outside ``band`` both take ``ends``' content (the exact smoother's longest wavelengths, and
+    the short ones the preview was not computed for), so that the crossfade joins two estimates
+    that differ only by their errors.
 
     Parameters
     ----------
@@ -121,8 +135,9 @@ def blend_ends(
         The preview smoother's roads and the time-domain smoother's.
     fs : float
         Sample rate [Hz].
-    cutoff : float
-        Frequency [Hz] below which ``ends`` is kept everywhere (zero-phase Butterworth).
+    band : (float, float)
+        Frequencies [Hz] below and above which ``ends`` is kept everywhere (zero-phase
+        Butterworth filters of order 2 and 4); the upper one may be None.
     keep : float
         Time [s] at each end where ``ends`` is kept.
     fade : float
@@ -136,8 +151,13 @@ def blend_ends(
     from scipy import signal
 
     interior, ends = np.asarray(interior, dtype=float), np.asarray(ends, dtype=float)
-    sos = signal.butter(2, cutoff, fs=fs, output="sos")
-    interior = interior + signal.sosfiltfilt(sos, ends - interior, axis=1)
+    low, high = band
+    difference = ends - interior
+    sos = signal.butter(2, low, fs=fs, output="sos")
+    interior = interior + signal.sosfiltfilt(sos, difference, axis=1)
+    if high is not None and high < 0.5 * fs:
+        sos = signal.butter(4, high, btype="highpass", fs=fs, output="sos")
+        interior = interior + signal.sosfiltfilt(sos, difference, axis=1)
     n = interior.shape[1]
     t = np.arange(n) / fs
     edge = np.minimum(t, t[-1] - t)  # distance to the nearer end [s]
