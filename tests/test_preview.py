@@ -74,13 +74,51 @@ def test_the_delay_helps_every_wheel(drive):
     np.testing.assert_array_equal(ahead.road_, ahead.states_[-4:])
 
 
-def test_no_preview_at_varying_speed_or_for_short_records(drive):
+def test_varying_speed_is_solved_by_conjugate_gradients():
+    """8 to 22 m/s over 60 s: the rear wheels read the front wheels' road at their own distance.
+    Measured: 0.9968-0.9971 per wheel without the preview, 0.998-0.9985 with it."""
+    from roadss import full_car
+    from roadss.road import paper_excitation
+    from roadss.sensors import SensorData
+    from roadss.simulation import simulate
+
+    t = np.arange(int(60 * FS) + 1) / FS
+    v = 8.0 + 14.0 * t / t[-1]
+    exc = paper_excitation("C", speed=v, fs=FS, random_state=3)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v)
+    obs = observation_set(sensors.with_noise(20.0, random_state=4), "full")
+    plain = KalmanRoadEstimator("full", preview=False).fit(obs, v)
+    ahead = KalmanRoadEstimator("full").fit(obs, v)
+    before = band_macs(plain.road_, exc.inputs, speed=v.mean())
+    after = band_macs(ahead.road_, exc.inputs, speed=v.mean())
+    assert np.all(after > before + 0.0005), (before, after)
+
+
+def test_the_two_solvers_agree_at_constant_speed(drive):
+    from roadss.estimate.augment import augment
+    from roadss.estimate.preview import preview_roads, preview_roads_varying
+    from roadss.estimate.steady_state import SteadyStateFilter
+
     car, d = drive
     obs = observation_set(d.sensors, "full")
-    varying = np.linspace(0.97, 1.03, obs.time.size) * V
-    a = KalmanRoadEstimator("full", vehicle=car).fit(obs, varying)
-    b = KalmanRoadEstimator("full", vehicle=car, preview=False).fit(obs, varying)
-    np.testing.assert_array_equal(a.road_, b.road_)
+    est = KalmanRoadEstimator("full", vehicle=car, preview=False).fit(obs, V)
+    model = build_model("full", car.params())
+    ss = SteadyStateFilter(augment(model, obs.names, FS, V, est.gd_n0_), est.R_)
+    z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
+    args = (est.gd_n0_, est.R_, car.params().wheelbase, 0.011, 80.0)
+    closed = preview_roads(model, obs.names, z, FS, V, *args)
+    iterated = preview_roads_varying(model, obs.names, z, FS, np.full(z.shape[1], V), *args)
+    middle = slice(int(3 * FS), -int(3 * FS))
+    # the same estimate in the band (their priors differ only in how the record is extended)
+    np.testing.assert_allclose(
+        band_macs(iterated[:, middle], d.roads[:, middle]),
+        band_macs(closed[:, middle], d.roads[:, middle]),
+        atol=5e-4,
+    )
+
+
+def test_no_preview_for_short_records(drive):
+    car, d = drive
     short = observation_set(d.sensors, "full")
     cut = type(short)(short.model, short.time[:1000], short.signals[:, :1000], short.names)
     a = KalmanRoadEstimator("full", vehicle=car).fit(cut, V)

@@ -47,12 +47,12 @@ class KalmanRoadEstimator(BaseEstimator):
         The parameter held for the scale when identifying (default
         :data:`roadss.identification.FIXED`).
     preview : bool
-        RTS smoother of the full or pitch model at constant speed (within 1 %), on records of
-        10 s or more: take the roads from the wheelbase-preview smoother
-        (:mod:`roadss.estimate.preview`), in which the rear wheels follow the front wheels'
-        road a wheelbase later, keeping the exact smoother's roads in the first and last
-        second (crossfaded over the next), at wavelengths longer than ``class_band``'s and
-        shorter than half its shortest.
+        RTS smoother of the full or pitch model, on records of 10 s or more: take the roads
+        from the wheelbase-preview smoother (:mod:`roadss.estimate.preview`; in closed form at
+        constant speed, within 1 %, by conjugate gradients at varying speed), in which the rear
+        wheels follow the front wheels' road a wheelbase later, keeping the exact smoother's
+        roads in the first and last second (crossfaded over the next), at wavelengths longer
+        than ``class_band``'s and shorter than half its shortest.
     n_low : float
         Shaping-filter cut-off [cycles/m].
     class_band : (float, float)
@@ -311,7 +311,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.R_, self.linear_measurements_ = R, z_fit
         self.states_ = xs if self.smoother else xf
         if self._previews(profile, fs):
-            from .preview import blend_ends, preview_roads
+            from .preview import blend_ends, preview_roads, preview_roads_varying
 
             model = build_model(self.model, car.params())
             wheelbase = model.params.wheelbase
@@ -319,8 +319,19 @@ class KalmanRoadEstimator(BaseEstimator):
             # outside, the exact smoother's roads (the car does not carry the long wavelengths,
             # and the crossfade near the ends then joins two comparable estimates)
             band = (self.class_band[0] * speed, 2 * self.class_band[1] * speed)
-            ahead = preview_roads(
-                model, names, z_fit - trends, fs, speed, gd, R, wheelbase, self.n_low, 2 * band[1]
+            steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * np.mean(profile)
+            solve = preview_roads if steady else preview_roads_varying
+            ahead = solve(
+                model,
+                names,
+                z_fit - trends,
+                fs,
+                speed if steady else profile,
+                gd,
+                R,
+                wheelbase,
+                self.n_low,
+                2 * band[1],
             )
             rows = aug.road_index
             self.states_[rows] = blend_ends(ahead, self.states_[rows], fs, band)
@@ -336,14 +347,12 @@ class KalmanRoadEstimator(BaseEstimator):
         """Whether the final roads come from the wheelbase-preview smoother."""
         from .preview import PREVIEW_TRACKS
 
-        steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * np.mean(profile)
         long_enough = self.states_.shape[1] / fs >= 10.0
         return bool(
             self.preview
             and self.smoother
             and self.backend == "fast"
             and self.model in PREVIEW_TRACKS
-            and steady
             and long_enough
         )
 

@@ -23,7 +23,7 @@ import numpy as np
 from ..road.iso8608 import N0
 from ..vehicle.models import VehicleModel
 
-__all__ = ["PREVIEW_TRACKS", "blend_ends", "preview_roads"]
+__all__ = ["PREVIEW_TRACKS", "blend_ends", "preview_roads", "preview_roads_varying"]
 
 #: The (front road, rear road) of each track, for the models whose rear wheels follow their
 #: front wheels (the roll and quarter models average front and rear: nothing to preview).
@@ -120,6 +120,148 @@ def preview_roads(
     R_hat[: omega.size, front] = s_hat
     R_hat[: omega.size, rear] = delay[:, None] * s_hat
     return fft.irfft(R_hat.T, n=n_fft, axis=1, workers=2)[:, :n_time]
+
+
+def preview_roads_varying(
+    model: VehicleModel,
+    sensors,
+    z,
+    fs: float,
+    speed,
+    gd_n0: float,
+    R,
+    wheelbase: float,
+    n_low: float = 0.011,
+    f_max: float = None,
+    tol: float = 1e-3,
+    max_iter: int = 100,
+) -> np.ndarray:
+    """The wheel roads with the wheelbase delay at varying speed (preconditioned CG).
+
+    The unknowns are each track's road under the front wheels at every sample, extended back by
+    a wheelbase; the rear wheels read it by linear interpolation at their own distance (the
+    front axle's less the wheelbase). The prior is the ISO shaping filter's process in distance
+    (an AR(1) sequence on the samples' uneven spacing); the car's response is its transfer
+    applied by FFT (zero-padded, so a linear convolution). The least-squares normal equations
+    are solved by conjugate gradients, preconditioned by the constant-speed smoother at the
+    mean speed (:func:`preview_roads`'s equations), which makes a few iterations enough.
+
+    Parameters
+    ----------
+    model, sensors, z, fs, gd_n0, R, wheelbase, n_low, f_max
+        As for :func:`preview_roads`.
+    speed : array_like, shape (n_time,)
+        Speed [m/s] per sample.
+    tol : float
+        Relative residual of the normal equations at which the iteration stops (1e-3: 28-34
+        iterations on 60 s drives at 8-22 m/s, band MAC equal to 1e-4 with 1e-6's 78-99).
+    max_iter : int
+        Most iterations.
+
+    Returns
+    -------
+    ndarray, shape (n_roads, n_time)
+        The roads in the model's input order.
+    """
+    from scipy import fft, sparse
+
+    from ..road.distance import distance_from_speed
+
+    tracks = PREVIEW_TRACKS[model.name]
+    roads = model.input_names
+    front = [roads.index(f) for f, _ in tracks]
+    rear = [roads.index(r) for _, r in tracks]
+    z = np.asarray(z, dtype=float)
+    n_time, k = z.shape[1], len(tracks)
+    v = np.asarray(speed, dtype=float)
+    x = distance_from_speed(v, fs)
+    lead = int(np.ceil(wheelbase / v[0] * fs)) + 1  # samples before the record
+    X = np.concatenate([x[0] - v[0] / fs * np.arange(lead, 0, -1), x])
+    n_s = X.size
+    rear_at = x - wheelbase
+    j = np.clip(np.searchsorted(X, rear_at, side="right") - 1, 0, n_s - 2)
+    w = (rear_at - X[j]) / (X[j + 1] - X[j])
+    rows = np.arange(n_time)
+    D = sparse.csr_matrix(
+        (np.r_[1 - w, w], (np.r_[rows, rows], np.r_[j, j + 1])), shape=(n_time, n_s)
+    )
+    n_fft = fft.next_fast_len(2 * n_s, real=True)
+    omega = 2 * np.pi * fft.rfftfreq(n_fft, 1.0 / fs)
+    used = omega.size if f_max is None else int(np.searchsorted(omega, 2 * np.pi * f_max, "right"))
+    T = _transfer(model, sensors, omega[:used])  # (used, n_sensors, n_roads)
+    Rinv = 1.0 / np.diag(np.asarray(R, dtype=float))
+    # the prior: an AR(1) sequence in distance, stationary from the first sample
+    a = 2 * np.pi * n_low
+    var = (2 * np.pi * N0) ** 2 * gd_n0 / (4 * a)
+    phi = np.exp(-a * np.diff(X))
+    var_e = var * (1 - phi**2)
+
+    def prior(u):
+        out = np.zeros_like(u)
+        out[:, 0] = u[:, 0] / var
+        resid = (u[:, 1:] - phi * u[:, :-1]) / var_e
+        out[:, 1:] += resid
+        out[:, :-1] -= phi * resid
+        return out
+
+    def spectrum(signals):
+        return fft.rfft(signals, n=n_fft, axis=1, workers=2)[:, :used]
+
+    def signal_of(spec, n):
+        full = np.zeros((spec.shape[0], omega.size), dtype=complex)
+        full[:, :used] = spec
+        return fft.irfft(full, n=n_fft, axis=1, workers=2)[:, :n]
+
+    def forward(u):  # track roads -> the sensors' response
+        r = np.empty((len(roads), n_time))
+        r[front] = u[:, lead:]
+        r[rear] = (D @ u.T).T
+        return signal_of(np.einsum("fsr,rf->sf", T, spectrum(r)), n_time)
+
+    def adjoint(y):
+        r = signal_of(np.einsum("fsr,sf->rf", np.conj(T), spectrum(y)), n_time)
+        u = (D.T @ r[rear].T).T
+        u[:, lead:] += r[front]
+        return u
+
+    def normal(u):
+        return adjoint(Rinv[:, None] * forward(u)) + prior(u)
+
+    # preconditioner: the constant-speed smoother's normal matrix at the mean speed, per bin
+    v_mean = float(v.mean())
+    delay = np.exp(-1j * omega[:used] * wheelbase / v_mean)
+    TP = T[:, :, front] + delay[:, None, None] * T[:, :, rear]
+    alpha, beta2 = a * v_mean, (2 * np.pi * N0) ** 2 * gd_n0 * v_mean
+    per_sample = fs * 0.5 * beta2 / (alpha**2 + omega**2)  # the prior's spectrum per sample
+    K = np.zeros((omega.size, k, k), dtype=complex)
+    K[:used] = np.einsum("fsi,s,fsj->fij", np.conj(TP), Rinv, TP)
+    K += np.eye(k)[None] / per_sample[:, None, None]
+    K_inv = np.linalg.inv(K)
+
+    def precondition(u):
+        U = fft.rfft(u, n=n_fft, axis=1, workers=2).T  # (n_freq, k)
+        return fft.irfft(np.einsum("fij,fj->if", K_inv, U), n=n_fft, axis=1, workers=2)[:, :n_s]
+
+    b = adjoint(Rinv[:, None] * z)
+    u = precondition(b)
+    r = b - normal(u)
+    p = precondition(r)
+    rz = np.sum(r * p)
+    b_norm = np.linalg.norm(b)
+    for _ in range(int(max_iter)):
+        if np.linalg.norm(r) <= tol * b_norm:
+            break
+        Ap = normal(p)
+        step = rz / np.sum(p * Ap)
+        u += step * p
+        r -= step * Ap
+        q = precondition(r)
+        rz, rz_old = np.sum(r * q), rz
+        p = q + (rz / rz_old) * p
+    out = np.empty((len(roads), n_time))
+    out[front] = u[:, lead:]
+    out[rear] = (D @ u.T).T
+    return out
 
 
 def blend_ends(interior, ends, fs: float, band, keep: float = 1.0, fade: float = 1.0) -> np.ndarray:
