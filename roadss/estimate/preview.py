@@ -13,7 +13,9 @@ smoother is, frequency by frequency,
 Without the delay (P = I) it gives the RTS smoother's band MAC away from the record's ends (to
 1e-4, measured); with it, every wheel's road is estimated from both axles' responses. The
 record is zero-padded to at least twice its length; near its ends, where the transform's periodic
-record is wrong, :func:`blend_ends` keeps the exact time-domain smoother's estimate.
+record is wrong, :func:`blend_ends` keeps the exact time-domain smoother's estimate. At varying
+speed the delay is no factor: :func:`preview_roads_varying` solves the same least squares in
+the time domain by conjugate gradients.
 """
 
 from __future__ import annotations
