@@ -301,6 +301,7 @@ def _cmd_identify(args) -> int:
         free=args.free,
         fixed=args.fix,
         reference=reference,
+        likelihood=args.likelihood,
     )
     written = found.write(args.out)
     how = "with the reference road" if reference is not None else "from the responses alone"
@@ -837,6 +838,13 @@ def build_parser() -> argparse.ArgumentParser:
         "at the first sample): calibration over a known road",
     )
     p.add_argument("--units", choices=UNITS, default=None, help="--reference's elevation unit")
+    p.add_argument(
+        "--likelihood",
+        choices=("exact", "whittle"),
+        default="exact",
+        help="exact (time domain, the default) or whittle (frequency domain, the rear wheels "
+        "following the front wheels' road; constant speed): use whittle to free ix and iy",
+    )
     p.add_argument("--out", required=True, help="identified vehicle file (.toml) to write")
     p.set_defaults(func=_cmd_identify)
 

@@ -26,7 +26,8 @@ while the rear wheels follow the front ones a wheelbase later, so the pitch and 
 excitation the model expects is not the car's, and inertias freed separately absorb the
 difference (measured: +14 % and -16 % at z-scores of 2.4 and 3.4 on a 60 s, 20 dB drive, band
 MAC 0.959 against 0.997 with the car's own inertias; with the payload factor instead, the road
-estimate equals the true car's to 1e-4).
+estimate equals the true car's to 1e-4). The Whittle likelihood (``likelihood="whittle"``)
+has the rear wheels follow the front ones and identifies the inertias without that bias.
 
 A profiled calibration section (``reference``) makes the road a measured input: the road states
 are observed with a small noise, so the likelihood becomes the road's own (which depends on
@@ -47,7 +48,7 @@ from scipy import signal
 from .estimate.augment import AugmentedModel, augment
 from .estimate.noise import measurement_covariance
 from .estimate.steady_state import SteadyStateFilter
-from .validation import check_positive
+from .validation import check_choice, check_positive
 from .vehicle.characteristics import Bilinear, Linear
 
 __all__ = [
@@ -346,6 +347,11 @@ class _Likelihood:
         rows[np.arange(len(aug.road_index)), aug.road_index] = 1.0
         return dataclasses.replace(aug, H=np.vstack([aug.H, rows]))
 
+    @staticmethod
+    def information(base, runs, h):
+        """Gradient and Fisher information from the base run and one run per coordinate."""
+        return _information(base, runs, h)
+
     def __call__(self, theta) -> tuple:
         """Log-likelihood, innovations and their covariance at ``theta``."""
         aug = self.model(theta)
@@ -359,6 +365,72 @@ class _Likelihood:
         ss = SteadyStateFilter(aug, R)
         e, ll = ss.stationary_innovations(self.z)
         return ll, e, ss.S
+
+
+class _Whittle(_Likelihood):
+    """The Whittle (frequency-domain) log-likelihood, with the rear wheels' roads the front
+    wheels' a wheelbase later (full and pitch models; independent roads for the others).
+
+    Per frequency of the record's Hann-tapered transform Z (normalised so that E[Z Z^H] is the
+    per-sample spectrum), Z is complex Gaussian of covariance
+    Sigma = T P S P^H T^H + R (:mod:`roadss.estimate.preview`'s model): the log-likelihood is
+    -sum_f (log det Sigma + Z^H Sigma^-1 Z) over 0.2 Hz to 0.8 of the Nyquist frequency, and
+    the Fisher information sum_f tr(Sigma^-1 dSigma_i Sigma^-1 dSigma_j)."""
+
+    def __init__(self, vehicle, free, gd0, fit_level, data, names, n_low):
+        super().__init__(vehicle, free, gd0, fit_level, data, names, n_low)
+        if self.reference is not None:
+            raise ValueError("likelihood='whittle' does not take a reference road; use 'exact'")
+        n = self.z.shape[1]
+        taper = signal.windows.hann(n)
+        Z = np.fft.rfft(self.z * taper, axis=1).T / np.sqrt(np.sum(taper**2))
+        f = np.fft.rfftfreq(n, 1.0 / self.fs)
+        keep = (f > 0.2) & (f < 0.4 * self.fs)
+        self.Z, self.omega = Z[keep], 2 * np.pi * f[keep]
+
+    def __call__(self, theta) -> tuple:
+        """Log-likelihood and the covariance per frequency at ``theta``."""
+        from .estimate.preview import PREVIEW_TRACKS, _transfer
+        from .road.iso8608 import N0
+        from .vehicle.models import build_model
+
+        factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
+        level = float(np.exp(theta[-1])) if self.fit_level else 1.0
+        car = scaled_vehicle(self.vehicle, factors)
+        model = build_model(car.model, car.params())
+        T = _transfer(model, self.names, self.omega)
+        if model.name in PREVIEW_TRACKS:
+            roads = model.input_names
+            delay = np.exp(-1j * self.omega * model.params.wheelbase / self.speed)
+            T = np.stack(
+                [
+                    T[:, :, roads.index(f)] + delay[:, None] * T[:, :, roads.index(r)]
+                    for f, r in PREVIEW_TRACKS[model.name]
+                ],
+                axis=2,
+            )
+        alpha = 2 * np.pi * self.n_low * self.speed
+        beta2 = (2 * np.pi * N0) ** 2 * self.gd0 * level * self.speed
+        road = self.fs * 0.5 * beta2 / (alpha**2 + self.omega**2)  # per-sample spectrum
+        sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]
+        L = np.linalg.cholesky(sigma)
+        logdet = 2 * np.sum(np.log(np.abs(np.diagonal(L, axis1=1, axis2=2))))
+        white = np.linalg.solve(L, self.Z[:, :, None])[:, :, 0]
+        return -float(logdet + np.sum(np.abs(white) ** 2)), sigma, None
+
+    @staticmethod
+    def information(base, runs, h):
+        """Gradient and Fisher information from the base run and one run per coordinate."""
+        ll0, sigma0, _ = base
+        inv = np.linalg.inv(sigma0)
+        grad = np.array([(r[0] - ll0) / h for r in runs])
+        d = [inv @ ((r[1] - sigma0) / h) for r in runs]
+        p = len(runs)
+        info = np.empty((p, p))
+        for i in range(p):
+            for j in range(i, p):
+                info[i, j] = info[j, i] = np.real(np.einsum("fab,fba->", d[i], d[j]))
+        return grad, info
 
 
 def _information(base, runs, h):
@@ -393,7 +465,7 @@ def _maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
 
     while iterations < max_iter:
         iterations += 1
-        grad, info = _information(base, runs_at(theta), _STEP)
+        grad, info = loglik.information(base, runs_at(theta), _STEP)
         blocked = ((theta <= lo) & (grad < 0)) | ((theta >= hi) & (grad > 0))
         free = ~blocked
         if not np.any(free):
@@ -418,7 +490,7 @@ def _maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
             lam *= 10
         if converged or not accepted:  # no step improves the likelihood: not converged
             break
-    _, info = _information(base, runs_at(theta), _STEP)
+    _, info = loglik.information(base, runs_at(theta), _STEP)
     return theta, base[0], info, iterations, converged
 
 
@@ -468,6 +540,7 @@ def identify_vehicle(
     gd_n0: float = None,
     fit_road_level: bool = True,
     nonlinear_rounds: int = 3,
+    likelihood: str = "exact",
 ) -> Identification:
     """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
 
@@ -509,6 +582,11 @@ def identify_vehicle(
         Identify the road level too (False: hold it at ``gd_n0``).
     nonlinear_rounds : int
         Rounds of estimation and identification for a nonlinear car.
+    likelihood : {"exact", "whittle"}
+        The exact time-domain likelihood (independent wheel roads), or the Whittle
+        frequency-domain one in which the rear wheels follow the front wheels' road (constant
+        speed, no reference): the one to free the roll and pitch inertias with (module
+        docstring).
 
     Returns
     -------
@@ -540,7 +618,10 @@ def identify_vehicle(
     ratio = {n: _ratio_of(vehicle.values[n[: -len("_ratio")]]) for n in ratios}
     vehicle = scaled_vehicle(vehicle, ratio)  # a linear damper whose ratio is free: bilinear
     log_bounds = np.log([lo_f, hi_f])
-    options = (reference, reference_noise, noise_floor_rel, n_low)
+    check_choice("likelihood", likelihood, ("exact", "whittle"))
+    if likelihood == "whittle" and np.ndim(speed) and np.ptp(speed) > 0.01 * np.mean(speed):
+        raise ValueError("likelihood='whittle' needs a constant speed (within 1 %); use 'exact'")
+    options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
     theta = np.zeros(len(rates) + fit_road_level)
     if vehicle.linear:
         args = (vehicle, speed, rates, fixed, gd0, fit_road_level, log_bounds)
@@ -640,9 +721,10 @@ def _identify(
     of Gd(n0) / gd0), from ``theta0``."""
     from .road.iso8608 import class_gd_n0
 
-    reference, reference_noise, noise_floor_rel, n_low = options
+    reference, reference_noise, noise_floor_rel, n_low, likelihood = options
     data = _prepare(observations, speed, prior, reference, reference_noise, noise_floor_rel)
-    loglik = _Likelihood(prior, names, gd0, fit_level, data, observations.names, n_low)
+    kind = _Whittle if likelihood == "whittle" else _Likelihood
+    loglik = kind(prior, names, gd0, fit_level, data, observations.names, n_low)
     lo, hi = np.full(len(names), log_bounds[0]), np.full(len(names), log_bounds[1])
     if fit_level:
         lo = np.append(lo, np.log(class_gd_n0("A") / 4 / gd0))
@@ -722,6 +804,7 @@ def log_likelihood(
     reference_noise: float = 1e-4,
     noise_floor_rel: float = 1e-3,
     n_low: float = 0.011,
+    likelihood: str = "exact",
 ) -> float:
     """The log-likelihood that :func:`identify_vehicle` maximises, for one car and road level.
 
@@ -735,7 +818,7 @@ def log_likelihood(
         The car (default the paper's car of the observations' model).
     gd_n0 : float, optional
         Road level [m^3] (default class C's).
-    reference, reference_noise, noise_floor_rel, n_low
+    reference, reference_noise, noise_floor_rel, n_low, likelihood
         As for :func:`identify_vehicle`.
 
     Returns
@@ -749,4 +832,9 @@ def log_likelihood(
     vehicle = vehicle_template(observations.model) if vehicle is None else vehicle
     gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)
     data = _prepare(observations, speed, vehicle, reference, reference_noise, noise_floor_rel)
-    return _Likelihood(vehicle, (), gd0, False, data, observations.names, n_low)(np.zeros(0))[0]
+    kind = (
+        _Whittle
+        if check_choice("likelihood", likelihood, ("exact", "whittle")) == "whittle"
+        else _Likelihood
+    )
+    return kind(vehicle, (), gd0, False, data, observations.names, n_low)(np.zeros(0))[0]

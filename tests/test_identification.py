@@ -289,3 +289,58 @@ def test_a_nonlinear_car_is_identified_through_its_residual_forces():
         )
 
     assert np.all(band(found.vehicle) > band(truth) - 0.003)
+
+
+def test_the_whittle_likelihood_frees_the_inertias():
+    """Roll and pitch inertias off by 0-50 % on their own: the exact likelihood, whose wheel roads
+    are independent, reads iy 5-10 standard errors off (band MAC 0.89-0.92 measured); the
+    Whittle likelihood, whose rear wheels follow the front ones, recovers every parameter within
+    4 standard errors (2.4 at most measured) and the true car's road (within 1e-4)."""
+    rng = np.random.default_rng(6)
+    factors = {**dict(zip(WHEEL_FIELDS + TYRES, rng.uniform(0.8, 1.2, 8))), "ms": 1.3}
+    factors.update(ix=rng.uniform(1.0, 1.5), iy=rng.uniform(1.0, 1.5))
+    car = scaled_vehicle(vehicle_template("full"), factors)
+    drive = simulate_drive(car, "C", 6, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    free = ["ms", "ix", "iy", "mu_rear", *WHEEL_FIELDS[2:], *TYRES]
+    found = identify_vehicle(obs, V, free=free, likelihood="whittle")
+    assert found.converged
+    truth = car.params()
+    scale = found.vehicle.params().mu_front / truth.mu_front
+    for p in found.parameters[:-1]:
+        assert abs(p.value - getattr(truth, p.name) * scale) < 4 * p.standard_error, p
+    road = KalmanRoadEstimator("full", vehicle=found.vehicle).fit(obs, V).road_
+    true_road = KalmanRoadEstimator("full", vehicle=car).fit(obs, V).road_
+    assert np.all(band_macs(road, drive.roads, V) > band_macs(true_road, drive.roads, V) - 0.002)
+    with pytest.raises(ValueError, match="does not take a reference"):
+        identify_vehicle(
+            obs, V, free="payload", likelihood="whittle", reference=reference_of(drive, V)
+        )
+    with pytest.raises(ValueError, match="constant speed"):
+        identify_vehicle(obs, np.linspace(15, 25, obs.time.size), likelihood="whittle")
+
+
+def test_whittle_information_matches_a_scan():
+    truth = vehicle_template("full")
+    prior = scaled_vehicle(truth, {"cs_rear": 0.8})
+    drive = simulate_drive(truth, "C", 8, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    gd = class_gd_n0("C")
+    found = identify_vehicle(
+        obs, V, prior, free=["cs_rear"], gd_n0=gd, fit_road_level=False, likelihood="whittle"
+    )
+    p = found.parameters[0]
+    x = np.linspace(-3, 3, 13)
+    scan = [
+        log_likelihood(
+            obs,
+            V,
+            scaled_vehicle(prior, {"cs_rear": (p.value + xi * p.standard_error) / p.prior}),
+            gd,
+            likelihood="whittle",
+        )
+        for xi in x
+    ]
+    a, b, _ = np.polyfit(x, scan, 2)
+    assert abs(-b / (2 * a)) < 0.1
+    assert np.sqrt(-1 / (2 * a)) == pytest.approx(1.0, abs=0.1)
