@@ -390,8 +390,7 @@ class _Whittle(_Likelihood):
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood and the covariance per frequency at ``theta``."""
-        from .estimate.preview import PREVIEW_TRACKS, _transfer
-        from .road.iso8608 import N0
+        from .estimate.preview import _transfer, road_spectrum, track_transfer
         from .vehicle.models import build_model
 
         factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
@@ -399,19 +398,9 @@ class _Whittle(_Likelihood):
         car = scaled_vehicle(self.vehicle, factors)
         model = build_model(car.model, car.params())
         T = _transfer(model, self.names, self.omega)
-        if model.name in PREVIEW_TRACKS:
-            roads = model.input_names
-            delay = np.exp(-1j * self.omega * model.params.wheelbase / self.speed)
-            T = np.stack(
-                [
-                    T[:, :, roads.index(f)] + delay[:, None] * T[:, :, roads.index(r)]
-                    for f, r in PREVIEW_TRACKS[model.name]
-                ],
-                axis=2,
-            )
-        alpha = 2 * np.pi * self.n_low * self.speed
-        beta2 = (2 * np.pi * N0) ** 2 * self.gd0 * level * self.speed
-        road = self.fs * 0.5 * beta2 / (alpha**2 + self.omega**2)  # per-sample spectrum
+        wheelbase = getattr(model.params, "wheelbase", None)
+        T = track_transfer(T, model, self.omega, self.speed, wheelbase)
+        road = road_spectrum(self.omega, self.speed, self.gd0 * level, self.n_low, self.fs)
         sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]
         L = np.linalg.cholesky(sigma)
         logdet = 2 * np.sum(np.log(np.abs(np.diagonal(L, axis1=1, axis2=2))))

@@ -25,7 +25,14 @@ import numpy as np
 from ..road.iso8608 import N0
 from ..vehicle.models import VehicleModel
 
-__all__ = ["PREVIEW_TRACKS", "blend_ends", "preview_roads", "preview_roads_varying"]
+__all__ = [
+    "PREVIEW_TRACKS",
+    "blend_ends",
+    "preview_roads",
+    "preview_roads_varying",
+    "road_spectrum",
+    "track_transfer",
+]
 
 #: The (front road, rear road) of each track, for the models whose rear wheels follow their
 #: front wheels (the roll and quarter models average front and rear: nothing to preview).
@@ -47,6 +54,63 @@ def _transfer(model: VehicleModel, sensors, omega) -> np.ndarray:
     weights = (CV.T[:, :, None] * VinvB[:, None, :]).reshape(lam.size, -1)
     T = (resolvent @ weights).reshape(omega.size, len(rows), B.shape[1])
     return T + D[rows][None]
+
+
+def road_spectrum(omega, speed: float, gd_n0: float, n_low: float, fs: float) -> np.ndarray:
+    """Per-sample spectrum of the ISO shaping filter's road at speed, fs times its two-sided PSD.
+
+    Parameters
+    ----------
+    omega : ndarray
+        Angular frequencies [rad/s].
+    speed : float
+        Speed [m/s].
+    gd_n0 : float
+        Road level [m^3].
+    n_low : float
+        Shaping-filter cut-off [cycles/m].
+    fs : float
+        Sample rate [Hz].
+
+    Returns
+    -------
+    ndarray
+        The spectrum [m^2 per unit of normalised frequency], shape of ``omega``.
+    """
+    alpha = 2 * np.pi * n_low * speed
+    beta2 = (2 * np.pi * N0) ** 2 * gd_n0 * speed
+    return fs * 0.5 * beta2 / (alpha**2 + omega**2)
+
+
+def track_transfer(T, model: VehicleModel, omega, speed: float, wheelbase: float) -> np.ndarray:
+    """The transfer from each track's road to the sensors, T P: the rear wheels read the front
+    wheels' road a wheelbase later (the models of :data:`PREVIEW_TRACKS`; others unchanged).
+
+    Parameters
+    ----------
+    T : ndarray, shape (n_freq, n_sensors, n_roads)
+        The car's transfer from its road inputs (:func:`_transfer`).
+    model : VehicleModel
+        The car.
+    omega : ndarray, shape (n_freq,)
+        Angular frequencies [rad/s].
+    speed : float
+        Speed [m/s].
+    wheelbase : float
+        Front-to-rear axle distance [m].
+
+    Returns
+    -------
+    ndarray, shape (n_freq, n_sensors, n_tracks)
+        T P (T itself for a model without preview).
+    """
+    if model.name not in PREVIEW_TRACKS:
+        return T
+    roads = model.input_names
+    delay = np.exp(-1j * omega * wheelbase / speed)
+    front = [roads.index(f) for f, _ in PREVIEW_TRACKS[model.name]]
+    rear = [roads.index(r) for _, r in PREVIEW_TRACKS[model.name]]
+    return T[:, :, front] + delay[:, None, None] * T[:, :, rear]
 
 
 def preview_roads(
@@ -105,18 +169,16 @@ def preview_roads(
     if f_max is not None:
         used = int(np.searchsorted(omega, 2 * np.pi * f_max, side="right"))
         omega, Z = omega[:used], Z[:used]
-    T = _transfer(model, sensors, omega)
+    TP = track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
     roads = model.input_names
     delay = np.exp(-1j * omega * wheelbase / speed)
     front = [roads.index(f) for f, _ in tracks]
     rear = [roads.index(r) for _, r in tracks]
-    TP = T[:, :, front] + delay[:, None, None] * T[:, :, rear]  # T P, (n_freq, n_sensors, n_tracks)
-    alpha, beta = 2 * np.pi * n_low * speed, 2 * np.pi * N0 * np.sqrt(gd_n0 * speed)
-    prior = 0.5 * beta**2 / (alpha**2 + omega**2)  # two-sided, as the noise R / fs
-    weight = fs / np.diag(np.asarray(R, dtype=float))  # N^-1
-    TPh_Ninv = np.conj(TP) * weight[None, :, None]
+    TPh_Ninv = np.conj(TP) / np.diag(np.asarray(R, dtype=float))[None, :, None]  # per sample
     normal = np.einsum("fsi,fsj->fij", TPh_Ninv, TP)
-    normal += np.eye(len(tracks))[None] / prior[:, None, None]
+    normal += (
+        np.eye(len(tracks))[None] / road_spectrum(omega, speed, gd_n0, n_low, fs)[:, None, None]
+    )
     s_hat = np.linalg.solve(normal, np.einsum("fsi,fs->fi", TPh_Ninv, Z)[:, :, None])[:, :, 0]
     R_hat = np.zeros((n_freq, len(roads)), dtype=complex)
     R_hat[: omega.size, front] = s_hat
@@ -231,13 +293,10 @@ def preview_roads_varying(
 
     # preconditioner: the constant-speed smoother's normal matrix at the mean speed, per bin
     v_mean = float(v.mean())
-    delay = np.exp(-1j * omega[:used] * wheelbase / v_mean)
-    TP = T[:, :, front] + delay[:, None, None] * T[:, :, rear]
-    alpha, beta2 = a * v_mean, (2 * np.pi * N0) ** 2 * gd_n0 * v_mean
-    per_sample = fs * 0.5 * beta2 / (alpha**2 + omega**2)  # the prior's spectrum per sample
+    TP = track_transfer(T, model, omega[:used], v_mean, wheelbase)
     K = np.zeros((omega.size, k, k), dtype=complex)
     K[:used] = np.einsum("fsi,s,fsj->fij", np.conj(TP), Rinv, TP)
-    K += np.eye(k)[None] / per_sample[:, None, None]
+    K += np.eye(k)[None] / road_spectrum(omega, v_mean, gd_n0, n_low, fs)[:, None, None]
     K_inv = np.linalg.inv(K)
 
     def precondition(u):
