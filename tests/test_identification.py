@@ -49,6 +49,24 @@ def reference_of(drive, speed):
     return ProfileData(speed * t, {"left": drive.roads[0], "right": drive.roads[1]}, "reference")
 
 
+def scan_in_standard_errors(obs, prior, p, gd, likelihood):
+    """A 1-D likelihood scan of parameter ``p`` over +-3 of its standard errors: the parabola's
+    maximum and its curvature's standard error, both in units of the reported one."""
+    x = np.linspace(-3, 3, 13)
+    scan = [
+        log_likelihood(
+            obs,
+            V,
+            scaled_vehicle(prior, {p.name: (p.value + xi * p.standard_error) / p.prior}),
+            gd,
+            likelihood=likelihood,
+        )
+        for xi in x
+    ]
+    a, b, _ = np.polyfit(x, scan, 2)
+    return -b / (2 * a), np.sqrt(-1 / (2 * a))
+
+
 @pytest.fixture(scope="module")
 def drives():
     """Three random cars, each on a 60 s class C drive at 20 dB."""
@@ -113,19 +131,9 @@ def test_one_parameter_agrees_with_a_likelihood_scan():
     found = identify_vehicle(obs, V, prior, free=["ks_front"], gd_n0=gd, fit_road_level=False)
     assert found.converged
     p = found.parameters[0]
-    x = np.linspace(-3, 3, 13)
-    scan = [
-        log_likelihood(
-            obs,
-            V,
-            scaled_vehicle(prior, {"ks_front": (p.value + xi * p.standard_error) / p.prior}),
-            gd,
-        )
-        for xi in x
-    ]
-    a, b, _ = np.polyfit(x, scan, 2)
-    assert abs(-b / (2 * a)) < 0.1  # the maximum, in standard errors
-    assert np.sqrt(-1 / (2 * a)) == pytest.approx(1.0, abs=0.1)  # the curvature's SE
+    peak, se = scan_in_standard_errors(obs, prior, p, gd, "exact")
+    assert abs(peak) < 0.1  # the maximum, in standard errors
+    assert se == pytest.approx(1.0, abs=0.1)  # the curvature's standard error
     assert abs(p.value - 1e4) < 4 * p.standard_error  # and the truth is within reach
 
 
@@ -329,18 +337,6 @@ def test_whittle_information_matches_a_scan():
     found = identify_vehicle(
         obs, V, prior, free=["cs_rear"], gd_n0=gd, fit_road_level=False, likelihood="whittle"
     )
-    p = found.parameters[0]
-    x = np.linspace(-3, 3, 13)
-    scan = [
-        log_likelihood(
-            obs,
-            V,
-            scaled_vehicle(prior, {"cs_rear": (p.value + xi * p.standard_error) / p.prior}),
-            gd,
-            likelihood="whittle",
-        )
-        for xi in x
-    ]
-    a, b, _ = np.polyfit(x, scan, 2)
-    assert abs(-b / (2 * a)) < 0.1
-    assert np.sqrt(-1 / (2 * a)) == pytest.approx(1.0, abs=0.1)
+    peak, se = scan_in_standard_errors(obs, prior, found.parameters[0], gd, "whittle")
+    assert abs(peak) < 0.1
+    assert se == pytest.approx(1.0, abs=0.1)
