@@ -83,8 +83,10 @@ def road_spectrum(omega, speed: float, gd_n0: float, n_low: float, fs: float) ->
 
 
 def track_transfer(T, model: VehicleModel, omega, speed: float, wheelbase: float) -> np.ndarray:
-    """The transfer from each track's road to the sensors, T P: the rear wheels read the front
-    wheels' road a wheelbase later (the models of :data:`PREVIEW_TRACKS`; others unchanged).
+    """The transfer from each track's road to the sensors, T P.
+
+    The rear wheels read the front wheels' road a wheelbase later (the models of
+    :data:`PREVIEW_TRACKS`; the others' transfer is returned unchanged).
 
     Parameters
     ----------
