@@ -91,7 +91,7 @@ def track_transfer(T, model: VehicleModel, omega, speed: float, wheelbase: float
     Parameters
     ----------
     T : ndarray, shape (n_freq, n_sensors, n_roads)
-        The car's transfer from its road inputs (:func:`_transfer`).
+        The car's transfer from its road inputs.
     model : VehicleModel
         The car.
     omega : ndarray, shape (n_freq,)
