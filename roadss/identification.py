@@ -75,6 +75,10 @@ PAYLOAD = ("ms", "ix", "iy")
 #: Geometry: known from the drawing, never identified.
 GEOMETRY = ("a1", "a2", "b1", "b2")
 
+#: Tyre damping: the vehicle file's (none by default), not identified (a factor on a prior of
+#: zero cannot move, and the responses hardly tell it from the dampers' share of the wheel hop).
+TYRE_DAMPING = ("ct", "ct_front", "ct_rear", "ct_left", "ct_right")
+
 #: Default bounds of every factor on the prior value.
 BOUNDS = (1.0 / 3.0, 3.0)
 
@@ -84,7 +88,8 @@ _STEP = 1e-5  # finite-difference step in the log of a parameter
 def _dynamic_fields(model: str) -> tuple:
     from .vehicle.files import PARAM_CLASSES
 
-    return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]) if f.name not in GEOMETRY)
+    fixed = GEOMETRY + TYRE_DAMPING
+    return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]) if f.name not in fixed)
 
 
 def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=None) -> tuple:
@@ -137,7 +142,8 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         if name not in dynamic and name != "payload" and name not in dampers:
             raise ValueError(
                 f"cannot identify {name!r} of a {model} car: choose among payload, "
-                f"{', '.join(dynamic)}, {', '.join(dampers)} (geometry is not identified)"
+                f"{', '.join(dynamic)}, {', '.join(dampers)} (geometry and tyre damping are "
+                "not identified)"
             )
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
@@ -675,7 +681,8 @@ def _damper_ratios(estimator, car, ratios, observations, speed, gd):
     rate = {f: car.values[f].linear_rate() for f in fields}
     plain = Vehicle(car.model, {**car.values, **{f: Linear(rate[f]) for f in fields}})
     x = estimator.states_[: ResidualResponse(plain, model, names, fs).n_states]
-    other = 0.0 if plain.linear else ResidualResponse(plain, model, names, fs)(x)[1]
+    roads = estimator.road_
+    other = 0.0 if plain.linear else ResidualResponse(plain, model, names, fs)(x, None, roads)[1]
     z_other = z - other
     Y = [
         ResidualResponse(
@@ -683,7 +690,7 @@ def _damper_ratios(estimator, car, ratios, observations, speed, gd):
             model,
             names,
             fs,
-        )(x)[1]
+        )(x, None, roads)[1]
         - other
         for f in fields
     ]

@@ -31,14 +31,15 @@ __all__ = ["simulate_nonlinear"]
 def _stepper():
     kernel = piecewise_kernel()
 
-    def run(Ad, B0, B1, Bf0, Bf1, P, u, knots, forces, counts, below, above, X, F, tol):
-        # x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + Bf0 f[k] + Bf1 f[k+1], f[k+1] = R(P x[k+1])
+    def run(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X, F, tol):
+        # x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + Bf0 f[k] + Bf1 f[k+1],
+        # f[k+1] = R(P x[k+1] + Pu u[k+1])
         N, nc, nr = u.shape[0], Bf1.shape[1], P.shape[0]
         S = P @ Bf1  # how the residuals at the step's end move the deflections and rates
         failed = 0
         for k in range(N - 1):
             c = Ad @ X[k] + B0 @ u[k] + B1 @ u[k + 1] + Bf0 @ F[k]
-            p0 = P @ c
+            p0 = P @ c + Pu @ u[k + 1]
             g = F[k].copy()
             converged = False
             for _ in range(50):
@@ -96,7 +97,8 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
     X = np.zeros((t.size, A.shape[0]))
     F = np.zeros((t.size, Bf.shape[1]))
     m = B.shape[1]
-    matrices = (Ad, B0[:, :m], B1[:, :m], B0[:, m:], B1[:, m:], res.deflection_matrix(), u.T)
+    P, Pu = res.deflection_matrices()
+    matrices = (Ad, B0[:, :m], B1[:, :m], B0[:, m:], B1[:, m:], P, Pu, u.T)
     failed = _stepper()(
         *(np.ascontiguousarray(a) for a in matrices),
         res.knots,

@@ -186,7 +186,8 @@ def simulate_outputs(system: control.StateSpace, t, u) -> np.ndarray:
 def _newmark(
     vehicle: VehicleModel, dt: float, u: np.ndarray, beta: float = 0.25, gamma: float = 0.5
 ):
-    """Newmark-beta (average acceleration by default) on M q'' + C q' + K q = B_road r(t)."""
+    """Newmark-beta (average acceleration by default) on M q'' + C q' + K q = B_road r + B_rate r'
+    (r' by central differences), returned as the model's states."""
     M, Cd, K, Br = (
         vehicle.mass_matrix,
         vehicle.damping_matrix,
@@ -195,6 +196,8 @@ def _newmark(
     )
     n = vehicle.n_dof
     force = Br @ u
+    if vehicle.tyre_damped:
+        force = force + vehicle.road_rate_matrix @ np.gradient(u, dt, axis=1)
     q = np.zeros((n, u.shape[1]))
     v = np.zeros_like(q)
     a = np.zeros_like(q)
@@ -212,7 +215,7 @@ def _newmark(
         q[:, k + 1] = linalg.lu_solve(lu, rhs)
         a[:, k + 1] = a0 * (q[:, k + 1] - q[:, k]) - a2 * v[:, k] - a3 * a[:, k]
         v[:, k + 1] = v[:, k] + dt * ((1 - gamma) * a[:, k] + gamma * a[:, k + 1])
-    return np.vstack([q, v])
+    return np.vstack([q, v - vehicle.rate_matrices()[1] @ u])
 
 
 def simulate(system, t, u, method: str = "fast") -> SimulationResult:

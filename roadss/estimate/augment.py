@@ -84,6 +84,12 @@ def augment(
     A, B = vehicle.state_matrices()
     names, C, D = vehicle.output_matrices()
     missing = [s for s in sensors if s not in names]
+    if vehicle.tyre_damped and any(s.startswith("wheel_acc") for s in missing):
+        raise ValueError(
+            "wheel_acc_* cannot be measurements of a car with tyre damping (ct > 0): its wheel "
+            "accelerations hold the road's rate, which the road model has no state for; use the "
+            "deflections"
+        )
     if missing:
         raise ValueError(
             f"sensors {missing} are not outputs of the {vehicle.name} model; outputs: "

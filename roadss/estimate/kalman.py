@@ -291,7 +291,7 @@ class KalmanRoadEstimator(BaseEstimator):
             model = build_model(self.model, car.params())
             response = ResidualResponse(car, model, names, fs)
             if first is not None:
-                z_fit, added = self._correct(z, response, first[: response.n_states])
+                z_fit, added = self._correct(z, response, first, aug.road_index)
                 # the road level again: the linearised car's first road is too rough (it
                 # carries the residual forces' response)
                 aug, _, _, xs, _, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
@@ -299,11 +299,12 @@ class KalmanRoadEstimator(BaseEstimator):
         aug, ss, xf, xs, ll, trends = self._run(z_fit, names, R, fs, speed, gd, car, self.smoother)
         if response is not None:
             n = response.n_states
-            cov = (ss.smoothed_covariance() if self.smoother else ss.P_post)[:n, :n]
+            cov = ss.smoothed_covariance() if self.smoother else ss.P_post
             # each pass is causal for the filter (filtered states in, filtered states out)
             for _ in range(int(self.nonlinear_passes) - (first is not None)):
-                est = xs if self.smoother else xf
-                z_fit, added = self._correct(z, response, est[:n] + added, cov)
+                est = (xs if self.smoother else xf).copy()
+                est[:n] += added
+                z_fit, added = self._correct(z, response, est, aug.road_index, cov)
                 xf, xs, ll, trends = self._pass(ss, z_fit, self.smoother)
         self.log_likelihood_ = ll
         if response is not None:
@@ -357,10 +358,13 @@ class KalmanRoadEstimator(BaseEstimator):
         )
 
     @staticmethod
-    def _correct(z, response, states, covariance=None):
-        """Measurements less the response to the residual forces at ``states`` (expected over
-        ``covariance``); that response's states."""
-        added, outputs = response(states, covariance)
+    def _correct(z, response, states, road_index, covariance=None):
+        """Measurements less the response to the residual forces at the augmented ``states``
+        (expected over their ``covariance``); that response's states."""
+        rows = list(range(response.n_states)) + list(road_index)
+        cov = None if covariance is None else covariance[np.ix_(rows, rows)]
+        n = response.n_states
+        added, outputs = response(states[:n], cov, states[list(road_index)])
         return z - outputs, added
 
     def _road_level(self, roads, fs, speed):

@@ -47,17 +47,21 @@ class ResidualResponse:
         self.Ad, self.B0, self.B1 = foh_matrices(A, Bf, 1.0 / fs)
         self.C = np.vstack([np.eye(n), C[rows]])
         self.D = np.vstack([np.zeros((n, Bf.shape[1])), Df[rows]])
-        self.P = self.residuals.deflection_matrix()
+        self.P, self.P_u = self.residuals.deflection_matrices()
 
-    def __call__(self, states, covariance=None) -> tuple:
+    def __call__(self, states, covariance=None, roads=None) -> tuple:
         """Residual forces at ``states`` and the model's response to them, from rest.
 
         Parameters
         ----------
         states : ndarray, shape (2 n_dof, n_time)
-            The car's states [q; q_dot] (e.g. smoothed), where the residuals are evaluated.
+            The car's states (e.g. smoothed), where the residuals are evaluated.
         covariance : ndarray, shape (2 n_dof, 2 n_dof), optional
-            Their error covariance: the residuals are then the expected ones over it.
+            Their error covariance, with ``roads`` that of the states and the roads
+            (2 n_dof + n_corners square): the residuals are then the expected ones over it.
+        roads : ndarray, shape (n_corners, n_time), optional
+            The road elevations [m] at the same samples; needed with tyre damping (the
+            deflection rates depend on them).
 
         Returns
         -------
@@ -67,10 +71,15 @@ class ResidualResponse:
             The part of the measurements due to them.
         """
         nc = self.P.shape[0] // 2
-        p = self.P @ states
+        P, p = self.P, self.P @ states
+        if roads is not None:
+            P = np.hstack([self.P, self.P_u])
+            p = p + self.P_u @ roads
+        elif np.any(self.P_u):
+            raise ValueError("roads are needed with tyre damping: the deflection rates hold them")
         std = None
         if covariance is not None:
-            std = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", self.P, covariance, self.P), 0.0))
+            std = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", P, covariance, P), 0.0))
         forces = self.residuals.at(p[:nc], p[nc:], std)
         xy = discrete_recurrence(self.Ad, self.B0, self.B1, forces, C=self.C, D=self.D)
         return xy[: self.n_states], xy[self.n_states :]

@@ -5,8 +5,9 @@ A vehicle file has a top-level ``model`` (``quarter``, ``pitch``, ``roll`` or ``
 Masses, inertias, tyre stiffnesses and lengths are numbers. A spring (``ks*``) is a number [N/m]
 or ``{ deflection = [...], force = [...] }`` (m, N: progressive springs, bump and rebound stops);
 a damper (``cs*``) is a number [N s/m], ``{ compression = C1, rebound = C2 }`` (bilinear) or
-``{ velocity = [...], force = [...] }`` (m/s, N), force positive in rebound. Keys left out take
-the paper's values. The linear models are built from the linearised characteristics
+``{ velocity = [...], force = [...] }`` (m/s, N), force positive in rebound. Tyre damping
+(``ct*``, optional) is a number [N s/m]. Keys left out take the paper's values (no tyre
+damping). The linear models are built from the linearised characteristics
 (:meth:`Vehicle.params`); the characteristics themselves are kept for nonlinear work.
 """
 
@@ -94,7 +95,8 @@ class Vehicle:
             "# { deflection = [m...], force = [N...] }; dampers: a number [N s/m],",
             "# { compression = ..., rebound = ... } [N s/m] or",
             "# { velocity = [m/s...], force = [N...] };",
-            "# deflection = body corner - wheel, force positive in rebound.",
+            "# deflection = body corner - wheel, force positive in rebound. Tyre damping",
+            "# (ct_*, optional): a number [N s/m], 0 for none.",
             f'model = "{self.model}"',
             "",
             "[vehicle]",

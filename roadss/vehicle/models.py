@@ -4,6 +4,12 @@ Coordinates: ``x`` forward and ``y`` to the left of the centre of gravity [m]; d
 from static equilibrium [m]; pitch positive nose-up and roll positive left side up [rad]. A body
 corner at ``(x, y)`` moves by ``z + x*theta + y*phi``; suspension deflection is body corner minus
 wheel displacement, tyre deflection is wheel displacement minus road elevation.
+
+A tyre may damp (``ct``): its force kt (r - z_w) + ct (r' - z_w') then depends on the road's
+rate r'. The state space keeps the road elevation as its only input by the usual change of
+state: a wheel-rate state is z_w' - (ct / m_w) r, so that no equation holds r'; every output is
+the true quantity. The wheel accelerations would hold r' itself: a car with tyre damping does
+not have them as outputs.
 """
 
 from __future__ import annotations
@@ -49,6 +55,8 @@ class Corner:
         Tyre stiffness [N/m].
     mu : float
         Wheel (unsprung) mass [kg].
+    ct : float
+        Tyre damping [N s/m] (0: none).
     """
 
     name: str
@@ -58,6 +66,7 @@ class Corner:
     cs: float
     kt: float
     mu: float
+    ct: float = 0.0
 
 
 def _suffix(name: str) -> str:
@@ -141,10 +150,27 @@ class VehicleModel:
 
     @property
     def damping_matrix(self) -> np.ndarray:
-        """C, shape (n_dof, n_dof) [N s/m, N m s/rad]: suspension dampers."""
-        D = self._corner_vectors()
+        """C, shape (n_dof, n_dof) [N s/m, N m s/rad]: suspension dampers and tyre damping."""
+        D, W = self._corner_vectors(), self._wheel_selector()
         cs = np.array([c.cs for c in self.corners])
-        return D.T @ (cs[:, None] * D)
+        ct = np.array([c.ct for c in self.corners])
+        return D.T @ (cs[:, None] * D) + W.T @ (ct[:, None] * W)
+
+    @property
+    def tyre_damped(self) -> bool:
+        """Whether a tyre damps (``ct > 0`` at some corner)."""
+        return any(c.ct > 0 for c in self.corners)
+
+    @property
+    def road_rate_matrix(self) -> np.ndarray:
+        """B_rate, shape (n_dof, n_corners) [N s/m]: generalised force per m/s of road rate."""
+        ct = np.array([c.ct for c in self.corners])
+        return self._wheel_selector().T * ct[None, :]
+
+    def _rate_offset(self) -> np.ndarray:
+        """E = M^-1 B_rate, shape (n_dof, n_corners): the coordinates' rates are the rate
+        states plus E u (module docstring)."""
+        return np.linalg.solve(self.mass_matrix, self.road_rate_matrix)
 
     @property
     def road_input_matrix(self) -> np.ndarray:
@@ -155,15 +181,20 @@ class VehicleModel:
     # -- state space -------------------------------------------------------------------------
     @property
     def state_names(self) -> tuple:
-        """States: the coordinates, then their rates (``<dof>_vel``)."""
+        """States: the coordinates, then their rates (``<dof>_vel``).
+
+        With tyre damping a wheel's rate state is its rate less ct / m_w times the road
+        elevation (module docstring).
+        """
         return self.dof_names + tuple(f"{d}_vel" for d in self.dof_names)
 
     def output_matrices(self):
-        """Named outputs as ``(names, C, D)`` with x = [q; q_dot] and u = road elevations.
+        """Named outputs as ``(names, C, D)`` with x the states and u the road elevations.
 
         Outputs: ``body_disp``, ``body_vel``, ``body_acc`` (heave at the centre of gravity), then
         ``pitch``, ``pitch_acc`` and/or ``roll``, ``roll_acc`` where present, then per corner
-        ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``, ``wheel_acc_<c>``.
+        ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``, ``wheel_acc_<c>`` (the last not
+        with tyre damping: it holds the road's rate).
 
         Returns
         -------
@@ -206,9 +237,9 @@ class VehicleModel:
             self.damping_matrix,
             self.road_input_matrix,
         )
-        Minv = np.linalg.inv(M)
-        acc_x = np.hstack([-Minv @ K, -Minv @ Cd])  # q_ddot = acc_x @ x + acc_u @ u
-        acc_u = Minv @ B
+        Minv, E = np.linalg.inv(M), self._rate_offset()
+        acc_x = np.hstack([-Minv @ K, -Minv @ Cd])  # q_ddot = acc_x @ x + acc_u @ u (+ E u')
+        acc_u = Minv @ (B - Cd @ E)
         zero_x, zero_u = np.zeros(2 * n), np.zeros(nc)
         names, rows_c, rows_d, acc_dof = [], [], [], []
 
@@ -227,7 +258,7 @@ class VehicleModel:
             return pos(n + i)
 
         add("body_disp", pos(0))
-        add("body_vel", vel(0))
+        add("body_vel", vel(0), E[0])
         add("body_acc", acc_x[0], acc_u[0], 0)
         for j, dof in enumerate(self.body_dofs[1:], start=1):
             add(dof, pos(j))
@@ -237,15 +268,19 @@ class VehicleModel:
         for i, c in enumerate(self.corners):
             s = _suffix(c.name)
             add(f"defl{s}", np.concatenate([Dc[i], np.zeros(n)]))
-            add(f"defl_vel{s}", np.concatenate([np.zeros(n), Dc[i]]))
+            add(f"defl_vel{s}", np.concatenate([np.zeros(n), Dc[i]]), Dc[i] @ E)
             d_tyre = zero_u.copy()
             d_tyre[i] = -1.0
             add(f"tyre_defl{s}", pos(nb + i), d_tyre)
-            add(f"wheel_acc{s}", acc_x[nb + i], acc_u[nb + i], nb + i)
+            if not self.tyre_damped:
+                add(f"wheel_acc{s}", acc_x[nb + i], acc_u[nb + i], nb + i)
         return tuple(names), np.array(rows_c), np.array(rows_d), np.array(acc_dof)
 
     def state_matrices(self):
         """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners).
+
+        With tyre damping the rate states are offset (module docstring): B then acts on the
+        coordinates too.
 
         Returns
         -------
@@ -261,10 +296,23 @@ class VehicleModel:
             self.damping_matrix,
             self.road_input_matrix,
         )
-        Minv = np.linalg.inv(M)
+        Minv, E = np.linalg.inv(M), self._rate_offset()
         A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ K, -Minv @ Cd]])
-        B = np.vstack([np.zeros((n, len(self.corners))), Minv @ Br])
+        B = np.vstack([E, Minv @ (Br - Cd @ E)])
         return A, B
+
+    def rate_matrices(self):
+        """``(R_x, R_u)``: the coordinates' rates q_dot = R_x x + R_u u.
+
+        Returns
+        -------
+        R_x : ndarray, shape (n_dof, 2 n_dof)
+            On the states (the rate states).
+        R_u : ndarray, shape (n_dof, n_corners)
+            On the road elevations (zero without tyre damping).
+        """
+        n = self.n_dof
+        return np.hstack([np.zeros((n, n)), np.eye(n)]), self._rate_offset()
 
     def statespace(self) -> control.StateSpace:
         """The model as a ``control.StateSpace`` with named inputs, states and outputs.
@@ -304,7 +352,7 @@ def quarter_car(params: QuarterCarParams | None = None) -> VehicleModel:
     p = params or QuarterCarParams()
     _check_params(p, QuarterCarParams)
     return VehicleModel(
-        "quarter", ("heave",), (p.ms,), (Corner("", 0.0, 0.0, p.ks, p.cs, p.kt, p.mu),), p
+        "quarter", ("heave",), (p.ms,), (Corner("", 0.0, 0.0, p.ks, p.cs, p.kt, p.mu, p.ct),), p
     )
 
 
@@ -324,8 +372,8 @@ def pitch_model(params: PitchParams | None = None) -> VehicleModel:
     p = params or PitchParams()
     _check_params(p, PitchParams)
     corners = (
-        Corner("front", p.a1, 0.0, p.ks_front, p.cs_front, p.kt_front, p.mu_front),
-        Corner("rear", -p.a2, 0.0, p.ks_rear, p.cs_rear, p.kt_rear, p.mu_rear),
+        Corner("front", p.a1, 0.0, p.ks_front, p.cs_front, p.kt_front, p.mu_front, p.ct_front),
+        Corner("rear", -p.a2, 0.0, p.ks_rear, p.cs_rear, p.kt_rear, p.mu_rear, p.ct_rear),
     )
     return VehicleModel("pitch", ("heave", "pitch"), (p.ms, p.iy), corners, p)
 
@@ -346,8 +394,8 @@ def roll_model(params: RollParams | None = None) -> VehicleModel:
     p = params or RollParams()
     _check_params(p, RollParams)
     corners = (
-        Corner("left", 0.0, p.b2, p.ks_left, p.cs_left, p.kt_left, p.mu_left),
-        Corner("right", 0.0, -p.b1, p.ks_right, p.cs_right, p.kt_right, p.mu_right),
+        Corner("left", 0.0, p.b2, p.ks_left, p.cs_left, p.kt_left, p.mu_left, p.ct_left),
+        Corner("right", 0.0, -p.b1, p.ks_right, p.cs_right, p.kt_right, p.mu_right, p.ct_right),
     )
     return VehicleModel("roll", ("heave", "roll"), (p.ms, p.ix), corners, p)
 
@@ -375,8 +423,8 @@ def full_car(params: FullCarParams | None = None) -> VehicleModel:
     """
     p = params or FullCarParams()
     _check_params(p, FullCarParams)
-    front = dict(ks=p.ks_front, cs=p.cs_front, kt=p.kt_front, mu=p.mu_front)
-    rear = dict(ks=p.ks_rear, cs=p.cs_rear, kt=p.kt_rear, mu=p.mu_rear)
+    front = dict(ks=p.ks_front, cs=p.cs_front, kt=p.kt_front, mu=p.mu_front, ct=p.ct_front)
+    rear = dict(ks=p.ks_rear, cs=p.cs_rear, kt=p.kt_rear, mu=p.mu_rear, ct=p.ct_rear)
     corners = (
         Corner("fl", p.a1, p.b2, **front),
         Corner("fr", p.a1, -p.b1, **front),

@@ -71,6 +71,7 @@ class QuarterCarParams(_Validated):
     ks: float = _positive("N/m", "suspension stiffness", 1.0e4)
     cs: float = _nonnegative("N s/m", "suspension damping", 1000.0)
     kt: float = _positive("N/m", "tyre stiffness", 2.0e5)
+    ct: float = _nonnegative("N s/m", "tyre damping (optional)", 0.0)
 
 
 @_attributes_from_fields
@@ -87,7 +88,9 @@ class PitchParams(_Validated):
     cs_front: float = _nonnegative("N s/m", "front suspension damping", 1000.0)
     cs_rear: float = _nonnegative("N s/m", "rear suspension damping", 1000.0)
     kt_front: float = _positive("N/m", "front tyre stiffness", 2.0e5)
+    ct_front: float = _nonnegative("N s/m", "front tyre damping (optional)", 0.0)
     kt_rear: float = _positive("N/m", "rear tyre stiffness", 2.0e5)
+    ct_rear: float = _nonnegative("N s/m", "rear tyre damping (optional)", 0.0)
     a1: float = _positive("m", "centre of gravity to front axle", 1.5)
     a2: float = _positive("m", "centre of gravity to rear axle", 1.57)
 
@@ -111,7 +114,9 @@ class RollParams(_Validated):
     cs_left: float = _nonnegative("N s/m", "left suspension damping", 1000.0)
     cs_right: float = _nonnegative("N s/m", "right suspension damping", 1000.0)
     kt_left: float = _positive("N/m", "left tyre stiffness", 2.0e5)
+    ct_left: float = _nonnegative("N s/m", "left tyre damping (optional)", 0.0)
     kt_right: float = _positive("N/m", "right tyre stiffness", 2.0e5)
+    ct_right: float = _nonnegative("N s/m", "right tyre damping (optional)", 0.0)
     b1: float = _positive("m", "centre of gravity to right wheels", 0.7)
     b2: float = _positive("m", "centre of gravity to left wheels", 0.75)
 
@@ -136,7 +141,9 @@ class FullCarParams(_Validated):
     cs_front: float = _nonnegative("N s/m", "front suspension damping", 1000.0)
     cs_rear: float = _nonnegative("N s/m", "rear suspension damping", 1000.0)
     kt_front: float = _positive("N/m", "front tyre stiffness", 2.0e5)
+    ct_front: float = _nonnegative("N s/m", "front tyre damping (optional)", 0.0)
     kt_rear: float = _positive("N/m", "rear tyre stiffness", 2.0e5)
+    ct_rear: float = _nonnegative("N s/m", "rear tyre damping (optional)", 0.0)
     a1: float = _positive("m", "centre of gravity to front axle", 1.4)
     a2: float = _positive("m", "centre of gravity to rear axle", 1.47)
     b1: float = _positive("m", "centre of gravity to right wheels", 0.7)

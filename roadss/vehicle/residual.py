@@ -78,17 +78,20 @@ class ResidualForces:
         """Whether every residual is zero (a linear car)."""
         return not (np.any(self.forces) or np.any(self.slope_below) or np.any(self.slope_above))
 
-    def deflection_matrix(self) -> np.ndarray:
-        """P with [d; v] = P x for the model's state x = [q; q_dot].
+    def deflection_matrices(self) -> tuple:
+        """(P, P_u) with [d; v] = P x + P_u u for the model's states x and road elevations u.
 
         Returns
         -------
-        ndarray, shape (2 n_corners, 2 n_dof)
-            Deflections, then deflection rates.
+        P : ndarray, shape (2 n_corners, 2 n_dof)
+            Deflections, then deflection rates, from the states.
+        P_u : ndarray, shape (2 n_corners, n_corners)
+            Their part from the road (the rates' with tyre damping; zero otherwise).
         """
         D = self.model._corner_vectors()
-        Z = np.zeros_like(D)
-        return np.block([[D, Z], [Z, D]])
+        R_x, R_u = self.model.rate_matrices()
+        P = np.vstack([np.hstack([D, np.zeros_like(D)]), D @ R_x])
+        return P, np.vstack([np.zeros((D.shape[0], R_u.shape[1])), D @ R_u])
 
     def at(self, deflection, rate, std=None) -> np.ndarray:
         """Residual force [N] per corner, spring and damper summed.
