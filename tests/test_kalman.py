@@ -171,7 +171,7 @@ def test_sensor_offsets_and_drifts_do_not_change_the_road():
 
 def test_matched_model_recovers_the_road():
     # Quarter car measured by itself (no model mismatch, no noise), after 5 s of settling: the
-    # exact smoother recovers the road; what is left comes from the 30 dB noise floor it
+    # exact smoother recovers the road; what is left comes from the 40 dB noise floor it
     # assumes (noise_floor_rel) and from its ISO prior on a spectral road. Regression guard:
     # band MAC 0.99999 measured (0.9962 when the smoother started at rest and detrended).
     exc = paper_excitation("D", speed=V, duration=65.0, fs=FS, random_state=5)

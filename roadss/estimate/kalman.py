@@ -35,9 +35,13 @@ class KalmanRoadEstimator(BaseEstimator):
     gd_n0 : float, optional
         Road level [m^3] of the shaping filter (overrides ``road_class``).
     noise_floor_rel : float
-        Lower bound of each channel's noise variance, relative to the channel's variance (the
-        noise itself comes from :func:`roadss.estimate.noise.noise_floor`). 1e-3 (30 dB) keeps
-        the filter from trusting a channel beyond what the model's accuracy supports.
+        Lower bound of each channel's noise variance in the road passes, relative to the
+        channel's variance (the noise itself comes from
+        :func:`roadss.estimate.noise.noise_floor`). 1e-4 (40 dB) keeps the filter from trusting
+        a channel beyond what the model's accuracy supports; it binds only on cleaner data.
+        Identification holds its own, 1e-3: its likelihood would otherwise fit the model's
+        errors (two clean drives of cars off by up to 15 %, ``identify="all"``: band MAC
+        0.997 / 0.998 at 1e-3, 0.997 / 0.984 at 1e-4, 0.56 / 0.84 at 1e-5).
     identify : {"none", "payload", "all"} or sequence of str
         Parameters identified from the drive by maximum likelihood before estimating
         (:func:`roadss.identification.identify_vehicle`): ``"payload"`` a factor on the sprung
@@ -123,7 +127,7 @@ class KalmanRoadEstimator(BaseEstimator):
         smoother=True,
         road_class="auto",
         gd_n0=None,
-        noise_floor_rel=1e-3,
+        noise_floor_rel=1e-4,
         identify="none",
         fixed=None,
         preview=True,
@@ -262,7 +266,6 @@ class KalmanRoadEstimator(BaseEstimator):
                 car,
                 free=self.identify,
                 fixed=self.fixed,
-                noise_floor_rel=self.noise_floor_rel,
                 n_low=self.n_low,
                 gd_n0=gd,
             )
