@@ -91,9 +91,10 @@ def test_bad_vehicle_files_are_named(tmp_path, case):
 
 def test_estimating_with_the_users_car(tmp_path):
     """A car unlike the paper's in every respect, driven clean: with its vehicle file the
-    smoother recovers the road as well as the paper's car's own model does on the same drive
-    (0.9925-0.9986 per wheel measured), and better than with the paper's car assumed.
-    Regression guard: 0.996-0.9996 per wheel measured, so >= 0.99."""
+    smoother recovers the road as well as the paper's car's own model does on its drives, and
+    better than with the paper's car assumed. The target for a linear file of another car:
+    >= 0.998 per wheel clean (0.9997-0.9998 measured; 0.996-0.9996 with the former 30 dB
+    noise floor)."""
     from roadss.metrics import compare
     from roadss.pipeline import estimate_road
     from roadss.road import paper_excitation
@@ -142,7 +143,37 @@ def test_estimating_with_the_users_car(tmp_path):
         ]
 
     own = estimate_road(sensors, 15.0, params=read_vehicle(tmp_path / "car.toml").params())
-    assert min(macs(own)) >= 0.99
+    assert min(macs(own)) >= 0.998
     assert own.offsets["road_fl"] == pytest.approx(2.8)  # the user's wheelbase
     paper = estimate_road(sensors, 15.0, check_signs=False)
     assert max(macs(paper)) < min(macs(own))
+
+
+@pytest.mark.parametrize("seed", [100, 101])
+def test_random_linear_cars_are_recovered_clean(seed):
+    # Every parameter of the paper's car times 0.6-1.6 (cars not tuned for), a clean drive of
+    # roadss simulate's simulator: the vehicle file's smoother must meet the target for a linear
+    # car other than the paper's, >= 0.998 per wheel (0.9992-0.9998 measured on four such cars).
+    from roadss.drive_simulation import simulate_drive
+    from roadss.estimate import KalmanRoadEstimator
+    from roadss.metrics import band_limit, mac
+    from roadss.sensors import observation_set
+    from roadss.vehicle.files import linear_vehicle
+
+    rng = np.random.default_rng(seed)
+    base = FullCarParams()
+    p = dataclasses.replace(
+        base,
+        **{
+            f.name: getattr(base, f.name) * rng.uniform(0.6, 1.6)
+            for f in dataclasses.fields(base)
+            if not f.name.startswith("ct")
+        },
+    )
+    car = linear_vehicle(p)
+    drive = simulate_drive(car, "C", seed, speed=15.0, duration=40.0, fs=200.0)
+    est = KalmanRoadEstimator("full", vehicle=car).fit(observation_set(drive.sensors, "full"), 15.0)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = est.road_ - est.road_.mean(axis=1, keepdims=True)
+    got = mac(band_limit(truth, 200.0, 15.0), band_limit(road, 200.0, 15.0))
+    assert np.all(got >= 0.998), got
