@@ -139,8 +139,8 @@ def test_estimating_with_tyre_damping(seed, kind):
     # Drives of a car with tyre damping (300 / 400 N s/m), clean, 200 Hz. With its file the
     # RTS smoother must do as well as on the same car without tyre damping on its own drive
     # (same road; within 0.001 per wheel), and better than the file without the tyre damping
-    # on every wheel. Measured: 0.9978-0.9998 with it, 0.9961-0.9984 without (the gain
-    # 0.0011-0.0016 per wheel); the undamped car's own drive 0.9973-0.9997.
+    # on every wheel. Measured: 0.9988-0.9998 with it, 0.9974-0.9985 without (the gain
+    # 0.0011-0.0016 per wheel); the undamped car's own drive 0.9984-0.9998.
     speed, fs = 15.0, 200.0
     extra = {"cs_front": Bilinear(500.0, 1500.0), "cs_rear": Bilinear(500.0, 1500.0)}
     car = _car(**(extra if kind == "bilinear" else {}))
