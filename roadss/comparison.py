@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from .drive_simulation import vehicle_drive
+from .drive_simulation import check_drive_vehicle, vehicle_drive
 from .files import save_figure, write_table
 from .registry import ESTIMATORS, make_estimator
 from .scenario import DriveSettings, drive, evaluate, scenario_seed
@@ -62,13 +62,8 @@ class ComparisonConfig:
     vehicle: object = None
 
     def __post_init__(self):
-        if self.vehicle is not None and (
-            self.vehicle.model != "full" or tuple(self.models) != ("full",)
-        ):
-            raise ValueError(
-                f"vehicle describes a {self.vehicle.model} car; a comparison with a vehicle "
-                "file needs a full car and models = ('full',)"
-            )
+        if self.vehicle is not None:
+            check_drive_vehicle(self.vehicle, self.models, "a comparison", "models = ('full',)")
 
     @classmethod
     def quick(cls) -> "ComparisonConfig":

@@ -16,7 +16,7 @@ import numpy as np
 
 from .validation import check_positive
 
-__all__ = ["INTERNAL_RATE", "Drive", "simulate_drive", "vehicle_drive"]
+__all__ = ["INTERNAL_RATE", "Drive", "check_drive_vehicle", "simulate_drive", "vehicle_drive"]
 
 #: Lowest internal simulation rate [Hz]: the scheme's RMS error is about 1e-4 there
 #: (``tests/test_nonlinear_simulation.py``).
@@ -182,6 +182,29 @@ def simulate_drive(
     if snr_db is not None:
         sensors = sensors.with_noise(snr_db, random_state=noise_stream(seed))
     return Drive(sensors, exc.inputs[:, keep])
+
+
+def check_drive_vehicle(vehicle, models, what: str, models_full: str) -> None:
+    """Refuse a vehicle file that a study's or comparison's drives cannot use.
+
+    Their drives are a full car's and estimated on the full-car model only.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The file's car.
+    models : sequence of str
+        The models estimated.
+    what : str
+        What is configured, for the message (e.g. ``"a study"``).
+    models_full : str
+        How that configuration spells the full model alone (e.g. ``'models = ["full"]'``).
+    """
+    if vehicle.model != "full" or tuple(models) != ("full",):
+        raise ValueError(
+            f"vehicle describes a {vehicle.model} car; {what} with a vehicle file needs a "
+            f"full car and {models_full}"
+        )
 
 
 def vehicle_drive(vehicle, road_class: str, seed: int, settings, mass_factor=1.0, snr_db=None):

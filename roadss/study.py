@@ -126,12 +126,9 @@ class StudyConfig:
             if v is not None:
                 _check_number("snr_db", v, "numbers [dB] or 'none'", lambda v: True)
         if self.vehicle is not None:
-            car = self.car()
-            if car.model != "full" or tuple(self.models) != ("full",):
-                raise ValueError(
-                    f"vehicle: {self.vehicle!r} describes a {car.model} car; a study with a "
-                    'vehicle file needs a full car and models = ["full"]'
-                )
+            from .drive_simulation import check_drive_vehicle
+
+            check_drive_vehicle(self.car(), self.models, "a study", 'models = ["full"]')
 
     def car(self):
         """The vehicle file's car (None without one).
