@@ -34,14 +34,17 @@ class KalmanRoadEstimator(BaseEstimator):
         an ISO class letter, or ignored when ``gd_n0`` is given.
     gd_n0 : float, optional
         Road level [m^3] of the shaping filter (overrides ``road_class``).
-    noise_floor_rel : float
+    noise_floor_rel : float, optional
         Lower bound of each channel's noise variance in the road passes, relative to the
         channel's variance (the noise itself comes from
-        :func:`roadss.estimate.noise.noise_floor`). 1e-4 (40 dB) keeps the filter from trusting
-        a channel beyond what the model's accuracy supports; it binds only on cleaner data.
-        Identification holds its own, 1e-3: its likelihood would otherwise fit the model's
-        errors (two clean drives of cars off by up to 15 %, ``identify="all"``: band MAC
-        0.997 / 0.998 at 1e-3, 0.997 / 0.984 at 1e-4, 0.56 / 0.84 at 1e-5).
+        :func:`roadss.estimate.noise.noise_floor`): the filter never trusts a channel beyond
+        what the model's accuracy supports; it binds only on data cleaner than that. Default
+        1e-4 (40 dB) for the full model's smoother, 1e-3 (30 dB) for the reduced models (they
+        average a car's corners) and for the causal filter (it loses with less: on a clean
+        full-car drive 0.87-0.96 per wheel at 1e-3, 0.54-0.96 at 1e-4). Identification holds
+        1e-3: its likelihood would otherwise fit the model's errors (two clean drives of cars
+        off by up to 15 %, ``identify="all"``: band MAC 0.997 / 0.998 at 1e-3, 0.997 / 0.984 at
+        1e-4, 0.56 / 0.84 at 1e-5).
     identify : {"none", "payload", "all"} or sequence of str
         Parameters identified from the drive by maximum likelihood before estimating
         (:func:`roadss.identification.identify_vehicle`): ``"payload"`` a factor on the sprung
@@ -127,7 +130,7 @@ class KalmanRoadEstimator(BaseEstimator):
         smoother=True,
         road_class="auto",
         gd_n0=None,
-        noise_floor_rel=1e-4,
+        noise_floor_rel=None,
         identify="none",
         fixed=None,
         preview=True,
@@ -249,7 +252,10 @@ class KalmanRoadEstimator(BaseEstimator):
         else:  # the road filter at the mean speed; class fits on the distance grid
             profile = speed_profile(speed, z.shape[1])
             speed = float(profile.mean())
-        R = measurement_covariance(detrended, fs, self.noise_floor_rel)
+        floor = self.noise_floor_rel
+        if floor is None:
+            floor = 1e-4 if self.smoother and self.model == "full" else 1e-3
+        R = measurement_covariance(detrended, fs, floor)
         if self.gd_n0 is not None:
             gd = check_positive("gd_n0", self.gd_n0)
         elif self.road_class == "auto":
@@ -278,7 +284,7 @@ class KalmanRoadEstimator(BaseEstimator):
             # class band's wavelengths, 1-50 m, lie far below its Nyquist frequency)
             q = int(fs // IDENTIFY_RATE)
             zq = signal.decimate(detrended, q, n=8, axis=1, zero_phase=True)
-            Rq = measurement_covariance(zq, fs / q, self.noise_floor_rel)
+            Rq = measurement_covariance(zq, fs / q, floor)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
             aug, _, _, xs, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
             gd = self._road_level(xs[aug.road_index], fs / q, coarse)
