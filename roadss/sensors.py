@@ -86,7 +86,10 @@ class SensorData:
         names = REQUIRED_COLUMNS[1:] + tuple(optional)
         for n in names:
             if n not in result.output_names:
-                raise ValueError(f"result has no output {n!r}; a full-car simulation is needed")
+                raise ValueError(
+                    f"result has no output {n!r}; a full-car simulation is needed (and, for "
+                    "wheel_acc_*, a car without tyre damping)"
+                )
         v = None if speed is None else speed_profile(speed, result.time.size)
         return cls(result.time, np.vstack([result[n] for n in names]), names, v)
 
