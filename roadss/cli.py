@@ -822,7 +822,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="all",
         metavar="NAMES",
         help="what to identify: all (default: every mass, spring, damper and tyre rate but "
-        "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...)",
+        "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
+        "damping ct_front, ct_rear only by name, best with --likelihood whittle)",
     )
     p.add_argument(
         "--fix",

@@ -75,8 +75,8 @@ PAYLOAD = ("ms", "ix", "iy")
 #: Geometry: known from the drawing, never identified.
 GEOMETRY = ("a1", "a2", "b1", "b2")
 
-#: Tyre damping: the vehicle file's (none by default), not identified (a factor on a prior of
-#: zero cannot move, and the responses hardly tell it from the dampers' share of the wheel hop).
+#: Tyre damping: the vehicle file's (none by default); identified only when named and the
+#: prior has some (a factor on zero cannot move), never by ``"all"``.
 TYRE_DAMPING = ("ct", "ct_front", "ct_rear", "ct_left", "ct_right")
 
 #: Default bounds of every factor on the prior value.
@@ -85,11 +85,15 @@ BOUNDS = (1.0 / 3.0, 3.0)
 _STEP = 1e-5  # finite-difference step in the log of a parameter
 
 
-def _dynamic_fields(model: str) -> tuple:
+def _fields(model: str) -> tuple:
     from .vehicle.files import PARAM_CLASSES
 
-    fixed = GEOMETRY + TYRE_DAMPING
-    return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]) if f.name not in fixed)
+    return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]))
+
+
+def _dynamic_fields(model: str) -> tuple:
+    """The masses, springs, dampers and tyre rates: what ``"all"`` frees (but one)."""
+    return tuple(n for n in _fields(model) if n not in GEOMETRY + TYRE_DAMPING)
 
 
 def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=None) -> tuple:
@@ -105,7 +109,7 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         model's parameters (:mod:`roadss.vehicle.params`), ``"payload"`` among them if wanted
         (the inertias ``ix``, ``iy`` on their own are biased: module docstring), and
         ``<damper>_ratio`` (e.g. ``cs_front_ratio``) for a damper's rebound-to-compression
-        ratio.
+        ratio; tyre damping (``ct_front``, ...) when the prior car has some.
     fixed : str, optional
         The parameter held for the scale (default :data:`FIXED` of the model).
     vehicle : Vehicle, optional
@@ -138,11 +142,18 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         identify = [s.strip() for s in identify.split(",") if s.strip()]
     names = tuple(identify)
     dampers = [f"{n}_ratio" for n in dynamic if n.startswith("cs")]
+    tyres = [n for n in _fields(model) if n in TYRE_DAMPING]
     for name in names:
-        if name not in dynamic and name != "payload" and name not in dampers:
+        if name in tyres:
+            if vehicle is None or not vehicle.values[name] > 0:
+                raise ValueError(
+                    f"{name} is 0 in the prior car: a factor cannot move it; give the vehicle "
+                    f"file a prior value (N s/m) to identify it"
+                )
+        elif name not in dynamic and name != "payload" and name not in dampers:
             raise ValueError(
                 f"cannot identify {name!r} of a {model} car: choose among payload, "
-                f"{', '.join(dynamic)}, {', '.join(dampers)} (geometry and tyre damping are "
+                f"{', '.join(dynamic)}, {', '.join(dampers)}, {', '.join(tyres)} (geometry is "
                 "not identified)"
             )
     if len(set(names)) != len(names):

@@ -122,8 +122,8 @@ def test_wheel_accelerations_and_identification_are_refused_with_the_reason():
     model = full_car(dataclasses.replace(FullCarParams(), **CT))
     with pytest.raises(ValueError, match="wheel_acc_.*tyre damping"):
         augment(model, ("body_acc", "wheel_acc_fl"), 200.0, 15.0, class_gd_n0("C"))
-    with pytest.raises(ValueError, match="tyre damping are not identified"):
-        free_parameters("full", "ct_front")
+    with pytest.raises(ValueError, match="ct_front is 0 in the prior car"):
+        free_parameters("full", "ct_front", vehicle=vehicle_template("full"))
     assert not any(n.startswith("ct") for n in free_parameters("full", "all"))
 
 
@@ -158,3 +158,32 @@ def test_estimating_with_tyre_damping(seed, kind):
     reference = _band_mac(own.roads, plain.road_, fs, speed)
     assert np.all(with_ct >= reference - 0.001), (with_ct, reference)
     assert np.all(with_ct > without_ct), (with_ct, without_ct)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_tyre_damping_is_identified_with_the_wheelbase_preview_likelihood(seed):
+    # Tyre damping named with the payload, prior 150 N s/m on both axles, true 300 / 400, a
+    # drive at 20 dB. The Whittle likelihood (whose road model has the rear wheels a wheelbase
+    # behind) must find both within 3 standard errors (302 +- 5 and 399-403 +- 5 measured; the
+    # exact likelihood, whose wheel roads are independent, reads them 20-45 % low). A reference
+    # road: the front within 3 SE (296-298 +- 3.6), the rear within 5 % (388-391 +- 3.8, 2.3-3.2
+    # SE low at 200 Hz; 397-398 +- 2.6 at 500 Hz).
+    from roadss.identification import identify_vehicle
+    from roadss.road.files import ProfileData
+
+    true = _car()
+    prior = dataclasses.replace(true, values={**true.values, "ct_front": 150.0, "ct_rear": 150.0})
+    drive = simulate_drive(true, "C", seed, speed=20.0, duration=60.0, fs=200.0, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    free = "payload,ct_front,ct_rear"
+    found = identify_vehicle(obs, 20.0, prior, free=free, likelihood="whittle")
+    got = {p.name: p for p in found.parameters}
+    for name, value in CT.items():
+        assert abs(got[name].value - value) <= 3 * got[name].standard_error, got[name]
+    t = drive.sensors.time
+    reference = ProfileData(20.0 * t, {"left": drive.roads[0], "right": drive.roads[1]}, "ref")
+    calibrated = identify_vehicle(obs, 20.0, prior, free=free, reference=reference)
+    got = {p.name: p for p in calibrated.parameters}
+    front = got["ct_front"]
+    assert abs(front.value - CT["ct_front"]) <= 3 * front.standard_error, front
+    assert got["ct_rear"].value == pytest.approx(CT["ct_rear"], rel=0.05)
