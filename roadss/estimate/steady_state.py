@@ -398,8 +398,10 @@ class SteadyStateFilter:
         return 0.5 * (P + P.T)
 
     def _innovations(self, z, x_filtered, prior_mean):
-        prior = np.hstack([prior_mean[:, None], self.aug.F @ x_filtered[:, :-1]])
-        return z - self.aug.H @ prior
+        e = np.array(z, dtype=float)
+        e[:, 0] -= self.aug.H @ prior_mean
+        e[:, 1:] -= (self.aug.H @ self.aug.F) @ x_filtered[:, :-1]
+        return e
 
     def log_likelihood(self, z, x_filtered, prior_mean=None) -> float:
         """Innovation log-likelihood of the measurements under the model (steady state).
