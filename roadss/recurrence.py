@@ -8,7 +8,7 @@ import numpy as np
 
 from .compiled import jit
 
-__all__ = ["discrete_recurrence", "real_modal_form"]
+__all__ = ["discrete_recurrence", "free_response", "real_modal_form"]
 
 
 def real_modal_form(Ad):
@@ -173,3 +173,49 @@ def discrete_recurrence(
         return np.matmul(C @ T, Z, out=out)
     Zu[n:] = u
     return np.matmul(np.hstack([C @ T, D]), Zu, out=out)
+
+
+def free_response(Ad, x0, n_time: int, C=None) -> np.ndarray:
+    """Outputs C x[k] of x[k+1] = Ad x[k] from x[0] = x0, for k < n_time, in modal form.
+
+    Each mode is run only until it has decayed below 1e-280 (it is zero after): a decaying
+    free response would otherwise spend most of its time on subnormal numbers, which the
+    processor handles a hundred times slower.
+
+    Parameters
+    ----------
+    Ad : array_like, shape (n, n)
+        Transition matrix (diagonalisable).
+    x0 : array_like, shape (n,)
+        Initial state.
+    n_time : int
+        Number of samples.
+    C : array_like, shape (p, n), optional
+        Output matrix (default identity: the states).
+
+    Returns
+    -------
+    ndarray, shape (p, n_time)
+        The outputs.
+    """
+    a, b, pair, T, T_inv = real_modal_form(Ad)
+    n = T.shape[0]
+    C = np.eye(n) if C is None else np.atleast_2d(np.asarray(C, dtype=float))
+    z0 = T_inv @ np.asarray(x0, dtype=float)
+    # blocks: a real mode, or a complex pair (two rows) sharing |lambda| and their norm
+    starts = [r for r in range(n) if r == 0 or not pair[r - 1]]
+    Z = np.zeros((n, int(n_time)))
+    for r in starts:
+        rows = slice(r, r + 2) if pair[r] else slice(r, r + 1)
+        size = np.hypot(a[r], b[r])
+        amplitude = np.linalg.norm(z0[rows])
+        if amplitude == 0.0:
+            continue
+        if size < 1.0 and amplitude * size ** (n_time - 1) < 1e-280:
+            length = min(int(n_time), int(np.log(1e-280 / amplitude) / np.log(size)) + 2)
+        else:
+            length = int(n_time)
+        block = np.zeros((rows.stop - rows.start, length))
+        _modal_scan()(a[rows], b[rows], pair[rows], block, z0[rows], False, False)
+        Z[rows, :length] = block
+    return (C @ T) @ Z

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from roadss.recurrence import discrete_recurrence, real_modal_form
+from roadss.recurrence import discrete_recurrence, free_response, real_modal_form
 
 
 def stable_matrix(rng, n):
@@ -116,3 +116,28 @@ def test_works_without_a_writable_numba_cache(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "[0.0, 1.0, 1.5, 1.75]"
+
+
+def test_free_response_matches_the_loop_and_stops_decayed_modes():
+    # Fast modes (|lambda| 0.05-0.2) die within 450 steps of 5000, slow ones (0.998-0.999) do
+    # not; the result must be the plain loop's to rounding, the dead modes exactly zero after.
+    rng = np.random.default_rng(4)
+
+    def rotation(radius, angle):
+        c, s = radius * np.cos(angle), radius * np.sin(angle)
+        return np.array([[c, -s], [s, c]])
+
+    L = np.zeros((7, 7))
+    L[0, 0], L[1, 1], L[2, 2] = 0.05, -0.1, 0.999
+    L[3:5, 3:5], L[5:7, 5:7] = rotation(0.2, 1.0), rotation(0.998, 0.3)
+    Q = rng.standard_normal((7, 7))
+    Ad = Q @ L @ np.linalg.inv(Q)
+    x0, C, N = rng.standard_normal(7), rng.standard_normal((3, 7)), 5000
+    ref = C @ loop(Ad, np.zeros((7, 1)), np.zeros((7, 1)), np.zeros((1, N)), x0)
+    got = free_response(Ad, x0, N, C)
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    # the fast modes alone: 0.2^k falls below 1e-280 at k = 401 (times amplitudes of order 1),
+    # so the tail from step 450 is exactly zero
+    fast = Q[:4, :4] @ L[[0, 1, 3, 4]][:, [0, 1, 3, 4]] @ np.linalg.inv(Q[:4, :4])
+    tail = free_response(fast, x0[:4], N)[:, 450:]
+    assert not np.any(tail)

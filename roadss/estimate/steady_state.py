@@ -27,7 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy import linalg
 
-from ..recurrence import discrete_recurrence
+from ..recurrence import discrete_recurrence, free_response
 from .augment import AugmentedModel
 
 __all__ = ["steady_state_covariance", "SteadyStateFilter", "filterpy_filter"]
@@ -114,7 +114,8 @@ class SteadyStateFilter:
         self.P_post = 0.5 * (self.P_post + self.P_post.T)
         self.J = self.P_post @ F.T @ np.linalg.inv(self.P_prior)
         self._start_cache = {}
-        self._HtSinv = H.T @ np.linalg.inv(self.S)
+        self._Sinv = np.linalg.inv(self.S)  # 5 x 5: a product beats a solve with 1e5 columns
+        self._HtSinv = H.T @ self._Sinv
 
     def filter(self, z, prior_mean=None) -> np.ndarray:
         """Filtered states x[k|k] for measurements z, shape (n, n_time), from x[-1] = 0.
@@ -200,7 +201,7 @@ class SteadyStateFilter:
             with ThreadPoolExecutor(2) as pool:  # the compiled loops release the GIL
                 list(pool.map(channel, range(nz)))
                 G_mc = np.column_stack(list(pool.map(lambda c: self._back(M, c), Psi)))
-            SPsi = np.linalg.inv(self.S) @ Psi
+            SPsi = self._Sinv @ Psi
             A[:n, n:] = G_mc
             A[n:, :n] = G_mc.T @ C0
             A[n:, n:] = Psi.reshape(p, -1) @ SPsi.reshape(p, -1).T
@@ -316,13 +317,10 @@ class SteadyStateFilter:
         e0 = self._innovations_of(M, z)
         y = np.linalg.solve(A, self._back(M, e0))
         m = C0 @ y
-        zero = np.zeros((1, N))
-        e = e0 - discrete_recurrence(
-            M, np.zeros((len(m), 1)), np.zeros((len(m), 1)), zero, m, C=self.aug.H
-        )
+        e = e0 - free_response(M, m, N, C=self.aug.H)
         _, logdet_A = np.linalg.slogdet(A)
         _, logdet_S = np.linalg.slogdet(self.S)
-        quadratic = np.einsum("ik,ik->", e, np.linalg.solve(self.S, e))
+        quadratic = np.einsum("ik,ik->", e, self._Sinv @ e)
         ll = -0.5 * (quadratic + N * (logdet_S + nz * np.log(2 * np.pi)) + m @ y + logdet_A)
         return e, float(ll)
 
@@ -424,7 +422,7 @@ class SteadyStateFilter:
         n = x_filtered.shape[0]
         m = np.zeros(n) if prior_mean is None else np.asarray(prior_mean, dtype=float)
         e = self._innovations(z, x_filtered, m)
-        Sinv_e = np.linalg.solve(self.S, e)
+        Sinv_e = self._Sinv @ e
         _, logdet = np.linalg.slogdet(self.S)
         return float(
             -0.5
