@@ -124,3 +124,36 @@ def test_no_preview_for_short_records(drive):
     a = KalmanRoadEstimator("full", vehicle=car).fit(cut, V)
     b = KalmanRoadEstimator("full", vehicle=car, preview=False).fit(cut, V)
     np.testing.assert_array_equal(a.road_, b.road_)
+
+
+def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
+    """At 1 kHz the varying-speed preview is solved at 200 Hz (its roads stop at twice the
+    preview band's top, 60 Hz at the mean 15 m/s) and resampled: the band MAC per wheel must
+    equal the full-rate solve's within 2e-4 (within 1e-5 measured on 100 s drives at 500 Hz
+    and 1 kHz, in a fifth of the time)."""
+    from roadss import full_car
+    from roadss.estimate.augment import augment
+    from roadss.estimate.preview import blend_ends, preview_roads_varying
+    from roadss.estimate.steady_state import SteadyStateFilter
+    from roadss.road import paper_excitation
+    from roadss.sensors import SensorData
+    from roadss.simulation import simulate
+
+    fs = 1000.0
+    t = np.arange(int(30 * fs) + 1) / fs
+    v = 8.0 + 14.0 * t / t[-1]
+    exc = paper_excitation("C", speed=v, fs=fs, random_state=5)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v)
+    obs = observation_set(sensors.with_noise(20.0, random_state=6), "full")
+    est = KalmanRoadEstimator("full", preview=False).fit(obs, v)
+    model, mean = full_car(), float(v.mean())
+    band = (est.class_band[0] * mean, 2 * est.class_band[1] * mean)
+    args = (est.gd_n0_, est.R_, model.params.wheelbase)
+    ss = SteadyStateFilter(augment(model, obs.names, fs, mean, est.gd_n0_), est.R_)
+    z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
+    full = preview_roads_varying(model, obs.names, z, fs, v, *args, 0.011, 2 * band[1])
+    low = est._preview_varying(model, obs.names, z, fs, v, *args, 2 * band[1])
+    assert low.shape == full.shape
+    got = band_macs(blend_ends(low, est.road_, fs, band), exc.inputs, fs=fs, speed=mean)
+    ref = band_macs(blend_ends(full, est.road_, fs, band), exc.inputs, fs=fs, speed=mean)
+    np.testing.assert_allclose(got, ref, atol=2e-4)

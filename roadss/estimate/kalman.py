@@ -321,7 +321,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.R_, self.linear_measurements_ = R, z_fit
         self.states_ = xs if self.smoother else xf
         if self._previews(profile, fs):
-            from .preview import blend_ends, preview_roads, preview_roads_varying
+            from .preview import blend_ends, preview_roads
 
             model = build_model(self.model, car.params())
             wheelbase = model.params.wheelbase
@@ -330,19 +330,23 @@ class KalmanRoadEstimator(BaseEstimator):
             # and the crossfade near the ends then joins two comparable estimates)
             band = (self.class_band[0] * speed, 2 * self.class_band[1] * speed)
             steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * np.mean(profile)
-            solve = preview_roads if steady else preview_roads_varying
-            ahead = solve(
-                model,
-                names,
-                z_fit - trends,
-                fs,
-                speed if steady else profile,
-                gd,
-                R,
-                wheelbase,
-                self.n_low,
-                2 * band[1],
-            )
+            if steady:
+                ahead = preview_roads(
+                    model,
+                    names,
+                    z_fit - trends,
+                    fs,
+                    speed,
+                    gd,
+                    R,
+                    wheelbase,
+                    self.n_low,
+                    2 * band[1],
+                )
+            else:
+                ahead = self._preview_varying(
+                    model, names, z_fit - trends, fs, profile, gd, R, wheelbase, 2 * band[1]
+                )
             rows = aug.road_index
             self.states_[rows] = blend_ends(ahead, self.states_[rows], fs, band)
         self.road_ = self.states_[aug.road_index]
@@ -352,6 +356,26 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_class_ = class_from_gd(self._road_level(self.road_, fs, profile))
         self.observer_ = ss.observer()
         return self
+
+    def _preview_varying(self, model, names, z, fs, speed, gd, R, wheelbase, f_max):
+        """The varying-speed preview's roads, solved at the lowest whole fraction of ``fs`` that
+        keeps three samples per period of ``f_max`` (the roads carry nothing above it) and
+        brought back to ``fs`` (polyphase FIR resampling both ways, zero phase)."""
+        from .preview import preview_roads_varying
+
+        q = max(1, int(fs // (3.0 * f_max)))
+        if q == 1:
+            return preview_roads_varying(
+                model, names, z, fs, speed, gd, R, wheelbase, self.n_low, f_max
+            )
+        n_time = z.shape[1]
+        zq = signal.resample_poly(z, 1, q, axis=1)
+        vq = np.asarray(speed, dtype=float)[::q][: zq.shape[1]]
+        # white noise of variance r per sample at fs has r / q per sample at fs / q
+        roads = preview_roads_varying(
+            model, names, zq, fs / q, vq, gd, np.asarray(R) / q, wheelbase, self.n_low, f_max
+        )
+        return signal.resample_poly(roads, q, 1, axis=1)[:, :n_time]
 
     def _previews(self, profile, fs) -> bool:
         """Whether the final roads come from the wheelbase-preview smoother."""
