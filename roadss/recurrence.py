@@ -211,7 +211,9 @@ def free_response(Ad, x0, n_time: int, C=None) -> np.ndarray:
         amplitude = np.linalg.norm(z0[rows])
         if amplitude == 0.0:
             continue
-        if size < 1.0 and amplitude * size ** (n_time - 1) < 1e-280:
+        if size == 0.0:  # gone after the first sample
+            length = 1
+        elif size < 1.0 and amplitude * size ** (n_time - 1) < 1e-280:
             length = min(int(n_time), int(np.log(1e-280 / amplitude) / np.log(size)) + 2)
         else:
             length = int(n_time)
