@@ -19,6 +19,21 @@ def band_macs(estimate, roads, fs=FS, speed=V):
     )
 
 
+def accelerating_drive(fs, duration, seed):
+    """The paper's car accelerating from 8 to 22 m/s over class C, SNR 20 dB: the speed per
+    sample, the wheel excitation and the full-car observations."""
+    from roadss import full_car
+    from roadss.road import paper_excitation
+    from roadss.sensors import SensorData
+    from roadss.simulation import simulate
+
+    t = np.arange(int(duration * fs) + 1) / fs
+    v = 8.0 + 14.0 * t / t[-1]
+    exc = paper_excitation("C", speed=v, fs=fs, random_state=seed)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v)
+    return v, exc, observation_set(sensors.with_noise(20.0, random_state=seed + 1), "full")
+
+
 @pytest.mark.parametrize("name", ["full", "pitch"])
 def test_transfer_is_python_controls_frequency_response(name):
     model = build_model(name)
@@ -77,16 +92,7 @@ def test_the_delay_helps_every_wheel(drive):
 def test_varying_speed_is_solved_by_conjugate_gradients():
     """8 to 22 m/s over 60 s: the rear wheels read the front wheels' road at their own distance.
     Measured: 0.9968-0.9971 per wheel without the preview, 0.998-0.9985 with it."""
-    from roadss import full_car
-    from roadss.road import paper_excitation
-    from roadss.sensors import SensorData
-    from roadss.simulation import simulate
-
-    t = np.arange(int(60 * FS) + 1) / FS
-    v = 8.0 + 14.0 * t / t[-1]
-    exc = paper_excitation("C", speed=v, fs=FS, random_state=3)
-    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v)
-    obs = observation_set(sensors.with_noise(20.0, random_state=4), "full")
+    v, exc, obs = accelerating_drive(FS, 60.0, 3)
     plain = KalmanRoadEstimator("full", preview=False).fit(obs, v)
     ahead = KalmanRoadEstimator("full").fit(obs, v)
     before = band_macs(plain.road_, exc.inputs, speed=v.mean())
@@ -135,16 +141,9 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     from roadss.estimate.augment import augment
     from roadss.estimate.preview import blend_ends, preview_roads_varying
     from roadss.estimate.steady_state import SteadyStateFilter
-    from roadss.road import paper_excitation
-    from roadss.sensors import SensorData
-    from roadss.simulation import simulate
 
     fs = 1000.0
-    t = np.arange(int(30 * fs) + 1) / fs
-    v = 8.0 + 14.0 * t / t[-1]
-    exc = paper_excitation("C", speed=v, fs=fs, random_state=5)
-    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v)
-    obs = observation_set(sensors.with_noise(20.0, random_state=6), "full")
+    v, exc, obs = accelerating_drive(fs, 30.0, 5)
     est = KalmanRoadEstimator("full", preview=False).fit(obs, v)
     model, mean = full_car(), float(v.mean())
     band = (est.class_band[0] * mean, 2 * est.class_band[1] * mean)
