@@ -8,7 +8,7 @@ import numpy as np
 
 from .compiled import jit
 
-__all__ = ["discrete_recurrence", "free_response", "real_modal_form"]
+__all__ = ["discrete_recurrence", "free_response", "quadratic_sum", "real_modal_form"]
 
 
 def real_modal_form(Ad):
@@ -106,8 +106,18 @@ def _modal_scan():
 
 
 def discrete_recurrence(
-    Ad, B0, B1, u, x0=None, out=None, reverse: bool = False, C=None, D=None, last: bool = False
-) -> np.ndarray:
+    Ad,
+    B0,
+    B1,
+    u,
+    x0=None,
+    out=None,
+    reverse: bool = False,
+    C=None,
+    D=None,
+    last: bool = False,
+    final_state: bool = False,
+):
     """Outputs C x + D u of x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1], x[0] = x0, in modal form.
 
     With ``reverse=True`` time runs backwards: x[k-1] = Ad x[k] + B0 u[k] + B1 u[k-1],
@@ -138,11 +148,14 @@ def discrete_recurrence(
         Feedthrough (default zero).
     last : bool
         Return only the outputs at the last step (the first with ``reverse``), shape (p,).
+    final_state : bool
+        Also return the state at the last step (the first with ``reverse``), shape (n,).
 
     Returns
     -------
     ndarray, shape (p, n_time)
-        The outputs, or the states when ``C`` and ``D`` are not given.
+        The outputs, or the states when ``C`` and ``D`` are not given; with ``final_state``, a
+        tuple (outputs, state).
     """
     B0, B1, u = (np.asarray(m, dtype=float) for m in (B0, B1, u))
     a, b, pair, T, T_inv = real_modal_form(Ad)
@@ -166,13 +179,17 @@ def discrete_recurrence(
     else:
         Z[...] = 0.0
     _modal_scan()(a, b, pair, Z, T_inv @ x0, drive_next, reverse)
+    k = 0 if reverse else N - 1
     if last:
-        k = 0 if reverse else N - 1
         return C @ (T @ Z[:, k]) + (D @ u[:, k] if feed else 0.0)
-    if not feed:
-        return np.matmul(C @ T, Z, out=out)
-    Zu[n:] = u
-    return np.matmul(np.hstack([C @ T, D]), Zu, out=out)
+    if feed:
+        Zu[n:] = u
+        y = np.matmul(np.hstack([C @ T, D]), Zu, out=out)
+    else:
+        y = np.matmul(C @ T, Z, out=out)
+    if final_state:  # w = x - B1 u when both input terms act
+        return y, T @ Z[:, k] + (B1 @ u[:, k] if use0 and use1 else 0.0)
+    return y
 
 
 def free_response(Ad, x0, n_time: int, C=None) -> np.ndarray:
@@ -221,3 +238,38 @@ def free_response(Ad, x0, n_time: int, C=None) -> np.ndarray:
         _modal_scan()(a[rows], b[rows], pair[rows], block, z0[rows], False, False)
         Z[rows, :length] = block
     return (C @ T) @ Z
+
+
+def quadratic_sum(Ad, W, n_time: int) -> np.ndarray:
+    """The finite sum Q = sum_{k < n_time} (Ad^k)' W Ad^k, by doubling.
+
+    Q_(a+b) = Q_a + (Ad^a)' Q_b Ad^a joins two stretches, so about 2 log2(n_time) matrix
+    products give it; ``Ad`` may be defective or unstable (a Lyapunov solver needs neither).
+
+    Parameters
+    ----------
+    Ad : array_like, shape (n, n)
+        Transition matrix.
+    W : array_like, shape (n, n)
+        Weight (symmetric).
+    n_time : int
+        Number of terms (>= 0).
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        The sum, symmetric.
+    """
+    step, Q_step = np.asarray(Ad, dtype=float), np.asarray(W, dtype=float)
+    n = step.shape[0]
+    power, Q = np.eye(n), np.zeros((n, n))  # Ad^a and Q_a of the terms joined so far
+    count = int(n_time)
+    while count:
+        if count & 1:
+            Q = Q + power.T @ Q_step @ power
+            power = step @ power
+        count >>= 1
+        if count:
+            Q_step = Q_step + step.T @ Q_step @ step
+            step = step @ step
+    return 0.5 * (Q + Q.T)

@@ -152,6 +152,50 @@ def test_stationary_start_equals_filterpy_from_the_stationary_covariance(noisy_d
     assert not np.any(trend)
 
 
+@pytest.mark.parametrize("trend", [0, 1])
+def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend):
+    # The start's least squares by its definition: the innovations of the filter from rest to
+    # each trend term of each channel (Psi, one recurrence each) and to the start (H M^k), their
+    # sums of products over the record, and Psi' S^-1 e for data e; against the closed system
+    # (one quadratic sum by doubling, the right-hand side by the adjoint). A random car
+    # (every parameter x0.7-1.4), 3000 samples.
+    import dataclasses
+
+    from roadss.recurrence import free_response
+    from roadss.vehicle.params import FullCarParams
+
+    rng = np.random.default_rng(7 + trend)
+    base = FullCarParams()
+    params = dataclasses.replace(
+        base,
+        **{
+            f.name: getattr(base, f.name) * rng.uniform(0.7, 1.4)
+            for f in dataclasses.fields(base)
+            if not f.name.startswith("ct")
+        },
+    )
+    sensors = ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
+    aug = augment(roadss.build_model("full", params), sensors, FS, V, class_gd_n0("C"))
+    R = np.diag(rng.uniform(0.5, 2.0, 5) * [1e-6, 1e-6, 1e-6, 1e-6, 1e-2])
+    ss = SteadyStateFilter(aug, R)
+    n, nz, N = aug.F.shape[0], 5, 3000
+    M, A, C0, basis = ss._start_system(N, trend)
+    Sinv = np.linalg.inv(ss.S)
+    Psi = np.array(
+        [ss._innovations_of(M, np.outer(np.eye(nz)[i], b)) for i in range(nz) for b in basis]
+    )
+    HM = np.array([free_response(M, np.eye(n)[j], N, C=aug.H) for j in range(n)])
+    G = np.einsum("aik,ij,bjk->ab", HM, Sinv, HM)
+    G_mc = np.einsum("aik,ij,cjk->ac", HM, Sinv, Psi)
+    gram = np.einsum("cik,ij,djk->cd", Psi, Sinv, Psi)
+    ref = np.block([[np.eye(n) + G @ C0, G_mc], [G_mc.T @ C0, gram]])
+    assert np.abs(A - ref).max() <= 1e-9 * np.abs(ref).max()
+    e = rng.standard_normal((nz, N))
+    start, rhs = ss._back(M, e, basis)
+    np.testing.assert_allclose(start, np.einsum("aik,ij,jk->a", HM, Sinv, e), rtol=1e-9)
+    np.testing.assert_allclose(rhs, np.einsum("cik,ij,jk->c", Psi, Sinv, e), rtol=1e-9)
+
+
 def test_sensor_offsets_and_drifts_do_not_change_the_road():
     # The smoother fits each channel's offset and drift with the states, so adding them (an
     # accelerometer reading gravity, a deflection sensor's zero, slow drifts) changes nothing:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from roadss.recurrence import discrete_recurrence, free_response, real_modal_form
+from roadss.recurrence import discrete_recurrence, free_response, quadratic_sum, real_modal_form
 
 
 def stable_matrix(rng, n):
@@ -65,6 +65,13 @@ def test_outputs_with_feedthrough(reverse, terms):
     # only the last step's outputs (the first with reverse)
     end = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D, last=True)
     np.testing.assert_allclose(end, ref[:, 0 if reverse else -1], rtol=0, atol=1e-12)
+    # all the outputs and the state at the last step
+    y, state = discrete_recurrence(
+        Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D, final_state=True
+    )
+    np.testing.assert_array_equal(y, got)
+    states = loop(Ad, B0, B1, u, x0, reverse)
+    np.testing.assert_allclose(state, states[:, 0 if reverse else -1], rtol=0, atol=1e-12)
 
 
 def test_out_and_inputs_untouched():
@@ -141,3 +148,22 @@ def test_free_response_matches_the_loop_and_stops_decayed_modes():
     fast = Q[:4, :4] @ L[[0, 1, 3, 4]][:, [0, 1, 3, 4]] @ np.linalg.inv(Q[:4, :4])
     tail = free_response(fast, x0[:4], N)[:, 450:]
     assert not np.any(tail)
+
+
+@pytest.mark.parametrize("n_time", [0, 1, 2, 37, 256])
+def test_quadratic_sum_is_the_plain_sum(n_time):
+    # sum_{k < N} (A^k)' W A^k, term by term; for a stable matrix and for a defective one with
+    # an eigenvalue 1 (a Jordan block: a random walk's drift), where no Lyapunov solver applies
+    rng = np.random.default_rng(n_time)
+    stable = stable_matrix(rng, 5)
+    jordan = np.eye(4) + np.diag(np.ones(3), 1)
+    for Ad in (stable, jordan):
+        n = Ad.shape[0]
+        C = rng.standard_normal((2, n))
+        W = C.T @ C
+        ref, power = np.zeros((n, n)), np.eye(n)
+        for _ in range(n_time):
+            ref += power.T @ W @ power
+            power = Ad @ power
+        got = quadratic_sum(Ad, W, n_time)
+        assert np.abs(got - ref).max() <= 1e-12 * max(np.abs(ref).max(), 1.0)

@@ -22,12 +22,10 @@ them, and their double integral would be read as a road drift.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 from scipy import linalg
 
-from ..recurrence import discrete_recurrence, free_response
+from ..recurrence import discrete_recurrence, free_response, quadratic_sum
 from .augment import AugmentedModel
 
 __all__ = ["steady_state_covariance", "SteadyStateFilter", "filterpy_filter"]
@@ -155,57 +153,55 @@ class SteadyStateFilter:
     def _start_system(self, n_time: int, trend):
         """What the start's least squares needs besides the data, cached per record length and
         trend: M, the normal matrix A (unknowns y with m = C0 y, then the trend coefficients),
-        C0, the trend basis and S^-1 Psi, shape (n_terms, n_z, n_time), of the trend terms'
-        innovations Psi."""
+        C0 and the trend basis.
+
+        A's blocks are sums over the record of products of two kinds of innovation responses:
+        H M^k (to the start) and Psi (to each channel's trend terms, column c = (channel i,
+        term j)). Both are outputs of one autonomous system, the filter's prior state p driven
+        by the trend input u, with u[k+1] = u[k] + w (w constant: the drift's slope): state
+        (p, u, w), p[k+1] = M p[k] + F K u[k], innovation u - H p. So A's blocks are
+        X0' Q X0 for the initial states X0 of the columns and Q the sum of the squared
+        output map over the record (:func:`roadss.recurrence.quadratic_sum`)."""
         key = (n_time, trend)
         if key in self._start_cache:
             return self._start_cache[key]
         F, H = self.aug.F, self.aug.H
         n, nz, N = F.shape[0], H.shape[0], n_time
         M = F @ (np.eye(n) - self.K @ H)
-        W = H.T @ np.linalg.solve(self.S, H)
-        G = linalg.solve_discrete_lyapunov(M.T, W)  # the sum to infinity, less its tail
-        MN = np.linalg.matrix_power(M, N)
-        G = G - MN.T @ G @ MN
-        C0 = self.stationary_covariance() - self.P_prior
         basis = self.trend_basis(N, trend)  # (n_terms, N)
-        p = nz * basis.shape[0]
-        A = np.zeros((n + p, n + p))
+        terms = basis.shape[0]
+        p = nz * terms
+        n_u = nz * min(terms, 2)  # u, and w for a drift
+        d = n + n_u
+        Ad = np.zeros((d, d))
+        Ad[:n, :n] = M
+        Ad[:n, n : n + nz] = F @ self.K if terms else 0.0
+        if terms:
+            Ad[n : n + nz, n : n + nz] = np.eye(nz)
+        if terms == 2:
+            Ad[n : n + nz, n + nz :] = np.eye(nz)
+            Ad[n + nz :, n + nz :] = np.eye(nz)
+        Cd = np.zeros((nz, d))
+        Cd[:, :n] = -H
+        if terms:
+            Cd[:, n : n + nz] = np.eye(nz)
+        X0 = np.zeros((d, n + p))
+        X0[:n, :n] = -np.eye(n)  # output H M^k
+        for i in range(nz):  # the trend terms 1 and tau = -1 + k 2 / (N - 1)
+            for j in range(terms):
+                c = n + i * terms + j
+                X0[n + i, c] = 1.0 if j == 0 else -1.0
+                if j == 1:
+                    X0[n + nz + i, c] = 2.0 / (N - 1)
+        blocks = X0.T @ quadratic_sum(Ad, Cd.T @ self._Sinv @ Cd, N) @ X0
+        G = blocks[:n, :n]
+        C0 = self.stationary_covariance() - self.P_prior
+        A = np.empty((n + p, n + p))
         A[:n, :n] = np.eye(n) + G @ C0
-        SPsi = None
-        if p:
-            # the innovations of each channel's trend terms, column c = (channel i, term j): the
-            # response sigma to a unit step by a recurrence; the response to k is the sum of
-            # sigma up to k - 1 (time invariance), so that to tau = -1 + 2k/(N-1) is a cumsum
-            Psi = np.empty((p, nz, N))
-            FK, terms = F @ self.K, basis.shape[0]
-
-            def channel(i):
-                sigma = Psi[i * terms]
-                discrete_recurrence(
-                    M,
-                    FK[:, [i]],
-                    np.zeros((n, 1)),
-                    np.ones((1, N)),
-                    C=-H,
-                    D=np.eye(nz)[:, [i]],
-                    out=sigma,
-                )
-                if terms == 2:
-                    ramp = Psi[i * terms + 1]
-                    ramp[:, 0] = 0.0
-                    np.cumsum(sigma[:, :-1], axis=1, out=ramp[:, 1:])
-                    ramp *= 2.0 / (N - 1)
-                    ramp -= sigma
-
-            with ThreadPoolExecutor(2) as pool:  # the compiled loops release the GIL
-                list(pool.map(channel, range(nz)))
-                G_mc = np.column_stack(list(pool.map(lambda c: self._back(M, c), Psi)))
-            SPsi = self._Sinv @ Psi
-            A[:n, n:] = G_mc
-            A[n:, :n] = G_mc.T @ C0
-            A[n:, n:] = Psi.reshape(p, -1) @ SPsi.reshape(p, -1).T
-        self._start_cache = {key: (M, A, C0, basis, SPsi)}  # one record length at a time
+        A[:n, n:] = blocks[:n, n:]
+        A[n:, :n] = blocks[n:, :n] @ C0
+        A[n:, n:] = blocks[n:, n:]
+        self._start_cache = {key: (M, A, C0, basis)}  # one record length at a time
         return self._start_cache[key]
 
     def _innovations_of(self, M, z):
@@ -215,28 +211,67 @@ class SteadyStateFilter:
         nz = H.shape[0]
         return discrete_recurrence(M, F @ K, np.zeros_like(K), z, C=-H, D=np.eye(nz))
 
-    def _back(self, M, e):
-        """sum_k (M^k)' H' S^-1 e_k, by a backward recurrence."""
+    def _back(self, M, e, basis=None):
+        """sum_k (M^k)' H' S^-1 e_k, by a backward recurrence; with a trend ``basis``
+        (n_terms, n_time), also sum_k Psi_c[k]' S^-1 e_k for each trend column c
+        (:meth:`_start_system`), flattened (channel, term).
+
+        The latter by the adjoint: with w = S^-1 e and lam[j] = sum_{k > j} (M')^(k-1-j) H' w_k
+        (the recurrence's state at j + 1), sum_k Psi_c[k]' w_k = sum_j u_c[j]' (w_j - K' F'
+        lam[j]) for the trend input u_c of column c."""
         B = self._HtSinv
-        return discrete_recurrence(
-            M.T, np.zeros_like(B), B, e, x0=B @ e[:, -1], reverse=True, last=True
+        x0 = B @ e[:, -1]
+        if basis is None or basis.shape[0] == 0:
+            return discrete_recurrence(M.T, np.zeros_like(B), B, e, x0=x0, reverse=True, last=True)
+        FK = self.aug.F @ self.K
+        y, start = discrete_recurrence(
+            M.T, np.zeros_like(B), B, e, x0=x0, reverse=True, C=FK.T, final_state=True
         )
+        q = self._Sinv @ e
+        q[:, :-1] -= y[:, 1:]
+        return start, (q @ basis.T).ravel()
 
     def _start(self, z, trend):
         """Posterior mean m of x[0]'s part that the steady-state prior leaves out, the sensor
         trends, and the marginal log-likelihood's terms for them (module docstring)."""
         n, (nz, N) = self.aug.F.shape[0], z.shape
-        M, A, C0, basis, SPsi = self._start_system(N, trend)
-        e0 = self._innovations_of(M, z)
+        M, A, C0, basis = self._start_system(N, trend)
+        # the least-squares trend first, so that the fit below only corrects it: a large
+        # offset (gravity in an accelerometer) would otherwise meet A's conditioning (up to
+        # 1e12) through the rounding of A and of the right-hand side, two different sums
+        line = self.fit_trend(z, trend)
+        e0 = self._innovations_of(M, z - line @ basis)
         rhs = np.zeros(A.shape[0])
-        rhs[:n] = self._back(M, e0)
-        if SPsi is not None:
-            rhs[n:] = SPsi.reshape(SPsi.shape[0], -1) @ e0.ravel()
+        if basis.shape[0]:
+            rhs[:n], rhs[n:] = self._back(M, e0, basis)
+        else:
+            rhs[:n] = self._back(M, e0)
         sol = np.linalg.solve(A, rhs)
         y, c = sol[:n], sol[n:]
         m = C0 @ y
         _, logdet = np.linalg.slogdet(A)
-        return m, c.reshape(nz, -1) @ basis, -0.5 * (m @ y + logdet)
+        return m, (c.reshape(nz, -1) + line) @ basis, -0.5 * (m @ y + logdet)
+
+    @classmethod
+    def fit_trend(cls, z, degree) -> np.ndarray:
+        """Least-squares coefficients of each channel's polynomial trend on :meth:`trend_basis`.
+
+        Parameters
+        ----------
+        z : array_like, shape (n_z, n_time)
+            Signals.
+        degree : {None, 0, 1}
+            Polynomial degree (None: no trend).
+
+        Returns
+        -------
+        ndarray, shape (n_z, degree + 1)
+            The coefficients; ``z - coefficients @ trend_basis(n_time, degree)`` is ``z``
+            detrended.
+        """
+        z = np.atleast_2d(np.asarray(z, dtype=float))
+        basis = cls.trend_basis(z.shape[1], degree)
+        return np.linalg.solve(basis @ basis.T, basis @ z.T).T
 
     @staticmethod
     def trend_basis(n_time: int, degree) -> np.ndarray:
@@ -313,7 +348,7 @@ class SteadyStateFilter:
         """
         z = np.asarray(z, dtype=float)
         nz, N = z.shape
-        M, A, C0, _, _ = self._start_system(N, None)
+        M, A, C0, _ = self._start_system(N, None)
         e0 = self._innovations_of(M, z)
         y = np.linalg.solve(A, self._back(M, e0))
         m = C0 @ y
