@@ -181,8 +181,12 @@ def band_limit(x, fs: float, speed: float, band_m=DEFAULT_BAND_M):
     return signal.sosfiltfilt(sos, np.asarray(x, dtype=float), axis=-1)
 
 
-def psd(x, fs: float, nperseg: int = None):
+def psd(x, fs: float, nperseg: int = None, noverlap: int = None):
     """Welch PSD (one-sided) of time signals.
+
+    ``scipy.signal.welch``'s estimate with its defaults (Hann window, each segment's mean
+    removed, density scaling, mean over segments), the segments transformed at once: scipy
+    loops over them in Python, several times slower on long records.
 
     Parameters
     ----------
@@ -192,6 +196,8 @@ def psd(x, fs: float, nperseg: int = None):
         Sample rate [Hz].
     nperseg : int, optional
         Segment length (default: 20 s of data or the whole record).
+    noverlap : int, optional
+        Samples shared by consecutive segments (default half a segment).
 
     Returns
     -------
@@ -200,9 +206,20 @@ def psd(x, fs: float, nperseg: int = None):
     p : ndarray
         PSD [unit^2 / Hz], shape (n_freq,) or (n_signals, n_freq).
     """
+    from numpy.lib.stride_tricks import sliding_window_view
+    from scipy import fft
+
     x = np.asarray(x, dtype=float)
     nperseg = int(min(x.shape[-1], nperseg or round(20 * fs)))
-    return signal.welch(x, fs=fs, nperseg=nperseg, axis=-1)
+    noverlap = nperseg // 2 if noverlap is None else int(noverlap)
+    if not 0 <= noverlap < nperseg:
+        raise ValueError(f"noverlap must be in [0, nperseg={nperseg}), got {noverlap}")
+    segments = sliding_window_view(x, nperseg, axis=-1)[..., :: nperseg - noverlap, :]
+    window = signal.get_window("hann", nperseg)
+    spectra = fft.rfft((segments - segments.mean(axis=-1, keepdims=True)) * window, axis=-1)
+    p = (spectra.real**2 + spectra.imag**2).mean(axis=-2) / (fs * np.sum(window**2))
+    p[..., 1 : None if nperseg % 2 else -1] *= 2.0  # one-sided: all but DC and Nyquist
+    return fft.rfftfreq(nperseg, 1.0 / fs), p
 
 
 def compare(s, s_hat, fs: float = None, speed: float = None, band_m=None) -> dict:

@@ -57,3 +57,26 @@ def test_psd_of_white_noise():
     x = rng.standard_normal(200000)
     f, p = psd(x, fs=100.0)
     assert np.mean(p[1:-1]) == pytest.approx(2 / 100.0, rel=0.02)  # one-sided: 2 sigma^2 / fs
+
+
+@pytest.mark.parametrize(
+    "shape, nperseg, noverlap",
+    [
+        ((3, 20000), 1024, None),
+        ((20001,), 1023, None),
+        ((2, 1500), 1024, None),
+        ((4, 9999), 500, 0),
+    ],
+)
+def test_psd_is_scipy_welch(shape, nperseg, noverlap):
+    # the same estimate as scipy.signal.welch's defaults (even and odd segments, a record
+    # shorter than a segment, no overlap), to rounding
+    from scipy import signal
+
+    x = np.random.default_rng(1).standard_normal(shape) * 3.0 + 1.0
+    f, p = psd(x, 200.0, nperseg=nperseg, noverlap=noverlap)
+    f_ref, p_ref = signal.welch(x, fs=200.0, nperseg=min(nperseg, shape[-1]), noverlap=noverlap)
+    np.testing.assert_allclose(f, f_ref, rtol=1e-14)
+    np.testing.assert_allclose(p, p_ref, rtol=1e-10, atol=1e-14 * p_ref.max())
+    with pytest.raises(ValueError, match="noverlap"):
+        psd(x, 200.0, nperseg=64, noverlap=64)

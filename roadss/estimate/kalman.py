@@ -191,7 +191,7 @@ class KalmanRoadEstimator(BaseEstimator):
         runs on detrended data."""
         if self.backend == "fast" and smooth and trend:
             return ss.smooth_stationary(z, trend=1)
-        detrended = signal.detrend(z, axis=1, type="linear")
+        detrended = SteadyStateFilter.detrend(z)
         removed = z - detrended
         if self.backend == "fast" and smooth:
             return ss.smooth_stationary(detrended)[:3] + (removed,)
@@ -244,7 +244,7 @@ class KalmanRoadEstimator(BaseEstimator):
         # an accelerometer, a deflection sensor's zero) and linear drift are fitted with the
         # road (_pass); the noise levels are those of the detrended channels.
         z = np.asarray(observations.signals, dtype=float)
-        detrended = signal.detrend(z, axis=1, type="linear")
+        detrended = SteadyStateFilter.detrend(z)
         names = observations.names
         fs = 1.0 / float(observations.time[1] - observations.time[0])
         if np.ndim(speed) == 0:

@@ -8,13 +8,18 @@ from ..metrics import psd
 
 __all__ = ["measurement_covariance", "noise_floor"]
 
+#: Most Welch segments the noise floor averages (more change it by less than its 2 % scatter).
+MAX_SEGMENTS = 64
+
 
 def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
     """Per-channel white-noise variance from the high-frequency floor of the Welch PSD.
 
     The vehicle's responses fall off steeply above the wheel-hop mode, so the median PSD in
     ``band`` (fractions of the Nyquist frequency) is taken as the noise level N0 and the noise
-    variance as N0 fs / 2. For clean data it returns the response's own floor.
+    variance as N0 fs / 2. For clean data it returns the response's own floor. Segments of
+    1024 samples (half overlapping; on records longer than :data:`MAX_SEGMENTS` of them, that
+    many spread evenly over the record).
 
     Parameters
     ----------
@@ -31,7 +36,16 @@ def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
         Noise variance of each channel (channel unit squared).
     """
     x = np.atleast_2d(np.asarray(signals, dtype=float))
-    f, p = psd(x, fs, nperseg=min(x.shape[1], 1024))
+    nperseg = min(x.shape[1], 1024)
+    n_seg = x.shape[1] // nperseg
+    if n_seg > MAX_SEGMENTS:
+        # a long record: 64 segments spread over it (side by side, so that no Welch segment
+        # straddles two of them) give the level to about 2 %, and the time does not grow
+        starts = np.linspace(0, n_seg - 1, MAX_SEGMENTS).round().astype(int) * nperseg
+        x = x[:, (starts[:, None] + np.arange(nperseg)).ravel()]
+        f, p = psd(x, fs, nperseg=nperseg, noverlap=0)
+    else:
+        f, p = psd(x, fs, nperseg=nperseg)
     sel = (f >= band[0] * fs / 2) & (f <= band[1] * fs / 2)
     return np.median(p[:, sel], axis=1) * fs / 2
 

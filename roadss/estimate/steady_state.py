@@ -273,6 +273,27 @@ class SteadyStateFilter:
         basis = cls.trend_basis(z.shape[1], degree)
         return np.linalg.solve(basis @ basis.T, basis @ z.T).T
 
+    @classmethod
+    def detrend(cls, z, degree=1) -> np.ndarray:
+        """``z`` less each channel's least-squares polynomial trend (degree 1:
+        ``scipy.signal.detrend(z, axis=1)``, by two projections instead of a least-squares
+        solve on the whole record).
+
+        Parameters
+        ----------
+        z : array_like, shape (n_z, n_time)
+            Signals.
+        degree : {0, 1}
+            Polynomial degree.
+
+        Returns
+        -------
+        ndarray, shape (n_z, n_time)
+            The detrended signals.
+        """
+        z = np.atleast_2d(np.asarray(z, dtype=float))
+        return z - cls.fit_trend(z, degree) @ cls.trend_basis(z.shape[1], degree)
+
     @staticmethod
     def trend_basis(n_time: int, degree) -> np.ndarray:
         """Powers 0 .. degree of the time normalised to [-1, 1], the sensor trends' basis.

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import signal
 
+from ..metrics import psd
 from ..registry import CLASS_CONVENTIONS, GENERATORS, ROAD_AMPLITUDES, ROAD_CLASSES
 from ..validation import check_choice, check_positive, check_signal
 
@@ -439,8 +440,8 @@ def road_psd(elevation, dx: float, segment_length: float = 100.0):
 
     Parameters
     ----------
-    elevation : array_like, shape (n,)
-        Profile [m].
+    elevation : array_like, shape (n,) or (n_profiles, n)
+        Profile(s) [m].
     dx : float
         Sample spacing [m].
     segment_length : float
@@ -451,17 +452,19 @@ def road_psd(elevation, dx: float, segment_length: float = 100.0):
     -------
     n : ndarray
         Spatial frequencies [cycles/m], from the first non-zero bin.
-    gd : ndarray
+    gd : ndarray, shape (n_freq,) or (n_profiles, n_freq)
         One-sided displacement PSD [m^3].
     """
-    z = check_signal("elevation", elevation, ndim=1, min_length=16)
+    z = check_signal("elevation", elevation, min_length=16)
+    if z.ndim > 2:
+        raise ValueError(f"elevation must be 1-D or 2-D, got shape {z.shape}")
     check_positive("dx", dx)
     check_positive("segment_length", segment_length)
-    slope = np.diff(z) / dx
-    nperseg = int(min(slope.size, max(16, round(segment_length / dx))))
-    n, g_slope = signal.welch(slope, fs=1.0 / dx, nperseg=nperseg, detrend="constant")
+    slope = np.diff(z, axis=-1) / dx
+    nperseg = int(min(slope.shape[-1], max(16, round(segment_length / dx))))
+    n, g_slope = psd(slope, 1.0 / dx, nperseg=nperseg)
     gain = (2.0 * np.sin(np.pi * n[1:] * dx) / dx) ** 2
-    return n[1:], g_slope[1:] / gain
+    return n[1:], g_slope[..., 1:] / gain
 
 
 @dataclass(frozen=True)
@@ -518,8 +521,10 @@ def classify_roads(roads, dx: float, band=ESTIMATE_BAND, convention: str = "iso"
     ClassFit
         The class of the geometric-mean level; ``waviness`` the mean of the roads'.
     """
-    rows = np.atleast_2d(np.asarray(roads, dtype=float))
-    fits = [classify_road(r - r.mean(), dx, band=band, convention=convention) for r in rows]
+    rows = check_signal("roads", roads, ndim=2, min_length=64)
+    rows = rows - rows.mean(axis=1, keepdims=True)
+    n, g = road_psd(rows, dx, segment_length=_class_segment(rows.shape[1], dx, band))
+    fits = [_fit_class(n, level, dx, band, convention) for level in g]
     gd = float(np.exp(np.mean([np.log(f.gd_n0) for f in fits])))
     return ClassFit(
         class_from_gd(gd, convention), gd, float(np.mean([f.waviness for f in fits])), fits[0].band
@@ -556,8 +561,17 @@ def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") 
     """
     z = check_signal("elevation", elevation, ndim=1, min_length=64)
     check_positive("dx", dx)
-    segment = min(z.size * dx, 2.0 / band[0])  # resolve the lowest band with a few bins
-    n, g = road_psd(z, dx, segment_length=segment)
+    n, g = road_psd(z, dx, segment_length=_class_segment(z.size, dx, band))
+    return _fit_class(n, g, dx, band, convention)
+
+
+def _class_segment(n_samples: int, dx: float, band) -> float:
+    """Welch segment length [m] of a class fit: resolves the lowest band with a few bins."""
+    return min(n_samples * dx, 2.0 / band[0])
+
+
+def _fit_class(n, g, dx: float, band, convention: str) -> ClassFit:
+    """The class fit of :func:`classify_road` on a PSD g(n)."""
     lo, hi = max(band[0], 2 * n[0]), min(band[1], 0.4 / dx)
     if not hi > lo:
         raise ValueError(
