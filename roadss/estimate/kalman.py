@@ -6,6 +6,9 @@ The road level (ISO class) and, optionally, the payload or the whole car
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+
 import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
@@ -17,6 +20,13 @@ from .noise import measurement_covariance
 from .steady_state import SteadyStateFilter, filterpy_filter
 
 __all__ = ["KalmanRoadEstimator"]
+
+
+@cache
+def _background() -> ThreadPoolExecutor:
+    """One worker thread for the stages that overlap (their numpy, scipy and compiled loops
+    release the GIL)."""
+    return ThreadPoolExecutor(1, thread_name_prefix="roadss-kalman")
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -172,34 +182,40 @@ class KalmanRoadEstimator(BaseEstimator):
             )
         return self.vehicle
 
-    def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True):
+    def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None):
         from ..vehicle.models import build_model
 
         aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
-        return (aug, ss) + self._pass(ss, z, smooth, trend)
+        return (aug, ss) + self._pass(ss, z, smooth, trend, alongside)
 
-    def _pass(self, ss, z, smooth, trend=True):
-        """Filtered states, smoothed states (or None), log-likelihood of measurements z, and
-        the sensor trends fitted or removed.
+    def _pass(self, ss, z, smooth, trend=True, alongside=None):
+        """Filtered states, smoothed states (or None), log-likelihood of measurements z, the
+        sensor trends fitted or removed, and ``alongside(z - trends)`` (None without it).
 
         The fast smoother is the exact one for a record that starts as a stationary draw, with
         each sensor's offset and linear drift fitted with the states; filterpy's smoother
         starts from the stationary covariance on detrended data (it has no trend terms); the
         causal filter runs on detrended data from rest with the steady-state gain. Without
         ``trend`` (a first pass, whose road only sets the road level) the fast smoother too
-        runs on detrended data."""
+        runs on detrended data. ``alongside`` runs in a second thread while the fast smoother
+        filters and smooths (the preview: it needs the trends, not the states)."""
         if self.backend == "fast" and smooth and trend:
-            return ss.smooth_stationary(z, trend=1)
+            start = ss.start(z, trend=1)
+            side = None if alongside is None else _background().submit(alongside, z - start[1])
+            out = ss.smooth_stationary(z, trend=1, start=start)
+            return out + (None if side is None else side.result(),)
         detrended = SteadyStateFilter.detrend(z)
         removed = z - detrended
+        side = None if alongside is None else alongside(detrended)
         if self.backend == "fast" and smooth:
-            return ss.smooth_stationary(detrended)[:3] + (removed,)
+            return ss.smooth_stationary(detrended)[:3] + (removed, side)
         if self.backend == "filterpy":
             P0 = ss.stationary_covariance() if smooth else ss.P_post
-            return filterpy_filter(ss.aug, ss.R, detrended, P0, smooth=smooth) + (removed,)
+            out = filterpy_filter(ss.aug, ss.R, detrended, P0, smooth=smooth)
+            return out + (removed, side)
         xf = ss.filter(detrended)
-        return xf, None, ss.log_likelihood(detrended, xf), removed
+        return xf, None, ss.log_likelihood(detrended, xf), removed, side
 
     def fit(self, observations, speed=None, reference=None):
         """Estimate the road(s) from an observation set.
@@ -255,7 +271,8 @@ class KalmanRoadEstimator(BaseEstimator):
         floor = self.noise_floor_rel
         if floor is None:
             floor = 1e-4 if self.smoother and self.model == "full" else 1e-3
-        R = measurement_covariance(detrended, fs, floor)
+        # the noise levels in a second thread, meanwhile the road level's pass at 200 Hz
+        pending = _background().submit(measurement_covariance, detrended, fs, floor)
         if self.gd_n0 is not None:
             gd = check_positive("gd_n0", self.gd_n0)
         elif self.road_class == "auto":
@@ -278,7 +295,6 @@ class KalmanRoadEstimator(BaseEstimator):
             car = found.vehicle
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
-        first = None  # the first smoothed states: where a nonlinear car's correction starts
         if auto and car.linear and fs >= 2 * IDENTIFY_RATE:
             # the road level only: a first pass on the record decimated to about 200 Hz (the
             # class band's wavelengths, 1-50 m, lie far below its Nyquist frequency)
@@ -286,10 +302,12 @@ class KalmanRoadEstimator(BaseEstimator):
             zq = signal.decimate(detrended, q, n=8, axis=1, zero_phase=True)
             Rq = measurement_covariance(zq, fs / q, floor)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
-            aug, _, _, xs, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
-            gd = self._road_level(xs[aug.road_index], fs / q, coarse)
-        elif auto:
-            aug, _, _, xs, _, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
+            aug, _, _, xs, _, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
+            gd, auto = self._road_level(xs[aug.road_index], fs / q, coarse), False
+        R = pending.result()
+        first = None  # the first smoothed states: where a nonlinear car's correction starts
+        if auto:
+            aug, _, _, xs, _, _, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
             gd = self._road_level(xs[aug.road_index], fs, profile)
             first = xs if self.smoother else None
         response, z_fit, added = None, z, 0.0
@@ -303,52 +321,37 @@ class KalmanRoadEstimator(BaseEstimator):
                 z_fit, added = self._correct(z, response, first, aug.road_index)
                 # the road level again: the linearised car's first road is too rough (it
                 # carries the residual forces' response)
-                aug, _, _, xs, _, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
+                aug, _, _, xs, _, _, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
                 gd = self._road_level(xs[aug.road_index], fs, profile)
-        aug, ss, xf, xs, ll, trends = self._run(z_fit, names, R, fs, speed, gd, car, self.smoother)
+        # the preview needs the last pass's trends only: it runs alongside that pass's smoother
+        preview = self._preview(car, names, fs, profile, gd, R, z.shape[1])
+        passes = 0 if response is None else int(self.nonlinear_passes) - (first is not None)
+        side = None if passes else preview
+        aug, ss, xf, xs, ll, trends, ahead = self._run(
+            z_fit, names, R, fs, speed, gd, car, self.smoother, alongside=side
+        )
         if response is not None:
             n = response.n_states
             cov = ss.smoothed_covariance() if self.smoother else ss.P_post
             # each pass is causal for the filter (filtered states in, filtered states out)
-            for _ in range(int(self.nonlinear_passes) - (first is not None)):
+            for k in range(passes):
                 est = (xs if self.smoother else xf).copy()
                 est[:n] += added
                 z_fit, added = self._correct(z, response, est, aug.road_index, cov)
-                xf, xs, ll, trends = self._pass(ss, z_fit, self.smoother)
+                last = preview if k == passes - 1 else None
+                xf, xs, ll, trends, ahead = self._pass(ss, z_fit, self.smoother, alongside=last)
         self.log_likelihood_ = ll
         if response is not None:
             (xs if self.smoother else xf)[: response.n_states] += added
         self.R_, self.linear_measurements_ = R, z_fit
         self.states_ = xs if self.smoother else xf
-        if self._previews(profile, fs):
-            from .preview import blend_ends, preview_roads
+        if preview is not None:
+            from .preview import blend_ends
 
-            model = build_model(self.model, car.params())
-            wheelbase = model.params.wheelbase
-            # the preview acts from the class band's longest wavelength to half its shortest;
-            # outside, the exact smoother's roads (the car does not carry the long wavelengths,
-            # and the crossfade near the ends then joins two comparable estimates)
-            band = (self.class_band[0] * speed, 2 * self.class_band[1] * speed)
-            steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * np.mean(profile)
-            if steady:
-                ahead = preview_roads(
-                    model,
-                    names,
-                    z_fit - trends,
-                    fs,
-                    speed,
-                    gd,
-                    R,
-                    wheelbase,
-                    self.n_low,
-                    2 * band[1],
-                )
-            else:
-                ahead = self._preview_varying(
-                    model, names, z_fit - trends, fs, profile, gd, R, wheelbase, 2 * band[1]
-                )
             rows = aug.road_index
-            self.states_[rows] = blend_ends(ahead, self.states_[rows], fs, band)
+            self.states_[rows] = blend_ends(
+                ahead, self.states_[rows], fs, self._preview_band(speed)
+            )
         self.road_ = self.states_[aug.road_index]
         self.road_names_ = build_model(self.model).input_names
         self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found
@@ -377,17 +380,37 @@ class KalmanRoadEstimator(BaseEstimator):
         )
         return signal.resample_poly(roads, q, 1, axis=1)[:, :n_time]
 
-    def _previews(self, profile, fs) -> bool:
-        """Whether the final roads come from the wheelbase-preview smoother."""
-        from .preview import PREVIEW_TRACKS
+    def _preview_band(self, speed):
+        """Frequencies [Hz] between which the preview's roads are kept: from the class band's
+        longest wavelength to half its shortest; outside, the exact smoother's (the car does
+        not carry the long wavelengths, and the crossfade near the ends then joins two
+        comparable estimates)."""
+        return self.class_band[0] * speed, 2 * self.class_band[1] * speed
 
-        long_enough = self.states_.shape[1] / fs >= 10.0
-        return bool(
+    def _preview(self, car, names, fs, speed, gd, R, n_time):
+        """The wheelbase-preview smoother as a function of the detrended measurements, or None
+        when the final roads do not come from it."""
+        from ..vehicle.models import build_model
+        from .preview import PREVIEW_TRACKS, preview_roads
+
+        long_enough = n_time / fs >= 10.0
+        if not (
             self.preview
             and self.smoother
             and self.backend == "fast"
             and self.model in PREVIEW_TRACKS
             and long_enough
+        ):
+            return None
+        model = build_model(self.model, car.params())
+        wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
+        f_max = 2 * self._preview_band(mean)[1]
+        if np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * mean:
+            return lambda zd: preview_roads(
+                model, names, zd, fs, mean, gd, R, wheelbase, self.n_low, f_max
+            )
+        return lambda zd: self._preview_varying(
+            model, names, zd, fs, speed, gd, R, wheelbase, f_max
         )
 
     @staticmethod

@@ -353,19 +353,25 @@ def blend_ends(interior, ends, fs: float, band, keep: float = 1.0, fade: float =
     ndarray, shape (n_roads, n_time)
         The blend.
     """
+    from concurrent.futures import ThreadPoolExecutor
+
     from scipy import signal
 
     interior, ends = np.asarray(interior, dtype=float), np.asarray(ends, dtype=float)
     low, high = band
     difference = ends - interior
-    sos = signal.butter(2, low, fs=fs, output="sos")
-    interior = interior + signal.sosfiltfilt(sos, difference, axis=1)
+    filters = [signal.butter(2, low, fs=fs, output="sos")]
     if high is not None and high < 0.5 * fs:
-        sos = signal.butter(4, high, btype="highpass", fs=fs, output="sos")
-        interior = interior + signal.sosfiltfilt(sos, difference, axis=1)
+        filters.append(signal.butter(4, high, btype="highpass", fs=fs, output="sos"))
+    with ThreadPoolExecutor(len(filters)) as pool:  # scipy's filter loops release the GIL
+        kept = sum(pool.map(lambda sos: signal.sosfiltfilt(sos, difference, axis=1), filters))
     n = interior.shape[1]
     t = np.arange(n) / fs
     edge = np.minimum(t, t[-1] - t)  # distance to the nearer end [s]
     w = np.clip((edge - keep) / fade, 0.0, 1.0)
     w = 0.5 - 0.5 * np.cos(np.pi * w)
-    return w * interior + (1.0 - w) * ends
+    # w (interior + kept) + (1 - w) ends
+    kept -= difference
+    kept *= w
+    kept += ends
+    return kept

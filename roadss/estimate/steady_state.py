@@ -231,9 +231,27 @@ class SteadyStateFilter:
         q[:, :-1] -= y[:, 1:]
         return start, (q @ basis.T).ravel()
 
-    def _start(self, z, trend):
-        """Posterior mean m of x[0]'s part that the steady-state prior leaves out, the sensor
-        trends, and the marginal log-likelihood's terms for them (module docstring)."""
+    def start(self, z, trend=None) -> tuple:
+        """The start of :meth:`smooth_stationary`: x[0]'s posterior part and the sensor trends.
+
+        Parameters
+        ----------
+        z : array_like, shape (n_z, n_time)
+            Measurements.
+        trend : {None, 0, 1}
+            Degree of each sensor's polynomial trend (:meth:`smooth_stationary`).
+
+        Returns
+        -------
+        prior_mean : ndarray, shape (n,)
+            Posterior mean m of x[0]'s part that the steady-state prior leaves out (module
+            docstring): the filter's prior mean.
+        sensor_trend : ndarray, shape (n_z, n_time)
+            The estimated trends (zeros without ``trend``).
+        log_likelihood_terms : float
+            What the start adds to the log-likelihood of the filter from m.
+        """
+        z = np.asarray(z, dtype=float)
         n, (nz, N) = self.aug.F.shape[0], z.shape
         M, A, C0, basis = self._start_system(N, trend)
         # the least-squares trend first, so that the fit below only corrects it: a large
@@ -317,7 +335,7 @@ class SteadyStateFilter:
         tau = np.linspace(-1.0, 1.0, n_time)
         return np.vstack([tau**k for k in range(int(degree) + 1)])
 
-    def smooth_stationary(self, z, trend=None, smooth: bool = True) -> tuple:
+    def smooth_stationary(self, z, trend=None, smooth: bool = True, start=None) -> tuple:
         """Exact smoother for a record whose first state is a stationary draw (module docstring).
 
         Parameters
@@ -329,6 +347,8 @@ class SteadyStateFilter:
             offset, 1: an offset and a linear drift), estimated with the states (flat prior).
         smooth : bool
             Also return the smoothed states.
+        start : tuple, optional
+            ``start(z, trend)``, when computed already (e.g. to use the trends meanwhile).
 
         Returns
         -------
@@ -342,7 +362,7 @@ class SteadyStateFilter:
             The estimated trends (zeros without ``trend``).
         """
         z = np.asarray(z, dtype=float)
-        m, trends, extra = self._start(z, trend)
+        m, trends, extra = self.start(z, trend) if start is None else start
         zc = z - trends
         xf = self.filter(zc, m)
         xs = self.smooth(xf) if smooth else None
