@@ -1,8 +1,24 @@
-"""BLAS thread policy: the models are small, so one BLAS thread is faster than several."""
+"""Thread policy: one BLAS thread (the models are small), and one worker thread for a stage
+that overlaps another (numpy, scipy and the compiled loops run without the GIL)."""
 
 from __future__ import annotations
 
-__all__ = ["one_blas_thread"]
+from concurrent.futures import ThreadPoolExecutor
+from functools import cache
+
+__all__ = ["background", "one_blas_thread"]
+
+
+@cache
+def background() -> ThreadPoolExecutor:
+    """One worker thread for a stage that overlaps the caller's work.
+
+    Returns
+    -------
+    concurrent.futures.ThreadPoolExecutor
+        Shared by the process; its tasks must not wait on tasks of their own executor.
+    """
+    return ThreadPoolExecutor(1, thread_name_prefix="roadss-stage")
 
 
 def one_blas_thread():

@@ -6,27 +6,18 @@ The road level (ISO class) and, optionally, the payload or the whole car
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-from functools import cache
-
 import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
 
 from ..road.iso8608 import ESTIMATE_BAND
+from ..threads import background
 from ..validation import check_positive
 from .augment import augment
 from .noise import measurement_covariance
 from .steady_state import SteadyStateFilter, filterpy_filter
 
 __all__ = ["KalmanRoadEstimator"]
-
-
-@cache
-def _background() -> ThreadPoolExecutor:
-    """One worker thread for the stages that overlap (their numpy, scipy and compiled loops
-    release the GIL)."""
-    return ThreadPoolExecutor(1, thread_name_prefix="roadss-kalman")
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -202,7 +193,7 @@ class KalmanRoadEstimator(BaseEstimator):
         filters and smooths (the preview: it needs the trends, not the states)."""
         if self.backend == "fast" and smooth and trend:
             start = ss.start(z, trend=1)
-            side = None if alongside is None else _background().submit(alongside, z - start[1])
+            side = None if alongside is None else background().submit(alongside, z - start[1])
             out = ss.smooth_stationary(z, trend=1, start=start)
             return out + (None if side is None else side.result(),)
         detrended = SteadyStateFilter.detrend(z)
@@ -272,7 +263,7 @@ class KalmanRoadEstimator(BaseEstimator):
         if floor is None:
             floor = 1e-4 if self.smoother and self.model == "full" else 1e-3
         # the noise levels in a second thread, meanwhile the road level's pass at 200 Hz
-        pending = _background().submit(measurement_covariance, detrended, fs, floor)
+        pending = background().submit(measurement_covariance, detrended, fs, floor)
         if self.gd_n0 is not None:
             gd = check_positive("gd_n0", self.gd_n0)
         elif self.road_class == "auto":
