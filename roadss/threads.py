@@ -1,5 +1,8 @@
-"""Thread policy: one BLAS thread (the models are small), and one worker thread for a stage
-that overlaps another (numpy, scipy and the compiled loops run without the GIL)."""
+"""Thread policy: one BLAS thread, and one worker thread for overlapping stages.
+
+The models are small, so one BLAS thread is faster than several; numpy, scipy and the compiled
+loops run without the GIL, so two stages of a fit can overlap.
+"""
 
 from __future__ import annotations
 

@@ -293,9 +293,10 @@ class SteadyStateFilter:
 
     @classmethod
     def detrend(cls, z, degree=1) -> np.ndarray:
-        """``z`` less each channel's least-squares polynomial trend (degree 1:
-        ``scipy.signal.detrend(z, axis=1)``, by two projections instead of a least-squares
-        solve on the whole record).
+        """``z`` less each channel's least-squares polynomial trend.
+
+        Degree 1 is ``scipy.signal.detrend(z, axis=1)``, by projections on
+        :meth:`trend_basis` instead of a least-squares solve on the whole record.
 
         Parameters
         ----------
