@@ -13,7 +13,7 @@ __all__ = ["background", "one_blas_thread"]
 
 
 @cache
-def background() -> ThreadPoolExecutor:
+def background():
     """One worker thread for a stage that overlaps the caller's work.
 
     Returns

@@ -18,7 +18,7 @@ def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
     The vehicle's responses fall off steeply above the wheel-hop mode, so the median PSD in
     ``band`` (fractions of the Nyquist frequency) is taken as the noise level N0 and the noise
     variance as N0 fs / 2. For clean data it returns the response's own floor. Segments of
-    1024 samples (half overlapping; on records longer than :data:`MAX_SEGMENTS` of them, that
+    1024 samples (half overlapping; on records longer than ``MAX_SEGMENTS`` of them, that
     many spread evenly over the record).
 
     Parameters
