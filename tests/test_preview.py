@@ -156,3 +156,17 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     got = band_macs(blend_ends(low, est.road_, fs, band), exc.inputs, fs=fs, speed=mean)
     ref = band_macs(blend_ends(full, est.road_, fs, band), exc.inputs, fs=fs, speed=mean)
     np.testing.assert_allclose(got, ref, atol=2e-4)
+
+
+def test_per_bin_solve_is_lapacks():
+    # one and two tracks by Cramer's rule, more by LAPACK: the same solutions of Hermitian
+    # positive definite systems (the preview's normal equations), to rounding
+    from roadss.estimate.preview import _solve_per_bin
+
+    rng = np.random.default_rng(2)
+    for k in (1, 2, 3):
+        G = rng.standard_normal((50, k, k)) + 1j * rng.standard_normal((50, k, k))
+        A = G @ np.conj(np.swapaxes(G, 1, 2)) + 0.1 * np.eye(k)
+        b = rng.standard_normal((50, k)) + 1j * rng.standard_normal((50, k))
+        ref = np.linalg.solve(A, b[:, :, None])[:, :, 0]
+        np.testing.assert_allclose(_solve_per_bin(A, b), ref, rtol=1e-10, atol=1e-12)

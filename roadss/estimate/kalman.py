@@ -415,8 +415,15 @@ class KalmanRoadEstimator(BaseEstimator):
         return z - outputs, added
 
     def _road_level(self, roads, fs, speed):
+        """Gd(n0) [m^3] of the class fit on ``roads``; a fast record's roads decimated to about
+        200 Hz first (the class band lies far below its Nyquist frequency)."""
+        from ..identification import IDENTIFY_RATE
         from ..road.distance import along_distance
         from ..road.iso8608 import classify_roads
 
+        if fs >= 2 * IDENTIFY_RATE:
+            q = int(fs // IDENTIFY_RATE)
+            roads = signal.decimate(roads, q, ftype="fir", axis=1, zero_phase=True)
+            fs, speed = fs / q, speed if np.ndim(speed) == 0 else speed[::q][: roads.shape[1]]
         dx, on_grid = along_distance(roads, fs, speed)
         return classify_roads(on_grid, dx, band=self.class_band).gd_n0

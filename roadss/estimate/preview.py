@@ -115,6 +115,21 @@ def track_transfer(T, model: VehicleModel, omega, speed: float, wheelbase: float
     return T[:, :, front] + delay[:, None, None] * T[:, :, rear]
 
 
+def _solve_per_bin(A, b):
+    """x with A[f] x[f] = b[f] for every bin f; A (n_freq, k, k), b (n_freq, k). One or two
+    tracks by Cramer's rule (a batched LAPACK solve costs six times more there)."""
+    k = A.shape[1]
+    if k == 1:
+        return b / A[:, 0]
+    if k == 2:
+        a, c, d, e = A[:, 0, 0], A[:, 0, 1], A[:, 1, 0], A[:, 1, 1]
+        det = a * e - c * d
+        return (
+            np.stack([e * b[:, 0] - c * b[:, 1], a * b[:, 1] - d * b[:, 0]], axis=1) / det[:, None]
+        )
+    return np.linalg.solve(A, b[:, :, None])[:, :, 0]
+
+
 def preview_roads(
     model: VehicleModel,
     sensors,
@@ -181,7 +196,7 @@ def preview_roads(
     normal += (
         np.eye(len(tracks))[None] / road_spectrum(omega, speed, gd_n0, n_low, fs)[:, None, None]
     )
-    s_hat = np.linalg.solve(normal, np.einsum("fsi,fs->fi", TPh_Ninv, Z)[:, :, None])[:, :, 0]
+    s_hat = _solve_per_bin(normal, np.einsum("fsi,fs->fi", TPh_Ninv, Z))
     R_hat = np.zeros((n_freq, len(roads)), dtype=complex)
     R_hat[: omega.size, front] = s_hat
     R_hat[: omega.size, rear] = delay[:, None] * s_hat
