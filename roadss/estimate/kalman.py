@@ -288,9 +288,10 @@ class KalmanRoadEstimator(BaseEstimator):
                 gd, auto = found.gd_n0, False
         if auto and car.linear and fs >= 2 * IDENTIFY_RATE:
             # the road level only: a first pass on the record decimated to about 200 Hz (the
-            # class band's wavelengths, 1-50 m, lie far below its Nyquist frequency)
+            # class band's wavelengths, 1-50 m, lie far below its Nyquist frequency), by a FIR
+            # filter that passes the band where the noise floor is read (60-95 % of Nyquist)
             q = int(fs // IDENTIFY_RATE)
-            zq = signal.decimate(detrended, q, n=8, axis=1, zero_phase=True)
+            zq = signal.decimate(detrended, q, ftype="fir", axis=1, zero_phase=True)
             Rq = measurement_covariance(zq, fs / q, floor)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
             aug, _, _, xs, _, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
