@@ -153,27 +153,16 @@ def test_stationary_start_equals_filterpy_from_the_stationary_covariance(noisy_d
 
 
 @pytest.mark.parametrize("trend", [0, 1])
-def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend):
+def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend, random_full_car):
     # The start's least squares by its definition: the innovations of the filter from rest to
     # each trend term of each channel (Psi, one recurrence each) and to the start (H M^k), their
     # sums of products over the record, and Psi' S^-1 e for data e; against the closed system
     # (one quadratic sum by doubling, the right-hand side by the adjoint). A random car
     # (every parameter x0.7-1.4), 3000 samples.
-    import dataclasses
-
     from roadss.recurrence import free_response
-    from roadss.vehicle.params import FullCarParams
 
     rng = np.random.default_rng(7 + trend)
-    base = FullCarParams()
-    params = dataclasses.replace(
-        base,
-        **{
-            f.name: getattr(base, f.name) * rng.uniform(0.7, 1.4)
-            for f in dataclasses.fields(base)
-            if not f.name.startswith("ct")
-        },
-    )
+    params = random_full_car(rng, 0.7, 1.4)
     sensors = ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
     aug = augment(roadss.build_model("full", params), sensors, FS, V, class_gd_n0("C"))
     R = np.diag(rng.uniform(0.5, 2.0, 5) * [1e-6, 1e-6, 1e-6, 1e-6, 1e-2])

@@ -150,7 +150,7 @@ def test_estimating_with_the_users_car(tmp_path):
 
 
 @pytest.mark.parametrize("seed", [100, 101])
-def test_random_linear_cars_are_recovered_clean(seed):
+def test_random_linear_cars_are_recovered_clean(seed, random_full_car):
     # Every parameter of the paper's car times 0.6-1.6 (cars not tuned for), a clean drive of
     # roadss simulate's simulator: the vehicle file's smoother must meet the target for a linear
     # car other than the paper's, >= 0.998 per wheel (0.9992-0.9998 measured on four such cars).
@@ -160,17 +160,7 @@ def test_random_linear_cars_are_recovered_clean(seed):
     from roadss.sensors import observation_set
     from roadss.vehicle.files import linear_vehicle
 
-    rng = np.random.default_rng(seed)
-    base = FullCarParams()
-    p = dataclasses.replace(
-        base,
-        **{
-            f.name: getattr(base, f.name) * rng.uniform(0.6, 1.6)
-            for f in dataclasses.fields(base)
-            if not f.name.startswith("ct")
-        },
-    )
-    car = linear_vehicle(p)
+    car = linear_vehicle(random_full_car(np.random.default_rng(seed), 0.6, 1.6))
     drive = simulate_drive(car, "C", seed, speed=15.0, duration=40.0, fs=200.0)
     est = KalmanRoadEstimator("full", vehicle=car).fit(observation_set(drive.sensors, "full"), 15.0)
     truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
