@@ -108,11 +108,16 @@ def track_transfer(T, model: VehicleModel, omega, speed: float, wheelbase: float
     """
     if model.name not in PREVIEW_TRACKS:
         return T
-    roads = model.input_names
+    front, rear = _track_rows(model)
     delay = np.exp(-1j * omega * wheelbase / speed)
-    front = [roads.index(f) for f, _ in PREVIEW_TRACKS[model.name]]
-    rear = [roads.index(r) for _, r in PREVIEW_TRACKS[model.name]]
     return T[:, :, front] + delay[:, None, None] * T[:, :, rear]
+
+
+def _track_rows(model: VehicleModel):
+    """Indices of each track's front and rear road among the model's inputs."""
+    roads = model.input_names
+    tracks = PREVIEW_TRACKS[model.name]
+    return [roads.index(f) for f, _ in tracks], [roads.index(r) for _, r in tracks]
 
 
 def _solve_per_bin(A, b):
@@ -176,7 +181,7 @@ def preview_roads(
     """
     from scipy import fft
 
-    tracks = PREVIEW_TRACKS[model.name]
+    front, rear = _track_rows(model)
     z = np.asarray(z, dtype=float)
     n_time = z.shape[1]
     n_fft = fft.next_fast_len(2 * n_time, real=True)
@@ -187,17 +192,14 @@ def preview_roads(
         used = int(np.searchsorted(omega, 2 * np.pi * f_max, side="right"))
         omega, Z = omega[:used], Z[:used]
     TP = track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
-    roads = model.input_names
     delay = np.exp(-1j * omega * wheelbase / speed)
-    front = [roads.index(f) for f, _ in tracks]
-    rear = [roads.index(r) for _, r in tracks]
     TPh_Ninv = np.conj(TP) / np.diag(np.asarray(R, dtype=float))[None, :, None]  # per sample
     normal = np.einsum("fsi,fsj->fij", TPh_Ninv, TP)
     normal += (
-        np.eye(len(tracks))[None] / road_spectrum(omega, speed, gd_n0, n_low, fs)[:, None, None]
+        np.eye(len(front))[None] / road_spectrum(omega, speed, gd_n0, n_low, fs)[:, None, None]
     )
     s_hat = _solve_per_bin(normal, np.einsum("fsi,fs->fi", TPh_Ninv, Z))
-    R_hat = np.zeros((n_freq, len(roads)), dtype=complex)
+    R_hat = np.zeros((n_freq, len(model.input_names)), dtype=complex)
     R_hat[: omega.size, front] = s_hat
     R_hat[: omega.size, rear] = delay[:, None] * s_hat
     return fft.irfft(R_hat.T, n=n_fft, axis=1, workers=2)[:, :n_time]
@@ -248,12 +250,10 @@ def preview_roads_varying(
 
     from ..road.distance import distance_from_speed
 
-    tracks = PREVIEW_TRACKS[model.name]
     roads = model.input_names
-    front = [roads.index(f) for f, _ in tracks]
-    rear = [roads.index(r) for _, r in tracks]
+    front, rear = _track_rows(model)
     z = np.asarray(z, dtype=float)
-    n_time, k = z.shape[1], len(tracks)
+    n_time, k = z.shape[1], len(front)
     v = np.asarray(speed, dtype=float)
     x = distance_from_speed(v, fs)
     lead = int(np.ceil(wheelbase / v[0] * fs)) + 1  # samples before the record
