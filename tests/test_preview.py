@@ -113,6 +113,12 @@ def test_the_two_solvers_agree_at_constant_speed(drive):
     z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
     args = (est.gd_n0_, est.R_, car.params().wheelbase, 0.011, 80.0)
     closed = preview_roads(model, obs.names, z, FS, V, *args)
+    # the car's transfer computed beforehand gives the same roads
+    from roadss.estimate.preview import preview_transfer
+
+    transfer = preview_transfer(model, obs.names, z.shape[1], FS, V, args[2], args[4])
+    given = preview_roads(model, obs.names, z, FS, V, *args, transfer=transfer)
+    np.testing.assert_array_equal(given, closed)
     iterated = preview_roads_varying(model, obs.names, z, FS, np.full(z.shape[1], V), *args)
     middle = slice(int(3 * FS), -int(3 * FS))
     # the same estimate in the band (their priors differ only in how the record is extended)

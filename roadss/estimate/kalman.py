@@ -383,7 +383,7 @@ class KalmanRoadEstimator(BaseEstimator):
         """The wheelbase-preview smoother as a function of the detrended measurements, or None
         when the final roads do not come from it."""
         from ..vehicle.models import build_model
-        from .preview import PREVIEW_TRACKS, preview_roads
+        from .preview import PREVIEW_TRACKS, preview_roads, preview_transfer
 
         long_enough = n_time / fs >= 10.0
         if not (
@@ -398,8 +398,12 @@ class KalmanRoadEstimator(BaseEstimator):
         wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
         f_max = 2 * self._preview_band(mean)[1]
         if np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * mean:
+            # the car's transfer meanwhile on the worker thread; the preview runs there later
+            # (one worker: the transfer is done by then)
+            args = (model, names, n_time, fs, mean, wheelbase, f_max)
+            transfer = background().submit(preview_transfer, *args)
             return lambda zd: preview_roads(
-                model, names, zd, fs, mean, gd, R, wheelbase, self.n_low, f_max
+                model, names, zd, fs, mean, gd, R, wheelbase, self.n_low, f_max, transfer.result()
             )
         return lambda zd: self._preview_varying(
             model, names, zd, fs, speed, gd, R, wheelbase, f_max

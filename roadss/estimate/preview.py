@@ -30,6 +30,7 @@ __all__ = [
     "blend_ends",
     "preview_roads",
     "preview_roads_varying",
+    "preview_transfer",
     "road_spectrum",
     "track_transfer",
 ]
@@ -135,6 +136,49 @@ def _solve_per_bin(A, b):
     return np.linalg.solve(A, b[:, :, None])[:, :, 0]
 
 
+def _frequencies(n_time: int, fs: float, f_max):
+    """The preview's transform length (at least twice the record), the angular frequencies
+    [rad/s] of its bins, and how many of them are estimated (up to ``f_max`` [Hz])."""
+    from scipy import fft
+
+    n_fft = fft.next_fast_len(2 * int(n_time), real=True)
+    omega = 2 * np.pi * fft.rfftfreq(n_fft, 1.0 / fs)
+    used = omega.size if f_max is None else int(np.searchsorted(omega, 2 * np.pi * f_max, "right"))
+    return n_fft, omega, used
+
+
+def preview_transfer(
+    model: VehicleModel,
+    sensors,
+    n_time: int,
+    fs: float,
+    speed: float,
+    wheelbase: float,
+    f_max: float = None,
+) -> np.ndarray:
+    """The track transfer T P at the frequencies :func:`preview_roads` estimates.
+
+    It depends on the car, the sensors, the record's length and rate and the speed, not on the
+    measurements: computed beforehand (e.g. in another thread) and given to
+    :func:`preview_roads` as ``transfer``.
+
+    Parameters
+    ----------
+    model, sensors, fs, speed, wheelbase, f_max
+        As for :func:`preview_roads`.
+    n_time : int
+        Samples in the record.
+
+    Returns
+    -------
+    ndarray, shape (n_used, n_sensors, n_tracks)
+        T P at the estimated bins.
+    """
+    _, omega, used = _frequencies(n_time, fs, f_max)
+    omega = omega[:used]
+    return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
+
+
 def preview_roads(
     model: VehicleModel,
     sensors,
@@ -146,6 +190,7 @@ def preview_roads(
     wheelbase: float,
     n_low: float = 0.011,
     f_max: float = None,
+    transfer=None,
 ) -> np.ndarray:
     """The wheel roads by the frequency-domain smoother with the wheelbase delay.
 
@@ -173,6 +218,9 @@ def preview_roads(
     f_max : float, optional
         Highest frequency [Hz] estimated (the roads carry none above it); default the
         Nyquist frequency.
+    transfer : ndarray, optional
+        ``preview_transfer(model, sensors, n_time, fs, speed, wheelbase, f_max)``, when
+        computed already.
 
     Returns
     -------
@@ -184,14 +232,13 @@ def preview_roads(
     front, rear = _track_rows(model)
     z = np.asarray(z, dtype=float)
     n_time = z.shape[1]
-    n_fft = fft.next_fast_len(2 * n_time, real=True)
-    Z = fft.rfft(z, n=n_fft, axis=1, workers=2).T  # (n_freq, n_sensors)
-    omega = 2 * np.pi * fft.rfftfreq(n_fft, 1.0 / fs)
+    n_fft, omega, used = _frequencies(n_time, fs, f_max)
     n_freq = omega.size
-    if f_max is not None:
-        used = int(np.searchsorted(omega, 2 * np.pi * f_max, side="right"))
-        omega, Z = omega[:used], Z[:used]
-    TP = track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
+    Z = fft.rfft(z, n=n_fft, axis=1, workers=2).T[:used]  # (n_used, n_sensors)
+    omega = omega[:used]
+    if transfer is None:
+        transfer = preview_transfer(model, sensors, n_time, fs, speed, wheelbase, f_max)
+    TP = transfer
     delay = np.exp(-1j * omega * wheelbase / speed)
     TPh_Ninv = np.conj(TP) / np.diag(np.asarray(R, dtype=float))[None, :, None]  # per sample
     normal = np.einsum("fsi,fsj->fij", TPh_Ninv, TP)
@@ -266,9 +313,7 @@ def preview_roads_varying(
     D = sparse.csr_matrix(
         (np.r_[1 - w, w], (np.r_[rows, rows], np.r_[j, j + 1])), shape=(n_time, n_s)
     )
-    n_fft = fft.next_fast_len(2 * n_s, real=True)
-    omega = 2 * np.pi * fft.rfftfreq(n_fft, 1.0 / fs)
-    used = omega.size if f_max is None else int(np.searchsorted(omega, 2 * np.pi * f_max, "right"))
+    n_fft, omega, used = _frequencies(n_s, fs, f_max)
     T = _transfer(model, sensors, omega[:used])  # (used, n_sensors, n_roads)
     Rinv = 1.0 / np.diag(np.asarray(R, dtype=float))
     # the prior: an AR(1) sequence in distance, stationary from the first sample
