@@ -244,7 +244,8 @@ def quadratic_sum(Ad, W, n_time: int) -> np.ndarray:
     """The finite sum Q = sum_{k < n_time} (Ad^k)' W Ad^k, by doubling.
 
     Q_(a+b) = Q_a + (Ad^a)' Q_b Ad^a joins two stretches, so about 2 log2(n_time) matrix
-    products give it; ``Ad`` may be defective or unstable (a Lyapunov solver needs neither).
+    products give it. ``Ad`` may be defective or have eigenvalues on the unit circle, where no
+    Lyapunov solver applies.
 
     Parameters
     ----------

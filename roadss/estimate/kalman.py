@@ -402,8 +402,9 @@ class KalmanRoadEstimator(BaseEstimator):
             # (one worker: the transfer is done by then)
             args = (model, names, n_time, fs, mean, wheelbase, f_max)
             transfer = background().submit(preview_transfer, *args)
+            fixed = (gd, R, wheelbase, self.n_low, f_max)
             return lambda zd: preview_roads(
-                model, names, zd, fs, mean, gd, R, wheelbase, self.n_low, f_max, transfer.result()
+                model, names, zd, fs, mean, *fixed, transfer=transfer.result()
             )
         return lambda zd: self._preview_varying(
             model, names, zd, fs, speed, gd, R, wheelbase, f_max

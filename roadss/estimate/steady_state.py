@@ -171,20 +171,14 @@ class SteadyStateFilter:
         basis = self.trend_basis(N, trend)  # (n_terms, N)
         terms = basis.shape[0]
         p = nz * terms
-        n_u = nz * min(terms, 2)  # u, and w for a drift
-        d = n + n_u
-        Ad = np.zeros((d, d))
-        Ad[:n, :n] = M
-        Ad[:n, n : n + nz] = F @ self.K if terms else 0.0
+        d = n + nz * terms  # the state (p, u), and w for a drift
+        Ad, Cd = np.zeros((d, d)), np.zeros((nz, d))
+        Ad[:n, :n], Cd[:, :n] = M, -H
         if terms:
-            Ad[n : n + nz, n : n + nz] = np.eye(nz)
+            Ad[:n, n : n + nz] = F @ self.K
+            Ad[n : n + nz, n : n + nz] = Cd[:, n : n + nz] = np.eye(nz)
         if terms == 2:
-            Ad[n : n + nz, n + nz :] = np.eye(nz)
-            Ad[n + nz :, n + nz :] = np.eye(nz)
-        Cd = np.zeros((nz, d))
-        Cd[:, :n] = -H
-        if terms:
-            Cd[:, n : n + nz] = np.eye(nz)
+            Ad[n : n + nz, n + nz :] = Ad[n + nz :, n + nz :] = np.eye(nz)
         X0 = np.zeros((d, n + p))
         X0[:n, :n] = -np.eye(n)  # output H M^k
         for i in range(nz):  # the trend terms 1 and tau = -1 + k 2 / (N - 1)
