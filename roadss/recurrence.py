@@ -61,7 +61,8 @@ def _modal_scan():
 
     def scan(a, b, pair, Z, z0, drive_next, reverse):
         # In place: Z holds the modal drive d on entry and the modal states z on exit, with
-        # z[next] = L z[cur] + d[next] (drive_next) or + d[cur]; z[first] = z0.
+        # z[next] = L z[cur] + d[next] (drive_next) or + d[cur]; z[first] = z0. With the
+        # current drive, z0 is left holding the state after the last one (the next block's).
         n, N = Z.shape
         first = N - 1 if reverse else 0
         step = -1 if reverse else 1
@@ -83,7 +84,7 @@ def _modal_scan():
                         r += 1
                 cur = nxt
         else:  # read d[cur], store z[cur] in its place, advance
-            z = z0.copy()
+            z = z0
             cur = first
             for _ in range(N):
                 r = 0
@@ -105,6 +106,22 @@ def _modal_scan():
     return jit(scan)
 
 
+#: Samples per block of :func:`discrete_recurrence`: a block's modal states (n x 4000 doubles)
+#: stay in the processor's cache between the projection, the loop and the outputs (a
+#: whole-record pass was a third slower). Not a power of two: rows 2^k doubles apart would
+#: share cache sets.
+BLOCK = 4000
+
+
+def _modal_step(a, b, pair, z):
+    """L z for the real modal form's block-diagonal L (:func:`real_modal_form`)."""
+    out = a * z
+    r = np.flatnonzero(pair)
+    out[r] -= b[r] * z[r + 1]
+    out[r + 1] += b[r] * z[r]
+    return out
+
+
 def discrete_recurrence(
     Ad,
     B0,
@@ -124,9 +141,10 @@ def discrete_recurrence(
     x[n_time-1] = x0 (an RTS smoother's pass), without copying ``u`` reversed.
 
     Ad is brought to real modal form (:func:`real_modal_form`). When both B0 and B1 act, the state
-    w = x - B1 u, with w[k+1] = Ad w[k] + (Ad B1 + B0) u[k], leaves one input term. One matrix
-    product projects the inputs on the modes, one compiled loop over time runs the decoupled 1×1
-    and 2×2 recurrences in place, and one matrix product gives the outputs.
+    w = x - B1 u, with w[k+1] = Ad w[k] + (Ad B1 + B0) u[k], leaves one input term. Block by
+    block of :data:`BLOCK` samples, one matrix product projects the inputs on the modes, one
+    compiled loop over time runs the decoupled 1×1 and 2×2 recurrences in place, and one matrix
+    product gives the outputs.
 
     Parameters
     ----------
@@ -171,24 +189,40 @@ def discrete_recurrence(
         drive_next = False
     else:
         B, drive_next = (B1, True) if use1 else (B0, False)
-    feed = bool(np.any(D))
-    Zu = np.empty((n + m if feed else n, N))  # modal states, then the inputs for the feedthrough
-    Z = Zu[:n]
-    if use0 or use1:
-        np.matmul(T_inv @ B, u, out=Z)
-    else:
-        Z[...] = 0.0
-    _modal_scan()(a, b, pair, Z, T_inv @ x0, drive_next, reverse)
+    if N == 0:
+        raise ValueError("u must have at least one sample (shape (m, n_time), n_time >= 1)")
+    feed, drive = bool(np.any(D)), use0 or use1
+    TB = T_inv @ B
+    # the outputs from the modal states and, with a feedthrough, the inputs stacked below them
+    out_map = np.hstack([C @ T, D]) if feed else C @ T
+    y = None if last else (np.empty((C.shape[0], N)) if out is None else out)
+    z = T_inv @ x0  # the state entering the next block (the current drive's scan)
+    scan = _modal_scan()
+    starts = range(0, N, BLOCK)
+    for start in reversed(starts) if reverse else starts:
+        span = slice(start, min(N, start + BLOCK))
+        block = np.empty((n + m if feed else n, span.stop - start))
+        Z = block[:n]
+        if drive:
+            np.matmul(TB, u[:, span], out=Z)
+        else:
+            Z[...] = 0.0
+        entry = -1 if reverse else 0
+        if drive_next and start != (starts[-1] if reverse else 0):
+            z = _modal_step(a, b, pair, z) + Z[:, entry]  # the block's first state
+        scan(a, b, pair, Z, z, drive_next, reverse)
+        if drive_next:
+            z = Z[:, -entry - 1].copy()  # the block's last state
+        if y is not None:
+            if feed:
+                block[n:] = u[:, span]
+            np.matmul(out_map, block, out=y[:, span])
     k = 0 if reverse else N - 1
+    state_k = Z[:, 0 if reverse else -1]  # the modal state at step k (in the last block)
     if last:
-        return C @ (T @ Z[:, k]) + (D @ u[:, k] if feed else 0.0)
-    if feed:
-        Zu[n:] = u
-        y = np.matmul(np.hstack([C @ T, D]), Zu, out=out)
-    else:
-        y = np.matmul(C @ T, Z, out=out)
+        return C @ (T @ state_k) + (D @ u[:, k] if feed else 0.0)
     if final_state:  # w = x - B1 u when both input terms act
-        return y, T @ Z[:, k] + (B1 @ u[:, k] if use0 and use1 else 0.0)
+        return y, T @ state_k + (B1 @ u[:, k] if use0 and use1 else 0.0)
     return y
 
 

@@ -52,7 +52,8 @@ def test_blend_keeps_the_exact_ends_and_the_long_wavelengths():
     n = 4000
     ends = np.cumsum(rng.standard_normal((2, n)), axis=1) * 1e-3
     interior = ends + 1e-3 * rng.standard_normal((2, n)) + 0.05  # another estimate, offset
-    out = blend_ends(interior, ends, FS, (0.4, None))
+    out, coarse = blend_ends(interior, ends, FS, (0.4, None))
+    np.testing.assert_array_equal(coarse, out)  # no decimation: the same blend
     first = slice(0, int(FS))  # the first second is the exact smoother's
     np.testing.assert_array_equal(out[:, first], ends[:, first])
     np.testing.assert_array_equal(out[:, -int(FS) :], ends[:, -int(FS) :])
@@ -140,9 +141,9 @@ def test_no_preview_for_short_records(drive):
 
 def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     """At 1 kHz the varying-speed preview is solved at 200 Hz (its roads stop at twice the
-    preview band's top, 60 Hz at the mean 15 m/s) and resampled: the band MAC per wheel must
-    equal the full-rate solve's within 2e-4 (within 1e-5 measured on 100 s drives at 500 Hz
-    and 1 kHz, in a fifth of the time)."""
+    preview band's top, 60 Hz at the mean 15 m/s) and blended there: the band MAC per wheel
+    must equal the full-rate solve's within 2e-4 (within 1e-5 measured on 100 s drives at
+    500 Hz and 1 kHz, in a fifth of the time)."""
     from roadss import full_car
     from roadss.estimate.augment import augment
     from roadss.estimate.preview import blend_ends, preview_roads_varying
@@ -157,11 +158,46 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     ss = SteadyStateFilter(augment(model, obs.names, fs, mean, est.gd_n0_), est.R_)
     z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
     full = preview_roads_varying(model, obs.names, z, fs, v, *args, 0.011, 2 * band[1])
-    low = est._preview_varying(model, obs.names, z, fs, v, *args, 2 * band[1])
-    assert low.shape == full.shape
-    got = band_macs(blend_ends(low, est.road_, fs, band), exc.inputs, fs=fs, speed=mean)
-    ref = band_macs(blend_ends(full, est.road_, fs, band), exc.inputs, fs=fs, speed=mean)
+    ahead = KalmanRoadEstimator("full")
+    run, q, f_max = ahead._preview(ahead._prior(), obs.names, fs, v, *args[:2], z.shape[1])
+    assert (q, f_max) == (5, 2 * band[1])
+    low = run(z)
+    assert low.shape == (full.shape[0], -(-full.shape[1] // q))
+    got = blend_ends(low, est.road_, fs, band, factor=q, f_pass=f_max)[0]
+    ref = blend_ends(full, est.road_, fs, band)[0]
+    assert got.shape == ref.shape
+    got, ref = (band_macs(r, exc.inputs, fs=fs, speed=mean) for r in (got, ref))
     np.testing.assert_allclose(got, ref, atol=2e-4)
+
+
+def test_a_decimated_interior_gives_the_full_rate_blend():
+    """The blend of an interior solved at a quarter of the rate equals the full-rate blend
+    where the interior's content lies (3-15 Hz, deep in the band) and away from the ends:
+    within the resampling filters' ripple, 1e-4 each way (roadss.resampling.ATTENUATION_DB),
+    of that content. (Nearer the ends the blend's filters start from the record's ends at two
+    rates: measured 5e-3 of the content at 2 s, 2e-4 at 4 s.)"""
+    from roadss.resampling import decimate
+
+    rng = np.random.default_rng(4)
+    fs, n, q, f_pass = 1000.0, 20000, 4, 80.0
+    t = np.arange(n) / fs
+    ends = np.cumsum(rng.standard_normal((2, n)), axis=1) * 1e-4
+    content = sum(np.sin(2 * np.pi * f * t + p) for f, p in ((3.0, 0.3), (7.0, 1.0), (15.0, 2.0)))
+    interior = ends + 1e-3 * content + 0.05
+    band = (0.4, 40.0)
+    full, _ = blend_ends(interior, ends, fs, band)
+    coarse_interior = decimate(interior, q, fs, f_pass)
+    blend, coarse = blend_ends(coarse_interior, ends, fs, band, factor=q, f_pass=f_pass)
+    assert blend.shape == full.shape and coarse.shape == (2, n // q)
+    middle = slice(int(5 * fs), n - int(5 * fs))
+    coarse_middle = slice(middle.start // q, middle.stop // q)
+    scale = 1e-3 * np.abs(content).max()
+    assert np.abs(blend - full)[:, middle].max() < 2e-4 * scale
+    # the coarse blend is the full-rate one decimated (the ends' content above f_pass goes)
+    reference = decimate(full, q, fs, f_pass)
+    assert np.abs(coarse - reference)[:, coarse_middle].max() < 2e-4 * scale
+    # the first second is the exact smoother's, but for the interpolation filter's reach
+    np.testing.assert_array_equal(blend[:, : int(fs) - 50], ends[:, : int(fs) - 50])
 
 
 def test_per_bin_solve_is_lapacks():

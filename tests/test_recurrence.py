@@ -3,7 +3,16 @@
 import numpy as np
 import pytest
 
-from roadss.recurrence import discrete_recurrence, free_response, quadratic_sum, real_modal_form
+from roadss.recurrence import (
+    BLOCK,
+    discrete_recurrence,
+    free_response,
+    quadratic_sum,
+    real_modal_form,
+)
+
+# one block, and three with a short last one (the state carried across blocks)
+LENGTHS = [400, 2 * BLOCK + 123]
 
 
 def stable_matrix(rng, n):
@@ -23,11 +32,12 @@ def loop(Ad, B0, B1, u, x0, reverse=False):
     return x
 
 
+@pytest.mark.parametrize("n_time", LENGTHS)
 @pytest.mark.parametrize("reverse", [False, True])
 @pytest.mark.parametrize("terms", ["both", "B0", "B1"])
-def test_matches_loop(reverse, terms):
+def test_matches_loop(reverse, terms, n_time):
     rng = np.random.default_rng(3)
-    n, m, N = 7, 3, 400
+    n, m, N = 7, 3, n_time
     Ad = stable_matrix(rng, n)
     lam = np.linalg.eigvals(Ad)
     assert np.any(lam.imag != 0) and np.any(lam.imag == 0)  # both kinds of mode are exercised
@@ -42,11 +52,12 @@ def test_matches_loop(reverse, terms):
     assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
 
 
+@pytest.mark.parametrize("n_time", LENGTHS)
 @pytest.mark.parametrize("reverse", [False, True])
 @pytest.mark.parametrize("terms", ["both", "B0", "B1"])
-def test_outputs_with_feedthrough(reverse, terms):
+def test_outputs_with_feedthrough(reverse, terms, n_time):
     rng = np.random.default_rng(6)
-    n, m, p, N = 6, 2, 3, 300
+    n, m, p, N = 6, 2, 3, n_time
     Ad = stable_matrix(rng, n)
     B0, B1 = rng.standard_normal((n, m)), rng.standard_normal((n, m))
     B0, B1 = (
@@ -86,6 +97,11 @@ def test_out_and_inputs_untouched():
     np.testing.assert_allclose(
         out, loop(Ad, np.zeros_like(B1), B1, u, np.zeros(5)), rtol=0, atol=1e-12
     )
+
+
+def test_an_empty_record_is_refused():
+    with pytest.raises(ValueError, match="at least one sample"):
+        discrete_recurrence([[0.5]], [[1.0]], [[0.0]], np.zeros((1, 0)))
 
 
 def test_real_modal_form_reconstructs():

@@ -318,7 +318,8 @@ class KalmanRoadEstimator(BaseEstimator):
         # the preview needs the last pass's trends only: it runs alongside that pass's smoother
         preview = self._preview(car, names, fs, profile, gd, R, z.shape[1])
         passes = 0 if response is None else int(self.nonlinear_passes) - (first is not None)
-        side = None if passes else preview
+        run = None if preview is None else preview[0]
+        side = None if passes else run
         aug, ss, xf, xs, ll, trends, ahead = self._run(
             z_fit, names, R, fs, speed, gd, car, self.smoother, alongside=side
         )
@@ -330,47 +331,32 @@ class KalmanRoadEstimator(BaseEstimator):
                 est = (xs if self.smoother else xf).copy()
                 est[:n] += added
                 z_fit, added = self._correct(z, response, est, aug.road_index, cov)
-                last = preview if k == passes - 1 else None
+                last = run if k == passes - 1 else None
                 xf, xs, ll, trends, ahead = self._pass(ss, z_fit, self.smoother, alongside=last)
         self.log_likelihood_ = ll
         if response is not None:
             (xs if self.smoother else xf)[: response.n_states] += added
         self.R_, self.linear_measurements_ = R, z_fit
         self.states_ = xs if self.smoother else xf
-        if preview is not None:
+        rows = aug.road_index
+        if preview is None:
+            level = self._road_level(self.states_[rows], fs, profile)
+        else:  # the class from the blend at the preview's rate
             from .preview import blend_ends
 
-            rows = aug.road_index
-            self.states_[rows] = blend_ends(
-                ahead, self.states_[rows], fs, self._preview_band(speed)
+            _, q, f_max = preview
+            self.states_[rows], coarse = blend_ends(
+                ahead, self.states_[rows], fs, self._preview_band(speed), factor=q, f_pass=f_max
             )
-        self.road_ = self.states_[aug.road_index]
+            coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
+            level = self._road_level(coarse, fs / q, coarse_speed)
+        self.road_ = self.states_[rows]
         self.road_names_ = build_model(self.model).input_names
         self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
-        self.road_class_ = class_from_gd(self._road_level(self.road_, fs, profile))
+        self.road_class_ = class_from_gd(level)
         self.observer_ = ss.observer()
         return self
-
-    def _preview_varying(self, model, names, z, fs, speed, gd, R, wheelbase, f_max):
-        """The varying-speed preview's roads, solved at the lowest whole fraction of ``fs`` that
-        keeps three samples per period of ``f_max`` (the roads carry nothing above it) and
-        brought back to ``fs`` (polyphase FIR resampling both ways, zero phase)."""
-        from .preview import preview_roads_varying
-
-        q = max(1, int(fs // (3.0 * f_max)))
-        if q == 1:
-            return preview_roads_varying(
-                model, names, z, fs, speed, gd, R, wheelbase, self.n_low, f_max
-            )
-        n_time = z.shape[1]
-        zq = signal.resample_poly(z, 1, q, axis=1)
-        vq = np.asarray(speed, dtype=float)[::q][: zq.shape[1]]
-        # white noise of variance r per sample at fs has r / q per sample at fs / q
-        roads = preview_roads_varying(
-            model, names, zq, fs / q, vq, gd, np.asarray(R) / q, wheelbase, self.n_low, f_max
-        )
-        return signal.resample_poly(roads, q, 1, axis=1)[:, :n_time]
 
     def _preview_band(self, speed):
         """Frequencies [Hz] between which the preview's roads are kept: from the class band's
@@ -380,10 +366,16 @@ class KalmanRoadEstimator(BaseEstimator):
         return self.class_band[0] * speed, 2 * self.class_band[1] * speed
 
     def _preview(self, car, names, fs, speed, gd, R, n_time):
-        """The wheelbase-preview smoother as a function of the detrended measurements, or None
-        when the final roads do not come from it."""
+        """The wheelbase-preview smoother, or None when the final roads do not come from it:
+        a function of the detrended measurements that returns the preview's roads at
+        ``fs / factor``, the factor, and the highest frequency [Hz] of those roads.
+
+        The roads stop at twice the preview band's top, ``f_max``, so the record is solved at the
+        lowest whole fraction of ``fs`` that keeps three samples per period of ``f_max``
+        (:mod:`roadss.resampling`); :func:`~roadss.estimate.preview.blend_ends` meets it there."""
+        from ..resampling import band_factor, decimate
         from ..vehicle.models import build_model
-        from .preview import PREVIEW_TRACKS, preview_roads, preview_transfer
+        from .preview import PREVIEW_TRACKS, preview_roads, preview_roads_varying, preview_transfer
 
         long_enough = n_time / fs >= 10.0
         if not (
@@ -397,18 +389,29 @@ class KalmanRoadEstimator(BaseEstimator):
         model = build_model(self.model, car.params())
         wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
         f_max = 2 * self._preview_band(mean)[1]
+        q = band_factor(fs, f_max)
+        # white noise of variance r per sample at fs has r / q per sample at fs / q
+        fixed = (gd, np.asarray(R) / q, wheelbase, self.n_low, f_max)
         if np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * mean:
             # the car's transfer meanwhile on the worker thread; the preview runs there later
             # (one worker: the transfer is done by then)
-            args = (model, names, n_time, fs, mean, wheelbase, f_max)
+            n_coarse = -(-n_time // q)
+            args = (model, names, n_coarse, fs / q, mean, wheelbase, f_max)
             transfer = background().submit(preview_transfer, *args)
-            fixed = (gd, R, wheelbase, self.n_low, f_max)
-            return lambda zd: preview_roads(
-                model, names, zd, fs, mean, *fixed, transfer=transfer.result()
-            )
-        return lambda zd: self._preview_varying(
-            model, names, zd, fs, speed, gd, R, wheelbase, f_max
-        )
+
+            def run(zd):
+                zq = decimate(zd, q, fs, f_max)
+                return preview_roads(
+                    model, names, zq, fs / q, mean, *fixed, transfer=transfer.result()
+                )
+        else:
+            coarse_speed = np.asarray(speed, dtype=float)[::q]
+
+            def run(zd):
+                zq = decimate(zd, q, fs, f_max)
+                return preview_roads_varying(model, names, zq, fs / q, coarse_speed, *fixed)
+
+        return run, q, f_max
 
     @staticmethod
     def _correct(z, response, states, road_index, covariance=None):
@@ -422,14 +425,16 @@ class KalmanRoadEstimator(BaseEstimator):
 
     def _road_level(self, roads, fs, speed):
         """Gd(n0) [m^3] of the class fit on ``roads``; a fast record's roads decimated to about
-        200 Hz first (the class band lies far below its Nyquist frequency)."""
+        200 Hz first, by a filter that keeps the class band (:mod:`roadss.resampling`)."""
         from ..identification import IDENTIFY_RATE
+        from ..resampling import band_factor, decimate
         from ..road.distance import along_distance
         from ..road.iso8608 import classify_roads
 
-        if fs >= 2 * IDENTIFY_RATE:
-            q = int(fs // IDENTIFY_RATE)
-            roads = signal.decimate(roads, q, ftype="fir", axis=1, zero_phase=True)
-            fs, speed = fs / q, speed if np.ndim(speed) == 0 else speed[::q][: roads.shape[1]]
+        f_top = self.class_band[1] * float(np.max(speed))  # the class band's top [Hz]
+        q = min(int(fs // IDENTIFY_RATE), band_factor(fs, f_top))
+        if q > 1:
+            roads = decimate(roads, q, fs, f_top)
+            fs, speed = fs / q, speed if np.ndim(speed) == 0 else speed[::q]
         dx, on_grid = along_distance(roads, fs, speed)
         return classify_roads(on_grid, dx, band=self.class_band).gd_n0

@@ -27,7 +27,9 @@ from ..vehicle.models import VehicleModel
 
 __all__ = [
     "PREVIEW_TRACKS",
+    "band_difference",
     "blend_ends",
+    "end_weight",
     "preview_roads",
     "preview_roads_varying",
     "preview_transfer",
@@ -387,51 +389,148 @@ def preview_roads_varying(
     return out
 
 
-def blend_ends(interior, ends, fs: float, band, keep: float = 1.0, fade: float = 1.0) -> np.ndarray:
-    """``interior`` in the middle of the record, ``ends`` near its ends, crossfaded.
+def end_weight(n_time: int, fs: float, keep: float = 1.0, fade: float = 1.0) -> np.ndarray:
+    """Weight of the interior estimate in :func:`blend_ends`: 0 near the ends, 1 in the middle.
 
-    Outside ``band`` both take ``ends``' content (the exact smoother's longest wavelengths, and
-    the short ones the preview was not computed for), so that the crossfade joins two estimates
-    that differ only by their errors.
+    Parameters
+    ----------
+    n_time : int
+        Samples in the record.
+    fs : float
+        Sample rate [Hz].
+    keep : float
+        Time [s] at each end where the weight is 0.
+    fade : float
+        Time [s] over which it then rises to 1 (raised cosine).
+
+    Returns
+    -------
+    ndarray, shape (n_time,)
+        The weight.
+    """
+    w = np.ones(n_time)
+    reach = min(int(np.ceil((keep + fade) * fs)) + 1, n_time)  # samples from an end below 1
+    t = np.arange(reach) / fs  # from the nearer end [s]
+    duration = (n_time - 1) / fs
+    for rows, edge in ((slice(0, reach), t), (slice(n_time - reach, n_time), duration - t[::-1])):
+        edge = np.minimum(edge, duration - edge)
+        ramp = np.clip((edge - keep) / fade, 0.0, 1.0)
+        w[rows] = 0.5 - 0.5 * np.cos(np.pi * ramp)
+    return w
+
+
+def band_difference(interior, ends, fs: float, band) -> np.ndarray:
+    """``interior - ends`` inside ``band``: what :func:`blend_ends` adds to ``ends``.
 
     Parameters
     ----------
     interior, ends : array_like, shape (n_roads, n_time)
-        The preview smoother's roads and the time-domain smoother's.
+        Two estimates at ``fs``.
     fs : float
         Sample rate [Hz].
     band : (float, float)
-        Frequencies [Hz] below and above which ``ends`` is kept everywhere (zero-phase
+        Frequencies [Hz] below and above which the difference is removed (zero-phase
         Butterworth filters of order 2 and 4); the upper one may be None.
-    keep : float
-        Time [s] at each end where ``ends`` is kept.
-    fade : float
-        Time [s] over which the weight goes from ``ends`` to ``interior`` (raised cosine).
 
     Returns
     -------
     ndarray, shape (n_roads, n_time)
-        The blend.
+        The difference less its content outside the band.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     from scipy import signal
 
-    interior, ends = np.asarray(interior, dtype=float), np.asarray(ends, dtype=float)
+    from ..threads import background
+
+    difference = np.asarray(interior, dtype=float) - np.asarray(ends, dtype=float)
     low, high = band
-    difference = ends - interior
-    filters = [signal.butter(2, low, fs=fs, output="sos")]
-    if high is not None and high < 0.5 * fs:
-        filters.append(signal.butter(4, high, btype="highpass", fs=fs, output="sos"))
-    with ThreadPoolExecutor(len(filters)) as pool:  # scipy's filter loops release the GIL
-        kept = sum(pool.map(lambda sos: signal.sosfiltfilt(sos, difference, axis=1), filters))
-    n = interior.shape[1]
-    t = np.arange(n) / fs
-    edge = np.minimum(t, t[-1] - t)  # distance to the nearer end [s]
-    w = np.clip((edge - keep) / fade, 0.0, 1.0)
-    w = 0.5 - 0.5 * np.cos(np.pi * w)
-    # w (interior + kept) + (1 - w) ends
-    kept -= difference
-    kept *= w
-    kept += ends
-    return kept
+    low_sos = signal.butter(2, low, fs=fs, output="sos")
+    below = background().submit(signal.sosfiltfilt, low_sos, difference, axis=1)
+    above = 0.0
+    if high is not None and high < 0.5 * fs:  # scipy's filter loops release the GIL
+        high_sos = signal.butter(4, high, btype="highpass", fs=fs, output="sos")
+        above = signal.sosfiltfilt(high_sos, difference, axis=1)
+    outside = below.result()
+    outside += above
+    difference -= outside
+    return difference
+
+
+def blend_ends(
+    interior,
+    ends,
+    fs: float,
+    band,
+    keep: float = 1.0,
+    fade: float = 1.0,
+    factor: int = 1,
+    f_pass: float = None,
+) -> tuple:
+    """``interior`` in the middle of the record, ``ends`` near its ends, crossfaded.
+
+    Outside ``band`` both take ``ends``' content (the exact smoother's longest wavelengths, and
+    the short ones the preview was not computed for), so that the crossfade joins two estimates
+    that differ only by their errors: the blend is ``ends + w band_difference(interior, ends)``
+    with ``w = end_weight(...)``. An ``interior`` solved on the record decimated by ``factor``
+    (it carries nothing above ``f_pass``) meets ``ends`` decimated the same way
+    (:func:`roadss.resampling.decimate`), and the band difference is interpolated back.
+
+    Parameters
+    ----------
+    interior : array_like, shape (n_roads, n_coarse)
+        The preview smoother's roads, at ``fs / factor``.
+    ends : array_like, shape (n_roads, n_time)
+        The time-domain smoother's, at ``fs``.
+    fs : float
+        Sample rate of ``ends`` [Hz].
+    band : (float, float)
+        As for :func:`band_difference`.
+    keep, fade : float
+        As for :func:`end_weight`.
+    factor : int
+        Rate factor between ``ends`` and ``interior``.
+    f_pass : float, optional
+        Highest frequency [Hz] of ``interior`` (required with ``factor`` > 1).
+
+    Returns
+    -------
+    blend : ndarray, shape (n_roads, n_time)
+        The blend at ``fs``.
+    coarse : ndarray, shape (n_roads, n_coarse)
+        The blend at ``fs / factor`` (``blend`` itself for ``factor`` 1).
+    """
+    from ..resampling import decimate, interpolate
+
+    ends = np.asarray(ends, dtype=float)
+    n_time = ends.shape[1]
+    w = end_weight(n_time, fs, keep, fade)
+    if factor == 1:
+        blend = ends + w * band_difference(interior, ends, fs, band)
+        return blend, blend
+    if f_pass is None:
+        raise ValueError("f_pass is required when factor > 1")
+    coarse_ends = _by_rows(decimate, ends, factor, fs, f_pass)
+    difference = band_difference(interior, coarse_ends, fs / factor, band)
+    blend = _by_rows(interpolate, difference, factor, fs, f_pass, n_time)
+    inner = np.flatnonzero(w == 1.0)  # w weighs only the ends
+    if inner.size:
+        blend[:, : inner[0]] *= w[: inner[0]]
+        blend[:, inner[-1] + 1 :] *= w[inner[-1] + 1 :]
+    else:
+        blend *= w
+    blend += ends
+    difference *= w[::factor]
+    difference += coarse_ends
+    return blend, difference
+
+
+def _by_rows(function, x, *args):
+    """``function(x, *args)`` with the first half of ``x``'s rows on the worker thread
+    (:func:`roadss.threads.background`; call it from another thread)."""
+    from ..threads import background
+
+    half = x.shape[0] // 2
+    if half == 0:
+        return function(x, *args)
+    first = background().submit(function, x[:half], *args)
+    rest = function(x[half:], *args)
+    return np.vstack([first.result(), rest])
