@@ -180,9 +180,34 @@ def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend, 
     ref = np.block([[np.eye(n) + G @ C0, G_mc], [G_mc.T @ C0, gram]])
     assert np.abs(A - ref).max() <= 1e-9 * np.abs(ref).max()
     e = rng.standard_normal((nz, N))
-    start, rhs = ss._back(M, e, basis)
+    start, rhs, quadratic = ss._back(M, e, basis)
     np.testing.assert_allclose(start, np.einsum("aik,ij,jk->a", HM, Sinv, e), rtol=1e-9)
     np.testing.assert_allclose(rhs, np.einsum("cik,ij,jk->c", Psi, Sinv, e), rtol=1e-9)
+    assert quadratic == pytest.approx(np.einsum("ik,ij,jk->", e, Sinv, e), rel=1e-12)
+
+
+@pytest.mark.parametrize("trend", [0, 1])
+def test_the_starts_likelihood_is_the_filters(trend, random_full_car):
+    # The start's log-likelihood comes from its least squares' minimum; by its definition it is
+    # the Gaussian log-likelihood of the innovations of the filter from m on the measurements
+    # less the fitted trends, less half of m' C0^-1 m and of log det A (the start's prior
+    # term and the marginalisation). Both on a random car, offsets of 1e3 times the signals.
+    rng = np.random.default_rng(11 + trend)
+    params = random_full_car(rng, 0.7, 1.4)
+    sensors = ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
+    aug = augment(roadss.build_model("full", params), sensors, FS, V, class_gd_n0("C"))
+    R = np.diag(rng.uniform(0.5, 2.0, 5) * [1e-6, 1e-6, 1e-6, 1e-6, 1e-2])
+    ss = SteadyStateFilter(aug, R)
+    N = 4000
+    z = rng.standard_normal((5, N)) * np.sqrt(np.diag(R))[:, None] * 30
+    z += np.sqrt(np.diag(R))[:, None] * 3e4 * rng.standard_normal((5, 1))
+    m, trends, ll = ss.start(z, trend)
+    xf = ss.filter(z - trends, m)
+    _, A, C0, _ = ss._start_system(N, trend)
+    y = np.linalg.lstsq(C0, m, rcond=None)[0]  # m = C0 y
+    _, logdet_A = np.linalg.slogdet(A)
+    reference = ss.log_likelihood(z - trends, xf, m) - 0.5 * (m @ y + logdet_A)
+    assert ll == pytest.approx(reference, rel=1e-9)
 
 
 def test_sensor_offsets_and_drifts_do_not_change_the_road():

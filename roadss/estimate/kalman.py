@@ -191,11 +191,13 @@ class KalmanRoadEstimator(BaseEstimator):
         ``trend`` (a first pass, whose road only sets the road level) the fast smoother too
         runs on detrended data. ``alongside`` runs in a second thread while the fast smoother
         filters and smooths (the preview: it needs the trends, not the states)."""
-        if self.backend == "fast" and smooth and trend:
-            start = ss.start(z, trend=1)
-            side = None if alongside is None else background().submit(alongside, z - start[1])
-            out = ss.smooth_stationary(z, trend=1, start=start)
-            return out + (None if side is None else side.result(),)
+        if self.backend == "fast" and smooth and trend:  # smooth_stationary, step by step
+            m, trends, ll = ss.start(z, trend=1)
+            zc = z - trends
+            side = None if alongside is None else background().submit(alongside, zc)
+            xf = ss.filter(zc, m)
+            xs = ss.smooth(xf)
+            return xf, xs, ll, trends, (None if side is None else side.result())
         detrended = SteadyStateFilter.detrend(z)
         removed = z - detrended
         side = None if alongside is None else alongside(detrended)
@@ -340,17 +342,18 @@ class KalmanRoadEstimator(BaseEstimator):
         self.states_ = xs if self.smoother else xf
         rows = aug.road_index
         if preview is None:
-            level = self._road_level(self.states_[rows], fs, profile)
+            self.road_ = self.states_[rows]
+            level = self._road_level(self.road_, fs, profile)
         else:  # the class from the blend at the preview's rate
             from .preview import blend_ends
 
             _, q, f_max = preview
-            self.states_[rows], coarse = blend_ends(
+            self.road_, coarse = blend_ends(
                 ahead, self.states_[rows], fs, self._preview_band(speed), factor=q, f_pass=f_max
             )
+            self.states_[rows] = self.road_
             coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
             level = self._road_level(coarse, fs / q, coarse_speed)
-        self.road_ = self.states_[rows]
         self.road_names_ = build_model(self.model).input_names
         self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)

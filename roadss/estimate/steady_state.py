@@ -205,25 +205,27 @@ class SteadyStateFilter:
         nz = H.shape[0]
         return discrete_recurrence(M, F @ K, np.zeros_like(K), z, C=-H, D=np.eye(nz))
 
-    def _back(self, M, e, basis=None):
-        """sum_k (M^k)' H' S^-1 e_k, by a backward recurrence; with a trend ``basis``
-        (n_terms, n_time), also sum_k Psi_c[k]' S^-1 e_k for each trend column c
-        (:meth:`_start_system`), flattened (channel, term).
+    def _back(self, M, e, basis):
+        """sum_k (M^k)' H' S^-1 e_k, by a backward recurrence; sum_k Psi_c[k]' S^-1 e_k for
+        each column c of the trend ``basis`` (n_terms, n_time; :meth:`_start_system`),
+        flattened (channel, term); and sum_k e_k' S^-1 e_k.
 
-        The latter by the adjoint: with w = S^-1 e and lam[j] = sum_{k > j} (M')^(k-1-j) H' w_k
-        (the recurrence's state at j + 1), sum_k Psi_c[k]' w_k = sum_j u_c[j]' (w_j - K' F'
-        lam[j]) for the trend input u_c of column c."""
+        The second by the adjoint: with w = S^-1 e and lam[j] = sum_{k > j} (M')^(k-1-j) H'
+        w_k (the recurrence's state at j + 1), sum_k Psi_c[k]' w_k = sum_j u_c[j]' (w_j - K'
+        F' lam[j]) for the trend input u_c of column c."""
         B = self._HtSinv
         x0 = B @ e[:, -1]
-        if basis is None or basis.shape[0] == 0:
-            return discrete_recurrence(M.T, np.zeros_like(B), B, e, x0=x0, reverse=True, last=True)
+        q = self._Sinv @ e
+        quadratic = float(np.einsum("ik,ik->", e, q))
+        if basis.shape[0] == 0:
+            start = discrete_recurrence(M.T, np.zeros_like(B), B, e, x0=x0, reverse=True, last=True)
+            return start, np.zeros(0), quadratic
         FK = self.aug.F @ self.K
         y, start = discrete_recurrence(
             M.T, np.zeros_like(B), B, e, x0=x0, reverse=True, C=FK.T, final_state=True
         )
-        q = self._Sinv @ e
         q[:, :-1] -= y[:, 1:]
-        return start, (q @ basis.T).ravel()
+        return start, (q @ basis.T).ravel(), quadratic
 
     def start(self, z, trend=None) -> tuple:
         """The start of :meth:`smooth_stationary`: x[0]'s posterior part and the sensor trends.
@@ -242,8 +244,12 @@ class SteadyStateFilter:
             docstring): the filter's prior mean.
         sensor_trend : ndarray, shape (n_z, n_time)
             The estimated trends (zeros without ``trend``).
-        log_likelihood_terms : float
-            What the start adds to the log-likelihood of the filter from m.
+        log_likelihood : float
+            The exact marginal log-likelihood of z (restricted, with a trend), from the least
+            squares' minimum: the innovations e(m) of the filter from m on z less the trends
+            have sum e' S^-1 e = sum e0' S^-1 e0 - theta' g - m' C0^-1 m for the unknowns
+            theta = (m, trend coefficients), g the normal equations' right-hand side and e0
+            the innovations from rest (no pass over the filtered states is needed).
         """
         z = np.asarray(z, dtype=float)
         n, (nz, N) = self.aug.F.shape[0], z.shape
@@ -254,15 +260,16 @@ class SteadyStateFilter:
         line = self.fit_trend(z, trend)
         e0 = self._innovations_of(M, z - line @ basis)
         rhs = np.zeros(A.shape[0])
-        if basis.shape[0]:
-            rhs[:n], rhs[n:] = self._back(M, e0, basis)
-        else:
-            rhs[:n] = self._back(M, e0)
+        rhs[:n], rhs[n:], quadratic = self._back(M, e0, basis)
         sol = np.linalg.solve(A, rhs)
         y, c = sol[:n], sol[n:]
         m = C0 @ y
-        _, logdet = np.linalg.slogdet(A)
-        return m, (c.reshape(nz, -1) + line) @ basis, -0.5 * (m @ y + logdet)
+        _, logdet_A = np.linalg.slogdet(A)
+        _, logdet_S = np.linalg.slogdet(self.S)
+        # sum e(m)' S^-1 e(m) + m' y = quadratic - (m, c) . rhs
+        minimum = quadratic - m @ rhs[:n] - c @ rhs[n:]
+        ll = -0.5 * (minimum + N * (logdet_S + nz * np.log(2 * np.pi)) + logdet_A)
+        return m, (c.reshape(nz, -1) + line) @ basis, float(ll)
 
     @classmethod
     def fit_trend(cls, z, degree) -> np.ndarray:
@@ -357,11 +364,10 @@ class SteadyStateFilter:
             The estimated trends (zeros without ``trend``).
         """
         z = np.asarray(z, dtype=float)
-        m, trends, extra = self.start(z, trend) if start is None else start
-        zc = z - trends
-        xf = self.filter(zc, m)
+        m, trends, ll = self.start(z, trend) if start is None else start
+        xf = self.filter(z - trends, m)
         xs = self.smooth(xf) if smooth else None
-        return xf, xs, self.log_likelihood(zc, xf, m) + extra, trends
+        return xf, xs, ll, trends
 
     def stationary_innovations(self, z) -> tuple:
         """Innovations and exact log-likelihood of z, a record that starts as a stationary draw.
@@ -384,9 +390,9 @@ class SteadyStateFilter:
         """
         z = np.asarray(z, dtype=float)
         nz, N = z.shape
-        M, A, C0, _ = self._start_system(N, None)
+        M, A, C0, basis = self._start_system(N, None)
         e0 = self._innovations_of(M, z)
-        y = np.linalg.solve(A, self._back(M, e0))
+        y = np.linalg.solve(A, self._back(M, e0, basis)[0])
         m = C0 @ y
         e = e0 - free_response(M, m, N, C=self.aug.H)
         _, logdet_A = np.linalg.slogdet(A)

@@ -524,7 +524,7 @@ def classify_roads(roads, dx: float, band=ESTIMATE_BAND, convention: str = "iso"
     rows = check_signal("roads", roads, ndim=2, min_length=64)
     rows = rows - rows.mean(axis=1, keepdims=True)
     n, g = road_psd(rows, dx, segment_length=_class_segment(rows.shape[1], dx, band))
-    fits = [_fit_class(n, level, dx, band, convention) for level in g]
+    fits = _fit_class(n, g, dx, band, convention)
     gd = float(np.exp(np.mean([np.log(f.gd_n0) for f in fits])))
     return ClassFit(
         class_from_gd(gd, convention), gd, float(np.mean([f.waviness for f in fits])), fits[0].band
@@ -562,7 +562,7 @@ def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") 
     z = check_signal("elevation", elevation, ndim=1, min_length=64)
     check_positive("dx", dx)
     n, g = road_psd(z, dx, segment_length=_class_segment(z.size, dx, band))
-    return _fit_class(n, g, dx, band, convention)
+    return _fit_class(n, g, dx, band, convention)[0]
 
 
 def _class_segment(n_samples: int, dx: float, band) -> float:
@@ -570,8 +570,10 @@ def _class_segment(n_samples: int, dx: float, band) -> float:
     return min(n_samples * dx, 2.0 / band[0])
 
 
-def _fit_class(n, g, dx: float, band, convention: str) -> ClassFit:
-    """The class fit of :func:`classify_road` on a PSD g(n)."""
+def _fit_class(n, g, dx: float, band, convention: str) -> list:
+    """The class fits of :func:`classify_road` on PSDs g(n), shape (n_freq,) or (n_rows,
+    n_freq): one ClassFit per row."""
+    g = np.atleast_2d(g)
     lo, hi = max(band[0], 2 * n[0]), min(band[1], 0.4 / dx)
     if not hi > lo:
         raise ValueError(
@@ -584,12 +586,16 @@ def _fit_class(n, g, dx: float, band, convention: str) -> ClassFit:
         sel = (n >= a) & (n < b)
         if sel.any():
             centres.append(np.sqrt(a * b))
-            levels.append(g[sel].mean())
-    centres, levels = np.array(centres), np.array(levels)
-    if centres.size < 2 or np.any(levels <= 0):
+            levels.append(g[:, sel].mean(axis=1))
+    if len(centres) < 2 or np.any(np.array(levels) <= 0):
         raise ValueError("elevation has no usable spectrum in the fit band (constant profile?)")
-    u, v = np.log10(centres / N0), np.log10(levels)
-    log_gd = float(np.mean(v + 2.0 * u))
-    slope, _ = np.polyfit(u, v, 1)
-    gd = 10.0**log_gd
-    return ClassFit(class_from_gd(gd, convention), gd, float(-slope), (float(lo), float(hi)))
+    u, v = np.log10(np.array(centres) / N0), np.log10(np.array(levels).T)  # v: (n_rows, n_bands)
+    log_gd = np.mean(v + 2.0 * u, axis=1)
+    # the least-squares line of v on u, per row
+    du = u - u.mean()
+    slope = (v - v.mean(axis=1, keepdims=True)) @ du / (du @ du)
+    gds = 10.0**log_gd
+    return [
+        ClassFit(class_from_gd(gd, convention), float(gd), float(-w), (float(lo), float(hi)))
+        for gd, w in zip(gds, slope)
+    ]
