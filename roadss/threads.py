@@ -9,7 +9,7 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 
-__all__ = ["background", "one_blas_thread"]
+__all__ = ["background", "by_rows", "one_blas_thread"]
 
 
 @cache
@@ -22,6 +22,36 @@ def background():
         Shared by the process; its tasks must not wait on tasks of their own executor.
     """
     return ThreadPoolExecutor(1, thread_name_prefix="roadss-stage")
+
+
+def by_rows(function, x, *args):
+    """``function(x, *args)`` with the first half of ``x``'s rows on :func:`background`'s worker.
+
+    For a row-wise ``function`` whose loops release the GIL (scipy's polyphase filters). Call
+    it from another thread than the worker, when the worker is free.
+
+    Parameters
+    ----------
+    function : callable
+        Maps an array of rows, shape (n_rows, n), to one of results, shape (n_rows, m).
+    x : ndarray, shape (n_rows, n)
+        The rows.
+    *args
+        Further arguments of ``function``.
+
+    Returns
+    -------
+    ndarray, shape (n_rows, m)
+        The results, stacked in row order.
+    """
+    import numpy as np
+
+    half = x.shape[0] // 2
+    if half == 0:
+        return function(x, *args)
+    first = background().submit(function, x[:half], *args)
+    rest = function(x[half:], *args)
+    return np.vstack([first.result(), rest])
 
 
 def one_blas_thread():

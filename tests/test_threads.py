@@ -15,3 +15,25 @@ def test_one_blas_thread_covers_every_blas_and_is_lifted():
         inside = blas_threads()
     assert len(inside) >= 2 and set(inside) == {1}  # NumPy's and SciPy's own OpenBLAS
     assert blas_threads() == before
+
+
+def test_by_rows_gives_the_function_of_all_rows_with_half_on_the_worker():
+    import threading
+
+    import numpy as np
+
+    from roadss.threads import by_rows
+
+    seen = []
+
+    def cumulative(x, scale):
+        seen.append((threading.current_thread().name, x.shape[0]))
+        return scale * np.cumsum(x, axis=1)
+
+    x = np.arange(15.0).reshape(5, 3)
+    np.testing.assert_array_equal(by_rows(cumulative, x, 2.0), 2.0 * np.cumsum(x, axis=1))
+    names = dict(seen)
+    assert sorted(names.values()) == [2, 3]  # two rows on the worker, three here
+    assert any(name.startswith("roadss-stage") for name in names)
+    one = np.ones((1, 4))
+    np.testing.assert_array_equal(by_rows(cumulative, one, 1.0), np.cumsum(one, axis=1))

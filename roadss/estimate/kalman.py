@@ -11,13 +11,18 @@ from scipy import signal
 from sklearn.base import BaseEstimator
 
 from ..road.iso8608 import ESTIMATE_BAND
-from ..threads import background
+from ..threads import background, by_rows
 from ..validation import check_positive
 from .augment import augment
 from .noise import measurement_covariance
 from .steady_state import SteadyStateFilter, filterpy_filter
 
 __all__ = ["KalmanRoadEstimator"]
+
+
+def _decimate(z, q):
+    """``z`` decimated by ``q`` along its rows (zero-phase FIR of ``scipy.signal.decimate``)."""
+    return signal.decimate(z, q, ftype="fir", axis=1, zero_phase=True)
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -264,8 +269,6 @@ class KalmanRoadEstimator(BaseEstimator):
         floor = self.noise_floor_rel
         if floor is None:
             floor = 1e-4 if self.smoother and self.model == "full" else 1e-3
-        # the noise levels in a second thread, meanwhile the road level's pass at 200 Hz
-        pending = background().submit(measurement_covariance, detrended, fs, floor)
         if self.gd_n0 is not None:
             gd = check_positive("gd_n0", self.gd_n0)
         elif self.road_class == "auto":
@@ -273,6 +276,16 @@ class KalmanRoadEstimator(BaseEstimator):
         else:
             gd = class_gd_n0(self.road_class)
         car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
+        # the road level from a first pass on the record decimated to about 200 Hz (the class
+        # band's wavelengths, 1-50 m, lie far below its Nyquist frequency), by a FIR filter
+        # that passes the band where the noise floor is read (60-95 % of Nyquist); a car
+        # identified first brings its own road level, so only a known linear car needs it
+        first_pass = self.identify == "none" and auto and car.linear and fs >= 2 * IDENTIFY_RATE
+        if first_pass:
+            q = int(fs // IDENTIFY_RATE)
+            zq = by_rows(_decimate, detrended, q)  # on both threads
+        # the noise levels in a second thread, meanwhile the first pass or the identification
+        pending = background().submit(measurement_covariance, detrended, fs, floor)
         if self.identify != "none":
             from ..identification import identify_vehicle
 
@@ -288,12 +301,7 @@ class KalmanRoadEstimator(BaseEstimator):
             car = found.vehicle
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
-        if auto and car.linear and fs >= 2 * IDENTIFY_RATE:
-            # the road level only: a first pass on the record decimated to about 200 Hz (the
-            # class band's wavelengths, 1-50 m, lie far below its Nyquist frequency), by a FIR
-            # filter that passes the band where the noise floor is read (60-95 % of Nyquist)
-            q = int(fs // IDENTIFY_RATE)
-            zq = signal.decimate(detrended, q, ftype="fir", axis=1, zero_phase=True)
+        if first_pass:
             Rq = measurement_covariance(zq, fs / q, floor)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
             aug, _, _, xs, _, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)

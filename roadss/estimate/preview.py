@@ -499,6 +499,7 @@ def blend_ends(
         The blend at ``fs / factor`` (``blend`` itself for ``factor`` 1).
     """
     from ..resampling import decimate, interpolate
+    from ..threads import by_rows
 
     ends = np.asarray(ends, dtype=float)
     n_time = ends.shape[1]
@@ -508,9 +509,9 @@ def blend_ends(
         return blend, blend
     if f_pass is None:
         raise ValueError("f_pass is required when factor > 1")
-    coarse_ends = _by_rows(decimate, ends, factor, fs, f_pass)
+    coarse_ends = by_rows(decimate, ends, factor, fs, f_pass)
     difference = band_difference(interior, coarse_ends, fs / factor, band)
-    blend = _by_rows(interpolate, difference, factor, fs, f_pass, n_time)
+    blend = by_rows(interpolate, difference, factor, fs, f_pass, n_time)
     inner = np.flatnonzero(w == 1.0)  # w weighs only the ends
     if inner.size:
         blend[:, : inner[0]] *= w[: inner[0]]
@@ -521,16 +522,3 @@ def blend_ends(
     difference *= w[::factor]
     difference += coarse_ends
     return blend, difference
-
-
-def _by_rows(function, x, *args):
-    """``function(x, *args)`` with the first half of ``x``'s rows on the worker thread
-    (:func:`roadss.threads.background`; call it from another thread)."""
-    from ..threads import background
-
-    half = x.shape[0] // 2
-    if half == 0:
-        return function(x, *args)
-    first = background().submit(function, x[:half], *args)
-    rest = function(x[half:], *args)
-    return np.vstack([first.result(), rest])
