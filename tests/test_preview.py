@@ -159,9 +159,9 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
     full = preview_roads_varying(model, obs.names, z, fs, v, *args, 0.011, 2 * band[1])
     ahead = KalmanRoadEstimator("full")
-    run, q, f_max = ahead._preview(ahead._prior(), obs.names, fs, v, *args[:2], z.shape[1])
+    run, q, f_max = ahead._preview(ahead._prior(), obs.names, fs, v, z.shape[1])
     assert (q, f_max) == (5, 2 * band[1])
-    low = run(z)
+    low = run(z, *args[:2])
     assert low.shape == (full.shape[0], -(-full.shape[1] // q))
     got = blend_ends(low, est.road_, fs, band, factor=q, f_pass=f_max)[0]
     ref = blend_ends(full, est.road_, fs, band)[0]

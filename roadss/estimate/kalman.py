@@ -6,6 +6,8 @@ The road level (ISO class) and, optionally, the payload or the whole car
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
@@ -301,6 +303,8 @@ class KalmanRoadEstimator(BaseEstimator):
             car = found.vehicle
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
+        # the car is known: the preview's transfer on the worker, beside the first pass
+        preview = self._preview(car, names, fs, profile, z.shape[1])
         if first_pass:
             Rq = measurement_covariance(zq, fs / q, floor)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
@@ -326,9 +330,8 @@ class KalmanRoadEstimator(BaseEstimator):
                 aug, _, _, xs, _, _, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
                 gd = self._road_level(xs[aug.road_index], fs, profile)
         # the preview needs the last pass's trends only: it runs alongside that pass's smoother
-        preview = self._preview(car, names, fs, profile, gd, R, z.shape[1])
         passes = 0 if response is None else int(self.nonlinear_passes) - (first is not None)
-        run = None if preview is None else preview[0]
+        run = None if preview is None else functools.partial(preview[0], gd=gd, R=R)
         side = None if passes else run
         aug, ss, xf, xs, ll, trends, ahead = self._run(
             z_fit, names, R, fs, speed, gd, car, self.smoother, alongside=side
@@ -376,10 +379,12 @@ class KalmanRoadEstimator(BaseEstimator):
         comparable estimates)."""
         return self.class_band[0] * speed, 2 * self.class_band[1] * speed
 
-    def _preview(self, car, names, fs, speed, gd, R, n_time):
+    def _preview(self, car, names, fs, speed, n_time):
         """The wheelbase-preview smoother, or None when the final roads do not come from it:
-        a function of the detrended measurements that returns the preview's roads at
-        ``fs / factor``, the factor, and the highest frequency [Hz] of those roads.
+        a function of the detrended measurements, the road level and the noise covariance
+        (``run(zd, gd, R)``) that returns the preview's roads at ``fs / factor``, the factor,
+        and the highest frequency [Hz] of those roads. At constant speed the car's transfer is
+        computed meanwhile on the worker thread.
 
         The roads stop at twice the preview band's top, ``f_max``, so the record is solved at the
         lowest whole fraction of ``fs`` that keeps three samples per period of ``f_max``
@@ -402,25 +407,35 @@ class KalmanRoadEstimator(BaseEstimator):
         f_max = 2 * self._preview_band(mean)[1]
         q = band_factor(fs, f_max)
         # white noise of variance r per sample at fs has r / q per sample at fs / q
-        fixed = (gd, np.asarray(R) / q, wheelbase, self.n_low, f_max)
         if np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * mean:
-            # the car's transfer meanwhile on the worker thread; the preview runs there later
-            # (one worker: the transfer is done by then)
+            # the preview runs on the worker too, later: the transfer is done by then
             n_coarse = -(-n_time // q)
             args = (model, names, n_coarse, fs / q, mean, wheelbase, f_max)
             transfer = background().submit(preview_transfer, *args)
 
-            def run(zd):
-                zq = decimate(zd, q, fs, f_max)
+            def run(zd, gd, R):
+                zq, Rq = decimate(zd, q, fs, f_max), np.asarray(R) / q
                 return preview_roads(
-                    model, names, zq, fs / q, mean, *fixed, transfer=transfer.result()
+                    model,
+                    names,
+                    zq,
+                    fs / q,
+                    mean,
+                    gd,
+                    Rq,
+                    wheelbase,
+                    self.n_low,
+                    f_max,
+                    transfer=transfer.result(),
                 )
         else:
             coarse_speed = np.asarray(speed, dtype=float)[::q]
 
-            def run(zd):
-                zq = decimate(zd, q, fs, f_max)
-                return preview_roads_varying(model, names, zq, fs / q, coarse_speed, *fixed)
+            def run(zd, gd, R):
+                zq, Rq = decimate(zd, q, fs, f_max), np.asarray(R) / q
+                return preview_roads_varying(
+                    model, names, zq, fs / q, coarse_speed, gd, Rq, wheelbase, self.n_low, f_max
+                )
 
         return run, q, f_max
 
