@@ -20,6 +20,8 @@ the time domain by conjugate gradients.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from ..road.iso8608 import N0
@@ -419,6 +421,18 @@ def end_weight(n_time: int, fs: float, keep: float = 1.0, fade: float = 1.0) -> 
     return w
 
 
+def _butter(order: int, cutoff: float, btype: str, fs: float) -> np.ndarray:
+    """A Butterworth filter's second-order sections (designed once per record's rate)."""
+    return _butter_design(order, cutoff, btype, fs).copy()
+
+
+@lru_cache(maxsize=32)
+def _butter_design(order, cutoff, btype, fs):
+    from scipy import signal
+
+    return signal.butter(order, cutoff, btype=btype, fs=fs, output="sos")
+
+
 def band_difference(interior, ends, fs: float, band) -> np.ndarray:
     """``interior - ends`` inside ``band``: what :func:`blend_ends` adds to ``ends``.
 
@@ -443,11 +457,12 @@ def band_difference(interior, ends, fs: float, band) -> np.ndarray:
 
     difference = np.asarray(interior, dtype=float) - np.asarray(ends, dtype=float)
     low, high = band
-    low_sos = signal.butter(2, low, fs=fs, output="sos")
-    below = background().submit(signal.sosfiltfilt, low_sos, difference, axis=1)
+    below = background().submit(
+        signal.sosfiltfilt, _butter(2, float(low), "lowpass", float(fs)), difference, axis=1
+    )
     above = 0.0
     if high is not None and high < 0.5 * fs:  # scipy's filter loops release the GIL
-        high_sos = signal.butter(4, high, btype="highpass", fs=fs, output="sos")
+        high_sos = _butter(4, float(high), "highpass", float(fs))
         above = signal.sosfiltfilt(high_sos, difference, axis=1)
     outside = below.result()
     outside += above
