@@ -8,7 +8,7 @@ import numpy as np
 
 from .compiled import jit
 
-__all__ = ["discrete_recurrence", "free_response", "quadratic_sum", "real_modal_form"]
+__all__ = ["BLOCK", "discrete_recurrence", "free_response", "quadratic_sum", "real_modal_form"]
 
 
 def real_modal_form(Ad):

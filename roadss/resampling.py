@@ -17,7 +17,7 @@ from functools import lru_cache
 import numpy as np
 from scipy import signal
 
-__all__ = ["band_factor", "band_filter", "decimate", "interpolate"]
+__all__ = ["ATTENUATION_DB", "band_factor", "band_filter", "decimate", "interpolate"]
 
 #: Stopband attenuation of the filters [dB]: 1e-4 in amplitude, also their passband ripple.
 ATTENUATION_DB = 80.0
