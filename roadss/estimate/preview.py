@@ -436,6 +436,9 @@ def _butter_design(order, cutoff, btype, fs):
 def band_difference(interior, ends, fs: float, band) -> np.ndarray:
     """``interior - ends`` inside ``band``: what :func:`blend_ends` adds to ``ends``.
 
+    The low-pass part runs on the worker thread (:func:`roadss.threads.background`): call it
+    from another thread.
+
     Parameters
     ----------
     interior, ends : array_like, shape (n_roads, n_time)
