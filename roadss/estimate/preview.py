@@ -490,7 +490,9 @@ def blend_ends(
     that differ only by their errors: the blend is ``ends + w band_difference(interior, ends)``
     with ``w = end_weight(...)``. An ``interior`` solved on the record decimated by ``factor``
     (it carries nothing above ``f_pass``) meets ``ends`` decimated the same way
-    (:func:`roadss.resampling.decimate`), and the band difference is interpolated back.
+    (:func:`roadss.resampling.decimate`), and the band difference is interpolated back, half
+    of the rows on the worker thread (:func:`roadss.threads.by_rows`): call it from another
+    thread.
 
     Parameters
     ----------
