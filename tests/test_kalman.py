@@ -152,6 +152,16 @@ def test_stationary_start_equals_filterpy_from_the_stationary_covariance(noisy_d
     assert not np.any(trend)
 
 
+def _random_car_filter(rng, random_full_car):
+    """The augmented model and steady-state filter of a random full car (every parameter
+    x0.7-1.4) with four deflections and the body acceleration, noise levels drawn too."""
+    params = random_full_car(rng, 0.7, 1.4)
+    sensors = ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
+    aug = augment(roadss.build_model("full", params), sensors, FS, V, class_gd_n0("C"))
+    R = np.diag(rng.uniform(0.5, 2.0, 5) * [1e-6, 1e-6, 1e-6, 1e-6, 1e-2])
+    return aug, SteadyStateFilter(aug, R)
+
+
 @pytest.mark.parametrize("trend", [0, 1])
 def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend, random_full_car):
     # The start's least squares by its definition: the innovations of the filter from rest to
@@ -162,11 +172,7 @@ def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend, 
     from roadss.recurrence import free_response
 
     rng = np.random.default_rng(7 + trend)
-    params = random_full_car(rng, 0.7, 1.4)
-    sensors = ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
-    aug = augment(roadss.build_model("full", params), sensors, FS, V, class_gd_n0("C"))
-    R = np.diag(rng.uniform(0.5, 2.0, 5) * [1e-6, 1e-6, 1e-6, 1e-6, 1e-2])
-    ss = SteadyStateFilter(aug, R)
+    aug, ss = _random_car_filter(rng, random_full_car)
     n, nz, N = aug.F.shape[0], 5, 3000
     M, A, C0, basis = ss._start_system(N, trend)
     Sinv = np.linalg.inv(ss.S)
@@ -193,11 +199,8 @@ def test_the_starts_likelihood_is_the_filters(trend, random_full_car):
     # less the fitted trends, less half of m' C0^-1 m and of log det A (the start's prior
     # term and the marginalisation). Both on a random car, offsets of 1e3 times the signals.
     rng = np.random.default_rng(11 + trend)
-    params = random_full_car(rng, 0.7, 1.4)
-    sensors = ("defl_fl", "defl_fr", "defl_rl", "defl_rr", "body_acc")
-    aug = augment(roadss.build_model("full", params), sensors, FS, V, class_gd_n0("C"))
-    R = np.diag(rng.uniform(0.5, 2.0, 5) * [1e-6, 1e-6, 1e-6, 1e-6, 1e-2])
-    ss = SteadyStateFilter(aug, R)
+    aug, ss = _random_car_filter(rng, random_full_car)
+    R = ss.R
     N = 4000
     z = rng.standard_normal((5, N)) * np.sqrt(np.diag(R))[:, None] * 30
     z += np.sqrt(np.diag(R))[:, None] * 3e4 * rng.standard_normal((5, 1))

@@ -406,15 +406,13 @@ class KalmanRoadEstimator(BaseEstimator):
         wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
         f_max = 2 * self._preview_band(mean)[1]
         q = band_factor(fs, f_max)
-        # white noise of variance r per sample at fs has r / q per sample at fs / q
         if np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * mean:
             # the preview runs on the worker too, later: the transfer is done by then
             n_coarse = -(-n_time // q)
             args = (model, names, n_coarse, fs / q, mean, wheelbase, f_max)
             transfer = background().submit(preview_transfer, *args)
 
-            def run(zd, gd, R):
-                zq, Rq = decimate(zd, q, fs, f_max), np.asarray(R) / q
+            def solve(zq, gd, Rq):
                 return preview_roads(
                     model,
                     names,
@@ -431,11 +429,14 @@ class KalmanRoadEstimator(BaseEstimator):
         else:
             coarse_speed = np.asarray(speed, dtype=float)[::q]
 
-            def run(zd, gd, R):
-                zq, Rq = decimate(zd, q, fs, f_max), np.asarray(R) / q
+            def solve(zq, gd, Rq):
                 return preview_roads_varying(
                     model, names, zq, fs / q, coarse_speed, gd, Rq, wheelbase, self.n_low, f_max
                 )
+
+        def run(zd, gd, R):
+            # white noise of variance r per sample at fs has r / q per sample at fs / q
+            return solve(decimate(zd, q, fs, f_max), gd, np.asarray(R) / q)
 
         return run, q, f_max
 
