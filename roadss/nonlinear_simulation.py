@@ -17,51 +17,48 @@ shrinks, so the order stays 2 without locating the kinks (the tests measure it).
 
 from __future__ import annotations
 
-from functools import cache
-
 import numpy as np
 
 from .compiled import jit
-from .vehicle.residual import ResidualForces, piecewise_kernel, residual_forces
+from .vehicle.curve_kernel import curve
+from .vehicle.residual import ResidualForces, residual_forces
 
 __all__ = ["simulate_nonlinear"]
 
 
-@cache
-def _stepper():
-    kernel = piecewise_kernel()
+@jit
+def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X, F, tol):
+    """The time loop in place on X and F; returns the number of steps whose Newton iteration
+    did not converge.
 
-    def run(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X, F, tol):
-        # x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + Bf0 f[k] + Bf1 f[k+1],
-        # f[k+1] = R(P x[k+1] + Pu u[k+1])
-        N, nc, nr = u.shape[0], Bf1.shape[1], P.shape[0]
-        S = P @ Bf1  # how the residuals at the step's end move the deflections and rates
-        failed = 0
-        for k in range(N - 1):
-            c = Ad @ X[k] + B0 @ u[k] + B1 @ u[k + 1] + Bf0 @ F[k]
-            p0 = P @ c + Pu @ u[k + 1]
-            g = F[k].copy()
-            converged = False
-            for _ in range(50):
-                p = p0 + S @ g
-                value = np.zeros(nc)
-                J = np.eye(nc)
-                for j in range(nr):
-                    v, s = kernel(p[j], j, knots, forces, counts, below, above)
-                    value[j % nc] += v
-                    J[j % nc] -= s * S[j]
-                dg = np.linalg.solve(J, g - value)
-                g -= dg
-                if np.max(np.abs(dg)) <= tol * (1.0 + np.max(np.abs(g))):
-                    converged = True
-                    break
-            if not converged:
-                failed += 1
-            F[k + 1] = g
-            X[k + 1] = c + Bf1 @ g
-        return failed
-
-    return jit(run)
+    x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + Bf0 f[k] + Bf1 f[k+1], f[k+1] = R(P x[k+1] + Pu u[k+1])
+    """
+    N, nc, nr = u.shape[0], Bf1.shape[1], P.shape[0]
+    S = P @ Bf1  # how the residuals at the step's end move the deflections and rates
+    failed = 0
+    for k in range(N - 1):
+        c = Ad @ X[k] + B0 @ u[k] + B1 @ u[k + 1] + Bf0 @ F[k]
+        p0 = P @ c + Pu @ u[k + 1]
+        g = F[k].copy()
+        converged = False
+        for _ in range(50):
+            p = p0 + S @ g
+            value = np.zeros(nc)
+            J = np.eye(nc)
+            for j in range(nr):
+                v, s = curve(p[j], j, knots, forces, counts, below, above)
+                value[j % nc] += v
+                J[j % nc] -= s * S[j]
+            dg = np.linalg.solve(J, g - value)
+            g -= dg
+            if np.max(np.abs(dg)) <= tol * (1.0 + np.max(np.abs(g))):
+                converged = True
+                break
+        if not converged:
+            failed += 1
+        F[k + 1] = g
+        X[k + 1] = c + Bf1 @ g
+    return failed
 
 
 def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
@@ -99,7 +96,7 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
     m = B.shape[1]
     P, Pu = res.deflection_matrices()
     matrices = (Ad, B0[:, :m], B1[:, :m], B0[:, m:], B1[:, m:], P, Pu, u.T)
-    failed = _stepper()(
+    failed = _step(
         *(np.ascontiguousarray(a) for a in matrices),
         res.knots,
         res.forces,

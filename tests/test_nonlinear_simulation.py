@@ -158,3 +158,37 @@ def test_linear_characteristics_given_as_tables_change_nothing():
     tab = simulate_nonlinear(table, t, _sine_road(t))
     assert np.abs(tab.states - lin.states).max() <= 1e-10 * np.abs(lin.states).max()
     assert isinstance(vehicle_template("full").values["cs_front"], Linear)
+
+
+def test_a_second_process_reuses_the_compiled_step(tmp_path):
+    # numba keys its disk cache on a closure's captured values, which differ in every process
+    # when one of them is a compiled function: such a step was compiled (about 7 s) and added
+    # to the cache by every process. A second process must find the first one's entries.
+    import os
+    import subprocess
+    import sys
+    import textwrap
+
+    script = textwrap.dedent(
+        """
+        import dataclasses
+        import numpy as np
+        from roadss.nonlinear_simulation import simulate_nonlinear
+        from roadss.vehicle.characteristics import Bilinear
+        from roadss.vehicle.files import vehicle_template
+        car = vehicle_template("full")
+        values = {**car.values, "cs_front": Bilinear(500.0, 1500.0)}
+        t = np.arange(200) / 200.0
+        road = 0.01 * np.sin(2 * np.pi * t) * np.ones((4, 1))
+        simulate_nonlinear(dataclasses.replace(car, values=values), t, road)
+        """
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+
+    def run():
+        subprocess.run([sys.executable, "-c", script], env=env, check=True, capture_output=True)
+        return sorted(p.name for p in tmp_path.rglob("*.nbc"))
+
+    first = run()
+    assert any("_step" in name for name in first)
+    assert run() == first

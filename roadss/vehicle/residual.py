@@ -12,11 +12,9 @@ no knot), so the residual is too.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cache
 
 import numpy as np
 
-from ..compiled import jit
 from .models import VehicleModel
 
 __all__ = ["ResidualForces", "residual_forces", "corner_keys"]
@@ -115,8 +113,10 @@ class ResidualForces:
         if std is not None:
             values = self._expected(p, np.asarray(std, dtype=float))
             return values[:nc] + values[nc:]
+        from .curve_kernel import evaluate
+
         values = np.empty_like(p)
-        _evaluate()(
+        evaluate(
             p, self.knots, self.forces, self.counts, self.slope_below, self.slope_above, values
         )
         return values[:nc] + values[nc:]
@@ -187,44 +187,3 @@ def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForce
         np.array([c[2] for c in curves], dtype=float),
         np.array([c[3] for c in curves], dtype=float),
     )
-
-
-@cache
-def piecewise_kernel():
-    """The compiled scalar curve: ``(value, slope)`` of row j at x (numba).
-
-    Returns
-    -------
-    callable
-        ``kernel(x, j, knots, forces, counts, slope_below, slope_above)``.
-    """
-
-    def kernel(x, j, knots, forces, counts, below, above):
-        n = counts[j]
-        if x <= knots[j, 0]:
-            return forces[j, 0] + below[j] * (x - knots[j, 0]), below[j]
-        if x >= knots[j, n - 1]:
-            return forces[j, n - 1] + above[j] * (x - knots[j, n - 1]), above[j]
-        lo, hi = 0, n - 1  # bisection: knots[lo] < x < knots[hi]
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if knots[j, mid] <= x:
-                lo = mid
-            else:
-                hi = mid
-        slope = (forces[j, hi] - forces[j, lo]) / (knots[j, hi] - knots[j, lo])
-        return forces[j, lo] + slope * (x - knots[j, lo]), slope
-
-    return jit(kernel)
-
-
-@cache
-def _evaluate():
-    kernel = piecewise_kernel()
-
-    def evaluate(p, knots, forces, counts, below, above, out):
-        for j in range(p.shape[0]):
-            for k in range(p.shape[1]):
-                out[j, k] = kernel(p[j, k], j, knots, forces, counts, below, above)[0]
-
-    return jit(evaluate)
