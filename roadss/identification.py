@@ -47,6 +47,7 @@ from scipy import signal
 
 from .estimate.augment import AugmentedModel, augment
 from .estimate.noise import measurement_covariance
+from .estimate.road_level import tapered_spectrum
 from .estimate.steady_state import SteadyStateFilter
 from .validation import check_choice, check_positive
 from .vehicle.characteristics import Bilinear, Linear
@@ -398,12 +399,7 @@ class _Whittle(_Likelihood):
         super().__init__(vehicle, free, gd0, fit_level, data, names, n_low)
         if self.reference is not None:
             raise ValueError("likelihood='whittle' does not take a reference road; use 'exact'")
-        n = self.z.shape[1]
-        taper = signal.windows.hann(n)
-        Z = np.fft.rfft(self.z * taper, axis=1).T / np.sqrt(np.sum(taper**2))
-        f = np.fft.rfftfreq(n, 1.0 / self.fs)
-        keep = (f > 0.2) & (f < 0.4 * self.fs)
-        self.Z, self.omega = Z[keep], 2 * np.pi * f[keep]
+        self.Z, self.omega, _ = tapered_spectrum(self.z, self.fs, (0.2, 0.4 * self.fs))
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood and the covariance per frequency at ``theta``."""

@@ -17,7 +17,7 @@ from ..road.iso8608 import N0
 from ..validation import check_positive
 from ..vehicle.models import VehicleModel
 
-__all__ = ["AugmentedModel", "augment"]
+__all__ = ["AugmentedModel", "augment", "sensor_rows"]
 
 
 @dataclass(frozen=True)
@@ -83,19 +83,7 @@ def augment(
         check_positive(name, value)
     A, B = vehicle.state_matrices()
     names, C, D = vehicle.output_matrices()
-    missing = [s for s in sensors if s not in names]
-    if vehicle.tyre_damped and any(s.startswith("wheel_acc") for s in missing):
-        raise ValueError(
-            "wheel_acc_* cannot be measurements of a car with tyre damping (ct > 0): its wheel "
-            "accelerations hold the road's rate, which the road model has no state for; use the "
-            "deflections"
-        )
-    if missing:
-        raise ValueError(
-            f"sensors {missing} are not outputs of the {vehicle.name} model; outputs: "
-            f"{', '.join(names)}"
-        )
-    rows = [names.index(s) for s in sensors]
+    rows = sensor_rows(vehicle, sensors)
     n, m = A.shape[0], B.shape[1]
     alpha = 2 * np.pi * n_low * speed
     beta = 2 * np.pi * N0 * np.sqrt(gd_n0 * speed)
@@ -114,3 +102,35 @@ def augment(
     return AugmentedModel(
         F, Q, H, tuple(sensors), np.arange(n, N), vehicle.state_names + vehicle.input_names, dt
     )
+
+
+def sensor_rows(vehicle: VehicleModel, sensors) -> list:
+    """Rows of ``sensors`` among the car's outputs; a clear error for a name that is not one,
+    or that the road models cannot measure.
+
+    Parameters
+    ----------
+    vehicle : VehicleModel
+        The car.
+    sensors : sequence of str
+        Measured output names.
+
+    Returns
+    -------
+    list of int
+        Their rows in :meth:`~roadss.vehicle.models.VehicleModel.output_matrices`.
+    """
+    names = vehicle.output_matrices()[0]
+    missing = [s for s in sensors if s not in names]
+    if vehicle.tyre_damped and any(s.startswith("wheel_acc") for s in missing):
+        raise ValueError(
+            "wheel_acc_* cannot be measurements of a car with tyre damping (ct > 0): its wheel "
+            "accelerations hold the road's rate, which the road model has no state for; use the "
+            "deflections"
+        )
+    if missing:
+        raise ValueError(
+            f"sensors {missing} are not outputs of the {vehicle.name} model; outputs: "
+            f"{', '.join(names)}"
+        )
+    return [names.index(s) for s in sensors]

@@ -37,9 +37,12 @@ class KalmanRoadEstimator(BaseEstimator):
     smoother : bool
         True: RTS smoother (offline, uses the whole record); False: causal Kalman filter.
     road_class : str
-        ``"auto"`` (default): a first pass with class C, then the class fitted to that estimate
-        (:func:`roadss.road.iso8608.classify_road`) sets the road filter for the final pass; or
-        an ISO class letter, or ignored when ``gd_n0`` is given.
+        ``"auto"`` (default): the road level is read from the data. For a known linear car at
+        constant speed (within 1 %), by the Whittle likelihood of the measurements' spectrum
+        over the class band (:func:`roadss.estimate.road_level.road_level`); otherwise a first
+        pass with class C, whose road's class fit (:func:`roadss.road.iso8608.classify_roads`)
+        sets the road filter for the final pass; an identified car brings the likelihood's
+        level. Or an ISO class letter, or ignored when ``gd_n0`` is given.
     gd_n0 : float, optional
         Road level [m^3] of the shaping filter (overrides ``road_class``).
     noise_floor_rel : float, optional
@@ -278,11 +281,14 @@ class KalmanRoadEstimator(BaseEstimator):
         else:
             gd = class_gd_n0(self.road_class)
         car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
-        # the road level from a first pass on the record decimated to about 200 Hz (the class
-        # band's wavelengths, 1-50 m, lie far below its Nyquist frequency), by a FIR filter
-        # that passes the band where the noise floor is read (60-95 % of Nyquist); a car
-        # identified first brings its own road level, so only a known linear car needs it
-        first_pass = self.identify == "none" and auto and car.linear and fs >= 2 * IDENTIFY_RATE
+        # A car identified first brings its own road level. A known linear car at constant
+        # speed has it from the measurements' spectrum (road_level); at varying speed, from a
+        # first pass on the record decimated to about 200 Hz (the class band's wavelengths,
+        # 1-50 m, lie far below its Nyquist frequency), by a FIR filter that passes the band
+        # where the noise floor is read (60-95 % of Nyquist).
+        steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * speed
+        known = self.identify == "none" and auto and car.linear
+        first_pass = known and not steady and fs >= 2 * IDENTIFY_RATE
         if first_pass:
             q = int(fs // IDENTIFY_RATE)
             zq = by_rows(_decimate, detrended, q)  # on both threads
@@ -303,8 +309,10 @@ class KalmanRoadEstimator(BaseEstimator):
             car = found.vehicle
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
-        # the car is known: the preview's transfer on the worker, beside the first pass
+        # the car is known: the preview's transfer on the worker, beside the road level
         preview = self._preview(car, names, fs, profile, z.shape[1])
+        if known and steady:
+            gd, auto = self._spectral_level(car, names, detrended, fs, speed, pending), False
         if first_pass:
             Rq = measurement_covariance(zq, fs / q, floor)
             coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
@@ -371,6 +379,22 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_class_ = class_from_gd(level)
         self.observer_ = ss.observer()
         return self
+
+    def _spectral_level(self, car, names, detrended, fs, speed, pending):
+        """Gd(n0) [m^3] of the road from the measurements' spectrum
+        (:func:`~roadss.estimate.road_level.road_level`); the record's transform is taken while
+        the noise covariance is still being computed (``pending``, on the worker)."""
+        from scipy import fft
+
+        from ..vehicle.models import build_model
+        from .road_level import road_level, tapered_spectrum
+
+        band = self.class_band
+        n_fft = fft.next_fast_len(detrended.shape[1], real=True)
+        spectrum = tapered_spectrum(detrended, fs, (band[0] * speed, band[1] * speed), n_fft)
+        model = build_model(self.model, car.params())
+        args = (model, names, detrended, fs, speed, pending.result(), self.n_low, band, spectrum)
+        return road_level(*args)[0]
 
     def _preview_band(self, speed):
         """Frequencies [Hz] between which the preview's roads are kept: from the class band's

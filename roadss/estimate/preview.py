@@ -26,6 +26,7 @@ import numpy as np
 
 from ..road.iso8608 import N0
 from ..vehicle.models import VehicleModel
+from .augment import sensor_rows
 
 __all__ = [
     "PREVIEW_TRACKS",
@@ -50,8 +51,8 @@ PREVIEW_TRACKS = {
 def _transfer(model: VehicleModel, sensors, omega) -> np.ndarray:
     """T(i w) from the road inputs to ``sensors``, shape (n_freq, n_sensors, n_roads)."""
     A, B = model.state_matrices()
-    names, C, D = model.output_matrices()
-    rows = [names.index(s) for s in sensors]
+    _, C, D = model.output_matrices()
+    rows = sensor_rows(model, sensors)
     lam, V = np.linalg.eig(A)
     CV, VinvB = C[rows] @ V, np.linalg.solve(V, B)
     resolvent = 1.0 / (1j * omega[:, None] - lam[None, :])  # (n_freq, n_states)

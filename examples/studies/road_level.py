@@ -1,0 +1,114 @@
+"""The road level from the spectrum against a first smoother pass, on random drives and cars.
+
+For each drive (a random car, class, speed, sample rate and noise level; the paper's car with
+every mass, spring, damper and tyre rate scaled by 0.7-1.4) it fits the full-car RTS smoother
+twice with the car known: with its default road level (``road_class="auto"``: the Whittle fit
+of the measurements' spectrum, :func:`roadss.estimate.road_level.road_level`) and with the level
+a first pass reads (the smoother with the class-C prior on the record decimated to 200 Hz, its
+road's class fit). It writes, beside ``docs/road_level/``, one row per drive: the true roads'
+level (their class fit), both levels, and the per-wheel band MAC (1-50 m) of both final roads.
+
+    python examples/studies/road_level.py [n_drives] [out.csv]
+"""
+
+import csv
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from roadss.drive_simulation import simulate_drive
+from roadss.estimate import KalmanRoadEstimator
+from roadss.files import atomic_path
+from roadss.identification import scaled_vehicle
+from roadss.metrics import compare
+from roadss.resampling import decimate
+from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
+from roadss.sensors import observation_set
+from roadss.threads import one_blas_thread
+from roadss.vehicle import vehicle_template
+
+FACTORS = (
+    "mu_front",
+    "mu_rear",
+    "ks_front",
+    "ks_rear",
+    "cs_front",
+    "cs_rear",
+    "kt_front",
+    "kt_rear",
+    "payload",
+)
+
+
+def first_pass_level(obs, car, fs, speed):
+    """The level a first pass reads: class-C smoother at about 200 Hz, its road's class fit."""
+    q = max(1, int(fs // 200))
+    if q > 1:
+        signals = decimate(obs.signals, q, fs, 0.95 * fs / (2 * q))
+        obs = dataclasses.replace(obs, time=obs.time[::q][: signals.shape[1]], signals=signals)
+    est = KalmanRoadEstimator("full", vehicle=car, road_class="C").fit(obs, speed)
+    return classify_roads(est.road_, speed * q / fs, band=ESTIMATE_BAND).gd_n0
+
+
+def main(n_drives=40, out="docs/road_level/road_level.csv"):
+    one_blas_thread()
+    rng = np.random.default_rng(2026)
+    rows = []
+    for k in range(n_drives):
+        road_class = str(rng.choice(list("ABCDE")))
+        speed = float(rng.choice([8.0, 12.0, 20.0, 30.0]))
+        fs = float(rng.choice([200.0, 500.0, 1000.0]))
+        snr = float(rng.choice([10.0, 20.0, 40.0]))
+        car = scaled_vehicle(vehicle_template("full"), dict(zip(FACTORS, rng.uniform(0.7, 1.4, 9))))
+        drive = simulate_drive(
+            car, road_class, k + 1, speed=speed, duration=60.0, fs=fs, snr_db=snr
+        )
+        obs = observation_set(drive.sensors, "full")
+        spectral = KalmanRoadEstimator("full", vehicle=car).fit(obs, speed)
+        level = first_pass_level(obs, car, fs, speed)
+        first = KalmanRoadEstimator("full", vehicle=car, gd_n0=level).fit(obs, speed)
+        band = (1.0, 50.0)
+        mac_s = compare(drive.roads, spectral.road_, fs, speed, band)["mac"]
+        mac_f = compare(drive.roads, first.road_, fs, speed, band)["mac"]
+        row = {
+            "class": road_class,
+            "speed": speed,
+            "fs": fs,
+            "snr_db": snr,
+            "true_gd": classify_roads(drive.roads, speed / fs, band=ESTIMATE_BAND).gd_n0,
+            "spectral_gd": spectral.gd_n0_,
+            "first_pass_gd": level,
+            "mac_min_spectral": mac_s.min(),
+            "mac_mean_spectral": mac_s.mean(),
+            "mac_min_first_pass": mac_f.min(),
+            "mac_mean_first_pass": mac_f.mean(),
+        }
+        rows.append(row)
+        print(
+            " ".join(
+                f"{key}={value:.5g}" if isinstance(value, float) else f"{key}={value}"
+                for key, value in row.items()
+            ),
+            flush=True,
+        )
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(out) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    err_s = np.array([np.log(r["spectral_gd"] / r["true_gd"]) for r in rows])
+    err_f = np.array([np.log(r["first_pass_gd"] / r["true_gd"]) for r in rows])
+    d_min = np.array([r["mac_min_spectral"] - r["mac_min_first_pass"] for r in rows])
+    for name, err in (("spectral", err_s), ("first pass", err_f)):
+        worst = err[np.argmax(abs(err))]
+        print(f"level error (ln), {name}: median {np.median(err):+.3f}, worst {worst:+.3f}")
+    print(
+        f"worst-wheel MAC, spectral - first pass: median {np.median(d_min):+.2e}, "
+        f"min {d_min.min():+.2e}, max {d_min.max():+.2e}"
+    )
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 40, *sys.argv[2:3])

@@ -1,0 +1,158 @@
+"""The road level Gd(n0) from the measurements' spectrum, by the Whittle likelihood.
+
+The Kalman methods need the road's level before they run (it sets the road prior). With the car
+known and the speed constant, the measurements are a stationary Gaussian process whose spectrum
+is, per frequency, Sigma(f) = g T P S1 P^H T^H + R: T the car's transfer from its road inputs
+to the sensors, P the tracks' map to the wheels (the rear wheels a wheelbase later,
+:func:`~roadss.estimate.preview.track_transfer`), S1 the ISO shaping filter's spectrum at
+Gd(n0) = 1 m^3 (:func:`~roadss.estimate.preview.road_spectrum`), R the white sensor noise and g
+the level. The level maximises the Whittle likelihood -sum_f (log det Sigma + Z^H Sigma^-1 Z)
+of the record's tapered transform Z over the frequencies of the class band (its wavelengths at
+the speed). Whitened by R, Sigma is I + g S1 B B^H with B = R^(-1/2) T P; B B^H has as many
+non-zero eigenvalues as there are tracks, so the likelihood is a sum of scalar terms
+log(1 + g lam) + |w|^2 / (1 + g lam) and its maximum is found in one variable.
+
+This reads the level of the road itself, not of a smoothed estimate of it: a first smoother
+pass fitted to its own road reads a rough road at speed low (its prior shrinks what the car
+barely carries), 1.4-4.2 times low on classes D-E at 20-30 m/s (measured on random cars,
+``docs/road_level/road_level.csv``), where this reads it to -7 % ... +11 %.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from scipy import fft, optimize, signal
+
+from ..road.iso8608 import ESTIMATE_BAND, class_gd_n0
+from ..vehicle.models import VehicleModel
+
+__all__ = ["tapered_spectrum", "road_level"]
+
+
+@lru_cache(maxsize=4)
+def _hann(n: int) -> np.ndarray:
+    """The Hann taper of n samples (read-only; the same records are transformed again)."""
+    taper = signal.windows.hann(n)
+    taper.flags.writeable = False
+    return taper
+
+
+def tapered_spectrum(z, fs: float, f_band, n_fft: int = None) -> tuple:
+    """The Hann-tapered transform of a record at the frequencies of a band.
+
+    Normalised so that E[Z Z^H] is the per-sample spectrum (fs times the two-sided PSD; white
+    noise of variance r per sample has spectrum r).
+
+    Parameters
+    ----------
+    z : array_like, shape (n_z, n_time)
+        Detrended signals.
+    fs : float
+        Sample rate [Hz].
+    f_band : (float, float)
+        Frequencies [Hz] kept (the ends excluded).
+    n_fft : int, optional
+        Transform length, at least n_time (zero padding; default n_time).
+
+    Returns
+    -------
+    Z : ndarray, shape (n_freq, n_z)
+        Complex transform at the kept frequencies.
+    omega : ndarray, shape (n_freq,)
+        Their angular frequencies [rad/s].
+    variance_factor : float
+        n_fft sum(w^4) / sum(w^2)^2 for the taper w: how much more an estimate from the
+        tapered, padded bins varies than one from as many independent bins (1.94 for the
+        Hann taper without padding).
+    """
+    z = np.atleast_2d(np.asarray(z, dtype=float))
+    n = z.shape[1]
+    n_fft = n if n_fft is None else int(n_fft)
+    taper = _hann(n)
+    power = np.sum(taper**2)
+    f = fft.rfftfreq(n_fft, 1.0 / fs)
+    keep = (f > f_band[0]) & (f < f_band[1])
+    Z = fft.rfft(z * taper, n_fft, axis=1)[:, keep].T / np.sqrt(power)
+    return Z, 2 * np.pi * f[keep], float(n_fft * np.sum(taper**4) / power**2)
+
+
+def road_level(
+    model: VehicleModel,
+    sensors,
+    detrended,
+    fs: float,
+    speed: float,
+    R,
+    n_low: float = 0.011,
+    band=ESTIMATE_BAND,
+    spectrum=None,
+) -> tuple:
+    """Gd(n0) [m^3] of the road under a known car at constant speed, and its standard error.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The car (its transfer from the road inputs to ``sensors``).
+    sensors : sequence of str
+        The measured outputs, in the order of ``detrended``'s rows.
+    detrended : array_like, shape (n_z, n_time)
+        Measurements without their offsets and drifts.
+    fs : float
+        Sample rate [Hz].
+    speed : float
+        Constant speed [m/s].
+    R : array_like, shape (n_z, n_z)
+        Diagonal sensor-noise covariance (per sample).
+    n_low : float
+        The road prior's shaping-filter cut-off [cycles/m].
+    band : (float, float)
+        Spatial-frequency band of the fit [cycles/m] (the class band).
+    spectrum : tuple, optional
+        :func:`tapered_spectrum` of ``detrended`` over the band at this speed, when already
+        computed.
+
+    Returns
+    -------
+    gd_n0 : float
+        The level [m^3].
+    log_se : float
+        Standard error of ln(gd_n0), from the Fisher information (the taper's variance factor
+        included).
+    """
+    from .preview import _transfer, road_spectrum, track_transfer
+
+    if spectrum is None:
+        n = np.shape(detrended)[1]
+        f_band = (band[0] * speed, band[1] * speed)
+        spectrum = tapered_spectrum(detrended, fs, f_band, fft.next_fast_len(n, real=True))
+    Z, omega, variance_factor = spectrum
+    if omega.size == 0:
+        raise ValueError(
+            f"no frequency of the record lies in the class band at {speed:g} m/s: the record "
+            "is too short or too coarsely sampled for a road level"
+        )
+    r = np.sqrt(np.diag(np.asarray(R, dtype=float)))
+    B = track_transfer(
+        _transfer(model, sensors, omega), model, omega, speed, getattr(model.params, "wheelbase", 0)
+    )
+    B = B / r[None, :, None]  # (n_freq, n_z, n_tracks), whitened
+    D, V = np.linalg.eigh(np.einsum("fsi,fsj->fij", B.conj(), B))
+    D = np.clip(D, 1e-300, None)
+    # |w|^2: the whitened transform on B B^H's eigenvectors B V D^(-1/2)
+    w2 = np.abs(np.einsum("fij,fi->fj", V.conj(), np.einsum("fsi,fs->fi", B.conj(), Z / r))) ** 2
+    w2 /= D
+    lam = road_spectrum(omega, speed, 1.0, n_low, fs)[:, None] * D
+
+    def minus_ll(log_g):
+        x = np.exp(log_g) * lam
+        return float(np.sum(np.log1p(x) + w2 / (1.0 + x)))
+
+    # from 100 times below class A's level to 100 times above class H's
+    lo, hi = np.log(class_gd_n0("A") / 100), np.log(class_gd_n0("H") * 100)
+    found = optimize.minimize_scalar(minus_ll, bounds=(lo, hi), method="bounded")
+    log_g = float(found.x)
+    x = np.exp(log_g) * lam
+    information = float(np.sum((x / (1.0 + x)) ** 2))
+    return float(np.exp(log_g)), float(np.sqrt(variance_factor / information))
