@@ -105,8 +105,9 @@ def augment(
 
 
 def sensor_rows(vehicle: VehicleModel, sensors) -> list:
-    """Rows of ``sensors`` among the car's outputs; a clear error for a name that is not one,
-    or that the road models cannot measure.
+    """Rows of ``sensors`` among the car's outputs, or an error that names the wrong ones.
+
+    A name that is not an output, or one the road models cannot measure, is refused.
 
     Parameters
     ----------
