@@ -52,7 +52,7 @@ def test_blend_keeps_the_exact_ends_and_the_long_wavelengths():
     n = 4000
     ends = np.cumsum(rng.standard_normal((2, n)), axis=1) * 1e-3
     interior = ends + 1e-3 * rng.standard_normal((2, n)) + 0.05  # another estimate, offset
-    out, coarse = blend_ends(interior, ends, FS, (0.4, None))
+    out, coarse, _ = blend_ends(interior, ends, FS, (0.4, None))
     np.testing.assert_array_equal(coarse, out)  # no decimation: the same blend
     first = slice(0, int(FS))  # the first second is the exact smoother's
     np.testing.assert_array_equal(out[:, first], ends[:, first])
@@ -185,9 +185,9 @@ def test_a_decimated_interior_gives_the_full_rate_blend():
     content = sum(np.sin(2 * np.pi * f * t + p) for f, p in ((3.0, 0.3), (7.0, 1.0), (15.0, 2.0)))
     interior = ends + 1e-3 * content + 0.05
     band = (0.4, 40.0)
-    full, _ = blend_ends(interior, ends, fs, band)
+    full, _, _ = blend_ends(interior, ends, fs, band)
     coarse_interior = decimate(interior, q, fs, f_pass)
-    blend, coarse = blend_ends(coarse_interior, ends, fs, band, factor=q, f_pass=f_pass)
+    blend, coarse, _ = blend_ends(coarse_interior, ends, fs, band, factor=q, f_pass=f_pass)
     assert blend.shape == full.shape and coarse.shape == (2, n // q)
     middle = slice(int(5 * fs), n - int(5 * fs))
     coarse_middle = slice(middle.start // q, middle.stop // q)
@@ -198,6 +198,13 @@ def test_a_decimated_interior_gives_the_full_rate_blend():
     assert np.abs(coarse - reference)[:, coarse_middle].max() < 2e-4 * scale
     # the first second is the exact smoother's, but for the interpolation filter's reach
     np.testing.assert_array_equal(blend[:, : int(fs) - 50], ends[:, : int(fs) - 50])
+    # a function of the coarse blend, run on the worker meanwhile, sees it and changes nothing
+    again, coarse_again, seen = blend_ends(
+        coarse_interior, ends, fs, band, factor=q, f_pass=f_pass, on_coarse=np.copy
+    )
+    np.testing.assert_array_equal(seen, coarse)
+    np.testing.assert_array_equal(coarse_again, coarse)
+    np.testing.assert_allclose(again, blend, rtol=0, atol=1e-15 * np.abs(blend).max())
 
 
 def test_per_bin_solve_is_lapacks():

@@ -183,16 +183,17 @@ class KalmanRoadEstimator(BaseEstimator):
             )
         return self.vehicle
 
-    def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None):
+    def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None, zd=None):
         from ..vehicle.models import build_model
 
         aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
-        return (aug, ss) + self._pass(ss, z, smooth, trend, alongside)
+        return (aug, ss) + self._pass(ss, z, smooth, trend, alongside, zd)
 
-    def _pass(self, ss, z, smooth, trend=True, alongside=None):
+    def _pass(self, ss, z, smooth, trend=True, alongside=None, zd=None):
         """Filtered states, smoothed states (or None), log-likelihood of measurements z, the
-        sensor trends fitted or removed, and ``alongside(z - trends)`` (None without it).
+        sensor trends fitted or removed, and ``alongside(z - trends)`` (None without it);
+        ``zd``, when given, is ``z`` detrended already.
 
         The fast smoother is the exact one for a record that starts as a stationary draw, with
         each sensor's offset and linear drift fitted with the states; filterpy's smoother
@@ -202,13 +203,13 @@ class KalmanRoadEstimator(BaseEstimator):
         runs on detrended data. ``alongside`` runs in a second thread while the fast smoother
         filters and smooths (the preview: it needs the trends, not the states)."""
         if self.backend == "fast" and smooth and trend:  # smooth_stationary, step by step
-            m, trends, ll = ss.start(z, trend=1)
+            m, trends, ll = ss.start(z, trend=1, detrended=zd)
             zc = z - trends
             side = None if alongside is None else background().submit(alongside, zc)
             xf = ss.filter(zc, m)
             xs = ss.smooth(xf)
             return xf, xs, ll, trends, (None if side is None else side.result())
-        detrended = SteadyStateFilter.detrend(z)
+        detrended = SteadyStateFilter.detrend(z) if zd is None else zd
         removed = z - detrended
         side = None if alongside is None else alongside(detrended)
         if self.backend == "fast" and smooth:
@@ -321,7 +322,9 @@ class KalmanRoadEstimator(BaseEstimator):
         R = pending.result()
         first = None  # the first smoothed states: where a nonlinear car's correction starts
         if auto:
-            aug, _, _, xs, _, _, _ = self._run(z, names, R, fs, speed, gd, car, True, trend=False)
+            aug, _, _, xs, _, _, _ = self._run(
+                z, names, R, fs, speed, gd, car, True, False, zd=detrended
+            )
             gd = self._road_level(xs[aug.road_index], fs, profile)
             first = xs if self.smoother else None
         response, z_fit, added = None, z, 0.0
@@ -342,7 +345,16 @@ class KalmanRoadEstimator(BaseEstimator):
         run = None if preview is None else functools.partial(preview[0], gd=gd, R=R)
         side = None if passes else run
         aug, ss, xf, xs, ll, trends, ahead = self._run(
-            z_fit, names, R, fs, speed, gd, car, self.smoother, alongside=side
+            z_fit,
+            names,
+            R,
+            fs,
+            speed,
+            gd,
+            car,
+            self.smoother,
+            alongside=side,
+            zd=detrended if z_fit is z else None,
         )
         if response is not None:
             n = response.n_states
@@ -367,12 +379,17 @@ class KalmanRoadEstimator(BaseEstimator):
             from .preview import blend_ends
 
             _, q, f_max = preview
-            self.road_, coarse = blend_ends(
-                ahead, self.states_[rows], fs, self._preview_band(speed), factor=q, f_pass=f_max
+            coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
+            self.road_, _, level = blend_ends(
+                ahead,
+                self.states_[rows],
+                fs,
+                self._preview_band(speed),
+                factor=q,
+                f_pass=f_max,
+                on_coarse=lambda coarse: self._road_level(coarse, fs / q, coarse_speed),
             )
             self.states_[rows] = self.road_
-            coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
-            level = self._road_level(coarse, fs / q, coarse_speed)
         self.road_names_ = build_model(self.model).input_names
         self.gd_n0_, self.vehicle_, self.identification_ = gd, car, found
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)

@@ -483,6 +483,7 @@ def blend_ends(
     fade: float = 1.0,
     factor: int = 1,
     f_pass: float = None,
+    on_coarse=None,
 ) -> tuple:
     """``interior`` in the middle of the record, ``ends`` near its ends, crossfaded.
 
@@ -492,8 +493,8 @@ def blend_ends(
     with ``w = end_weight(...)``. An ``interior`` solved on the record decimated by ``factor``
     (it carries nothing above ``f_pass``) meets ``ends`` decimated the same way
     (:func:`roadss.resampling.decimate`), and the band difference is interpolated back, half
-    of the rows on the worker thread (:func:`roadss.threads.by_rows`): call it from another
-    thread.
+    of the rows on the worker thread (:func:`roadss.threads.by_rows`; all of them here when
+    ``on_coarse`` runs there meanwhile): call it from another thread.
 
     Parameters
     ----------
@@ -511,6 +512,9 @@ def blend_ends(
         Rate factor between ``ends`` and ``interior``.
     f_pass : float, optional
         Highest frequency [Hz] of ``interior`` (required with ``factor`` > 1).
+    on_coarse : callable, optional
+        A function of the blend at ``fs / factor``, run on the worker thread while the blend
+        is interpolated back (e.g. its class fit).
 
     Returns
     -------
@@ -518,21 +522,29 @@ def blend_ends(
         The blend at ``fs``.
     coarse : ndarray, shape (n_roads, n_coarse)
         The blend at ``fs / factor`` (``blend`` itself for ``factor`` 1).
+    result
+        ``on_coarse(coarse)`` (None without it).
     """
     from ..resampling import decimate, interpolate
-    from ..threads import by_rows
+    from ..threads import background, by_rows
 
     ends = np.asarray(ends, dtype=float)
     n_time = ends.shape[1]
     w = end_weight(n_time, fs, keep, fade)
     if factor == 1:
         blend = ends + w * band_difference(interior, ends, fs, band)
-        return blend, blend
+        return blend, blend, None if on_coarse is None else on_coarse(blend)
     if f_pass is None:
         raise ValueError("f_pass is required when factor > 1")
     coarse_ends = by_rows(decimate, ends, factor, fs, f_pass)
     difference = band_difference(interior, coarse_ends, fs / factor, band)
-    blend = by_rows(interpolate, difference, factor, fs, f_pass, n_time)
+    coarse = difference * w[::factor]
+    coarse += coarse_ends
+    side = None if on_coarse is None else background().submit(on_coarse, coarse)
+    if side is None:
+        blend = by_rows(interpolate, difference, factor, fs, f_pass, n_time)
+    else:
+        blend = interpolate(difference, factor, fs, f_pass, n_time)
     inner = np.flatnonzero(w == 1.0)  # w weighs only the ends
     if inner.size:
         blend[:, : inner[0]] *= w[: inner[0]]
@@ -540,6 +552,4 @@ def blend_ends(
     else:
         blend *= w
     blend += ends
-    difference *= w[::factor]
-    difference += coarse_ends
-    return blend, difference
+    return blend, coarse, None if side is None else side.result()

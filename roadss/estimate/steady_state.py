@@ -22,6 +22,8 @@ them, and their double integral would be read as a road drift.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy import linalg
 
@@ -88,6 +90,18 @@ def steady_state_covariance(aug: AugmentedModel, R) -> np.ndarray:
         Ps = _riccati_doubling(Fs, Hs, Qs, Rs)
     P = Ps * np.outer(s, s)
     return 0.5 * (P + P.T)
+
+
+@lru_cache(maxsize=8)
+def _trend_basis(n_time: int, degree) -> np.ndarray:
+    """:meth:`SteadyStateFilter.trend_basis`, computed once per record length and degree."""
+    if degree is None:
+        basis = np.zeros((0, n_time))
+    else:
+        tau = np.linspace(-1.0, 1.0, n_time)
+        basis = np.vstack([tau**k for k in range(int(degree) + 1)])
+    basis.flags.writeable = False
+    return basis
 
 
 class SteadyStateFilter:
@@ -227,7 +241,7 @@ class SteadyStateFilter:
         q[:, :-1] -= y[:, 1:]
         return start, (q @ basis.T).ravel(), quadratic
 
-    def start(self, z, trend=None) -> tuple:
+    def start(self, z, trend=None, detrended=None) -> tuple:
         """The start of :meth:`smooth_stationary`: x[0]'s posterior part and the sensor trends.
 
         Parameters
@@ -236,6 +250,8 @@ class SteadyStateFilter:
             Measurements.
         trend : {None, 0, 1}
             Degree of each sensor's polynomial trend (:meth:`smooth_stationary`).
+        detrended : array_like, shape (n_z, n_time), optional
+            ``detrend(z, trend)``, when computed already.
 
         Returns
         -------
@@ -257,8 +273,9 @@ class SteadyStateFilter:
         # the least-squares trend first, so that the fit below only corrects it: a large
         # offset (gravity in an accelerometer) would otherwise meet A's conditioning (up to
         # 1e12) through the rounding of A and of the right-hand side, two different sums
-        line = self.fit_trend(z, trend)
-        e0 = self._innovations_of(M, z - line @ basis)
+        if detrended is None:
+            detrended = z - self.fit_trend(z, trend) @ basis
+        e0 = self._innovations_of(M, detrended)
         rhs = np.zeros(A.shape[0])
         rhs[:n], rhs[n:], quadratic = self._back(M, e0, basis)
         sol = np.linalg.solve(A, rhs)
@@ -269,7 +286,10 @@ class SteadyStateFilter:
         # sum e(m)' S^-1 e(m) + m' y = quadratic - (m, c) . rhs
         minimum = quadratic - m @ rhs[:n] - c @ rhs[n:]
         ll = -0.5 * (minimum + N * (logdet_S + nz * np.log(2 * np.pi)) + logdet_A)
-        return m, (c.reshape(nz, -1) + line) @ basis, float(ll)
+        trends = c.reshape(nz, -1) @ basis
+        trends += z
+        trends -= detrended
+        return m, trends, float(ll)
 
     @classmethod
     def fit_trend(cls, z, degree) -> np.ndarray:
@@ -328,14 +348,11 @@ class SteadyStateFilter:
         Returns
         -------
         ndarray, shape (degree + 1, n_time)
-            The basis (no rows for None).
+            The basis (no rows for None), read-only (the same one is returned again).
         """
-        if degree is None:
-            return np.zeros((0, n_time))
-        if degree not in (0, 1):
+        if degree is not None and degree not in (0, 1):
             raise ValueError(f"trend must be None, 0 or 1, got {degree!r}")
-        tau = np.linspace(-1.0, 1.0, n_time)
-        return np.vstack([tau**k for k in range(int(degree) + 1)])
+        return _trend_basis(int(n_time), degree)
 
     def smooth_stationary(self, z, trend=None, smooth: bool = True, start=None) -> tuple:
         """Exact smoother for a record whose first state is a stationary draw (module docstring).
