@@ -8,13 +8,18 @@ a first pass reads (the smoother with the class-C prior on the record decimated 
 road's class fit). It writes, beside ``docs/road_level/``, one row per drive: the true roads'
 level (their class fit), both levels, and the per-wheel band MAC (1-50 m) of both final roads.
 
+A second table (``models``) does the same for every model and both Kalman methods on the
+comparison's drives (the paper's car at 15 m/s, 200 Hz; classes A, C, E; clean, 20 dB, 5 dB
+and 5 dB with +40 % payload), the first pass on the record itself, the band MAC of the mean
+of the roads.
+
     python examples/studies/road_level.py [n_drives] [out.csv]
+    python examples/studies/road_level.py models [out.csv]
 """
 
 import csv
 import dataclasses
 import sys
-from pathlib import Path
 
 import numpy as np
 
@@ -23,8 +28,11 @@ from roadss.estimate import KalmanRoadEstimator
 from roadss.files import atomic_path
 from roadss.identification import scaled_vehicle
 from roadss.metrics import compare
+from roadss.registry import MODEL_NAMES
 from roadss.resampling import decimate
+from roadss.road.excitation import reduced_inputs
 from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
+from roadss.scenario import DriveSettings, drive
 from roadss.sensors import observation_set
 from roadss.threads import one_blas_thread
 from roadss.vehicle import vehicle_template
@@ -53,6 +61,7 @@ def first_pass_level(obs, car, fs, speed):
 
 
 def main(n_drives=40, out="docs/road_level/road_level.csv"):
+    """Both levels and both final roads on ``n_drives`` random drives of random cars."""
     one_blas_thread()
     rng = np.random.default_rng(2026)
     rows = []
@@ -93,11 +102,7 @@ def main(n_drives=40, out="docs/road_level/road_level.csv"):
             ),
             flush=True,
         )
-    Path(out).parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out) as tmp, open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_rows(rows, out)
     err_s = np.array([np.log(r["spectral_gd"] / r["true_gd"]) for r in rows])
     err_f = np.array([np.log(r["first_pass_gd"] / r["true_gd"]) for r in rows])
     d_min = np.array([r["mac_min_spectral"] - r["mac_min_first_pass"] for r in rows])
@@ -110,5 +115,54 @@ def main(n_drives=40, out="docs/road_level/road_level.csv"):
     )
 
 
+def write_rows(rows, out):
+    """The rows as a CSV file, written atomically."""
+    with atomic_path(out) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def models(out="docs/road_level/models.csv"):
+    """Both levels for every model and Kalman method on the comparison's drives."""
+    one_blas_thread()
+    settings = DriveSettings()
+    rows = []
+    for model in MODEL_NAMES:
+        for method in ("rts", "kalman"):
+            for road_class in ("A", "C", "E"):
+                for snr, mass in ((None, 1.0), (20.0, 1.0), (5.0, 1.0), (5.0, 1.4)):
+                    sensors, inputs = drive(road_class, 1, settings, mass, snr)
+                    obs = observation_set(sensors, model)
+                    truth = inputs if model == "full" else reduced_inputs(inputs, model)
+                    smoother = method == "rts"
+                    spectral = KalmanRoadEstimator(model, smoother=smoother).fit(obs, 15.0)
+                    first = KalmanRoadEstimator(model, road_class="C").fit(obs, 15.0)
+                    level = classify_roads(first.road_, 15.0 / settings.fs).gd_n0
+                    old = KalmanRoadEstimator(model, smoother=smoother, gd_n0=level).fit(obs, 15.0)
+                    mac = [
+                        float(
+                            np.mean(compare(truth, e.road_, settings.fs, 15.0, (1.0, 50.0))["mac"])
+                        )
+                        for e in (spectral, old)
+                    ]
+                    row = {
+                        "model": model,
+                        "method": method,
+                        "class": road_class,
+                        "snr_db": "none" if snr is None else snr,
+                        "mass_factor": mass,
+                        "spectral_over_first_pass": spectral.gd_n0_ / level,
+                        "mac_spectral": mac[0],
+                        "mac_first_pass": mac[1],
+                    }
+                    rows.append(row)
+                    print(row, flush=True)
+    write_rows(rows, out)
+
+
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 40, *sys.argv[2:3])
+    if sys.argv[1:2] == ["models"]:
+        models(*sys.argv[2:3])
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 40, *sys.argv[2:3])
