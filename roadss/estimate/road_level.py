@@ -9,8 +9,9 @@ Gd(n0) = 1 m^3 (:func:`~roadss.estimate.preview.road_spectrum`), R the white sen
 the level. The level maximises the Whittle likelihood -sum_f (log det Sigma + Z^H Sigma^-1 Z)
 of the record's tapered transform Z over the frequencies of the class band (its wavelengths at
 the speed). Whitened by R, Sigma is I + g S1 B B^H with B = R^(-1/2) T P; B B^H has as many
-non-zero eigenvalues as there are tracks, so the likelihood is a sum of scalar terms
-log(1 + g lam) + |w|^2 / (1 + g lam) and its maximum is found in one variable.
+non-zero eigenvalues lam as there are tracks, so the likelihood is a sum of scalar terms
+``log(1 + g lam) + |w|^2 / (1 + g lam)`` (w: the whitened transform on their eigenvectors)
+and its maximum is found in one variable.
 
 This reads the level of the road itself, not of a smoothed estimate of it: a first smoother
 pass fitted to its own road reads a rough road at speed low (its prior shrinks what the car
