@@ -72,7 +72,7 @@ def test_a_band_without_frequencies_is_refused():
 
 
 @pytest.mark.parametrize("seed", [1, 2])
-def test_the_smoother_reads_a_rough_road_at_speed(seed):
+def test_the_estimators_level_of_a_rough_road_at_speed(seed):
     # Class E at 30 m/s, 20 dB: a first smoother pass fitted to its own road read 0.0017-0.0018
     # on such drives (2.3 times low, docs/road_level). The spectral level must lie within 3
     # standard errors (about 2 % each) of class E's Gd(n0), plus 5 % for the difference
