@@ -47,7 +47,7 @@ from scipy import signal
 
 from .estimate.augment import AugmentedModel, augment
 from .estimate.noise import measurement_covariance
-from .estimate.road_level import tapered_spectrum
+from .estimate.road_level import tapered_spectrum, track_response
 from .estimate.steady_state import SteadyStateFilter
 from .validation import check_choice, check_positive
 from .vehicle.characteristics import Bilinear, Linear
@@ -403,16 +403,14 @@ class _Whittle(_Likelihood):
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood and the covariance per frequency at ``theta``."""
-        from .estimate.preview import _transfer, road_spectrum, track_transfer
+        from .estimate.preview import road_spectrum
         from .vehicle.models import build_model
 
         factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
         model = build_model(car.model, car.params())
-        T = _transfer(model, self.names, self.omega)
-        wheelbase = getattr(model.params, "wheelbase", None)
-        T = track_transfer(T, model, self.omega, self.speed, wheelbase)
+        T = track_response(model, self.names, self.omega, self.speed)
         road = road_spectrum(self.omega, self.speed, self.gd0 * level, self.n_low, self.fs)
         sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]
         L = np.linalg.cholesky(sigma)

@@ -400,18 +400,20 @@ class KalmanRoadEstimator(BaseEstimator):
     def _spectral_level(self, car, names, detrended, fs, speed, pending):
         """Gd(n0) [m^3] of the road from the measurements' spectrum
         (:func:`~roadss.estimate.road_level.road_level`); the record's transform is taken while
-        the noise covariance is still being computed (``pending``, on the worker)."""
+        the noise covariance is still being computed (``pending``, on the worker), and so is
+        the car's transfer at its frequencies."""
         from scipy import fft
 
         from ..vehicle.models import build_model
-        from .road_level import road_level, tapered_spectrum
+        from .road_level import road_level, tapered_spectrum, track_response
 
         band = self.class_band
         n_fft = fft.next_fast_len(detrended.shape[1], real=True)
         spectrum = tapered_spectrum(detrended, fs, (band[0] * speed, band[1] * speed), n_fft)
         model = build_model(self.model, car.params())
-        args = (model, names, detrended, fs, speed, pending.result(), self.n_low, band, spectrum)
-        return road_level(*args)[0]
+        transfer = track_response(model, names, spectrum[1], speed)
+        args = (model, names, detrended, fs, speed, pending.result(), self.n_low, band)
+        return road_level(*args, spectrum=spectrum, transfer=transfer)[0]
 
     def _preview_band(self, speed):
         """Frequencies [Hz] between which the preview's roads are kept: from the class band's

@@ -29,7 +29,7 @@ from scipy import fft, optimize, signal
 from ..road.iso8608 import ESTIMATE_BAND, class_gd_n0
 from ..vehicle.models import VehicleModel
 
-__all__ = ["tapered_spectrum", "road_level"]
+__all__ = ["tapered_spectrum", "track_response", "road_level"]
 
 
 @lru_cache(maxsize=4)
@@ -79,6 +79,31 @@ def tapered_spectrum(z, fs: float, f_band, n_fft: int = None) -> tuple:
     return Z, 2 * np.pi * f[keep], float(n_fft * np.sum(taper**4) / power**2)
 
 
+def track_response(model: VehicleModel, sensors, omega, speed: float) -> np.ndarray:
+    """The car's transfer from each track's road to the sensors, T P, at constant speed.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The car.
+    sensors : sequence of str
+        Its measured outputs.
+    omega : ndarray, shape (n_freq,)
+        Angular frequencies [rad/s].
+    speed : float
+        Speed [m/s] (the rear wheels' delay, wheelbase / speed).
+
+    Returns
+    -------
+    ndarray, shape (n_freq, n_sensors, n_tracks)
+        The transfer (from each road input for a model without preview).
+    """
+    from .preview import _transfer, track_transfer
+
+    wheelbase = getattr(model.params, "wheelbase", None)
+    return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
+
+
 def road_level(
     model: VehicleModel,
     sensors,
@@ -89,6 +114,7 @@ def road_level(
     n_low: float = 0.011,
     band=ESTIMATE_BAND,
     spectrum=None,
+    transfer=None,
 ) -> tuple:
     """Gd(n0) [m^3] of the road under a known car at constant speed, and its standard error.
 
@@ -113,6 +139,8 @@ def road_level(
     spectrum : tuple, optional
         :func:`tapered_spectrum` of ``detrended`` over the band at this speed, when already
         computed.
+    transfer : ndarray, optional
+        :func:`track_response` at the spectrum's frequencies, when already computed.
 
     Returns
     -------
@@ -122,7 +150,7 @@ def road_level(
         Standard error of ln(gd_n0), from the Fisher information (the taper's variance factor
         included).
     """
-    from .preview import _transfer, road_spectrum, track_transfer
+    from .preview import road_spectrum
 
     if spectrum is None:
         n = np.shape(detrended)[1]
@@ -134,11 +162,10 @@ def road_level(
             f"no frequency of the record lies in the class band at {speed:g} m/s: the record "
             "is too short or too coarsely sampled for a road level"
         )
+    if transfer is None:
+        transfer = track_response(model, sensors, omega, speed)
     r = np.sqrt(np.diag(np.asarray(R, dtype=float)))
-    B = track_transfer(
-        _transfer(model, sensors, omega), model, omega, speed, getattr(model.params, "wheelbase", 0)
-    )
-    B = B / r[None, :, None]  # (n_freq, n_z, n_tracks), whitened
+    B = transfer / r[None, :, None]  # (n_freq, n_z, n_tracks), whitened
     D, V = np.linalg.eigh(np.einsum("fsi,fsj->fij", B.conj(), B))
     D = np.clip(D, 1e-300, None)
     # |w|^2: the whitened transform on B B^H's eigenvectors B V D^(-1/2)
