@@ -17,15 +17,24 @@ FACTORS = ("mu_front", "mu_rear", "ks_front", "ks_rear", "cs_front", "cs_rear", 
 NAMES = ("body_acc", "defl_fl", "defl_fr", "defl_rl", "defl_rr")
 
 
-def _gaussian_drive(seed):
-    """A random car at a random speed over two Gaussian shaping-filter tracks of a random
-    class, its five sensors with white noise of known variance (20 dB)."""
+def _gaussian_drive(seed, varying=False):
+    """A random car at a random speed (constant, or a smooth change between two random speeds
+    over the record) over two Gaussian shaping-filter tracks of a random class, its five
+    sensors with white noise of known variance (20 dB)."""
     rng = np.random.default_rng(seed)
     car = scaled_vehicle(vehicle_template("full"), dict(zip(FACTORS, rng.uniform(0.75, 1.3, 7))))
     model = build_model("full", car.params())
     gd = class_gd_n0(str(rng.choice(list("ABCDE"))))
-    speed, fs, duration = float(rng.uniform(10.0, 30.0)), 200.0, 60.0
-    length = speed * duration + model.params.wheelbase + 5.0
+    fs, duration = 200.0, 60.0
+    if varying:
+        t = np.arange(int(duration * fs) + 1) / fs
+        v0, v1 = sorted(rng.uniform(8.0, 30.0, 2))
+        speed = v0 + (v1 - v0) * (0.5 - 0.5 * np.cos(np.pi * t / t[-1]))
+        travelled = np.sum(speed[1:] + speed[:-1]) / (2 * fs)
+        length, duration = travelled + model.params.wheelbase + 5.0, None
+    else:
+        speed = float(rng.uniform(10.0, 30.0))
+        length = speed * duration + model.params.wheelbase + 5.0
     left, right = (generate_shaping(gd, length, 0.02, rng) for _ in range(2))
     exc = wheel_inputs(left, right, fs, speed, model.params.wheelbase, duration=duration)
     names, C, _ = model.output_matrices()
@@ -36,15 +45,18 @@ def _gaussian_drive(seed):
     return model, SteadyStateFilter.detrend(z), fs, speed, R, gd
 
 
-def test_the_level_of_gaussian_roads_within_its_standard_error():
+@pytest.mark.parametrize("varying", [False, True])
+def test_the_level_of_gaussian_roads_within_its_standard_error(varying):
     # The roads are draws of the likelihood's own model (the shaping filter, the rear tracks
     # the front ones a wheelbase later, white noise of the given variance): the estimate of
     # ln Gd(n0) is then unbiased with the reported standard error, so each error lies within
     # 3.5 standard errors and their scatter over eight drives matches it (rms 0.4-1.7: the
-    # 1 % and 99 % points of the rms of eight standard normals are 0.51 and 1.57).
+    # 1 % and 99 % points of the rms of eight standard normals are 0.51 and 1.57). At varying
+    # speed each 10 s piece is taken as stationary at its mean speed. (Measured: rms 1.11 and
+    # 1.05, mean -0.6 and -0.7: a bias of about 2 %, below the standard error.)
     z_scores, errors = [], []
     for seed in range(8):
-        model, zd, fs, speed, R, gd = _gaussian_drive(seed)
+        model, zd, fs, speed, R, gd = _gaussian_drive(seed + 100 * varying, varying)
         found, log_se = road_level(model, NAMES, zd, fs, speed, R)
         z_scores.append(np.log(found / gd) / log_se)
         errors.append(log_se)
@@ -65,10 +77,15 @@ def test_the_level_does_not_depend_on_the_transform_length():
     assert abs(np.log(padded / plain)) < 0.3 * se
 
 
-def test_a_band_without_frequencies_is_refused():
+def test_a_band_without_frequencies_and_a_wrong_speed_are_refused():
     model, zd, fs, speed, R, _ = _gaussian_drive(3)
     with pytest.raises(ValueError, match="class band"):
         road_level(model, NAMES, zd[:, :50], fs, speed, R, band=(0.02, 0.021))
+    with pytest.raises(ValueError, match="speed must be"):
+        road_level(model, NAMES, zd, fs, np.full(10, speed), R)
+    spectrum = tapered_spectrum(zd, fs, (0.02 * speed, speed))
+    with pytest.raises(ValueError, match="constant speed"):
+        road_level(model, NAMES, zd, fs, np.full(zd.shape[1], speed), R, spectrum=spectrum)
 
 
 @pytest.mark.parametrize("seed", [1, 2])

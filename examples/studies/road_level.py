@@ -13,8 +13,13 @@ comparison's drives (the paper's car at 15 m/s, 200 Hz; classes A, C, E; clean, 
 and 5 dB with +40 % payload), the first pass on the record itself, the band MAC of the mean
 of the roads.
 
+A third (``varying``) compares them at varying speed (a smooth change between two random
+speeds over 60 s), where the first pass fits its road's class on the distance grid and the
+spectral level adds the likelihoods of 10 s pieces.
+
     python examples/studies/road_level.py [n_drives] [out.csv]
     python examples/studies/road_level.py models [out.csv]
+    python examples/studies/road_level.py varying [n_drives] [out.csv]
 """
 
 import csv
@@ -30,12 +35,15 @@ from roadss.identification import scaled_vehicle
 from roadss.metrics import compare
 from roadss.registry import MODEL_NAMES
 from roadss.resampling import decimate
-from roadss.road.excitation import reduced_inputs
-from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
+from roadss.road.distance import along_distance
+from roadss.road.excitation import paper_excitation, reduced_inputs
+from roadss.road.iso8608 import ESTIMATE_BAND, class_gd_n0, classify_roads
 from roadss.scenario import DriveSettings, drive
-from roadss.sensors import observation_set
+from roadss.sensors import SensorData, observation_set
+from roadss.simulation import simulate
 from roadss.threads import one_blas_thread
 from roadss.vehicle import vehicle_template
+from roadss.vehicle.models import build_model
 
 FACTORS = (
     "mu_front",
@@ -51,13 +59,57 @@ FACTORS = (
 
 
 def first_pass_level(obs, car, fs, speed):
-    """The level a first pass reads: class-C smoother at about 200 Hz, its road's class fit."""
+    """The level a first pass reads: class-C smoother at about 200 Hz, its road's class fit
+    (on the distance grid at varying speed)."""
     q = max(1, int(fs // 200))
     if q > 1:
         signals = decimate(obs.signals, q, fs, 0.95 * fs / (2 * q))
         obs = dataclasses.replace(obs, time=obs.time[::q][: signals.shape[1]], signals=signals)
+        speed = speed if np.ndim(speed) == 0 else speed[::q][: signals.shape[1]]
     est = KalmanRoadEstimator("full", vehicle=car, road_class="C").fit(obs, speed)
-    return classify_roads(est.road_, speed * q / fs, band=ESTIMATE_BAND).gd_n0
+    dx, roads = along_distance(est.road_, fs / q, speed)
+    return classify_roads(roads, dx, band=ESTIMATE_BAND).gd_n0
+
+
+def varying(n_drives=20, out="docs/road_level/varying.csv"):
+    """Both levels and both final roads on drives at varying speed (a smooth change between
+    two random speeds of 6-32 m/s over 60 s) of random cars."""
+    one_blas_thread()
+    rng = np.random.default_rng(2027)
+    rows = []
+    for k in range(n_drives):
+        road_class = str(rng.choice(list("ABCDE")))
+        fs = float(rng.choice([200.0, 500.0]))
+        snr = float(rng.choice([10.0, 20.0, 40.0]))
+        v0, v1 = sorted(rng.uniform(6.0, 32.0, 2))
+        car = scaled_vehicle(vehicle_template("full"), dict(zip(FACTORS, rng.uniform(0.7, 1.4, 9))))
+        t = np.arange(int(60.0 * fs) + 1) / fs
+        speed = v0 + (v1 - v0) * (0.5 - 0.5 * np.cos(np.pi * t / t[-1]))
+        road = paper_excitation(road_class, speed=speed, fs=fs, random_state=k + 1)
+        response = simulate(build_model("full", car.params()), road.time, road.inputs)
+        sensors = SensorData.from_simulation(response, speed=speed).with_noise(snr, k + 1)
+        obs = observation_set(sensors, "full")
+        spectral = KalmanRoadEstimator("full", vehicle=car).fit(obs, speed)
+        level = first_pass_level(obs, car, fs, speed)
+        first = KalmanRoadEstimator("full", vehicle=car, gd_n0=level).fit(obs, speed)
+        mean, band = float(speed.mean()), (1.0, 50.0)
+        mac_s = compare(road.inputs, spectral.road_, fs, mean, band)["mac"]
+        mac_f = compare(road.inputs, first.road_, fs, mean, band)["mac"]
+        row = {
+            "class": road_class,
+            "speed_from": v0,
+            "speed_to": v1,
+            "fs": fs,
+            "snr_db": snr,
+            "class_gd": class_gd_n0(road_class),
+            "spectral_gd": spectral.gd_n0_,
+            "first_pass_gd": level,
+            "mac_min_spectral": mac_s.min(),
+            "mac_min_first_pass": mac_f.min(),
+        }
+        rows.append(row)
+        print(row, flush=True)
+    write_rows(rows, out)
 
 
 def main(n_drives=40, out="docs/road_level/road_level.csv"):
@@ -164,5 +216,7 @@ def models(out="docs/road_level/models.csv"):
 if __name__ == "__main__":
     if sys.argv[1:2] == ["models"]:
         models(*sys.argv[2:3])
+    elif sys.argv[1:2] == ["varying"]:
+        varying(*map(int, sys.argv[2:3]), *sys.argv[3:4])
     else:
         main(int(sys.argv[1]) if len(sys.argv) > 1 else 40, *sys.argv[2:3])

@@ -9,22 +9,16 @@ from __future__ import annotations
 import functools
 
 import numpy as np
-from scipy import signal
 from sklearn.base import BaseEstimator
 
 from ..road.iso8608 import ESTIMATE_BAND
-from ..threads import background, by_rows
+from ..threads import background
 from ..validation import check_positive
 from .augment import augment
 from .noise import measurement_covariance
 from .steady_state import SteadyStateFilter, filterpy_filter
 
 __all__ = ["KalmanRoadEstimator"]
-
-
-def _decimate(z, q):
-    """``z`` decimated by ``q`` along its rows (zero-phase FIR of ``scipy.signal.decimate``)."""
-    return signal.decimate(z, q, ftype="fir", axis=1, zero_phase=True)
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -37,12 +31,13 @@ class KalmanRoadEstimator(BaseEstimator):
     smoother : bool
         True: RTS smoother (offline, uses the whole record); False: causal Kalman filter.
     road_class : str
-        ``"auto"`` (default): the road level is read from the data. For a known linear car at
-        constant speed (within 1 %), by the Whittle likelihood of the measurements' spectrum
-        over the class band (:func:`roadss.estimate.road_level.road_level`); otherwise a first
-        pass with class C, whose road's class fit (:func:`roadss.road.iso8608.classify_roads`)
-        sets the road filter for the final pass; an identified car brings the likelihood's
-        level. Or an ISO class letter, or ignored when ``gd_n0`` is given.
+        ``"auto"`` (default): the road level is read from the data. For a known linear car, by
+        the Whittle likelihood of the measurements' spectrum over the class band
+        (:func:`roadss.estimate.road_level.road_level`; at varying speed over pieces of about
+        10 s); for a car with nonlinear springs or dampers, a first pass with class C, whose
+        road's class fit (:func:`roadss.road.iso8608.classify_roads`) sets the road filter for
+        the final pass; an identified car brings the likelihood's level. Or an ISO class
+        letter, or ignored when ``gd_n0`` is given.
     gd_n0 : float, optional
         Road level [m^3] of the shaping filter (overrides ``road_class``).
     noise_floor_rel : float, optional
@@ -244,7 +239,6 @@ class KalmanRoadEstimator(BaseEstimator):
         KalmanRoadEstimator
             ``self``, fitted.
         """
-        from ..identification import IDENTIFY_RATE
         from ..road.distance import speed_profile
         from ..road.iso8608 import class_from_gd, class_gd_n0
         from ..sensors import Observations
@@ -282,18 +276,10 @@ class KalmanRoadEstimator(BaseEstimator):
         else:
             gd = class_gd_n0(self.road_class)
         car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
-        # A car identified first brings its own road level. A known linear car at constant
-        # speed has it from the measurements' spectrum (road_level); at varying speed, from a
-        # first pass on the record decimated to about 200 Hz (the class band's wavelengths,
-        # 1-50 m, lie far below its Nyquist frequency), by a FIR filter that passes the band
-        # where the noise floor is read (60-95 % of Nyquist).
-        steady = np.ndim(profile) == 0 or np.ptp(profile) <= 0.01 * speed
+        # A car identified first brings its own road level; a known linear car has it from the
+        # measurements' spectrum (road_level), a nonlinear one from a first pass (below).
         known = self.identify == "none" and auto and car.linear
-        first_pass = known and not steady and fs >= 2 * IDENTIFY_RATE
-        if first_pass:
-            q = int(fs // IDENTIFY_RATE)
-            zq = by_rows(_decimate, detrended, q)  # on both threads
-        # the noise levels in a second thread, meanwhile the first pass or the identification
+        # the noise levels in a second thread, meanwhile the road level or the identification
         pending = background().submit(measurement_covariance, detrended, fs, floor)
         if self.identify != "none":
             from ..identification import identify_vehicle
@@ -312,13 +298,8 @@ class KalmanRoadEstimator(BaseEstimator):
                 gd, auto = found.gd_n0, False
         # the car is known: the preview's transfer on the worker, beside the road level
         preview = self._preview(car, names, fs, profile, z.shape[1])
-        if known and steady:
-            gd, auto = self._spectral_level(car, names, detrended, fs, speed, pending), False
-        if first_pass:
-            Rq = measurement_covariance(zq, fs / q, floor)
-            coarse = profile if np.ndim(profile) == 0 else profile[::q][: zq.shape[1]]
-            aug, _, _, xs, _, _, _ = self._run(zq, names, Rq, fs / q, speed, gd, car, True, False)
-            gd, auto = self._road_level(xs[aug.road_index], fs / q, coarse), False
+        if known:
+            gd, auto = self._spectral_level(car, names, detrended, fs, profile, pending), False
         R = pending.result()
         first = None  # the first smoothed states: where a nonlinear car's correction starts
         if auto:
@@ -399,21 +380,26 @@ class KalmanRoadEstimator(BaseEstimator):
 
     def _spectral_level(self, car, names, detrended, fs, speed, pending):
         """Gd(n0) [m^3] of the road from the measurements' spectrum
-        (:func:`~roadss.estimate.road_level.road_level`); the record's transform is taken while
-        the noise covariance is still being computed (``pending``, on the worker), and so is
-        the car's transfer at its frequencies."""
+        (:func:`~roadss.estimate.road_level.road_level`; ``speed`` constant or per sample). At
+        constant speed the record's transform and the car's transfer at its frequencies are
+        computed while the noise covariance still is (``pending``, on the worker)."""
         from scipy import fft
 
         from ..vehicle.models import build_model
         from .road_level import road_level, tapered_spectrum, track_response
 
-        band = self.class_band
-        n_fft = fft.next_fast_len(detrended.shape[1], real=True)
-        spectrum = tapered_spectrum(detrended, fs, (band[0] * speed, band[1] * speed), n_fft)
-        model = build_model(self.model, car.params())
-        transfer = track_response(model, names, spectrum[1], speed)
+        band, model = self.class_band, build_model(self.model, car.params())
+        given = {}
+        if np.ndim(speed) == 0:
+            n_fft = fft.next_fast_len(detrended.shape[1], real=True)
+            f_band = (band[0] * speed, band[1] * speed)
+            spectrum = tapered_spectrum(detrended, fs, f_band, n_fft)
+            given = {
+                "spectrum": spectrum,
+                "transfer": track_response(model, names, spectrum[1], speed),
+            }
         args = (model, names, detrended, fs, speed, pending.result(), self.n_low, band)
-        return road_level(*args, spectrum=spectrum, transfer=transfer)[0]
+        return road_level(*args, **given)[0]
 
     def _preview_band(self, speed):
         """Frequencies [Hz] between which the preview's roads are kept: from the class band's

@@ -11,7 +11,9 @@ of the record's tapered transform Z over the frequencies of the class band (its 
 the speed). Whitened by R, Sigma is I + g S1 B B^H with B = R^(-1/2) T P; B B^H has as many
 non-zero eigenvalues lam as there are tracks, so the likelihood is a sum of scalar terms
 ``log(1 + g lam) + |w|^2 / (1 + g lam)`` (w: the whitened transform on their eigenvectors)
-and its maximum is found in one variable.
+and its maximum is found in one variable. At varying speed the record is cut into pieces of
+about ten seconds (:data:`SEGMENT`), each taken as stationary at its mean speed; their terms
+add.
 
 This reads the level of the road itself, not of a smoothed estimate of it: a first smoother
 pass fitted to its own road reads a rough road at speed low (its prior shrinks what the car
@@ -29,7 +31,7 @@ from scipy import fft, optimize, signal
 from ..road.iso8608 import ESTIMATE_BAND, class_gd_n0
 from ..vehicle.models import VehicleModel
 
-__all__ = ["tapered_spectrum", "track_response", "road_level"]
+__all__ = ["SEGMENT", "tapered_spectrum", "track_response", "road_level"]
 
 
 @lru_cache(maxsize=4)
@@ -104,19 +106,40 @@ def track_response(model: VehicleModel, sensors, omega, speed: float) -> np.ndar
     return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
 
 
+#: Length [s] of the pieces a record at varying speed is cut into, each taken at its mean speed.
+SEGMENT = 10.0
+
+
+def _terms(model, sensors, r, fs, speed, n_low, spectrum, transfer):
+    """The likelihood's scalar terms of one stationary piece: lam (per unit level) and |w|^2,
+    each of shape (n_freq, n_tracks), and the taper's variance factor."""
+    from .preview import road_spectrum
+
+    Z, omega, variance_factor = spectrum
+    if transfer is None:
+        transfer = track_response(model, sensors, omega, speed)
+    B = transfer / r[None, :, None]  # (n_freq, n_z, n_tracks), whitened
+    D, V = np.linalg.eigh(np.einsum("fsi,fsj->fij", B.conj(), B))
+    D = np.clip(D, 1e-300, None)
+    # |w|^2: the whitened transform on B B^H's eigenvectors B V D^(-1/2)
+    w2 = np.abs(np.einsum("fij,fi->fj", V.conj(), np.einsum("fsi,fs->fi", B.conj(), Z / r))) ** 2
+    w2 /= D
+    return road_spectrum(omega, speed, 1.0, n_low, fs)[:, None] * D, w2, variance_factor
+
+
 def road_level(
     model: VehicleModel,
     sensors,
     detrended,
     fs: float,
-    speed: float,
+    speed,
     R,
     n_low: float = 0.011,
     band=ESTIMATE_BAND,
     spectrum=None,
     transfer=None,
 ) -> tuple:
-    """Gd(n0) [m^3] of the road under a known car at constant speed, and its standard error.
+    """Gd(n0) [m^3] of the road under a known car, and its standard error.
 
     Parameters
     ----------
@@ -128,8 +151,10 @@ def road_level(
         Measurements without their offsets and drifts.
     fs : float
         Sample rate [Hz].
-    speed : float
-        Constant speed [m/s].
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s], constant or per sample. At varying speed the record is cut into pieces of
+        about :data:`SEGMENT` seconds, each stationary at its own mean speed, whose
+        likelihoods add.
     R : array_like, shape (n_z, n_z)
         Diagonal sensor-noise covariance (per sample).
     n_low : float
@@ -137,8 +162,8 @@ def road_level(
     band : (float, float)
         Spatial-frequency band of the fit [cycles/m] (the class band).
     spectrum : tuple, optional
-        :func:`tapered_spectrum` of ``detrended`` over the band at this speed, when already
-        computed.
+        :func:`tapered_spectrum` of ``detrended`` over the band at a constant speed, when
+        already computed.
     transfer : ndarray, optional
         :func:`track_response` at the spectrum's frequencies, when already computed.
 
@@ -150,28 +175,37 @@ def road_level(
         Standard error of ln(gd_n0), from the Fisher information (the taper's variance factor
         included).
     """
-    from .preview import road_spectrum
-
-    if spectrum is None:
-        n = np.shape(detrended)[1]
-        f_band = (band[0] * speed, band[1] * speed)
-        spectrum = tapered_spectrum(detrended, fs, f_band, fft.next_fast_len(n, real=True))
-    Z, omega, variance_factor = spectrum
-    if omega.size == 0:
-        raise ValueError(
-            f"no frequency of the record lies in the class band at {speed:g} m/s: the record "
-            "is too short or too coarsely sampled for a road level"
-        )
-    if transfer is None:
-        transfer = track_response(model, sensors, omega, speed)
+    detrended = np.asarray(detrended, dtype=float)
+    n = detrended.shape[1]
     r = np.sqrt(np.diag(np.asarray(R, dtype=float)))
-    B = transfer / r[None, :, None]  # (n_freq, n_z, n_tracks), whitened
-    D, V = np.linalg.eigh(np.einsum("fsi,fsj->fij", B.conj(), B))
-    D = np.clip(D, 1e-300, None)
-    # |w|^2: the whitened transform on B B^H's eigenvectors B V D^(-1/2)
-    w2 = np.abs(np.einsum("fij,fi->fj", V.conj(), np.einsum("fsi,fs->fi", B.conj(), Z / r))) ** 2
-    w2 /= D
-    lam = road_spectrum(omega, speed, 1.0, n_low, fs)[:, None] * D
+    if np.ndim(speed) == 0:
+        pieces = [(detrended, float(speed), spectrum, transfer)]
+    else:
+        if spectrum is not None or transfer is not None:
+            raise ValueError("spectrum and transfer are for a constant speed")
+        speed = np.asarray(speed, dtype=float)
+        if speed.shape != (n,):
+            raise ValueError(f"speed must be a number or have shape ({n},), got {speed.shape}")
+        edges = np.linspace(0, n, max(1, int(n // (SEGMENT * fs))) + 1).astype(int)
+        pieces = [
+            (detrended[:, a:b], float(np.mean(speed[a:b])), None, None)
+            for a, b in zip(edges[:-1], edges[1:])
+        ]
+    lam, w2, weights = [], [], []
+    for z, v, piece_spectrum, piece_transfer in pieces:
+        if piece_spectrum is None:
+            f_band = (band[0] * v, band[1] * v)
+            piece_spectrum = tapered_spectrum(z, fs, f_band, fft.next_fast_len(z.shape[1], True))
+        if piece_spectrum[1].size == 0:
+            raise ValueError(
+                f"no frequency of the record lies in the class band at {v:g} m/s: the record "
+                "is too short or too coarsely sampled for a road level"
+            )
+        terms = _terms(model, sensors, r, fs, v, n_low, piece_spectrum, piece_transfer)
+        lam.append(terms[0])
+        w2.append(terms[1])
+        weights.append(np.full(terms[0].shape, 1.0 / terms[2]))
+    lam, w2, weights = np.concatenate(lam), np.concatenate(w2), np.concatenate(weights)
 
     def minus_ll(log_g):
         x = np.exp(log_g) * lam
@@ -182,5 +216,5 @@ def road_level(
     found = optimize.minimize_scalar(minus_ll, bounds=(lo, hi), method="bounded")
     log_g = float(found.x)
     x = np.exp(log_g) * lam
-    information = float(np.sum((x / (1.0 + x)) ** 2))
-    return float(np.exp(log_g)), float(np.sqrt(variance_factor / information))
+    information = float(np.sum(weights * (x / (1.0 + x)) ** 2))  # per piece, its taper's
+    return float(np.exp(log_g)), float(np.sqrt(1.0 / information))
