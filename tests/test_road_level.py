@@ -81,6 +81,14 @@ def test_a_band_without_frequencies_and_a_wrong_speed_are_refused():
     model, zd, fs, speed, R, _ = _gaussian_drive(3)
     with pytest.raises(ValueError, match="class band"):
         road_level(model, NAMES, zd[:, :50], fs, speed, R, band=(0.02, 0.021))
+    with pytest.raises(ValueError, match="class band"):
+        road_level(model, NAMES, zd, fs, np.full(zd.shape[1], 0.02), R)
+    # at varying speed a piece too slow for the band adds nothing: a drive that starts from
+    # walking pace gives the level of its faster pieces
+    crawl = np.full(zd.shape[1], speed)
+    crawl[: int(10 * fs)] = 0.02  # its first 10 s piece holds no frequency of the band
+    faster, _ = road_level(model, NAMES, zd[:, int(10 * fs) :], fs, crawl[int(10 * fs) :], R)
+    assert road_level(model, NAMES, zd, fs, crawl, R)[0] == pytest.approx(faster, rel=1e-12)
     with pytest.raises(ValueError, match="speed must be"):
         road_level(model, NAMES, zd, fs, np.full(10, speed), R)
     spectrum = tapered_spectrum(zd, fs, (0.02 * speed, speed))

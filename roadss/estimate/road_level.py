@@ -154,7 +154,7 @@ def road_level(
     speed : float or array_like, shape (n_time,)
         Speed [m/s], constant or per sample. At varying speed the record is cut into pieces of
         about :data:`SEGMENT` seconds, each stationary at its own mean speed, whose
-        likelihoods add.
+        likelihoods add (a piece too slow to hold a frequency of the band adds nothing).
     R : array_like, shape (n_z, n_z)
         Diagonal sensor-noise covariance (per sample).
     n_low : float
@@ -196,15 +196,17 @@ def road_level(
         if piece_spectrum is None:
             f_band = (band[0] * v, band[1] * v)
             piece_spectrum = tapered_spectrum(z, fs, f_band, fft.next_fast_len(z.shape[1], True))
-        if piece_spectrum[1].size == 0:
-            raise ValueError(
-                f"no frequency of the record lies in the class band at {v:g} m/s: the record "
-                "is too short or too coarsely sampled for a road level"
-            )
+        if piece_spectrum[1].size == 0:  # a piece too slow for the band: it tells nothing
+            continue
         terms = _terms(model, sensors, r, fs, v, n_low, piece_spectrum, piece_transfer)
         lam.append(terms[0])
         w2.append(terms[1])
         weights.append(np.full(terms[0].shape, 1.0 / terms[2]))
+    if not lam:
+        raise ValueError(
+            "no frequency of the record lies in the class band at its speed: the record is too "
+            "short, too slow or too coarsely sampled for a road level"
+        )
     lam, w2, weights = np.concatenate(lam), np.concatenate(w2), np.concatenate(weights)
 
     def minus_ll(log_g):
