@@ -71,6 +71,19 @@ def first_pass_level(obs, car, fs, speed):
     return classify_roads(roads, dx, band=ESTIMATE_BAND).gd_n0
 
 
+def both_levels(obs, car, fs, speed, roads):
+    """The default fit's level (the spectrum's), the first pass's, and the per-wheel band MACs
+    (1-50 m, at the mean speed) of the final roads with each."""
+    spectral = KalmanRoadEstimator("full", vehicle=car).fit(obs, speed)
+    level = first_pass_level(obs, car, fs, speed)
+    first = KalmanRoadEstimator("full", vehicle=car, gd_n0=level).fit(obs, speed)
+    mean = float(np.mean(speed))
+    mac_s, mac_f = (
+        compare(roads, e.road_, fs, mean, (1.0, 50.0))["mac"] for e in (spectral, first)
+    )
+    return spectral.gd_n0_, level, mac_s, mac_f
+
+
 def varying(n_drives=20, out="docs/road_level/varying.csv"):
     """Both levels and both final roads on drives at varying speed (a smooth change between
     two random speeds of 6-32 m/s over 60 s) of random cars."""
@@ -89,12 +102,7 @@ def varying(n_drives=20, out="docs/road_level/varying.csv"):
         response = simulate(build_model("full", car.params()), road.time, road.inputs)
         sensors = SensorData.from_simulation(response, speed=speed).with_noise(snr, k + 1)
         obs = observation_set(sensors, "full")
-        spectral = KalmanRoadEstimator("full", vehicle=car).fit(obs, speed)
-        level = first_pass_level(obs, car, fs, speed)
-        first = KalmanRoadEstimator("full", vehicle=car, gd_n0=level).fit(obs, speed)
-        mean, band = float(speed.mean()), (1.0, 50.0)
-        mac_s = compare(road.inputs, spectral.road_, fs, mean, band)["mac"]
-        mac_f = compare(road.inputs, first.road_, fs, mean, band)["mac"]
+        spectral, level, mac_s, mac_f = both_levels(obs, car, fs, speed, road.inputs)
         row = {
             "class": road_class,
             "speed_from": v0,
@@ -102,7 +110,7 @@ def varying(n_drives=20, out="docs/road_level/varying.csv"):
             "fs": fs,
             "snr_db": snr,
             "class_gd": class_gd_n0(road_class),
-            "spectral_gd": spectral.gd_n0_,
+            "spectral_gd": spectral,
             "first_pass_gd": level,
             "mac_min_spectral": mac_s.min(),
             "mac_min_first_pass": mac_f.min(),
@@ -127,19 +135,14 @@ def main(n_drives=40, out="docs/road_level/road_level.csv"):
             car, road_class, k + 1, speed=speed, duration=60.0, fs=fs, snr_db=snr
         )
         obs = observation_set(drive.sensors, "full")
-        spectral = KalmanRoadEstimator("full", vehicle=car).fit(obs, speed)
-        level = first_pass_level(obs, car, fs, speed)
-        first = KalmanRoadEstimator("full", vehicle=car, gd_n0=level).fit(obs, speed)
-        band = (1.0, 50.0)
-        mac_s = compare(drive.roads, spectral.road_, fs, speed, band)["mac"]
-        mac_f = compare(drive.roads, first.road_, fs, speed, band)["mac"]
+        spectral, level, mac_s, mac_f = both_levels(obs, car, fs, speed, drive.roads)
         row = {
             "class": road_class,
             "speed": speed,
             "fs": fs,
             "snr_db": snr,
             "true_gd": classify_roads(drive.roads, speed / fs, band=ESTIMATE_BAND).gd_n0,
-            "spectral_gd": spectral.gd_n0_,
+            "spectral_gd": spectral,
             "first_pass_gd": level,
             "mac_min_spectral": mac_s.min(),
             "mac_mean_spectral": mac_s.mean(),
