@@ -91,6 +91,10 @@ def test_a_band_without_frequencies_and_a_wrong_speed_are_refused():
     assert road_level(model, NAMES, zd, fs, crawl, R)[0] == pytest.approx(faster, rel=1e-12)
     with pytest.raises(ValueError, match="speed must be"):
         road_level(model, NAMES, zd, fs, np.full(10, speed), R)
+    with pytest.raises(ValueError, match="every value > 0"):
+        road_level(model, NAMES, zd, fs, np.zeros(zd.shape[1]), R)
+    with pytest.raises(ValueError, match="speed must be a finite number > 0"):
+        road_level(model, NAMES, zd, fs, -speed, R)
     spectrum = tapered_spectrum(zd, fs, (0.02 * speed, speed))
     with pytest.raises(ValueError, match="constant speed"):
         road_level(model, NAMES, zd, fs, np.full(zd.shape[1], speed), R, spectrum=spectrum)

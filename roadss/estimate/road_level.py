@@ -29,6 +29,7 @@ import numpy as np
 from scipy import fft, optimize, signal
 
 from ..road.iso8608 import ESTIMATE_BAND, class_gd_n0
+from ..validation import check_positive
 from ..vehicle.models import VehicleModel
 
 __all__ = ["SEGMENT", "tapered_spectrum", "track_response", "road_level"]
@@ -179,13 +180,16 @@ def road_level(
     n = detrended.shape[1]
     r = np.sqrt(np.diag(np.asarray(R, dtype=float)))
     if np.ndim(speed) == 0:
-        pieces = [(detrended, float(speed), spectrum, transfer)]
+        pieces = [(detrended, check_positive("speed", speed), spectrum, transfer)]
     else:
         if spectrum is not None or transfer is not None:
             raise ValueError("spectrum and transfer are for a constant speed")
         speed = np.asarray(speed, dtype=float)
-        if speed.shape != (n,):
-            raise ValueError(f"speed must be a number or have shape ({n},), got {speed.shape}")
+        if speed.shape != (n,) or not np.all(speed > 0):
+            raise ValueError(
+                f"speed must be a number or have shape ({n},), every value > 0 m/s; got shape "
+                f"{speed.shape}, smallest {np.min(speed, initial=np.inf):g}"
+            )
         edges = np.linspace(0, n, max(1, int(n // (SEGMENT * fs))) + 1).astype(int)
         pieces = [
             (detrended[:, a:b], float(np.mean(speed[a:b])), None, None)
