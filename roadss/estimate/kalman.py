@@ -383,17 +383,13 @@ class KalmanRoadEstimator(BaseEstimator):
         (:func:`~roadss.estimate.road_level.road_level`; ``speed`` constant or per sample). At
         constant speed the record's transform and the car's transfer at its frequencies are
         computed while the noise covariance still is (``pending``, on the worker)."""
-        from scipy import fft
-
         from ..vehicle.models import build_model
-        from .road_level import road_level, tapered_spectrum, track_response
+        from .road_level import band_spectrum, road_level, track_response
 
         band, model = self.class_band, build_model(self.model, car.params())
         given = {}
         if np.ndim(speed) == 0:
-            n_fft = fft.next_fast_len(detrended.shape[1], real=True)
-            f_band = (band[0] * speed, band[1] * speed)
-            spectrum = tapered_spectrum(detrended, fs, f_band, n_fft)
+            spectrum = band_spectrum(detrended, fs, speed, band)
             given = {
                 "spectrum": spectrum,
                 "transfer": track_response(model, names, spectrum[1], speed),

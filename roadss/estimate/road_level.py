@@ -32,7 +32,7 @@ from ..road.iso8608 import ESTIMATE_BAND, class_gd_n0
 from ..validation import check_positive
 from ..vehicle.models import VehicleModel
 
-__all__ = ["SEGMENT", "tapered_spectrum", "track_response", "road_level"]
+__all__ = ["SEGMENT", "tapered_spectrum", "band_spectrum", "track_response", "road_level"]
 
 
 @lru_cache(maxsize=4)
@@ -80,6 +80,31 @@ def tapered_spectrum(z, fs: float, f_band, n_fft: int = None) -> tuple:
     keep = (f > f_band[0]) & (f < f_band[1])
     Z = fft.rfft(z * taper, n_fft, axis=1)[:, keep].T / np.sqrt(power)
     return Z, 2 * np.pi * f[keep], float(n_fft * np.sum(taper**4) / power**2)
+
+
+def band_spectrum(z, fs: float, speed: float, band=ESTIMATE_BAND) -> tuple:
+    """:func:`tapered_spectrum` of a record over a spatial band's frequencies at a speed.
+
+    The transform is zero-padded to the next fast length.
+
+    Parameters
+    ----------
+    z : array_like, shape (n_z, n_time)
+        Detrended signals.
+    fs : float
+        Sample rate [Hz].
+    speed : float
+        Speed [m/s].
+    band : (float, float)
+        Spatial-frequency band [cycles/m].
+
+    Returns
+    -------
+    tuple
+        As :func:`tapered_spectrum`.
+    """
+    n_fft = fft.next_fast_len(np.shape(z)[1], real=True)
+    return tapered_spectrum(z, fs, (band[0] * speed, band[1] * speed), n_fft)
 
 
 def track_response(model: VehicleModel, sensors, omega, speed: float) -> np.ndarray:
@@ -163,8 +188,7 @@ def road_level(
     band : (float, float)
         Spatial-frequency band of the fit [cycles/m] (the class band).
     spectrum : tuple, optional
-        :func:`tapered_spectrum` of ``detrended`` over the band at a constant speed, when
-        already computed.
+        :func:`band_spectrum` of ``detrended`` at a constant speed, when already computed.
     transfer : ndarray, optional
         :func:`track_response` at the spectrum's frequencies, when already computed.
 
@@ -198,8 +222,7 @@ def road_level(
     lam, w2, weights = [], [], []
     for z, v, piece_spectrum, piece_transfer in pieces:
         if piece_spectrum is None:
-            f_band = (band[0] * v, band[1] * v)
-            piece_spectrum = tapered_spectrum(z, fs, f_band, fft.next_fast_len(z.shape[1], True))
+            piece_spectrum = band_spectrum(z, fs, v, band)
         if piece_spectrum[1].size == 0:  # a piece too slow for the band: it tells nothing
             continue
         terms = _terms(model, sensors, r, fs, v, n_low, piece_spectrum, piece_transfer)
