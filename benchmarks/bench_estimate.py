@@ -19,11 +19,11 @@ import json
 import numpy as np
 from timing import best_of
 
-from roadss.drive_simulation import simulate_drive
+from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identification import identify_vehicle, scaled_vehicle
-from roadss.sensors import observation_set
-from roadss.threads import one_blas_thread
+from roadss.identify.identification import identify_vehicle, scaled_vehicle
+from roadss.io.sensors import observation_set
+from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import vehicle_template
 
 SPEED = 20.0

@@ -11,8 +11,8 @@ import warnings
 import numpy as np
 from timing import best_of
 
+from roadss.core.threads import one_blas_thread
 from roadss.estimate import amari_index, make_ica
-from roadss.threads import one_blas_thread
 
 
 def main():

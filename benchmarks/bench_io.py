@@ -14,12 +14,12 @@ from pathlib import Path
 
 from timing import best_of
 
-from roadss.pipeline import estimate_road
+from roadss.core.threads import one_blas_thread
+from roadss.io.sensors import SensorData, read_sensor_csv
 from roadss.road import paper_excitation
-from roadss.sensors import SensorData, read_sensor_csv
-from roadss.simulation import simulate
-from roadss.threads import one_blas_thread
+from roadss.simulation.linear import simulate
 from roadss.vehicle import full_car
+from roadss.workflows.pipeline import estimate_road
 
 
 def main():

@@ -15,11 +15,11 @@ import numpy as np
 from timing import best_of
 
 from roadss import full_car
-from roadss.estimate import SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.core.threads import one_blas_thread
+from roadss.filter import SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.io.sensors import SensorData, observation_set
 from roadss.road import class_gd_n0, paper_excitation
-from roadss.sensors import SensorData, observation_set
-from roadss.simulation import simulate
-from roadss.threads import one_blas_thread
+from roadss.simulation.linear import simulate
 
 
 def main():

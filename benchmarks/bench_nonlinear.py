@@ -2,7 +2,7 @@
 
 The car: the paper's full car with bilinear dampers 3:1 (500 / 1500 N s/m) on every corner, a
 class C road at 20 m/s, SNR 20 dB. Prints one JSON line: simulate_s and
-simulate_real_time_factor (:func:`roadss.nonlinear_simulation.simulate_nonlinear`, best of 3),
+simulate_real_time_factor (:func:`roadss.simulation.nonlinear.simulate_nonlinear`, best of 3),
 estimate_s and estimate_real_time_factor (``KalmanRoadEstimator(vehicle=car)``, the RTS
 smoother with the residual-force correction, best of 3), filterpy_s (the same estimator with
 ``backend="filterpy"``, once) and its ratio to the fast path, and the band MAC per wheel of
@@ -16,12 +16,12 @@ import json
 
 from timing import best_of
 
+from roadss.core.metrics import band_limit, mac
+from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
-from roadss.metrics import band_limit, mac
-from roadss.nonlinear_simulation import simulate_nonlinear
+from roadss.io.sensors import SensorData, observation_set
 from roadss.road import paper_excitation
-from roadss.sensors import SensorData, observation_set
-from roadss.threads import one_blas_thread
+from roadss.simulation.nonlinear import simulate_nonlinear
 from roadss.vehicle.characteristics import Bilinear
 from roadss.vehicle.files import vehicle_template
 

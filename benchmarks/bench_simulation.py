@@ -11,9 +11,9 @@ import numpy as np
 from timing import best_of
 
 from roadss import full_car
+from roadss.core.threads import one_blas_thread
 from roadss.road import paper_excitation
-from roadss.simulation import simulate
-from roadss.threads import one_blas_thread
+from roadss.simulation.linear import simulate
 
 
 def main():

@@ -13,8 +13,8 @@ import time
 
 import numpy as np
 
-from roadss.study import StudyConfig, run_scenario, run_study, scenarios
-from roadss.threads import one_blas_thread
+from roadss.core.threads import one_blas_thread
+from roadss.workflows.study import StudyConfig, run_scenario, run_study, scenarios
 
 
 def main():

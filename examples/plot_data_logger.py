@@ -18,7 +18,7 @@ import numpy as np
 from asammdf import MDF, Signal
 
 import roadss
-from roadss.logs import read_channel_map, read_log
+from roadss.io.logs import read_channel_map, read_log
 
 folder = Path(tempfile.mkdtemp())
 drive = roadss.simulate_drive(road_class="D", seed=3, speed=15.0, duration=40.0, fs=500.0)

@@ -15,7 +15,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 import roadss
-import roadss.plotting
+import roadss.workflows.plotting
 from roadss.road import iri
 
 folder = Path(tempfile.mkdtemp())
@@ -52,4 +52,4 @@ ax.legend()
 # %%
 # The road report that ``roadss estimate`` writes as ``report.png``: the estimated profiles, the
 # IRI of every 100 m against the FHWA's condition bands, the ISO class of each segment.
-report = roadss.plotting.report_figure(estimate)
+report = roadss.workflows.plotting.report_figure(estimate)

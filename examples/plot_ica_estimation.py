@@ -11,7 +11,7 @@ resolution) works.
 import matplotlib.pyplot as plt
 
 import roadss
-from roadss.metrics import compare
+from roadss.core.metrics import compare
 from roadss.road import reduced_inputs
 
 drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, random_state=3)

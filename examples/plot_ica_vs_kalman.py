@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import roadss
-from roadss.metrics import compare
+from roadss.core.metrics import compare
 from roadss.vehicle import FullCarParams, scale_sprung_mass
 
 drive = roadss.paper_excitation("C", speed=15.0, duration=40.0, fs=200.0, random_state=8)

@@ -4,7 +4,7 @@ Identify your car from its own drive
 
 A car whose springs, dampers, tyres and wheel masses are up to 25 % off the paper's, carrying a
 30 % payload, drives 60 s over a class C road (200 Hz, 20 dB). Starting from the paper's car,
-:func:`roadss.identification.identify_vehicle` finds the payload, the wheel masses and the
+:func:`roadss.identify.identification.identify_vehicle` finds the payload, the wheel masses and the
 spring, damper and tyre rates by maximum likelihood, with standard errors. What
 ``roadss identify sensors.csv --speed 20 --out car.toml`` does on the command line.
 
@@ -20,10 +20,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import roadss
+from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identification import identify_vehicle, log_likelihood, scaled_vehicle
-from roadss.metrics import band_limit, mac
-from roadss.sensors import observation_set
+from roadss.identify.identification import identify_vehicle, log_likelihood, scaled_vehicle
+from roadss.io.sensors import observation_set
 from roadss.vehicle import vehicle_template
 
 prior = vehicle_template("full")

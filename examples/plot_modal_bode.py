@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import roadss
-from roadss.plotting import bode_figure
+from roadss.workflows.plotting import bode_figure
 
 models = [roadss.build_model(name) for name in roadss.MODEL_NAMES]
 for model in models:

@@ -18,9 +18,9 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import roadss
+from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.metrics import band_limit, mac
-from roadss.sensors import observation_set
+from roadss.io.sensors import observation_set
 from roadss.vehicle import Bilinear, read_vehicle, vehicle_template
 
 folder = Path(tempfile.mkdtemp())

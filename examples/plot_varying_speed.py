@@ -13,7 +13,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import roadss
-from roadss.metrics import compare
+from roadss.core.metrics import compare
 
 fs = 200.0
 t = np.arange(int(60 * fs) + 1) / fs

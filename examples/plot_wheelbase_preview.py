@@ -5,7 +5,7 @@ The rear wheels roll over the front wheels' road
 A full car's rear wheels meet every bump the front wheels met, a wheelbase later. The
 road-augmented Kalman model cannot say so (a delay has no finite state), so the exact RTS
 smoother estimates the four wheel roads as if they were independent; the wheelbase-preview
-smoother (:mod:`roadss.estimate.preview`, the default) lets both axles' responses tell every
+smoother (:mod:`roadss.filter.preview`, the default) lets both axles' responses tell every
 wheel's road. Here the car drives 60 s over a class C road at 20 dB, once at a constant 20 m/s
 and once accelerating from 10 to 25 m/s, where the delay changes along the drive and the
 preview is solved by conjugate gradients. The figure shows the error of the rear left road at
@@ -16,11 +16,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import roadss
+from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.metrics import band_limit, mac
+from roadss.io.sensors import SensorData, observation_set
 from roadss.road import paper_excitation
-from roadss.sensors import SensorData, observation_set
-from roadss.simulation import simulate
+from roadss.simulation.linear import simulate
 
 fs = 200.0
 t = np.arange(int(60 * fs) + 1) / fs

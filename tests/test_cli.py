@@ -101,7 +101,7 @@ def test_cli_choices_are_the_registry(capsys, argv, registry_name):
     """A wrong choice lists exactly the registry's names (the CLI keeps no list of its own)."""
     import re
 
-    from roadss import registry
+    from roadss.core import registry
     from roadss.cli import main
 
     with pytest.raises(SystemExit) as exit_:

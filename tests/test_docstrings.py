@@ -22,8 +22,8 @@ CHECKS = {"GL08", "SS01", "SS03", "SS06", "PR01", "PR02", "RT01", "RT03", "YD01"
 
 #: The entry points a newcomer starts from: each has an Examples section.
 ENTRY_POINTS = [
-    "roadss.pipeline.estimate_road",
-    "roadss.simulation.simulate",
+    "roadss.workflows.pipeline.estimate_road",
+    "roadss.simulation.linear.simulate",
     "roadss.vehicle.models.full_car",
     "roadss.estimate.kalman.KalmanRoadEstimator",
     "roadss.estimate.road_ica.RoadICA",
@@ -31,7 +31,11 @@ ENTRY_POINTS = [
     "roadss.road.iso8608.classify_road",
 ]
 
-MODULES = ["roadss"] + [m.name for m in pkgutil.walk_packages(roadss.__path__, "roadss.")]
+MODULES = ["roadss"] + [
+    m.name
+    for m in pkgutil.walk_packages(roadss.__path__, "roadss.")
+    if not m.name.endswith(".__main__")  # importing it runs the command
+]
 
 
 def _public_objects():
@@ -72,12 +76,12 @@ def _resolve(dotted):
 
 def test_every_module_is_checked():
     assert {
-        "roadss.pipeline",
-        "roadss.study",
-        "roadss.validation",
+        "roadss.workflows.pipeline",
+        "roadss.workflows.study",
+        "roadss.core.validation",
         "roadss.road.distance",
-        "roadss.scenario",
-        "roadss.registry",
+        "roadss.simulation.scenario",
+        "roadss.core.registry",
         "roadss.vehicle.models",
     } <= set(MODULES)
 

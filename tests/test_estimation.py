@@ -3,10 +3,10 @@ import json
 import numpy as np
 import pytest
 
-from roadss.comparison import ComparisonConfig, headline_table, run_comparison
-from roadss.pipeline import estimate_road
-from roadss.scenario import DriveSettings, drive
-from roadss.sensors import read_sensor_csv
+from roadss.io.sensors import read_sensor_csv
+from roadss.simulation.scenario import DriveSettings, drive
+from roadss.workflows.comparison import ComparisonConfig, headline_table, run_comparison
+from roadss.workflows.pipeline import estimate_road
 
 
 @pytest.fixture(scope="module")
@@ -129,9 +129,9 @@ def test_default_identifies_the_payload():
 def accelerating():
     """A full-car drive accelerating from 8 to 22 m/s over 60 s, class C, 20 dB noise."""
     from roadss import full_car
+    from roadss.io.sensors import SensorData
     from roadss.road import paper_excitation
-    from roadss.sensors import SensorData
-    from roadss.simulation import simulate
+    from roadss.simulation.linear import simulate
 
     fs = 200.0
     t = np.arange(int(60 * fs) + 1) / fs
@@ -145,7 +145,7 @@ def accelerating():
 
 def _band_mac_in_distance(exc, est):
     """Band MAC (1-50 m) of the front-left estimate against the left track, both in distance."""
-    from roadss.metrics import compare
+    from roadss.core.metrics import compare
 
     dx = 0.05
     grid = np.arange(
@@ -192,7 +192,7 @@ def test_sensor_offsets_and_drifts_do_not_matter(sensors, method, model):
     """Gravity left in the accelerometer, arbitrary deflection-sensor zeros and linear drifts
     change nothing (untreated, offsets take the full-car RTS band MAC from 0.997 to 0.13, and a
     20 mm drift the unbanded MAC from 0.92 to 0.02)."""
-    from roadss.sensors import SensorData
+    from roadss.io.sensors import SensorData
 
     ramp = sensors.time / sensors.time[-1]
     shifted = (
@@ -216,10 +216,10 @@ def test_accelerometers_only_full_car():
     wheel accelerations. The full-car smoother still finds the road; the reduced models cannot.
     Regression guard: per-wheel band MAC 0.915-0.945 measured (0.996-0.998 with deflections)."""
     from roadss import full_car
-    from roadss.metrics import compare
+    from roadss.core.metrics import compare
+    from roadss.io.sensors import OPTIONAL_COLUMNS, SensorData
     from roadss.road import paper_excitation
-    from roadss.sensors import OPTIONAL_COLUMNS, SensorData
-    from roadss.simulation import simulate
+    from roadss.simulation.linear import simulate
 
     exc = paper_excitation("C", speed=15.0, duration=30.0, fs=200.0, random_state=12)
     full = SensorData.from_simulation(

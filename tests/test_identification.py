@@ -5,19 +5,19 @@ import json
 import numpy as np
 import pytest
 
-from roadss.drive_simulation import simulate_drive
+from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identification import (
+from roadss.identify.identification import (
     FIXED,
     free_parameters,
     identify_vehicle,
     log_likelihood,
     scaled_vehicle,
 )
-from roadss.metrics import band_limit, mac
+from roadss.io.sensors import observation_set
 from roadss.road.files import ProfileData
 from roadss.road.iso8608 import class_gd_n0
-from roadss.sensors import observation_set
+from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import build_model, modal_analysis, read_vehicle, vehicle_template
 
 V, FS = 20.0, 200.0

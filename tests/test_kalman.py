@@ -3,19 +3,14 @@ import pytest
 from scipy import integrate, linalg, signal
 
 import roadss
-from roadss.estimate import (
-    KalmanRoadEstimator,
-    SteadyStateFilter,
-    augment,
-    filterpy_filter,
-    noise_floor,
-)
-from roadss.estimate.steady_state import _riccati_doubling, steady_state_covariance
-from roadss.metrics import band_limit, mac
+from roadss.core.metrics import band_limit, mac
+from roadss.estimate import KalmanRoadEstimator
+from roadss.filter import SteadyStateFilter, augment, filterpy_filter, noise_floor
+from roadss.filter.steady_state import _riccati_doubling, steady_state_covariance
+from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0, paper_excitation, reduced_inputs
-from roadss.scenario import DriveSettings, drive
-from roadss.sensors import observation_set
-from roadss.simulation import simulate
+from roadss.simulation.linear import simulate
+from roadss.simulation.scenario import DriveSettings, drive
 
 FS, V = 200.0, 15.0
 CFG = DriveSettings(duration=40.0, fs=FS, speed=V)
@@ -169,7 +164,7 @@ def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend, 
     # sums of products over the record, and Psi' S^-1 e for data e; against the closed system
     # (one quadratic sum by doubling, the right-hand side by the adjoint). A random car
     # (every parameter x0.7-1.4), 3000 samples.
-    from roadss.recurrence import free_response
+    from roadss.core.recurrence import free_response
 
     rng = np.random.default_rng(7 + trend)
     aug, ss = _random_car_filter(rng, random_full_car)
@@ -239,7 +234,7 @@ def test_matched_model_recovers_the_road():
     u = reduced_inputs(exc.inputs, "quarter")
     res = simulate(roadss.quarter_car(), exc.time, u)
     keep = exc.time >= 5.0
-    from roadss.sensors import Observations
+    from roadss.io.sensors import Observations
 
     obs = Observations(
         "quarter",

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from roadss.logs import ChannelMap, read_channel_map, read_log
+from roadss.io.logs import ChannelMap, read_channel_map, read_log
 
 MAP = """[channels]
 body_acc = "AccZ_Body"
@@ -195,8 +195,8 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     # roadss estimate with the map and no --speed: the road on the logger's time base.
     # Band MAC 0.9983-0.9999 per wheel measured, the same as the same drive given directly at
     # one rate (0.9983-0.9999): the log's rates, units and time base cost nothing. >= 0.995.
-    from roadss.drive_simulation import simulate_drive
-    from roadss.metrics import band_limit, mac
+    from roadss.core.metrics import band_limit, mac
+    from roadss.simulation.drives import simulate_drive
 
     drive = simulate_drive(speed=15.0, duration=40.0, fs=500.0, seed=4)
     t = 100.0 + drive.sensors.time
@@ -232,8 +232,8 @@ def test_parquet_output_is_the_csv_output_at_full_precision(tmp_path):
     import pandas as pd
     import pyarrow.parquet as pq
 
-    from roadss.drive_simulation import simulate_drive
-    from roadss.pipeline import estimate_road
+    from roadss.simulation.drives import simulate_drive
+    from roadss.workflows.pipeline import estimate_road
 
     drive = simulate_drive(speed=15.0, duration=10.0, fs=200.0, seed=2)
     est = estimate_road(drive.sensors, 15.0)

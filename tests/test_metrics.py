@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from roadss.metrics import band_limit, compare, ef, ef_level, ef_pointwise, er, mac, psd
+from roadss.core.metrics import band_limit, compare, ef, ef_level, ef_pointwise, er, mac, psd
 
 
 def test_mac_er_ef_closed_forms():

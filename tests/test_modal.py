@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from roadss import PAPER_TABLE2_HZ, build_model, frequency_response, modal_analysis
-from roadss.reproduction import table2
+from roadss.workflows.reproduction import table2
 
 
 def _printed_tolerance(value: float) -> float:

@@ -1,7 +1,7 @@
 """The Kalman smoother on cars with nonlinear dampers and springs, given their vehicle file.
 
 Drives: randomised cars (masses, tyres +-15 %, springs and mean damping +-20 %, rebound /
-compression 2-3.5) simulated by :func:`roadss.drive_simulation.simulate_drive` (2 kHz inside,
+compression 2-3.5) simulated by :func:`roadss.simulation.drives.simulate_drive` (2 kHz inside,
 sampled at 200 Hz), class C at 15 m/s, 40 s, SNR 20 dB.
 """
 
@@ -10,11 +10,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from roadss.drive_simulation import simulate_drive
+from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.metrics import band_limit, mac
+from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0
-from roadss.sensors import observation_set
+from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.characteristics import Bilinear, Linear, Table
 from roadss.vehicle.files import vehicle_template
 

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from roadss.nonlinear_simulation import simulate_nonlinear
 from roadss.road import paper_excitation
+from roadss.simulation.nonlinear import simulate_nonlinear
 from roadss.vehicle import build_model
 from roadss.vehicle.characteristics import Bilinear, Linear, Table
 from roadss.vehicle.files import vehicle_template
@@ -173,7 +173,7 @@ def test_a_second_process_reuses_the_compiled_step(tmp_path):
         """
         import dataclasses
         import numpy as np
-        from roadss.nonlinear_simulation import simulate_nonlinear
+        from roadss.simulation.nonlinear import simulate_nonlinear
         from roadss.vehicle.characteristics import Bilinear
         from roadss.vehicle.files import vehicle_template
         car = vehicle_template("full")

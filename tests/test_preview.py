@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from roadss.drive_simulation import simulate_drive
+from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.estimate.preview import _transfer, blend_ends
-from roadss.metrics import band_limit, mac
-from roadss.sensors import observation_set
+from roadss.filter.preview import _transfer, blend_ends
+from roadss.io.sensors import observation_set
+from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import build_model
 
 V, FS = 20.0, 200.0
@@ -23,9 +23,9 @@ def accelerating_drive(fs, duration, seed):
     """The paper's car accelerating from 8 to 22 m/s over class C, SNR 20 dB: the speed per
     sample, the wheel excitation and the full-car observations."""
     from roadss import full_car
+    from roadss.io.sensors import SensorData
     from roadss.road import paper_excitation
-    from roadss.sensors import SensorData
-    from roadss.simulation import simulate
+    from roadss.simulation.linear import simulate
 
     t = np.arange(int(duration * fs) + 1) / fs
     v = 8.0 + 14.0 * t / t[-1]
@@ -65,7 +65,7 @@ def test_blend_keeps_the_exact_ends_and_the_long_wavelengths():
 
 @pytest.fixture(scope="module")
 def drive():
-    from roadss.identification import scaled_vehicle
+    from roadss.identify.identification import scaled_vehicle
     from roadss.vehicle import vehicle_template
 
     car = scaled_vehicle(
@@ -102,9 +102,9 @@ def test_varying_speed_is_solved_by_conjugate_gradients():
 
 
 def test_the_two_solvers_agree_at_constant_speed(drive):
-    from roadss.estimate.augment import augment
-    from roadss.estimate.preview import preview_roads, preview_roads_varying
-    from roadss.estimate.steady_state import SteadyStateFilter
+    from roadss.filter.augment import augment
+    from roadss.filter.preview import preview_roads, preview_roads_varying
+    from roadss.filter.steady_state import SteadyStateFilter
 
     car, d = drive
     obs = observation_set(d.sensors, "full")
@@ -115,7 +115,7 @@ def test_the_two_solvers_agree_at_constant_speed(drive):
     args = (est.gd_n0_, est.R_, car.params().wheelbase, 0.011, 80.0)
     closed = preview_roads(model, obs.names, z, FS, V, *args)
     # the car's transfer computed beforehand gives the same roads
-    from roadss.estimate.preview import preview_transfer
+    from roadss.filter.preview import preview_transfer
 
     transfer = preview_transfer(model, obs.names, z.shape[1], FS, V, args[2], args[4])
     given = preview_roads(model, obs.names, z, FS, V, *args, transfer=transfer)
@@ -145,9 +145,9 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     must equal the full-rate solve's within 2e-4 (within 1e-5 measured on 100 s drives at
     500 Hz and 1 kHz, in a fifth of the time)."""
     from roadss import full_car
-    from roadss.estimate.augment import augment
-    from roadss.estimate.preview import blend_ends, preview_roads_varying
-    from roadss.estimate.steady_state import SteadyStateFilter
+    from roadss.filter.augment import augment
+    from roadss.filter.preview import blend_ends, preview_roads_varying
+    from roadss.filter.steady_state import SteadyStateFilter
 
     fs = 1000.0
     v, exc, obs = accelerating_drive(fs, 30.0, 5)
@@ -173,10 +173,10 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
 def test_a_decimated_interior_gives_the_full_rate_blend():
     """The blend of an interior solved at a quarter of the rate equals the full-rate blend
     where the interior's content lies (3-15 Hz, deep in the band) and away from the ends:
-    within the resampling filters' ripple, 1e-4 each way (roadss.resampling.ATTENUATION_DB),
+    within the resampling filters' ripple, 1e-4 each way (roadss.core.resampling.ATTENUATION_DB),
     of that content. (Nearer the ends the blend's filters start from the record's ends at two
     rates: measured 5e-3 of the content at 2 s, 2e-4 at 4 s.)"""
-    from roadss.resampling import decimate
+    from roadss.core.resampling import decimate
 
     rng = np.random.default_rng(4)
     fs, n, q, f_pass = 1000.0, 20000, 4, 80.0
@@ -210,7 +210,7 @@ def test_a_decimated_interior_gives_the_full_rate_blend():
 def test_per_bin_solve_is_lapacks():
     # one and two tracks by Cramer's rule, more by LAPACK: the same solutions of Hermitian
     # positive definite systems (the preview's normal equations), to rounding
-    from roadss.estimate.preview import _solve_per_bin
+    from roadss.filter.preview import _solve_per_bin
 
     rng = np.random.default_rng(2)
     for k in (1, 2, 3):

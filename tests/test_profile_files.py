@@ -147,8 +147,8 @@ def test_estimate_writes_an_erd_whose_iri_is_the_summary_s(tmp_path):
     """ERD round trip: ``roadss iri DIR/profile.erd --column road_fl`` equals the IRI of
     ``profile_distance.csv`` and of ``summary.json``; the summary holds MRI and HRI per axle
     and a class per segment; the report is drawn."""
-    from roadss.pipeline import estimate_road
-    from roadss.scenario import DriveSettings, drive
+    from roadss.simulation.scenario import DriveSettings, drive
+    from roadss.workflows.pipeline import estimate_road
 
     sensors, _ = drive("C", 9, DriveSettings(duration=30.0), snr_db=20.0)
     est = estimate_road(sensors, 15.0)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from roadss.recurrence import (
+from roadss.core.recurrence import (
     BLOCK,
     discrete_recurrence,
     free_response,
@@ -130,7 +130,7 @@ def test_works_without_a_writable_numba_cache(tmp_path):
     import sys
 
     code = (
-        "import numpy as np; from roadss.recurrence import discrete_recurrence; "
+        "import numpy as np; from roadss.core.recurrence import discrete_recurrence; "
         "print(discrete_recurrence([[0.5]], [[0.0]], [[1.0]], np.ones((1, 4)))[0].tolist())"
     )
     env = dict(os.environ, NUMBA_CACHE_LOCATOR_CLASSES="ZipCacheLocator")

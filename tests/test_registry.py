@@ -2,9 +2,9 @@
 
 import pytest
 
-from roadss import registry
+from roadss.core import registry
 from roadss.estimate import KalmanRoadEstimator, RoadICA
-from roadss.registry import make_estimator
+from roadss.estimate.factory import make_estimator
 
 
 def test_make_estimator_builds_each_method():

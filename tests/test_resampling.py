@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from roadss.resampling import ATTENUATION_DB, band_factor, band_filter, decimate, interpolate
+from roadss.core.resampling import ATTENUATION_DB, band_factor, band_filter, decimate, interpolate
 
 CASES = [(1000.0, 4, 80.0), (1000.0, 5, 20.0), (500.0, 2, 60.0), (1000.0, 16, 20.0)]
 

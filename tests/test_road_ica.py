@@ -2,10 +2,10 @@ import numpy as np
 import pytest
 
 from roadss.estimate import RoadICA, integrate_twice, resolve_model
-from roadss.reproduction import ReproductionConfig, estimate_scenario, table4
+from roadss.io.sensors import observation_set
 from roadss.road import reduced_inputs
-from roadss.scenario import DriveSettings, drive
-from roadss.sensors import observation_set
+from roadss.simulation.scenario import DriveSettings, drive
+from roadss.workflows.reproduction import ReproductionConfig, estimate_scenario, table4
 
 CFG = ReproductionConfig(n_seeds=1, drive=DriveSettings(duration=30.0))
 
@@ -53,7 +53,7 @@ def test_paper_literal_variant_fails_displacement_variant_works(scenario):
         obs, reference=truth
     )
     default = RoadICA("quarter", random_state=0).fit(obs)
-    from roadss.metrics import mac
+    from roadss.core.metrics import mac
 
     assert mac(truth, literal.road_)[0] < 0.1
     assert mac(truth, default.road_)[0] > 0.65

@@ -1,15 +1,15 @@
 import numpy as np
 import pytest
 
-from roadss.drive_simulation import simulate_drive
 from roadss.estimate import KalmanRoadEstimator
-from roadss.estimate.road_level import road_level, tapered_spectrum
-from roadss.estimate.steady_state import SteadyStateFilter
-from roadss.identification import scaled_vehicle
+from roadss.filter.road_level import road_level, tapered_spectrum
+from roadss.filter.steady_state import SteadyStateFilter
+from roadss.identify.identification import scaled_vehicle
+from roadss.io.sensors import observation_set
 from roadss.road.excitation import wheel_inputs
 from roadss.road.iso8608 import class_gd_n0, generate_shaping
-from roadss.sensors import observation_set
-from roadss.simulation import simulate_outputs
+from roadss.simulation.drives import simulate_drive
+from roadss.simulation.linear import simulate_outputs
 from roadss.vehicle import vehicle_template
 from roadss.vehicle.models import build_model
 

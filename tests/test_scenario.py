@@ -1,4 +1,4 @@
-"""Drives, the seed rule and the one evaluation loop (roadss.scenario)."""
+"""Drives, the seed rule and the one evaluation loop (roadss.simulation.scenario)."""
 
 import warnings
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from sklearn.exceptions import ConvergenceWarning
 
-from roadss.scenario import DriveSettings, drive, evaluate, scenario_seed
+from roadss.simulation.scenario import DriveSettings, drive, evaluate, scenario_seed
 
 SHORT = DriveSettings(duration=6.0, settle=1.0)
 

@@ -5,14 +5,14 @@ import dataclasses
 import numpy as np
 import pytest
 
-from roadss.metrics import compare
-from roadss.pipeline import estimate_road
+from roadss.core.metrics import compare
+from roadss.core.validation import DataWarning
+from roadss.estimate.sensor_checks import SIGN_MARGIN, check_signs, check_units, flip_channels
+from roadss.io.sensors import SensorData
 from roadss.road import paper_excitation
-from roadss.sensor_checks import SIGN_MARGIN, check_signs, check_units, flip_channels
-from roadss.sensors import SensorData
-from roadss.simulation import simulate
-from roadss.validation import DataWarning
+from roadss.simulation.linear import simulate
 from roadss.vehicle import FullCarParams, full_car
+from roadss.workflows.pipeline import estimate_road
 
 DEFL = ("defl_fl", "defl_fr", "defl_rl", "defl_rr")
 SCALED = [
@@ -41,7 +41,7 @@ def _nominal_drive():
 
 
 def _band_corr(truth, estimate, fs, speed):
-    from roadss.metrics import band_limit
+    from roadss.core.metrics import band_limit
 
     a, b = band_limit(truth - truth.mean(), fs, speed), band_limit(estimate, fs, speed)
     return np.corrcoef(a, b)[0, 1]
@@ -123,7 +123,7 @@ def test_units_that_betray_a_mistake():
 
 def test_ica_refuses_accelerometers_only():
     from roadss.estimate import RoadICA
-    from roadss.sensors import OPTIONAL_COLUMNS, observation_set
+    from roadss.io.sensors import OPTIONAL_COLUMNS, observation_set
 
     exc = paper_excitation("C", speed=15.0, duration=10.0, fs=200.0, random_state=1)
     full = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), OPTIONAL_COLUMNS)

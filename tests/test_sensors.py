@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from roadss import full_car
+from roadss.io.sensors import SensorData, add_noise, observation_set, read_sensor_csv
 from roadss.road import paper_excitation
-from roadss.sensors import SensorData, add_noise, observation_set, read_sensor_csv
-from roadss.simulation import simulate
+from roadss.simulation.linear import simulate
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +51,7 @@ def test_csv_round_trip(sensors, tmp_path):
 
 def test_the_logger_time_base_is_kept(sensors, tmp_path):
     """A logger's clock does not start at 0; the estimate's rows keep its times."""
-    from roadss.pipeline import estimate_road
+    from roadss.workflows.pipeline import estimate_road
 
     logged = SensorData(sensors.time + 3600.0, sensors.signals, sensors.names)
     logged.to_csv(tmp_path / "logged.csv")

@@ -4,7 +4,7 @@ import pytest
 
 from roadss import build_model, full_car, quarter_car
 from roadss.road import paper_excitation, reduced_inputs
-from roadss.simulation import SimulationResult, series_system, simulate, simulate_outputs
+from roadss.simulation.linear import SimulationResult, series_system, simulate, simulate_outputs
 
 
 @pytest.fixture(scope="module")

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from roadss.drive_simulation import simulate_drive
+from roadss.io.sensors import read_sensor_csv
 from roadss.road import RoadProfile
-from roadss.sensors import read_sensor_csv
+from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.characteristics import Bilinear
 from roadss.vehicle.files import vehicle_template
 

@@ -5,7 +5,7 @@ def test_one_blas_thread_covers_every_blas_and_is_lifted():
     import scipy.linalg  # noqa: F401  (both BLAS libraries loaded before the "before" count)
     from threadpoolctl import threadpool_info
 
-    from roadss.threads import one_blas_thread
+    from roadss.core.threads import one_blas_thread
 
     def blas_threads():
         return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
@@ -22,7 +22,7 @@ def test_by_rows_gives_the_function_of_all_rows_with_half_on_the_worker():
 
     import numpy as np
 
-    from roadss.threads import by_rows
+    from roadss.core.threads import by_rows
 
     seen = []
 

@@ -95,11 +95,11 @@ def test_estimating_with_the_users_car(tmp_path):
     better than with the paper's car assumed. The target for a linear file of another car:
     >= 0.998 per wheel clean (0.9997-0.9998 measured; 0.996-0.9996 with the former 30 dB
     noise floor)."""
-    from roadss.metrics import compare
-    from roadss.pipeline import estimate_road
+    from roadss.core.metrics import compare
+    from roadss.io.sensors import SensorData
     from roadss.road import paper_excitation
-    from roadss.sensors import SensorData
-    from roadss.simulation import simulate
+    from roadss.simulation.linear import simulate
+    from roadss.workflows.pipeline import estimate_road
 
     p = FullCarParams(
         ms=1250.0,
@@ -154,10 +154,10 @@ def test_random_linear_cars_are_recovered_clean(seed, random_full_car):
     # Every parameter of the paper's car times 0.6-1.6 (cars not tuned for), a clean drive of
     # roadss simulate's simulator: the vehicle file's smoother must meet the target for a linear
     # car other than the paper's, >= 0.998 per wheel (0.9992-0.9998 measured on four such cars).
-    from roadss.drive_simulation import simulate_drive
+    from roadss.core.metrics import band_limit, mac
     from roadss.estimate import KalmanRoadEstimator
-    from roadss.metrics import band_limit, mac
-    from roadss.sensors import observation_set
+    from roadss.io.sensors import observation_set
+    from roadss.simulation.drives import simulate_drive
     from roadss.vehicle.files import linear_vehicle
 
     car = linear_vehicle(random_full_car(np.random.default_rng(seed), 0.6, 1.6))

@@ -1,6 +1,6 @@
 import numpy as np
 
-from roadss.files import write_columns
+from roadss.core.files import write_columns
 
 
 def test_columns_are_written_as_printf_would(tmp_path):

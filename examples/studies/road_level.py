@@ -3,7 +3,7 @@
 For each drive (a random car, class, speed, sample rate and noise level; the paper's car with
 every mass, spring, damper and tyre rate scaled by 0.7-1.4) it fits the full-car RTS smoother
 twice with the car known: with its default road level (``road_class="auto"``: the Whittle fit
-of the measurements' spectrum, :func:`roadss.estimate.road_level.road_level`) and with the level
+of the measurements' spectrum, :func:`roadss.filter.road_level.road_level`) and with the level
 a first pass reads (the smoother with the class-C prior on the record decimated to 200 Hz, its
 road's class fit). It writes, beside ``docs/road_level/``, one row per drive: the true roads'
 level (their class fit), both levels, and the per-wheel band MAC (1-50 m) of both final roads.
@@ -28,20 +28,20 @@ import sys
 
 import numpy as np
 
-from roadss.drive_simulation import simulate_drive
+from roadss.core.files import atomic_path
+from roadss.core.metrics import compare
+from roadss.core.registry import MODEL_NAMES
+from roadss.core.resampling import decimate
+from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
-from roadss.files import atomic_path
-from roadss.identification import scaled_vehicle
-from roadss.metrics import compare
-from roadss.registry import MODEL_NAMES
-from roadss.resampling import decimate
+from roadss.identify.identification import scaled_vehicle
+from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance
 from roadss.road.excitation import paper_excitation, reduced_inputs
 from roadss.road.iso8608 import ESTIMATE_BAND, class_gd_n0, classify_roads
-from roadss.scenario import DriveSettings, drive
-from roadss.sensors import SensorData, observation_set
-from roadss.simulation import simulate
-from roadss.threads import one_blas_thread
+from roadss.simulation.drives import simulate_drive
+from roadss.simulation.linear import simulate
+from roadss.simulation.scenario import DriveSettings, drive
 from roadss.vehicle import vehicle_template
 from roadss.vehicle.models import build_model
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.fft import next_fast_len
 
-from ..validation import check_positive, check_signal
+from roadss.core.validation import check_positive, check_signal
 
 __all__ = ["integrate_twice"]
 

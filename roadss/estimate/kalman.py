@@ -1,7 +1,7 @@
 """The Kalman road estimator: filter or RTS smoother on the road-augmented model.
 
 The road level (ISO class) and, optionally, the payload or the whole car
-(:mod:`roadss.identification`) are found from the data.
+(:mod:`roadss.identify.identification`) are found from the data.
 """
 
 from __future__ import annotations
@@ -11,12 +11,12 @@ import functools
 import numpy as np
 from sklearn.base import BaseEstimator
 
-from ..road.iso8608 import ESTIMATE_BAND
-from ..threads import background
-from ..validation import check_positive
-from .augment import augment
-from .noise import measurement_covariance
-from .steady_state import SteadyStateFilter, filterpy_filter
+from roadss.core.threads import background
+from roadss.core.validation import check_positive
+from roadss.filter.augment import augment
+from roadss.filter.noise import measurement_covariance
+from roadss.filter.steady_state import SteadyStateFilter, filterpy_filter
+from roadss.road.iso8608 import ESTIMATE_BAND
 
 __all__ = ["KalmanRoadEstimator"]
 
@@ -33,7 +33,7 @@ class KalmanRoadEstimator(BaseEstimator):
     road_class : str
         ``"auto"`` (default): the road level is read from the data. For a known linear car, by
         the Whittle likelihood of the measurements' spectrum over the class band
-        (:func:`roadss.estimate.road_level.road_level`; at varying speed over pieces of about
+        (:func:`roadss.filter.road_level.road_level`; at varying speed over pieces of about
         10 s); for a car with nonlinear springs or dampers, a first pass with class C, whose
         road's class fit (:func:`roadss.road.iso8608.classify_roads`) sets the road filter for
         the final pass; an identified car brings the likelihood's level. Or an ISO class
@@ -43,7 +43,7 @@ class KalmanRoadEstimator(BaseEstimator):
     noise_floor_rel : float, optional
         Lower bound of each channel's noise variance in the road passes, relative to the
         channel's variance (the noise itself comes from
-        :func:`roadss.estimate.noise.noise_floor`): the filter never trusts a channel beyond
+        :func:`roadss.filter.noise.noise_floor`): the filter never trusts a channel beyond
         what the model's accuracy supports; it binds only on data cleaner than that. Default
         1e-4 (40 dB) for the full model's smoother, 1e-3 (30 dB) for the reduced models (they
         average a car's corners) and for the causal filter (it loses with less: on a clean
@@ -53,15 +53,15 @@ class KalmanRoadEstimator(BaseEstimator):
         1e-4, 0.56 / 0.84 at 1e-5).
     identify : {"none", "payload", "all"} or sequence of str
         Parameters identified from the drive by maximum likelihood before estimating
-        (:func:`roadss.identification.identify_vehicle`): ``"payload"`` a factor on the sprung
+        (:func:`roadss.identify.identification.identify_vehicle`): ``"payload"`` a factor on the sprung
         mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but ``fixed``.
         For a linear car the identified road level then sets the road filter.
     fixed : str, optional
         The parameter held for the scale when identifying (default
-        :data:`roadss.identification.FIXED`).
+        :data:`roadss.identify.identification.FIXED`).
     preview : bool
         RTS smoother of the full or pitch model, on records of 10 s or more: take the roads
-        from the wheelbase-preview smoother (:mod:`roadss.estimate.preview`; in closed form at
+        from the wheelbase-preview smoother (:mod:`roadss.filter.preview`; in closed form at
         constant speed, within 1 %, by conjugate gradients at varying speed), in which the rear
         wheels follow the front wheels' road a wheelbase later, keeping the exact smoother's
         roads in the first and last second (crossfaded over the next), at wavelengths longer
@@ -81,7 +81,7 @@ class KalmanRoadEstimator(BaseEstimator):
         instead of ``params``. Nonlinear springs or dampers are estimated through the
         linearised car: the model's response to the residual suspension forces, evaluated at
         the smoothed states, is subtracted from the measurements and the road smoothed again
-        (:mod:`roadss.estimate.nonlinear`), ``nonlinear_passes`` times.
+        (:mod:`roadss.filter.residual_response`), ``nonlinear_passes`` times.
     nonlinear_passes : int
         Passes of that correction for a nonlinear ``vehicle``.
 
@@ -102,7 +102,7 @@ class KalmanRoadEstimator(BaseEstimator):
     mass_factor_ : float
         Payload factor used by the final pass (1 unless the payload was identified).
     identification_ : Identification or None
-        What was identified (:class:`roadss.identification.Identification`).
+        What was identified (:class:`roadss.identify.identification.Identification`).
     vehicle_ : Vehicle
         The car the final pass used.
     R_ : ndarray, shape (n_z, n_z)
@@ -115,15 +115,15 @@ class KalmanRoadEstimator(BaseEstimator):
         themselves for a linear car.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
-        out (:meth:`roadss.estimate.steady_state.SteadyStateFilter.observer`): a fixed-gain
+        out (:meth:`roadss.filter.steady_state.SteadyStateFilter.observer`): a fixed-gain
         estimator to run in real time.
         Feed it measurements without their static offsets (``fit`` removes each channel's
         linear trend first).
 
     Examples
     --------
-    >>> from roadss.scenario import DriveSettings, drive
-    >>> from roadss.sensors import observation_set
+    >>> from roadss.simulation.scenario import DriveSettings, drive
+    >>> from roadss.io.sensors import observation_set
     >>> sensors, inputs = drive("C", 1, DriveSettings(duration=20.0), snr_db=20.0)
     >>> smoother = KalmanRoadEstimator("full").fit(observation_set(sensors, "full"), speed=15.0)
     >>> smoother.road_.shape, smoother.road_class_
@@ -164,8 +164,8 @@ class KalmanRoadEstimator(BaseEstimator):
 
     def _prior(self):
         """The car before identification, as a vehicle."""
-        from ..vehicle.files import linear_vehicle
-        from ..vehicle.models import build_model
+        from roadss.vehicle.files import linear_vehicle
+        from roadss.vehicle.models import build_model
 
         if self.vehicle is None:
             return linear_vehicle(build_model(self.model, self.params).params)
@@ -179,7 +179,7 @@ class KalmanRoadEstimator(BaseEstimator):
         return self.vehicle
 
     def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None, zd=None):
-        from ..vehicle.models import build_model
+        from roadss.vehicle.models import build_model
 
         aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
@@ -222,7 +222,7 @@ class KalmanRoadEstimator(BaseEstimator):
         Parameters
         ----------
         observations : Observations
-            Measured outputs of the model (:func:`roadss.sensors.observation_set`; any names
+            Measured outputs of the model (:func:`roadss.io.sensors.observation_set`; any names
             that are outputs of the model). Sensor offsets and linear drifts do not matter: the
             smoother fits each channel's offset and drift with the road, the causal filter
             runs on detrended channels.
@@ -239,15 +239,15 @@ class KalmanRoadEstimator(BaseEstimator):
         KalmanRoadEstimator
             ``self``, fitted.
         """
-        from ..road.distance import speed_profile
-        from ..road.iso8608 import class_from_gd, class_gd_n0
-        from ..sensors import Observations
-        from ..validation import check_choice
-        from ..vehicle.models import build_model
+        from roadss.core.validation import check_choice
+        from roadss.io.sensors import Observations
+        from roadss.road.distance import speed_profile
+        from roadss.road.iso8608 import class_from_gd, class_gd_n0
+        from roadss.vehicle.models import build_model
 
         if not isinstance(observations, Observations):
             raise TypeError(
-                "observations must be an Observations object (see roadss.sensors.observation_set)"
+                "observations must be an Observations object (see roadss.io.sensors.observation_set)"
             )
         check_choice("backend", self.backend, ("fast", "filterpy"))
         if speed is None:
@@ -282,7 +282,7 @@ class KalmanRoadEstimator(BaseEstimator):
         # the noise levels in a second thread, meanwhile the road level or the identification
         pending = background().submit(measurement_covariance, detrended, fs, floor)
         if self.identify != "none":
-            from ..identification import identify_vehicle
+            from roadss.identify.identification import identify_vehicle
 
             found = identify_vehicle(
                 observations,
@@ -310,7 +310,7 @@ class KalmanRoadEstimator(BaseEstimator):
             first = xs if self.smoother else None
         response, z_fit, added = None, z, 0.0
         if not car.linear:
-            from .nonlinear import ResidualResponse
+            from roadss.filter.residual_response import ResidualResponse
 
             check_positive("nonlinear_passes", self.nonlinear_passes)
             model = build_model(self.model, car.params())
@@ -357,7 +357,7 @@ class KalmanRoadEstimator(BaseEstimator):
             self.road_ = self.states_[rows]
             level = self._road_level(self.road_, fs, profile)
         else:  # the class from the blend at the preview's rate
-            from .preview import blend_ends
+            from roadss.filter.preview import blend_ends
 
             _, q, f_max = preview
             coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
@@ -380,11 +380,11 @@ class KalmanRoadEstimator(BaseEstimator):
 
     def _spectral_level(self, car, names, detrended, fs, speed, pending):
         """Gd(n0) [m^3] of the road from the measurements' spectrum
-        (:func:`~roadss.estimate.road_level.road_level`; ``speed`` constant or per sample). At
+        (:func:`~roadss.filter.road_level.road_level`; ``speed`` constant or per sample). At
         constant speed the record's transform and the car's transfer at its frequencies are
         computed while the noise covariance still is (``pending``, on the worker)."""
-        from ..vehicle.models import build_model
-        from .road_level import band_spectrum, road_level, track_response
+        from roadss.filter.road_level import band_spectrum, road_level, track_response
+        from roadss.vehicle.models import build_model
 
         band, model = self.class_band, build_model(self.model, car.params())
         given = {}
@@ -413,10 +413,15 @@ class KalmanRoadEstimator(BaseEstimator):
 
         The roads stop at twice the preview band's top, ``f_max``, so the record is solved at the
         lowest whole fraction of ``fs`` that keeps three samples per period of ``f_max``
-        (:mod:`roadss.resampling`); :func:`~roadss.estimate.preview.blend_ends` meets it there."""
-        from ..resampling import band_factor, decimate
-        from ..vehicle.models import build_model
-        from .preview import PREVIEW_TRACKS, preview_roads, preview_roads_varying, preview_transfer
+        (:mod:`roadss.core.resampling`); :func:`~roadss.filter.preview.blend_ends` meets it there."""
+        from roadss.core.resampling import band_factor, decimate
+        from roadss.filter.preview import (
+            PREVIEW_TRACKS,
+            preview_roads,
+            preview_roads_varying,
+            preview_transfer,
+        )
+        from roadss.vehicle.models import build_model
 
         long_enough = n_time / fs >= 10.0
         if not (
@@ -477,11 +482,11 @@ class KalmanRoadEstimator(BaseEstimator):
 
     def _road_level(self, roads, fs, speed):
         """Gd(n0) [m^3] of the class fit on ``roads``; a fast record's roads decimated to about
-        200 Hz first, by a filter that keeps the class band (:mod:`roadss.resampling`)."""
-        from ..identification import IDENTIFY_RATE
-        from ..resampling import band_factor, decimate
-        from ..road.distance import along_distance
-        from ..road.iso8608 import classify_roads
+        200 Hz first, by a filter that keeps the class band (:mod:`roadss.core.resampling`)."""
+        from roadss.core.resampling import band_factor, decimate
+        from roadss.identify.identification import IDENTIFY_RATE
+        from roadss.road.distance import along_distance
+        from roadss.road.iso8608 import classify_roads
 
         f_top = self.class_band[1] * float(np.max(speed))  # the class band's top [Hz]
         q = min(int(fs // IDENTIFY_RATE), band_factor(fs, f_top))

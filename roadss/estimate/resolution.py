@@ -12,7 +12,7 @@ import itertools
 
 import numpy as np
 
-from ..simulation import simulate_outputs
+from roadss.simulation.linear import simulate_outputs
 
 __all__ = ["resolve_reference", "resolve_model", "model_responses"]
 

@@ -6,11 +6,11 @@ import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
 
-from ..sensors import Observations
-from ..vehicle.models import build_model
-from .ica import make_ica
-from .integrate import integrate_twice
-from .resolution import model_responses, resolve_model, resolve_reference
+from roadss.estimate.ica import make_ica
+from roadss.estimate.integrate import integrate_twice
+from roadss.estimate.resolution import model_responses, resolve_model, resolve_reference
+from roadss.io.sensors import Observations
+from roadss.vehicle.models import build_model
 
 __all__ = ["RoadICA", "VARIANTS", "RESOLUTIONS"]
 
@@ -65,8 +65,8 @@ class RoadICA(BaseEstimator):
 
     Examples
     --------
-    >>> from roadss.scenario import DriveSettings, drive
-    >>> from roadss.sensors import observation_set
+    >>> from roadss.simulation.scenario import DriveSettings, drive
+    >>> from roadss.io.sensors import observation_set
     >>> sensors, inputs = drive("C", 1, DriveSettings(duration=20.0))
     >>> ica = RoadICA("pitch", random_state=0).fit(observation_set(sensors, "pitch"))
     >>> ica.road_names_, ica.road_.shape
@@ -105,7 +105,7 @@ class RoadICA(BaseEstimator):
         Parameters
         ----------
         observations : Observations
-            The model's observation set (:func:`roadss.sensors.observation_set`); each
+            The model's observation set (:func:`roadss.io.sensors.observation_set`); each
             channel's linear trend is removed first, so sensor offsets and linear drifts do not
             matter.
         speed : float or array_like, optional
@@ -119,13 +119,13 @@ class RoadICA(BaseEstimator):
         RoadICA
             ``self``, fitted.
         """
-        from ..validation import check_choice
+        from roadss.core.validation import check_choice
 
         check_choice("variant", self.variant, VARIANTS)
         check_choice("resolution", self.resolution, RESOLUTIONS)
         if not isinstance(observations, Observations):
             raise TypeError(
-                "observations must be an Observations object (see roadss.sensors.observation_set)"
+                "observations must be an Observations object (see roadss.io.sensors.observation_set)"
             )
         if observations.model != self.model:
             raise ValueError(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..validation import check_positive, check_signal
+from roadss.core.validation import check_positive, check_signal
 
 __all__ = ["speed_profile", "distance_from_speed", "to_uniform_distance", "along_distance"]
 

@@ -6,11 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import check_positive
-from ..vehicle.models import group_matrix
-from ..vehicle.params import FullCarParams
-from .distance import distance_from_speed, speed_profile
-from .iso8608 import RoadProfile, generate_road
+from roadss.core.validation import check_positive
+from roadss.road.distance import distance_from_speed, speed_profile
+from roadss.road.iso8608 import RoadProfile, generate_road
+from roadss.vehicle.models import group_matrix
+from roadss.vehicle.params import FullCarParams
 
 __all__ = ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"]
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..validation import check_choice
+from roadss.core.validation import check_choice
 
 __all__ = ["UNITS", "ProfileData", "read_profile", "write_erd"]
 
@@ -339,8 +339,8 @@ def write_erd(
     Path
         ``path``.
     """
-    from ..files import atomic_path, write_columns
-    from ..validation import check_positive
+    from roadss.core.files import atomic_path, write_columns
+    from roadss.core.validation import check_positive
 
     check_positive("dx", dx)
     names = list(tracks)

@@ -12,9 +12,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import signal
 
-from ..metrics import psd
-from ..registry import CLASS_CONVENTIONS, GENERATORS, ROAD_AMPLITUDES, ROAD_CLASSES
-from ..validation import check_choice, check_positive, check_signal
+from roadss.core.metrics import psd
+from roadss.core.registry import CLASS_CONVENTIONS, GENERATORS, ROAD_AMPLITUDES, ROAD_CLASSES
+from roadss.core.validation import check_choice, check_positive, check_signal
 
 if TYPE_CHECKING:
     import control
@@ -182,8 +182,8 @@ class RoadProfile:
         RoadProfile
             The track on a uniform grid.
         """
-        from .distance import to_uniform_distance
-        from .files import read_profile
+        from roadss.road.distance import to_uniform_distance
+        from roadss.road.files import read_profile
 
         data = read_profile(path)
         x, z = data.distance, data.track(column)
@@ -204,7 +204,7 @@ class RoadProfile:
         path : str or Path
             Output CSV.
         """
-        from ..files import write_text
+        from roadss.core.files import write_text
 
         lines = ["distance,elevation"] + [
             f"{x:.6f},{z:.9e}" for x, z in zip(self.distance, self.elevation)

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from ..recurrence import discrete_recurrence
-from ..validation import check_positive, check_signal
+from roadss.core.recurrence import discrete_recurrence
+from roadss.core.validation import check_positive, check_signal
 
 __all__ = [
     "GOLDEN_CAR",
@@ -213,7 +213,7 @@ def iri(
     >>> round(result.iri, 2), len(result.segments)
     (2.51, 5)
     """
-    from ..validation import check_choice
+    from roadss.core.validation import check_choice
 
     y = check_signal("elevation", elevation, ndim=1, min_length=2)
     check_positive("segment_length", segment_length)

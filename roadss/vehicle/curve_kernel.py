@@ -1,7 +1,7 @@
 """Compiled evaluation of the residual forces' piecewise-linear curves (numba).
 
 Importing this module compiles nothing; each function compiles on its first call and is
-cached on disk (:func:`roadss.compiled.jit`). It is imported where the curves are evaluated,
+cached on disk (:func:`roadss.core.compiled.jit`). It is imported where the curves are evaluated,
 so that ``import roadss`` does not import numba. The functions are module-level, not closures:
 numba keys its disk cache on a closure's captured values, and a captured compiled function
 differs in every process, so a closure would be compiled again by every process.
@@ -9,7 +9,7 @@ differs in every process, so a closure would be compiled again by every process.
 
 from __future__ import annotations
 
-from ..compiled import jit
+from roadss.core.compiled import jit
 
 __all__ = ["curve", "evaluate"]
 

@@ -18,10 +18,10 @@ import difflib
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..registry import MODEL_NAMES
-from ..validation import check_choice
-from .characteristics import Linear, characteristic_from_toml
-from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
+from roadss.core.registry import MODEL_NAMES
+from roadss.core.validation import check_choice
+from roadss.vehicle.characteristics import Linear, characteristic_from_toml
+from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
 __all__ = [
     "PARAM_CLASSES",
@@ -120,7 +120,7 @@ class Vehicle:
         Path
             ``path``.
         """
-        from ..files import write_text
+        from roadss.core.files import write_text
 
         return write_text(path, self.to_toml())
 
@@ -189,7 +189,7 @@ def read_vehicle(path) -> Vehicle:
     Vehicle
         The vehicle.
     """
-    from ..files import read_toml
+    from roadss.core.files import read_toml
 
     path = Path(path)
     return _vehicle_from(read_toml(path, "vehicle file"), f"vehicle file {str(path)!r}")

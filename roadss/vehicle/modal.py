@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from .models import VehicleModel
+from roadss.vehicle.models import VehicleModel
 
 __all__ = ["ModalResult", "modal_analysis", "frequency_response"]
 

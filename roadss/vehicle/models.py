@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from ..registry import MODEL_NAMES
-from ..validation import check_choice
-from .params import FullCarParams, PitchParams, QuarterCarParams, RollParams
+from roadss.core.registry import MODEL_NAMES
+from roadss.core.validation import check_choice
+from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
 __all__ = [
     "Corner",
@@ -80,7 +80,7 @@ class VehicleModel:
     Attributes
     ----------
     name : str
-        Model name (:data:`roadss.registry.MODEL_NAMES`).
+        Model name (:data:`roadss.core.registry.MODEL_NAMES`).
     body_dofs : tuple of str
         Subset of ``("heave", "pitch", "roll")``, in that order.
     body_inertia : tuple of float

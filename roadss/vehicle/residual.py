@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .models import VehicleModel
+from roadss.vehicle.models import VehicleModel
 
 __all__ = ["ResidualForces", "residual_forces", "corner_keys"]
 
@@ -113,7 +113,7 @@ class ResidualForces:
         if std is not None:
             values = self._expected(p, np.asarray(std, dtype=float))
             return values[:nc] + values[nc:]
-        from .curve_kernel import evaluate
+        from roadss.vehicle.curve_kernel import evaluate
 
         values = np.empty_like(p)
         evaluate(
@@ -164,7 +164,7 @@ def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForce
     ResidualForces
         The residuals.
     """
-    from .models import build_model
+    from roadss.vehicle.models import build_model
 
     if model is None:
         model = build_model(vehicle.model, vehicle.params())

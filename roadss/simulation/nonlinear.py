@@ -3,7 +3,7 @@
 The car is its linearised model driven by the road and by the residual suspension forces
 (:mod:`roadss.vehicle.residual`). Over each step, road and residuals are taken linear in time
 (first-order hold) and the linear part is integrated exactly, by the discretisation of
-:func:`roadss.simulation.simulate`'s fast path. The residuals at the end of a step depend on the
+:func:`roadss.simulation.linear.simulate`'s fast path. The residuals at the end of a step depend on the
 state there, so each step solves n_corners implicit equations by Newton's method (semi-smooth:
 the curves are piecewise linear, their slopes are exact).
 
@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from .compiled import jit
-from .vehicle.curve_kernel import curve
-from .vehicle.residual import ResidualForces, residual_forces
+from roadss.core.compiled import jit
+from roadss.vehicle.curve_kernel import curve
+from roadss.vehicle.residual import ResidualForces, residual_forces
 
 __all__ = ["simulate_nonlinear"]
 
@@ -82,7 +82,7 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
         Time, inputs, the linear model's outputs and states, and the residual forces as the
         extra outputs ``residual_force_<corner>`` [N].
     """
-    from .simulation import SimulationResult, _check_inputs, foh_matrices
+    from roadss.simulation.linear import SimulationResult, _check_inputs, foh_matrices
 
     res = residuals if residuals is not None else residual_forces(vehicle)
     model = res.model

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import signal
 
-from .validation import DataWarning
+from roadss.core.validation import DataWarning
 
 __all__ = ["SIGN_MARGIN", "SignCheck", "check_signs", "check_units", "flip_channels"]
 
@@ -105,7 +105,7 @@ def flip_channels(sensors, channels):
     SensorData
         The same data with those channels' signs changed.
     """
-    from .sensors import SensorData
+    from roadss.io.sensors import SensorData
 
     unknown = [c for c in channels if c not in sensors.names]
     if unknown:
@@ -150,10 +150,10 @@ def check_signs(sensors, speed, max_samples: int = 30_000, params=None) -> SignC
         The flipped channels (none when the signs fit), the evidence and whether it is
         ambiguous.
     """
-    from .estimate import SteadyStateFilter, augment, noise_floor
-    from .road.iso8608 import class_gd_n0
-    from .sensors import observation_set
-    from .vehicle import full_car
+    from roadss.filter import SteadyStateFilter, augment, noise_floor
+    from roadss.io.sensors import observation_set
+    from roadss.road.iso8608 import class_gd_n0
+    from roadss.vehicle import full_car
 
     obs = observation_set(sensors, "full")
     z = signal.detrend(obs.signals[:, :max_samples], axis=1, type="linear")

@@ -12,12 +12,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import atomic_path
-from .registry import make_estimator
-from .road.iso8608 import classify_roads
-from .road.roughness import iri, track_pair_iri
-from .sensors import SensorData, observation_set
-from .validation import check_positive
+from roadss.core.files import atomic_path
+from roadss.core.validation import check_positive
+from roadss.estimate.factory import make_estimator
+from roadss.io.sensors import SensorData, observation_set
+from roadss.road.iso8608 import classify_roads
+from roadss.road.roughness import iri, track_pair_iri
 
 __all__ = ["ROAD_MEANING", "TRACK_PAIRS", "road_offsets", "RoadEstimate", "estimate_road"]
 
@@ -66,7 +66,7 @@ def road_offsets(model: str, wheelbase: float) -> dict:
     >>> road_offsets("pitch", 2.87)
     {'road_front': 2.87, 'road_rear': 0.0}
     """
-    from .vehicle import build_model, group_matrix
+    from roadss.vehicle import build_model, group_matrix
 
     offsets = group_matrix(model) @ np.array([wheelbase, wheelbase, 0.0, 0.0])
     return {name: float(o) for name, o in zip(build_model(model).input_names, offsets)}
@@ -121,11 +121,11 @@ class RoadEstimate:
     speed_range : (float, float) or None
         Lowest and highest measured speed [m/s]; None at constant speed.
     source : dict or None
-        How a vehicle log was read (:func:`roadss.logs.read_log`'s report): channels, units,
+        How a vehicle log was read (:func:`roadss.io.logs.read_log`'s report): channels, units,
         rates, resampling.
     identified : dict or None
         What was identified from the drive
-        (:meth:`roadss.identification.Identification.summary`).
+        (:meth:`roadss.identify.identification.Identification.summary`).
     """
 
     time: np.ndarray
@@ -160,7 +160,7 @@ class RoadEstimate:
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
             ``distance_m``, ``source`` for a vehicle log, and ``identified`` (what was identified
-            from the drive: :meth:`roadss.identification.Identification.summary`).
+            from the drive: :meth:`roadss.identify.identification.Identification.summary`).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -201,7 +201,7 @@ class RoadEstimate:
         roads : ndarray, shape (n_roads, n_grid)
             Elevations [m].
         """
-        from .road.distance import to_uniform_distance
+        from roadss.road.distance import to_uniform_distance
 
         return to_uniform_distance(self.distance - self.distance[0], self.roads)
 
@@ -230,10 +230,10 @@ class RoadEstimate:
         tuple of Path
             ``profile.csv``, ``profile_distance.csv``, ``summary.json``, ``profile.erd`` (the
             roads of ``profile_distance.csv`` as an ERD file) and ``report.png``
-            (:func:`roadss.plotting.report_figure`).
+            (:func:`roadss.workflows.plotting.report_figure`).
         """
-        from .files import write_columns
-        from .validation import check_choice
+        from roadss.core.files import write_columns
+        from roadss.core.validation import check_choice
 
         check_choice("format", format, ("csv", "parquet"))
 
@@ -255,8 +255,8 @@ class RoadEstimate:
             **dict(zip(self.road_names, on_grid)),
             **self._positions(grid),
         }
-        from .plotting import report_figure
-        from .road.files import write_erd
+        from roadss.road.files import write_erd
+        from roadss.workflows.plotting import report_figure
 
         table = f".{format}"
         names = (
@@ -309,13 +309,13 @@ def estimate_road(
     """Estimate the road under a vehicle from its sensor data.
 
     The data are checked first: magnitudes that betray a unit mistake
-    (:func:`~roadss.sensor_checks.check_units`) and channels whose sign is the opposite of the
-    convention (:func:`~roadss.sensor_checks.check_signs`) are errors that name the channel.
+    (:func:`~roadss.estimate.sensor_checks.check_units`) and channels whose sign is the opposite of the
+    convention (:func:`~roadss.estimate.sensor_checks.check_signs`) are errors that name the channel.
 
     Parameters
     ----------
     sensors : SensorData
-        Full-car sensor channels (e.g. from :func:`roadss.sensors.read_sensor_csv`).
+        Full-car sensor channels (e.g. from :func:`roadss.io.sensors.read_sensor_csv`).
     speed : float, optional
         Constant speed [m/s]; default the measured ``sensors.speed`` (per sample), which a given
         value overrides.
@@ -325,7 +325,7 @@ def estimate_road(
         :class:`~roadss.estimate.road_ica.RoadICA` (defaults), Kalman filter, or RTS smoother.
     identify : {"none", "payload", "all"} or sequence of str, optional
         Kalman methods: what to identify from the drive first
-        (:func:`roadss.identification.identify_vehicle`); default ``"payload"`` for them and
+        (:func:`roadss.identify.identification.identify_vehicle`); default ``"payload"`` for them and
         ``"none"`` for ICA.
     random_state : int
         ICA seed.
@@ -349,15 +349,15 @@ def estimate_road(
 
     Examples
     --------
-    >>> from roadss.scenario import DriveSettings, drive
+    >>> from roadss.simulation.scenario import DriveSettings, drive
     >>> sensors, _ = drive("C", 1, DriveSettings(duration=30.0), snr_db=20.0)
     >>> estimate = estimate_road(sensors, speed=15.0)
     >>> estimate.road_names, estimate.road_class
     (('road_fl', 'road_fr', 'road_rl', 'road_rr'), 'C')
     """
-    from . import sensor_checks
-    from .road.distance import along_distance, distance_from_speed
-    from .vehicle import FullCarParams
+    from roadss.estimate import sensor_checks
+    from roadss.road.distance import along_distance, distance_from_speed
+    from roadss.vehicle import FullCarParams
 
     estimator = make_estimator(
         method,
@@ -441,7 +441,7 @@ def _identified(estimator):
 
 def _segment_classes(road, dx, segments):
     """The ISO class of each IRI segment of a road on a uniform grid (None where too short)."""
-    from .road.iso8608 import ESTIMATE_BAND, classify_road
+    from roadss.road.iso8608 import ESTIMATE_BAND, classify_road
 
     out = []
     for seg in segments:

@@ -27,8 +27,8 @@ from functools import lru_cache
 import numpy as np
 from scipy import linalg
 
-from ..recurrence import discrete_recurrence, free_response, quadratic_sum
-from .augment import AugmentedModel
+from roadss.core.recurrence import discrete_recurrence, free_response, quadratic_sum
+from roadss.filter.augment import AugmentedModel
 
 __all__ = ["steady_state_covariance", "SteadyStateFilter", "filterpy_filter"]
 
@@ -175,7 +175,7 @@ class SteadyStateFilter:
         by the trend input u, with u[k+1] = u[k] + w (w constant: the drift's slope): state
         (p, u, w), p[k+1] = M p[k] + F K u[k], innovation u - H p. So A's blocks are
         X0' Q X0 for the initial states X0 of the columns and Q the sum of the squared
-        output map over the record (:func:`roadss.recurrence.quadratic_sum`)."""
+        output map over the record (:func:`roadss.core.recurrence.quadratic_sum`)."""
         key = (n_time, trend)
         if key in self._start_cache:
             return self._start_cache[key]

@@ -18,14 +18,14 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from .estimate import RoadICA
-from .files import save_figure, write_table
-from .metrics import compare
-from .plotting import bode_figure, metric_curves_figure, psd_figure, traces_figure
-from .registry import MODEL_NAMES
-from .scenario import DriveSettings, drive, evaluate, scenario_seed
-from .sensors import observation_set
-from .vehicle import build_model, modal_analysis
+from roadss.core.files import save_figure, write_table
+from roadss.core.metrics import compare
+from roadss.core.registry import MODEL_NAMES
+from roadss.estimate import RoadICA
+from roadss.io.sensors import observation_set
+from roadss.simulation.scenario import DriveSettings, drive, evaluate, scenario_seed
+from roadss.vehicle import build_model, modal_analysis
+from roadss.workflows.plotting import bode_figure, metric_curves_figure, psd_figure, traces_figure
 
 __all__ = [
     "PAPER_TABLE2_HZ",
@@ -102,14 +102,14 @@ class ReproductionConfig:
     n_seeds : int
         Realisations per scenario.
     drive : DriveSettings
-        Recording of every drive (:class:`~roadss.scenario.DriveSettings`; default 60 s at
+        Recording of every drive (:class:`~roadss.simulation.scenario.DriveSettings`; default 60 s at
         200 Hz and 15 m/s after 5 s of settling).
     snr_db : tuple of float
         SNR values of the noise study (Fig. 11) [dB].
     mass_factors : tuple of float
         Sprung-mass factors of the payload study (Fig. 12).
     seed : int
-        Base seed (:func:`~roadss.scenario.scenario_seed`).
+        Base seed (:func:`~roadss.simulation.scenario.scenario_seed`).
     """
 
     n_seeds: int = 5
@@ -189,7 +189,7 @@ def estimate_scenario(
     -------
     list of dict
         Keys ``road_class``, ``seed``, ``model``, ``excitation``, the metrics of
-        :func:`~roadss.scenario.evaluate`, ``fit_s``, ``converged`` (False when the ICA warned),
+        :func:`~roadss.simulation.scenario.evaluate`, ``fit_s``, ``converged`` (False when the ICA warned),
         and ``estimate``, ``truth``, ``time`` (arrays).
     """
     sensors, inputs = drive(road_class, seed, cfg.drive, mass_factor, snr_db)
@@ -384,8 +384,8 @@ def rotation_table(cfg, n_random: int = 200) -> list:
         Per drive: ``ica_best_mac``, the mean and 10/90 % quantiles of the random rotations' best
         MAC, ``span_best_mac`` and the largest source ``source_kurtosis``.
     """
-    from .estimate import integrate_twice, whiten
-    from .road import reduced_inputs
+    from roadss.estimate import integrate_twice, whiten
+    from roadss.road import reduced_inputs
 
     rng = np.random.default_rng(cfg.seed)
     table = []
@@ -559,7 +559,7 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
     written += write_table(_curve_rows(mass, cfg.mass_factors, "mass_factor"), out / "mass.csv")
     bar.close()
     elapsed = time.perf_counter() - t_start
-    from .files import write_text
+    from roadss.core.files import write_text
 
     written.append(write_text(out / "README.md", _summary(cfg, quick, elapsed)))
     return written

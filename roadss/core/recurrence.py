@@ -6,7 +6,7 @@ from functools import cache
 
 import numpy as np
 
-from .compiled import jit
+from roadss.core.compiled import jit
 
 __all__ = ["BLOCK", "discrete_recurrence", "free_response", "quadratic_sum", "real_modal_form"]
 

@@ -4,8 +4,8 @@ The Kalman methods need the road's level before they run (it sets the road prior
 known and the speed constant, the measurements are a stationary Gaussian process whose spectrum
 is, per frequency, Sigma(f) = g T P S1 P^H T^H + R: T the car's transfer from its road inputs
 to the sensors, P the tracks' map to the wheels (the rear wheels a wheelbase later,
-:func:`~roadss.estimate.preview.track_transfer`), S1 the ISO shaping filter's spectrum at
-Gd(n0) = 1 m^3 (:func:`~roadss.estimate.preview.road_spectrum`), R the white sensor noise and g
+:func:`~roadss.filter.preview.track_transfer`), S1 the ISO shaping filter's spectrum at
+Gd(n0) = 1 m^3 (:func:`~roadss.filter.preview.road_spectrum`), R the white sensor noise and g
 the level. The level maximises the Whittle likelihood -sum_f (log det Sigma + Z^H Sigma^-1 Z)
 of the record's tapered transform Z over the frequencies of the class band (its wavelengths at
 the speed). Whitened by R, Sigma is I + g S1 B B^H with B = R^(-1/2) T P; B B^H has as many
@@ -28,9 +28,9 @@ from functools import lru_cache
 import numpy as np
 from scipy import fft, optimize, signal
 
-from ..road.iso8608 import ESTIMATE_BAND, class_gd_n0
-from ..validation import check_positive
-from ..vehicle.models import VehicleModel
+from roadss.core.validation import check_positive
+from roadss.road.iso8608 import ESTIMATE_BAND, class_gd_n0
+from roadss.vehicle.models import VehicleModel
 
 __all__ = ["SEGMENT", "tapered_spectrum", "band_spectrum", "track_response", "road_level"]
 
@@ -126,7 +126,7 @@ def track_response(model: VehicleModel, sensors, omega, speed: float) -> np.ndar
     ndarray, shape (n_freq, n_sensors, n_tracks)
         The transfer (from each road input for a model without preview).
     """
-    from .preview import _transfer, track_transfer
+    from roadss.filter.preview import _transfer, track_transfer
 
     wheelbase = getattr(model.params, "wheelbase", None)
     return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
@@ -139,7 +139,7 @@ SEGMENT = 10.0
 def _terms(model, sensors, r, fs, speed, n_low, spectrum, transfer):
     """The likelihood's scalar terms of one stationary piece: lam (per unit level) and |w|^2,
     each of shape (n_freq, n_tracks), and the taper's variance factor."""
-    from .preview import road_spectrum
+    from roadss.filter.preview import road_spectrum
 
     Z, omega, variance_factor = spectrum
     if transfer is None:

@@ -10,8 +10,8 @@ import warnings
 
 import numpy as np
 
-from . import __version__
-from .registry import (
+from roadss import __version__
+from roadss.core.registry import (
     CLASS_CONVENTIONS,
     GENERATORS,
     IDENTIFY,
@@ -20,7 +20,7 @@ from .registry import (
     ROAD_AMPLITUDES,
     ROAD_CLASSES,
 )
-from .road.files import UNITS
+from roadss.road.files import UNITS
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,7 +34,7 @@ def _vehicle(args):
     """The car of ``--vehicle FILE``, checked against ``--model`` (None without a file)."""
     if args.vehicle is None:
         return None
-    from .vehicle import read_vehicle
+    from roadss.vehicle import read_vehicle
 
     vehicle = read_vehicle(args.vehicle)
     if vehicle.model != args.model:
@@ -43,7 +43,7 @@ def _vehicle(args):
             f"--model {vehicle.model}"
         )
     if not vehicle.linear and getattr(args, "method", None) == "ica":
-        from .validation import DataWarning
+        from roadss.core.validation import DataWarning
 
         warnings.warn(
             f"{args.vehicle} has nonlinear springs or dampers: ICA uses the linearised car "
@@ -71,7 +71,7 @@ def _print_modes(name, result) -> None:
 
 
 def _cmd_vehicle_template(args) -> int:
-    from .vehicle import vehicle_template
+    from roadss.vehicle import vehicle_template
 
     vehicle_template(args.model).write(args.out)
     print(
@@ -81,7 +81,7 @@ def _cmd_vehicle_template(args) -> int:
 
 
 def _cmd_vehicle_check(args) -> int:
-    from .vehicle import build_model, modal_analysis, read_vehicle
+    from roadss.vehicle import build_model, modal_analysis, read_vehicle
 
     vehicle = read_vehicle(args.file)
     kind = (
@@ -93,7 +93,7 @@ def _cmd_vehicle_check(args) -> int:
 
 
 def _cmd_modal(args) -> int:
-    from .vehicle import build_model, modal_analysis
+    from roadss.vehicle import build_model, modal_analysis
 
     result = modal_analysis(build_model(args.model, _vehicle_params(args)))
     if args.json:
@@ -116,7 +116,7 @@ def _write_run(write, args, pointer: str, **options) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from .reproduction import reproduce
+    from roadss.workflows.reproduction import reproduce
 
     return _write_run(
         reproduce, args, f"summary: {args.out}/README.md, Table 4: {args.out}/table4.md"
@@ -124,7 +124,7 @@ def _cmd_reproduce(args) -> int:
 
 
 def _cmd_road_generate(args) -> int:
-    from .road import generate_road
+    from roadss.road import generate_road
 
     profile = generate_road(
         args.road_class,
@@ -136,7 +136,7 @@ def _cmd_road_generate(args) -> int:
         amplitudes=args.amplitudes,
     )
     if str(args.out).lower().endswith(".erd"):
-        from .road.files import write_erd
+        from roadss.road.files import write_erd
 
         write_erd(
             args.out,
@@ -161,8 +161,8 @@ _MAX_IRI = 50.0
 
 def _warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
     """Warn, in one line, about a profile's measures that no road in metres would give."""
-    from .road.iso8608 import class_gd_n0
-    from .validation import DataWarning
+    from roadss.core.validation import DataWarning
+    from roadss.road.iso8608 import class_gd_n0
 
     beyond_h = 4 * class_gd_n0("H")  # a class above the top class's geometric mean
     if (gd_n0 is not None and gd_n0 > beyond_h) or (iri is not None and iri > _MAX_IRI):
@@ -180,8 +180,8 @@ def _warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
 
 
 def _cmd_road_classify(args) -> int:
-    from .road import classify_road
-    from .road.distance import to_uniform_distance
+    from roadss.road import classify_road
+    from roadss.road.distance import to_uniform_distance
 
     profile, tracks = _read_profile_args(args)
     if not profile.uniform and not args.resample:
@@ -211,11 +211,11 @@ def _read_sensors(args):
     """The sensors of ``args.sensors`` (a sensor CSV or a vehicle log) and the log's report."""
     from pathlib import Path
 
-    from .sensors import read_sensor_csv
+    from roadss.io.sensors import read_sensor_csv
 
     source = None
     if args.channels is not None or Path(args.sensors).suffix.lower() != ".csv" or args.fs:
-        from .logs import read_channel_map, read_log
+        from roadss.io.logs import read_channel_map, read_log
 
         channels = None if args.channels is None else read_channel_map(args.channels)
         sensors, source = read_log(args.sensors, channels, fs=args.fs)
@@ -238,7 +238,7 @@ def _print_identified(summary) -> None:
 def _cmd_estimate(args) -> int:
     import dataclasses
 
-    from .pipeline import estimate_road
+    from roadss.workflows.pipeline import estimate_road
 
     sensors, source = _read_sensors(args)
     est = estimate_road(
@@ -282,15 +282,15 @@ def _cmd_estimate(args) -> int:
 
 
 def _cmd_identify(args) -> int:
-    from .identification import identify_vehicle
-    from .sensor_checks import check_units
-    from .sensors import observation_set
+    from roadss.estimate.sensor_checks import check_units
+    from roadss.identify.identification import identify_vehicle
+    from roadss.io.sensors import observation_set
 
     sensors, _ = _read_sensors(args)
     check_units(sensors)
     reference = None
     if args.reference is not None:
-        from .road.files import read_profile
+        from roadss.road.files import read_profile
 
         reference = read_profile(args.reference, units=args.units)
     speed = args.speed if args.speed is not None else sensors.speed
@@ -312,7 +312,7 @@ def _cmd_identify(args) -> int:
     )
     _print_identified(found.summary())
     if found.at_bounds:
-        from .validation import DataWarning
+        from roadss.core.validation import DataWarning
 
         warnings.warn(
             f"{', '.join(found.at_bounds)} ended at a bound (a factor 1/3 or 3 on the prior, or a "
@@ -325,12 +325,12 @@ def _cmd_identify(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
-    from .drive_simulation import simulate_drive
+    from roadss.simulation.drives import simulate_drive
 
     args.model = "full"
     tracks = None
     if args.road is not None:
-        from .road import RoadProfile
+        from roadss.road import RoadProfile
 
         profile, named = _read_profile_args(args, args.road)
         distance = profile.distance - profile.distance[0]
@@ -359,7 +359,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .comparison import write_comparison
+    from roadss.workflows.comparison import write_comparison
 
     args.model = "full"
     return _write_run(
@@ -371,7 +371,7 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_iri(args) -> int:
-    from .road import iri, track_pair_iri
+    from roadss.road import iri, track_pair_iri
 
     profile, tracks = _read_profile_args(args)
     options = dict(distance=profile.distance, segment_length=args.segment, start=args.start)
@@ -407,7 +407,7 @@ def _cmd_iri(args) -> int:
 
 
 def _cmd_study(args) -> int:
-    from .study import load_study, run_study
+    from roadss.workflows.study import load_study, run_study
 
     cfg = load_study(args.config)
     address = args.address
@@ -423,7 +423,7 @@ def _cmd_study(args) -> int:
             progress=not args.quiet,
         )
     except KeyboardInterrupt:
-        from .study import read_results
+        from roadss.workflows.study import read_results
 
         print(
             f"roadss study: interrupted; {len(read_results(args.out))} scenarios are saved "
@@ -441,7 +441,7 @@ def _cmd_study(args) -> int:
 
 
 def _cmd_study_report(args) -> int:
-    from .study import study_report
+    from roadss.workflows.study import study_report
 
     for path in study_report(args.folder):
         print(path)
@@ -515,7 +515,7 @@ def _vehicle_option(p, what="") -> None:
 def _read_profile_args(args, path=None):
     """The profile file of a command (``path``, default ``args.profile``) and the tracks it
     names (one, or a left and a right)."""
-    from .road.files import read_profile
+    from roadss.road.files import read_profile
 
     path = args.profile if path is None else path
     profile = read_profile(path, units=args.units, distance_units=args.distance_units)
@@ -529,7 +529,7 @@ def _read_profile_args(args, path=None):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``roadss`` command."""
-    from .study import SCHEDULERS
+    from roadss.workflows.study import SCHEDULERS
 
     parser = _Parser(prog="roadss", description="Road profile estimation from vehicle responses.")
     parser.add_argument("--version", action="version", version=f"roadss {__version__}")
@@ -917,8 +917,8 @@ def main(argv=None) -> int:
     """Entry point; returns the exit status (2 on bad input, with one line on stderr)."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    from .threads import one_blas_thread
-    from .validation import DataWarning
+    from roadss.core.threads import one_blas_thread
+    from roadss.core.validation import DataWarning
 
     command = " ".join(c for c in (args.command, getattr(args, "road_command", None)) if c)
 

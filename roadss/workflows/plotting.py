@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from .vehicle.modal import frequency_response
+from roadss.vehicle.modal import frequency_response
 
 __all__ = [
     "FHWA_IRI_BANDS",
@@ -62,7 +62,7 @@ def traces_figure(rows, window_s: float = 10.0) -> Figure:
     Parameters
     ----------
     rows : list of dict
-        Rows of :func:`roadss.reproduction.estimate_scenario` (keys ``time``, ``truth``,
+        Rows of :func:`roadss.workflows.reproduction.estimate_scenario` (keys ``time``, ``truth``,
         ``estimate``, ``road_class``, ``model``, ``excitation``, ``mac_band``).
     window_s : float
         Length of the shown window [s].
@@ -118,7 +118,7 @@ def psd_figure(rows, fs: float) -> Figure:
     matplotlib.figure.Figure
         One panel per model.
     """
-    from .metrics import psd
+    from roadss.core.metrics import psd
 
     models = [m for m in ("quarter", "pitch", "roll") if any(r["model"] == m for r in rows)]
     fig = Figure(figsize=(5 * len(models), 4.2), layout="constrained")
@@ -222,7 +222,7 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     Parameters
     ----------
     estimate : RoadEstimate
-        An estimate (:func:`roadss.pipeline.estimate_road`).
+        An estimate (:func:`roadss.workflows.pipeline.estimate_road`).
     thresholds : (float, float)
         IRI limits [m/km] of good/acceptable and acceptable/poor; default the FHWA's for
         highways (:data:`FHWA_IRI_BANDS`). Agencies' bands differ: give yours.
@@ -232,7 +232,7 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     matplotlib.figure.Figure
         Three panels sharing the distance axis.
     """
-    from .registry import ROAD_CLASSES
+    from roadss.core.registry import ROAD_CLASSES
 
     good, poor = thresholds
     if not 0 < good < poor:

@@ -109,7 +109,7 @@ def read_channel_map(path) -> ChannelMap:
     ChannelMap
         The map.
     """
-    from .files import read_toml
+    from roadss.core.files import read_toml
 
     data = read_toml(path, "channel map")
     table = data.get("channels")
@@ -275,8 +275,8 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
     """
     from scipy import interpolate, signal
 
-    from .sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
-    from .validation import check_positive
+    from roadss.core.validation import check_positive
+    from roadss.io.sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
 
     path = Path(path)
     if not path.is_file():

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..recurrence import discrete_recurrence
-from ..vehicle.models import VehicleModel
-from ..vehicle.residual import residual_forces
+from roadss.core.recurrence import discrete_recurrence
+from roadss.vehicle.models import VehicleModel
+from roadss.vehicle.residual import residual_forces
 
 __all__ = ["ResidualResponse"]
 
@@ -35,7 +35,7 @@ class ResidualResponse:
     """
 
     def __init__(self, vehicle, model: VehicleModel, sensors, fs: float):
-        from ..simulation import foh_matrices
+        from roadss.simulation.linear import foh_matrices
 
         self.residuals = residual_forces(vehicle, model)
         A, _ = model.state_matrices()

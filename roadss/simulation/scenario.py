@@ -20,9 +20,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from .metrics import DEFAULT_BAND_M, compare, ef_level, ef_pointwise
-from .registry import ROAD_AMPLITUDES, ROAD_CLASSES
-from .validation import check_choice, check_positive
+from roadss.core.metrics import DEFAULT_BAND_M, compare, ef_level, ef_pointwise
+from roadss.core.registry import ROAD_AMPLITUDES, ROAD_CLASSES
+from roadss.core.validation import check_choice, check_positive
 
 __all__ = ["DriveSettings", "scenario_seed", "noise_stream", "drive", "Evaluation", "evaluate"]
 
@@ -112,10 +112,10 @@ def noise_stream(seed: int) -> np.random.Generator:
 
 @lru_cache(maxsize=64)
 def _clean_drive(road_class, seed, settings, mass_factor):
-    from .road import paper_excitation
-    from .sensors import SensorData
-    from .simulation import simulate
-    from .vehicle import FullCarParams, full_car, scale_sprung_mass
+    from roadss.io.sensors import SensorData
+    from roadss.road import paper_excitation
+    from roadss.simulation.linear import simulate
+    from roadss.vehicle import FullCarParams, full_car, scale_sprung_mass
 
     exc = paper_excitation(
         road_class,
@@ -241,7 +241,7 @@ def evaluate(estimator, sensors, inputs, settings: DriveSettings) -> Evaluation:
     Parameters
     ----------
     estimator : RoadICA or KalmanRoadEstimator
-        Unfitted estimator (e.g. :func:`roadss.registry.make_estimator`).
+        Unfitted estimator (e.g. :func:`roadss.estimate.factory.make_estimator`).
     sensors : SensorData
         Full-car sensors of the drive.
     inputs : array_like, shape (4, n_time)
@@ -256,7 +256,7 @@ def evaluate(estimator, sensors, inputs, settings: DriveSettings) -> Evaluation:
 
     Examples
     --------
-    >>> from roadss.registry import make_estimator
+    >>> from roadss.estimate.factory import make_estimator
     >>> settings = DriveSettings(duration=20.0)
     >>> sensors, inputs = drive("C", 1, settings)
     >>> result = evaluate(make_estimator("rts", "quarter"), sensors, inputs, settings)
@@ -265,8 +265,8 @@ def evaluate(estimator, sensors, inputs, settings: DriveSettings) -> Evaluation:
     """
     from sklearn.exceptions import ConvergenceWarning
 
-    from .road import reduced_inputs
-    from .sensors import observation_set
+    from roadss.io.sensors import observation_set
+    from roadss.road import reduced_inputs
 
     obs = observation_set(sensors, estimator.model)
     truth = _centred(reduced_inputs(inputs, estimator.model))

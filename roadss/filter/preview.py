@@ -24,9 +24,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..road.iso8608 import N0
-from ..vehicle.models import VehicleModel
-from .augment import sensor_rows
+from roadss.filter.augment import sensor_rows
+from roadss.road.iso8608 import N0
+from roadss.vehicle.models import VehicleModel
 
 __all__ = [
     "PREVIEW_TRACKS",
@@ -300,7 +300,7 @@ def preview_roads_varying(
     """
     from scipy import fft, sparse
 
-    from ..road.distance import distance_from_speed
+    from roadss.road.distance import distance_from_speed
 
     roads = model.input_names
     front, rear = _track_rows(model)
@@ -437,7 +437,7 @@ def _butter_design(order, cutoff, btype, fs):
 def band_difference(interior, ends, fs: float, band) -> np.ndarray:
     """``interior - ends`` inside ``band``: what :func:`blend_ends` adds to ``ends``.
 
-    The low-pass part runs on the worker thread (:func:`roadss.threads.background`): call it
+    The low-pass part runs on the worker thread (:func:`roadss.core.threads.background`): call it
     from another thread.
 
     Parameters
@@ -457,7 +457,7 @@ def band_difference(interior, ends, fs: float, band) -> np.ndarray:
     """
     from scipy import signal
 
-    from ..threads import background
+    from roadss.core.threads import background
 
     difference = np.asarray(interior, dtype=float) - np.asarray(ends, dtype=float)
     low, high = band
@@ -492,8 +492,8 @@ def blend_ends(
     that differ only by their errors: the blend is ``ends + w band_difference(interior, ends)``
     with ``w = end_weight(...)``. An ``interior`` solved on the record decimated by ``factor``
     (it carries nothing above ``f_pass``) meets ``ends`` decimated the same way
-    (:func:`roadss.resampling.decimate`), and the band difference is interpolated back, half
-    of the rows on the worker thread (:func:`roadss.threads.by_rows`; all of them here when
+    (:func:`roadss.core.resampling.decimate`), and the band difference is interpolated back, half
+    of the rows on the worker thread (:func:`roadss.core.threads.by_rows`; all of them here when
     ``on_coarse`` runs there meanwhile): call it from another thread.
 
     Parameters
@@ -525,8 +525,8 @@ def blend_ends(
     result
         ``on_coarse(coarse)`` (None without it).
     """
-    from ..resampling import decimate, interpolate
-    from ..threads import background, by_rows
+    from roadss.core.resampling import decimate, interpolate
+    from roadss.core.threads import background, by_rows
 
     ends = np.asarray(ends, dtype=float)
     n_time = ends.shape[1]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..metrics import psd
+from roadss.core.metrics import psd
 
 __all__ = ["measurement_covariance", "noise_floor"]
 

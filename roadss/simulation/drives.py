@@ -1,7 +1,7 @@
 """Test data for a user's car: a drive over an ISO road or a measured profile, as files.
 
 The car (a vehicle file's, nonlinear or not) is simulated by
-:func:`roadss.nonlinear_simulation.simulate_nonlinear` at an internal rate of at least
+:func:`roadss.simulation.nonlinear.simulate_nonlinear` at an internal rate of at least
 :data:`INTERNAL_RATE` (a whole multiple of the output rate), and the sensors are its samples at
 the output rate: what an ideal data logger would record. The record starts in steady state:
 ``settle`` seconds are simulated first and dropped (over a measured profile they are its first
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .validation import check_positive
+from roadss.core.validation import check_positive
 
 __all__ = ["INTERNAL_RATE", "Drive", "check_drive_vehicle", "simulate_drive", "vehicle_drive"]
 
@@ -58,7 +58,7 @@ class Drive:
         """
         from pathlib import Path
 
-        from .files import atomic_path, write_columns
+        from roadss.core.files import atomic_path, write_columns
 
         out = Path(out)
         if out.exists() and not out.is_dir():
@@ -130,11 +130,11 @@ def simulate_drive(
     >>> drive.sensors.names[:2], drive.roads.shape
     (('body_acc', 'defl_fl'), (4, 401))
     """
-    from .nonlinear_simulation import simulate_nonlinear
-    from .road import paper_excitation, wheel_inputs
-    from .scenario import noise_stream
-    from .sensors import SensorData
-    from .vehicle import vehicle_template
+    from roadss.io.sensors import SensorData
+    from roadss.road import paper_excitation, wheel_inputs
+    from roadss.simulation.nonlinear import simulate_nonlinear
+    from roadss.simulation.scenario import noise_stream
+    from roadss.vehicle import vehicle_template
 
     vehicle = vehicle_template("full") if vehicle is None else vehicle
     if vehicle.model != "full":
@@ -208,7 +208,7 @@ def check_drive_vehicle(vehicle, models, what: str, models_full: str) -> None:
 
 
 def vehicle_drive(vehicle, road_class: str, seed: int, settings, mass_factor=1.0, snr_db=None):
-    """A study's or comparison's drive of ``vehicle`` (as :func:`roadss.scenario.drive`'s).
+    """A study's or comparison's drive of ``vehicle`` (as :func:`roadss.simulation.scenario.drive`'s).
 
     Parameters
     ----------

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import linalg
 
-from ..road.iso8608 import N0
-from ..validation import check_positive
-from ..vehicle.models import VehicleModel
+from roadss.core.validation import check_positive
+from roadss.road.iso8608 import N0
+from roadss.vehicle.models import VehicleModel
 
 __all__ = ["AugmentedModel", "augment", "sensor_rows"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-from .validation import check_positive, check_signal
+from roadss.core.validation import check_positive, check_signal
 
 __all__ = [
     "mac",

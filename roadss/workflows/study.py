@@ -19,9 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .metrics import DEFAULT_BAND_M
-from .registry import ESTIMATORS, MODEL_NAMES, ROAD_AMPLITUDES, ROAD_CLASSES
-from .validation import check_choice
+from roadss.core.metrics import DEFAULT_BAND_M
+from roadss.core.registry import ESTIMATORS, MODEL_NAMES, ROAD_AMPLITUDES, ROAD_CLASSES
+from roadss.core.validation import check_choice
 
 __all__ = [
     "StudyConfig",
@@ -59,21 +59,21 @@ class StudyConfig:
     mass_factors : tuple of float
         Sprung-mass factors of the real car.
     models : tuple of str
-        Models estimated (:data:`roadss.registry.MODEL_NAMES`).
+        Models estimated (:data:`roadss.core.registry.MODEL_NAMES`).
     methods : tuple of str
-        Estimators run (keys of :data:`roadss.registry.ESTIMATORS`).
+        Estimators run (keys of :data:`roadss.core.registry.ESTIMATORS`).
     settle : float
         Simulated and discarded time before the record [s].
     band_m : (float, float)
         Wavelength band [m] of the banded metrics.
     base_seed : int
-        Base seed (:func:`roadss.scenario.scenario_seed`).
+        Base seed (:func:`roadss.simulation.scenario.scenario_seed`).
     road_amplitudes : {"random", "fixed"}
         Harmonic amplitudes of the tracks: Rayleigh-distributed by default, so the roads of a
         class vary in rms as a Gaussian process's do; ``"fixed"`` for the paper's roads.
     vehicle : str, optional
         A full-car vehicle file (relative paths from the study file's folder): the drives are
-        that car's (:func:`roadss.drive_simulation.simulate_drive`, nonlinear parts included)
+        that car's (:func:`roadss.simulation.drives.simulate_drive`, nonlinear parts included)
         and the estimators use it; only the ``full`` model then.
     """
 
@@ -126,7 +126,7 @@ class StudyConfig:
             if v is not None:
                 _check_number("snr_db", v, "numbers [dB] or 'none'", lambda v: True)
         if self.vehicle is not None:
-            from .drive_simulation import check_drive_vehicle
+            from roadss.simulation.drives import check_drive_vehicle
 
             check_drive_vehicle(self.car(), self.models, "a study", 'models = ["full"]')
 
@@ -140,7 +140,7 @@ class StudyConfig:
         """
         if self.vehicle is None:
             return None
-        from .vehicle import read_vehicle
+        from roadss.vehicle import read_vehicle
 
         if not isinstance(self.vehicle, str):
             raise ValueError(f"vehicle must be a file name, got {self.vehicle!r}")
@@ -169,7 +169,7 @@ def load_study(path) -> StudyConfig:
     StudyConfig
         The validated grid.
     """
-    from .files import read_toml
+    from roadss.core.files import read_toml
 
     path = Path(path)
     data = read_toml(path, "study file")
@@ -210,7 +210,7 @@ def scenarios(cfg: StudyConfig) -> list:
         One dict per scenario: class, seed, speed, record, SNR, mass, models, methods, band,
         road amplitudes.
     """
-    from .scenario import scenario_seed
+    from roadss.simulation.scenario import scenario_seed
 
     car = cfg.car()
     vehicle = {} if car is None else {"vehicle": car.to_toml()}
@@ -270,8 +270,8 @@ def run_scenario(scenario: dict) -> dict:
         The scenario's parameters, ``key``, ``error`` (empty when it ran), per estimator
         ``{model}.{method}.{metric}``, and ``scenario_s``.
     """
-    from .registry import make_estimator
-    from .scenario import DriveSettings, drive, evaluate
+    from roadss.estimate.factory import make_estimator
+    from roadss.simulation.scenario import DriveSettings, drive, evaluate
 
     row = {
         "key": scenario_key(scenario),
@@ -293,8 +293,8 @@ def run_scenario(scenario: dict) -> dict:
         )
         car = None
         if "vehicle" in scenario:
-            from .drive_simulation import vehicle_drive
-            from .vehicle import vehicle_from_toml
+            from roadss.simulation.drives import vehicle_drive
+            from roadss.vehicle import vehicle_from_toml
 
             car = vehicle_from_toml(scenario["vehicle"])
             sensors, inputs = vehicle_drive(
@@ -385,7 +385,7 @@ _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THR
 
 def _local_map(todo, workers):
     if workers == 1:
-        from .threads import one_blas_thread
+        from roadss.core.threads import one_blas_thread
 
         with one_blas_thread():
             for s in todo:
@@ -461,7 +461,7 @@ def run_study(
     """
     from tqdm.auto import tqdm
 
-    from .files import write_text
+    from roadss.core.files import write_text
 
     if scheduler not in SCHEDULERS:
         raise ValueError(f"scheduler must be one of {', '.join(SCHEDULERS)}; got {scheduler!r}")
@@ -530,7 +530,7 @@ def study_report(folder) -> list:
     """
     from matplotlib.figure import Figure
 
-    from .files import save_figure, write_table
+    from roadss.core.files import save_figure, write_table
 
     folder = Path(folder)
     rows = read_results(folder)

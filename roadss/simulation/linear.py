@@ -8,9 +8,9 @@ import control
 import numpy as np
 from scipy import linalg
 
-from .recurrence import discrete_recurrence
-from .validation import check_choice, check_signal
-from .vehicle.models import VehicleModel
+from roadss.core.recurrence import discrete_recurrence
+from roadss.core.validation import check_choice, check_signal
+from roadss.vehicle.models import VehicleModel
 
 __all__ = [
     "SimulationResult",
@@ -84,7 +84,7 @@ class SimulationResult:
         path : str or Path
             Output CSV.
         """
-        from .files import atomic_path, write_columns
+        from roadss.core.files import atomic_path, write_columns
 
         frame = self.to_dataframe()
         with atomic_path(path) as tmp:
@@ -308,7 +308,7 @@ def series_system(
     control.StateSpace
         The interconnected system.
     """
-    from .road.iso8608 import shaping_filter
+    from roadss.road.iso8608 import shaping_filter
 
     if not isinstance(vehicle, VehicleModel):
         raise TypeError(f"vehicle must be a VehicleModel, got {type(vehicle).__name__}")

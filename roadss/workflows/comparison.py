@@ -13,10 +13,11 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from .drive_simulation import check_drive_vehicle, vehicle_drive
-from .files import save_figure, write_table
-from .registry import ESTIMATORS, make_estimator
-from .scenario import DriveSettings, drive, evaluate, scenario_seed
+from roadss.core.files import save_figure, write_table
+from roadss.core.registry import ESTIMATORS
+from roadss.estimate.factory import make_estimator
+from roadss.simulation.drives import check_drive_vehicle, vehicle_drive
+from roadss.simulation.scenario import DriveSettings, drive, evaluate, scenario_seed
 
 __all__ = [
     "ComparisonConfig",
@@ -29,7 +30,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ComparisonConfig:
-    """Grid of the comparison; every estimator of :data:`roadss.registry.ESTIMATORS` runs on it.
+    """Grid of the comparison; every estimator of :data:`roadss.core.registry.ESTIMATORS` runs on it.
 
     Attributes
     ----------
@@ -44,12 +45,12 @@ class ComparisonConfig:
     n_seeds : int
         Realisations per grid point.
     drive : DriveSettings
-        Recording of every drive (:class:`~roadss.scenario.DriveSettings`).
+        Recording of every drive (:class:`~roadss.simulation.scenario.DriveSettings`).
     seed : int
-        Base seed (:func:`~roadss.scenario.scenario_seed`).
+        Base seed (:func:`~roadss.simulation.scenario.scenario_seed`).
     vehicle : Vehicle, optional
         A full car of a vehicle file: the drives are that car's
-        (:func:`roadss.drive_simulation.vehicle_drive`) and the estimators use it.
+        (:func:`roadss.simulation.drives.vehicle_drive`) and the estimators use it.
     """
 
     models: tuple = ("quarter", "pitch", "roll", "full")
@@ -97,7 +98,7 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
     -------
     list of dict
         Keys ``road_class``, ``seed``, ``snr_db`` (``"none"`` when noise-free), ``mass_factor``,
-        ``model``, ``method`` (a key of :data:`~roadss.registry.ESTIMATORS`), ``road``, ``mac``,
+        ``model``, ``method`` (a key of :data:`~roadss.core.registry.ESTIMATORS`), ``road``, ``mac``,
         ``er``, ``ef``, ``mac_band``, ``er_band``, ``ef_band``, ``elapsed_s``, ``mass_found``.
     """
     total = (

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .validation import check_signal
-from .vehicle.models import FULL_CORNERS, group_matrix
+from roadss.core.validation import check_signal
+from roadss.vehicle.models import FULL_CORNERS, group_matrix
 
 __all__ = [
     "REQUIRED_COLUMNS",
@@ -70,7 +70,7 @@ class SensorData:
 
     @classmethod
     def from_simulation(cls, result, optional=(), speed=None) -> "SensorData":
-        """Sensor channels of a full-car :class:`~roadss.simulation.SimulationResult`.
+        """Sensor channels of a full-car :class:`~roadss.simulation.linear.SimulationResult`.
 
         Parameters
         ----------
@@ -81,7 +81,7 @@ class SensorData:
         speed : array_like, shape (n_time,), optional
             Speed of every sample [m/s], kept as ``speed``.
         """
-        from .road.distance import speed_profile
+        from roadss.road.distance import speed_profile
 
         names = REQUIRED_COLUMNS[1:] + tuple(optional)
         for n in names:
@@ -120,7 +120,7 @@ class SensorData:
         path : str or Path
             Output CSV.
         """
-        from .files import atomic_path, write_columns
+        from roadss.core.files import atomic_path, write_columns
 
         columns = {"time": self.time, **dict(zip(self.names, self.signals))}
         if self.speed is not None:

@@ -1,8 +1,8 @@
 """Grey-box identification of a car from its own drive: maximum likelihood of the innovations.
 
-The road-augmented model (:mod:`roadss.estimate.augment`) says how a car of given masses,
+The road-augmented model (:mod:`roadss.filter.augment`) says how a car of given masses,
 springs, dampers and tyres responds to an ISO-shaped random road of level Gd(n0). Its exact
-log-likelihood (:meth:`~roadss.estimate.steady_state.SteadyStateFilter.stationary_innovations`)
+log-likelihood (:meth:`~roadss.filter.steady_state.SteadyStateFilter.stationary_innovations`)
 is maximised over the log of chosen parameters and of Gd(n0), from the vehicle file's values
 (or the paper's car), inside bounds. The maximisation is Fisher scoring with a
 Levenberg-Marquardt safeguard: one run per parameter, at a small step, gives both the gradient
@@ -45,12 +45,12 @@ from pathlib import Path
 import numpy as np
 from scipy import signal
 
-from .estimate.augment import AugmentedModel, augment
-from .estimate.noise import measurement_covariance
-from .estimate.road_level import tapered_spectrum, track_response
-from .estimate.steady_state import SteadyStateFilter
-from .validation import check_choice, check_positive
-from .vehicle.characteristics import Bilinear, Linear
+from roadss.core.validation import check_choice, check_positive
+from roadss.filter.augment import AugmentedModel, augment
+from roadss.filter.noise import measurement_covariance
+from roadss.filter.road_level import tapered_spectrum, track_response
+from roadss.filter.steady_state import SteadyStateFilter
+from roadss.vehicle.characteristics import Bilinear, Linear
 
 __all__ = [
     "FIXED",
@@ -87,7 +87,7 @@ _STEP = 1e-5  # finite-difference step in the log of a parameter
 
 
 def _fields(model: str) -> tuple:
-    from .vehicle.files import PARAM_CLASSES
+    from roadss.vehicle.files import PARAM_CLASSES
 
     return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]))
 
@@ -193,7 +193,7 @@ def scaled_vehicle(vehicle, factors: dict):
     Vehicle
         The scaled car.
     """
-    from .vehicle.files import Vehicle
+    from roadss.vehicle.files import Vehicle
 
     values = dict(vehicle.values)
     for name, factor in factors.items():
@@ -327,7 +327,7 @@ class Identification:
         (Path, Path)
             The vehicle file and the JSON file.
         """
-        from .files import write_text
+        from roadss.core.files import write_text
 
         path = Path(path)
         report = path.with_suffix(".json")
@@ -346,7 +346,7 @@ class _Likelihood:
         self.names, self.n_low = names, n_low
 
     def model(self, theta) -> AugmentedModel:
-        from .vehicle.models import build_model
+        from roadss.vehicle.models import build_model
 
         factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
@@ -391,7 +391,7 @@ class _Whittle(_Likelihood):
 
     Per frequency of the record's Hann-tapered transform Z (normalised so that E[Z Z^H] is the
     per-sample spectrum), Z is complex Gaussian of covariance
-    Sigma = T P S P^H T^H + R (:mod:`roadss.estimate.preview`'s model): the log-likelihood is
+    Sigma = T P S P^H T^H + R (:mod:`roadss.filter.preview`'s model): the log-likelihood is
     -sum_f (log det Sigma + Z^H Sigma^-1 Z) over 0.2 Hz to 0.8 of the Nyquist frequency, and
     the Fisher information sum_f tr(Sigma^-1 dSigma_i Sigma^-1 dSigma_j)."""
 
@@ -403,8 +403,8 @@ class _Whittle(_Likelihood):
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood and the covariance per frequency at ``theta``."""
-        from .estimate.preview import road_spectrum
-        from .vehicle.models import build_model
+        from roadss.filter.preview import road_spectrum
+        from roadss.vehicle.models import build_model
 
         factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
@@ -496,7 +496,7 @@ def _maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
 
 def _reference_roads(reference, model, wheelbase, distance):
     """The reference road under each of the model's roads at each sample, and the samples."""
-    from .vehicle.models import group_matrix
+    from roadss.vehicle.models import group_matrix
 
     tracks = reference.tracks
     if "left" in tracks and "right" in tracks:
@@ -547,7 +547,7 @@ def identify_vehicle(
     Parameters
     ----------
     observations : Observations
-        Measured outputs of the model (:func:`roadss.sensors.observation_set`); each channel is
+        Measured outputs of the model (:func:`roadss.io.sensors.observation_set`); each channel is
         detrended first (offsets and drifts do not carry the dynamics).
     speed : float or array_like, shape (n_time,)
         Speed [m/s]; the road filter uses its mean.
@@ -573,7 +573,7 @@ def identify_vehicle(
         Bounds of each factor on the prior value (the road level is bounded by classes A-H).
     noise_floor_rel : float
         Lower bound of each channel's noise variance relative to its variance
-        (:func:`roadss.estimate.noise.measurement_covariance`).
+        (:func:`roadss.filter.noise.measurement_covariance`).
     n_low : float
         Shaping-filter cut-off [cycles/m].
     gd_n0 : float, optional
@@ -593,13 +593,13 @@ def identify_vehicle(
     Identification
         The identified car, the estimates with standard errors and correlations.
     """
-    from .road.iso8608 import class_gd_n0
-    from .sensors import Observations
-    from .vehicle.files import vehicle_template
+    from roadss.io.sensors import Observations
+    from roadss.road.iso8608 import class_gd_n0
+    from roadss.vehicle.files import vehicle_template
 
     if not isinstance(observations, Observations):
         raise TypeError(
-            "observations must be an Observations object (see roadss.sensors.observation_set)"
+            "observations must be an Observations object (see roadss.io.sensors.observation_set)"
         )
     model = observations.model
     vehicle = vehicle_template(model) if vehicle is None else vehicle
@@ -626,7 +626,7 @@ def identify_vehicle(
     if vehicle.linear:
         args = (vehicle, speed, rates, fixed, gd0, fit_road_level, log_bounds)
         return _identify(observations, *args, theta, *options)
-    from .estimate.kalman import KalmanRoadEstimator
+    from roadss.estimate.kalman import KalmanRoadEstimator
 
     check_positive("nonlinear_rounds", nonlinear_rounds)
     car, gd, ratio_se, start = vehicle, gd0, {}, dict(ratio)
@@ -675,9 +675,9 @@ def _damper_ratios(estimator, car, ratios, observations, speed, gd):
     b_j are a generalised least squares on the innovations of the stationary filter (linear in
     its data). Returns the measurements less every residual, the ratios and their standard
     errors."""
-    from .estimate.nonlinear import ResidualResponse
-    from .vehicle.files import Vehicle
-    from .vehicle.models import build_model
+    from roadss.filter.residual_response import ResidualResponse
+    from roadss.vehicle.files import Vehicle
+    from roadss.vehicle.models import build_model
 
     model = build_model(car.model, car.params())
     names, z = observations.names, np.asarray(observations.signals, dtype=float)
@@ -720,7 +720,7 @@ def _identify(
 ) -> Identification:
     """Maximise the likelihood of the linearised car over log factors on ``prior`` (and the log
     of Gd(n0) / gd0), from ``theta0``."""
-    from .road.iso8608 import class_gd_n0
+    from roadss.road.iso8608 import class_gd_n0
 
     reference, reference_noise, noise_floor_rel, n_low, likelihood = options
     data = _prepare(observations, speed, prior, reference, reference_noise, noise_floor_rel)
@@ -768,7 +768,7 @@ def _prepare(observations, speed, vehicle, reference, reference_noise, noise_flo
     """The record as the likelihood sees it: measurements (and reference roads) cut to the
     reference's span, decimated to about :data:`IDENTIFY_RATE`, detrended; the noise
     covariance, rate, mean speed, and (reference roads, their noise variance) or None."""
-    from .road.distance import distance_from_speed, speed_profile
+    from roadss.road.distance import distance_from_speed, speed_profile
 
     z = np.asarray(observations.signals, dtype=float)
     fs = 1.0 / float(observations.time[1] - observations.time[0])
@@ -777,7 +777,7 @@ def _prepare(observations, speed, vehicle, reference, reference_noise, noise_flo
     if reference is not None:
         wheelbase = getattr(vehicle.params(), "wheelbase", None)
         if wheelbase is None:  # quarter and roll models: the paper's car's
-            from .vehicle.params import FullCarParams
+            from roadss.vehicle.params import FullCarParams
 
             wheelbase = FullCarParams().wheelbase
         roads, keep = _reference_roads(
@@ -827,8 +827,8 @@ def log_likelihood(
     float
         The exact log-likelihood of the decimated, detrended record [nats].
     """
-    from .road.iso8608 import class_gd_n0
-    from .vehicle.files import vehicle_template
+    from roadss.road.iso8608 import class_gd_n0
+    from roadss.vehicle.files import vehicle_template
 
     vehicle = vehicle_template(observations.model) if vehicle is None else vehicle
     gd0 = class_gd_n0("C") if gd_n0 is None else check_positive("gd_n0", gd_n0)

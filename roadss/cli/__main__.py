@@ -1,0 +1,7 @@
+"""``python -m roadss.cli``: the ``roadss`` command."""
+
+import sys
+
+from roadss.cli import main
+
+sys.exit(main())

@@ -1,0 +1,59 @@
+"""The one list of what roadss offers: vehicle models, road classes, estimators.
+
+The command line, the measured-data workflow, the comparison and the studies all read these
+names from here; :func:`roadss.estimate.factory.make_estimator` is the one place that turns a
+method name into an estimator. This module holds names only and imports nothing, so the command
+line can build its choices without loading NumPy or SciPy.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MODEL_NAMES",
+    "ROAD_CLASSES",
+    "CLASS_CONVENTIONS",
+    "GENERATORS",
+    "ROAD_AMPLITUDES",
+    "METHODS",
+    "ESTIMATORS",
+    "IDENTIFY",
+]
+
+#: Vehicle models, from the simplest: quarter car (2 DOF), half car pitch and roll (4 DOF
+#: each), full car (7 DOF).
+MODEL_NAMES = ("quarter", "pitch", "roll", "full")
+
+#: ISO 8608 road classes, smoothest first.
+ROAD_CLASSES = tuple("ABCDEFGH")
+
+#: Tables of class values: ISO 8608's Gd(n0), or the paper's Table 1 (a quarter of them).
+CLASS_CONVENTIONS = ("iso", "paper")
+
+#: Random-profile generators: spectral synthesis, the ISO shaping filter, the paper's Eq. 10.
+GENERATORS = ("spectral", "shaping", "shaping-paper")
+
+#: Harmonic amplitudes of spectral synthesis: exactly the ISO level, or Rayleigh-distributed
+#: (a Gaussian process realisation).
+ROAD_AMPLITUDES = ("fixed", "random")
+
+#: Estimation methods: name -> description.
+METHODS = {
+    "ica": "ICA, the paper's method made to work (RoadICA: displacement observations, "
+    "model-span resolution)",
+    "kalman": "Kalman filter on the road-augmented model, causal",
+    "rts": "RTS smoother on the road-augmented model, offline",
+}
+
+#: Estimator configurations compared by ``roadss compare`` and run by studies:
+#: label -> (method, identify).
+ESTIMATORS = {
+    "ica": ("ica", "none"),
+    "kalman": ("kalman", "none"),
+    "rts": ("rts", "none"),
+    "rts-payload": ("rts", "payload"),
+}
+
+#: What the Kalman methods can identify from the drive before estimating
+#: (:func:`roadss.identify.identification.identify_vehicle`): nothing, the payload (sprung mass and
+#: inertias, one factor), or the whole car but the scale.
+IDENTIFY = ("none", "payload", "all")

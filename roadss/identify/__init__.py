@@ -1,0 +1,1 @@
+"""Identification of a car from its drive: likelihoods, optimiser, free parameters, results."""

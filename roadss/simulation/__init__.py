@@ -1,0 +1,1 @@
+"""Simulation: linear (lsim, fast path, Newmark), nonlinear cars, whole drives, scenarios."""
