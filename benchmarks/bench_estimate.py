@@ -21,7 +21,7 @@ from timing import best_of
 
 from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identify.identification import identify_vehicle, scaled_vehicle
+from roadss.identify import identify_vehicle, scaled_vehicle
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import vehicle_template

@@ -22,7 +22,7 @@ import numpy as np
 import roadss
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identify.identification import identify_vehicle, log_likelihood, scaled_vehicle
+from roadss.identify import identify_vehicle, log_likelihood, scaled_vehicle
 from roadss.io.sensors import observation_set
 from roadss.vehicle import vehicle_template
 

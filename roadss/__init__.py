@@ -37,7 +37,7 @@ _EXPORTS = {
     "simulation.scenario": ["DriveSettings", "drive", "evaluate"],
     "estimate": ["RoadICA", "RobustICA", "make_ica", "KalmanRoadEstimator"],
     "workflows.pipeline": ["estimate_road", "RoadEstimate"],
-    "identify.identification": ["identify_vehicle", "Identification"],
+    "identify": ["identify_vehicle", "Identification"],
     "core.metrics": ["mac", "er", "ef", "compare"],
     "workflows.reproduction": ["PAPER_TABLE2_HZ"],
 }

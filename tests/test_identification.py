@@ -7,7 +7,7 @@ import pytest
 
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identify.identification import (
+from roadss.identify import (
     FIXED,
     free_parameters,
     identify_vehicle,

@@ -182,8 +182,13 @@ def test_start_normal_matrix_equals_the_sums_of_the_innovation_responses(trend, 
     assert np.abs(A - ref).max() <= 1e-9 * np.abs(ref).max()
     e = rng.standard_normal((nz, N))
     start, rhs, quadratic = ss._back(M, e, basis)
-    np.testing.assert_allclose(start, np.einsum("aik,ij,jk->a", HM, Sinv, e), rtol=1e-9)
-    np.testing.assert_allclose(rhs, np.einsum("cik,ij,jk->c", Psi, Sinv, e), rtol=1e-9)
+    # the entries span decades (a tiny one is the difference of large sums): the rounding of
+    # 3000-term sums is bounded relative to the vector's norm, not to each entry
+    for got, want in (
+        (start, np.einsum("aik,ij,jk->a", HM, Sinv, e)),
+        (rhs, np.einsum("cik,ij,jk->c", Psi, Sinv, e)),
+    ):
+        assert np.linalg.norm(got - want) <= 1e-9 * np.linalg.norm(want)
     assert quadratic == pytest.approx(np.einsum("ik,ij,jk->", e, Sinv, e), rel=1e-12)
 
 

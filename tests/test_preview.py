@@ -65,7 +65,7 @@ def test_blend_keeps_the_exact_ends_and_the_long_wavelengths():
 
 @pytest.fixture(scope="module")
 def drive():
-    from roadss.identify.identification import scaled_vehicle
+    from roadss.identify import scaled_vehicle
     from roadss.vehicle import vehicle_template
 
     car = scaled_vehicle(

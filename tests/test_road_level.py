@@ -4,7 +4,7 @@ import pytest
 from roadss.estimate import KalmanRoadEstimator
 from roadss.filter.road_level import road_level, tapered_spectrum
 from roadss.filter.steady_state import SteadyStateFilter
-from roadss.identify.identification import scaled_vehicle
+from roadss.identify import scaled_vehicle
 from roadss.io.sensors import observation_set
 from roadss.road.excitation import wheel_inputs
 from roadss.road.iso8608 import class_gd_n0, generate_shaping

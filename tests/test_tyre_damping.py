@@ -11,7 +11,7 @@ from roadss import read_vehicle
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
 from roadss.filter import augment
-from roadss.identify.identification import free_parameters
+from roadss.identify import free_parameters
 from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0, paper_excitation
 from roadss.simulation.drives import simulate_drive
@@ -169,7 +169,7 @@ def test_tyre_damping_is_identified_with_the_wheelbase_preview_likelihood(seed):
     # exact likelihood, whose wheel roads are independent, reads them 20-45 % low). A reference
     # road: the front within 3 SE (296-298 +- 3.6), the rear within 5 % (388-391 +- 3.8, 2.3-3.2
     # SE low at 200 Hz; 397-398 +- 2.6 at 500 Hz).
-    from roadss.identify.identification import identify_vehicle
+    from roadss.identify import identify_vehicle
     from roadss.road.files import ProfileData
 
     true = _car()

@@ -34,7 +34,7 @@ from roadss.core.registry import MODEL_NAMES
 from roadss.core.resampling import decimate
 from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
-from roadss.identify.identification import scaled_vehicle
+from roadss.identify import scaled_vehicle
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance
 from roadss.road.excitation import paper_excitation, reduced_inputs

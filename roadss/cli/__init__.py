@@ -283,7 +283,7 @@ def _cmd_estimate(args) -> int:
 
 def _cmd_identify(args) -> int:
     from roadss.estimate.sensor_checks import check_units
-    from roadss.identify.identification import identify_vehicle
+    from roadss.identify import identify_vehicle
     from roadss.io.sensors import observation_set
 
     sensors, _ = _read_sensors(args)

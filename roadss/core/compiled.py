@@ -21,7 +21,7 @@ def jit(function):
     callable
         The compiled function (compiled on its first call).
     """
-    from numba import njit
+    from numba import njit  # heavy: numba loads (and compiles) only when a kernel is first called
 
     try:
         return njit(cache=True, nogil=True)(function)

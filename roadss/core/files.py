@@ -9,10 +9,16 @@ import contextlib
 import csv
 import io
 import os
+import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10
+    import tomli as tomllib
 
 __all__ = ["atomic_path", "write_columns", "write_text", "write_table", "save_figure", "read_toml"]
 
@@ -32,10 +38,6 @@ def read_toml(path, what: str) -> dict:
     dict
         The parsed document.
     """
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{what} {str(path)!r} does not exist")
@@ -105,8 +107,8 @@ def write_columns(
     preamble : str, optional
         Text written first instead of the header of names (e.g. an ERD header).
     """
-    import pyarrow as pa
-    import pyarrow.csv as pcsv
+    import pyarrow as pa  # heavy: pyarrow loads only for Parquet and fast CSV files
+    import pyarrow.csv as pcsv  # heavy: pyarrow loads only for Parquet and fast CSV files
 
     def rounded(x):
         x = np.asarray(x, dtype=float)

@@ -8,7 +8,8 @@ Butterworth band-pass, which needs the speed and sample rate).
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy import fft, signal
 
 from roadss.core.validation import check_positive, check_signal
 
@@ -206,9 +207,6 @@ def psd(x, fs: float, nperseg: int = None, noverlap: int = None):
     p : ndarray
         PSD [unit^2 / Hz], shape (n_freq,) or (n_signals, n_freq).
     """
-    from numpy.lib.stride_tricks import sliding_window_view
-    from scipy import fft
-
     x = np.asarray(x, dtype=float)
     nperseg = int(min(x.shape[-1], nperseg or round(20 * fs)))
     noverlap = nperseg // 2 if noverlap is None else int(noverlap)

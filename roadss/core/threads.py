@@ -9,6 +9,9 @@ from __future__ import annotations
 from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 
+import numpy as np
+from threadpoolctl import threadpool_limits
+
 __all__ = ["background", "by_rows", "one_blas_thread"]
 
 
@@ -44,8 +47,6 @@ def by_rows(function, x, *args):
     ndarray, shape (n_rows, m)
         The results, stacked in row order.
     """
-    import numpy as np
-
     half = x.shape[0] // 2
     if half == 0:
         return function(x, *args)
@@ -66,7 +67,4 @@ def one_blas_thread():
     threadpoolctl.threadpool_limits
         The limit, usable as a context manager.
     """
-    import scipy.linalg  # noqa: F401  (SciPy ships its own OpenBLAS: load it so the limit covers it)
-    from threadpoolctl import threadpool_limits
-
     return threadpool_limits(1)

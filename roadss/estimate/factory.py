@@ -29,7 +29,7 @@ def make_estimator(
         Vehicle model whose road inputs are estimated.
     identify : {"none", "payload", "all"} or sequence of str
         Kalman methods: the parameters identified from the drive by maximum likelihood
-        (:func:`roadss.identify.identification.free_parameters`).
+        (:func:`roadss.identify.parameters.free_parameters`).
     random_state : int, numpy.random.Generator or None
         ICA seed (the Kalman methods are deterministic).
     params : dataclass, optional

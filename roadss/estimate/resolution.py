@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 
+import control
 import numpy as np
 
 from roadss.simulation.linear import simulate_outputs
@@ -75,8 +76,6 @@ def model_responses(vehicle, time, candidates, observation_names, preprocess):
     ndarray, shape (n_inputs, k, n_channels, n_time)
         ``n_channels`` is what ``preprocess`` returns.
     """
-    import control
-
     m = len(vehicle.input_names)
     full = vehicle.statespace()
     rows = [list(full.output_labels).index(n) for n in observation_names]

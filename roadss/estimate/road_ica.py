@@ -6,6 +6,7 @@ import numpy as np
 from scipy import signal
 from sklearn.base import BaseEstimator
 
+from roadss.core.validation import check_choice
 from roadss.estimate.ica import make_ica
 from roadss.estimate.integrate import integrate_twice
 from roadss.estimate.resolution import model_responses, resolve_model, resolve_reference
@@ -119,8 +120,6 @@ class RoadICA(BaseEstimator):
         RoadICA
             ``self``, fitted.
         """
-        from roadss.core.validation import check_choice
-
         check_choice("variant", self.variant, VARIANTS)
         check_choice("resolution", self.resolution, RESOLUTIONS)
         if not isinstance(observations, Observations):

@@ -24,6 +24,10 @@ import numpy as np
 from scipy import signal
 
 from roadss.core.validation import DataWarning
+from roadss.filter import SteadyStateFilter, augment, noise_floor
+from roadss.io.sensors import SensorData, observation_set
+from roadss.road.iso8608 import class_gd_n0
+from roadss.vehicle import full_car
 
 __all__ = ["SIGN_MARGIN", "SignCheck", "check_signs", "check_units", "flip_channels"]
 
@@ -105,8 +109,6 @@ def flip_channels(sensors, channels):
     SensorData
         The same data with those channels' signs changed.
     """
-    from roadss.io.sensors import SensorData
-
     unknown = [c for c in channels if c not in sensors.names]
     if unknown:
         raise ValueError(
@@ -150,11 +152,6 @@ def check_signs(sensors, speed, max_samples: int = 30_000, params=None) -> SignC
         The flipped channels (none when the signs fit), the evidence and whether it is
         ambiguous.
     """
-    from roadss.filter import SteadyStateFilter, augment, noise_floor
-    from roadss.io.sensors import observation_set
-    from roadss.road.iso8608 import class_gd_n0
-    from roadss.vehicle import full_car
-
     obs = observation_set(sensors, "full")
     z = signal.detrend(obs.signals[:, :max_samples], axis=1, type="linear")
     fs = sensors.fs

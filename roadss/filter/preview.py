@@ -23,8 +23,12 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+from scipy import fft, signal, sparse
 
+from roadss.core.resampling import decimate, interpolate
+from roadss.core.threads import background, by_rows
 from roadss.filter.augment import sensor_rows
+from roadss.road.distance import distance_from_speed
 from roadss.road.iso8608 import N0
 from roadss.vehicle.models import VehicleModel
 
@@ -144,8 +148,6 @@ def _solve_per_bin(A, b):
 def _frequencies(n_time: int, fs: float, f_max):
     """The preview's transform length (at least twice the record), the angular frequencies
     [rad/s] of its bins, and how many of them are estimated (up to ``f_max`` [Hz])."""
-    from scipy import fft
-
     n_fft = fft.next_fast_len(2 * int(n_time), real=True)
     omega = 2 * np.pi * fft.rfftfreq(n_fft, 1.0 / fs)
     used = omega.size if f_max is None else int(np.searchsorted(omega, 2 * np.pi * f_max, "right"))
@@ -232,8 +234,6 @@ def preview_roads(
     ndarray, shape (n_roads, n_time)
         The roads in the model's input order.
     """
-    from scipy import fft
-
     front, rear = _track_rows(model)
     z = np.asarray(z, dtype=float)
     n_time = z.shape[1]
@@ -298,10 +298,6 @@ def preview_roads_varying(
     ndarray, shape (n_roads, n_time)
         The roads in the model's input order.
     """
-    from scipy import fft, sparse
-
-    from roadss.road.distance import distance_from_speed
-
     roads = model.input_names
     front, rear = _track_rows(model)
     z = np.asarray(z, dtype=float)
@@ -429,8 +425,6 @@ def _butter(order: int, cutoff: float, btype: str, fs: float) -> np.ndarray:
 
 @lru_cache(maxsize=32)
 def _butter_design(order, cutoff, btype, fs):
-    from scipy import signal
-
     return signal.butter(order, cutoff, btype=btype, fs=fs, output="sos")
 
 
@@ -455,10 +449,6 @@ def band_difference(interior, ends, fs: float, band) -> np.ndarray:
     ndarray, shape (n_roads, n_time)
         The difference less its content outside the band.
     """
-    from scipy import signal
-
-    from roadss.core.threads import background
-
     difference = np.asarray(interior, dtype=float) - np.asarray(ends, dtype=float)
     low, high = band
     below = background().submit(
@@ -525,9 +515,6 @@ def blend_ends(
     result
         ``on_coarse(coarse)`` (None without it).
     """
-    from roadss.core.resampling import decimate, interpolate
-    from roadss.core.threads import background, by_rows
-
     ends = np.asarray(ends, dtype=float)
     n_time = ends.shape[1]
     w = end_weight(n_time, fs, keep, fade)

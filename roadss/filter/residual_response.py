@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from roadss.core.recurrence import discrete_recurrence
+from roadss.simulation.linear import foh_matrices
 from roadss.vehicle.models import VehicleModel
 from roadss.vehicle.residual import residual_forces
 
@@ -35,8 +36,6 @@ class ResidualResponse:
     """
 
     def __init__(self, vehicle, model: VehicleModel, sensors, fs: float):
-        from roadss.simulation.linear import foh_matrices
-
         self.residuals = residual_forces(vehicle, model)
         A, _ = model.state_matrices()
         Bf, Df = model.force_matrices()

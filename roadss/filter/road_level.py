@@ -29,6 +29,7 @@ import numpy as np
 from scipy import fft, optimize, signal
 
 from roadss.core.validation import check_positive
+from roadss.filter.preview import _transfer, road_spectrum, track_transfer
 from roadss.road.iso8608 import ESTIMATE_BAND, class_gd_n0
 from roadss.vehicle.models import VehicleModel
 
@@ -126,8 +127,6 @@ def track_response(model: VehicleModel, sensors, omega, speed: float) -> np.ndar
     ndarray, shape (n_freq, n_sensors, n_tracks)
         The transfer (from each road input for a model without preview).
     """
-    from roadss.filter.preview import _transfer, track_transfer
-
     wheelbase = getattr(model.params, "wheelbase", None)
     return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
 
@@ -139,8 +138,6 @@ SEGMENT = 10.0
 def _terms(model, sensors, r, fs, speed, n_low, spectrum, transfer):
     """The likelihood's scalar terms of one stationary piece: lam (per unit level) and |w|^2,
     each of shape (n_freq, n_tracks), and the taper's variance factor."""
-    from roadss.filter.preview import road_spectrum
-
     Z, omega, variance_factor = spectrum
     if transfer is None:
         transfer = track_response(model, sensors, omega, speed)

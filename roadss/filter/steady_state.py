@@ -24,8 +24,10 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import control
 import numpy as np
 from scipy import linalg
+from scipy.linalg import solve_discrete_lyapunov
 
 from roadss.core.recurrence import discrete_recurrence, free_response, quadratic_sum
 from roadss.filter.augment import AugmentedModel
@@ -436,8 +438,6 @@ class SteadyStateFilter:
         control.StateSpace
             Discrete, ``dt`` = the model's sample time, with named inputs, states and outputs.
         """
-        import control
-
         rows = self.aug.road_index if outputs is None else np.asarray(outputs, dtype=int)
         n = self.aug.F.shape[0]
         Af = (np.eye(n) - self.K @ self.aug.H) @ self.aug.F
@@ -483,8 +483,6 @@ class SteadyStateFilter:
         ndarray, shape (n, n)
             The covariance.
         """
-        from scipy.linalg import solve_discrete_lyapunov
-
         J = self.J
         P = solve_discrete_lyapunov(J, self.P_post - J @ self.P_prior @ J.T)
         return 0.5 * (P + P.T)
@@ -554,7 +552,7 @@ def filterpy_filter(aug: AugmentedModel, R, z, P0, smooth: bool = True):
     log_likelihood : float
         Gaussian log-likelihood of the innovations.
     """
-    from filterpy.kalman import KalmanFilter
+    from filterpy.kalman import KalmanFilter  # heavy: filterpy loads only for its reference backend
 
     n, nz = aug.F.shape[0], aug.H.shape[0]
     z = np.asarray(z, dtype=float)

@@ -26,6 +26,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy import interpolate, signal
+
+from roadss.core.files import read_toml
+from roadss.core.validation import check_positive
+from roadss.io.sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
 
 __all__ = ["UNITS", "GAP_STEPS", "ChannelMap", "read_channel_map", "read_log"]
 
@@ -109,8 +114,6 @@ def read_channel_map(path) -> ChannelMap:
     ChannelMap
         The map.
     """
-    from roadss.core.files import read_toml
-
     data = read_toml(path, "channel map")
     table = data.get("channels")
     if not isinstance(table, dict) or set(data) - {"channels"}:
@@ -161,14 +164,14 @@ def _open(path, kind: str):
     cannot read is a ValueError naming it."""
     try:
         if kind == "mdf":
-            from asammdf import MDF
+            from asammdf import MDF  # heavy: asammdf loads only for an MDF4 log
 
             return MDF(path)
         if kind == "parquet":
-            import pyarrow.parquet as pq
+            import pyarrow.parquet as pq  # heavy: pyarrow loads only for Parquet and fast CSV files
 
             return pq.read_table(path)
-        import pyarrow.csv as pcsv
+        import pyarrow.csv as pcsv  # heavy: pyarrow loads only for Parquet and fast CSV files
 
         return pcsv.read_csv(path)
     except Exception as exc:  # the libraries raise their own types for a bad file
@@ -204,7 +207,7 @@ def _read_mdf(path, wanted: dict) -> dict:
 def _read_table(path, wanted: dict, kind: str) -> dict:
     """``{roadss channel: (time, values, unit or None)}`` of a Parquet or CSV file (one time
     column for all channels; Parquet field metadata ``unit`` is read where present)."""
-    import pyarrow as pa
+    import pyarrow as pa  # heavy: pyarrow loads only for Parquet and fast CSV files
 
     table = _open(path, kind)
     available = table.column_names
@@ -273,11 +276,6 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
         (``"as recorded"``, ``"interpolated"``, ``"low-passed and interpolated"``);
         ``deflection_band_hz``: the slowest deflection channel's Nyquist frequency.
     """
-    from scipy import interpolate, signal
-
-    from roadss.core.validation import check_positive
-    from roadss.io.sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
-
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"log {str(path)!r} does not exist")

@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import check_signal
+from roadss.road.distance import speed_profile
 from roadss.vehicle.models import FULL_CORNERS, group_matrix
 
 __all__ = [
@@ -81,8 +83,6 @@ class SensorData:
         speed : array_like, shape (n_time,), optional
             Speed of every sample [m/s], kept as ``speed``.
         """
-        from roadss.road.distance import speed_profile
-
         names = REQUIRED_COLUMNS[1:] + tuple(optional)
         for n in names:
             if n not in result.output_names:
@@ -120,8 +120,6 @@ class SensorData:
         path : str or Path
             Output CSV.
         """
-        from roadss.core.files import atomic_path, write_columns
-
         columns = {"time": self.time, **dict(zip(self.names, self.signals))}
         if self.speed is not None:
             columns[SPEED_COLUMN] = self.speed
@@ -240,7 +238,7 @@ def read_sensor_csv(path) -> SensorData:
     SensorData
         The channels, on the file's own time base.
     """
-    import pandas as pd
+    import pandas as pd  # heavy: pandas loads only when a table is made
 
     path = Path(path)
     if path.is_dir():

@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from roadss.core.validation import check_choice
+from roadss.core.files import atomic_path, write_columns
+from roadss.core.validation import check_choice, check_positive
 
 __all__ = ["UNITS", "ProfileData", "read_profile", "write_erd"]
 
@@ -339,9 +340,6 @@ def write_erd(
     Path
         ``path``.
     """
-    from roadss.core.files import atomic_path, write_columns
-    from roadss.core.validation import check_positive
-
     check_positive("dx", dx)
     names = list(tracks)
     table = np.column_stack([np.asarray(tracks[n], dtype=float) for n in names])

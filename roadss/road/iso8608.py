@@ -7,17 +7,17 @@ cycles/m and waviness w = 2. ``Gd`` values are in m^3 (m^2 per cycle/m), one-sid
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
+import control
 import numpy as np
 from scipy import signal
 
+from roadss.core.files import write_text
 from roadss.core.metrics import psd
 from roadss.core.registry import CLASS_CONVENTIONS, GENERATORS, ROAD_AMPLITUDES, ROAD_CLASSES
 from roadss.core.validation import check_choice, check_positive, check_signal
-
-if TYPE_CHECKING:
-    import control
+from roadss.road.distance import to_uniform_distance
+from roadss.road.files import read_profile
 
 __all__ = [
     "N0",
@@ -182,9 +182,6 @@ class RoadProfile:
         RoadProfile
             The track on a uniform grid.
         """
-        from roadss.road.distance import to_uniform_distance
-        from roadss.road.files import read_profile
-
         data = read_profile(path)
         x, z = data.distance, data.track(column)
         if not data.uniform:
@@ -204,8 +201,6 @@ class RoadProfile:
         path : str or Path
             Output CSV.
         """
-        from roadss.core.files import write_text
-
         lines = ["distance,elevation"] + [
             f"{x:.6f},{z:.9e}" for x, z in zip(self.distance, self.elevation)
         ]
@@ -252,8 +247,6 @@ def shaping_filter(
     control.StateSpace
         One state, input ``noise``, output ``road`` [m].
     """
-    import control
-
     check_positive("gd_n0", gd_n0)
     check_positive("speed", speed)
     check_positive("n_low", n_low)

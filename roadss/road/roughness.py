@@ -16,7 +16,7 @@ import numpy as np
 from scipy import linalg
 
 from roadss.core.recurrence import discrete_recurrence
-from roadss.core.validation import check_positive, check_signal
+from roadss.core.validation import check_choice, check_positive, check_signal
 
 __all__ = [
     "GOLDEN_CAR",
@@ -213,8 +213,6 @@ def iri(
     >>> round(result.iri, 2), len(result.segments)
     (2.51, 5)
     """
-    from roadss.core.validation import check_choice
-
     y = check_signal("elevation", elevation, ndim=1, min_length=2)
     check_positive("segment_length", segment_length)
     check_choice("start", start, ("continuous", "segment"))

@@ -10,11 +10,19 @@ the output rate: what an ideal data logger would record. The record starts in st
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import check_positive
+from roadss.io.sensors import SensorData
+from roadss.road import paper_excitation, wheel_inputs
+from roadss.simulation.nonlinear import simulate_nonlinear
+from roadss.simulation.scenario import noise_stream
+from roadss.vehicle import vehicle_template
 
 __all__ = ["INTERNAL_RATE", "Drive", "check_drive_vehicle", "simulate_drive", "vehicle_drive"]
 
@@ -56,10 +64,6 @@ class Drive:
         tuple of Path
             The two files.
         """
-        from pathlib import Path
-
-        from roadss.core.files import atomic_path, write_columns
-
         out = Path(out)
         if out.exists() and not out.is_dir():
             raise ValueError(f"--out {str(out)!r} is a file; expected a folder")
@@ -130,12 +134,6 @@ def simulate_drive(
     >>> drive.sensors.names[:2], drive.roads.shape
     (('body_acc', 'defl_fl'), (4, 401))
     """
-    from roadss.io.sensors import SensorData
-    from roadss.road import paper_excitation, wheel_inputs
-    from roadss.simulation.nonlinear import simulate_nonlinear
-    from roadss.simulation.scenario import noise_stream
-    from roadss.vehicle import vehicle_template
-
     vehicle = vehicle_template("full") if vehicle is None else vehicle
     if vehicle.model != "full":
         raise ValueError(
@@ -232,8 +230,6 @@ def vehicle_drive(vehicle, road_class: str, seed: int, settings, mass_factor=1.0
     roads : ndarray, shape (4, n_time)
         Road under the wheels fl, fr, rl, rr [m].
     """
-    import dataclasses
-
     f = check_positive("mass_factor", mass_factor)
     real = dataclasses.replace(
         vehicle, values={**vehicle.values, **{k: f * vehicle.values[k] for k in ("ms", "ix", "iy")}}

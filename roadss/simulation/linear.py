@@ -8,8 +8,10 @@ import control
 import numpy as np
 from scipy import linalg
 
+from roadss.core.files import atomic_path, write_columns
 from roadss.core.recurrence import discrete_recurrence
 from roadss.core.validation import check_choice, check_signal
+from roadss.road.iso8608 import shaping_filter
 from roadss.vehicle.models import VehicleModel
 
 __all__ = [
@@ -68,7 +70,7 @@ class SimulationResult:
         pandas.DataFrame
             One row per sample.
         """
-        import pandas as pd
+        import pandas as pd  # heavy: pandas loads only when a table is made
 
         cols = {"time": self.time}
         for names, data in ((self.input_names, self.inputs), (self.output_names, self.outputs)):
@@ -84,8 +86,6 @@ class SimulationResult:
         path : str or Path
             Output CSV.
         """
-        from roadss.core.files import atomic_path, write_columns
-
         frame = self.to_dataframe()
         with atomic_path(path) as tmp:
             write_columns(tmp, {c: frame[c].to_numpy() for c in frame.columns}, digits=10)
@@ -308,8 +308,6 @@ def series_system(
     control.StateSpace
         The interconnected system.
     """
-    from roadss.road.iso8608 import shaping_filter
-
     if not isinstance(vehicle, VehicleModel):
         raise TypeError(f"vehicle must be a VehicleModel, got {type(vehicle).__name__}")
     base = shaping_filter(gd_n0, speed, n_low=n_low)

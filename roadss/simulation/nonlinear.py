@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from roadss.core.compiled import jit
+from roadss.simulation.linear import SimulationResult, _check_inputs, foh_matrices
 from roadss.vehicle.curve_kernel import curve
 from roadss.vehicle.residual import ResidualForces, residual_forces
 
@@ -82,8 +83,6 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
         Time, inputs, the linear model's outputs and states, and the residual forces as the
         extra outputs ``residual_force_<corner>`` [N].
     """
-    from roadss.simulation.linear import SimulationResult, _check_inputs, foh_matrices
-
     res = residuals if residuals is not None else residual_forces(vehicle)
     model = res.model
     sys = model.statespace()

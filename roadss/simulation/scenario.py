@@ -19,10 +19,15 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 
 from roadss.core.metrics import DEFAULT_BAND_M, compare, ef_level, ef_pointwise
 from roadss.core.registry import ROAD_AMPLITUDES, ROAD_CLASSES
 from roadss.core.validation import check_choice, check_positive
+from roadss.io.sensors import SensorData, observation_set
+from roadss.road import paper_excitation, reduced_inputs
+from roadss.simulation.linear import simulate
+from roadss.vehicle import FullCarParams, full_car, scale_sprung_mass
 
 __all__ = ["DriveSettings", "scenario_seed", "noise_stream", "drive", "Evaluation", "evaluate"]
 
@@ -112,11 +117,6 @@ def noise_stream(seed: int) -> np.random.Generator:
 
 @lru_cache(maxsize=64)
 def _clean_drive(road_class, seed, settings, mass_factor):
-    from roadss.io.sensors import SensorData
-    from roadss.road import paper_excitation
-    from roadss.simulation.linear import simulate
-    from roadss.vehicle import FullCarParams, full_car, scale_sprung_mass
-
     exc = paper_excitation(
         road_class,
         speed=settings.speed,
@@ -263,11 +263,6 @@ def evaluate(estimator, sensors, inputs, settings: DriveSettings) -> Evaluation:
     >>> [r["road"] for r in result.rows], result.rows[0]["mac_band"] > 0.9
     (['road'], True)
     """
-    from sklearn.exceptions import ConvergenceWarning
-
-    from roadss.io.sensors import observation_set
-    from roadss.road import reduced_inputs
-
     obs = observation_set(sensors, estimator.model)
     truth = _centred(reduced_inputs(inputs, estimator.model))
     with warnings.catch_warnings(record=True) as caught:

@@ -15,13 +15,20 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from roadss.core.files import read_toml, write_text
 from roadss.core.registry import MODEL_NAMES
 from roadss.core.validation import check_choice
 from roadss.vehicle.characteristics import Linear, characteristic_from_toml
 from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # Python 3.10
+    import tomli as tomllib
 
 __all__ = [
     "PARAM_CLASSES",
@@ -120,8 +127,6 @@ class Vehicle:
         Path
             ``path``.
         """
-        from roadss.core.files import write_text
-
         return write_text(path, self.to_toml())
 
 
@@ -189,8 +194,6 @@ def read_vehicle(path) -> Vehicle:
     Vehicle
         The vehicle.
     """
-    from roadss.core.files import read_toml
-
     path = Path(path)
     return _vehicle_from(read_toml(path, "vehicle file"), f"vehicle file {str(path)!r}")
 
@@ -208,10 +211,6 @@ def vehicle_from_toml(text: str) -> Vehicle:
     Vehicle
         The vehicle.
     """
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # Python 3.10
-        import tomli as tomllib
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

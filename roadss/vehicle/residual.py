@@ -14,8 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import ndtr
 
-from roadss.vehicle.models import VehicleModel
+from roadss.vehicle.curve_kernel import evaluate
+from roadss.vehicle.models import VehicleModel, build_model
 
 __all__ = ["ResidualForces", "residual_forces", "corner_keys"]
 
@@ -113,7 +115,6 @@ class ResidualForces:
         if std is not None:
             values = self._expected(p, np.asarray(std, dtype=float))
             return values[:nc] + values[nc:]
-        from roadss.vehicle.curve_kernel import evaluate
 
         values = np.empty_like(p)
         evaluate(
@@ -125,8 +126,6 @@ class ResidualForces:
         """E r(X) for X ~ N(mean, std^2) row by row: r(x) = r(k_0) + s_below (x - k_0) plus a
         ramp (x - k_i)+ per knot with the slope's change, E (X - k)+ = s phi(z) + (m - k) Phi(z)
         with z = (m - k) / s."""
-        from scipy.special import ndtr
-
         out = np.empty_like(mean)
         for j, (m, s) in enumerate(zip(mean, std)):
             n = self.counts[j]
@@ -164,8 +163,6 @@ def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForce
     ResidualForces
         The residuals.
     """
-    from roadss.vehicle.models import build_model
-
     if model is None:
         model = build_model(vehicle.model, vehicle.params())
     curves = []  # (knots, residual forces, slope below, slope above)

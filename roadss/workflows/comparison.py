@@ -7,6 +7,7 @@ the mean of the estimated roads, unbanded and inside road wavelengths 1-50 m, an
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -241,7 +242,7 @@ def comparison_figure(rows, cfg: ComparisonConfig):
     matplotlib.figure.Figure
         Two rows of panels, one column per model.
     """
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # heavy: matplotlib loads only when a figure is drawn
 
     snrs = [s for s in cfg.snr_db if s is not None]
     noisy = 5.0 if 5.0 in cfg.snr_db else (snrs[-1] if snrs else None)
@@ -292,8 +293,6 @@ def write_comparison(out, quick: bool = False, progress: bool = True, vehicle=No
     list of Path
         The files written.
     """
-    import dataclasses
-
     cfg = ComparisonConfig.quick() if quick else ComparisonConfig()
     if vehicle is not None:
         cfg = dataclasses.replace(cfg, models=("full",), vehicle=vehicle)

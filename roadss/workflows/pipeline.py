@@ -12,12 +12,16 @@ from pathlib import Path
 
 import numpy as np
 
-from roadss.core.files import atomic_path
-from roadss.core.validation import check_positive
+from roadss.core.files import atomic_path, write_columns
+from roadss.core.validation import check_choice, check_positive
+from roadss.estimate import sensor_checks
 from roadss.estimate.factory import make_estimator
 from roadss.io.sensors import SensorData, observation_set
-from roadss.road.iso8608 import classify_roads
+from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
+from roadss.road.files import write_erd
+from roadss.road.iso8608 import ESTIMATE_BAND, classify_road, classify_roads
 from roadss.road.roughness import iri, track_pair_iri
+from roadss.vehicle import FullCarParams, build_model, group_matrix
 
 __all__ = ["ROAD_MEANING", "TRACK_PAIRS", "road_offsets", "RoadEstimate", "estimate_road"]
 
@@ -66,8 +70,6 @@ def road_offsets(model: str, wheelbase: float) -> dict:
     >>> road_offsets("pitch", 2.87)
     {'road_front': 2.87, 'road_rear': 0.0}
     """
-    from roadss.vehicle import build_model, group_matrix
-
     offsets = group_matrix(model) @ np.array([wheelbase, wheelbase, 0.0, 0.0])
     return {name: float(o) for name, o in zip(build_model(model).input_names, offsets)}
 
@@ -125,7 +127,7 @@ class RoadEstimate:
         rates, resampling.
     identified : dict or None
         What was identified from the drive
-        (:meth:`roadss.identify.identification.Identification.summary`).
+        (:meth:`roadss.identify.results.Identification.summary`).
     """
 
     time: np.ndarray
@@ -160,7 +162,7 @@ class RoadEstimate:
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
             ``distance_m``, ``source`` for a vehicle log, and ``identified`` (what was identified
-            from the drive: :meth:`roadss.identify.identification.Identification.summary`).
+            from the drive: :meth:`roadss.identify.results.Identification.summary`).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -201,8 +203,6 @@ class RoadEstimate:
         roads : ndarray, shape (n_roads, n_grid)
             Elevations [m].
         """
-        from roadss.road.distance import to_uniform_distance
-
         return to_uniform_distance(self.distance - self.distance[0], self.roads)
 
     def _positions(self, distance):
@@ -232,9 +232,6 @@ class RoadEstimate:
             roads of ``profile_distance.csv`` as an ERD file) and ``report.png``
             (:func:`roadss.workflows.plotting.report_figure`).
         """
-        from roadss.core.files import write_columns
-        from roadss.core.validation import check_choice
-
         check_choice("format", format, ("csv", "parquet"))
 
         out = Path(out)
@@ -255,7 +252,7 @@ class RoadEstimate:
             **dict(zip(self.road_names, on_grid)),
             **self._positions(grid),
         }
-        from roadss.road.files import write_erd
+        # heavy: matplotlib loads only when the report is drawn
         from roadss.workflows.plotting import report_figure
 
         table = f".{format}"
@@ -278,7 +275,8 @@ class RoadEstimate:
                 if format == "csv":
                     write_columns(tmp, columns)
                 else:
-                    import pyarrow as pa
+                    import pyarrow as pa  # heavy: pyarrow loads only for Parquet and fast CSV files
+                    # heavy: pyarrow loads only for Parquet and fast CSV files
                     import pyarrow.parquet as pq
 
                     pq.write_table(pa.table(columns), tmp)
@@ -355,10 +353,6 @@ def estimate_road(
     >>> estimate.road_names, estimate.road_class
     (('road_fl', 'road_fr', 'road_rl', 'road_rr'), 'C')
     """
-    from roadss.estimate import sensor_checks
-    from roadss.road.distance import along_distance, distance_from_speed
-    from roadss.vehicle import FullCarParams
-
     estimator = make_estimator(
         method,
         model,
@@ -441,8 +435,6 @@ def _identified(estimator):
 
 def _segment_classes(road, dx, segments):
     """The ISO class of each IRI segment of a road on a uniform grid (None where too short)."""
-    from roadss.road.iso8608 import ESTIMATE_BAND, classify_road
-
     out = []
     for seg in segments:
         part = road[int(round(seg["start"] / dx)) : int(round(seg["end"] / dx)) + 1]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
+from roadss.core.metrics import psd
+from roadss.core.registry import ROAD_CLASSES
 from roadss.vehicle.modal import frequency_response
 
 __all__ = [
@@ -118,8 +120,6 @@ def psd_figure(rows, fs: float) -> Figure:
     matplotlib.figure.Figure
         One panel per model.
     """
-    from roadss.core.metrics import psd
-
     models = [m for m in ("quarter", "pitch", "roll") if any(r["model"] == m for r in rows)]
     fig = Figure(figsize=(5 * len(models), 4.2), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(models)))
@@ -232,8 +232,6 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     matplotlib.figure.Figure
         Three panels sharing the distance axis.
     """
-    from roadss.core.registry import ROAD_CLASSES
-
     good, poor = thresholds
     if not 0 < good < poor:
         raise ValueError(

@@ -18,11 +18,12 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from roadss.core.files import save_figure, write_table
+from roadss.core.files import save_figure, write_table, write_text
 from roadss.core.metrics import compare
 from roadss.core.registry import MODEL_NAMES
-from roadss.estimate import RoadICA
+from roadss.estimate import RoadICA, integrate_twice, whiten
 from roadss.io.sensors import observation_set
+from roadss.road import reduced_inputs
 from roadss.simulation.scenario import DriveSettings, drive, evaluate, scenario_seed
 from roadss.vehicle import build_model, modal_analysis
 from roadss.workflows.plotting import bode_figure, metric_curves_figure, psd_figure, traces_figure
@@ -384,9 +385,6 @@ def rotation_table(cfg, n_random: int = 200) -> list:
         Per drive: ``ica_best_mac``, the mean and 10/90 % quantiles of the random rotations' best
         MAC, ``span_best_mac`` and the largest source ``source_kurtosis``.
     """
-    from roadss.estimate import integrate_twice, whiten
-    from roadss.road import reduced_inputs
-
     rng = np.random.default_rng(cfg.seed)
     table = []
     for road in ("A", "E"):
@@ -559,7 +557,6 @@ def reproduce(out, quick: bool = False, progress: bool = True) -> list:
     written += write_table(_curve_rows(mass, cfg.mass_factors, "mass_factor"), out / "mass.csv")
     bar.close()
     elapsed = time.perf_counter() - t_start
-    from roadss.core.files import write_text
 
     written.append(write_text(out / "README.md", _summary(cfg, quick, elapsed)))
     return written

@@ -11,17 +11,26 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
 import os
 import time
 import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm.auto import tqdm
 
+from roadss.core.files import read_toml, save_figure, write_table, write_text
 from roadss.core.metrics import DEFAULT_BAND_M
 from roadss.core.registry import ESTIMATORS, MODEL_NAMES, ROAD_AMPLITUDES, ROAD_CLASSES
+from roadss.core.threads import one_blas_thread
 from roadss.core.validation import check_choice
+from roadss.estimate.factory import make_estimator
+from roadss.simulation.drives import check_drive_vehicle, vehicle_drive
+from roadss.simulation.scenario import DriveSettings, drive, evaluate, scenario_seed
+from roadss.vehicle import read_vehicle, vehicle_from_toml
 
 __all__ = [
     "StudyConfig",
@@ -126,8 +135,6 @@ class StudyConfig:
             if v is not None:
                 _check_number("snr_db", v, "numbers [dB] or 'none'", lambda v: True)
         if self.vehicle is not None:
-            from roadss.simulation.drives import check_drive_vehicle
-
             check_drive_vehicle(self.car(), self.models, "a study", 'models = ["full"]')
 
     def car(self):
@@ -140,7 +147,6 @@ class StudyConfig:
         """
         if self.vehicle is None:
             return None
-        from roadss.vehicle import read_vehicle
 
         if not isinstance(self.vehicle, str):
             raise ValueError(f"vehicle must be a file name, got {self.vehicle!r}")
@@ -169,8 +175,6 @@ def load_study(path) -> StudyConfig:
     StudyConfig
         The validated grid.
     """
-    from roadss.core.files import read_toml
-
     path = Path(path)
     data = read_toml(path, "study file")
     table = data.get("study")
@@ -210,8 +214,6 @@ def scenarios(cfg: StudyConfig) -> list:
         One dict per scenario: class, seed, speed, record, SNR, mass, models, methods, band,
         road amplitudes.
     """
-    from roadss.simulation.scenario import scenario_seed
-
     car = cfg.car()
     vehicle = {} if car is None else {"vehicle": car.to_toml()}
     out = []
@@ -270,9 +272,6 @@ def run_scenario(scenario: dict) -> dict:
         The scenario's parameters, ``key``, ``error`` (empty when it ran), per estimator
         ``{model}.{method}.{metric}``, and ``scenario_s``.
     """
-    from roadss.estimate.factory import make_estimator
-    from roadss.simulation.scenario import DriveSettings, drive, evaluate
-
     row = {
         "key": scenario_key(scenario),
         **{k: v for k, v in scenario.items() if k not in ("models", "methods", "vehicle")},
@@ -293,9 +292,6 @@ def run_scenario(scenario: dict) -> dict:
         )
         car = None
         if "vehicle" in scenario:
-            from roadss.simulation.drives import vehicle_drive
-            from roadss.vehicle import vehicle_from_toml
-
             car = vehicle_from_toml(scenario["vehicle"])
             sensors, inputs = vehicle_drive(
                 car,
@@ -385,14 +381,10 @@ _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THR
 
 def _local_map(todo, workers):
     if workers == 1:
-        from roadss.core.threads import one_blas_thread
-
         with one_blas_thread():
             for s in todo:
                 yield run_scenario(s)
         return
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     # Workers are the parallelism: one BLAS thread each. Spawned processes inherit the
     # environment, and the variables act before NumPy and SciPy load their BLAS libraries.
@@ -414,6 +406,7 @@ def _local_map(todo, workers):
 
 
 def _dask_map(todo, address):
+    # optional dependency (the dask extra): a distributed study only
     from dask.distributed import Client, as_completed
 
     client = Client(address) if isinstance(address, str) else address
@@ -459,10 +452,6 @@ def run_study(
     dict
         ``total``, ``already_done``, ``run`` and ``errors``: scenario counts.
     """
-    from tqdm.auto import tqdm
-
-    from roadss.core.files import write_text
-
     if scheduler not in SCHEDULERS:
         raise ValueError(f"scheduler must be one of {', '.join(SCHEDULERS)}; got {scheduler!r}")
     if scheduler == "dask" and address is None:
@@ -528,9 +517,7 @@ def study_report(folder) -> list:
     list of Path
         The files written.
     """
-    from matplotlib.figure import Figure
-
-    from roadss.core.files import save_figure, write_table
+    from matplotlib.figure import Figure  # heavy: matplotlib loads only when a figure is drawn
 
     folder = Path(folder)
     rows = read_results(folder)

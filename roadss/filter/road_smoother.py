@@ -1,0 +1,420 @@
+"""The road smoother of a known car: steady-state Kalman filter or RTS smoother on its
+road-augmented model.
+
+What :class:`~roadss.estimate.kalman.KalmanRoadEstimator` runs once the car is known (given or
+identified), and what the identification of a nonlinear car alternates with
+(:func:`roadss.identify.identification.identify_vehicle`): the road level from the data (the
+measurements' spectrum for a linear car, a first pass for a nonlinear one), the passes of a
+nonlinear car's residual-force correction, and the wheelbase preview.
+"""
+
+from __future__ import annotations
+
+import functools
+from concurrent.futures import Future
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from roadss.core.resampling import band_factor, decimate
+from roadss.core.threads import background
+from roadss.core.validation import check_positive
+from roadss.filter.augment import augment
+from roadss.filter.noise import measurement_covariance
+from roadss.filter.preview import (
+    PREVIEW_TRACKS,
+    blend_ends,
+    preview_roads,
+    preview_roads_varying,
+    preview_transfer,
+)
+from roadss.filter.residual_response import ResidualResponse
+from roadss.filter.road_level import band_spectrum, road_level, track_response
+from roadss.filter.steady_state import SteadyStateFilter, filterpy_filter
+from roadss.road.distance import along_distance, speed_profile
+from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
+from roadss.vehicle.models import build_model
+
+__all__ = ["CLASS_FIT_RATE", "Record", "RoadSmoother", "Smoothing"]
+
+#: A fast record's roads are decimated to about this rate [Hz] for their class fit (the class
+#: band lies well below it at road speeds).
+CLASS_FIT_RATE = 200.0
+
+
+@dataclass(frozen=True)
+class Record:
+    """A drive's measurements as the smoother reads them (:meth:`RoadSmoother.record`).
+
+    Attributes
+    ----------
+    z : ndarray, shape (n_z, n_time)
+        The measurements, offsets and drifts left in.
+    detrended : ndarray, shape (n_z, n_time)
+        Each channel less its linear trend.
+    names : tuple of str
+        The channels' output names.
+    fs : float
+        Sample rate [Hz].
+    speed : float
+        Mean speed [m/s]: the road filter's.
+    profile : float or ndarray, shape (n_time,)
+        The speed as given [m/s], constant or per sample: the class fits' distance grid.
+    noise : concurrent.futures.Future
+        The measurement-noise covariance, shape (n_z, n_z), being computed on the worker
+        thread (:func:`~roadss.filter.noise.measurement_covariance`).
+    """
+
+    z: np.ndarray
+    detrended: np.ndarray
+    names: tuple
+    fs: float
+    speed: float
+    profile: object
+    noise: Future
+
+
+@dataclass(frozen=True)
+class Smoothing:
+    """What :meth:`RoadSmoother.smooth` found.
+
+    Attributes
+    ----------
+    states : ndarray, shape (n_states, n_time)
+        The augmented states (smoothed, or filtered for the causal filter), a nonlinear car's
+        residual response added back, the road rows those of ``road``.
+    road : ndarray, shape (n_roads, n_time)
+        The road elevation(s) [m].
+    gd_n0 : float
+        Road level of the final pass's road filter [m^3].
+    level : float
+        Gd(n0) [m^3] of the class fit on ``road``.
+    log_likelihood : float
+        Innovation log-likelihood of the final pass.
+    R : ndarray, shape (n_z, n_z)
+        Measurement-noise covariance used.
+    linear_measurements : ndarray, shape (n_z, n_time)
+        The measurements less the response to a nonlinear car's residual forces at the final
+        states (the measurements themselves for a linear car).
+    observer : control.StateSpace
+        The final pass's causal filter as a discrete system
+        (:meth:`~roadss.filter.steady_state.SteadyStateFilter.observer`).
+    """
+
+    states: np.ndarray
+    road: np.ndarray
+    gd_n0: float
+    level: float
+    log_likelihood: float
+    R: np.ndarray
+    linear_measurements: np.ndarray
+    observer: control.StateSpace
+
+
+class RoadSmoother:
+    """The road passes for a known car: road level, nonlinear correction, preview.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        Vehicle model whose road inputs are estimated.
+    smoother : bool
+        RTS smoother (True) or causal Kalman filter.
+    preview : bool
+        Take the full or pitch smoother's roads from the wheelbase preview (records of 10 s or
+        more).
+    n_low : float
+        Shaping-filter cut-off [cycles/m].
+    class_band : (float, float)
+        Spatial-frequency band [cycles/m] of the class fits.
+    backend : {"fast", "filterpy"}
+        Steady-state LTI recurrences, or filterpy's KalmanFilter and rts_smoother.
+    nonlinear_passes : int
+        Passes of the residual-force correction for a nonlinear car.
+
+    Notes
+    -----
+    :class:`~roadss.estimate.kalman.KalmanRoadEstimator` documents each setting and what the
+    passes do.
+    """
+
+    def __init__(
+        self,
+        model="full",
+        smoother=True,
+        preview=True,
+        n_low=0.011,
+        class_band=ESTIMATE_BAND,
+        backend="fast",
+        nonlinear_passes=4,
+    ):
+        self.model = model
+        self.smoother = smoother
+        self.preview = preview
+        self.n_low = n_low
+        self.class_band = class_band
+        self.backend = backend
+        self.nonlinear_passes = nonlinear_passes
+
+    @staticmethod
+    def record(observations, speed, noise_floor_rel) -> Record:
+        """The measurements as the smoother reads them; their noise covariance starts on the
+        worker thread.
+
+        Parameters
+        ----------
+        observations : Observations
+            Measured outputs of the model.
+        speed : float or array_like, shape (n_time,)
+            Speed [m/s], constant or per sample.
+        noise_floor_rel : float
+            Lower bound of each channel's noise variance relative to its variance.
+
+        Returns
+        -------
+        Record
+            The record.
+        """
+        # The model describes deviations from static equilibrium: a sensor's offset (gravity in
+        # an accelerometer, a deflection sensor's zero) and linear drift are fitted with the
+        # road (_pass); the noise levels are those of the detrended channels.
+        z = np.asarray(observations.signals, dtype=float)
+        detrended = SteadyStateFilter.detrend(z)
+        fs = 1.0 / float(observations.time[1] - observations.time[0])
+        if np.ndim(speed) == 0:
+            mean = profile = check_positive("speed", speed)
+        else:  # the road filter at the mean speed; class fits on the distance grid
+            profile = speed_profile(speed, z.shape[1])
+            mean = float(profile.mean())
+        noise = background().submit(measurement_covariance, detrended, fs, noise_floor_rel)
+        return Record(z, detrended, observations.names, fs, mean, profile, noise)
+
+    def smooth(self, record: Record, car, gd: float, auto: bool) -> Smoothing:
+        """The roads under ``car`` from ``record``.
+
+        Parameters
+        ----------
+        record : Record
+            The measurements.
+        car : Vehicle
+            The car (linear, or with nonlinear springs or dampers).
+        gd : float
+            Road level [m^3] of the road filter, or its starting value when ``auto``.
+        auto : bool
+            Read the road level from the data: for a linear car from the measurements'
+            spectrum, for a nonlinear one from a first pass's road.
+
+        Returns
+        -------
+        Smoothing
+            The roads, states and what the final pass used.
+        """
+        z, zd, names, fs = record.z, record.detrended, record.names, record.fs
+        speed, profile = record.speed, record.profile
+        # the car is known: the preview's transfer on the worker, beside the road level
+        preview = self._preview(car, names, fs, profile, z.shape[1])
+        if auto and car.linear:
+            gd, auto = self._spectral_level(car, names, zd, fs, profile, record.noise), False
+        R = record.noise.result()
+        first = None  # the first smoothed states: where a nonlinear car's correction starts
+        if auto:
+            aug, _, _, xs, _, _, _ = self._run(z, names, R, fs, speed, gd, car, True, False, zd=zd)
+            gd = self._road_level(xs[aug.road_index], fs, profile)
+            first = xs if self.smoother else None
+        response, z_fit, added = None, z, 0.0
+        if not car.linear:
+            check_positive("nonlinear_passes", self.nonlinear_passes)
+            model = build_model(self.model, car.params())
+            response = ResidualResponse(car, model, names, fs)
+            if first is not None:
+                z_fit, added = self._correct(z, response, first, aug.road_index)
+                # the road level again: the linearised car's first road is too rough (it
+                # carries the residual forces' response)
+                aug, _, _, xs, _, _, _ = self._run(z_fit, names, R, fs, speed, gd, car, True, False)
+                gd = self._road_level(xs[aug.road_index], fs, profile)
+        # the preview needs the last pass's trends only: it runs alongside that pass's smoother
+        passes = 0 if response is None else int(self.nonlinear_passes) - (first is not None)
+        run = None if preview is None else functools.partial(preview[0], gd=gd, R=R)
+        side = None if passes else run
+        aug, ss, xf, xs, ll, trends, ahead = self._run(
+            z_fit,
+            names,
+            R,
+            fs,
+            speed,
+            gd,
+            car,
+            self.smoother,
+            alongside=side,
+            zd=zd if z_fit is z else None,
+        )
+        if response is not None:
+            n = response.n_states
+            cov = ss.smoothed_covariance() if self.smoother else ss.P_post
+            # each pass is causal for the filter (filtered states in, filtered states out)
+            for k in range(passes):
+                est = (xs if self.smoother else xf).copy()
+                est[:n] += added
+                z_fit, added = self._correct(z, response, est, aug.road_index, cov)
+                last = run if k == passes - 1 else None
+                xf, xs, ll, trends, ahead = self._pass(ss, z_fit, self.smoother, alongside=last)
+        states = xs if self.smoother else xf
+        if response is not None:
+            states[: response.n_states] += added
+        rows = aug.road_index
+        if preview is None:
+            road = states[rows]
+            level = self._road_level(road, fs, profile)
+        else:  # the class from the blend at the preview's rate
+            _, q, f_max = preview
+            coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
+            road, _, level = blend_ends(
+                ahead,
+                states[rows],
+                fs,
+                self._preview_band(speed),
+                factor=q,
+                f_pass=f_max,
+                on_coarse=lambda coarse: self._road_level(coarse, fs / q, coarse_speed),
+            )
+            states[rows] = road
+        return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer())
+
+    def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None, zd=None):
+        aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)
+        ss = SteadyStateFilter(aug, R)
+        return (aug, ss) + self._pass(ss, z, smooth, trend, alongside, zd)
+
+    def _pass(self, ss, z, smooth, trend=True, alongside=None, zd=None):
+        """Filtered states, smoothed states (or None), log-likelihood of measurements z, the
+        sensor trends fitted or removed, and ``alongside(z - trends)`` (None without it);
+        ``zd``, when given, is ``z`` detrended already.
+
+        The fast smoother is the exact one for a record that starts as a stationary draw, with
+        each sensor's offset and linear drift fitted with the states; filterpy's smoother
+        starts from the stationary covariance on detrended data (it has no trend terms); the
+        causal filter runs on detrended data from rest with the steady-state gain. Without
+        ``trend`` (a first pass, whose road only sets the road level) the fast smoother too
+        runs on detrended data. ``alongside`` runs in a second thread while the fast smoother
+        filters and smooths (the preview: it needs the trends, not the states)."""
+        if self.backend == "fast" and smooth and trend:  # smooth_stationary, step by step
+            m, trends, ll = ss.start(z, trend=1, detrended=zd)
+            zc = z - trends
+            side = None if alongside is None else background().submit(alongside, zc)
+            xf = ss.filter(zc, m)
+            xs = ss.smooth(xf)
+            return xf, xs, ll, trends, (None if side is None else side.result())
+        detrended = SteadyStateFilter.detrend(z) if zd is None else zd
+        removed = z - detrended
+        side = None if alongside is None else alongside(detrended)
+        if self.backend == "fast" and smooth:
+            return ss.smooth_stationary(detrended)[:3] + (removed, side)
+        if self.backend == "filterpy":
+            P0 = ss.stationary_covariance() if smooth else ss.P_post
+            out = filterpy_filter(ss.aug, ss.R, detrended, P0, smooth=smooth)
+            return out + (removed, side)
+        xf = ss.filter(detrended)
+        return xf, None, ss.log_likelihood(detrended, xf), removed, side
+
+    def _spectral_level(self, car, names, detrended, fs, speed, pending):
+        """Gd(n0) [m^3] of the road from the measurements' spectrum
+        (:func:`~roadss.filter.road_level.road_level`; ``speed`` constant or per sample). At
+        constant speed the record's transform and the car's transfer at its frequencies are
+        computed while the noise covariance still is (``pending``, on the worker)."""
+        band, model = self.class_band, build_model(self.model, car.params())
+        given = {}
+        if np.ndim(speed) == 0:
+            spectrum = band_spectrum(detrended, fs, speed, band)
+            given = {
+                "spectrum": spectrum,
+                "transfer": track_response(model, names, spectrum[1], speed),
+            }
+        args = (model, names, detrended, fs, speed, pending.result(), self.n_low, band)
+        return road_level(*args, **given)[0]
+
+    def _preview_band(self, speed):
+        """Frequencies [Hz] between which the preview's roads are kept: from the class band's
+        longest wavelength to half its shortest; outside, the exact smoother's (the car does
+        not carry the long wavelengths, and the crossfade near the ends then joins two
+        comparable estimates)."""
+        return self.class_band[0] * speed, 2 * self.class_band[1] * speed
+
+    def _preview(self, car, names, fs, speed, n_time):
+        """The wheelbase-preview smoother, or None when the final roads do not come from it:
+        a function of the detrended measurements, the road level and the noise covariance
+        (``run(zd, gd, R)``) that returns the preview's roads at ``fs / factor``, the factor,
+        and the highest frequency [Hz] of those roads. At constant speed the car's transfer is
+        computed meanwhile on the worker thread.
+
+        The roads stop at twice the preview band's top, ``f_max``, so the record is solved at the
+        lowest whole fraction of ``fs`` that keeps three samples per period of ``f_max``
+        (:mod:`roadss.core.resampling`); :func:`~roadss.filter.preview.blend_ends` meets it
+        there."""
+        long_enough = n_time / fs >= 10.0
+        if not (
+            self.preview
+            and self.smoother
+            and self.backend == "fast"
+            and self.model in PREVIEW_TRACKS
+            and long_enough
+        ):
+            return None
+        model = build_model(self.model, car.params())
+        wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
+        f_max = 2 * self._preview_band(mean)[1]
+        q = band_factor(fs, f_max)
+        if np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * mean:
+            # the preview runs on the worker too, later: the transfer is done by then
+            n_coarse = -(-n_time // q)
+            args = (model, names, n_coarse, fs / q, mean, wheelbase, f_max)
+            transfer = background().submit(preview_transfer, *args)
+
+            def solve(zq, gd, Rq):
+                return preview_roads(
+                    model,
+                    names,
+                    zq,
+                    fs / q,
+                    mean,
+                    gd,
+                    Rq,
+                    wheelbase,
+                    self.n_low,
+                    f_max,
+                    transfer=transfer.result(),
+                )
+        else:
+            coarse_speed = np.asarray(speed, dtype=float)[::q]
+
+            def solve(zq, gd, Rq):
+                return preview_roads_varying(
+                    model, names, zq, fs / q, coarse_speed, gd, Rq, wheelbase, self.n_low, f_max
+                )
+
+        def run(zd, gd, R):
+            # white noise of variance r per sample at fs has r / q per sample at fs / q
+            return solve(decimate(zd, q, fs, f_max), gd, np.asarray(R) / q)
+
+        return run, q, f_max
+
+    @staticmethod
+    def _correct(z, response, states, road_index, covariance=None):
+        """Measurements less the response to the residual forces at the augmented ``states``
+        (expected over their ``covariance``); that response's states."""
+        rows = list(range(response.n_states)) + list(road_index)
+        cov = None if covariance is None else covariance[np.ix_(rows, rows)]
+        n = response.n_states
+        added, outputs = response(states[:n], cov, states[list(road_index)])
+        return z - outputs, added
+
+    def _road_level(self, roads, fs, speed):
+        """Gd(n0) [m^3] of the class fit on ``roads``; a fast record's roads decimated to about
+        200 Hz first, by a filter that keeps the class band (:mod:`roadss.core.resampling`)."""
+        f_top = self.class_band[1] * float(np.max(speed))  # the class band's top [Hz]
+        q = min(int(fs // CLASS_FIT_RATE), band_factor(fs, f_top))
+        if q > 1:
+            roads = decimate(roads, q, fs, f_top)
+            fs, speed = fs / q, speed if np.ndim(speed) == 0 else speed[::q]
+        dx, on_grid = along_distance(roads, fs, speed)
+        return classify_roads(on_grid, dx, band=self.class_band).gd_n0

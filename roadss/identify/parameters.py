@@ -1,0 +1,159 @@
+"""What identification frees: the parameter names a choice stands for, and the scaled car.
+
+A car's responses are unchanged when every mass, inertia, stiffness and damping rate is scaled
+by one factor, so one parameter is held at its prior value (:data:`FIXED`) and the others are
+identified relative to it (:doc:`/identify_vehicle`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from roadss.vehicle.characteristics import Bilinear
+from roadss.vehicle.files import PARAM_CLASSES, Vehicle
+
+__all__ = [
+    "BOUNDS",
+    "FIXED",
+    "GEOMETRY",
+    "PAYLOAD",
+    "TYRE_DAMPING",
+    "free_parameters",
+    "scaled_vehicle",
+]
+
+#: The parameter held at its prior value by default, per model (the scale no drive can tell).
+FIXED = {"quarter": "mu", "pitch": "mu_front", "roll": "mu_left", "full": "mu_front"}
+
+#: Fields scaled together by the ``payload`` parameter (those the model has).
+PAYLOAD = ("ms", "ix", "iy")
+
+#: Geometry: known from the drawing, never identified.
+GEOMETRY = ("a1", "a2", "b1", "b2")
+
+#: Tyre damping: the vehicle file's (none by default); identified only when named and the
+#: prior has some (a factor on zero cannot move), never by ``"all"``.
+TYRE_DAMPING = ("ct", "ct_front", "ct_rear", "ct_left", "ct_right")
+
+#: Default bounds of every factor on the prior value.
+BOUNDS = (1.0 / 3.0, 3.0)
+
+
+def _fields(model: str) -> tuple:
+    """The field names of the model's parameter class."""
+    return tuple(f.name for f in dataclasses.fields(PARAM_CLASSES[model]))
+
+
+def _dynamic_fields(model: str) -> tuple:
+    """The masses, springs, dampers and tyre rates: what ``"all"`` frees (but one)."""
+    return tuple(n for n in _fields(model) if n not in GEOMETRY + TYRE_DAMPING)
+
+
+def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=None) -> tuple:
+    """The parameters a choice of ``identify`` frees, checked.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+    identify : {"none", "payload", "all"} or sequence of str
+        ``"payload"``: the sprung mass and its inertias by one factor; ``"all"``: the payload
+        and every wheel mass, spring, damper and tyre rate but ``fixed``; or field names of the
+        model's parameters (:mod:`roadss.vehicle.params`), ``"payload"`` among them if wanted
+        (the inertias ``ix``, ``iy`` on their own are biased: module docstring), and
+        ``<damper>_ratio`` (e.g. ``cs_front_ratio``) for a damper's rebound-to-compression
+        ratio; tyre damping (``ct_front``, ...) when the prior car has some.
+    fixed : str, optional
+        The parameter held for the scale (default :data:`FIXED` of the model).
+    vehicle : Vehicle, optional
+        The prior car: with ``"all"``, each of its bilinear dampers' ratios is free too.
+
+    Returns
+    -------
+    tuple of str
+        The free parameters.
+    """
+    dynamic = _dynamic_fields(model)
+    fixed = FIXED[model] if fixed is None else fixed
+    if fixed not in dynamic:
+        raise ValueError(f"fixed must be one of {', '.join(dynamic)}; got {fixed!r}")
+    if isinstance(identify, str):
+        if identify == "none":
+            return ()
+        if identify == "payload":
+            return ("payload",)
+        if identify == "all":
+            ratios = tuple(
+                f"{n}_ratio"
+                for n in dynamic
+                if vehicle is not None and isinstance(vehicle.values[n], Bilinear)
+            )
+            if fixed in PAYLOAD:
+                return tuple(n for n in dynamic if n != fixed) + ratios
+            rest = tuple(n for n in dynamic if n not in PAYLOAD and n != fixed)
+            return ("payload",) + rest + ratios
+        identify = [s.strip() for s in identify.split(",") if s.strip()]
+    names = tuple(identify)
+    dampers = [f"{n}_ratio" for n in dynamic if n.startswith("cs")]
+    tyres = [n for n in _fields(model) if n in TYRE_DAMPING]
+    for name in names:
+        if name in tyres:
+            if vehicle is None or not vehicle.values[name] > 0:
+                raise ValueError(
+                    f"{name} is 0 in the prior car: a factor cannot move it; give the vehicle "
+                    f"file a prior value (N s/m) to identify it"
+                )
+        elif name not in dynamic and name != "payload" and name not in dampers:
+            raise ValueError(
+                f"cannot identify {name!r} of a {model} car: choose among payload, "
+                f"{', '.join(dynamic)}, {', '.join(dampers)}, {', '.join(tyres)} (geometry is "
+                "not identified)"
+            )
+    if len(set(names)) != len(names):
+        raise ValueError(f"a parameter is named twice in {', '.join(names)}")
+    covered = set(names) - {"payload"} - set(dampers)
+    if "payload" in names:
+        both = covered & set(PAYLOAD)
+        if both:
+            raise ValueError(
+                f"payload already scales {', '.join(sorted(both))}: name one or the other"
+            )
+        covered |= set(PAYLOAD) & set(dynamic)
+    if covered == set(dynamic):
+        raise ValueError(
+            "these free parameters leave the scale undetermined: the responses do not change when "
+            "every mass, stiffness and damping rate is scaled together, so one must stay fixed "
+            f"(e.g. leave out {fixed})"
+        )
+    return names
+
+
+def scaled_vehicle(vehicle, factors: dict):
+    """The vehicle with parameters multiplied by factors (a spring or damper: all its forces).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The car.
+    factors : dict
+        ``{name: factor}``; ``"payload"`` scales the sprung mass and its inertias;
+        ``"<damper>_ratio"`` is not a factor but the damper's rebound-to-compression ratio (a
+        bilinear damper of the same mean rate).
+
+    Returns
+    -------
+    Vehicle
+        The scaled car.
+    """
+    values = dict(vehicle.values)
+    for name, factor in factors.items():
+        if name.endswith("_ratio"):  # a damper's rebound/compression ratio, its mean kept
+            field = name[: -len("_ratio")]
+            mean = values[field].linear_rate()
+            values[field] = Bilinear(2 * mean / (1 + factor), 2 * mean * factor / (1 + factor))
+            continue
+        targets = [n for n in PAYLOAD if n in values] if name == "payload" else [name]
+        for target in targets:
+            value = values[target]
+            values[target] = value * factor if isinstance(value, float) else value.scaled(factor)
+    return Vehicle(vehicle.model, values)
