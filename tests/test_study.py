@@ -15,8 +15,8 @@ from roadss.workflows.study import (
     run_study,
     scenario_key,
     scenarios,
-    study_report,
 )
+from roadss.workflows.study_report import study_report
 
 SMALL = StudyConfig(
     road_classes=("B", "D"),
@@ -124,16 +124,16 @@ def test_killed_study_resumes_to_exactly_all_rows(tmp_path):
 
 
 def test_failing_scenario_is_recorded_and_study_goes_on(tmp_path, monkeypatch):
-    import roadss.core.registry
+    import roadss.workflows.study
 
-    real = roadss.estimate.factory.make_estimator
+    real = roadss.workflows.study.make_estimator
 
     def flaky(method, model, identify="none", random_state=0, vehicle=None):
         if random_state == 1001:  # class B (index 1), realisation 1
             raise RuntimeError("estimator exploded")
         return real(method, model, identify=identify, random_state=random_state)
 
-    monkeypatch.setattr(roadss.core.registry, "make_estimator", flaky)
+    monkeypatch.setattr(roadss.workflows.study, "make_estimator", flaky)
     counts = run_study(SMALL, tmp_path, workers=1, progress=False)
     assert counts["run"] == 8 and counts["errors"] == 2  # seed 1001: class B x 2 SNR values
     bad = [r for r in read_results(tmp_path) if r["error"]]

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from roadss.core.files import read_toml, save_figure, write_table, write_text
+from roadss.core.files import read_toml, write_text
 from roadss.core.metrics import DEFAULT_BAND_M
 from roadss.core.registry import ESTIMATORS, MODEL_NAMES, ROAD_AMPLITUDES, ROAD_CLASSES
 from roadss.core.threads import one_blas_thread
@@ -40,7 +40,6 @@ __all__ = [
     "run_scenario",
     "run_study",
     "read_results",
-    "study_report",
     "SCHEDULERS",
 ]
 
@@ -498,138 +497,3 @@ def run_study(
     finally:
         os.close(fd)
     return counts
-
-
-def study_report(folder) -> list:
-    """Aggregate a study folder into tables and figures.
-
-    ``summary.csv`` (+ ``.md``: mean, std and quantiles of the band MAC by model x method x SNR x
-    mass x class), ``results.csv`` (every row), and figures ``mac_vs_snr.png`` and
-    ``mac_vs_mass.png``.
-
-    Parameters
-    ----------
-    folder : str or Path
-        Study folder with ``results.jsonl``.
-
-    Returns
-    -------
-    list of Path
-        The files written.
-    """
-    from matplotlib.figure import Figure  # heavy: matplotlib loads only when a figure is drawn
-
-    folder = Path(folder)
-    rows = read_results(folder)
-    if not rows:
-        raise ValueError(
-            f"study folder {str(folder)!r} holds no results (results.jsonl missing or empty)"
-        )
-    ok = [r for r in rows if not r["error"]]
-    estimators = sorted({k.rsplit(".", 1)[0] for r in ok for k in r if k.count(".") == 2})
-    columns = sorted({k for r in rows for k in r if k != "traceback"})
-    written = list(
-        write_table(
-            [{c: r.get(c) for c in columns} for r in rows], folder / "results.csv", markdown=False
-        )
-    )
-    summary = []
-    for est in estimators:
-        model, method = est.split(".")
-        groups = {}
-        for r in ok:
-            if f"{est}.mac_band" in r:
-                groups.setdefault((r["snr_db"], r["mass_factor"], r["road_class"]), []).append(
-                    r[f"{est}.mac_band"]
-                )
-        for (snr, mass, road_class), values in sorted(
-            groups.items(), key=lambda kv: (str(kv[0][0]), kv[0][1], kv[0][2])
-        ):
-            v = np.asarray(values)
-            summary.append(
-                {
-                    "model": model,
-                    "method": method,
-                    "snr_db": "none" if snr is None else snr,
-                    "mass_factor": mass,
-                    "road_class": road_class,
-                    "n": v.size,
-                    "mac_band_mean": v.mean(),
-                    "mac_band_std": v.std(ddof=1) if v.size > 1 else 0.0,
-                    "mac_band_q10": np.quantile(v, 0.1),
-                    "mac_band_median": np.median(v),
-                    "mac_band_q90": np.quantile(v, 0.9),
-                }
-            )
-    if summary:
-        written += write_table(summary, folder / "summary.csv")
-    # Each curve holds one factor fixed (the other would be averaged in): SNR at the lightest
-    # payload of the study, payload at its cleanest sensors; pooled over the rest.
-    lightest = min(r["mass_factor"] for r in ok)
-    cleanest = None if any(r["snr_db"] is None for r in ok) else max(r["snr_db"] for r in ok)
-    pooled = (
-        f"{len({r['road_class'] for r in ok})} classes, "
-        f"{len({r['seed'] for r in ok})} drives, speeds "
-        f"{', '.join(f'{v:g}' for v in sorted({r['speed'] for r in ok}))} m/s"
-    )
-    for key, fixed, xlabel, title, name in (
-        (
-            "snr_db",
-            ("mass_factor", lightest),
-            "sensor SNR [dB] (noise-free drawn at 50)",
-            f"sprung-mass factor {lightest:g}",
-            "mac_vs_snr.png",
-        ),
-        (
-            "mass_factor",
-            ("snr_db", cleanest),
-            "sprung-mass factor of the real car",
-            "noise-free sensors" if cleanest is None else f"SNR {cleanest:g} dB",
-            "mac_vs_mass.png",
-        ),
-    ):
-        fig = Figure(figsize=(7.5, 4.8), layout="constrained")
-        ax = fig.subplots()
-        for est in estimators:
-            pts = {}
-            for r in ok:
-                if f"{est}.mac_band" in r and r[fixed[0]] == fixed[1]:
-                    x = 50.0 if (key == "snr_db" and r[key] is None) else r[key]
-                    pts.setdefault(x, []).append(r[f"{est}.mac_band"])
-            xs = sorted(pts)
-            ax.errorbar(
-                xs,
-                [np.mean(pts[x]) for x in xs],
-                yerr=[np.std(pts[x]) for x in xs],
-                marker="o",
-                capsize=3,
-                label=_label(est),
-            )
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("band MAC (1-50 m), mean over roads ± std")
-        ax.set_title(f"{title}; pooled over {pooled}", fontsize=9)
-        ax.set_ylim(0, 1.02)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        written.append(save_figure(fig, folder / name))
-    return written
-
-
-_MODEL_LABELS = {
-    "quarter": "quarter car",
-    "pitch": "pitch model",
-    "roll": "roll model",
-    "full": "full car",
-}
-_METHOD_LABELS = {
-    "ica": "ICA",
-    "kalman": "Kalman filter",
-    "rts": "RTS smoother",
-    "rts-payload": "RTS smoother, payload identified",
-}
-
-
-def _label(estimator: str) -> str:
-    """``full.rts`` -> ``full car, RTS smoother``."""
-    model, method = estimator.split(".")
-    return f"{_MODEL_LABELS[model]}, {_METHOD_LABELS[method]}"
