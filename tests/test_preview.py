@@ -147,7 +147,9 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     from roadss import full_car
     from roadss.filter.augment import augment
     from roadss.filter.preview import blend_ends, preview_roads_varying
+    from roadss.filter.road_smoother import RoadSmoother
     from roadss.filter.steady_state import SteadyStateFilter
+    from roadss.vehicle.files import linear_vehicle
 
     fs = 1000.0
     v, exc, obs = accelerating_drive(fs, 30.0, 5)
@@ -158,8 +160,8 @@ def test_the_varying_speed_preview_is_solved_at_a_lower_rate():
     ss = SteadyStateFilter(augment(model, obs.names, fs, mean, est.gd_n0_), est.R_)
     z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
     full = preview_roads_varying(model, obs.names, z, fs, v, *args, 0.011, 2 * band[1])
-    ahead = KalmanRoadEstimator("full")
-    run, q, f_max = ahead._preview(ahead._prior(), obs.names, fs, v, z.shape[1])
+    car = linear_vehicle(model.params)
+    run, q, f_max = RoadSmoother("full")._preview(car, obs.names, fs, v, z.shape[1])
     assert (q, f_max) == (5, 2 * band[1])
     low = run(z, *args[:2])
     assert low.shape == (full.shape[0], -(-full.shape[1] // q))
