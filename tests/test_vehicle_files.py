@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from roadss import MODEL_NAMES, read_vehicle, vehicle_template
-from roadss.vehicle import Bilinear, FullCarParams, Linear, Table, full_car
+from roadss.vehicle import Bilinear, FullCarParams, Linear, Table, full_car, vehicle_from_toml
 
 
 @pytest.mark.parametrize("model", MODEL_NAMES)
@@ -37,6 +37,30 @@ def test_nonlinear_characteristics_round_trip_and_linearise(tmp_path):
     car.write(tmp_path / "again.toml")
     assert read_vehicle(tmp_path / "again.toml") == car
 
+
+
+def test_numpy_values_of_a_scaled_car_write_a_readable_file(tmp_path):
+    # identification scales characteristics by NumPy factors: every kind of value must still be
+    # written as a plain TOML number and read back to the same value (float64 equals float)
+    from roadss.identify import scaled_vehicle
+
+    text = vehicle_template("full").to_toml()
+    text = text.replace("cs_front = 1000.0", "cs_front = { compression = 500.0, rebound = 1500.0 }")
+    text = text.replace(
+        "ks_rear = 13000.0",
+        "ks_rear = { deflection = [-0.1, 0.0, 0.05, 0.1], force = [-1500.0, 0.0, 650.0, 2000.0] }",
+    )
+    car = vehicle_from_toml(text)
+    factors = {"cs_front": np.float64(1.1), "ks_rear": np.float64(0.9), "ms": np.float64(1.2)}
+    factors["cs_rear_ratio"] = np.float64(2.5)  # a linear damper made bilinear
+    scaled = scaled_vehicle(car, factors)
+    path = scaled.write(tmp_path / "scaled.toml")
+    assert "np." not in path.read_text()
+    back = read_vehicle(path)
+    assert back == scaled
+    assert back.values["cs_rear"].rebound / back.values["cs_rear"].compression == pytest.approx(
+        2.5, rel=1e-12
+    )
 
 def test_characteristic_forces():
     assert Linear(1000.0).force_at(0.2) == pytest.approx(200.0)

@@ -167,7 +167,7 @@ class Bilinear:
         str
             An inline table.
         """
-        return f"{{ compression = {self.compression!r}, rebound = {self.rebound!r} }}"
+        return f"{{ compression = {float(self.compression)!r}, rebound = {float(self.rebound)!r} }}"
 
 
 @dataclass(frozen=True)
