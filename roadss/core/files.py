@@ -91,8 +91,9 @@ def write_columns(
     """Write equal-length numeric columns as CSV: a header, then ``digits`` significant digits.
 
     Each value is rounded to ``digits`` significant digits and written in its shortest exact form
-    (pyarrow's CSV writer), which is what ``"%.{digits}g"`` prints, about 40 times faster than
-    pandas' ``float_format``. Not atomic by itself: give it a path from :func:`atomic_path`.
+    (pyarrow's CSV writer), which is what ``"%.{digits}g"`` prints, far faster than pandas'
+    ``float_format`` (:doc:`/performance`). Not atomic by itself: give it a path from
+    :func:`atomic_path`.
 
     Parameters
     ----------

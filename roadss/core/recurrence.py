@@ -108,8 +108,8 @@ def _modal_scan():
 
 #: Samples per block of :func:`discrete_recurrence`: a block's modal states (n x 4000 doubles)
 #: stay in the processor's cache between the projection, the loop and the outputs (a
-#: whole-record pass was a third slower). Not a power of two: rows 2^k doubles apart would
-#: share cache sets.
+#: whole-record pass is slower, measured in :doc:`/performance`). Not a power of two: rows 2^k
+#: doubles apart would share cache sets.
 BLOCK = 4000
 
 

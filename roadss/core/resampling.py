@@ -52,7 +52,7 @@ def band_filter(fs: float, factor: int, f_pass: float) -> np.ndarray:
     Nyquist frequency; the length from Kaiser's formula (``scipy.signal.kaiserord``), raised
     until the response, checked on a grid of 8192 frequencies, deviates from 1 in the passband
     and from 0 in the stopband by at most :data:`ATTENUATION_DB` (the formula alone misses it
-    by up to 3.5 times on short filters).
+    on short filters, measured in :doc:`/theory`).
 
     Parameters
     ----------

@@ -58,9 +58,9 @@ def by_rows(function, x, *args):
 def one_blas_thread():
     """Limit every loaded BLAS library (NumPy's and SciPy's own) to one thread.
 
-    The limit takes effect at once; used as a context manager it is lifted on exit. On the
-    2-core machine the docs were built on, a second OpenBLAS thread made the Kalman fast path
-    about 40 % slower and a single-worker study 1.9 times slower (:doc:`performance`).
+    The limit takes effect at once; used as a context manager it is lifted on exit. The models
+    are small: a second OpenBLAS thread makes the Kalman fast path and a single-worker study
+    slower, not faster (measured in :doc:`/performance` and :doc:`/studies`).
 
     Returns
     -------

@@ -321,7 +321,8 @@ class RobustICA(TransformerMixin, BaseEstimator):
             unmix = np.linalg.lstsq(Xc, sources, rcond=None)[0].T
         self.components_ = unmix
         # least squares by its normal equations: the sources are uncorrelated, so S^T S is
-        # well conditioned (a QR of the n x k sources costs 5x more)
+        # well conditioned (a QR of the n x k sources costs several times more:
+        # docs/performance.rst)
         self.mixing_ = np.linalg.solve(sources.T @ sources, sources.T @ Xc).T
         self.kurtosis_ = kurt
         self.n_iter_ = n_iter

@@ -44,11 +44,9 @@ class KalmanRoadEstimator(BaseEstimator):
         :func:`roadss.filter.noise.noise_floor`): the filter never trusts a channel beyond
         what the model's accuracy supports; it binds only on data cleaner than that. Default
         1e-4 (40 dB) for the full model's smoother, 1e-3 (30 dB) for the reduced models (they
-        average a car's corners) and for the causal filter (it loses with less: on a clean
-        full-car drive 0.87-0.96 per wheel at 1e-3, 0.54-0.96 at 1e-4). Identification holds
-        1e-3: its likelihood would otherwise fit the model's errors (two clean drives of cars
-        off by up to 15 %, ``identify="all"``: band MAC 0.997 / 0.998 at 1e-3, 0.997 / 0.984 at
-        1e-4, 0.56 / 0.84 at 1e-5).
+        average a car's corners) and for the causal filter (it loses with less). Identification
+        holds 1e-3: its likelihood would otherwise fit the model's errors. Measured in
+        :doc:`/own_vehicle`.
     identify : {"none", "payload", "all"} or sequence of str
         Parameters identified from the drive by maximum likelihood before estimating
         (:func:`roadss.identify.identification.identify_vehicle`): ``"payload"`` a factor on the sprung

@@ -31,11 +31,10 @@ from roadss.vehicle import full_car
 
 __all__ = ["SIGN_MARGIN", "SignCheck", "check_signs", "check_units", "flip_channels"]
 
-#: Per-sample log-likelihood gain [nats] that flipping a channel must bring to be reported.
-#: Measured on drives of randomised cars (every mass, stiffness and damping 0.75-1.25 x the
-#: paper's), classes A-E, 8-30 m/s, noise-free to 2 dB: negating a correct channel costs
-#: 0.3-130 nats per sample, negating a flipped one gains 0.5-130. On channels the model cannot
-#: explain (white noise, 6 s) the gain wanders within +-0.07; 0.2 lies between.
+#: Per-sample log-likelihood gain [nats] that flipping a channel must bring to be reported. It
+#: lies between what negating a correct channel costs or a flipped one gains on drives of
+#: randomised cars and how far the gain wanders on channels the model cannot explain (white
+#: noise), measured in :doc:`/own_data`.
 SIGN_MARGIN = 0.2
 
 _GRAVITY = 9.81  # m/s^2: what an up-pointing accelerometer reads at rest

@@ -8,7 +8,8 @@ from roadss.core.metrics import psd
 
 __all__ = ["measurement_covariance", "noise_floor"]
 
-#: Most Welch segments the noise floor averages (more change it by less than its 2 % scatter).
+#: Most Welch segments the noise floor averages (more change it by less than its scatter,
+#: measured in :doc:`/theory`).
 MAX_SEGMENTS = 64
 
 
@@ -40,7 +41,8 @@ def noise_floor(signals, fs: float, band=(0.6, 0.95)) -> np.ndarray:
     n_seg = x.shape[1] // nperseg
     if n_seg > MAX_SEGMENTS:
         # a long record: 64 segments spread over it (side by side, so that no Welch segment
-        # straddles two of them) give the level to about 2 %, and the time does not grow
+        # straddles two of them) give the level to within a small scatter (docs/theory.rst),
+        # and the time does not grow
         starts = np.linspace(0, n_seg - 1, MAX_SEGMENTS).round().astype(int) * nperseg
         x = x[:, (starts[:, None] + np.arange(nperseg)).ravel()]
         f, p = psd(x, fs, nperseg=nperseg, noverlap=0)

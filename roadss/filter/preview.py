@@ -10,12 +10,12 @@ smoother is, frequency by frequency,
 
     s_hat = (S^-1 + P^H T^H N^-1 T P)^-1 P^H T^H N^-1 z,   r_hat = P s_hat.
 
-Without the delay (P = I) it gives the RTS smoother's band MAC away from the record's ends (to
-1e-4, measured); with it, every wheel's road is estimated from both axles' responses. The
-record is zero-padded to at least twice its length; near its ends, where the transform's periodic
-record is wrong, :func:`blend_ends` keeps the exact time-domain smoother's estimate. At varying
-speed the delay is no factor: :func:`preview_roads_varying` solves the same least squares in
-the time domain by conjugate gradients.
+Without the delay (P = I) it gives the RTS smoother's band MAC away from the record's ends
+(measured in :doc:`/theory`); with it, every wheel's road is estimated from both axles'
+responses. The record is zero-padded to at least twice its length; near its ends, where the
+transform's periodic record is wrong, :func:`blend_ends` keeps the exact time-domain smoother's
+estimate. At varying speed the delay is no factor: :func:`preview_roads_varying` solves the
+same least squares in the time domain by conjugate gradients.
 """
 
 from __future__ import annotations
@@ -288,8 +288,8 @@ def preview_roads_varying(
     speed : array_like, shape (n_time,)
         Speed [m/s] per sample.
     tol : float
-        Relative residual of the normal equations at which the iteration stops (1e-3: 28-34
-        iterations on 60 s drives at 8-22 m/s, band MAC equal to 1e-4 with 1e-6's 78-99).
+        Relative residual of the normal equations at which the iteration stops (1e-3: a
+        tighter one takes more iterations for the same band MAC; measured in :doc:`/theory`).
     max_iter : int
         Most iterations.
 

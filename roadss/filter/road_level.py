@@ -17,8 +17,8 @@ add.
 
 This reads the level of the road itself, not of a smoothed estimate of it: a first smoother
 pass fitted to its own road reads a rough road at speed low (its prior shrinks what the car
-barely carries), 1.4-4.2 times low on classes D-E at 20-30 m/s (measured on random cars,
-``docs/road_level/road_level.csv``), where this reads it to -7 % ... +11 %.
+barely carries), where this reads it closely (measured on random cars in :doc:`/theory`,
+table in ``docs/road_level/road_level.csv``).
 """
 
 from __future__ import annotations

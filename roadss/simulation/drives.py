@@ -26,8 +26,8 @@ from roadss.vehicle import vehicle_template
 
 __all__ = ["INTERNAL_RATE", "Drive", "check_drive_vehicle", "simulate_drive", "vehicle_drive"]
 
-#: Lowest internal simulation rate [Hz]: the scheme's RMS error is about 1e-4 there
-#: (``tests/test_nonlinear_simulation.py``).
+#: Lowest internal simulation rate [Hz]: the scheme's RMS error is small there (measured in
+#: :doc:`/own_vehicle`, ``tests/test_nonlinear_simulation.py``).
 INTERNAL_RATE = 2000.0
 #: Most internal samples of one drive (about 4 GB of states and outputs).
 MAX_SAMPLES = 10_000_000

@@ -231,8 +231,9 @@ def simulate(system, t, u, method: str = "fast") -> SimulationResult:
         Inputs (road elevations [m] in the system's input order), linear between samples.
     method : {"fast", "lsim", "newmark"}
         ``"lsim"``: control.forced_response. ``"fast"``: the same exact solution by a modal
-        recurrence (agrees with lsim to about 1e-12). ``"newmark"``: Newmark average-acceleration
-        integration of the second-order equations (the paper's scheme; second-order accurate).
+        recurrence (its agreement with lsim is measured in :doc:`/performance`). ``"newmark"``:
+        Newmark average-acceleration integration of the second-order equations (the paper's
+        scheme; second-order accurate).
 
     Returns
     -------

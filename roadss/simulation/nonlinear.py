@@ -8,11 +8,12 @@ state there, so each step solves n_corners implicit equations by Newton's method
 the curves are piecewise linear, their slopes are exact).
 
 Accuracy: a linear car has no residual and its result is the fast path's (which agrees with
-``control.forced_response`` to about 1e-12). Otherwise the hold of the residuals makes the
-scheme second order in the step h. A kink of a curve (a bilinear damper at zero rate, a knee of
-a table) inside a step makes the hold's error O(h) over that one step: an O(h^2) contribution
-per kink crossed, and a drive crosses a number of kinks per second that does not grow as h
-shrinks, so the order stays 2 without locating the kinks (the tests measure it).
+``control.forced_response`` to rounding, measured in :doc:`/own_vehicle`). Otherwise the hold
+of the residuals makes the scheme second order in the step h. A kink of a curve (a bilinear
+damper at zero rate, a knee of a table) inside a step makes the hold's error O(h) over that one
+step: an O(h^2) contribution per kink crossed, and a drive crosses a number of kinks per second
+that does not grow as h shrinks, so the order stays 2 without locating the kinks (the tests
+measure it).
 """
 
 from __future__ import annotations
