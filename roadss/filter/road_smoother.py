@@ -1,5 +1,4 @@
-"""The road smoother of a known car: steady-state Kalman filter or RTS smoother on its
-road-augmented model.
+"""The road smoother of a known car: Kalman filter or RTS smoother on its augmented model.
 
 What :class:`~roadss.estimate.kalman.KalmanRoadEstimator` runs once the car is known (given or
 identified), and what the identification of a nonlinear car alternates with

@@ -48,8 +48,31 @@ IDENTIFY_RATE = 200.0
 
 
 class ExactLikelihood:
-    """The log-likelihood of the record as a function of the log factors and of the log of
-    Gd(n0) / gd0."""
+    """The exact log-likelihood of the record, a function of log factors and log road level.
+
+    Calling it with ``theta`` (log factors of the free parameters, then the log of Gd(n0) / gd0
+    when the level is fitted) returns the log-likelihood [nats], the innovations, shape
+    (n_z, n_time), and their covariance, shape (n_z, n_z).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The prior car.
+    free : tuple of str
+        The free parameters (:func:`~roadss.identify.parameters.free_parameters`), in the order
+        of ``theta``'s first entries.
+    gd0 : float
+        Reference road level [m^3]; with ``fit_level`` the last entry of ``theta`` is the log of
+        Gd(n0) / gd0.
+    fit_level : bool
+        Whether ``theta`` ends with the road level.
+    data : tuple
+        The record from :func:`prepare_record`.
+    names : tuple of str
+        The measured outputs' names.
+    n_low : float
+        Shaping-filter cut-off [cycles/m].
+    """
 
     def __init__(self, vehicle, free, gd0, fit_level, data, names, n_low):
         self.vehicle, self.free, self.gd0, self.fit_level = vehicle, free, gd0, fit_level
@@ -58,6 +81,18 @@ class ExactLikelihood:
         self.names, self.n_low = names, n_low
 
     def model(self, theta) -> AugmentedModel:
+        """The road-augmented model at ``theta`` (road states observed too with a reference).
+
+        Parameters
+        ----------
+        theta : ndarray, shape (n_free,) or (n_free + 1,)
+            Log factors, then the log of Gd(n0) / gd0 when the level is fitted.
+
+        Returns
+        -------
+        AugmentedModel
+            The model the filter runs on.
+        """
         factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
@@ -96,14 +131,39 @@ class ExactLikelihood:
 
 
 class WhittleLikelihood(ExactLikelihood):
-    """The Whittle (frequency-domain) log-likelihood, with the rear wheels' roads the front
-    wheels' a wheelbase later (full and pitch models; independent roads for the others).
+    """The Whittle (frequency-domain) log-likelihood, the rear wheels following the front ones.
+
+    The rear wheels' roads are the front wheels' a wheelbase later (full and pitch models;
+    independent roads for the others).
 
     Per frequency of the record's Hann-tapered transform Z (normalised so that E[Z Z^H] is the
     per-sample spectrum), Z is complex Gaussian of covariance
     Sigma = T P S P^H T^H + R (:mod:`roadss.filter.preview`'s model): the log-likelihood is
     -sum_f (log det Sigma + Z^H Sigma^-1 Z) over 0.2 Hz to 0.8 of the Nyquist frequency, and
-    the Fisher information sum_f tr(Sigma^-1 dSigma_i Sigma^-1 dSigma_j)."""
+    the Fisher information sum_f tr(Sigma^-1 dSigma_i Sigma^-1 dSigma_j).
+
+    Calling it with ``theta`` returns the log-likelihood [nats] and the covariance per
+    frequency, shape (n_f, n_z, n_z).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The prior car.
+    free : tuple of str
+        The free parameters (:func:`~roadss.identify.parameters.free_parameters`), in the order
+        of ``theta``'s first entries.
+    gd0 : float
+        Reference road level [m^3]; with ``fit_level`` the last entry of ``theta`` is the log of
+        Gd(n0) / gd0.
+    fit_level : bool
+        Whether ``theta`` ends with the road level.
+    data : tuple
+        The record from :func:`prepare_record`.
+    names : tuple of str
+        The measured outputs' names.
+    n_low : float
+        Shaping-filter cut-off [cycles/m].
+    """
 
     def __init__(self, vehicle, free, gd0, fit_level, data, names, n_low):
         super().__init__(vehicle, free, gd0, fit_level, data, names, n_low)
@@ -141,7 +201,24 @@ class WhittleLikelihood(ExactLikelihood):
 
 
 def innovation_information(base, runs, h):
-    """Gradient and Fisher information from the base run and one run per coordinate."""
+    """Gradient and Fisher information from the base run and one run per coordinate.
+
+    Parameters
+    ----------
+    base : tuple
+        ``(log-likelihood, innovations, their covariance)`` at ``theta``.
+    runs : list of tuple
+        The same at ``theta`` plus ``h`` in each coordinate.
+    h : float
+        The step in each coordinate.
+
+    Returns
+    -------
+    grad : ndarray, shape (n,)
+        Gradient of the log-likelihood by finite differences.
+    info : ndarray, shape (n, n)
+        Fisher information (module docstring).
+    """
     ll0, e0, S0 = base
     N = e0.shape[1]
     Sinv = np.linalg.inv(S0)
@@ -160,7 +237,26 @@ def innovation_information(base, runs, h):
 
 
 def reference_roads(reference, model, wheelbase, distance):
-    """The reference road under each of the model's roads at each sample, and the samples."""
+    """The reference road under each of the model's roads at each sample, and the samples.
+
+    Parameters
+    ----------
+    reference : ProfileData
+        The profiled road (columns ``left`` and ``right``, or one for both tracks).
+    model : {"quarter", "pitch", "roll", "full"}
+        The model whose roads are wanted.
+    wheelbase : float
+        Distance [m] from the front to the rear axle.
+    distance : ndarray, shape (n_time,)
+        The front axle's distance [m] on the reference at each sample.
+
+    Returns
+    -------
+    roads : ndarray, shape (n_roads, n_kept)
+        The reference under each of the model's roads [m], at the kept samples.
+    keep : ndarray of bool, shape (n_time,)
+        The samples with both axles on the reference.
+    """
     tracks = reference.tracks
     if "left" in tracks and "right" in tracks:
         left, right = tracks["left"], tracks["right"]
@@ -190,9 +286,33 @@ def reference_roads(reference, model, wheelbase, distance):
 
 
 def prepare_record(observations, speed, vehicle, reference, reference_noise, noise_floor_rel):
-    """The record as the likelihood sees it: measurements (and reference roads) cut to the
-    reference's span, decimated to about :data:`IDENTIFY_RATE`, detrended; the noise
-    covariance, rate, mean speed, and (reference roads, their noise variance) or None."""
+    """The record as the likelihood sees it, decimated to about :data:`IDENTIFY_RATE`.
+
+    The measurements (and the reference roads) are cut to the reference's span, decimated and
+    detrended.
+
+    Parameters
+    ----------
+    observations : Observations
+        Measured outputs of the model.
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s].
+    vehicle : Vehicle
+        The car (its wheelbase places the reference under the rear axle).
+    reference : ProfileData or None
+        The profiled road, if any.
+    reference_noise : float
+        Standard deviation [m] of the reference's error.
+    noise_floor_rel : float
+        Lower bound of each channel's noise variance relative to its variance.
+
+    Returns
+    -------
+    tuple
+        ``(z, R, fs, mean speed, ref)``: the record, shape (n_z [+ n_roads], n_dec), the
+        measurement-noise covariance, the rate [Hz], the mean speed [m/s], and (reference roads,
+        their noise variance [m^2]) or None.
+    """
     z = np.asarray(observations.signals, dtype=float)
     fs = 1.0 / float(observations.time[1] - observations.time[0])
     v = speed_profile(check_positive("speed", speed) if np.ndim(speed) == 0 else speed, z.shape[1])

@@ -13,7 +13,35 @@ STEP = 1e-5
 
 
 def maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
-    """Fisher scoring with a Levenberg-Marquardt safeguard inside bounds."""
+    """Fisher scoring with a Levenberg-Marquardt safeguard inside bounds.
+
+    Parameters
+    ----------
+    loglik : ExactLikelihood or WhittleLikelihood
+        The likelihood: called at a point, and its ``information`` from the runs at the point
+        and one step :data:`STEP` along each coordinate (both threads).
+    theta : ndarray, shape (n,)
+        The start.
+    lo, hi : ndarray, shape (n,)
+        The bounds.
+    max_iter : int
+        Scoring iterations at most.
+    tol : float
+        Convergence: the expected gain [nats] of a step below which the search stops.
+
+    Returns
+    -------
+    theta : ndarray, shape (n,)
+        The maximum found.
+    log_likelihood : float
+        Its value [nats].
+    info : ndarray, shape (n, n)
+        The Fisher information there.
+    iterations : int
+        Iterations run.
+    converged : bool
+        Whether the expected gain fell below ``tol``.
+    """
     p = theta.size
     base = loglik(theta)
     lam, converged, iterations = 1e-3, False, 0
