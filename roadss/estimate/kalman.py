@@ -109,6 +109,10 @@ class KalmanRoadEstimator(BaseEstimator):
         The measurements less the modelled response to a nonlinear car's residual suspension
         forces at the final states (what the linearised car explains); the measurements
         themselves for a linear car.
+    model_check_ : ModelCheck
+        The final pass's innovations against their model, per channel and octave band
+        (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
+        says, ``model_check_.findings`` names the channel and the band.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
         out (:meth:`roadss.filter.steady_state.SteadyStateFilter.observer`): a fixed-gain
@@ -246,4 +250,5 @@ class KalmanRoadEstimator(BaseEstimator):
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
+        self.model_check_ = result.model_check
         return self

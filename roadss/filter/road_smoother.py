@@ -20,6 +20,7 @@ from roadss.core.resampling import band_factor, decimate
 from roadss.core.threads import background
 from roadss.core.validation import check_positive
 from roadss.filter.augment import augment
+from roadss.filter.model_check import ModelCheck, check_innovations
 from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import (
     PREVIEW_TRACKS,
@@ -35,7 +36,10 @@ from roadss.road.distance import along_distance, speed_profile
 from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
 from roadss.vehicle.models import build_model
 
-__all__ = ["CLASS_FIT_RATE", "Record", "RoadSmoother", "Smoothing"]
+__all__ = ["CLASS_FIT_RATE", "SETTLE", "Record", "RoadSmoother", "Smoothing"]
+
+#: Seconds of the final pass's innovations left out of its model check: the filter's start.
+SETTLE = 2.0
 
 #: A fast record's roads are decimated to about this rate [Hz] for their class fit (the class
 #: band lies well below it at road speeds).
@@ -99,6 +103,9 @@ class Smoothing:
     observer : control.StateSpace
         The final pass's causal filter as a discrete system
         (:meth:`~roadss.filter.steady_state.SteadyStateFilter.observer`).
+    model_check : ModelCheck
+        The final pass's innovations against their model
+        (:func:`~roadss.filter.model_check.check_innovations`).
     """
 
     states: np.ndarray
@@ -109,6 +116,7 @@ class Smoothing:
     R: np.ndarray
     linear_measurements: np.ndarray
     observer: control.StateSpace
+    model_check: ModelCheck
 
 
 class RoadSmoother:
@@ -278,7 +286,16 @@ class RoadSmoother:
                 on_coarse=lambda coarse: self._road_level(coarse, fs / q, coarse_speed),
             )
             states[rows] = road
-        return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer())
+        check = self._check(ss, z_fit - trends, xf, fs, names)
+        return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check)
+
+    @staticmethod
+    def _check(ss, z, xf, fs, names):
+        """The model check of the final pass: its innovations on the data it ran on, ``z``
+        (trends removed), from its filtered states ``xf``, after :data:`SETTLE` seconds."""
+        skip = min(int(SETTLE * fs), z.shape[1] // 2)
+        e = ss.innovations(z, xf)[:, skip:]
+        return check_innovations(e, ss.S, fs, names)
 
     def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None, zd=None):
         aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)

@@ -487,9 +487,26 @@ class SteadyStateFilter:
         P = solve_discrete_lyapunov(J, self.P_post - J @ self.P_prior @ J.T)
         return 0.5 * (P + P.T)
 
-    def _innovations(self, z, x_filtered, prior_mean):
+    def innovations(self, z, x_filtered, prior_mean=None) -> np.ndarray:
+        """Innovations z[k] - H F x[k-1|k-1] of the filtered states (the first from the prior).
+
+        Parameters
+        ----------
+        z : array_like, shape (n_z, n_time)
+            The measurements the filter ran on.
+        x_filtered : array_like, shape (n, n_time)
+            Output of :meth:`filter` (or any filtered states of the same model).
+        prior_mean : array_like, shape (n,), optional
+            The prior mean of x[0] (default zero).
+
+        Returns
+        -------
+        ndarray, shape (n_z, n_time)
+            The innovations; of covariance ``S`` once the filter has settled.
+        """
         e = np.array(z, dtype=float)
-        e[:, 0] -= self.aug.H @ prior_mean
+        if prior_mean is not None:
+            e[:, 0] -= self.aug.H @ np.asarray(prior_mean, dtype=float)
         e[:, 1:] -= (self.aug.H @ self.aug.F) @ x_filtered[:, :-1]
         return e
 
@@ -513,7 +530,7 @@ class SteadyStateFilter:
         z = np.asarray(z, dtype=float)
         n = x_filtered.shape[0]
         m = np.zeros(n) if prior_mean is None else np.asarray(prior_mean, dtype=float)
-        e = self._innovations(z, x_filtered, m)
+        e = self.innovations(z, x_filtered, m)
         Sinv_e = self._Sinv @ e
         _, logdet = np.linalg.slogdet(self.S)
         return float(

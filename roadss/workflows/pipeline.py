@@ -7,13 +7,14 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from roadss.core.files import atomic_path, write_columns
-from roadss.core.validation import check_choice, check_positive
+from roadss.core.validation import DataWarning, check_choice, check_positive
 from roadss.estimate import sensor_checks
 from roadss.estimate.factory import make_estimator
 from roadss.io.sensors import SensorData, observation_set
@@ -128,6 +129,10 @@ class RoadEstimate:
     identified : dict or None
         What was identified from the drive
         (:meth:`roadss.identify.results.Identification.summary`).
+    model_check : dict or None
+        The Kalman methods' test of their innovations against the model
+        (:meth:`roadss.filter.model_check.ModelCheck.to_dict`): ``passed``, and ``findings``
+        naming each channel and band that the model does not explain.
     """
 
     time: np.ndarray
@@ -149,6 +154,7 @@ class RoadEstimate:
     speed_range: tuple = None
     source: dict = None
     identified: dict = None
+    model_check: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -162,7 +168,8 @@ class RoadEstimate:
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
             ``distance_m``, ``source`` for a vehicle log, and ``identified`` (what was identified
-            from the drive: :meth:`roadss.identify.results.Identification.summary`).
+            from the drive: :meth:`roadss.identify.results.Identification.summary`), and
+            ``model_check`` (the Kalman methods: whether the model explains the data).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -188,6 +195,7 @@ class RoadEstimate:
             "distance_m": float(self.distance[-1] - self.distance[0]),
             **({} if self.source is None else {"source": self.source}),
             **({} if self.identified is None else {"identified": self.identified}),
+            **({} if self.model_check is None else {"model_check": self.model_check}),
         }
 
     def on_distance_grid(self):
@@ -384,6 +392,9 @@ def estimate_road(
     t0 = time.perf_counter()
     estimator.fit(obs, speed=speed)
     elapsed = time.perf_counter() - t0
+    check = getattr(estimator, "model_check_", None)
+    if check is not None and not check.passed:
+        warnings.warn(_misfit_message(check, estimator), DataWarning, 2)
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     dx, on_grid = along_distance(roads, sensors.fs, speed)
     fit = classify_roads(on_grid, dx)
@@ -424,6 +435,22 @@ def estimate_road(
         getattr(estimator, "mass_factor_", None),
         speed_range,
         identified=_identified(estimator),
+        model_check=None if check is None else check.to_dict(),
+    )
+
+
+def _misfit_message(check, estimator) -> str:
+    """One line: the model does not explain the data, where, and what to try."""
+    found = getattr(estimator, "identification_", None)
+    car = "the identified car" if found is not None else "the car"
+    hint = (
+        "describe the car (--vehicle) or identify more of it (--identify all)"
+        if getattr(estimator, "identify", "none") != "all"
+        else "check the vehicle file and the sensors (units, positions, timing)"
+    )
+    return (
+        f"{car} does not explain the data: {'; '.join(check.findings)}; the road, its class and "
+        f"IRI are uncertain: {hint}"
     )
 
 
