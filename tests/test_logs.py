@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from roadss.io.logs import ChannelMap, read_channel_map, read_log
+from roadss.io.sensors import SensorData
 
 MAP = """[channels]
 body_acc = "AccZ_Body"
@@ -62,30 +63,49 @@ def _sines(t0=100.0, duration=20.0):
 
 
 def test_mdf4_multi_rate_units_and_time_base(tmp_path):
-    # The IMU's 500 Hz is the time base; the 250 Hz deflections (offset by 1 ms) and the 10 Hz
-    # speed are interpolated by cubic splines: for these sinusoids the spline's error bound,
-    # (w h)^4 / 384 of the amplitude, is below 1e-7, so they must recombine to 1e-6.
+    # The slowest measured channel, the 250 Hz deflections (offset by 1 ms from the IMU), is the
+    # time base; the 500 Hz acceleration is low-passed (8th order at 100 Hz: a 1.3 Hz sine
+    # passes to 1e-12) and interpolated by a cubic spline, whose error bound (w h)^4 / 384 of
+    # the amplitude is below 1e-9 here; the 10 Hz speed's below 1e-7: both recombine to 1e-6.
     channels, acc, defl, kmh = _sines()
     _write_mdf(tmp_path / "log.mf4", channels)
     (tmp_path / "map.toml").write_text(MAP)
     sensors, report = read_log(tmp_path / "log.mf4", read_channel_map(tmp_path / "map.toml"))
     t = sensors.time
-    assert report["fs"] == pytest.approx(500.0) and sensors.fs == pytest.approx(500.0)
-    # the common span only (deflections 100.001-119.997 s), on the IMU's own samples
-    assert t[0] == pytest.approx(100.002) and t[-1] == pytest.approx(119.996)
+    assert report["fs"] == pytest.approx(250.0) and sensors.fs == pytest.approx(250.0)
+    assert report["time_base"] == "the slowest channel (SuspTravel_FL)"
+    # the common span only (deflections 100.001-119.997 s), on the deflections' own samples
+    assert t[0] == pytest.approx(100.001) and t[-1] == pytest.approx(119.997)
     assert report["start_time"] == pytest.approx(t[0])
-    np.testing.assert_allclose(sensors["body_acc"], 9.80665 * acc(t), rtol=0, atol=1e-12)
+    inner = slice(25, -25)  # the zero-phase filter's end transients, 0.1 s
+    err = np.abs(sensors["body_acc"] - 9.80665 * acc(t))[inner].max()
+    assert err <= 1e-6 * 9.80665 * 0.1
     for k, c in enumerate(("fl", "fr", "rl", "rr")):
-        assert np.abs(sensors[f"defl_{c}"] - 1e-3 * defl(t, k)).max() <= 1e-6 * 1e-2
+        np.testing.assert_allclose(sensors[f"defl_{c}"], 1e-3 * defl(t, k), rtol=0, atol=1e-15)
     assert np.abs(sensors.speed - kmh(t) / 3.6).max() <= 1e-6 * 20.0
-    assert report["channels"]["body_acc"]["resampled"] == "as recorded"
+    assert report["channels"]["body_acc"]["resampled"] == "low-passed and interpolated"
     assert report["channels"]["defl_fl"] == {
         "name": "SuspTravel_FL",
         "unit": "mm",
         "rate_hz": pytest.approx(250.0),
-        "resampled": "interpolated",
+        "resampled": "as recorded",
     }
     assert report["deflection_band_hz"] == pytest.approx(125.0)
+
+
+def test_a_given_rate_interpolates_the_slower_channels(tmp_path):
+    # --fs 500 puts every channel on a 500 Hz grid from the common start: the 250 Hz
+    # deflections are interpolated by a cubic spline (error bound below 1e-7 of the amplitude)
+    channels, acc, defl, kmh = _sines()
+    _write_mdf(tmp_path / "log.mf4", channels)
+    (tmp_path / "map.toml").write_text(MAP)
+    cmap = read_channel_map(tmp_path / "map.toml")
+    sensors, report = read_log(tmp_path / "log.mf4", cmap, fs=500.0)
+    t = sensors.time
+    assert report["time_base"] == "given" and sensors.fs == pytest.approx(500.0)
+    for k, c in enumerate(("fl", "fr", "rl", "rr")):
+        assert np.abs(sensors[f"defl_{c}"] - 1e-3 * defl(t, k)).max() <= 1e-6 * 1e-2
+    assert report["channels"]["defl_fl"]["resampled"] == "interpolated"
 
 
 def test_a_faster_channel_is_low_passed_before_decimation(tmp_path):
@@ -192,11 +212,13 @@ def test_channel_map_errors(tmp_path, text, match):
 def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     # A drive of the paper's car logged as a data logger would: own channel names, g / mm /
     # km/h, a 500 Hz IMU, 250 Hz suspension potentiometers, 10 Hz GPS speed, time from 100 s.
-    # roadss estimate with the map and no --speed: the road on the logger's time base.
-    # Band MAC 0.9983-0.9999 per wheel measured, the same as the same drive given directly at
-    # one rate (0.9983-0.9999): the log's rates, units and time base cost nothing. >= 0.995.
+    # roadss estimate with the map and no --speed: the road on the logger's time base. The
+    # log's rates, units and time base cost nothing: the band MAC per wheel is the one of the
+    # same drive given directly at one rate and speed (0.9990-0.9999 both, within 2e-6
+    # measured; 1e-4 allowed). Regression guard: >= 0.995.
     from roadss.core.metrics import band_limit, mac
     from roadss.simulation.drives import simulate_drive
+    from roadss.workflows.pipeline import estimate_road
 
     drive = simulate_drive(speed=15.0, duration=40.0, fs=500.0, seed=4)
     t = 100.0 + drive.sensors.time
@@ -220,11 +242,20 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     assert profile["time"].iloc[0] == pytest.approx(100.0, abs=0.01)
     assert summary["start_time"] == pytest.approx(profile["time"].iloc[0])
     assert summary["source"]["channels"]["defl_fl"]["rate_hz"] == pytest.approx(250.0)
+    # the time base is the potentiometers' 250 Hz (the slowest measured channel): the same
+    # drive given directly at that rate is the one to match
+    assert summary["source"]["fs"] == pytest.approx(250.0)
     keep = np.isin(np.round(t, 6), np.round(profile["time"].to_numpy(), 6))
     truth = drive.roads[:, keep]
     est = profile[["road_fl", "road_fr", "road_rl", "road_rr"]].to_numpy().T
     truth, est = truth - truth.mean(1, keepdims=True), est - est.mean(1, keepdims=True)
-    band = mac(band_limit(truth, 500.0, 15.0), band_limit(est, 500.0, 15.0))
+    band = mac(band_limit(truth, 250.0, 15.0), band_limit(est, 250.0, 15.0))
+    s = drive.sensors
+    at_250 = SensorData(s.time[keep], s.signals[:, keep], s.names)
+    direct = estimate_road(at_250, 15.0).roads
+    direct = direct - direct.mean(1, keepdims=True)
+    same = mac(band_limit(truth, 250.0, 15.0), band_limit(direct, 250.0, 15.0))
+    assert np.all(band >= same - 1e-4), (band, same)
     assert np.all(band >= 0.995), band
 
 
@@ -243,6 +274,7 @@ def test_parquet_output_is_the_csv_output_at_full_precision(tmp_path):
     for a, b in zip(csv_paths[:2], parquet_paths[:2]):
         text, table = pd.read_csv(a), pq.read_table(b).to_pandas()
         assert list(text.columns) == list(table.columns)
+        # the CSV's 9 significant digits round by half a unit of the last, 5e-9 relative at most
         np.testing.assert_allclose(text.to_numpy(), table.to_numpy(), rtol=5e-9, atol=1e-15)
     np.testing.assert_array_equal(pq.read_table(parquet_paths[0])["time"], drive.sensors.time)
     with pytest.raises(ValueError, match="format"):

@@ -11,9 +11,12 @@ not store it, its unit::
 
 Units come from the file where it stores them (MDF4 does), else from the map, else SI; they are
 converted to SI (:data:`UNITS`). The channels are brought onto one uniform time base: the
-fastest mapped channel's rate, or a rate given; a faster channel is low-passed (zero-phase
-Butterworth, 8th order, at 0.4 times the target rate) before it is interpolated, a slower one
-is interpolated by a cubic spline; only the span that every channel covers is kept. Time stays
+slowest measured channel's own samples (the speed aside), or a rate given; a faster channel is
+low-passed (zero-phase Butterworth, 8th order, at 0.4 times the target rate) before it is
+interpolated, a slower one is interpolated by a cubic spline; only the span that every channel
+covers is kept. The slowest channel sets the base because a noisy channel interpolated to a
+higher rate has no noise in the band it gained: the filters, which take each channel's noise
+as white at the base rate, would then trust it beyond what it measures. Time stays
 the logger's (it need not start at zero). A gap in a channel (a step longer than
 :data:`GAP_STEPS` times its median step) is an error that gives its times: nothing is
 interpolated across a drop-out.
@@ -264,7 +267,7 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
         Which file channel is which roadss channel (default: the file's channels that carry
         roadss names).
     fs : float, optional
-        Rate of the common time base [Hz]; default the fastest mapped channel's.
+        Rate of the common time base [Hz]; default the slowest measured channel's (not the speed).
 
     Returns
     -------
@@ -325,15 +328,16 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
     end = min(t[-1] for t, _ in data.values())
     if end - start < 2.0:
         raise ValueError(f"log {str(path)!r}: the channels share {max(end - start, 0):.3g} s")
-    if fs is None:  # the fastest channel's own samples inside the common span
-        fastest = max(rates, key=rates.get)
-        fs, time_base = rates[fastest], f"the fastest channel ({channels.names[fastest]})"
-        own = data[fastest][0]
+    if fs is None:  # the slowest measured channel's own samples inside the common span
+        measured = {c: r for c, r in rates.items() if c != SPEED_COLUMN}
+        slowest = min(measured, key=measured.get)
+        fs, time_base = rates[slowest], f"the slowest channel ({channels.names[slowest]})"
+        own = data[slowest][0]
         own = own[(own >= start - 1e-9 / fs) & (own <= end + 1e-9 / fs)]
         start = float(own[0])
     else:
         fs, time_base = check_positive("fs", fs), "given"
-    grid = start + np.arange(int(np.floor((end - start) * fs + 1e-9)) + 1) / fs
+    grid = start + np.arange(int(np.floor((end - start) * fs + 1e-6)) + 1) / fs
     if (
         time_base != "given"
         and own.size == grid.size
