@@ -48,11 +48,11 @@ SIGMAS = 5.0
 SEGMENT = 4.0
 
 
-def _excess(ratio: float) -> str:
-    """A power ratio in words: a percentage when small, a factor when large."""
+def _excess(ratio: float, band: str) -> str:
+    """A band's power ratio in words: a percentage when small, a factor when large."""
     if ratio >= 3.0:
-        return f"{ratio:.0f} times the power"
-    return f"{100 * (ratio - 1):.0f} % more power"
+        return f"{ratio:.0f} times the power the model allows at {band} Hz"
+    return f"{100 * (ratio - 1):.0f} % more power at {band} Hz than the model allows"
 
 
 def octave_bands(fs: float, low: float = 0.5) -> tuple:
@@ -110,10 +110,10 @@ class ModelCheck:
             # contiguous bands as one range, the largest excess in it
             runs = np.split(k, np.flatnonzero(np.diff(k) > 1) + 1)
             parts = [
-                f"{_excess(ratios[r].max())} at {self.bands[r[0]][0]:g}-{self.bands[r[-1]][1]:g} Hz"
+                _excess(ratios[r].max(), f"{self.bands[r[0]][0]:g}-{self.bands[r[-1]][1]:g}")
                 for r in runs
             ]
-            lines.append(f"{name}: {', '.join(parts)} than the model allows")
+            lines.append(f"{name}: {', '.join(parts)}")
         return tuple(lines)
 
     @property
