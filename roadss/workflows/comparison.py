@@ -206,6 +206,7 @@ def headline_table(rows) -> list:
 
 
 def _curves(rows, model, key, values, fixed):
+    """Mean band MAC per road of each estimator at each of ``values`` of ``key``."""
     curves = {}
     for method in ESTIMATORS:
         pts = []
@@ -227,13 +228,18 @@ def _curves(rows, model, key, values, fixed):
 def comparison_figure(rows, cfg: ComparisonConfig):
     """Band MAC per road against SNR and against the payload, one column per model.
 
-    Top row: against SNR at the nominal mass; bottom row: against the payload at 5 dB (or the
-    noisiest SNR of the grid).
+    Top row: against SNR at the nominal mass, noise-free sensors a point of their own
+    ("clean", right of the SNR scale, joined to nothing); bottom row: against the payload at
+    5 dB (or the noisiest SNR of the grid). Each estimator keeps one colour, marker and line
+    style in every panel, and one legend below the panels names them
+    (:func:`roadss.workflows.plotting.mac_series`: lines join four or more x values, fewer are
+    points side by side).
 
     Parameters
     ----------
     rows : list of dict
-        Output of :func:`run_comparison`.
+        Output of :func:`run_comparison`, or the rows of ``compare_runs.csv`` with numbers read
+        as numbers (``snr_db`` ``"none"`` when noise-free).
     cfg : ComparisonConfig
         The grid.
 
@@ -242,32 +248,46 @@ def comparison_figure(rows, cfg: ComparisonConfig):
     matplotlib.figure.Figure
         Two rows of panels, one column per model.
     """
-    from matplotlib.figure import Figure  # heavy: matplotlib loads only when a figure is drawn
+    # heavy: matplotlib loads only when a figure is drawn
+    from matplotlib.figure import Figure
+
+    from roadss.workflows.plotting import mac_series  # heavy: loads matplotlib
 
     snrs = [s for s in cfg.snr_db if s is not None]
     noisy = 5.0 if 5.0 in cfg.snr_db else (snrs[-1] if snrs else None)
-    fig = Figure(figsize=(4.2 * len(cfg.models), 7.5), layout="constrained")
+    snr_label = "none" if noisy is None else noisy
+    fig = Figure(figsize=(4.2 * len(cfg.models), 7.8), layout="constrained")
     axes = fig.subplots(2, len(cfg.models), squeeze=False, sharey=True)
+    labels = ["none" if s is None else s for s in cfg.snr_db]
+    masses = list(cfg.mass_factors)
     for j, model in enumerate(cfg.models):
-        labels = ["none" if s is None else s for s in cfg.snr_db]
-        x = [50.0 if s is None else s for s in cfg.snr_db]  # noise-free drawn at 50 dB
-        for method, pts in _curves(rows, model, "snr_db", labels, {"mass_factor": 1.0}).items():
-            axes[0, j].plot(x, pts, marker="o", label=method)
+        top = _curves(rows, model, "snr_db", labels, {"mass_factor": 1.0})
+        handles = mac_series(
+            axes[0, j],
+            {method: (list(cfg.snr_db), pts, None) for method, pts in top.items()},
+            snr_axis=True,
+        )
         axes[0, j].set_title(f"{model} model, nominal mass")
-        axes[0, j].set_xlabel("sensor SNR [dB] (50 = noise-free)")
-        snr_label = "none" if noisy is None else noisy
-        for method, pts in _curves(
-            rows, model, "mass_factor", list(cfg.mass_factors), {"snr_db": snr_label}
-        ).items():
-            axes[1, j].plot(cfg.mass_factors, pts, marker="o", label=method)
-        axes[1, j].set_title(f"{model} model, SNR {snr_label} dB")
+        axes[0, j].set_xlabel("sensor SNR [dB]; clean: noise-free")
+        bottom = _curves(rows, model, "mass_factor", masses, {"snr_db": snr_label})
+        mac_series(axes[1, j], {method: (masses, pts, None) for method, pts in bottom.items()})
+        noise = "noise-free" if noisy is None else f"SNR {noisy:g} dB"
+        axes[1, j].set_title(f"{model} model, {noise}")
         axes[1, j].set_xlabel("sprung-mass factor of the real car")
         for ax in axes[:, j]:
             ax.grid(alpha=0.3)
-            ax.set_ylim(0, 1.02)
+            ax.set_ylim(0, 1.05)
     for ax in axes[:, 0]:
-        ax.set_ylabel("band MAC (1-50 m), per road")
-    axes[0, 0].legend(fontsize=8, loc="lower right")
+        ax.set_ylabel("band MAC (1-50 m), mean per road")
+    fig.legend(
+        handles,
+        list(ESTIMATORS),
+        loc="outside lower center",
+        ncol=len(ESTIMATORS),
+        fontsize=9,
+        title="estimator (every panel)",
+        title_fontsize=9,
+    )
     return fig
 
 

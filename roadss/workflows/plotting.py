@@ -3,14 +3,22 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.colors import ListedColormap, to_hex
 from matplotlib.figure import Figure
+from matplotlib.patches import Patch
 
-from roadss.core.metrics import psd
+from roadss.core.metrics import band_limit, psd
 from roadss.core.registry import ROAD_CLASSES
+from roadss.road.iso8608 import ESTIMATE_BAND
 from roadss.vehicle.modal import frequency_response
 
 __all__ = [
     "FHWA_IRI_BANDS",
+    "IRI_BAND_COLOURS",
+    "JOIN_MIN_POINTS",
+    "iri_condition",
+    "mac_series",
     "bode_figure",
     "traces_figure",
     "psd_figure",
@@ -198,9 +206,142 @@ def metric_curves_figure(curves: dict, values, xlabel: str, title: str) -> Figur
     return fig
 
 
+#: Fewest distinct x values that a series joins by lines; fewer are drawn as points with error
+#: bars, side by side (a line between two payloads claims values in between that never ran).
+JOIN_MIN_POINTS = 4
+
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*")
+_LINESTYLES = ("-", "--", "-.", ":")
+
+
+def mac_series(ax, series: dict, snr_axis: bool = False) -> list:
+    """Draw MAC (or any score) series on ``ax``, each with its own colour, marker and line style.
+
+    A series is joined by a line only when the axis has at least :data:`JOIN_MIN_POINTS` x
+    values; otherwise its points stand alone with error bars, the series side by side so that
+    none hides another. On an SNR axis an x of None (noise-free sensors) is drawn as a point of
+    its own right of the SNR scale, past a dotted separator, at a tick "clean": noise-free has
+    no SNR to stand at, and no line joins it to the noisy points.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Where to draw.
+    series : dict
+        {label: (x, mean, std)}: x values (None: noise-free, with ``snr_axis`` only), the means
+        and their standard deviations (None for no error bars), sequences of one length.
+    snr_axis : bool
+        The x values are SNRs [dB]: set the ticks, with "clean" for noise-free.
+
+    Returns
+    -------
+    list
+        One legend handle per series, in order (``fig.legend(handles, labels)``).
+    """
+    every_x = [v for x, _, _ in series.values() for v in x]
+    xs = sorted({float(v) for v in every_x if v is not None})
+    has_clean = any(v is None for v in every_x)
+    if has_clean and not snr_axis:
+        raise ValueError("an x of None (noise-free) needs snr_axis=True")
+    join = len(xs) >= JOIN_MIN_POINTS
+    span = (xs[-1] - xs[0]) if len(xs) > 1 else 1.0
+    clean_x = (xs[-1] if xs else 0.0) + 0.25 * span
+    n = len(series)
+    # points that would stand on one another (the clean ones; all, when nothing is joined) are
+    # set side by side, 1.5 % of the axis apart
+    step = 0.015 * (clean_x - xs[0] if has_clean and xs else span)
+    handles = []
+    for i, (label, (x, mean, std)) in enumerate(series.items()):
+        style = {
+            "color": f"C{i % 10}",
+            "marker": _MARKERS[i % len(_MARKERS)],
+            "markersize": 7.5 - 0.7 * (i % 4),
+            "markerfacecolor": f"C{i % 10}" if i % 2 == 0 else "white",
+            "capsize": 3,
+            "zorder": 3 + i,
+        }
+        off = (i - (n - 1) / 2) * step
+        keep = [k for k, v in enumerate(x) if v is not None]
+        clean = [k for k, v in enumerate(x) if v is None]
+        handle = None
+        if keep:
+            handle = ax.errorbar(
+                [float(x[k]) + (0.0 if join else off) for k in keep],
+                [mean[k] for k in keep],
+                yerr=None if std is None else [std[k] for k in keep],
+                linestyle=_LINESTYLES[i % len(_LINESTYLES)] if join else "none",
+                label=label,
+                **style,
+            )
+            handle.lines[0].set_gid("series")
+        for k in clean:
+            drawn = ax.errorbar(
+                [clean_x + off],
+                [mean[k]],
+                yerr=None if std is None else [std[k]],
+                linestyle="none",
+                label=label if handle is None else "_nolegend_",
+                **style,
+            )
+            drawn.lines[0].set_gid("clean")
+            handle = handle or drawn
+        handles.append(handle)
+    if snr_axis:
+        ticks, names = list(xs), [f"{v:g}" for v in xs]
+        if has_clean:
+            sep = 0.5 * ((xs[-1] if xs else clean_x - 1.0) + clean_x)
+            ax.axvline(sep, color="0.45", lw=0.9, ls=(0, (1, 2)), gid="clean separator")
+            ticks.append(clean_x)
+            names.append("clean")
+        ax.set_xticks(ticks, names)
+        lo = xs[0] if xs else clean_x
+        ax.set_xlim(lo - 0.06 * span, clean_x + 0.1 * span)
+    elif not join and xs:
+        ax.set_xticks(xs, [f"{v:g}" for v in xs])
+        ax.set_xlim(xs[0] - 0.15 * span, xs[-1] + 0.15 * span)
+    return handles
+
+
 #: IRI condition bands of the FHWA for highways [m/km]: good below 95 in/mi (1.50 m/km),
-#: acceptable to 170 in/mi (2.68 m/km), poor above (FHWA, Highway Performance Monitoring).
+#: acceptable 95-170 in/mi (1.50-2.68 m/km), poor above 170 in/mi (23 CFR 490.311, the FHWA's
+#: pavement condition measures).
 FHWA_IRI_BANDS = (1.50, 2.68)
+
+#: Colour of each IRI condition band (the bars of the road report).
+IRI_BAND_COLOURS = {"good": "#2e7d32", "acceptable": "#f2b01e", "poor": "#c62828"}
+_IRI_BAND_TINTS = {"good": "#e8f5e9", "acceptable": "#fff6dc", "poor": "#fdecec"}
+_IN_PER_MI = 63.36  # 1 m/km in in/mi (63 360 in to the mile, 1000 m to the km)
+
+
+def iri_condition(iri_value: float, thresholds=FHWA_IRI_BANDS):
+    """The condition band of an IRI: ``"good"``, ``"acceptable"`` or ``"poor"``.
+
+    Good below the first threshold, poor above the second, acceptable from one to the other
+    (both included), as the FHWA's bands are written.
+
+    Parameters
+    ----------
+    iri_value : float
+        IRI [m/km].
+    thresholds : (float, float)
+        Good/acceptable and acceptable/poor limits [m/km]; default :data:`FHWA_IRI_BANDS`.
+
+    Returns
+    -------
+    str or None
+        The band; None for an IRI that is not a number (a segment too short to rate).
+
+    Examples
+    --------
+    >>> iri_condition(1.2), iri_condition(2.0), iri_condition(8.0)
+    ('good', 'acceptable', 'poor')
+    """
+    good, poor = thresholds
+    if not np.isfinite(iri_value):
+        return None
+    if iri_value < good:
+        return "good"
+    return "acceptable" if iri_value <= poor else "poor"
 
 
 def _envelope(x, y, bins: int = 4000):
@@ -214,10 +355,53 @@ def _envelope(x, y, bins: int = 4000):
     return np.repeat(xs, 2), np.column_stack([lo, hi]).ravel()
 
 
-def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
-    """A road report: profiles, IRI per segment against condition bands, class per segment.
+def _in_class_band(roads, dx: float):
+    """The roads band-passed to the class band (:data:`~roadss.road.iso8608.ESTIMATE_BAND`),
+    zero phase, with the words that say so; unfiltered, mean removed, on a grid too coarse or a
+    record too short for it."""
+    lo, hi = ESTIMATE_BAND
+    band_m = (1.0 / hi, 1.0 / lo)
+    try:
+        shown = band_limit(roads, 1.0 / dx, 1.0, band_m)  # in distance: fs [1/m], speed 1
+    except ValueError:
+        roads = np.asarray(roads, dtype=float)
+        return roads - roads.mean(axis=-1, keepdims=True), "as estimated, mean removed"
+    return shown, f"band-passed to wavelengths {band_m[0]:g}-{band_m[1]:g} m (the class band)"
 
-    Also what the estimate assumed: method, model, speed, identified payload.
+
+def _profile_panels(estimate):
+    """(title, ((road, side), ...)) per panel: one per track pair, left and right, then one per
+    road that is in no pair."""
+    meaning = estimate.summary()["roads"]
+    panels, paired = [], set()
+    for axle, pair in (estimate.track_pairs or {}).items():
+        panels.append((axle, ((pair["left"], "left"), (pair["right"], "right"))))
+        paired |= {pair["left"], pair["right"]}
+    for name in estimate.road_names:
+        if name not in paired:
+            panels.append((meaning.get(name, name), ((name, None),)))
+    return panels
+
+
+#: ISO 8608 classes, A (smoothest) to H, light to dark purple: a scale of its own, apart from
+#: the condition bands' green to red.
+_CLASS_COLOURS = [
+    to_hex(colormaps["Purples"](0.12 + 0.83 * i / (len(ROAD_CLASSES) - 1)))
+    for i in range(len(ROAD_CLASSES))
+]
+_SIDE_STYLE = {"left": {"color": "#202020", "lw": 0.8}, "right": {"color": "#2f7fc1", "lw": 0.8}}
+
+
+def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
+    """A road report: profiles per axle, IRI per segment against condition bands, class per segment.
+
+    The profiles are shown band-passed to the class band, wavelengths 1-50 m
+    (:data:`roadss.road.iso8608.ESTIMATE_BAND`), the band the class and the car's responses
+    carry: longer waves (the estimate's slow drift, a start transient) are not the road's
+    roughness. One panel per axle with its left and right tracks (full car; the roll model's
+    two tracks in one), or one per road. The IRI bars are coloured by condition band, with the
+    bands and their source in the key, and the ISO classes have a key of their own. Also what
+    the estimate assumed: method, model, speed, identified payload.
 
     Parameters
     ----------
@@ -230,7 +414,8 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        Three panels sharing the distance axis.
+        The profile panels, the IRI panel and the class strip, sharing the distance axis,
+        which ends where the data end.
     """
     good, poor = thresholds
     if not 0 < good < poor:
@@ -238,40 +423,97 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
             f"thresholds must be (good, poor) with 0 < good < poor m/km, got {thresholds!r}"
         )
     grid, on_grid = estimate.on_distance_grid()
-    names = estimate.road_names
+    names = list(estimate.road_names)
+    shown, band_words = _in_class_band(on_grid, float(grid[1] - grid[0]))
+    shown = dict(zip(names, shown))
+    panels = _profile_panels(estimate)
     segments = estimate.iri_segments[names[0]]
-    fig = Figure(figsize=(10, 8.5), layout="constrained")
-    ax_p, ax_i, ax_c = fig.subplots(
-        3, 1, sharex=True, height_ratios=(2.2, 2.2, 0.25 + 0.3 * len(names))
+    fig = Figure(figsize=(10.5, 1.9 * len(panels) + 4.2 + 0.3 * len(names)), layout="constrained")
+    axes = fig.subplots(
+        len(panels) + 2,
+        1,
+        sharex=True,
+        height_ratios=(*[1.9] * len(panels), 2.6, 0.35 + 0.3 * len(names)),
     )
-    for name, road in zip(names, on_grid):
-        ax_p.plot(*_envelope(grid, 1e3 * road), lw=0.8, label=name)
-    ax_p.set_ylabel("estimated elevation [mm]")
-    ax_p.legend(fontsize=8, ncol=len(names), loc="upper right")
-    ax_p.grid(alpha=0.3)
-    top = max(poor * 1.4, max(s["iri"] for n in names for s in estimate.iri_segments[n]) * 1.15)
-    for lo, hi, color, label in (
-        (0, good, "#c8e6c9", "good"),
-        (good, poor, "#fff3c4", "acceptable"),
-        (poor, top, "#ffcdd2", "poor"),
-    ):
-        ax_i.axhspan(lo, hi, color=color, zorder=0)
-        ax_i.text(
-            1.002,
-            (lo + min(hi, top)) / 2,
-            label,
-            transform=ax_i.get_yaxis_transform(),
-            fontsize=8,
-            va="center",
-        )
-    width = [(s["end"] - s["start"]) / (len(names) + 1) for s in segments]
+    *ax_profiles, ax_i, ax_c = axes
+    reach = 1.1e3 * max(float(np.max(np.abs(v))) for v in shown.values()) or 1.0
+    for ax, (title, roads) in zip(ax_profiles, panels):
+        for name, side in roads:
+            style = _SIDE_STYLE.get(side, _SIDE_STYLE["left"])
+            label = name if side is None else f"{side} ({name})"
+            ax.plot(*_envelope(grid, 1e3 * shown[name]), label=label, **style)
+        ax.set_label("profile")
+        ax.set_ylim(-reach, reach)
+        ax.set_ylabel("elevation [mm]")
+        ax.set_title(f"{title}: {band_words}", fontsize=8.5, loc="left")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7.5, ncol=2, loc="upper right")
+
+    iri_values = [s["iri"] for n in names for s in estimate.iri_segments[n]]
+    top = max(poor * 1.4, np.nanmax(iri_values) * 1.22 if np.isfinite(iri_values).any() else 0)
+    for lo, hi, band in ((0, good, "good"), (good, poor, "acceptable"), (poor, top, "poor")):
+        ax_i.axhspan(lo, hi, color=_IRI_BAND_TINTS[band], lw=0, zorder=0)
+    for limit in (good, poor):
+        ax_i.axhline(limit, color="0.4", lw=0.8, ls="--", zorder=1)
+    tags = len(names) > 1 and len(names) * len(segments) <= 80
     for j, name in enumerate(names):
         segs = estimate.iri_segments[name]
+        width = [(s["end"] - s["start"]) / (len(names) + 1) for s in segs]
         left = [s["start"] + (j + 0.5) * w for s, w in zip(segs, width)]
-        ax_i.bar(left, [s["iri"] for s in segs], width=width, align="edge", label=name, zorder=2)
+        values = [s["iri"] for s in segs]
+        colours = [IRI_BAND_COLOURS.get(iri_condition(v, thresholds), "0.6") for v in values]
+        ax_i.bar(
+            left,
+            values,
+            width=width,
+            align="edge",
+            color=colours,
+            edgecolor="0.25",
+            linewidth=0.4,
+            label=name,
+            zorder=2,
+        )
+        for x, w, v in zip(left, width, values) if tags else ():
+            tag = name.removeprefix("road_")
+            ax_i.text(x + w / 2, v, tag, ha="center", va="bottom", fontsize=6.5)
     ax_i.set_ylim(0, top)
     ax_i.set_ylabel("IRI per segment [m/km]")
-    ax_i.legend(fontsize=8, ncol=len(names), loc="upper left")
+    ax_i.set_label("iri")
+    order = ", ".join(n.removeprefix("road_") for n in names)
+    seg_len = segments[0]["end"] - segments[0]["start"]
+    ax_i.set_title(
+        f"IRI of every {seg_len:.0f} m"
+        + (f", bars of each segment left to right: {order}" if len(names) > 1 else ""),
+        fontsize=8.5,
+        loc="left",
+    )
+    fhwa = tuple(thresholds) == FHWA_IRI_BANDS
+    band_handles = [
+        Patch(
+            facecolor=IRI_BAND_COLOURS[band],
+            edgecolor="0.25",
+            label=text,
+        )
+        for band, text in (
+            ("good", f"good < {good:.2f} m/km ({good * _IN_PER_MI:.0f} in/mi)"),
+            (
+                "acceptable",
+                f"acceptable {good:.2f}-{poor:.2f} m/km "
+                f"({good * _IN_PER_MI:.0f}-{poor * _IN_PER_MI:.0f} in/mi)",
+            ),
+            ("poor", f"poor > {poor:.2f} m/km ({poor * _IN_PER_MI:.0f} in/mi)"),
+        )
+    ]
+    ax_i.legend(
+        handles=band_handles,
+        title="FHWA highway bands (23 CFR 490)" if fhwa else "condition bands (as given)",
+        fontsize=7,
+        title_fontsize=7.5,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0,
+    )
+
     classes = np.array(
         [
             [
@@ -286,14 +528,17 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
         edges,
         np.arange(len(names) + 1),
         classes,
-        cmap="RdYlGn_r",
-        vmin=0,
-        vmax=len(ROAD_CLASSES) - 1,
+        cmap=ListedColormap(_CLASS_COLOURS),
+        vmin=-0.5,
+        vmax=len(ROAD_CLASSES) - 0.5,
         shading="flat",
+        edgecolor="white",
+        linewidth=0.5,
     )
     for i, name in enumerate(names):
         # the class letters where they can be read: up to 40 segments across the page
         for seg in estimate.class_segments[name] if len(segments) <= 40 else ():
+            dark = seg["road_class"] and ROAD_CLASSES.index(seg["road_class"]) >= 4
             ax_c.text(
                 0.5 * (seg["start"] + seg["end"]),
                 i + 0.5,
@@ -301,9 +546,28 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
                 ha="center",
                 va="center",
                 fontsize=9,
+                color="white" if dark else "black",
             )
     ax_c.set_yticks(np.arange(len(names)) + 0.5, names, fontsize=8)
-    ax_c.set_ylabel("ISO 8608", fontsize=8)
+    ax_c.set_label("class")
+    key = [
+        Patch(facecolor=g, edgecolor="0.5", label=c) for c, g in zip(ROAD_CLASSES, _CLASS_COLOURS)
+    ]
+    half = (len(key) + 1) // 2
+    ax_c.legend(
+        # two rows read A-D, E-H: a legend fills its columns first
+        handles=[h for pair in zip(key[:half], key[half:]) for h in pair],
+        title="ISO 8608 class, 1-50 m",
+        fontsize=7,
+        title_fontsize=7.5,
+        ncol=half,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        borderaxespad=0,
+        handlelength=1.2,
+        columnspacing=0.8,
+    )
+    ax_c.set_xlim(grid[0], grid[-1])  # shared: every panel ends where the data end
     ahead = max(estimate.offsets.values())
     note = f" (front roads lie {ahead:.2f} m ahead)" if ahead > 0 else ""
     ax_c.set_xlabel(f"distance travelled [m]{note}")
@@ -318,8 +582,8 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     )
     fig.suptitle(
         f"{estimate.method} on the {estimate.model} model: {s['distance_m']:.0f} m at "
-        f"{speed}{payload}; class {estimate.road_class} overall (wavelengths 1-50 m)",
+        f"{speed}{payload}; class {estimate.road_class} overall (wavelengths 1-50 m), "
+        f"IRI {s['iri']:.2f} m/km",
         fontsize=10,
     )
-    ax_i.set_title(f"condition bands: good < {good:g}, poor > {poor:g} m/km", fontsize=8)
     return fig

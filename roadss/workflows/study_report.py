@@ -34,8 +34,6 @@ def study_report(folder) -> list:
     list of Path
         The files written.
     """
-    from matplotlib.figure import Figure  # heavy: matplotlib loads only when a figure is drawn
-
     folder = Path(folder)
     rows = read_results(folder)
     if not rows:
@@ -93,7 +91,7 @@ def study_report(folder) -> list:
         (
             "snr_db",
             ("mass_factor", lightest),
-            "sensor SNR [dB] (noise-free drawn at 50)",
+            "sensor SNR [dB]; clean: noise-free sensors",
             f"sprung-mass factor {lightest:g}",
             "mac_vs_snr.png",
         ),
@@ -105,31 +103,42 @@ def study_report(folder) -> list:
             "mac_vs_mass.png",
         ),
     ):
-        fig = Figure(figsize=(7.5, 4.8), layout="constrained")
-        ax = fig.subplots()
-        for est in estimators:
-            pts = {}
-            for r in ok:
-                if f"{est}.mac_band" in r and r[fixed[0]] == fixed[1]:
-                    x = 50.0 if (key == "snr_db" and r[key] is None) else r[key]
-                    pts.setdefault(x, []).append(r[f"{est}.mac_band"])
-            xs = sorted(pts)
-            ax.errorbar(
-                xs,
-                [np.mean(pts[x]) for x in xs],
-                yerr=[np.std(pts[x]) for x in xs],
-                marker="o",
-                capsize=3,
-                label=_label(est),
-            )
-        ax.set_xlabel(xlabel)
-        ax.set_ylabel("band MAC (1-50 m), mean over roads ± std")
-        ax.set_title(f"{title}; pooled over {pooled}", fontsize=9)
-        ax.set_ylim(0, 1.02)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        fig = _mac_figure(ok, estimators, key, fixed, xlabel, f"{title}; pooled over {pooled}")
         written.append(save_figure(fig, folder / name))
     return written
+
+
+def _mac_figure(rows, estimators, key, fixed, xlabel, title):
+    """Band MAC (mean over the rows, +- std) of each estimator against ``key`` (``"snr_db"``:
+    noise-free a point of its own; ``"mass_factor"``), on the rows where the other factor has
+    the value ``fixed = (name, value)``; lines join four or more x values, fewer are points side
+    by side (:func:`roadss.workflows.plotting.mac_series`)."""
+    from matplotlib.figure import Figure  # heavy: matplotlib loads only when a figure is drawn
+
+    from roadss.workflows.plotting import mac_series  # heavy: loads matplotlib
+
+    series = {}
+    for est in estimators:
+        pts = {}
+        for r in rows:
+            if f"{est}.mac_band" in r and r[fixed[0]] == fixed[1]:
+                pts.setdefault(r[key], []).append(r[f"{est}.mac_band"])
+        xs = sorted((x for x in pts if x is not None)) + ([None] if None in pts else [])
+        series[_label(est)] = (
+            xs,
+            [np.mean(pts[x]) for x in xs],
+            [np.std(pts[x]) for x in xs],
+        )
+    fig = Figure(figsize=(7.5, 4.8), layout="constrained")
+    ax = fig.subplots()
+    mac_series(ax, series, snr_axis=key == "snr_db")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("band MAC (1-50 m), mean over roads ± std")
+    ax.set_title(title, fontsize=9)
+    ax.set_ylim(0, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower right" if key == "snr_db" else "best")
+    return fig
 
 
 _MODEL_LABELS = {
