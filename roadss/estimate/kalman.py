@@ -237,6 +237,9 @@ class KalmanRoadEstimator(BaseEstimator):
                 fixed=self.fixed,
                 n_low=self.n_low,
                 gd_n0=gd,
+                # the estimator's accuracy (docs/comparison.rst) was measured with the exact
+                # likelihood; identify_vehicle's default takes the Whittle one where it applies
+                likelihood="exact",
             )
             car = found.vehicle
             if auto and car.linear:  # the likelihood's road level: no class pass needed

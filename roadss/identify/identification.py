@@ -64,7 +64,7 @@ def identify_vehicle(
     gd_n0: float = None,
     fit_road_level: bool = True,
     nonlinear_rounds: int = 3,
-    likelihood: str = "exact",
+    likelihood: str = "auto",
 ) -> Identification:
     """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
 
@@ -106,11 +106,14 @@ def identify_vehicle(
         Identify the road level too (False: hold it at ``gd_n0``).
     nonlinear_rounds : int
         Rounds of estimation and identification for a nonlinear car.
-    likelihood : {"exact", "whittle"}
+    likelihood : {"auto", "exact", "whittle"}
         The exact time-domain likelihood (independent wheel roads), or the Whittle
         frequency-domain one in which the rear wheels follow the front wheels' road (constant
-        speed, no reference): the one to free the roll and pitch inertias with (module
-        docstring).
+        speed, no reference; the one to free the roll and pitch inertias with). ``"auto"``
+        takes the Whittle likelihood where it applies and differs (constant speed within 1 %,
+        no reference, a model with a wheelbase: full or pitch), the exact one elsewhere: the
+        exact likelihood's independent wheel roads bias the springs, dampers and payload
+        together against the fixed wheel mass (measured in :doc:`/identify_vehicle`).
 
     Returns
     -------
@@ -138,7 +141,11 @@ def identify_vehicle(
     ratio = {n: _ratio_of(vehicle.values[n[: -len("_ratio")]]) for n in ratios}
     vehicle = scaled_vehicle(vehicle, ratio)  # a linear damper whose ratio is free: bilinear
     log_bounds = np.log([lo_f, hi_f])
-    check_choice("likelihood", likelihood, ("exact", "whittle"))
+    check_choice("likelihood", likelihood, ("auto", "exact", "whittle"))
+    if likelihood == "auto":
+        constant = np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * np.mean(speed)
+        whittle = constant and reference is None and model in ("full", "pitch")
+        likelihood = "whittle" if whittle else "exact"
     if likelihood == "whittle" and np.ndim(speed) and np.ptp(speed) > 0.01 * np.mean(speed):
         raise ValueError("likelihood='whittle' needs a constant speed (within 1 %); use 'exact'")
     options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
