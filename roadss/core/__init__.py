@@ -1,1 +1,1 @@
-"""Core: validation, the registry of names, metrics, resampling, threads, compiled kernels, atomic files."""
+"""Core: validation, the registry of names, metrics, resampling, threads, kernels, files."""

@@ -49,9 +49,9 @@ class KalmanRoadEstimator(BaseEstimator):
         :doc:`/own_vehicle`.
     identify : {"none", "payload", "all"} or sequence of str
         Parameters identified from the drive by maximum likelihood before estimating
-        (:func:`roadss.identify.identification.identify_vehicle`): ``"payload"`` a factor on the sprung
-        mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but ``fixed``.
-        For a linear car the identified road level then sets the road filter.
+        (:func:`roadss.identify.identification.identify_vehicle`): ``"payload"`` a factor on
+        the sprung mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but
+        ``fixed``. For a linear car the identified road level then sets the road filter.
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -200,7 +200,8 @@ class KalmanRoadEstimator(BaseEstimator):
         """
         if not isinstance(observations, Observations):
             raise TypeError(
-                "observations must be an Observations object (see roadss.io.sensors.observation_set)"
+                "observations must be an Observations object "
+                "(see roadss.io.sensors.observation_set)"
             )
         check_choice("backend", self.backend, ("fast", "filterpy"))
         if speed is None:

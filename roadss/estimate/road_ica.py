@@ -124,7 +124,8 @@ class RoadICA(BaseEstimator):
         check_choice("resolution", self.resolution, RESOLUTIONS)
         if not isinstance(observations, Observations):
             raise TypeError(
-                "observations must be an Observations object (see roadss.io.sensors.observation_set)"
+                "observations must be an Observations object "
+                "(see roadss.io.sensors.observation_set)"
             )
         if observations.model != self.model:
             raise ValueError(

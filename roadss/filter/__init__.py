@@ -1,7 +1,8 @@
 """The filter core that identification and the estimators build on.
 
 Road augmentation, steady-state filter and smoother, noise, road level, wheelbase preview,
-residual response of a nonlinear car. Both identification (:mod:`roadss.identify`) and the estimators (:mod:`roadss.estimate`) build on
+residual response of a nonlinear car, the road smoother of a known car, the model check. Both
+identification (:mod:`roadss.identify`) and the estimators (:mod:`roadss.estimate`) build on
 it. The names are bound here at import (not on first use): ``augment`` is both a module and its
 function, and a lazy name would be shadowed by the module once that is imported.
 """

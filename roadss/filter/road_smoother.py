@@ -10,7 +10,6 @@ nonlinear car's residual-force correction, and the wheelbase preview.
 from __future__ import annotations
 
 import functools
-from concurrent.futures import Future
 from dataclasses import dataclass
 
 import control
@@ -75,7 +74,7 @@ class Record:
     fs: float
     speed: float
     profile: object
-    noise: Future
+    noise: object
 
 
 @dataclass(frozen=True)

@@ -83,9 +83,9 @@ def identify_vehicle(
         (:class:`~roadss.filter.road_smoother.RoadSmoother`), and smoothing and identification
         alternate ``nonlinear_rounds`` times.
     free : {"all", "payload"} or sequence of str
-        What to identify (:func:`free_parameters`).
+        What to identify (:func:`~roadss.identify.parameters.free_parameters`).
     fixed : str, optional
-        The parameter held for the scale (default :data:`FIXED`).
+        The parameter held for the scale (default :data:`~roadss.identify.parameters.FIXED`).
     reference : ProfileData, optional
         The road driven (:func:`roadss.road.files.read_profile`: columns ``left`` and ``right``,
         or one for both tracks) with the front axle at distance 0 at the first sample and the

@@ -348,7 +348,9 @@ def log_likelihood(
     n_low: float = 0.011,
     likelihood: str = "exact",
 ) -> float:
-    """The log-likelihood that :func:`identify_vehicle` maximises, for one car and road level.
+    """The log-likelihood that identification maximises, for one car and road level.
+
+    The function :func:`~roadss.identify.identification.identify_vehicle` maximises.
 
     Parameters
     ----------
@@ -361,7 +363,7 @@ def log_likelihood(
     gd_n0 : float, optional
         Road level [m^3] (default class C's).
     reference, reference_noise, noise_floor_rel, n_low, likelihood
-        As for :func:`identify_vehicle`.
+        As for :func:`~roadss.identify.identification.identify_vehicle`.
 
     Returns
     -------

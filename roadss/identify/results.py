@@ -38,7 +38,7 @@ class Parameter:
 
 @dataclass(frozen=True)
 class Identification:
-    """What :func:`identify_vehicle` found.
+    """What :func:`~roadss.identify.identification.identify_vehicle` found.
 
     Attributes
     ----------

@@ -206,7 +206,7 @@ def check_drive_vehicle(vehicle, models, what: str, models_full: str) -> None:
 
 
 def vehicle_drive(vehicle, road_class: str, seed: int, settings, mass_factor=1.0, snr_db=None):
-    """A study's or comparison's drive of ``vehicle`` (as :func:`roadss.simulation.scenario.drive`'s).
+    """A study's or comparison's drive of ``vehicle``, as :func:`~roadss.simulation.scenario.drive`.
 
     Parameters
     ----------

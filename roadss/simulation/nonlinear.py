@@ -3,9 +3,9 @@
 The car is its linearised model driven by the road and by the residual suspension forces
 (:mod:`roadss.vehicle.residual`). Over each step, road and residuals are taken linear in time
 (first-order hold) and the linear part is integrated exactly, by the discretisation of
-:func:`roadss.simulation.linear.simulate`'s fast path. The residuals at the end of a step depend on the
-state there, so each step solves n_corners implicit equations by Newton's method (semi-smooth:
-the curves are piecewise linear, their slopes are exact).
+:func:`~roadss.simulation.linear.simulate`'s fast path. The residuals at the end of a step
+depend on the state there, so each step solves n_corners implicit equations by Newton's method
+(semi-smooth: the curves are piecewise linear, their slopes are exact).
 
 Accuracy: a linear car has no residual and its result is the fast path's (which agrees with
 ``control.forced_response`` to rounding, measured in :doc:`/own_vehicle`). Otherwise the hold

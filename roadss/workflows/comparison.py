@@ -31,7 +31,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class ComparisonConfig:
-    """Grid of the comparison; every estimator of :data:`roadss.core.registry.ESTIMATORS` runs on it.
+    """Grid of the comparison; every estimator of :data:`~roadss.core.registry.ESTIMATORS` runs.
 
     Attributes
     ----------
@@ -99,8 +99,9 @@ def run_comparison(cfg: ComparisonConfig, progress: bool = True) -> list:
     -------
     list of dict
         Keys ``road_class``, ``seed``, ``snr_db`` (``"none"`` when noise-free), ``mass_factor``,
-        ``model``, ``method`` (a key of :data:`~roadss.core.registry.ESTIMATORS`), ``road``, ``mac``,
-        ``er``, ``ef``, ``mac_band``, ``er_band``, ``ef_band``, ``elapsed_s``, ``mass_found``.
+        ``model``, ``method`` (a key of :data:`~roadss.core.registry.ESTIMATORS`), ``road``,
+        ``mac``, ``er``, ``ef``, ``mac_band``, ``er_band``, ``ef_band``, ``elapsed_s``,
+        ``mass_found``.
     """
     total = (
         len(cfg.classes) * cfg.n_seeds * len(cfg.snr_db) * len(cfg.mass_factors) * len(cfg.models)

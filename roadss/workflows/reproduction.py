@@ -103,8 +103,8 @@ class ReproductionConfig:
     n_seeds : int
         Realisations per scenario.
     drive : DriveSettings
-        Recording of every drive (:class:`~roadss.simulation.scenario.DriveSettings`; default 60 s at
-        200 Hz and 15 m/s after 5 s of settling).
+        Recording of every drive (:class:`~roadss.simulation.scenario.DriveSettings`; default
+        60 s at 200 Hz and 15 m/s after 5 s of settling).
     snr_db : tuple of float
         SNR values of the noise study (Fig. 11) [dB].
     mass_factors : tuple of float
@@ -190,8 +190,8 @@ def estimate_scenario(
     -------
     list of dict
         Keys ``road_class``, ``seed``, ``model``, ``excitation``, the metrics of
-        :func:`~roadss.simulation.scenario.evaluate`, ``fit_s``, ``converged`` (False when the ICA warned),
-        and ``estimate``, ``truth``, ``time`` (arrays).
+        :func:`~roadss.simulation.scenario.evaluate`, ``fit_s``, ``converged`` (False when the
+        ICA warned), and ``estimate``, ``truth``, ``time`` (arrays).
     """
     sensors, inputs = drive(road_class, seed, cfg.drive, mass_factor, snr_db)
     result = evaluate(RoadICA(model, random_state=seed, **estimator), sensors, inputs, cfg.drive)
