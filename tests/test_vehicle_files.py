@@ -38,7 +38,6 @@ def test_nonlinear_characteristics_round_trip_and_linearise(tmp_path):
     assert read_vehicle(tmp_path / "again.toml") == car
 
 
-
 def test_numpy_values_of_a_scaled_car_write_a_readable_file(tmp_path):
     # identification scales characteristics by NumPy factors: every kind of value must still be
     # written as a plain TOML number and read back to the same value (float64 equals float)
@@ -61,6 +60,7 @@ def test_numpy_values_of_a_scaled_car_write_a_readable_file(tmp_path):
     assert back.values["cs_rear"].rebound / back.values["cs_rear"].compression == pytest.approx(
         2.5, rel=1e-12
     )
+
 
 def test_characteristic_forces():
     assert Linear(1000.0).force_at(0.2) == pytest.approx(200.0)
