@@ -315,9 +315,19 @@ def read_profile(path, units=None, distance_units: str = "m") -> ProfileData:
     return ProfileData(distance, tracks, str(path_))
 
 
-def write_erd(
-    path, dx: float, tracks: dict, title: str = "roadss profile", x0: float = 0.0
-) -> Path:
+def _first_samples(x0, names) -> list:
+    """The ``HISTORY`` lines that say where the first sample lies: one, or one per track."""
+    if not isinstance(x0, dict):
+        return [f"{'HISTORY':<8}written by roadss; first sample at {float(x0):.6f} m"]
+    missing = [n for n in names if n not in x0]
+    if missing:
+        raise ValueError(f"x0 gives no first-sample distance for track(s) {', '.join(missing)}")
+    lines = [f"{'HISTORY':<8}written by roadss; the tracks' first samples lie at different places"]
+    lines += [f"{'HISTORY':<8}{n[:8]} first sample at {float(x0[n]):.6f} m" for n in names]
+    return lines
+
+
+def write_erd(path, dx: float, tracks: dict, title: str = "roadss profile", x0=0.0) -> Path:
     """Write tracks on a uniform distance grid as a text ERD file (elevations in m).
 
     Parameters
@@ -331,9 +341,10 @@ def write_erd(
         field.
     title : str
         The ``TITLE`` line.
-    x0 : float
+    x0 : float or dict
         Distance of the first sample [m], recorded in a ``HISTORY`` line (ERD distances start
-        at 0).
+        at 0); or ``{name: distance}`` when the tracks start at different places (an estimate's
+        front wheels' roads lie a wheelbase ahead of the rear wheels'), one line per track.
 
     Returns
     -------
@@ -355,7 +366,7 @@ def write_erd(
         f"{'UNITSNAM':<8}" + "".join(f"{'m':<8}" for _ in names),
         f"{'XLABEL':<8}Distance",
         f"{'XUNITS':<8}m",
-        f"{'HISTORY':<8}written by roadss; first sample at {x0:.6f} m",
+        *_first_samples(x0, names),
         "END",
     ]
     # the elevations to 10 significant digits, space-separated, in their shortest exact form
