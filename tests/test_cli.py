@@ -101,8 +101,8 @@ def test_cli_choices_are_the_registry(capsys, argv, registry_name):
     """A wrong choice lists exactly the registry's names (the CLI keeps no list of its own)."""
     import re
 
-    from roadss.core import registry
     from roadss.cli import main
+    from roadss.core import registry
 
     with pytest.raises(SystemExit) as exit_:
         main(argv + ["no-such-choice"])
@@ -141,3 +141,51 @@ def test_data_warnings_are_one_line_and_errors_name_the_subcommand(tmp_path):
     (tmp_path / "mm.csv").write_text("\n".join(in_mm) + "\n")
     res = run("iri", str(tmp_path / "mm.csv"))
     assert "warning: IRI" in res.stderr and "in mm" in res.stderr
+
+
+def test_the_cli_copies_of_unit_and_scheduler_names_are_the_library_s():
+    """Units and schedulers are named in the CLI (their modules load NumPy): the same names."""
+    from roadss.cli.options import UNITS
+    from roadss.cli.study import SCHEDULERS
+    from roadss.road import files
+    from roadss.workflows import study
+
+    assert UNITS == tuple(files.UNITS)
+    assert SCHEDULERS == tuple(study.SCHEDULERS)
+
+
+def test_help_loads_neither_numpy_nor_the_library():
+    """``roadss --help`` and every command's parser stay light: NumPy loads when a command runs."""
+    code = (
+        "import sys\n"
+        "from roadss.cli import main\n"
+        "try:\n"
+        "    main(['--help'])\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "heavy = sorted({m.split('.')[0] for m in sys.modules} & {'numpy', 'scipy', 'control'})\n"
+        "print(heavy)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.splitlines()[-1] == "[]"
+
+
+def test_commands_run_with_one_blas_thread_in_numpy_and_scipy():
+    """The limit covers SciPy's own OpenBLAS too, though the commands load SciPy after it."""
+    code = (
+        "import roadss.cli.modal\n"
+        "from threadpoolctl import threadpool_info\n"
+        "from roadss.cli import main\n"
+        "seen = []\n"
+        "def handler(args):\n"
+        "    import scipy.linalg  # what a command's handler loads\n"
+        "    seen.extend(i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas')\n"
+        "    return 0\n"
+        "roadss.cli.modal._modal = handler\n"
+        "assert main(['modal']) == 0\n"
+        "print(sorted(set(seen)))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[1]"  # every BLAS library loaded, one thread each

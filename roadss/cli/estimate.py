@@ -1,0 +1,152 @@
+"""``roadss estimate``: the road from a sensor CSV or a vehicle log."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from roadss.cli.options import (
+    positive_float,
+    print_identified,
+    read_sensors,
+    vehicle,
+    vehicle_option,
+)
+from roadss.core.registry import IDENTIFY, METHODS, MODEL_NAMES
+
+__all__ = ["add_parser"]
+
+
+def _estimate(args) -> int:
+    """Estimate the road of a drive, write its files and print its summary."""
+    from roadss.workflows.pipeline import estimate_road  # heavy: loads NumPy/SciPy/control
+
+    sensors, source = read_sensors(args)
+    est = estimate_road(
+        sensors,
+        args.speed,
+        model=args.model,
+        method=args.method,
+        identify=args.identify,
+        segment_length=args.segment,
+        flip=args.flip,
+        check_signs=not args.no_sign_check,
+        vehicle=vehicle(args),
+    )
+    if source is not None:
+        est = dataclasses.replace(est, source=source)
+    written = est.write(args.out, format=args.format)
+    s = est.summary()
+    speed = (
+        f"{s['speed']:.1f} m/s"
+        if s["speed_min"] == s["speed_max"]
+        else f"{s['speed_min']:.1f}-{s['speed_max']:.1f} m/s"
+    )
+    roads = "the road" if len(est.road_names) == 1 else f"the {len(est.road_names)} roads together"
+    print(
+        f"{args.method} on the {args.model} model, {s['distance_m']:.0f} m at {speed}, "
+        f"{s['elapsed_s']:.2f} s: class {s['road_class']} of {roads} "
+        f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3)"
+    )
+    if "identified" in s:
+        print(f"identified from the drive ({', '.join(s['identified']['parameters'])}):")
+        print_identified(s["identified"])
+    for name in est.road_names:
+        print(f"  {name:<11} IRI {s['iri_per_road'][name]:6.2f} m/km  ({s['roads'][name]})")
+    for axle, pair in s["track_pairs"].items():
+        print(
+            f"  {axle}: MRI {pair['mri']:.2f} m/km, HRI {pair['hri']:.2f} m/km "
+            f"({pair['left']} and {pair['right']})"
+        )
+    print("-> " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add the ``estimate`` command.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``roadss`` parser's commands.
+    """
+    p = subparsers.add_parser(
+        "estimate",
+        help="estimate the road from a sensor CSV or a vehicle log (MDF4, Parquet)",
+        description="Estimate the road profile from full-car sensor data (CSV columns time, "
+        "body_acc, defl_fl, defl_fr, defl_rl, defl_rr; optional pitch_acc, roll_acc, "
+        "wheel_acc_*, speed; without deflection sensors, the four wheel_acc_* instead, full model "
+        "only), or a vehicle log (MDF4 .mf4, Parquet, CSV) with its own channel names, units "
+        "and rates through --channels map.toml. Writes DIR/profile.csv, "
+        "DIR/profile_distance.csv, DIR/summary.json, DIR/profile.erd and DIR/report.png, on the "
+        "input's time base.",
+    )
+    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
+    p.add_argument(
+        "--channels",
+        metavar="MAP",
+        default=None,
+        help="channel map (TOML): which log channel is body_acc, defl_fl, ..., speed, and units",
+    )
+    p.add_argument(
+        "--fs",
+        type=positive_float,
+        default=None,
+        help="rate of a log's common time base, Hz (default: its fastest mapped channel's)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("csv", "parquet"),
+        default="csv",
+        help="format of profile and profile_distance (default csv)",
+    )
+    p.add_argument(
+        "--speed",
+        type=positive_float,
+        help="constant vehicle speed in m/s (default: the file's speed channel; this overrides it)",
+    )
+    p.add_argument(
+        "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
+    )
+    p.add_argument(
+        "--method",
+        choices=list(METHODS),
+        default="rts",
+        help="ICA (the paper), Kalman filter, or RTS smoother (default)",
+    )
+    p.add_argument(
+        "--identify",
+        choices=IDENTIFY,
+        default=None,
+        help="Kalman methods: identify from the drive first (maximum likelihood): nothing, the "
+        "payload (default: sprung mass and inertias), or all (every mass, spring, damper and "
+        "tyre rate but the front wheel mass); ignored default for ica",
+    )
+    p.add_argument(
+        "--payload-search",
+        action="store_const",
+        dest="identify",
+        const="payload",
+        help="the same as --identify payload",
+    )
+    p.add_argument(
+        "--segment",
+        type=positive_float,
+        default=100.0,
+        help="segment length in m of the per-segment IRI in summary.json (default 100)",
+    )
+    p.add_argument(
+        "--flip",
+        action="append",
+        default=[],
+        metavar="CHANNEL",
+        help="negate a channel whose sign is the opposite of the convention (repeat for several; "
+        "e.g. the four defl_* of compression-positive sensors)",
+    )
+    vehicle_option(p)
+    p.add_argument(
+        "--no-sign-check",
+        action="store_true",
+        help="do not refuse channels whose sign the model finds flipped",
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_estimate)

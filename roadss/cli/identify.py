@@ -1,0 +1,120 @@
+"""``roadss identify``: your car's parameters from its own drive."""
+
+from __future__ import annotations
+
+import roadss.road
+from roadss.cli.options import (
+    UNITS,
+    positive_float,
+    print_identified,
+    read_sensors,
+    vehicle,
+    vehicle_option,
+    warn_data,
+)
+from roadss.core.registry import MODEL_NAMES
+
+__all__ = ["add_parser"]
+
+
+def _identify(args) -> int:
+    """Identify a car from a drive; write its vehicle file and report, print the parameters."""
+    from roadss.estimate.sensor_checks import check_units  # heavy: loads NumPy/SciPy
+    from roadss.identify import identify_vehicle  # heavy: loads NumPy/SciPy/control
+    from roadss.io.sensors import observation_set  # heavy: loads NumPy/control
+
+    sensors, _ = read_sensors(args)
+    check_units(sensors)
+    reference = None
+    if args.reference is not None:
+        reference = roadss.road.read_profile(args.reference, units=args.units)
+    speed = args.speed if args.speed is not None else sensors.speed
+    found = identify_vehicle(
+        observation_set(sensors, args.model),
+        speed,
+        vehicle(args),
+        free=args.free,
+        fixed=args.fix,
+        reference=reference,
+        likelihood=args.likelihood,
+    )
+    written = found.write(args.out)
+    how = "with the reference road" if reference is not None else "from the responses alone"
+    state = "converged" if found.converged else "NOT converged"
+    print(
+        f"identified {how}, {found.fs:g} Hz, {found.iterations} iterations, {state}; "
+        f"log-likelihood {found.log_likelihood:.1f} ({found.fixed} held for the scale)"
+    )
+    print_identified(found.summary())
+    if found.at_bounds:
+        warn_data(
+            f"{', '.join(found.at_bounds)} ended at a bound (a factor 1/3 or 3 on the prior, or a "
+            "road level beyond classes A-H): check the prior vehicle file and the sensors"
+        )
+    print("-> " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add the ``identify`` command.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``roadss`` parser's commands.
+    """
+    p = subparsers.add_parser(
+        "identify",
+        help="identify your car (payload, springs, dampers, tyres) from a drive",
+        description="Identify a car's parameters from its own drive by maximum likelihood of "
+        "the road-augmented model, starting from --vehicle (default the paper's car), or over a "
+        "profiled calibration section with --reference. Writes the identified vehicle file OUT "
+        "and beside it OUT's .json (each parameter: prior, value, standard error; correlations, "
+        "log-likelihood, iterations, converged). Use the file on other drives with roadss "
+        "estimate --vehicle OUT --identify none.",
+    )
+    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
+    p.add_argument("--channels", metavar="MAP", default=None, help="a log's channel map (TOML)")
+    p.add_argument(
+        "--fs", type=positive_float, default=None, help="rate of a log's common time base, Hz"
+    )
+    p.add_argument(
+        "--speed",
+        type=positive_float,
+        help="constant vehicle speed in m/s (default: the file's speed channel)",
+    )
+    p.add_argument(
+        "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
+    )
+    vehicle_option(p, "the prior: where the identification starts and what it leaves fixed")
+    p.add_argument(
+        "--free",
+        default="all",
+        metavar="NAMES",
+        help="what to identify: all (default: every mass, spring, damper and tyre rate but "
+        "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
+        "damping ct_front, ct_rear only by name, best with --likelihood whittle)",
+    )
+    p.add_argument(
+        "--fix",
+        default=None,
+        metavar="NAME",
+        help="the parameter held for the scale no drive can tell (default the front wheel mass)",
+    )
+    p.add_argument(
+        "--reference",
+        metavar="ROAD",
+        default=None,
+        help="profile of the road driven (distance, left, right in m; front axle at distance 0 "
+        "at the first sample): calibration over a known road",
+    )
+    p.add_argument("--units", choices=UNITS, default=None, help="--reference's elevation unit")
+    p.add_argument(
+        "--likelihood",
+        choices=("exact", "whittle"),
+        default="exact",
+        help="exact (time domain, the default) or whittle (frequency domain, the rear wheels "
+        "following the front wheels' road; constant speed): use whittle to free ix and iy",
+    )
+    p.add_argument("--out", required=True, help="identified vehicle file (.toml) to write")
+    p.set_defaults(func=_identify)

@@ -1,0 +1,371 @@
+"""Options and helpers that several ``roadss`` commands share.
+
+The parser class, argument types, the profile, vehicle and sensor options, and what the
+commands print and warn in common. Nothing here loads NumPy at import: ``roadss.road`` and
+``roadss.vehicle`` export their names lazily, so a name is loaded when a command first uses it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+import warnings
+from pathlib import Path
+
+import roadss.road
+import roadss.vehicle
+
+__all__ = [
+    "UNITS",
+    "Parser",
+    "positive_float",
+    "positive_int",
+    "print_identified",
+    "print_modes",
+    "profile_options",
+    "read_profile_args",
+    "read_sensors",
+    "vehicle",
+    "vehicle_option",
+    "vehicle_params",
+    "warn_data",
+    "warn_implausible_profile",
+    "write_run",
+]
+
+#: Length units of profile files: the names of :data:`roadss.road.files.UNITS`, kept here
+#: because that module loads NumPy, which ``roadss --help`` does not need (tests/test_cli.py
+#: checks that the two agree).
+UNITS = ("m", "mm", "cm", "km", "in", "ft", "mi")
+
+#: Beyond these a profile read as metres is no road: IRI of rough unpaved roads stays near
+#: 20 m/km (Sayers' IRI scale); Gd(n0) beyond class H's band.
+_MAX_IRI = 50.0
+
+
+class Parser(argparse.ArgumentParser):
+    """ArgumentParser whose errors are one line on stderr and exit status 2.
+
+    Parameters
+    ----------
+    *args, **kwargs
+        Those of :class:`argparse.ArgumentParser`.
+    """
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        """Print ``prog: error: message`` on stderr and exit with status 2.
+
+        Parameters
+        ----------
+        message : str
+            What is wrong with the arguments.
+        """
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def positive_int(text):
+    """An argument that must be a positive integer.
+
+    Parameters
+    ----------
+    text : str
+        The argument as given.
+
+    Returns
+    -------
+    int
+        Its value, at least 1.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def positive_float(text):
+    """An argument that must be a finite positive number.
+
+    Parameters
+    ----------
+    text : str
+        The argument as given.
+
+    Returns
+    -------
+    float
+        Its value, finite and above 0.
+    """
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def profile_options(p) -> None:
+    """Add a profile file and its ``--column``, ``--units``, ``--distance-units``, ``--resample``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    """
+    p.add_argument(
+        "profile",
+        help="profile file: ERD, CSV with a header, or text columns "
+        "(distance, then elevations; comma or whitespace)",
+    )
+    p.add_argument(
+        "--column",
+        action="append",
+        default=None,
+        metavar="NAME",
+        help="elevation column (default: the first; e.g. road_fl of an estimate's files); "
+        "give two for a left and a right track",
+    )
+    p.add_argument(
+        "--units",
+        choices=UNITS,
+        default=None,
+        help="unit of the elevations where the file does not say (default m; ERD files say)",
+    )
+    p.add_argument(
+        "--distance-units",
+        choices=UNITS,
+        default="m",
+        help="unit of a CSV or text file's distance column (default m)",
+    )
+    p.add_argument(
+        "--resample",
+        action="store_true",
+        help="road classify: accept a non-uniform distance and resample it uniformly (the IRI "
+        "needs no resampling)",
+    )
+
+
+def vehicle_option(p, what="") -> None:
+    """Add ``--vehicle FILE``, the car of a command.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    what : str
+        What the file is for in this command, appended to the help.
+    """
+    p.add_argument(
+        "--vehicle",
+        metavar="FILE",
+        default=None,
+        help="your car as a vehicle file (roadss vehicle template); default the paper's car"
+        + (f"; {what}" if what else ""),
+    )
+
+
+def read_profile_args(args, path=None):
+    """Read a command's profile file and the tracks its ``--column`` options name.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments: ``profile``, ``column``, ``units``, ``distance_units``.
+    path : str, optional
+        The file; default ``args.profile``.
+
+    Returns
+    -------
+    profile : roadss.road.files.ProfileData
+        The file's contents.
+    tracks : dict
+        Track name -> elevations: one track, or a left and a right.
+    """
+    path = args.profile if path is None else path
+    profile = roadss.road.read_profile(path, units=args.units, distance_units=args.distance_units)
+    columns = args.column or (
+        list(profile.names) if len(profile.names) == 2 else [profile.names[0]]
+    )
+    if len(columns) > 2:
+        raise ValueError(f"--column names {len(columns)} tracks; give one, or a left and a right")
+    return profile, {name: profile.track(name) for name in columns}
+
+
+def warn_data(message: str) -> None:
+    """Warn the user about their data (a ``DataWarning``: one line on stderr).
+
+    Parameters
+    ----------
+    message : str
+        The warning.
+    """
+    from roadss.core.validation import DataWarning  # heavy: validation loads NumPy
+
+    warnings.warn(message, DataWarning, 3)
+
+
+def vehicle(args):
+    """The car of ``--vehicle FILE``, checked against ``--model``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments: ``vehicle``, ``model`` and, where the command has it, ``method``.
+
+    Returns
+    -------
+    roadss.vehicle.files.Vehicle or None
+        The car; None without a file.
+    """
+    if args.vehicle is None:
+        return None
+    vehicle = roadss.vehicle.read_vehicle(args.vehicle)
+    if vehicle.model != args.model:
+        raise ValueError(
+            f"--vehicle {args.vehicle} describes a {vehicle.model} car; give "
+            f"--model {vehicle.model}"
+        )
+    if not vehicle.linear and getattr(args, "method", None) == "ica":
+        warn_data(
+            f"{args.vehicle} has nonlinear springs or dampers: ICA uses the linearised car "
+            "(mean rates); the Kalman methods (rts, kalman) use the characteristics"
+        )
+    return vehicle
+
+
+def vehicle_params(args):
+    """The parameters of ``--vehicle FILE``'s linearised car.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments, as for :func:`vehicle`.
+
+    Returns
+    -------
+    parameters or None
+        The car's parameter set; None without a file.
+    """
+    car = vehicle(args)
+    return None if car is None else car.params()
+
+
+def print_modes(name, result) -> None:
+    """Print a model's modes: damped and undamped frequency, damping ratio, label.
+
+    Parameters
+    ----------
+    name : str
+        The model's name.
+    result : roadss.vehicle.modal.ModalResult
+        Its modal analysis.
+    """
+    print(f"{name} model: {len(result.damped_hz)} modes")
+    print(f"{'mode':<5} {'damped Hz':>10} {'undamped Hz':>12} {'zeta':>7}  label")
+    for k, label in enumerate(result.mode_labels):
+        print(
+            f"F{k + 1:<4} {result.damped_hz[k]:10.3f} {result.undamped_hz[k]:12.3f} "
+            f"{result.damping_ratio[k]:7.3f}  {label}"
+        )
+
+
+def print_identified(summary) -> None:
+    """Print one line per identified parameter: prior, value, standard error.
+
+    Parameters
+    ----------
+    summary : dict
+        An identification's summary, with its ``parameters``.
+    """
+    for name, p in summary["parameters"].items():
+        print(
+            f"  {name:<9} {p['prior']:12.5g} -> {p['value']:12.5g} +- {p['standard_error']:.2g}"
+            f"  (x{p['value'] / p['prior']:.3f})"
+        )
+
+
+def warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
+    """Warn, in one line, about a profile's measures that no road in metres would give.
+
+    Parameters
+    ----------
+    gd_n0 : float, optional
+        The fitted Gd(n0) [m^3].
+    waviness : float, optional
+        The fitted waviness.
+    iri : float, optional
+        The IRI [m/km].
+    """
+    beyond_h = 4 * roadss.road.class_gd_n0("H")  # a class above the top class's geometric mean
+    if (gd_n0 is not None and gd_n0 > beyond_h) or (iri is not None and iri > _MAX_IRI):
+        what = f"IRI {iri:.4g} m/km" if iri is not None else f"Gd(n0) {gd_n0:.3g} m^3"
+        warn_data(f"{what} is beyond any road's: are the elevations in mm (use m)?")
+    if waviness is not None and not 1.0 <= waviness <= 3.0:
+        warn_data(
+            f"the PSD falls with waviness {waviness:.2f}, far from ISO 8608's 2: the class "
+            "describes random roads, and this profile may not be one (a sine, a step?)"
+        )
+
+
+def read_sensors(args):
+    """Read the sensors of ``args.sensors``: a sensor CSV, or a vehicle log.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The command's arguments: ``sensors``, ``channels``, ``fs``, ``speed``.
+
+    Returns
+    -------
+    sensors : roadss.io.sensors.SensorData
+        The sensors.
+    source : dict or None
+        A log's report of what was read from it; None for a sensor CSV.
+    """
+    source = None
+    if args.channels is not None or Path(args.sensors).suffix.lower() != ".csv" or args.fs:
+        from roadss.io.logs import read_channel_map, read_log  # heavy: loads NumPy/SciPy
+
+        channels = None if args.channels is None else read_channel_map(args.channels)
+        sensors, source = read_log(args.sensors, channels, fs=args.fs)
+    else:
+        from roadss.io.sensors import read_sensor_csv  # heavy: loads NumPy
+
+        sensors = read_sensor_csv(args.sensors)
+    if args.speed is None and sensors.speed is None:
+        raise ValueError(f"--speed is required: {args.sensors} has no 'speed' column")
+    return sensors, source
+
+
+def write_run(write, args, pointer: str, **options) -> int:
+    """Run a writer of result folders (reproduce, compare); say what it wrote, where, how fast.
+
+    Parameters
+    ----------
+    write : callable
+        ``write(out, quick=..., progress=..., **options)``, returning the files written.
+    args : argparse.Namespace
+        The command's arguments: ``out``, ``quick``, ``quiet``.
+    pointer : str
+        Where to start reading the results, printed after the count.
+    **options
+        Further arguments of ``write``.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
+    t0 = time.perf_counter()
+    written = write(args.out, quick=args.quick, progress=not args.quiet, **options)
+    print(
+        f"wrote {len(written)} files to {args.out}/ in {time.perf_counter() - t0:.0f} s ({pointer})"
+    )
+    return 0

@@ -1,0 +1,105 @@
+"""``roadss simulate``: a drive of your car, as a sensor CSV and the true road."""
+
+from __future__ import annotations
+
+import roadss.road
+from roadss.cli.options import UNITS, positive_float, read_profile_args, vehicle, vehicle_option
+from roadss.core.registry import ROAD_CLASSES
+
+__all__ = ["add_parser"]
+
+
+def _simulate(args) -> int:
+    """Simulate a full car over ``--class`` or ``--road``; write sensors.csv and truth.csv."""
+    from roadss.simulation.drives import simulate_drive  # heavy: loads NumPy/SciPy/control
+
+    args.model = "full"
+    tracks = None
+    if args.road is not None:
+        profile, named = read_profile_args(args, args.road)
+        distance = profile.distance - profile.distance[0]
+        left, right = (list(named.values()) * 2)[:2]  # one track drives both
+        tracks = (roadss.road.RoadProfile(distance, left), roadss.road.RoadProfile(distance, right))
+    drive = simulate_drive(
+        vehicle(args),
+        road_class=args.road_class,
+        seed=args.seed,
+        tracks=tracks,
+        speed=args.speed,
+        duration=args.duration,
+        fs=args.fs,
+        snr_db=args.snr_db,
+        settle=args.settle,
+    )
+    written = drive.write(args.out)
+    road = f"--road {args.road}" if tracks is not None else f"class {args.road_class}"
+    noise = "clean" if args.snr_db is None else f"SNR {args.snr_db:g} dB"
+    print(
+        f"{drive.sensors.time[-1]:.1f} s at {args.speed:g} m/s over {road}, {args.fs:g} Hz, "
+        f"{noise} (after a {args.settle:g} s run-up)"
+    )
+    print("-> " + ", ".join(str(p) for p in written))
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add the ``simulate`` command.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``roadss`` parser's commands.
+    """
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate a drive of your car: sensor CSV and true road, as test data",
+        description="Simulate a full car (your vehicle file, nonlinear parts included) driving "
+        "over an ISO 8608 road or a measured profile. Writes DIR/sensors.csv (time, body_acc, "
+        "defl_fl, defl_fr, defl_rl, defl_rr: what roadss estimate reads) and DIR/truth.csv "
+        "(time, road_fl, road_fr, road_rl, road_rr). A run-up (--settle) is simulated and "
+        "dropped, so the record starts in steady state.",
+    )
+    vehicle_option(p)
+    road = p.add_mutually_exclusive_group()
+    road.add_argument(
+        "--class",
+        dest="road_class",
+        choices=ROAD_CLASSES,
+        default="C",
+        help="ISO class of a random road (default C)",
+    )
+    road.add_argument(
+        "--road",
+        metavar="FILE",
+        default=None,
+        help="measured profile (ERD, CSV, text columns, as roadss iri reads): distance and "
+        "one elevation column (both tracks) or two (left, right); its first settle x speed "
+        "metres are the run-up",
+    )
+    p.add_argument("--seed", type=int, default=1, help="road and noise seed (default 1)")
+    p.add_argument(
+        "--column", action="append", default=None, metavar="NAME", help="--road's track column(s)"
+    )
+    p.add_argument("--units", choices=UNITS, default=None, help="--road's elevation unit")
+    p.add_argument(
+        "--distance-units", choices=UNITS, default="m", help="--road's distance unit (default m)"
+    )
+    p.add_argument("--speed", type=positive_float, default=15.0, help="m/s (default 15)")
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        help="record length in s after the run-up (default 60, or all of --road)",
+    )
+    p.add_argument("--fs", type=positive_float, default=500.0, help="sample rate, Hz (default 500)")
+    p.add_argument(
+        "--snr-db",
+        type=float,
+        default=None,
+        help="sensor noise on every channel, dB (default none)",
+    )
+    p.add_argument(
+        "--settle", type=float, default=3.0, help="run-up simulated and dropped, s (default 3)"
+    )
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_simulate)

@@ -1,0 +1,60 @@
+"""``roadss vehicle template`` and ``roadss vehicle check``: vehicle files (TOML)."""
+
+from __future__ import annotations
+
+import roadss.vehicle
+from roadss.cli.options import Parser, print_modes
+from roadss.core.registry import MODEL_NAMES
+
+__all__ = ["add_parser"]
+
+
+def _template(args) -> int:
+    """Write the paper's car of ``--model`` as a vehicle file to edit."""
+    roadss.vehicle.vehicle_template(args.model).write(args.out)
+    print(
+        f"{args.out}: the paper's {args.model} car; edit it, then roadss vehicle check {args.out}"
+    )
+    return 0
+
+
+def _check(args) -> int:
+    """Validate a vehicle file and print the modes of its linearised car."""
+    vehicle = roadss.vehicle.read_vehicle(args.file)
+    kind = (
+        "linear" if vehicle.linear else "nonlinear springs or dampers; modes of the linearised car"
+    )
+    print(f"{args.file}: a valid {vehicle.model} car ({kind})")
+    model = roadss.vehicle.build_model(vehicle.model, vehicle.params())
+    print_modes(vehicle.model, roadss.vehicle.modal_analysis(model))
+    return 0
+
+
+def add_parser(subparsers) -> None:
+    """Add the ``vehicle`` command and its actions ``template`` and ``check``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``roadss`` parser's commands.
+    """
+    vehicle = subparsers.add_parser(
+        "vehicle",
+        help="write or check a vehicle file (TOML)",
+        description="Vehicle files: the model, masses, springs, dampers, tyres and geometry of "
+        "your car (see docs: Your own vehicle).",
+    )
+    vehicle_sub = vehicle.add_subparsers(
+        dest="road_command", required=True, parser_class=Parser, metavar="ACTION"
+    )
+    p = vehicle_sub.add_parser(
+        "template", help="write the paper's car as a commented vehicle file to edit"
+    )
+    p.add_argument("--model", choices=MODEL_NAMES, default="full", help="model (default: full)")
+    p.add_argument("--out", required=True, help="output TOML file")
+    p.set_defaults(func=_template)
+    p = vehicle_sub.add_parser(
+        "check", help="validate a vehicle file and print the modes of its linearised car"
+    )
+    p.add_argument("file", help="vehicle TOML file")
+    p.set_defaults(func=_check)
