@@ -1,12 +1,18 @@
 """Steady-state fast path vs filterpy: full car, 1e5 samples, Kalman filter + RTS smoother.
 
 Prints one JSON line: filterpy_s, fast_s, ratio (filterpy_s / fast_s), max_rel_diff (max |fast -
-filterpy| / max |filterpy| over the smoothed states). filterpy starts from the steady-state
-posterior covariance, so both use the same gains from the first sample. The fast side (Riccati
-solution, filter and smoother) is timed as the best of 5 runs, filterpy once. Both run with one
-BLAS thread, as the roadss command and its studies do (on small models a second thread slows both
-sides down: filterpy by ~20 %, the fast path by ~40 %). The first fast run
-also loads (or, on a fresh install, compiles) the numba loop: 0.4 s (0.7 s), once per process.
+filterpy| / max |filterpy| over the smoothed states). Both are the exact smoother of a record
+whose first state is a stationary draw, on the same measurements (offsets and drifts left in, no
+trend terms on either side): the fast side is ``SteadyStateFilter.smooth_stationary`` (the
+Riccati solution, the start's posterior mean, the constant-gain filter and smoother); filterpy's
+KalmanFilter and rts_smoother start from x = 0 with the stationary covariance Pi (the discrete
+Lyapunov solution, computed inside its timing, as the fast side's start computes it inside its
+own), so that x[0] is a stationary draw; its gains vary along the record, converging to the
+steady-state ones. Each side is timed as the best of REPEAT runs. Both run with one BLAS thread,
+as the roadss command and its studies do (on small models a second thread slows both sides down:
+filterpy by ~20 %, the fast path by ~40 %). The first fast run also loads (or, on a fresh
+install, compiles) the numba loop: 0.4 s (0.7 s), once per process; the best of several runs
+leaves it out.
 """
 
 import json
@@ -20,6 +26,8 @@ from roadss.filter import SteadyStateFilter, augment, filterpy_filter, noise_flo
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road import class_gd_n0, paper_excitation
 from roadss.simulation.linear import simulate
+
+REPEAT = 3  #: runs of each side, the best of them timed (filterpy: 10-25 s a run)
 
 
 def main():
@@ -38,9 +46,9 @@ def main():
         ss = SteadyStateFilter(aug, R)
         return ss, ss.smooth_stationary(z)[1]
 
-    fast_s, (ss, fast) = best_of(fast_path, repeat=5)  # filterpy, ~10 s, runs once
+    fast_s, (ss, fast) = best_of(fast_path, repeat=REPEAT)
     filterpy_s, (_, ref, _) = best_of(
-        lambda: filterpy_filter(aug, R, z, ss.stationary_covariance(), smooth=True), repeat=1
+        lambda: filterpy_filter(aug, R, z, ss.stationary_covariance(), smooth=True), repeat=REPEAT
     )
     diff = float(np.abs(fast - ref).max() / np.abs(ref).max())
     print(

@@ -102,6 +102,7 @@ def test_comparison_rows_and_headline():
     # 20 s drive (0.978 measured before the exact start, now 0.9988; 0.9995 over the 60 s drives
     # of docs/comparison).
     assert full_rts["clean_mac_band_road"] > 0.97
+    # regression guard on the margin: 0.9988 against ICA's 0.486 measured (a gap of 0.51)
     assert full_rts["clean_mac_band_road"] > full_ica["clean_mac_band_road"] + 0.3
     payload = next(r for r in table if r["model"] == "full" and r["method"] == "rts-payload")
     assert payload["payload40_snr5_mac_band_road"] > full_rts["payload40_snr5_mac_band_road"]
@@ -162,7 +163,7 @@ def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
     exc, sens = accelerating
     est = estimate_road(sens, model="full", method="rts")  # speed from the sensors
     np.testing.assert_allclose(est.distance[-1] + exc.wheelbase, exc.distance[-1], rtol=1e-9)
-    assert _band_mac_in_distance(exc, est) > 0.99  # regression guard: 0.9969 measured
+    assert _band_mac_in_distance(exc, est) > 0.99  # regression guard: 0.9983 measured
     s = est.summary()
     assert (s["speed_min"], s["speed_max"]) == (8.0, 22.0) and s["speed"] == pytest.approx(15.0)
     assert s["road_class"] == "C" and s["distance_m"] == pytest.approx(900.0)
@@ -170,7 +171,10 @@ def test_measured_speed_puts_the_road_in_the_right_place(accelerating):
     grid, on_grid = est.on_distance_grid()
     assert np.allclose(np.diff(grid), 15.0 / sens.fs)
     np.testing.assert_allclose(on_grid[0], np.interp(grid, est.distance, est.roads[0]), atol=1e-12)
-    # the same data read as a constant-speed drive at the mean speed misplaces the road
+    # the same data read as a constant-speed drive at the mean speed misplaces the road: what
+    # is read at time t lies at 8 t + 7 t^2 / 60 m and is placed at 15 t, 7 t (1 - t / 60) m
+    # beyond (up to 105 m, twice the band's longest wavelength). Regression guard: band MAC
+    # 0.003 measured
     assert (
         _band_mac_in_distance(exc, estimate_road(sens, float(sens.speed.mean()), model="full"))
         < 0.2

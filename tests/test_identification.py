@@ -87,7 +87,8 @@ def test_scaling_the_whole_car_leaves_the_likelihood_unchanged():
     base = log_likelihood(obs, V, car)
     # the same equations of motion divided by 1.3: equal to rounding (2e-9 nats measured)
     assert log_likelihood(obs, V, bigger) == pytest.approx(base, abs=1e-6)
-    # while 1 % on the sprung mass alone is seen (3.8 nats measured)
+    # while 1 % on the sprung mass alone is seen. Regression guard: 3.8 nats measured (17.6 for
+    # -1 %: on this drive the payload's maximum lies at +0.35 %, standard error 0.22 %)
     assert base - log_likelihood(obs, V, scaled_vehicle(car, {"ms": 1.01})) > 1.0
     # and freeing every parameter is refused with the reason
     with pytest.raises(ValueError, match="scale undetermined"):
@@ -128,7 +129,10 @@ def test_one_parameter_agrees_with_a_likelihood_scan():
     drive = simulate_drive(truth, "C", 5, speed=V, duration=30.0, fs=FS, snr_db=20.0)
     obs = observation_set(drive.sensors, "full")
     gd = class_gd_n0("C")
-    found = identify_vehicle(obs, V, prior, free=["ks_front"], gd_n0=gd, fit_road_level=False)
+    # the scan's likelihood, the exact one (the default takes Whittle's for this drive)
+    found = identify_vehicle(
+        obs, V, prior, free=["ks_front"], gd_n0=gd, fit_road_level=False, likelihood="exact"
+    )
     assert found.converged
     p = found.parameters[0]
     peak, se = scan_in_standard_errors(obs, prior, p, gd, "exact")
@@ -169,7 +173,9 @@ def test_random_cars_are_recovered(drives, index):
 def test_a_reference_road_beats_the_responses_alone(drives):
     car, drive = drives[0]
     obs = observation_set(drive.sensors, "full")
-    alone = identify_vehicle(obs, V, free="all")
+    # one likelihood for both, the exact one, which a reference needs (the default takes
+    # Whittle's without one), so that the difference is the reference's
+    alone = identify_vehicle(obs, V, free="all", likelihood="exact")
     calibrated = identify_vehicle(obs, V, free="all", reference=reference_of(drive, V))
     assert calibrated.reference and not alone.reference
     truth, payload = car.params(), car.values["ms"] / vehicle_template("full").values["ms"]
@@ -184,7 +190,8 @@ def test_a_reference_road_beats_the_responses_alone(drives):
         )
 
     se = lambda found: np.array([p.standard_error / p.value for p in found.parameters[:-1]])  # noqa: E731
-    # measured: standard errors 10x smaller, errors 2-10x
+    # Regression guards: standard errors 9.3-11.4 times smaller measured, the largest error 5.3
+    # times smaller (1.8 % to 0.34 %)
     assert np.all(se(calibrated) < se(alone) / 3)
     assert np.abs(errors(calibrated)).max() < np.abs(errors(alone)).max() / 2
 

@@ -37,8 +37,13 @@ def test_van_loan_process_noise_matches_numerical_integral():
         epsabs=0,
         epsrel=1e-12,
     )
-    np.testing.assert_allclose(aug.Q, Qd, rtol=1e-8, atol=1e-12 * np.abs(Qd).max())
-    np.testing.assert_allclose(aug.F, linalg.expm(Aa / FS), rtol=1e-12, atol=1e-14)
+    # quad_vec's error (epsrel 1e-12) is relative to the norm of the whole matrix, whose
+    # entries span ten decades: compared relative to that norm (measured: 5e-16 of it)
+    np.testing.assert_allclose(aug.Q, Qd, rtol=0, atol=1e-10 * np.abs(Qd).max())
+    # F two ways (Van Loan's block exponential, the plain one): its entries span 19 decades,
+    # and an exponential's rounding is relative to its norm (measured: 1 eps of it)
+    F = linalg.expm(Aa / FS)
+    np.testing.assert_allclose(aug.F, F, rtol=0, atol=1e-13 * np.abs(F).max())
 
 
 def test_road_state_stationary_variance():
@@ -133,7 +138,8 @@ def test_fast_path_equals_filterpy_after_the_transient():
 def test_stationary_start_equals_filterpy_from_the_stationary_covariance(noisy_drive, model):
     # The constant-gain smoother with the start's posterior mean is the exact smoother: it must
     # equal filterpy's time-varying filter and RTS smoother started from the stationary
-    # covariance, states and log-likelihood, to rounding (1e-8; we see ~1e-10 and ~1e-13).
+    # covariance, states and log-likelihood, to rounding (1e-8 of the states' norm and 1e-10;
+    # measured under three OpenBLAS kernels: 5e-11 to 1.7e-9, and 4e-13 to 3.5e-12).
     sensors, _ = noisy_drive
     obs = observation_set(sensors, model)
     z = signal.detrend(obs.signals, axis=1)
@@ -263,8 +269,10 @@ def test_full_car_rts_per_wheel_and_class(noisy_drive):
 
 def test_payload_identification_finds_the_payload():
     # +40 % sprung mass and inertia, SNR 5 dB: maximum likelihood finds the true factor (1.4)
-    # within 5 %, and beats the nominal model. Regression guards: per-wheel band MAC
-    # 0.958-0.961 measured with the former grid search (0.82-0.86 nominal), mean road 0.972.
+    # within 5 % (1.417 measured, standard error 0.012), and beats the nominal model.
+    # Regression guards, measured with the maximum-likelihood identification: per-wheel band
+    # MAC 0.978-0.980 (0.857-0.862 nominal), mean road 0.977 (0.903 nominal), mean per-wheel
+    # gain 0.118, log-likelihood 972 nats above the nominal model's.
     sensors, inputs = drive("C", 5, DriveSettings(duration=60.0), 1.4)
     obs = observation_set(sensors.with_noise(5.0, random_state=2), "full")
     nominal = KalmanRoadEstimator("full").fit(obs, V)

@@ -214,7 +214,7 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     # km/h, a 500 Hz IMU, 250 Hz suspension potentiometers, 10 Hz GPS speed, time from 100 s.
     # roadss estimate with the map and no --speed: the road on the logger's time base. The
     # log's rates, units and time base cost nothing: the band MAC per wheel is the one of the
-    # same drive given directly at one rate and speed (0.9990-0.9999 both, within 2e-6
+    # same drive given directly at one rate and speed (0.9992-0.9998 both, within 3e-6
     # measured; 1e-4 allowed). Regression guard: >= 0.995.
     from roadss.core.metrics import band_limit, mac
     from roadss.simulation.drives import simulate_drive

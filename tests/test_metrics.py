@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from scipy import signal
 
 from roadss.core.metrics import band_limit, compare, ef, ef_level, ef_pointwise, er, mac, psd
 
@@ -43,9 +44,22 @@ def test_band_limit_and_banded_compare():
     outside = np.sin(2 * np.pi * 0.05 * t)  # wavelength 300 m: outside
     filtered = band_limit(inside + outside, fs, v)
     core = slice(2000, -2000)
-    np.testing.assert_allclose(filtered[core], inside[core], atol=0.03)
+    # The design's closed forms: the order-4 Butterworth band-pass (50 m and 1 m: 0.3-15 Hz)
+    # run forward and back passes 1.5 Hz with gain |H|^2 = 1 - 1e-8 and 0.05 Hz with 5e-7;
+    # 10 s (2000 samples) from the ends, the ends' transient has decayed as the slowest pole,
+    # r^2000 = 9e-4, times the two unit sines' amplitude (measured: 4.2e-4 left)
+    sos = signal.butter(4, [v / 50.0, v / 1.0], btype="bandpass", fs=fs, output="sos")
+    gain = np.abs(signal.sosfreqz(sos, worN=[1.5, 0.05], fs=fs)[1]) ** 2
+    radius = np.abs(signal.sos2zpk(sos)[1]).max()
+    steady = abs(1 - gain[0]) + gain[1]
+    np.testing.assert_allclose(filtered[core], inside[core], atol=steady + 2 * radius**2000)
+    # regression guard: 0.999988 measured (the steady-state gains alone give 1 - 3e-13, the
+    # rest is the ends' transients)
     assert compare(inside, inside + outside, fs=fs, speed=v, band_m=(1, 50))["mac"] > 0.99
-    assert compare(inside, inside + outside)["mac"] < 0.6
+    # unfiltered: two sines of whole periods (90 and 3) over the record are orthogonal, of
+    # equal power, so MAC = |s|^4 / (|s|^2 (|s|^2 + |o|^2)) = 1/2 (to the rounding of
+    # 12000-term sums)
+    assert compare(inside, inside + outside)["mac"] == pytest.approx(0.5, abs=1e-9)
     with pytest.raises(ValueError, match="band_m needs"):
         compare(inside, inside, band_m=(1, 50))
     with pytest.raises(ValueError, match="same shape"):

@@ -43,8 +43,15 @@ def test_transfer_is_python_controls_frequency_response(name):
     T = _transfer(model, sensors, omega)
     sys = model.statespace()
     rows = [list(sys.output_labels).index(s) for s in sensors]
-    reference = sys(1j * omega)  # (n_outputs, n_inputs, n_freq)
-    np.testing.assert_allclose(T, np.moveaxis(reference[rows], -1, 0), rtol=1e-9, atol=1e-12)
+    reference = np.moveaxis(sys(1j * omega)[rows], -1, 0)  # (n_freq, n_outputs, n_inputs)
+    # to rounding per frequency, relative to the matrix's norm (its entries span up to six
+    # decades): both solve (j omega I - A) X = B, whose conditioning bounds the error by
+    # n eps cond (times 10 for the constants; measured: at most 2 % of the bound)
+    n = sys.A.shape[0]
+    for got, want, w in zip(T, reference, omega):
+        cond = np.linalg.cond(1j * w * np.eye(n) - sys.A)
+        bound = 10 * n * np.finfo(float).eps * cond
+        assert np.linalg.norm(got - want) <= bound * np.linalg.norm(want), w
 
 
 def test_blend_keeps_the_exact_ends_and_the_long_wavelengths():
@@ -85,14 +92,27 @@ def test_the_delay_helps_every_wheel(drive):
     ahead = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
     before, after = band_macs(plain.road_, d.roads), band_macs(ahead.road_, d.roads)
     assert np.all(after > before - 0.0005)
-    assert after[2:].min() > before[2:].min() + 0.002  # the rear wheels gain most
+    # the rear wheels gain most. Regression guard: 0.9897, 0.9911 -> 0.9958, 0.9969 measured
+    # on this car (gains 0.0058-0.0061)
+    assert after[2:].min() > before[2:].min() + 0.002
     assert ahead.road_.shape == plain.road_.shape
-    np.testing.assert_array_equal(ahead.road_, ahead.states_[-4:])
+    # the preview replaces the roads only: the car's states are the exact smoother's, and so
+    # are the roads' ends, which the blend keeps (blend_ends); the same passes, so equal to
+    # rounding (a change of the road level or of the noise covariance would move them far more)
+    rows = ahead.states_.shape[0] - 4
+    car_states = np.abs(plain.states_[:rows]).max(axis=1, keepdims=True)
+    assert np.all(np.abs(ahead.states_[:rows] - plain.states_[:rows]) <= 1e-9 * car_states)
+    half = int(FS) // 2
+    for ends in (slice(0, half), slice(-half, None)):
+        np.testing.assert_allclose(
+            ahead.road_[:, ends], plain.road_[:, ends], rtol=0, atol=1e-9 * np.ptp(plain.road_)
+        )
 
 
 def test_varying_speed_is_solved_by_conjugate_gradients():
     """8 to 22 m/s over 60 s: the rear wheels read the front wheels' road at their own distance.
-    Measured: 0.9968-0.9971 per wheel without the preview, 0.998-0.9985 with it."""
+    Regression guard: 0.9968-0.9971 per wheel without the preview, 0.9980-0.9985 with it
+    measured (gains 0.0009-0.0017), each wheel must gain 0.0005."""
     v, exc, obs = accelerating_drive(FS, 60.0, 3)
     plain = KalmanRoadEstimator("full", preview=False).fit(obs, v)
     ahead = KalmanRoadEstimator("full").fit(obs, v)

@@ -13,6 +13,19 @@ from roadss.core.recurrence import (
 
 # one block, and three with a short last one (the state carried across blocks)
 LENGTHS = [400, 2 * BLOCK + 123]
+EPS = np.finfo(float).eps
+
+
+def rounding_bound(Ad, n_time):
+    """What rounding may leave between two evaluations of a recurrence of Ad over n_time steps,
+    relative to the largest value: each step rounds n-term products (n eps), the modal form
+    works in the eigenvector basis V (amplified by its condition number), and a mode of
+    spectral radius rho carries each step's error for about 1 / (1 - rho) steps (at most
+    n_time). Times 10 for the error analysis' constants (the transforms into and out of the
+    modal basis, the outputs' products)."""
+    lam, V = np.linalg.eig(Ad)
+    memory = min(n_time, 1.0 / (1.0 - np.abs(lam).max()))
+    return 10 * Ad.shape[0] * EPS * np.linalg.cond(V) * memory
 
 
 def stable_matrix(rng, n):
@@ -49,7 +62,8 @@ def test_matches_loop(reverse, terms, n_time):
     u, x0 = rng.standard_normal((m, N)), rng.standard_normal(n)
     ref = loop(Ad, B0, B1, u, x0, reverse)
     got = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse)
-    assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+    # rounding only, relative to the norm (measured: at most 0.8 % of the bound, three kernels)
+    assert np.abs(got - ref).max() <= rounding_bound(Ad, N) * np.abs(ref).max()
 
 
 @pytest.mark.parametrize("n_time", LENGTHS)
@@ -72,17 +86,22 @@ def test_outputs_with_feedthrough(reverse, terms, n_time):
     ref = C @ loop(Ad, B0, B1, u, x0, reverse) + D @ u
     got = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D)
     assert got.shape == (p, N)
-    assert np.abs(got - ref).max() < 1e-12 * np.abs(ref).max()
+    # rounding only, relative to the outputs' norm (measured: at most 1.7 % of the bound, three
+    # kernels); the last step's output and state too, which carry the whole record's rounding
+    # (an absolute 1e-12 was 44 % used: it did not scale with outputs of order 70)
+    bound = rounding_bound(Ad, N)
+    assert np.abs(got - ref).max() <= bound * np.abs(ref).max()
     # only the last step's outputs (the first with reverse)
     end = discrete_recurrence(Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D, last=True)
-    np.testing.assert_allclose(end, ref[:, 0 if reverse else -1], rtol=0, atol=1e-12)
+    last = 0 if reverse else -1
+    assert np.abs(end - ref[:, last]).max() <= bound * np.abs(ref).max()
     # all the outputs and the state at the last step
     y, state = discrete_recurrence(
         Ad, B0, B1, u, x0=x0, reverse=reverse, C=C, D=D, final_state=True
     )
     np.testing.assert_array_equal(y, got)
     states = loop(Ad, B0, B1, u, x0, reverse)
-    np.testing.assert_allclose(state, states[:, 0 if reverse else -1], rtol=0, atol=1e-12)
+    assert np.abs(state - states[:, last]).max() <= bound * np.abs(states).max()
 
 
 def test_out_and_inputs_untouched():
@@ -94,9 +113,8 @@ def test_out_and_inputs_untouched():
     x = discrete_recurrence(Ad, np.zeros_like(B1), B1, u, out=out)
     assert x is out
     np.testing.assert_array_equal(u, u_copy)
-    np.testing.assert_allclose(
-        out, loop(Ad, np.zeros_like(B1), B1, u, np.zeros(5)), rtol=0, atol=1e-12
-    )
+    ref = loop(Ad, np.zeros_like(B1), B1, u, np.zeros(5))
+    assert np.abs(out - ref).max() <= rounding_bound(Ad, 50) * np.abs(ref).max()
 
 
 def test_an_empty_record_is_refused():
@@ -158,7 +176,10 @@ def test_free_response_matches_the_loop_and_stops_decayed_modes():
     x0, C, N = rng.standard_normal(7), rng.standard_normal((3, 7)), 5000
     ref = C @ loop(Ad, np.zeros((7, 1)), np.zeros((7, 1)), np.zeros((1, N)), x0)
     got = free_response(Ad, x0, N, C)
-    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    # rounding only: the slow modes (0.999) carry each step's for ~1000 steps, in a basis of
+    # condition 30; a flat 1e-12 was 54-67 % used under two OpenBLAS kernels (measured: at
+    # most 0.15 % of the bound, 5e-13 to 7e-13 of the norm)
+    assert np.abs(got - ref).max() <= rounding_bound(Ad, N) * np.abs(ref).max()
     # the fast modes alone: 0.2^k falls below 1e-280 at k = 401 (times amplitudes of order 1),
     # so the tail from step 450 is exactly zero
     fast = Q[:4, :4] @ L[[0, 1, 3, 4]][:, [0, 1, 3, 4]] @ np.linalg.inv(Q[:4, :4])

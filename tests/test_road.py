@@ -115,7 +115,7 @@ def test_generator_input_errors():
 def test_rear_input_is_front_input_delayed_by_wheelbase_over_speed():
     # Exact fractional delay. On a sinusoidal track (wavelength 5 m, dx = 1 cm), the rear input
     # must be the front input wheelbase/v later; linear interpolation in distance errs by at most
-    # (2 pi dx / lambda)^2 / 8 = 1.6e-5 of the amplitude.
+    # (2 pi dx / lambda)^2 / 8 = 1.97e-5 of the amplitude (2e-5 allowed: 1.96e-5 measured).
     x = np.arange(0, 200.0, 0.01)
     track = RoadProfile(x, np.sin(2 * np.pi * x / 5.0))
     exc = wheel_inputs(track, track, speed=15.0, wheelbase=2.87, fs=400.0)

@@ -98,7 +98,19 @@ def test_table4_rows_hold_paper_columns():
         "paper_ef",
     ):
         assert key in table[0]
-    assert all(0.0 <= r["mac"] <= 1.0 for r in table)
+    # each row is the paper's Eq. 11 on its own drive's road (one seed: the row's mean is that
+    # drive's value), written out here (two evaluations of sums of products: 1e-9 relative)
+    drives = {(d["road_class"], d["model"], d["excitation"]): d for d in rows}
+    for r in table:
+        d = drives[r["road"], r["model"], r["excitation"]]
+        s, s_hat = d["truth"], d["estimate"]
+        eq11 = np.dot(s, s_hat) ** 2 / (np.dot(s, s) * np.dot(s_hat, s_hat))
+        assert r["mac"] == pytest.approx(eq11, rel=1e-9), r
+    # beside the paper's Table 4 row of the same road, model and excitation (excitation 2 of
+    # the roll model is the left road: MAC 0.49, Er 0.132, Ef 29.9 % on road E)
+    last = table[-1]
+    assert (last["road"], last["model"], last["excitation"]) == ("E", "roll", "left")
+    assert (last["paper_mac"], last["paper_er"], last["paper_ef"]) == (0.49, 0.132, 29.9)
 
 
 def test_resolve_model_matches_explicit_least_squares():
@@ -117,9 +129,12 @@ def test_resolve_model_matches_explicit_least_squares():
     target = (Y / scale).ravel()
     coef, *_ = np.linalg.lstsq(design, target, rcond=None)
     _, weights, residual = resolve_model(sources, Y, G, span=True)
-    np.testing.assert_allclose(weights, coef.reshape(m, k), rtol=1e-9, atol=1e-12)
+    # the normal equations against QR, relative to the solution's norm: its entries span four
+    # decades (the true zeros fit the noise; measured: 1e-15 of the norm)
+    coef = coef.reshape(m, k)
+    np.testing.assert_allclose(weights, coef, rtol=0, atol=1e-9 * np.abs(coef).max())
     assert residual == pytest.approx(
-        np.linalg.norm(target - design @ coef) / np.linalg.norm(target), rel=1e-9
+        np.linalg.norm(target - design @ coef.ravel()) / np.linalg.norm(target), rel=1e-9
     )
     _, weights, residual = resolve_model(
         sources, Y, G, span=False

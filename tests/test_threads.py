@@ -1,20 +1,33 @@
 """The BLAS thread policy."""
 
+import pytest
+
 
 def test_one_blas_thread_covers_every_blas_and_is_lifted():
-    import scipy.linalg  # noqa: F401  (both BLAS libraries loaded before the "before" count)
-    from threadpoolctl import threadpool_info
+    # Whatever BLAS NumPy and SciPy use (each its own OpenBLAS in the pip wheels, one shared
+    # library elsewhere, MKL, BLIS): every one that threadpoolctl can see is at one thread
+    # inside, and back to its own count after.
+    import scipy.linalg  # noqa: F401  (every BLAS library loaded before the "before" count)
+    from threadpoolctl import threadpool_info, threadpool_limits
 
     from roadss.core.threads import one_blas_thread
 
     def blas_threads():
-        return [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+        return {
+            p["filepath"]: p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"
+        }
 
-    before = blas_threads()
-    with one_blas_thread():
-        inside = blas_threads()
-    assert len(inside) >= 2 and set(inside) == {1}  # NumPy's and SciPy's own OpenBLAS
-    assert blas_threads() == before
+    if not blas_threads():
+        pytest.skip("threadpoolctl finds no BLAS library it can limit in this install")
+    # two threads first, where the library allows it, so that lifting the limit is seen
+    with threadpool_limits(2, user_api="blas"):
+        before = blas_threads()
+        with one_blas_thread():
+            inside = blas_threads()
+        after = blas_threads()
+    assert inside.keys() == before.keys()  # every library, NumPy's and SciPy's alike
+    assert set(inside.values()) == {1}
+    assert after == before
 
 
 def test_by_rows_gives_the_function_of_all_rows_with_half_on_the_worker():
