@@ -68,9 +68,8 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     import numpy as np  # heavy: loads NumPy only when a command runs, not for --help
-    import scipy.linalg  # noqa: F401  (heavy: SciPy's own OpenBLAS, loaded for the limit below)
 
-    from roadss.core.threads import one_blas_thread  # heavy: loads NumPy and threadpoolctl
+    from roadss.core.threads import one_blas_thread  # heavy: NumPy, SciPy, threadpoolctl
     from roadss.core.validation import DataWarning  # heavy: validation loads NumPy
 
     command = " ".join(c for c in (args.command, getattr(args, "road_command", None)) if c)

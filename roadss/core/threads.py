@@ -10,6 +10,7 @@ from concurrent.futures import ThreadPoolExecutor
 from functools import cache
 
 import numpy as np
+import scipy.linalg  # noqa: F401  (SciPy ships its own OpenBLAS: loaded, the limit covers it)
 from threadpoolctl import threadpool_limits
 
 __all__ = ["background", "by_rows", "one_blas_thread"]
