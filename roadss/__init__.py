@@ -4,7 +4,7 @@ The public names below are loaded on first use, so ``import roadss`` (and the co
 only pays for the parts it touches.
 """
 
-from roadss.core.lazy import attach
+from roadss._lazy import attach
 
 __version__ = "0.1.0"
 

@@ -4,7 +4,7 @@ ICA is RobustICA or scikit-learn's FastICA; the Kalman methods run on the road-a
 of the filter core (:mod:`roadss.filter`). Names are loaded on first use.
 """
 
-from roadss.core.lazy import attach
+from roadss._lazy import attach
 
 _EXPORTS = {
     "ica": [

@@ -3,7 +3,7 @@
 Names are loaded on first use.
 """
 
-from roadss.core.lazy import attach
+from roadss._lazy import attach
 
 _EXPORTS = {
     "iso8608": [

@@ -1,6 +1,6 @@
 """Vehicles: parameter sets, model building (M, C, K, python-control systems), modal analysis."""
 
-from roadss.core.lazy import attach
+from roadss._lazy import attach
 
 _EXPORTS = {
     "params": [

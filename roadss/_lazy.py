@@ -1,4 +1,8 @@
-"""Lazy re-exports for package ``__init__`` modules: a name's module is imported on first use."""
+"""Lazy re-exports for package ``__init__`` modules: a name's module is imported on first use.
+
+It sits beside the root package, below every layer, so that ``import roadss`` loads nothing
+else.
+"""
 
 import importlib
 
