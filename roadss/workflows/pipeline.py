@@ -15,7 +15,7 @@ import numpy as np
 
 from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import DataWarning, check_choice, check_positive
-from roadss.estimate import sensor_checks
+from roadss.estimate import sensor_checks, wheelbase_checks
 from roadss.estimate.factory import make_estimator
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
@@ -283,8 +283,8 @@ class RoadEstimate:
                 if format == "csv":
                     write_columns(tmp, columns)
                 else:
-                    import pyarrow as pa  # heavy: pyarrow loads only for Parquet and fast CSV files
-                    # heavy: pyarrow loads only for Parquet and fast CSV files
+                    # heavy: pyarrow loads only for Parquet output
+                    import pyarrow as pa
                     import pyarrow.parquet as pq
 
                     pq.write_table(pa.table(columns), tmp)
@@ -294,6 +294,8 @@ class RoadEstimate:
                 float(grid[1] - grid[0]),
                 dict(zip(self.road_names, on_grid)),
                 title=f"roadss estimate: {self.method} on the {self.model} model",
+                # each road's first sample: where the rear axle started, plus the road's offset
+                x0={n: float(grid[0]) + self.offsets[n] for n in self.road_names},
             )
             report_figure(self).savefig(tmp_report, dpi=110, format="png")
         return paths
@@ -314,9 +316,15 @@ def estimate_road(
 ) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
-    The data are checked first: magnitudes that betray a unit mistake
-    (:func:`~roadss.estimate.sensor_checks.check_units`) and channels whose sign is the opposite of the
-    convention (:func:`~roadss.estimate.sensor_checks.check_signs`) are errors that name the channel.
+    The data are checked first, and each finding is an error that names the channel or the
+    argument: magnitudes that betray a unit mistake
+    (:func:`~roadss.estimate.sensor_checks.check_units`), deflection columns that the wheelbase
+    delay places at other corners (:func:`~roadss.estimate.wheelbase_checks.check_layout`), a speed
+    that the delay contradicts (:func:`~roadss.estimate.wheelbase_checks.check_speed`), a channel in
+    another unit, such as an accelerometer in g
+    (:func:`~roadss.estimate.sensor_checks.check_unit_scale`), and channels whose sign is the
+    opposite of the convention, after ``flip``
+    (:func:`~roadss.estimate.sensor_checks.check_signs`).
 
     Parameters
     ----------
@@ -331,17 +339,20 @@ def estimate_road(
         :class:`~roadss.estimate.road_ica.RoadICA` (defaults), Kalman filter, or RTS smoother.
     identify : {"none", "payload", "all"} or sequence of str, optional
         Kalman methods: what to identify from the drive first
-        (:func:`roadss.identify.identification.identify_vehicle`); default ``"payload"`` for them and
-        ``"none"`` for ICA.
+        (:func:`roadss.identify.identification.identify_vehicle`); default ``"payload"`` for them
+        and ``"none"`` for ICA.
     random_state : int
         ICA seed.
     segment_length : float
         Segment length [m] of the per-segment IRI.
     flip : sequence of str
         Channels to negate first (e.g. ``("defl_fl", "defl_fr", "defl_rl", "defl_rr")`` for
-        compression-positive deflection sensors).
+        compression-positive deflection sensors). The signs are checked again after the flips:
+        a flip that leaves a channel of the wrong sign, or that the data do not support, is
+        refused.
     check_signs : bool
-        Refuse data in which a channel's sign is the opposite of the convention.
+        Refuse data in which a channel's sign is the opposite of the convention, and flips the
+        data do not support.
     params : dataclass, optional
         The car's parameters for ``model``; default the paper's.
     vehicle : Vehicle, optional
@@ -377,17 +388,12 @@ def estimate_road(
             raise ValueError(
                 "speed is needed: give a constant speed or sensors with a measured speed"
             )
-        speed = sensors.speed
+        speed, speed_name = sensors.speed, "the speed column"
     else:
-        speed = check_positive("speed", speed)
+        speed, speed_name = check_positive("speed", speed), "speed"
     if flip:
         sensors = sensor_checks.flip_channels(sensors, tuple(flip))
-    sensor_checks.check_units(sensors)
-    if check_signs:
-        full = params if isinstance(params, FullCarParams) else None
-        found = sensor_checks.check_signs(sensors, speed, params=full)
-        if found.flipped:
-            raise ValueError(found.message())
+    _check_data(sensors, speed, speed_name, params, tuple(flip), check_signs)
     obs = observation_set(sensors, model)
     t0 = time.perf_counter()
     estimator.fit(obs, speed=speed)
@@ -437,6 +443,29 @@ def estimate_road(
         identified=_identified(estimator),
         model_check=None if check is None else check.to_dict(),
     )
+
+
+def _check_data(sensors, speed, speed_name, params, flip, signs) -> None:
+    """The checks before the fit, cheapest and most basic first.
+
+    Magnitudes (and a given speed over 90 m/s), then the wheelbase delay between the front and
+    rear deflections (which columns ride which track, and the speed it measures), then units by
+    the model (an accelerometer in g), then signs by the model, with the user's flips checked
+    again. Each finding is a ``ValueError`` naming the channel or argument; a speed that the
+    delay contradicts on a drive where the delay is weak is a warning.
+    """
+    sensor_checks.check_units(sensors, speed=speed if speed_name == "speed" else None)
+    delay = wheelbase_checks.wheelbase_delay(sensors, params)
+    wheelbase_checks.check_layout(sensors, params, delay=delay)
+    wheelbase_checks.check_speed(sensors, speed, params, delay=delay, name=speed_name)
+    full = params if isinstance(params, FullCarParams) else None
+    units = sensor_checks.check_unit_scale(sensors, speed, params=full)
+    if units.findings:
+        raise ValueError(units.message())
+    if signs:
+        message = sensor_checks.check_signs(sensors, speed, params=full).message(given=flip)
+        if message:
+            raise ValueError(message)
 
 
 def _misfit_message(check, estimator) -> str:
