@@ -6,9 +6,12 @@ The road level (ISO class) and, optionally, the payload or the whole car
 
 from __future__ import annotations
 
+import functools
+
 from sklearn.base import BaseEstimator
 
 from roadss.core.validation import check_choice, check_positive
+from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
 from roadss.io.sensors import Observations
@@ -162,6 +165,19 @@ class KalmanRoadEstimator(BaseEstimator):
         self.vehicle = vehicle
         self.nonlinear_passes = nonlinear_passes
 
+    @property
+    def model_check_(self) -> ModelCheck:
+        """The final pass's innovations against their model, computed on first use.
+
+        Returns
+        -------
+        ModelCheck
+            Per channel and octave band the innovation power over the model's
+            (:mod:`roadss.filter.model_check`); ``findings`` names where the car or the sensors
+            are not what the model says.
+        """
+        return self._model_check()
+
     def _prior(self):
         """The car before identification, as a vehicle."""
         if self.vehicle is None:
@@ -254,5 +270,5 @@ class KalmanRoadEstimator(BaseEstimator):
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
-        self.model_check_ = result.model_check
+        self._model_check = functools.cache(result.model_check)
         return self

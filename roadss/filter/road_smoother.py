@@ -19,7 +19,7 @@ from roadss.core.resampling import band_factor, decimate
 from roadss.core.threads import background
 from roadss.core.validation import check_positive
 from roadss.filter.augment import augment
-from roadss.filter.model_check import ModelCheck, check_innovations
+from roadss.filter.model_check import check_innovations
 from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import (
     PREVIEW_TRACKS,
@@ -102,9 +102,10 @@ class Smoothing:
     observer : control.StateSpace
         The final pass's causal filter as a discrete system
         (:meth:`~roadss.filter.steady_state.SteadyStateFilter.observer`).
-    model_check : ModelCheck
-        The final pass's innovations against their model
-        (:func:`~roadss.filter.model_check.check_innovations`).
+    model_check : callable
+        ``model_check()`` tests the final pass's innovations against their model
+        (:func:`~roadss.filter.model_check.check_innovations`) and returns the
+        :class:`~roadss.filter.model_check.ModelCheck`: computed when asked, not by the fit.
     """
 
     states: np.ndarray
@@ -115,7 +116,7 @@ class Smoothing:
     R: np.ndarray
     linear_measurements: np.ndarray
     observer: control.StateSpace
-    model_check: ModelCheck
+    model_check: object
 
 
 class RoadSmoother:
@@ -285,7 +286,7 @@ class RoadSmoother:
                 on_coarse=lambda coarse: self._road_level(coarse, fs / q, coarse_speed),
             )
             states[rows] = road
-        check = self._check(ss, z_fit - trends, xf, fs, names)
+        check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
         return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check)
 
     @staticmethod
