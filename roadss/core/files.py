@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    import tomllib  # standard library from Python 3.11
 else:  # Python 3.10
-    import tomli as tomllib
+    import tomli as tomllib  # Python 3.10: the backport
 
 __all__ = ["atomic_path", "write_columns", "write_text", "write_table", "save_figure", "read_toml"]
 

@@ -60,7 +60,7 @@ class KalmanRoadEstimator(BaseEstimator):
         :data:`roadss.identify.parameters.FIXED`).
     preview : bool
         RTS smoother of the full or pitch model, on records of 10 s or more: take the roads
-        from the wheelbase-preview smoother (:mod:`roadss.filter.preview`; in closed form at
+        of the wheelbase-preview smoother (:mod:`roadss.filter.preview`; in closed form at
         constant speed, within 1 %, by conjugate gradients at varying speed), in which the rear
         wheels follow the front wheels' road a wheelbase later, keeping the exact smoother's
         roads in the first and last second (crossfaded over the next), at wavelengths longer

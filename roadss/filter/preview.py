@@ -432,7 +432,7 @@ def band_difference(interior, ends, fs: float, band) -> np.ndarray:
     """``interior - ends`` inside ``band``: what :func:`blend_ends` adds to ``ends``.
 
     The low-pass part runs on the worker thread (:func:`roadss.core.threads.background`): call it
-    from another thread.
+    on another thread.
 
     Parameters
     ----------

@@ -332,7 +332,7 @@ def generate_spectral(
     FFT) and an amplitude of mean square 2 Gd(n_k) dn, so the profile's PSD is Gd inside the
     band. ``amplitudes="fixed"`` gives every bin exactly that amplitude: each realisation's PSD
     is Gd and every realisation of a class has the same rms. ``"random"`` draws each amplitude
-    from a Rayleigh law of that mean square: a realisation of the Gaussian process whose PSD is
+    by a Rayleigh law of that mean square: a realisation of the Gaussian process whose PSD is
     Gd, whose rms varies from one realisation to the next (what a Monte Carlo study needs).
 
     Parameters

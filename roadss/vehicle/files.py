@@ -26,9 +26,9 @@ from roadss.vehicle.characteristics import Linear, characteristic_from_toml
 from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    import tomllib  # standard library from Python 3.11
 else:  # Python 3.10
-    import tomli as tomllib
+    import tomli as tomllib  # Python 3.10: the backport
 
 __all__ = [
     "PARAM_CLASSES",

@@ -250,7 +250,7 @@ def comparison_figure(rows, cfg: ComparisonConfig):
         Two rows of panels, one column per model.
     """
     # heavy: matplotlib loads only when a figure is drawn
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # heavy: only when the figure is drawn
 
     from roadss.workflows.plotting import mac_series  # heavy: loads matplotlib
 

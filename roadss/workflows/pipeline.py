@@ -168,7 +168,7 @@ class RoadEstimate:
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
             ``distance_m``, ``source`` for a vehicle log, and ``identified`` (what was identified
-            from the drive: :meth:`roadss.identify.results.Identification.summary`), and
+            by the drive: :meth:`roadss.identify.results.Identification.summary`), and
             ``model_check`` (the Kalman methods: whether the model explains the data).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
@@ -261,7 +261,7 @@ class RoadEstimate:
             **self._positions(grid),
         }
         # heavy: matplotlib loads only when the report is drawn
-        from roadss.workflows.plotting import report_figure
+        from roadss.workflows.plotting import report_figure  # heavy: matplotlib
 
         table = f".{format}"
         names = (
@@ -283,9 +283,8 @@ class RoadEstimate:
                 if format == "csv":
                     write_columns(tmp, columns)
                 else:
-                    # heavy: pyarrow loads only for Parquet output
-                    import pyarrow as pa
-                    import pyarrow.parquet as pq
+                    import pyarrow as pa  # heavy: only for Parquet output
+                    import pyarrow.parquet as pq  # heavy: only for Parquet output
 
                     pq.write_table(pa.table(columns), tmp)
             tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")

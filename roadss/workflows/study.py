@@ -405,8 +405,7 @@ def _local_map(todo, workers):
 
 
 def _dask_map(todo, address):
-    # optional dependency (the dask extra): a distributed study only
-    from dask.distributed import Client, as_completed
+    from dask.distributed import Client, as_completed  # optional (the dask extra): distributed only
 
     client = Client(address) if isinstance(address, str) else address
     try:
