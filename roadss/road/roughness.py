@@ -234,7 +234,9 @@ def iri(
             "of its start-up (ASTM E1926)"
         )
     h = np.diff(x)
-    uniform = bool(np.allclose(h, h[0], rtol=1e-9, atol=0))
+    # uniform to the rounding of distances printed with 7 or more significant digits (a file's
+    # distance column, or time x speed): such a profile takes the ASTM rule, as its grid does
+    uniform = bool(np.allclose(h, h[0], rtol=1e-6, atol=0))
     # samples in the 250 mm base; 0.25 / dx rounded first, so that a uniform grid read from
     # a file (steps equal to ~1e-13) gets the k of its nominal step
     k = max(1, int(round(round(_BASE / (x[-1] / (x.size - 1)), 6)))) if uniform else None
