@@ -1,0 +1,319 @@
+"""A drive's position at the sensors' rate: the GPS fixes fused with the speed channel.
+
+The state is the position (x, y) [m] in a metric CRS, the heading psi [rad], the path's curvature
+kappa [1/m] and the speed scale c (the true distance over the speed channel's), and the speed
+channel is the input: over a step in which the speed channel covers du metres, the car moves
+c·du along the heading, the heading turns by kappa·c·du, and the curvature walks at random with
+the distance (a road is made of lines, arcs and clothoids: piecewise-linear curvature). The GPS
+fixes measure (x, y). An iterated extended Kalman filter and Rauch-Tung-Striebel smoother (a
+Gauss-Newton solution of the whole drive, Bell 1994) gives every state and its covariance.
+
+Why this state, and not the constant-velocity (x, y, vx, vy) model or distance along a path:
+the speed channel measures the speed's magnitude at 100-500 Hz far better than GPS, but nothing
+of its direction. Taken as the input, its integral carries the along-track position between fixes
+exactly, the GPS fixes stay a linear measurement, and the speed-scale error is a state of its own,
+estimated with its uncertainty by the same smoother (in a constant-velocity model the speed is a
+nonlinear measurement |v| and the scale has no place; along a path, the path must be known before
+the positions are). Only the heading enters nonlinearly (cos, sin), which the iterations resolve.
+
+The smoother runs on nodes every :data:`NODE_STEP` seconds of the sensors' time (a fix between two
+nodes is measured from the earlier node through the speed channel's distance to the fix), and the
+positions at the sensors' rate are interpolated between nodes by that distance. Positions carry
+the covariance the model implies: GPS errors are taken as white, while a real receiver's errors
+are correlated over tens of seconds, so on real data the along-track sigma is a lower bound
+(:doc:`/network`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pyproj
+
+from roadss.core.validation import check_positive
+from roadss.io.gps import GpsTrack
+from roadss.network.roads import RoadNetwork, utm_crs
+
+__all__ = ["NODE_STEP", "Positions", "fuse_positions"]
+
+#: Spacing of the smoother's nodes [s].
+NODE_STEP = 0.2
+_MAX_ITERATIONS = 20
+_TOLERANCE = 1e-3  # [m]: largest change of a node's position that ends the iterations
+
+
+@dataclass(frozen=True, eq=False)
+class Positions:
+    """A drive's smoothed positions at the sensors' rate (:func:`fuse_positions`).
+
+    Attributes
+    ----------
+    time : ndarray [s], shape (n,)
+        The sensors' time.
+    x, y : ndarray [m], shape (n,)
+        Easting and northing in ``crs``.
+    sigma : ndarray [m], shape (n,)
+        Standard deviation of the position per axis (the root mean square of ``sigma_along``
+        and ``sigma_across``), the 1-sigma error a map matcher takes.
+    sigma_along, sigma_across : ndarray [m], shape (n,)
+        Standard deviation along and across the heading.
+    heading : ndarray [rad], shape (n,)
+        Direction of travel, counter-clockwise from the x (east) axis.
+    distance : ndarray [m], shape (n,)
+        Distance travelled from the first sample: the speed channel's distance times
+        ``speed_scale``.
+    crs : pyproj.CRS
+        The metric CRS of ``x``, ``y``.
+    speed_scale : float
+        GPS distance over the speed channel's distance (1 for a true speed channel).
+    speed_scale_sigma : float
+        Standard deviation of ``speed_scale``.
+    gps_residual_rms : float
+        Root mean square per axis [m] of the fixes about the smoothed positions: close to the
+        GPS error given when that error is right.
+    speed_source : str
+        ``"speed"`` (the speed channel) or ``"gps_speed"`` (the GPS speed, interpolated).
+    """
+
+    time: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    sigma: np.ndarray
+    sigma_along: np.ndarray
+    sigma_across: np.ndarray
+    heading: np.ndarray
+    distance: np.ndarray
+    crs: pyproj.CRS
+    speed_scale: float
+    speed_scale_sigma: float
+    gps_residual_rms: float
+    speed_source: str
+
+
+def fuse_positions(
+    track: GpsTrack,
+    time,
+    speed=None,
+    network: RoadNetwork = None,
+    crs=None,
+    gps_sigma=3.0,
+    speed_noise: float = 0.05,
+    curvature_noise: float = 1e-7,
+    heading_noise: float = 1e-6,
+) -> Positions:
+    """Fuse GPS fixes with the speed into one position per sensor sample, with its uncertainty.
+
+    See the module docstring for the model.
+
+    Parameters
+    ----------
+    track : GpsTrack
+        The fixes (:func:`~roadss.io.gps.read_gps`); those outside ``time`` are not used.
+    time : array_like [s], shape (n,)
+        The sensors' time, strictly increasing, on the GPS clock.
+    speed : array_like [m/s], shape (n,), optional
+        The speed channel (>= 0). Default: the track's ``gps_speed`` interpolated to ``time``.
+    network : RoadNetwork, optional
+        Project the fixes with :meth:`RoadNetwork.to_metric` (into the network's CRS).
+    crs : anything pyproj.CRS accepts, optional
+        A metric CRS to project to when there is no ``network``; default the UTM zone of the
+        fixes (:func:`~roadss.network.roads.utm_crs`).
+    gps_sigma : float or array_like [m], shape (n_fixes,)
+        Standard deviation of a fix per axis (e.g. a receiver's error times ``track.hdop``).
+    speed_noise : float [m/s]
+        Standard deviation of the speed channel's error averaged over one second (white).
+    curvature_noise : float [1/m^3]
+        Rate of the curvature's random walk: its variance grows by this much per metre.
+    heading_noise : float [rad^2/m]
+        Rate of the heading's own random walk (lane changes, slip) per metre.
+
+    Returns
+    -------
+    Positions
+        The positions, their standard deviations, the distance and the speed scale.
+    """
+    time = np.asarray(time, dtype=float)
+    if time.ndim != 1 or time.size < 2 or not np.all(np.isfinite(time)):
+        raise ValueError("time: expected at least 2 finite times [s], shape (n,)")
+    if np.any(np.diff(time) <= 0):
+        raise ValueError("time: must be strictly increasing")
+    if not isinstance(track, GpsTrack):
+        raise TypeError(f"track: expected a GpsTrack, got {type(track).__name__}")
+    if speed is None:
+        if track.gps_speed is None:
+            raise ValueError(
+                "speed: no speed channel and the GPS track has no gps_speed; give one of them"
+            )
+        speed, source = np.interp(time, track.time, track.gps_speed), "gps_speed"
+    else:
+        speed, source = np.asarray(speed, dtype=float), "speed"
+        if speed.shape != time.shape:
+            raise ValueError(
+                f"speed: expected shape {time.shape} (one per time), got {speed.shape}"
+            )
+        if not np.all(np.isfinite(speed)) or np.any(speed < 0):
+            raise ValueError("speed: expected finite values >= 0 [m/s]")
+    noise = {
+        "speed_noise": check_positive("speed_noise", speed_noise),
+        "curvature_noise": check_positive("curvature_noise", curvature_noise),
+        "heading_noise": check_positive("heading_noise", heading_noise),
+    }
+    inside = (track.time >= time[0]) & (track.time <= time[-1])
+    sigma_fix = np.broadcast_to(np.asarray(gps_sigma, dtype=float), track.time.shape)
+    if not np.all(np.isfinite(sigma_fix)) or np.any(sigma_fix <= 0):
+        raise ValueError("gps_sigma: expected values > 0 [m]")
+    if inside.sum() < 2:
+        raise ValueError(
+            f"track: {int(inside.sum())} fix(es) between {time[0]:g} s and {time[-1]:g} s; at "
+            "least 2 are needed"
+        )
+    if network is not None:
+        target = network.crs
+        fx, fy = network.to_metric(track.longitude[inside], track.latitude[inside])
+    else:
+        target = (
+            utm_crs(track.longitude, track.latitude)
+            if crs is None
+            else pyproj.CRS.from_user_input(crs)
+        )
+        if not target.is_projected:
+            raise ValueError(f"crs: expected a projected (metric) CRS, got {target.name!r}")
+        to_crs = pyproj.Transformer.from_crs("EPSG:4326", target, always_xy=True)
+        fx, fy = (
+            np.asarray(v) for v in to_crs.transform(track.longitude[inside], track.latitude[inside])
+        )
+    fixes = np.column_stack([fx, fy])
+    # the speed channel's distance (trapezoids), at the samples and at the fixes
+    u = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(time))))
+    step = max(1, int(round(NODE_STEP / np.median(np.diff(time)))))
+    nodes = np.arange(0, time.size, step)
+    if nodes[-1] != time.size - 1:
+        nodes = np.append(nodes, time.size - 1)
+    t_fix = track.time[inside]
+    node_of_fix = np.clip(np.searchsorted(time[nodes], t_fix, side="right") - 1, 0, nodes.size - 1)
+    du_fix = np.interp(t_fix, time, u) - u[nodes[node_of_fix]]
+    smoothed, covariance = _smooth(
+        fixes, sigma_fix[inside], node_of_fix, du_fix, u[nodes], time[nodes], noise
+    )
+    predicted = np.array([_advance(smoothed[k], d)[0][:2] for k, d in zip(node_of_fix, du_fix)])
+    residual = fixes - predicted
+    # the samples between nodes: along the chord, by the speed channel's distance
+    k = np.clip(np.searchsorted(nodes, np.arange(time.size), side="right") - 1, 0, nodes.size - 2)
+    span = u[nodes[k + 1]] - u[nodes[k]]
+    by_time = (time - time[nodes[k]]) / (time[nodes[k + 1]] - time[nodes[k]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where(span > 0, (u - u[nodes[k]]) / span, by_time)
+    psi = smoothed[:, 2]
+    along_dir = np.column_stack([np.cos(psi), np.sin(psi)])
+    across_dir = np.column_stack([-np.sin(psi), np.cos(psi)])
+    pxy = covariance[:, :2, :2]
+    var_along = np.einsum("ki,kij,kj->k", along_dir, pxy, along_dir)
+    var_across = np.einsum("ki,kij,kj->k", across_dir, pxy, across_dir)
+
+    def between(values):
+        return (1 - w) * values[k] + w * values[k + 1]
+
+    sigma_along = np.sqrt(between(var_along))
+    sigma_across = np.sqrt(between(var_across))
+    scale = float(smoothed[0, 4])
+    return Positions(
+        time=time.copy(),
+        x=between(smoothed[:, 0]),
+        y=between(smoothed[:, 1]),
+        sigma=np.sqrt(0.5 * (sigma_along**2 + sigma_across**2)),
+        sigma_along=sigma_along,
+        sigma_across=sigma_across,
+        heading=between(psi),
+        distance=scale * u,
+        crs=target,
+        speed_scale=scale,
+        speed_scale_sigma=float(np.sqrt(covariance[0, 4, 4])),
+        gps_residual_rms=float(np.sqrt(np.mean(residual**2))),
+        speed_source=source,
+    )
+
+
+def _advance(state, du):
+    """The state after the speed channel covers ``du`` [m], and its Jacobian (5, 5)."""
+    x, y, psi, kappa, c = state
+    s = c * du
+    a = psi + 0.5 * kappa * s
+    cos_a, sin_a = np.cos(a), np.sin(a)
+    out = np.array([x + s * cos_a, y + s * sin_a, psi + kappa * s, kappa, c])
+    jac = np.eye(5)
+    jac[0, 2], jac[1, 2] = -s * sin_a, s * cos_a
+    jac[0, 3], jac[1, 3] = -s * sin_a * 0.5 * s, s * cos_a * 0.5 * s
+    jac[0, 4] = du * cos_a - s * sin_a * 0.5 * kappa * du
+    jac[1, 4] = du * sin_a + s * cos_a * 0.5 * kappa * du
+    jac[2, 3], jac[2, 4] = s, kappa * du
+    return out, jac
+
+
+def _process_noise(state, du, dt, noise) -> np.ndarray:
+    """Covariance (5, 5) the model adds over one node step."""
+    ds = abs(state[4] * du)
+    q = np.zeros((5, 5))
+    along = np.array([np.cos(state[2]), np.sin(state[2])])
+    q[:2, :2] = noise["speed_noise"] ** 2 * dt * np.outer(along, along)  # [m^2/s^2 * s * s]
+    qk = noise["curvature_noise"]
+    q[2, 2] = qk * ds**3 / 3 + noise["heading_noise"] * ds
+    q[2, 3] = q[3, 2] = qk * ds**2 / 2
+    q[3, 3] = qk * ds
+    return q
+
+
+def _initial(fixes, sigma, du_first):
+    """Prior mean and covariance at the first node, from the first fixes."""
+    far = np.flatnonzero(np.hypot(*(fixes - fixes[0]).T) > 4 * sigma.max())
+    target = fixes[far[0]] if far.size else fixes[-1]
+    psi = float(np.arctan2(*(target - fixes[0])[::-1]))
+    start = fixes[0] - du_first * np.array([np.cos(psi), np.sin(psi)])
+    mean = np.array([start[0], start[1], psi, 0.0, 1.0])
+    cov = np.diag([50.0**2, 50.0**2, 0.5**2, 0.02**2, 0.1**2])
+    return mean, cov
+
+
+def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
+    """The iterated extended RTS smoother over the nodes: states (K, 5), covariances (K, 5, 5)."""
+    n_nodes = u_nodes.size
+    du_nodes, dt_nodes = np.diff(u_nodes), np.diff(t_nodes)
+    order = np.argsort(node_of_fix, kind="stable")
+    first = np.searchsorted(node_of_fix[order], np.arange(n_nodes + 1))
+    prior_mean, prior_cov = _initial(fixes, sigma, du_fix[0] + u_nodes[node_of_fix[0]])
+    nominal = None
+    for _ in range(_MAX_ITERATIONS):
+        mf = np.empty((n_nodes, 5))
+        pf = np.empty((n_nodes, 5, 5))
+        mp = np.empty((n_nodes, 5))
+        pp = np.empty((n_nodes, 5, 5))
+        jac = np.empty((n_nodes, 5, 5))
+        m, p = prior_mean.copy(), prior_cov.copy()
+        for k in range(n_nodes):
+            mp[k], pp[k] = m, p
+            for i in order[first[k] : first[k + 1]]:
+                lin = m if nominal is None else nominal[k]
+                value, h = _advance(lin, du_fix[i])
+                h = h[:2]
+                innovation = fixes[i] - value[:2] - h @ (m - lin)
+                s = h @ p @ h.T + sigma[i] ** 2 * np.eye(2)
+                gain = np.linalg.solve(s, h @ p).T
+                m = m + gain @ innovation
+                p = p - gain @ s @ gain.T
+            mf[k], pf[k] = m, 0.5 * (p + p.T)
+            if k == n_nodes - 1:
+                break
+            lin = m if nominal is None else nominal[k]
+            value, jac[k] = _advance(lin, du_nodes[k])
+            m = value + jac[k] @ (m - lin)
+            p = jac[k] @ pf[k] @ jac[k].T + _process_noise(lin, du_nodes[k], dt_nodes[k], noise)
+        ms, ps = mf.copy(), pf.copy()
+        for k in range(n_nodes - 2, -1, -1):
+            gain = np.linalg.solve(pp[k + 1], jac[k] @ pf[k]).T
+            ms[k] = mf[k] + gain @ (ms[k + 1] - mp[k + 1])
+            ps[k] = pf[k] + gain @ (ps[k + 1] - pp[k + 1]) @ gain.T
+        change = np.inf if nominal is None else np.max(np.abs(ms[:, :2] - nominal[:, :2]))
+        nominal = ms
+        if change < _TOLERANCE:
+            break
+    return nominal, ps
