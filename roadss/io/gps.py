@@ -88,8 +88,8 @@ class GpsTrack:
         if np.any(np.diff(self.time) <= 0):
             k = int(np.argmax(np.diff(self.time) <= 0))
             raise ValueError(
-                f"time: must be strictly increasing; fix {k + 1} at {self.time[k + 1]!r} s "
-                f"follows {self.time[k]!r} s"
+                f"time: must be strictly increasing; fix {k + 1} at {self.time[k + 1]:.9g} s "
+                f"follows {self.time[k]:.9g} s"
             )
         for name, bound in (("latitude", 90.0), ("longitude", 180.0)):
             value = getattr(self, name)
@@ -97,9 +97,9 @@ class GpsTrack:
             if bad.any():
                 k = int(np.argmax(bad))
                 raise ValueError(
-                    f"{name}: {value[k]!r} at {self.time[k]!r} s is outside "
-                    f"[-{bound:g}, {bound:g}] degrees (WGS84 degrees expected; a map's unit "
-                    "gives radians or scaled integers)"
+                    f"{name}: {value[k]:.9g} at {self.time[k]:.9g} s is outside "
+                    f"[-{bound:g}, {bound:g}] degrees (WGS84 degrees expected; a channel in "
+                    'radians needs unit = "rad" in the channel map)'
                 )
         if self.gps_speed is not None and np.any(self.gps_speed < 0):
             raise ValueError("gps_speed: must be >= 0 (m/s)")
@@ -243,8 +243,8 @@ def _fixes(path, raw: dict) -> GpsTrack:
     if np.any(step <= 0) or not np.all(np.isfinite(time)):
         k = int(np.argmax(~(step > 0)))
         raise ValueError(
-            f"{str(path)!r}: time must be strictly increasing; {time[k + 1]!r} s follows "
-            f"{time[k]!r} s"
+            f"{str(path)!r}: time must be strictly increasing; {time[k + 1]:.9g} s follows "
+            f"{time[k]:.9g} s"
         )
     lat, lon = raw["latitude"][1], raw["longitude"][1]
     fix = np.isfinite(lat) & np.isfinite(lon)
@@ -259,7 +259,7 @@ def _fixes(path, raw: dict) -> GpsTrack:
         if not np.all(np.isfinite(v)):
             k = int(np.argmax(~np.isfinite(v)))
             raise ValueError(
-                f"{str(path)!r}: channel {c} is empty at the fix of {time[index[k]]!r} s; "
+                f"{str(path)!r}: channel {c} is empty at the fix of {time[index[k]]:.9g} s; "
                 "leave it out of the channel map"
             )
         values[c] = v
