@@ -243,11 +243,8 @@ def read_network(
     for value in columns[id_field]:
         if value is None or (isinstance(value, float) and not np.isfinite(value)):
             raise ValueError(f"id_field: a road of {str(path)!r} has an empty {id_field!r}")
-        ids.append(
-            str(int(value))
-            if isinstance(value, (float, np.floating)) and value == int(value)
-            else str(value)
-        )
+        integral = isinstance(value, (float, np.floating)) and value == int(value)
+        ids.append(str(int(value)) if integral else str(value))  # a Shapefile's 7.0 is road 7
     seen, duplicates = set(), []
     for road_id in ids:
         if road_id in seen and road_id not in duplicates:
@@ -262,12 +259,7 @@ def read_network(
     file_crs = meta.get("crs")
     if file_crs is None:
         bounds = shapely.total_bounds(lines)
-        if not (
-            abs(bounds[0]) <= 180
-            and abs(bounds[2]) <= 180
-            and abs(bounds[1]) <= 90
-            and abs(bounds[3]) <= 90
-        ):
+        if np.any(np.abs(bounds) > [180.0, 90.0, 180.0, 90.0]):
             raise ValueError(
                 f"network file {str(path)!r} has no CRS and its coordinates ({bounds[0]:.6g} to "
                 f"{bounds[2]:.6g}, {bounds[1]:.6g} to {bounds[3]:.6g}) are not WGS84 degrees; "
