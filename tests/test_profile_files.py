@@ -179,3 +179,70 @@ def test_estimate_writes_an_erd_whose_iri_is_the_summary_s(tmp_path):
     assert front["hri"] < front["mri"]  # independent left and right tracks
     assert [c["road_class"] for c in summary["class_segments"]["road_fl"]][:4] == ["C"] * 4
     assert files["report.png"].stat().st_size > 20_000
+
+
+def _drive_files(folder, dx=0.25, n=800, speed=15.0, seed=3):
+    """An estimate's profile.csv (time, distance, tracks, positions) and a truth.csv in time."""
+    rng = np.random.default_rng(seed)
+    x = dx * np.arange(n)
+    tracks = {f"road_{c}": np.cumsum(rng.normal(0, 1e-3, n)) for c in ("fl", "fr", "rl", "rr")}
+    time = x / speed
+    header = ["time", "distance", *tracks, *(f"position_{name}" for name in tracks)]
+    columns = [time, x, *tracks.values(), *([x] * 4)]
+    rows = "\n".join(",".join(f"{v:.9g}" for v in row) for row in zip(*columns))
+    (folder / "profile.csv").write_text(",".join(header) + "\n" + rows + "\n")
+    rows = "\n".join(",".join(f"{v:.9g}" for v in row) for row in zip(time, *tracks.values()))
+    (folder / "truth.csv").write_text("time," + ",".join(tracks) + "\n" + rows + "\n")
+    return x, tracks
+
+
+def test_own_files_with_a_time_axis_are_read_as_roads(tmp_path):
+    # The estimate's profile.csv: time, speed and position columns are not elevations (reading
+    # time as an elevation gave IRI 0, a linear ramp).
+    x, tracks = _drive_files(tmp_path)
+    p = read_profile(tmp_path / "profile.csv")
+    assert p.names == tuple(tracks)
+    np.testing.assert_array_equal(p.distance, x)
+    # A record in time (truth.csv) is refused, naming what reads it, or read at a given speed.
+    with pytest.raises(ValueError, match="record in time.*--speed"):
+        read_profile(tmp_path / "truth.csv")
+    p = read_profile(tmp_path / "truth.csv", speed=15.0)
+    np.testing.assert_allclose(p.distance, x, rtol=1e-8, atol=1e-9 * x[-1])
+    assert iri(p.track("road_fl"), distance=p.distance).iri == pytest.approx(
+        iri(tracks["road_fl"], distance=x).iri, rel=1e-6  # the time column's 9 digits
+    )
+
+
+def test_profile_lookalikes_are_refused_with_what_they_are(tmp_path):
+    sensors = tmp_path / "sensors.csv"
+    sensors.write_text("time,body_acc,defl_fl\n" + "".join(f"{i},0,0\n" for i in range(100)))
+    with pytest.raises(ValueError, match="sensor channels.*roadss estimate reads it"):
+        read_profile(sensors)
+    bad_erd = tmp_path / "bad.erd"
+    bad_erd.write_text(HAND_ERD.replace("ERDFILEV2.00", "ERD FILE 2"))
+    with pytest.raises(ValueError, match="not read as ERD"):
+        read_profile(bad_erd)
+    semicolons = tmp_path / "semicolons.csv"
+    semicolons.write_text("distance;z\n" + "".join(f"{i};0,{i}\n" for i in range(100)))
+    with pytest.raises(ValueError, match="semicolons"):
+        read_profile(semicolons)
+
+
+def test_cli_names_the_column_it_chose(tmp_path):
+    _drive_files(tmp_path)
+    res = subprocess.run(
+        [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "profile.csv")],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0, res.stderr
+    assert "reading column road_fl, the first of road_fl, road_fr, road_rl, road_rr" in res.stderr
+    assert not res.stdout.startswith("IRI 0.000")
+    res = subprocess.run(
+        [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "truth.csv"), "--speed", "15"]
+        + ["--column", "road_fl", "--column", "road_fr"],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert res.stdout.startswith("road_fl IRI") and "over 199.8 m" in res.stdout

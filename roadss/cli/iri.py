@@ -17,7 +17,7 @@ __all__ = ["add_parser"]
 
 def _iri(args) -> int:
     """Print the IRI of a profile's track, whole and per segment (with two tracks MRI, HRI)."""
-    profile, tracks = read_profile_args(args)
+    profile, tracks = read_profile_args(args, speed=args.speed)
     options = dict(distance=profile.distance, segment_length=args.segment, start=args.start)
     length = profile.distance[-1] - profile.distance[0]
     if len(tracks) == 2:

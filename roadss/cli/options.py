@@ -112,7 +112,8 @@ def positive_float(text):
 
 
 def profile_options(p) -> None:
-    """Add a profile file and its ``--column``, ``--units``, ``--distance-units``, ``--resample``.
+    """Add a profile file and its ``--column``, ``--units``, ``--distance-units``, ``--speed``,
+    ``--resample``.
 
     Parameters
     ----------
@@ -145,6 +146,13 @@ def profile_options(p) -> None:
         help="unit of a CSV or text file's distance column (default m)",
     )
     p.add_argument(
+        "--speed",
+        type=positive_float,
+        default=None,
+        help="m/s: read a record in time (a time column and no distance column, as roadss "
+        "simulate's truth.csv) at distance = speed x time",
+    )
+    p.add_argument(
         "--resample",
         action="store_true",
         help="road classify: accept a non-uniform distance and resample it uniformly (the IRI "
@@ -171,8 +179,11 @@ def vehicle_option(p, what="") -> None:
     )
 
 
-def read_profile_args(args, path=None):
+def read_profile_args(args, path=None, speed=None):
     """Read a command's profile file and the tracks its ``--column`` options name.
+
+    Without ``--column``, a file of one or two tracks gives them all; of more, the first, and a
+    warning names it (and the others).
 
     Parameters
     ----------
@@ -180,6 +191,8 @@ def read_profile_args(args, path=None):
         The command's arguments: ``profile``, ``column``, ``units``, ``distance_units``.
     path : str, optional
         The file; default ``args.profile``.
+    speed : float, optional
+        Speed [m/s] at which a record in time (a ``time`` column, no ``distance``) is read.
 
     Returns
     -------
@@ -189,10 +202,17 @@ def read_profile_args(args, path=None):
         Track name -> elevations: one track, or a left and a right.
     """
     path = args.profile if path is None else path
-    profile = roadss.road.read_profile(path, units=args.units, distance_units=args.distance_units)
-    columns = args.column or (
-        list(profile.names) if len(profile.names) == 2 else [profile.names[0]]
+    profile = roadss.road.read_profile(
+        path, units=args.units, distance_units=args.distance_units, speed=speed
     )
+    columns = args.column
+    if not columns:
+        columns = list(profile.names) if len(profile.names) <= 2 else [profile.names[0]]
+        if len(profile.names) > 2:
+            warn_data(
+                f"{path}: reading column {columns[0]}, the first of {', '.join(profile.names)} "
+                "(--column NAME chooses one, twice for a left and a right track)"
+            )
     if len(columns) > 2:
         raise ValueError(f"--column names {len(columns)} tracks; give one, or a left and a right")
     return profile, {name: profile.track(name) for name in columns}

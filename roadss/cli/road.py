@@ -47,7 +47,7 @@ def _generate(args) -> int:
 
 def _classify(args) -> int:
     """Print the ISO class of each track of a profile file (or their JSON)."""
-    profile, tracks = read_profile_args(args)
+    profile, tracks = read_profile_args(args, speed=args.speed)
     if not profile.uniform and not args.resample:
         raise ValueError(
             f"distance in {args.profile!r} must increase with a uniform step for the "

@@ -30,6 +30,11 @@ __all__ = ["UNITS", "ProfileData", "read_profile", "write_erd"]
 UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "km": 1e3, "in": 0.0254, "ft": 0.3048, "mi": 1609.344}
 _ERD_MAGIC = "ERDFILEV2"
 _MIN_SAMPLES = 64
+#: Columns of roadss's own files that are not elevations: the time axis [s], the speed [m/s] and
+#: each track's position along the road [m] (``position_road_fl``, ...).
+_TIME, _NOT_ELEVATIONS, _POSITION_PREFIX = "time", ("time", "speed"), "position_"
+#: The sensor CSV's channels (roadss.io.sensors): a drive's record, not a profile.
+_SENSOR_PREFIXES = ("body_acc", "pitch_acc", "roll_acc", "defl_", "wheel_acc")
 
 
 @dataclass(frozen=True)
@@ -132,7 +137,7 @@ def _numbers(lines, path, first_line):
     return np.array(rows, dtype=float)
 
 
-def _read_columns(text: str, path: str, units: float, distance_units: float):
+def _read_columns(text: str, path: str, units: float, distance_units: float, speed):
     lines = text.splitlines()
     body = [
         (k, line)
@@ -167,12 +172,35 @@ def _read_columns(text: str, path: str, units: float, distance_units: float):
     duplicates = sorted({n for n in names if names.count(n) > 1})
     if duplicates:
         raise ValueError(f"profile file {path!r} names column(s) {', '.join(duplicates)} twice")
+    sensors = [n for n in names if n.startswith(_SENSOR_PREFIXES)]
+    if sensors:
+        raise ValueError(
+            f"profile file {path!r} holds a drive's sensor channels ({', '.join(sensors)}), "
+            "not road elevations: roadss estimate reads it and writes the road's profile"
+        )
     if "distance" in names:
         d = names.index("distance")
+        distance = rows[:, d] * distance_units
+    elif _TIME in names:
+        if speed is None:
+            raise ValueError(
+                f"profile file {path!r} has a time column and no distance column: it is a "
+                "record in time (as roadss simulate's truth.csv), not a profile along the road; "
+                "give its speed to read it at distance = speed x time (roadss iri --speed M/S), "
+                "or read the profile_distance.csv that roadss estimate writes"
+            )
+        d = names.index(_TIME)
+        distance = rows[:, d] * speed
     else:
         d = 0  # headerless or unnamed: the first column is the distance
-    distance = rows[:, d] * distance_units
-    tracks = {n: rows[:, j] * units for j, n in enumerate(names) if j != d}
+        distance = rows[:, d] * distance_units
+    tracks = {
+        n: rows[:, j] * units
+        for j, n in enumerate(names)
+        if j != d and n not in _NOT_ELEVATIONS and not n.startswith(_POSITION_PREFIX)
+    }
+    if not tracks:
+        raise ValueError(f"profile file {path!r} holds no elevation column: {', '.join(names)}")
     return distance, tracks
 
 
@@ -255,15 +283,40 @@ def _read_erd(text: str, path: str, units):
     return distance, {n: table[:, j] * s for j, (n, s) in enumerate(zip(names, scale))}
 
 
-def read_profile(path, units=None, distance_units: str = "m") -> ProfileData:
+def _refuse_lookalikes(text: str, path: str) -> None:
+    """Refuse an ERD file with a bad first line and a semicolon-separated CSV, saying which.
+
+    Read as columns, both would fail on a line deep in the file with a message about a
+    non-numeric value, or list every column as unknown: the message says what the file is.
+    """
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    keywords = {line[:8].strip().upper() for line in lines[:200]}
+    if "END" in keywords and keywords & {"SHORTNAM", "UNITSNAM", "XUNITS", "TITLE"}:
+        raise ValueError(
+            f"profile file {path!r} has ERD keywords and an END line but its first line is "
+            f"{lines[0][:40]!r}, not {_ERD_MAGIC}.00: it was not read as ERD (an ERD file's "
+            f"first line must start with {_ERD_MAGIC})"
+        )
+    body = [line for line in lines[:20] if not line.startswith("#")]
+    if body and all(";" in line and "," not in line for line in body):
+        raise ValueError(
+            f"profile file {path!r} separates its columns with semicolons; roadss reads commas "
+            "or whitespace (a decimal comma must become a point): save it as CSV with commas"
+        )
+
+
+def read_profile(path, units=None, distance_units: str = "m", speed=None) -> ProfileData:
     """Read a profile file: ERD, CSV with a header, or text columns without one.
 
     CSV and text: a ``distance`` column (or, without a header, the first column) and one or
     more elevation columns, separated by commas or whitespace; lines starting with ``#`` are
-    comments. ERD: see the module docstring. Raises ``ValueError`` naming the problem for a
-    missing file, a folder, a binary file, non-numeric values, rows of different lengths,
-    duplicate column names, an ERD header that its data disagree with, a distance that does
-    not increase, or fewer than 64 samples.
+    comments. The columns of roadss's own files that are not elevations are skipped (``time``,
+    ``speed``, ``position_*``); a file with a ``time`` column and no ``distance`` (a record in
+    time, as ``roadss simulate``'s ``truth.csv``) is read at distance = ``speed`` x time, and
+    refused without ``speed``. ERD: see the module docstring. Raises ``ValueError`` naming the
+    problem for a missing file, a folder, a binary file, non-numeric values, rows of different
+    lengths, duplicate column names, an ERD header that its data disagree with, a distance that
+    does not increase, or fewer than 64 samples.
 
     Parameters
     ----------
@@ -274,6 +327,8 @@ def read_profile(path, units=None, distance_units: str = "m") -> ProfileData:
         file says (``UNITSNAM``).
     distance_units : str
         Unit of a CSV or text file's distance column (ERD says, ``XUNITS``).
+    speed : float, optional
+        Speed [m/s] of a record in time (a ``time`` column and no ``distance``).
 
     Returns
     -------
@@ -293,11 +348,16 @@ def read_profile(path, units=None, distance_units: str = "m") -> ProfileData:
     path_ = Path(path)
     scale = None if units is None else UNITS[check_choice("units", units, UNITS)]
     x_scale = UNITS[check_choice("distance_units", distance_units, UNITS)]
+    if speed is not None:
+        speed = check_positive("speed", speed)
     text = _text(path_)
     if text.lstrip().startswith(_ERD_MAGIC):
         distance, tracks = _read_erd(text, str(path_), scale)
     else:
-        distance, tracks = _read_columns(text, str(path_), 1.0 if scale is None else scale, x_scale)
+        _refuse_lookalikes(text, str(path_))
+        distance, tracks = _read_columns(
+            text, str(path_), 1.0 if scale is None else scale, x_scale, speed
+        )
     if distance.size < _MIN_SAMPLES:
         raise ValueError(
             f"profile file {str(path_)!r} holds {distance.size} samples; at least "

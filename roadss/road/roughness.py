@@ -153,13 +153,20 @@ def _response(x, y, uniform_k=None):
 
 
 def _segments(q, w, rel, segment_length):
-    """Length-weighted IRI [m/km] of consecutive segments of the positions q (from 0)."""
+    """Length-weighted IRI [m/km] of consecutive segments of the positions q (from 0).
+
+    q is increasing, so the points of a segment, ``start - 1e-9 <= q < end - 1e-9``, are one
+    run of indices, found by bisection (:func:`numpy.searchsorted`) instead of a mask over
+    the whole profile per segment; the run is copied, so the sums see the same contiguous
+    values a mask would select, and give the same bits.
+    """
     segments, start, total = [], 0.0, q[-1] + w[-1]
     while start < total - 1e-9:
         end = min(start + segment_length, total)
         if end - start >= 0.5 * segment_length or not segments:
-            sel = (q >= start - 1e-9) & (q < end - 1e-9)
-            value = 1000 * np.dot(w[sel], rel[sel]) / w[sel].sum()
+            a, b = np.searchsorted(q, (start - 1e-9, end - 1e-9), side="left")
+            ws, rs = w[a:b].copy(), rel[a:b].copy()
+            value = 1000 * np.dot(ws, rs) / ws.sum()
             segments.append({"start": float(start), "end": float(end), "iri": float(value)})
         start = end
     return segments
@@ -233,15 +240,18 @@ def iri(
             f"elevation covers {x[-1]:.3g} m; the IRI needs more than the {_INIT:g} m "
             "of its start-up (ASTM E1926)"
         )
-    h = np.diff(x)
-    # uniform to the rounding of distances printed with 7 or more significant digits (a file's
-    # distance column, or time x speed): such a profile takes the ASTM rule, as its grid does
-    uniform = bool(np.allclose(h, h[0], rtol=1e-6, atol=0))
+    step = x[-1] / (x.size - 1)
+    # Points within 1e-4 of a step of a uniform grid are that grid (distances printed to 7
+    # digits, or time x speed from a time column): the ASTM rule applies as it stands, where
+    # the exact route would see each point and its neighbour less 250 mm a rounding apart.
+    uniform = bool(np.max(np.abs(x - step * np.arange(x.size))) <= 1e-4 * step)
+    if uniform:
+        x = step * np.arange(x.size)
     # samples in the 250 mm base; 0.25 / dx rounded first, so that a uniform grid read from
     # a file (steps equal to ~1e-13) gets the k of its nominal step
-    k = max(1, int(round(round(_BASE / (x[-1] / (x.size - 1)), 6)))) if uniform else None
-    if uniform and distance is None and start == "continuous":
-        p, w, rel = _uniform_response(y, float(dx), k)
+    k = max(1, int(round(round(_BASE / step, 6)))) if uniform else None
+    if uniform and start == "continuous":
+        p, w, rel = _uniform_response(y, step, k)
     else:
         p, w, rel = _response(x, y, k)
     segments = _segments(p - p[0], w, rel, segment_length)
