@@ -1,0 +1,630 @@
+"""Map matching: the road, direction and chainage of every GPS fix of a drive.
+
+A hidden Markov model after Newson & Krumm (2009). The states of a fix are the roads within a
+search radius of it (at most ``max_candidates``, the nearest first), each at the fix's projection
+onto the road. A state's emission is Gaussian in the distance from the fix to the road; a
+transition between the states of consecutive fixes is exponential in
+``|route distance - straight-line distance|``, with the route found on the network's topology
+(roads meeting at shared end points, one-way roads only along their digitisation). Viterbi picks
+the most likely sequence. Candidates, emissions and transitions are computed for all fixes at
+once with shapely 2's vectorised functions and ``(n, K, K)`` arrays; only the Viterbi recursion
+is a compiled loop over the fixes.
+
+The direction of travel is read from the chainage change between matched fixes (or from the road
+end the route leaves or enters by), and the chainage is smoothed along each matched run: the
+distance travelled is a smooth function of time, the projection of a noisy fix is not. The
+smoothing is a discrete smoothing spline (a Whittaker smoother: squared residuals over
+``gps_sigma`` plus squared accelerations over ``accel_sigma``), solved as one banded system.
+
+Measured accuracies and speeds, and why the maintained Python matchers are not used, are in
+``docs/network_matching.rst`` and ``benchmarks/bench_matching.py``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy.linalg import solveh_banded
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components, dijkstra
+
+from roadss.core.compiled import jit
+from roadss.core.validation import check_positive
+from roadss.network.roads import RoadNetwork
+
+__all__ = ["MapMatcher", "MatchedTrace"]
+
+#: Fixes whose transitions are computed together (bounds the (n, K, K) arrays' memory).
+_CHUNK = 4096
+#: Largest number of route-table entries computed per Dijkstra call (sources x network nodes).
+_DIJKSTRA_CELLS = 20_000_000
+
+
+@dataclass(frozen=True, eq=False)
+class MatchedTrace:
+    """The roads a drive ran on: each GPS fix's road, direction, chainage and offset.
+
+    Fixes with no road within the search radius (a car park, a private yard) are off the network:
+    their road is -1 and they end the matched run they interrupt. A run is a stretch of fixes
+    linked by the model's transitions; :meth:`at` interpolates within a run only.
+
+    Attributes
+    ----------
+    network : RoadNetwork
+        The network matched on.
+    time : ndarray [s], shape (n,)
+        The fixes' times.
+    road : ndarray of int, shape (n,)
+        Index of each fix's road in ``network`` (-1: off the network).
+    direction : ndarray of int8, shape (n,)
+        +1 when travelling along the road's digitisation, -1 against it, 0 off the network.
+    chainage : ndarray [m], shape (n,)
+        Smoothed distance along the road from its start (NaN off the network).
+    offset : ndarray [m], shape (n,)
+        Signed distance from the road to the fix, positive to the left of the digitised direction
+        (NaN off the network).
+    run : ndarray of int, shape (n,)
+        Index of each fix's matched run (-1 off the network).
+    travelled : ndarray [m], shape (n,)
+        Smoothed distance travelled since the start of the fix's run (NaN off the network).
+    """
+
+    network: RoadNetwork
+    time: np.ndarray
+    road: np.ndarray
+    direction: np.ndarray
+    chainage: np.ndarray
+    offset: np.ndarray
+    run: np.ndarray
+    travelled: np.ndarray
+
+    @property
+    def road_id(self) -> np.ndarray:
+        """Each fix's road id, None off the network; object array, shape (n,)."""
+        ids = np.empty(self.road.size, dtype=object)
+        on = self.road >= 0
+        ids[on] = np.asarray(self.network.road_ids, dtype=object)[self.road[on]]
+        return ids
+
+    @property
+    def n_fixes(self) -> int:
+        """Number of fixes in the trace."""
+        return int(self.road.size)
+
+    @property
+    def n_matched(self) -> int:
+        """Number of fixes matched to a road."""
+        return int(np.count_nonzero(self.road >= 0))
+
+    @property
+    def n_off_network(self) -> int:
+        """Number of fixes dropped: no road within the search radius."""
+        return self.n_fixes - self.n_matched
+
+    @property
+    def n_runs(self) -> int:
+        """Number of matched runs."""
+        return int(self.run.max()) + 1 if self.n_matched else 0
+
+    def at(self, time) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Road, direction and chainage at sample times, interpolated within matched runs.
+
+        Between two fixes of a run the travelled distance is interpolated linearly in time and
+        placed on the first fix's road up to its end, then on the second fix's road; a sample
+        on a road passed wholly between two fixes is not placed.
+
+        Parameters
+        ----------
+        time : array_like [s], shape (m,)
+            Sample times, e.g. a drive's sensor samples.
+
+        Returns
+        -------
+        road : ndarray of int, shape (m,)
+            Road index per sample (-1: outside a matched run, or on a road not resolved).
+        direction : ndarray of int8, shape (m,)
+            +1 or -1 as in :attr:`direction`, 0 where ``road`` is -1.
+        chainage : ndarray [m], shape (m,)
+            Chainage along ``road`` (NaN where ``road`` is -1).
+        """
+        t = np.asarray(time, dtype=float)
+        if t.ndim != 1:
+            raise ValueError(f"time: expected a 1-D array of sample times, got shape {t.shape}")
+        on = np.flatnonzero(self.road >= 0)
+        road = np.full(t.size, -1, dtype=np.int64)
+        direction = np.zeros(t.size, dtype=np.int8)
+        chainage = np.full(t.size, np.nan)
+        if on.size == 0:
+            return road, direction, chainage
+        tf = self.time[on]
+        i = np.clip(np.searchsorted(tf, t, side="right") - 1, 0, on.size - 1)
+        exact = tf[i] == t
+        j = np.minimum(i + 1, on.size - 1)
+        a, b = on[i], on[j]
+        inside = exact | ((t > tf[i]) & (j > i) & (self.run[a] == self.run[b]))
+        a, b, t_in, ex = a[inside], b[inside], t[inside], exact[inside]
+        span = np.where(ex, 1.0, self.time[b] - self.time[a])
+        frac = np.where(ex, 0.0, (t_in - self.time[a]) / span)
+        s = self.travelled[a] + frac * (self.travelled[b] - self.travelled[a])
+        lengths = self.network.lengths
+        same = ex | (self.road[a] == self.road[b])
+        r = np.full(a.size, -1, dtype=np.int64)
+        d = np.zeros(a.size, dtype=np.int8)
+        c = np.full(a.size, np.nan)
+        # Same road: chainage is linear in time between the two fixes.
+        r[same] = self.road[a[same]]
+        c[same] = self.chainage[a[same]] + frac[same] * (
+            self.chainage[b[same]] - self.chainage[a[same]]
+        )
+        step = np.sign(self.chainage[b] - self.chainage[a]).astype(np.int8)
+        d[same] = np.where((step[same] != 0) & ~ex[same], step[same], self.direction[a[same]])
+        # Different roads: on the first road until its end, then on the second from its entry.
+        leave = self.direction[a]
+        left = np.where(leave > 0, lengths[self.road[a]] - self.chainage[a], self.chainage[a])
+        enter = self.direction[b]
+        entered = np.where(enter > 0, self.chainage[b], lengths[self.road[b]] - self.chainage[b])
+        first = ~same & (s - self.travelled[a] <= left)
+        second = ~same & ~first & (self.travelled[b] - s <= entered)
+        r[first], d[first] = self.road[a[first]], leave[first]
+        c[first] = self.chainage[a[first]] + leave[first] * (s[first] - self.travelled[a[first]])
+        r[second], d[second] = self.road[b[second]], enter[second]
+        c[second] = self.chainage[b[second]] - enter[second] * (
+            self.travelled[b[second]] - s[second]
+        )
+        road[inside], direction[inside], chainage[inside] = r, d, c
+        return road, direction, chainage
+
+
+class MapMatcher:
+    """A hidden Markov map matcher over a road network (Newson & Krumm 2009).
+
+    Building it indexes the roads (an STR tree) and their topology (a graph of road ends, one-way
+    roads directed); :meth:`match` then matches any number of traces.
+
+    Parameters
+    ----------
+    network : RoadNetwork
+        The roads, in metres.
+    gps_sigma : float [m]
+        Standard deviation of the GPS error per axis (emission and chainage smoothing).
+    radius : float [m]
+        Search radius: roads farther from a fix are not candidates (Valhalla Meili's default
+        is 40 m).
+    beta : float [m]
+        Scale of the exponential transition in ``|route - straight-line distance|``.
+    max_candidates : int
+        Number K of nearest roads kept per fix.
+    max_route : float [m]
+        Longest route searched between two consecutive fixes; a pair of states farther apart is
+        not linked (a GPS gap longer than this at the drive's speed ends a run).
+    max_gap : float [s]
+        Longest time between consecutive fixes within one run.
+    node_tolerance : float [m]
+        Road ends closer than this are one junction.
+    accel_sigma : float [m/s^2]
+        Scale of the vehicle's acceleration in the chainage smoothing (larger follows the fixes
+        more closely).
+    u_turn_penalty : float
+        Log-likelihood cost of turning back on a road (on it or at a junction).
+    """
+
+    def __init__(
+        self,
+        network,
+        gps_sigma=3.0,
+        radius=40.0,
+        beta=5.0,
+        max_candidates=8,
+        max_route=2000.0,
+        max_gap=60.0,
+        node_tolerance=1.0,
+        accel_sigma=1.0,
+        u_turn_penalty=10.0,
+    ):
+        if not isinstance(network, RoadNetwork):
+            raise TypeError(f"network: expected a RoadNetwork, got {type(network).__name__}")
+        self.network = network
+        self.gps_sigma = check_positive("gps_sigma", gps_sigma)
+        self.radius = check_positive("radius", radius)
+        self.beta = check_positive("beta", beta)
+        if isinstance(max_candidates, bool) or not isinstance(max_candidates, (int, np.integer)):
+            raise TypeError(f"max_candidates: expected an int >= 1, got {max_candidates!r}")
+        if max_candidates < 1:
+            raise ValueError(f"max_candidates: expected an int >= 1, got {max_candidates}")
+        self.max_candidates = int(max_candidates)
+        self.max_route = check_positive("max_route", max_route)
+        self.max_gap = check_positive("max_gap", max_gap)
+        self.node_tolerance = check_positive("node_tolerance", node_tolerance)
+        self.accel_sigma = check_positive("accel_sigma", accel_sigma)
+        self.u_turn_penalty = check_positive("u_turn_penalty", u_turn_penalty)
+        self._backward = 2.0 * np.sqrt(2.0) * self.gps_sigma  # 2 sigma of a chainage step
+        self._lines = np.asarray(network.lines, dtype=object)
+        self._lengths = np.maximum(network.lengths, 1e-9)  # a zero-length road stays an edge
+        self._tree = shapely.STRtree(self._lines)
+        self._vertices = _Vertices(self._lines)
+        self._start_node, self._end_node, self._graph = self._topology()
+
+    def _topology(self):
+        """Junction of each road's start and end, and the directed graph of road ends."""
+        n = self._lines.size
+        ends = np.concatenate(
+            [shapely.get_point(self._lines, 0), shapely.get_point(self._lines, -1)]
+        )
+        pairs = shapely.STRtree(ends).query(ends, predicate="dwithin", distance=self.node_tolerance)
+        same = coo_matrix((np.ones(pairs.shape[1]), (pairs[0], pairs[1])), shape=(2 * n, 2 * n))
+        n_nodes, node = connected_components(same, directed=False)
+        start, end = node[:n], node[n:]
+        two_way = ~self.network.oneway
+        src = np.concatenate([start, end[two_way]])
+        dst = np.concatenate([end, start[two_way]])
+        weight = np.concatenate([self._lengths, self._lengths[two_way]])
+        # Parallel roads between the same junctions: keep the shortest (a sparse matrix would
+        # add them up).
+        order = np.lexsort((weight, dst, src))
+        src, dst, weight = src[order], dst[order], weight[order]
+        first = np.ones(src.size, dtype=bool)
+        first[1:] = (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])
+        graph = coo_matrix(
+            (weight[first], (src[first], dst[first])), shape=(n_nodes, n_nodes)
+        ).tocsr()
+        return start, end, graph
+
+    def _node_distances(self, nodes):
+        """Route distances [m] between junctions ``nodes``, inf beyond ``max_route``."""
+        batch = max(1, _DIJKSTRA_CELLS // self._graph.shape[0])
+        rows = [
+            dijkstra(self._graph, indices=nodes[k : k + batch], limit=self.max_route)[:, nodes]
+            for k in range(0, nodes.size, batch)
+        ]
+        return np.concatenate(rows, axis=0)
+
+    def _candidates(self, x, y):
+        """The K nearest roads of every fix: road, chainage, distance (padded with -1, inf)."""
+        n, k_max = x.size, self.max_candidates
+        points = shapely.points(x, y)
+        fix, road = self._tree.query(points, predicate="dwithin", distance=self.radius)
+        dist = shapely.distance(points[fix], self._lines[road])
+        order = np.lexsort((dist, fix))
+        fix, road, dist = fix[order], road[order], dist[order]
+        first = np.searchsorted(fix, np.arange(n))
+        rank = np.arange(fix.size) - first[fix]
+        keep = rank < k_max
+        fix, road, dist, rank = fix[keep], road[keep], dist[keep], rank[keep]
+        k_max = int(rank.max()) + 1 if rank.size else 1  # no wider than the trace needs
+        roads = np.full((n, k_max), -1, dtype=np.int64)
+        dists = np.full((n, k_max), np.inf)
+        chain = np.zeros((n, k_max))
+        roads[fix, rank] = road
+        dists[fix, rank] = dist
+        chain[fix, rank] = shapely.line_locate_point(self._lines[road], points[fix])
+        return roads, chain, dists
+
+    def _routes(self, roads, chain, dirs):
+        """Route distance [m] from each state of fix t - 1 to each state of fix t.
+
+        Parameters
+        ----------
+        roads, chain, dirs : ndarray, shape (m, S)
+            The states' road (-1: none), chainage [m] and direction.
+
+        Returns
+        -------
+        route : ndarray [m], shape (m - 1, S, S)
+            Shortest legal route (inf: none within ``max_route``).
+        along : ndarray of bool, shape (m - 1, S, S)
+            The route runs along the one road (no junction).
+        u_turn : ndarray of bool, shape (m - 1, S, S)
+            The route turns back on the road (on it or at one of its ends).
+        """
+        valid = roads >= 0
+        r = np.where(valid, roads, 0)
+        nodes = np.unique(np.concatenate([self._start_node[r[valid]], self._end_node[r[valid]]]))
+        local = np.zeros(self._graph.shape[0], dtype=np.int64)
+        local[nodes] = np.arange(nodes.size)
+        dist_nodes = self._node_distances(nodes)
+        ra, rb = r[:-1, :, None], r[1:, None, :]
+        ca, cb = chain[:-1, :, None], chain[1:, None, :]
+        da, db = dirs[:-1, :, None], dirs[1:, None, :]
+        la, lb = self._lengths[ra], self._lengths[rb]
+        # Leave road a by the end it heads for, enter road b by the end it comes from.
+        leave = np.where(da > 0, la - ca, ca)
+        exit_node = local[np.where(da > 0, self._end_node[ra], self._start_node[ra])]
+        enter = np.where(db > 0, cb, lb - cb)
+        entry_node = local[np.where(db > 0, self._start_node[rb], self._end_node[rb])]
+        route = leave + dist_nodes[exit_node, entry_node] + enter
+        same = ra == rb
+        step = cb - ca
+        # Along the road: forward, or back by no more than the GPS noise of the two fixes.
+        along = same & (da == db) & (da * step > -self._backward)
+        turn_here = same & (da != db) & (np.abs(step) < route)
+        u_turn = turn_here | (same & (da != db) & (exit_node == entry_node))
+        direct = along | turn_here
+        route = np.where(direct, np.abs(step), route)
+        usable = valid[:-1, :, None] & valid[1:, None, :]
+        return np.where(usable, route, np.inf), along & usable, u_turn & usable
+
+    def match(self, time, x, y) -> MatchedTrace:
+        """Match one trace of GPS fixes to the network.
+
+        Parameters
+        ----------
+        time : array_like [s], shape (n,)
+            The fixes' times, strictly increasing.
+        x, y : array_like [m], shape (n,)
+            The fixes' easting and northing in the network's CRS (see
+            :meth:`RoadNetwork.to_metric`).
+
+        Returns
+        -------
+        MatchedTrace
+            Each fix's road, direction, chainage and offset, with the counts.
+        """
+        time, x, y = _check_trace(time, x, y)
+        roads, chain, dists = self._candidates(x, y)
+        on = np.flatnonzero(roads[:, 0] >= 0)
+        # A fix off the network ends the run it interrupts, as does a long gap in time.
+        brk = np.ones(on.size, dtype=bool)
+        brk[1:] = (np.diff(on) > 1) | (np.diff(time[on]) > self.max_gap)
+        # Two states per candidate road: along its digitisation and against it (not one-way).
+        roads = np.repeat(roads[on], 2, axis=1)
+        chain = np.repeat(chain[on], 2, axis=1)
+        dists = np.repeat(dists[on], 2, axis=1)
+        m, n_states = roads.shape
+        dirs = np.tile(np.array([1, -1], dtype=np.int8), (m, n_states // 2))
+        roads = np.where((dirs < 0) & self.network.oneway[np.maximum(roads, 0)], -1, roads)
+        emission = np.where(roads >= 0, -0.5 * (dists / self.gps_sigma) ** 2, -np.inf)
+        straight = np.hypot(np.diff(x[on]), np.diff(y[on]))
+        back = np.zeros((m, n_states), dtype=np.int64)
+        scores = np.zeros((m, n_states))
+        linked = np.zeros(m, dtype=bool)
+        score = np.full(n_states, -np.inf)
+        for lo in range(0, m, _CHUNK):
+            hi = min(m, lo + _CHUNK + 1)  # fixes lo..hi-1, transitions into lo+1..hi-1
+            route, _, u_turn = self._routes(roads[lo:hi], chain[lo:hi], dirs[lo:hi])
+            log_t = -np.abs(route - straight[lo : hi - 1, None, None]) / self.beta
+            log_t -= np.where(u_turn, self.u_turn_penalty, 0.0)
+            score = _viterbi_forward(
+                emission[lo:hi], log_t, brk[lo:hi], score, 0 if lo == 0 else 1,
+                back[lo:hi], scores[lo:hi], linked[lo:hi],
+            )  # fmt: skip
+        state = _viterbi_back(back, scores, linked)[:, None]
+        road = np.take_along_axis(roads, state, 1)
+        chosen_chain = np.take_along_axis(chain, state, 1)
+        direction = np.take_along_axis(dirs, state, 1)
+        if m > 1:
+            route, along, _ = self._routes(road, chosen_chain, direction)
+            route, along = route[:, 0, 0], along[:, 0, 0]
+        else:
+            route, along = np.zeros(0), np.zeros(0, dtype=bool)
+        return self._assemble(
+            time, x, y, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked, route, along
+        )
+
+    def _assemble(self, time, x, y, on, road, chain, direction, linked, route, along):
+        """The trace of the chosen states: chainage smoothed along each run, offsets, runs."""
+        run = np.cumsum(~linked) - 1
+        step = chain[1:] - chain[:-1]
+        # Distance travelled along each run: the signed chainage change along one road
+        # (telescoping, so one fix's error does not accumulate), the route across junctions.
+        ds = np.where(linked[1:], np.where(along, direction[1:] * step, route), 0.0)
+        raw = np.concatenate([[0.0], np.cumsum(ds)])
+        raw = raw - raw[np.searchsorted(run, run)]
+        smooth = _smooth_runs(time[on], raw, run, self.gps_sigma, self.accel_sigma)
+        chosen_road = road
+        road, chainage, direction = _across_junctions(
+            road,
+            chain,
+            direction,
+            smooth - raw,
+            self._lengths,
+            linked,
+            np.where(along, np.inf, route),
+        )
+        # The offset from the fix's own projection, onto the road it ends on.
+        foot = chain.copy()
+        moved = road != chosen_road
+        foot[moved] = shapely.line_locate_point(
+            self._lines[road[moved]], shapely.points(x[on][moved], y[on][moved])
+        )
+        px, py, tx, ty = self._vertices.at(road, foot)
+        dx, dy = x[on] - px, y[on] - py
+        offset = np.where(tx * dy - ty * dx < 0, -1.0, 1.0) * np.hypot(dx, dy)
+        full = _Full(time.size, on)
+        return MatchedTrace(
+            network=self.network,
+            time=time,
+            road=full(road, -1),
+            direction=full(direction, 0),
+            chainage=full(chainage, np.nan),
+            offset=full(offset, np.nan),
+            run=full(run, -1),
+            travelled=full(smooth, np.nan),
+        )
+
+
+def _across_junctions(road, chain, direction, delta, lengths, linked, route):
+    """Each fix moved by its smoothing correction ``delta`` [m] along its run's route.
+
+    A fix whose corrected position lies beyond the end of its road it heads for (or before the
+    end it came from) moves onto the next (previous) fix's road when the two roads meet: the
+    projection of a noisy fix near a junction often picks the wrong one. ``route`` [m] is the
+    route length from each fix to the next across a junction (inf along one road). Returns the
+    fixes' road, chainage and direction.
+    """
+    m = road.size
+    length = lengths[road]
+    ahead = np.where(direction > 0, length - chain, chain)  # to the end it heads for
+    behind = np.where(direction > 0, chain, length - chain)  # from the end it came from
+    nxt = np.minimum(np.arange(m) + 1, m - 1)
+    prv = np.maximum(np.arange(m) - 1, 0)
+    gap_next = np.full(m, np.inf)  # route between the two roads' ends (0: they meet)
+    gap_next[:-1] = np.where(linked[1:], route - ahead[:-1] - behind[1:], np.inf)
+    gap_prev = np.concatenate([[np.inf], gap_next[:-1]])
+    meet = 1e-3  # [m]: the route is the sum of the two pieces where the roads share a junction
+    over = (delta > ahead) & (gap_next <= meet)
+    under = (-delta > behind) & (gap_prev <= meet) & ~over
+    new_road, new_dir = road.copy(), direction.copy()
+    moved = chain + direction * delta
+    b = nxt[over]
+    new_road[over], new_dir[over] = road[b], direction[b]
+    entry = np.where(direction[b] > 0, 0.0, lengths[road[b]])
+    moved[over] = entry + direction[b] * (delta[over] - ahead[over])
+    a = prv[under]
+    new_road[under], new_dir[under] = road[a], direction[a]
+    exit_ = np.where(direction[a] > 0, lengths[road[a]], 0.0)
+    moved[under] = exit_ - direction[a] * (-delta[under] - behind[under])
+    return new_road, np.clip(moved, 0.0, lengths[new_road]), new_dir
+
+
+class _Full:
+    """Scatter values of the matched fixes into arrays over all fixes."""
+
+    def __init__(self, n, on):
+        self.n, self.on = n, on
+
+    def __call__(self, values, fill):
+        out = np.full(self.n, fill, dtype=np.result_type(values, np.asarray(fill)))
+        out[self.on] = values
+        return out
+
+
+def _check_trace(time, x, y):
+    """The trace as float arrays, checked."""
+    arrays = []
+    for name, value in (("time", time), ("x", x), ("y", y)):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"{name}: expected a numeric array, got {value!r:.60}") from None
+        if arr.ndim != 1:
+            raise ValueError(f"{name}: expected a 1-D array, got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name}: contains NaN or infinite values")
+        arrays.append(arr)
+    time, x, y = arrays
+    if time.size == 0:
+        raise ValueError("time: the trace is empty; expected at least one GPS fix")
+    if not (x.size == y.size == time.size):
+        raise ValueError(
+            f"x, y: expected one value per fix ({time.size}), got {x.size} and {y.size}"
+        )
+    if np.any(np.diff(time) <= 0):
+        raise ValueError("time: expected strictly increasing fix times")
+    return time, x, y
+
+
+def _fill_within_runs(direction, run):
+    """Zeros replaced by the previous non-zero value of the same run, else by the next one."""
+    return _fill_forward(_fill_forward(direction, run)[::-1], run[::-1])[::-1]
+
+
+def _fill_forward(values, run):
+    """Zeros replaced by the previous non-zero value of the same run."""
+    idx = np.where(values != 0, np.arange(values.size), 0)
+    np.maximum.accumulate(idx, out=idx)
+    out = values.copy()
+    take = (values == 0) & (run[idx] == run)
+    out[take] = values[idx[take]]
+    return out
+
+
+def _smooth_runs(t, s, run, sigma, accel_sigma):
+    """Whittaker smoother of the distance travelled ``s`` [m] at times ``t`` [s], per run.
+
+    Minimises sum((u - s) / sigma)^2 + sum(a / accel_sigma)^2 with ``a`` the second divided
+    difference of u (the acceleration) over each three consecutive fixes of a run.
+    """
+    m = s.size
+    if m < 3:
+        return s.copy()
+    h = np.diff(t)
+    h1, h2 = h[:-1], h[1:]
+    rows = (run[:-2] == run[2:])[:, None]
+    # a_j = w1 u_j - (w1 + w2) u_{j+1} + w2 u_{j+2}, divided differences over the two steps
+    w1 = 2.0 / (h1 * (h1 + h2))
+    w2 = 2.0 / (h2 * (h1 + h2))
+    coef = np.where(rows, np.stack([w1, -(w1 + w2), w2], axis=1), 0.0) / accel_sigma
+    # A = I / sigma^2 + D^T D in symmetric upper banded form (bandwidth 2)
+    ab = np.zeros((3, m))
+    ab[2] = 1.0 / sigma**2
+    for p in range(3):
+        for q in range(p, 3):
+            prod = coef[:, p] * coef[:, q]
+            col = np.arange(prod.size) + q
+            np.add.at(ab[2 - (q - p)], col, prod)
+    return solveh_banded(ab, s / sigma**2)
+
+
+class _Vertices:
+    """The roads' vertices as arrays: points and directions at chainages, without shapely."""
+
+    def __init__(self, lines):
+        self.xy, index = shapely.get_coordinates(lines, return_index=True)
+        step = np.hypot(*np.diff(self.xy, axis=0).T)
+        step[np.diff(index) != 0] = 0.0
+        total = np.concatenate([[0.0], np.cumsum(step)])
+        self.first = np.searchsorted(index, np.arange(lines.size))
+        self.last = np.searchsorted(index, np.arange(lines.size), side="right") - 1
+        self.chain = total - total[self.first[index]]  # each vertex's chainage on its road
+        # one increasing key over all roads: chainage plus an offset per road
+        self.base = total[self.first] + 2.0 * np.arange(lines.size) + 1.0
+        self.key = self.chain + self.base[index]
+
+    def at(self, road, chain):
+        """Point (x, y) [m] at ``chain`` [m] on ``road`` and the unit tangent (tx, ty) there."""
+        k = np.searchsorted(self.key, chain + self.base[road], side="right") - 1
+        k = np.clip(k, self.first[road], self.last[road] - 1)
+        a, b = self.xy[k], self.xy[k + 1]
+        span = np.maximum(self.chain[k + 1] - self.chain[k], 1e-12)
+        frac = np.clip((chain - self.chain[k]) / span, 0.0, 1.0)
+        px, py = (a + frac[:, None] * (b - a)).T
+        tx, ty = ((b - a) / span[:, None]).T
+        return px, py, tx, ty
+
+
+@jit
+def _viterbi_forward(emission, log_t, brk, score, start, back, scores, linked):
+    """Viterbi's forward pass over fixes ``start..``; fills ``back``, ``scores``, ``linked``.
+
+    ``log_t[t - 1]`` links fix t - 1 to fix t. A fix starts a new run where ``brk`` says so or
+    where no state of it can be reached from the previous fix. Returns the last fix's scores.
+    """
+    m, k_max = emission.shape
+    if start == 0:
+        score = emission[0].copy()
+        scores[0] = score
+        linked[0] = False
+        start = 1
+    for t in range(start, m):
+        new = np.full(k_max, -np.inf)
+        reached = False
+        if not brk[t]:
+            for k in range(k_max):
+                best, arg = -np.inf, 0
+                for j in range(k_max):
+                    v = score[j] + log_t[t - 1, j, k]
+                    if v > best:
+                        best, arg = v, j
+                back[t, k] = arg
+                new[k] = best + emission[t, k]
+                if new[k] > -np.inf:
+                    reached = True
+        linked[t] = reached
+        score = new if reached else emission[t].copy()
+        scores[t] = score
+    return score
+
+
+@jit
+def _viterbi_back(back, scores, linked):
+    """The most likely state of every fix, backtracked from the best end of each run."""
+    m = scores.shape[0]
+    state = np.zeros(m, dtype=np.int64)
+    for t in range(m - 1, -1, -1):
+        if t == m - 1 or not linked[t + 1]:
+            state[t] = np.argmax(scores[t])
+        else:
+            state[t] = back[t + 1, state[t + 1]]
+    return state
