@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pyproj
+from scipy import ndimage
 
 from roadss.core.validation import check_positive
 from roadss.io.gps import GpsTrack
@@ -263,15 +264,28 @@ def _process_noise(state, du, dt, noise) -> np.ndarray:
     return q
 
 
-def _initial(fixes, sigma, du_first):
-    """Prior mean and covariance at the first node, from the first fixes."""
-    far = np.flatnonzero(np.hypot(*(fixes - fixes[0]).T) > 4 * sigma.max())
-    target = fixes[far[0]] if far.size else fixes[-1]
-    psi = float(np.arctan2(*(target - fixes[0])[::-1]))
-    start = fixes[0] - du_first * np.array([np.cos(psi), np.sin(psi)])
-    mean = np.array([start[0], start[1], psi, 0.0, 1.0])
-    cov = np.diag([50.0**2, 50.0**2, 0.5**2, 0.02**2, 0.1**2])
-    return mean, cov
+def _nominal(fixes, u_fix, u_nodes):
+    """A first trajectory (n_nodes, 5) to linearise about: the fixes averaged in fives, placed by
+    the speed channel's distance; their heading; no curvature; the ratio of lengths as scale."""
+    path = ndimage.uniform_filter1d(fixes, 5, axis=0, mode="nearest")
+    ahead = np.clip(np.arange(len(path)) + 2, 0, len(path) - 1)
+    behind = np.clip(np.arange(len(path)) - 2, 0, len(path) - 1)
+    chord = path[ahead] - path[behind]
+    moving = np.hypot(*chord.T) > 1.0  # [m]: a heading only where the car moved
+    psi = np.arctan2(chord[:, 1], chord[:, 0])
+    if moving.any():
+        psi = np.interp(u_fix, u_fix[moving], np.unwrap(psi[moving]))
+    else:
+        psi = np.zeros(len(path))
+    length = np.sum(np.hypot(*np.diff(path, axis=0).T))
+    span = u_fix[-1] - u_fix[0]
+    scale = length / span if span > 1.0 and length > 0 else 1.0
+    nominal = np.zeros((u_nodes.size, 5))
+    nominal[:, 0] = np.interp(u_nodes, u_fix, path[:, 0])
+    nominal[:, 1] = np.interp(u_nodes, u_fix, path[:, 1])
+    nominal[:, 2] = np.interp(u_nodes, u_fix, psi)
+    nominal[:, 4] = scale
+    return nominal
 
 
 def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
@@ -280,8 +294,9 @@ def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
     du_nodes, dt_nodes = np.diff(u_nodes), np.diff(t_nodes)
     order = np.argsort(node_of_fix, kind="stable")
     first = np.searchsorted(node_of_fix[order], np.arange(n_nodes + 1))
-    prior_mean, prior_cov = _initial(fixes, sigma, du_fix[0] + u_nodes[node_of_fix[0]])
-    nominal = None
+    nominal = _nominal(fixes, du_fix + u_nodes[node_of_fix], u_nodes)
+    prior_mean = nominal[0].copy()
+    prior_cov = np.diag([50.0**2, 50.0**2, 0.5**2, 0.02**2, 0.1**2])
     for _ in range(_MAX_ITERATIONS):
         mf = np.empty((n_nodes, 5))
         pf = np.empty((n_nodes, 5, 5))
@@ -292,7 +307,7 @@ def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
         for k in range(n_nodes):
             mp[k], pp[k] = m, p
             for i in order[first[k] : first[k + 1]]:
-                lin = m if nominal is None else nominal[k]
+                lin = nominal[k]
                 value, h = _advance(lin, du_fix[i])
                 h = h[:2]
                 innovation = fixes[i] - value[:2] - h @ (m - lin)
@@ -303,7 +318,7 @@ def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
             mf[k], pf[k] = m, 0.5 * (p + p.T)
             if k == n_nodes - 1:
                 break
-            lin = m if nominal is None else nominal[k]
+            lin = nominal[k]
             value, jac[k] = _advance(lin, du_nodes[k])
             m = value + jac[k] @ (m - lin)
             p = jac[k] @ pf[k] @ jac[k].T + _process_noise(lin, du_nodes[k], dt_nodes[k], noise)
@@ -312,7 +327,7 @@ def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
             gain = np.linalg.solve(pp[k + 1], jac[k] @ pf[k]).T
             ms[k] = mf[k] + gain @ (ms[k + 1] - mp[k + 1])
             ps[k] = pf[k] + gain @ (ps[k + 1] - pp[k + 1]) @ gain.T
-        change = np.inf if nominal is None else np.max(np.abs(ms[:, :2] - nominal[:, :2]))
+        change = np.max(np.abs(ms[:, :2] - nominal[:, :2]))
         nominal = ms
         if change < _TOLERANCE:
             break
