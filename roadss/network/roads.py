@@ -33,7 +33,7 @@ _FALSE = {"0", "false", "f", "no", "n", ""}
 class RoadNetwork:
     """The roads of a network, projected to metres.
 
-    Parameters
+    Attributes
     ----------
     road_ids : tuple of str, length n_roads
         Each road's id (unique), as the user's network file gives it.
