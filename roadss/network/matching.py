@@ -312,7 +312,8 @@ class MapMatcher:
         Returns
         -------
         route : ndarray [m], shape (m - 1, S, S)
-            Shortest legal route (inf: none within ``max_route``).
+            Shortest legal route (inf: none within ``max_route``; negative: back along the road
+            within the GPS noise).
         along : ndarray of bool, shape (m - 1, S, S)
             The route runs along the one road (no junction).
         u_turn : ndarray of bool, shape (m - 1, S, S)
@@ -336,12 +337,12 @@ class MapMatcher:
         route = leave + dist_nodes[exit_node, entry_node] + enter
         same = ra == rb
         step = cb - ca
-        # Along the road: forward, or back by no more than the GPS noise of the two fixes.
+        # Along the road: forward, or back by no more than the GPS noise of the two fixes (a
+        # negative route, which the transition penalises by twice the step).
         along = same & (da == db) & (da * step > -self._backward)
         turn_here = same & (da != db) & (np.abs(step) < route)
         u_turn = turn_here | (same & (da != db) & (exit_node == entry_node))
-        direct = along | turn_here
-        route = np.where(direct, np.abs(step), route)
+        route = np.where(along, da * step, np.where(turn_here, np.abs(step), route))
         usable = valid[:-1, :, None] & valid[1:, None, :]
         return np.where(usable, route, np.inf), along & usable, u_turn & usable
 
