@@ -3,6 +3,14 @@
 Sign convention: deflection = body corner - wheel, positive in rebound (extension); a spring's
 or damper's force is positive when it pulls the body down towards the wheel, i.e. it has the
 sign of the deflection (springs) or of the deflection rate (dampers).
+
+A damper's Coulomb friction F_c [N] adds F_c clip(v / v_e, -1, 1) to its force at deflection
+rate v, with v_e = :data:`FRICTION_VELOCITY`: the sign function made continuous by a steep
+linear ramp, piecewise linear like every other characteristic, so that the residual forces
+(:mod:`roadss.vehicle.residual`), the simulation's Newton steps and the Gaussian expectations
+stay exact. A linear model cannot take the ramp's slope at zero (F_c / v_e, tens of kN s/m: it
+would make every suspension mode overdamped); it takes the statistical linearisation at the
+drive's rms deflection rate instead (:func:`friction_damping`).
 """
 
 from __future__ import annotations
@@ -10,8 +18,68 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.special import ndtr
 
-__all__ = ["Linear", "Bilinear", "Table", "characteristic_from_toml"]
+__all__ = [
+    "FRICTION_RMS",
+    "FRICTION_VELOCITY",
+    "Linear",
+    "Bilinear",
+    "Table",
+    "characteristic_from_toml",
+    "friction_damping",
+    "friction_force",
+]
+
+#: Deflection rate v_e [m/s] over which a damper's Coulomb friction ramps from -F_c to F_c.
+FRICTION_VELOCITY = 0.005
+
+#: Rms deflection rate [m/s] at which the linearised car takes friction when no drive tells
+#: (the modal check, the linear models of a vehicle file): a smooth road's (class B at 20 m/s).
+FRICTION_RMS = 0.1
+
+
+def friction_force(friction: float, rate):
+    """A damper's Coulomb friction force, F_c clip(v / v_e, -1, 1).
+
+    Parameters
+    ----------
+    friction : float
+        Coulomb force F_c [N], >= 0.
+    rate : array_like
+        Deflection rate v [m/s], any shape.
+
+    Returns
+    -------
+    ndarray
+        Force [N], positive in rebound, shape of ``rate``.
+    """
+    return friction * np.clip(np.asarray(rate, dtype=float) / FRICTION_VELOCITY, -1.0, 1.0)
+
+
+def friction_damping(friction: float, rms: float) -> float:
+    """The equivalent damping of Coulomb friction for a Gaussian deflection rate.
+
+    The statistical linearisation E[v f(v)] / E[v^2] of :func:`friction_force` for
+    v ~ N(0, rms^2), which by Stein's lemma is E f'(v) = (F_c / v_e) (2 Phi(v_e / rms) - 1); it
+    tends to F_c sqrt(2 / pi) / rms (the sign function's) as v_e / rms -> 0.
+
+    Parameters
+    ----------
+    friction : float
+        Coulomb force F_c [N], >= 0.
+    rms : float
+        Rms deflection rate [m/s], > 0.
+
+    Returns
+    -------
+    float
+        Damping coefficient [N s/m] to add to the damper's linear rate.
+    """
+    if not (np.isfinite(rms) and rms > 0):
+        raise ValueError(f"rms must be a finite deflection rate > 0 m/s, got {rms!r}")
+    ratio = FRICTION_VELOCITY / rms
+    return float(friction / FRICTION_VELOCITY * (2.0 * ndtr(ratio) - 1.0))
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,12 @@ Masses, inertias, tyre stiffnesses and lengths are numbers. A spring (``ks*``) i
 or ``{ deflection = [...], force = [...] }`` (m, N: progressive springs, bump and rebound stops);
 a damper (``cs*``) is a number [N s/m], ``{ compression = C1, rebound = C2 }`` (bilinear) or
 ``{ velocity = [...], force = [...] }`` (m/s, N), force positive in rebound. Tyre damping
-(``ct*``, optional) is a number [N s/m]. Keys left out take the paper's values (no tyre
-damping). The linear models are built from the linearised characteristics
-(:meth:`Vehicle.params`); the characteristics themselves are kept for nonlinear work.
+(``ct*``, optional) is a number [N s/m]. Damper friction (``friction*``, optional, one per
+damper key: ``friction_front`` with ``cs_front``) is the Coulomb force [N] of each of those
+dampers, smoothed over :data:`~roadss.vehicle.characteristics.FRICTION_VELOCITY`. Keys left out
+take the paper's values (no tyre damping, no friction). The linear models are built from the
+linearised characteristics (:meth:`Vehicle.params`); the characteristics themselves are kept
+for nonlinear work.
 """
 
 from __future__ import annotations
@@ -19,10 +22,18 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from roadss.core.files import read_toml, write_text
 from roadss.core.registry import MODEL_NAMES
 from roadss.core.validation import check_choice
-from roadss.vehicle.characteristics import Linear, characteristic_from_toml
+from roadss.vehicle.characteristics import (
+    FRICTION_RMS,
+    FRICTION_VELOCITY,
+    Linear,
+    characteristic_from_toml,
+    friction_damping,
+)
 from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
 if sys.version_info >= (3, 11):
@@ -33,6 +44,8 @@ else:  # Python 3.10
 __all__ = [
     "PARAM_CLASSES",
     "Vehicle",
+    "friction_key",
+    "friction_keys",
     "linear_vehicle",
     "read_vehicle",
     "vehicle_template",
@@ -49,7 +62,44 @@ PARAM_CLASSES = {
 
 
 def _kind(field: str) -> str:
+    if field.startswith("friction"):
+        return "friction"
     return "spring" if field.startswith("ks") else "damper" if field.startswith("cs") else "number"
+
+
+def friction_key(damper: str) -> str:
+    """The friction key of a damper key: ``friction_front`` for ``cs_front``.
+
+    Parameters
+    ----------
+    damper : str
+        A damper field, ``cs`` or ``cs_<side>``.
+
+    Returns
+    -------
+    str
+        ``friction`` or ``friction_<side>``.
+    """
+    if not damper.startswith("cs"):
+        raise ValueError(f"damper must be a damper key (cs, cs_<side>), got {damper!r}")
+    return "friction" + damper[2:]
+
+
+def friction_keys(model: str) -> tuple:
+    """The friction keys of a model, one per damper key.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+
+    Returns
+    -------
+    tuple of str
+        E.g. ``("friction_front", "friction_rear")`` for the full car.
+    """
+    cls = PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]
+    return tuple(friction_key(f.name) for f in dataclasses.fields(cls) if _kind(f.name) == "damper")
 
 
 @dataclass(frozen=True)
@@ -64,28 +114,84 @@ class Vehicle:
         ``{field: number or characteristic}`` for every parameter field of the model, the
         springs and dampers as :class:`~roadss.vehicle.characteristics.Linear`,
         :class:`~roadss.vehicle.characteristics.Bilinear` or
-        :class:`~roadss.vehicle.characteristics.Table`.
+        :class:`~roadss.vehicle.characteristics.Table`; and the dampers' Coulomb friction [N]
+        under the friction keys (:func:`friction_keys`; a key left out is 0).
+    rate_rms : dict, optional
+        ``{friction key: rms deflection rate [m/s]}`` at which :meth:`params` linearises that
+        friction (:meth:`linearised_at`); a key left out takes
+        :data:`~roadss.vehicle.characteristics.FRICTION_RMS`. Not part of the file.
     """
 
     model: str
     values: dict
+    rate_rms: dict = dataclasses.field(default_factory=dict)
 
     @property
     def linear(self) -> bool:
-        """Whether every spring and damper is linear."""
-        return all(isinstance(v, Linear) for k, v in self.values.items() if _kind(k) != "number")
+        """Whether every spring and damper is linear and none has friction."""
+        return all(
+            isinstance(v, Linear) if _kind(k) != "friction" else v == 0.0
+            for k, v in self.values.items()
+            if _kind(k) != "number"
+        )
+
+    def friction(self, damper: str) -> float:
+        """The Coulomb friction [N] of a damper key's dampers (0 when the file gives none).
+
+        Parameters
+        ----------
+        damper : str
+            A damper field, e.g. ``cs_front``.
+
+        Returns
+        -------
+        float
+            F_c [N].
+        """
+        return float(self.values.get(friction_key(damper), 0.0))
+
+    def linearised_at(self, rates: dict):
+        """The car whose :meth:`params` take friction at the given rms deflection rates.
+
+        Parameters
+        ----------
+        rates : dict
+            ``{friction key: rms deflection rate [m/s]}``, each > 0.
+
+        Returns
+        -------
+        Vehicle
+            The same characteristics; only the linearisation of friction differs.
+        """
+        keys = friction_keys(self.model)
+        for key, rate in rates.items():
+            if key not in keys:
+                raise ValueError(f"rates: {key!r} is not a friction key ({', '.join(keys)})")
+            if not (np.isfinite(rate) and rate > 0):
+                raise ValueError(f"rates[{key!r}] must be an rms rate > 0 m/s, got {rate!r}")
+        return dataclasses.replace(self, rate_rms={**self.rate_rms, **rates})
 
     def params(self):
-        """The parameter set of the linearised car (each characteristic's ``linear_rate``).
+        """The parameter set of the linearised car.
+
+        Each characteristic is taken at its ``linear_rate``; a damper's friction adds its
+        statistical linearisation (:func:`~roadss.vehicle.characteristics.friction_damping`)
+        at the rms deflection rate of :attr:`rate_rms`.
 
         Returns
         -------
         QuarterCarParams, PitchParams, RollParams or FullCarParams
             The parameters.
         """
-        numbers = {
-            k: v.linear_rate() if _kind(k) != "number" else v for k, v in self.values.items()
-        }
+        numbers = {}
+        for k, v in self.values.items():
+            kind = _kind(k)
+            if kind == "friction":
+                continue
+            numbers[k] = v if kind == "number" else v.linear_rate()
+            if kind == "damper" and self.friction(k) > 0:
+                rms = self.rate_rms.get(friction_key(k), FRICTION_RMS)
+                numbers[k] += friction_damping(self.friction(k), rms)
         return PARAM_CLASSES[self.model](**numbers)
 
     def to_toml(self) -> str:
@@ -103,7 +209,8 @@ class Vehicle:
             "# { compression = ..., rebound = ... } [N s/m] or",
             "# { velocity = [m/s...], force = [N...] };",
             "# deflection = body corner - wheel, force positive in rebound. Tyre damping",
-            "# (ct_*, optional): a number [N s/m], 0 for none.",
+            "# (ct_*, optional): a number [N s/m], 0 for none. Damper friction (friction_*,",
+            f"# optional): Coulomb force [N], F clip(v / {FRICTION_VELOCITY!r} m/s, -1, 1).",
             f'model = "{self.model}"',
             "",
             "[vehicle]",
@@ -112,6 +219,10 @@ class Vehicle:
             value = self.values[f.name]
             text = value.to_toml() if _kind(f.name) != "number" else repr(float(value))
             lines.append(f"{f.name} = {text}  # {f.metadata['doc']} [{f.metadata['unit']}]")
+        for key in friction_keys(self.model):
+            value = float(self.values.get(key, 0.0))
+            if value > 0:
+                lines.append(f"{key} = {value!r}  # Coulomb friction of each such damper [N]")
         return "\n".join(lines) + "\n"
 
     def write(self, path) -> Path:
@@ -234,13 +345,14 @@ def _vehicle_from(data: dict, where: str) -> Vehicle:
         raise ValueError(f"{where}: [vehicle] must be a table")
     cls = PARAM_CLASSES[model]
     fields = {f.name: f for f in dataclasses.fields(cls)}
+    known = list(fields) + list(friction_keys(model))
     for key in table:
-        if key not in fields:
-            close = difflib.get_close_matches(key, fields, n=1)
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValueError(
                 f"unknown key {key!r} in [vehicle] of a {model} car{hint} "
-                f"(keys: {', '.join(fields)})"
+                f"(keys: {', '.join(known)})"
             )
     defaults = vehicle_template(model).values
     values = {}
@@ -254,6 +366,17 @@ def _vehicle_from(data: dict, where: str) -> Vehicle:
             values[name] = float(value)
         else:
             values[name] = characteristic_from_toml(name, table[name], _kind(name))
+    for key in friction_keys(model):
+        if key in table:
+            value = table[key]
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not np.isfinite(value)
+                or value < 0
+            ):
+                raise ValueError(f"{key} must be a Coulomb force >= 0 N, got {value!r}")
+            values[key] = float(value)
     vehicle = Vehicle(model, values)
     vehicle.params()  # the parameter set checks signs and finiteness, naming the field
     return vehicle
