@@ -29,31 +29,50 @@ __all__ = ["simulate_nonlinear"]
 
 
 @jit
+def _equations(g, p0, S, knots, forces, counts, below, above):
+    """The step's equations G(g) = g - R(p0 + S g) at residual forces g, and their Jacobian."""
+    nc, nr = g.size, S.shape[0]
+    p = p0 + S @ g
+    G = g.copy()
+    J = np.eye(nc)
+    for j in range(nr):
+        v, s = curve(p[j], j, knots, forces, counts, below, above)
+        G[j % nc] -= v
+        J[j % nc] -= s * S[j]
+    return G, J
+
+
+@jit
 def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X, F, tol):
     """The time loop in place on X and F; returns the number of steps whose Newton iteration
     did not converge.
 
     x[k+1] = Ad x[k] + B0 u[k] + B1 u[k+1] + Bf0 f[k] + Bf1 f[k+1], f[k+1] = R(P x[k+1] + Pu u[k+1])
     """
-    N, nc, nr = u.shape[0], Bf1.shape[1], P.shape[0]
+    N = u.shape[0]
     S = P @ Bf1  # how the residuals at the step's end move the deflections and rates
     failed = 0
     for k in range(N - 1):
         c = Ad @ X[k] + B0 @ u[k] + B1 @ u[k + 1] + Bf0 @ F[k]
         p0 = P @ c + Pu @ u[k + 1]
         g = F[k].copy()
+        G, J = _equations(g, p0, S, knots, forces, counts, below, above)
         converged = False
         for _ in range(50):
-            p = p0 + S @ g
-            value = np.zeros(nc)
-            J = np.eye(nc)
-            for j in range(nr):
-                v, s = curve(p[j], j, knots, forces, counts, below, above)
-                value[j % nc] += v
-                J[j % nc] -= s * S[j]
-            dg = np.linalg.solve(J, g - value)
-            g -= dg
-            if np.max(np.abs(dg)) <= tol * (1.0 + np.max(np.abs(g))):
+            dg = np.linalg.solve(J, G)
+            # a full step, halved while it does not reduce the equations' error (a steep
+            # curve, e.g. a friction ramp, can make the plain iteration cycle across a knot)
+            step = 1.0
+            for _ in range(30):
+                trial = g - step * dg
+                G_trial, J_trial = _equations(trial, p0, S, knots, forces, counts, below, above)
+                if np.max(np.abs(G_trial)) < np.max(np.abs(G)) or step * np.max(np.abs(dg)) <= (
+                    tol * (1.0 + np.max(np.abs(trial)))
+                ):
+                    break
+                step *= 0.5
+            g, G, J = trial, G_trial, J_trial
+            if step * np.max(np.abs(dg)) <= tol * (1.0 + np.max(np.abs(g))):
                 converged = True
                 break
         if not converged:

@@ -6,7 +6,10 @@ k d + c v; the rest, the residual f_s(d) - k d + f_d(v) - c v [N], acts between 
 wheel as the suspension does (:meth:`roadss.vehicle.models.VehicleModel.force_matrices`). The
 linear model driven by the road and by the residuals is the nonlinear car, exactly; the
 residuals follow from d and v alone. Every characteristic is piecewise linear (a linear one has
-no knot), so the residual is too.
+no knot), so the residual is too. A damper's Coulomb friction
+(:func:`~roadss.vehicle.characteristics.friction_force`, a ramp between -v_e and v_e) is part of
+its curve: the curve's knots are the characteristic's and the ramp's, and the linear rate it
+completes holds the friction's equivalent damping (:meth:`roadss.vehicle.files.Vehicle.params`).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.special import ndtr
 
+from roadss.vehicle.characteristics import FRICTION_VELOCITY, friction_force
 from roadss.vehicle.curve_kernel import evaluate
 from roadss.vehicle.models import VehicleModel, build_model
 
@@ -171,8 +175,12 @@ def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForce
             rate = corner.ks if kind == "spring" else corner.cs
             characteristic = vehicle.values[keys[0] if kind == "spring" else keys[1]]
             knots, forces, below, above = characteristic.piecewise()
-            x = np.asarray(knots)
-            curves.append((x, np.asarray(forces) - rate * x, below - rate, above - rate))
+            x, f = np.asarray(knots), np.asarray(forces)
+            friction = vehicle.friction(keys[1]) if kind == "damper" else 0.0
+            if friction > 0:  # the ramp's knots joined to the characteristic's
+                x = np.union1d(x, [-FRICTION_VELOCITY, FRICTION_VELOCITY])
+                f = characteristic.force_at(x) + friction_force(friction, x)
+            curves.append((x, f - rate * x, below - rate, above - rate))
     width = max(c[0].size for c in curves)
     knots = np.array([np.pad(c[0], (0, width - c[0].size), mode="edge") for c in curves])
     forces = np.array([np.pad(c[1], (0, width - c[1].size), mode="edge") for c in curves])
