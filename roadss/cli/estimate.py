@@ -91,7 +91,7 @@ def add_parser(subparsers) -> None:
         "--fs",
         type=positive_float,
         default=None,
-        help="rate of a log's common time base, Hz (default: its fastest mapped channel's)",
+        help="rate of a log's common time base, Hz (default: its slowest measured channel's)",
     )
     p.add_argument(
         "--format",
@@ -146,7 +146,9 @@ def add_parser(subparsers) -> None:
     p.add_argument(
         "--no-sign-check",
         action="store_true",
-        help="do not refuse channels whose sign the model finds flipped",
+        help="skip the sign check: neither refuse channels whose sign the model finds flipped "
+        "nor re-check a --flip against the data (magnitudes, units, layout and speed are "
+        "still checked)",
     )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_estimate)

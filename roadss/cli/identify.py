@@ -111,10 +111,12 @@ def add_parser(subparsers) -> None:
     p.add_argument("--units", choices=UNITS, default=None, help="--reference's elevation unit")
     p.add_argument(
         "--likelihood",
-        choices=("exact", "whittle"),
-        default="exact",
-        help="exact (time domain, the default) or whittle (frequency domain, the rear wheels "
-        "following the front wheels' road; constant speed): use whittle to free ix and iy",
+        choices=("auto", "exact", "whittle"),
+        default="auto",
+        help="exact (time domain, independent wheel roads) or whittle (frequency domain, the "
+        "rear wheels following the front wheels' road; constant speed): use whittle to free ix "
+        "and iy; auto (the default): whittle where it applies (full and pitch cars, constant "
+        "speed, no --reference), exact elsewhere",
     )
     p.add_argument("--out", required=True, help="identified vehicle file (.toml) to write")
     p.set_defaults(func=_identify)

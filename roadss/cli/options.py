@@ -231,13 +231,15 @@ def warn_data(message: str) -> None:
     warnings.warn(message, DataWarning, 3)
 
 
-def vehicle(args):
+def vehicle(args, only_full: bool = False):
     """The car of ``--vehicle FILE``, checked against ``--model``.
 
     Parameters
     ----------
     args : argparse.Namespace
         The command's arguments: ``vehicle``, ``model`` and, where the command has it, ``method``.
+    only_full : bool
+        The command has no ``--model``: it takes a full car only (``roadss simulate``).
 
     Returns
     -------
@@ -247,6 +249,12 @@ def vehicle(args):
     if args.vehicle is None:
         return None
     vehicle = roadss.vehicle.read_vehicle(args.vehicle)
+    if only_full and vehicle.model != "full":
+        raise ValueError(
+            f"--vehicle {args.vehicle} describes a {vehicle.model} car; this command drives a "
+            "full car (four wheel tracks): write one with roadss vehicle template --model full "
+            "--out car.toml"
+        )
     if vehicle.model != args.model:
         raise ValueError(
             f"--vehicle {args.vehicle} describes a {vehicle.model} car; give "
@@ -326,7 +334,7 @@ def warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
     beyond_h = 4 * roadss.road.class_gd_n0("H")  # a class above the top class's geometric mean
     if (gd_n0 is not None and gd_n0 > beyond_h) or (iri is not None and iri > _MAX_IRI):
         what = f"IRI {iri:.4g} m/km" if iri is not None else f"Gd(n0) {gd_n0:.3g} m^3"
-        warn_data(f"{what} is beyond any road's: are the elevations in mm (use m)?")
+        warn_data(f"{what} is beyond any road's: are the elevations in mm? (--units mm)")
     if waviness is not None and not 1.0 <= waviness <= 3.0:
         warn_data(
             f"the PSD falls with waviness {waviness:.2f}, far from ISO 8608's 2: the class "

@@ -21,7 +21,7 @@ def _simulate(args) -> int:
         left, right = (list(named.values()) * 2)[:2]  # one track drives both
         tracks = (roadss.road.RoadProfile(distance, left), roadss.road.RoadProfile(distance, right))
     drive = simulate_drive(
-        vehicle(args),
+        vehicle(args, only_full=True),
         road_class=args.road_class,
         seed=args.seed,
         tracks=tracks,

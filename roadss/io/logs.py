@@ -280,6 +280,10 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
         ``deflection_band_hz``: the slowest deflection channel's Nyquist frequency.
     """
     path = Path(path)
+    if path.is_dir():
+        raise ValueError(
+            f"log {str(path)!r} is a folder; expected a file (a sensor CSV, .mf4 or .parquet)"
+        )
     if not path.is_file():
         raise ValueError(f"log {str(path)!r} does not exist")
     suffix = path.suffix.lower()

@@ -278,6 +278,11 @@ def read_sensor_csv(path) -> SensorData:
             "body_acc",
         ]  # a car without deflection sensors: its wheel accelerations instead
     missing = [c for c in required if c not in frame.columns]
+    if missing and len(frame.columns) == 1 and ";" in frame.columns[0]:
+        raise ValueError(
+            f"sensor file {str(path)!r} separates its columns with semicolons; roadss reads "
+            "comma-separated CSV (a decimal comma must become a point): save it with commas"
+        )
     if missing:
         raise ValueError(
             f"sensor file {str(path)!r} lacks column(s) {', '.join(missing)}; "
