@@ -5,6 +5,19 @@ identified), and what the identification of a nonlinear car alternates with
 (:func:`roadss.identify.identification.identify_vehicle`): the road level from the data (the
 measurements' spectrum for a linear car, a first pass for a nonlinear one), the passes of a
 nonlinear car's residual-force correction, and the wheelbase preview.
+
+A car with damper friction is smoothed on its equivalent linear car: each damper's friction
+taken as the damping of its statistical linearisation
+(:func:`~roadss.vehicle.characteristics.friction_damping`) at the drive's own rms deflection
+rate, read from the measured deflections low-passed at :data:`RATE_BAND` (without them, at the
+car's own rate: :meth:`RoadSmoother.equivalent_car`). The residual-force passes then correct
+the waveform: the residual of a damper is its friction ramp less that damping, evaluated (as
+expected values over the smoothed states' error covariance) at the smoothed deflection rates.
+The lock (a stick phase): the smoothed rate then lies within the ramp's few mm/s, where the
+residual gives back the equivalent damping's force, so the corrected measurements carry the
+lock as far as the passes resolve it; the smoother itself stays linear and never switches
+state, so a stick shorter than the rates' error is smeared over the ramp (the limits are
+measured in :doc:`/own_vehicle`).
 """
 
 from __future__ import annotations
@@ -14,6 +27,7 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+from scipy import signal
 
 from roadss.core.resampling import band_factor, decimate
 from roadss.core.threads import background
@@ -33,9 +47,15 @@ from roadss.filter.road_level import band_spectrum, road_level, track_response
 from roadss.filter.steady_state import SteadyStateFilter, filterpy_filter
 from roadss.road.distance import along_distance, speed_profile
 from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
+from roadss.vehicle.files import friction_key
 from roadss.vehicle.models import build_model
+from roadss.vehicle.residual import corner_keys
 
-__all__ = ["CLASS_FIT_RATE", "SETTLE", "Record", "RoadSmoother", "Smoothing"]
+__all__ = ["CLASS_FIT_RATE", "RATE_BAND", "SETTLE", "Record", "RoadSmoother", "Smoothing"]
+
+#: Low-pass cut-off [Hz] of the measured deflections whose rates set a friction's equivalent
+#: damping (the body and wheel-hop modes pass; the sensors' broadband noise does not).
+RATE_BAND = 15.0
 
 #: Seconds of the final pass's innovations left out of its model check: the filter's start.
 SETTLE = 2.0
@@ -219,6 +239,7 @@ class RoadSmoother:
         """
         z, zd, names, fs = record.z, record.detrended, record.names, record.fs
         speed, profile = record.speed, record.profile
+        car = self.equivalent_car(car, zd, names, fs)
         # the car is known: the preview's transfer on the worker, beside the road level
         preview = self._preview(car, names, fs, profile, z.shape[1])
         if auto and car.linear:
@@ -288,6 +309,52 @@ class RoadSmoother:
             states[rows] = road
         check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
         return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check)
+
+    def equivalent_car(self, car, detrended, names, fs):
+        """The car with each damper's friction linearised at the drive's rms deflection rate.
+
+        Parameters
+        ----------
+        car : Vehicle
+            The car.
+        detrended : ndarray, shape (n_z, n_time)
+            The detrended measurements.
+        names : sequence of str
+            Their output names; the deflections (``defl_fl``, ...) are read.
+        fs : float
+            Sample rate [Hz].
+
+        Returns
+        -------
+        Vehicle
+            ``car`` itself without friction; otherwise
+            :meth:`~roadss.vehicle.files.Vehicle.linearised_at` the rms rate of the deflections
+            low-passed at :data:`RATE_BAND` (a friction key whose deflections are not all
+            measured keeps the car's rate,
+            :data:`~roadss.vehicle.characteristics.FRICTION_RMS` for a file's car).
+        """
+        if car.linear:
+            return car
+        model = build_model(self.model, car.params())
+        sos = signal.butter(4, min(RATE_BAND, 0.4 * fs), fs=fs, output="sos")
+        groups = self._friction_corners(car, model)
+        rates = {}
+        for key, corners in groups.items():
+            channels = [f"defl_{c}".rstrip("_") for c in corners]
+            if not all(c in names for c in channels):
+                continue
+            low = signal.sosfiltfilt(sos, detrended[[names.index(c) for c in channels]], axis=1)
+            rates[key] = float(np.sqrt(np.mean(np.gradient(low, 1.0 / fs, axis=1) ** 2)))
+        return car.linearised_at({k: v for k, v in rates.items() if v > 0}) if rates else car
+
+    @staticmethod
+    def _friction_corners(car, model):
+        """``{friction key: the model's corner names}`` of the dampers with friction."""
+        groups = {}
+        for corner, (_, damper) in zip(model.corner_names, corner_keys(model)):
+            if car.friction(damper) > 0:
+                groups.setdefault(friction_key(damper), []).append(corner)
+        return groups
 
     @staticmethod
     def _check(ss, z, xf, fs, names):

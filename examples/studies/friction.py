@@ -1,0 +1,127 @@
+"""Damper friction: the road of a car with Coulomb friction, friction declared or not.
+
+The paper's full car with Coulomb friction F_c in every damper
+(:func:`roadss.vehicle.characteristics.friction_force`) is simulated by
+:func:`roadss.simulation.drives.simulate_drive` (2 kHz inside, sampled at 500 Hz, 60 s, SNR
+20 dB, 20 m/s) on three cases: 60 N on class C, 150 N on class B, 100 N on class D; and the
+same drives of the car without friction as the baseline. The full-car RTS smoother
+(``KalmanRoadEstimator`` with its defaults) is given the car
+
+- ``declared``: with its friction (the vehicle file's ``friction_front``, ``friction_rear``);
+- ``undeclared``: without it (the paper's linear car, what a user without the key gets);
+- ``equivalent``: the linear car whose dampers hold the friction's equivalent damping at the
+  drive's rms deflection rates (:meth:`~roadss.filter.road_smoother.RoadSmoother.equivalent_car`)
+  and no residual-force passes: what the statistical linearisation alone gives;
+- ``baseline``: the car without friction on its own drive.
+
+Per row: band MAC per wheel over 1-50 m wavelengths and the IRI error [%] of each front
+track against the true road's.
+
+    python examples/studies/friction.py [seeds] [out.csv]
+"""
+
+import csv
+import dataclasses
+import sys
+
+import numpy as np
+from scipy import signal
+
+from roadss.core.files import atomic_path
+from roadss.core.metrics import band_limit, mac
+from roadss.core.threads import one_blas_thread
+from roadss.estimate import KalmanRoadEstimator
+from roadss.filter.road_smoother import RoadSmoother
+from roadss.io.sensors import observation_set
+from roadss.road.roughness import iri
+from roadss.simulation.drives import simulate_drive
+from roadss.vehicle.files import linear_vehicle, vehicle_template
+
+FS, SPEED, DURATION, SNR = 500.0, 20.0, 60.0, 20.0
+
+#: (case name, road class, Coulomb force per damper [N])
+CASES = (("C60", "C", 60.0), ("B150", "B", 150.0), ("D100", "D", 100.0))
+
+WHEELS = ("fl", "fr", "rl", "rr")
+
+
+def friction_car(force):
+    """The paper's full car with Coulomb friction ``force`` [N] in every damper."""
+    car = vehicle_template("full")
+    return dataclasses.replace(
+        car, values={**car.values, "friction_front": force, "friction_rear": force}
+    )
+
+
+def band_mac(truth, road):
+    """Band MAC per wheel over 1-50 m wavelengths, means removed."""
+    truth = truth - truth.mean(axis=1, keepdims=True)
+    road = road - road.mean(axis=1, keepdims=True)
+    return mac(band_limit(truth, FS, SPEED), band_limit(road, FS, SPEED))
+
+
+def iri_error(truth, road):
+    """IRI error [%] of the two front tracks against the true road's."""
+    dx = SPEED / FS
+    return [100.0 * (iri(road[i], dx).iri / iri(truth[i], dx).iri - 1.0) for i in (0, 1)]
+
+
+def rows(seed):
+    """The rows of one seed: every case, declared, undeclared and baseline."""
+    out = []
+    for name, road_class, force in CASES:
+        car = friction_car(force)
+        plain = vehicle_template("full")
+        drives = {
+            "declared": (
+                simulate_drive(
+                    car, road_class, seed, speed=SPEED, duration=DURATION, fs=FS, snr_db=SNR
+                ),
+                car,
+            ),
+        }
+        drives["undeclared"] = (drives["declared"][0], plain)
+        obs = observation_set(drives["declared"][0].sensors, "full")
+        detrended = signal.detrend(np.asarray(obs.signals, dtype=float), axis=1)
+        equivalent = RoadSmoother("full").equivalent_car(car, detrended, obs.names, FS)
+        drives["equivalent"] = (drives["declared"][0], linear_vehicle(equivalent.params()))
+        drives["baseline"] = (
+            simulate_drive(
+                plain, road_class, seed, speed=SPEED, duration=DURATION, fs=FS, snr_db=SNR
+            ),
+            plain,
+        )
+        for how, (drive, told) in drives.items():
+            obs = observation_set(drive.sensors, "full")
+            est = KalmanRoadEstimator("full", vehicle=told).fit(obs, SPEED)
+            macs = band_mac(drive.roads, est.road_)
+            errors = iri_error(drive.roads, est.road_)
+            row = {
+                "case": name,
+                "road_class": road_class,
+                "friction_n": force,
+                "seed": seed,
+                "friction": how,
+            }
+            row.update({f"band_mac_{w}": round(float(m), 5) for w, m in zip(WHEELS, macs)})
+            row["band_mac_worst"] = round(float(np.min(macs)), 5)
+            row.update(
+                {"iri_error_fl_pct": round(errors[0], 2), "iri_error_fr_pct": round(errors[1], 2)}
+            )
+            out.append(row)
+            print(row, flush=True)
+    return out
+
+
+def main(seeds=3, path="docs/friction/friction.csv"):
+    """Run ``seeds`` seeds of every case and write the table to ``path``."""
+    with one_blas_thread():
+        table = [row for seed in range(1, seeds + 1) for row in rows(seed)]
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(table[0]))
+        writer.writeheader()
+        writer.writerows(table)
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3, *sys.argv[2:3])

@@ -1,0 +1,185 @@
+"""Damper friction: the vehicle files' keys, its linearisation, simulation and estimation.
+
+Drives for the estimation: the paper's full car with Coulomb friction in every damper,
+simulated by :func:`roadss.simulation.drives.simulate_drive` (2 kHz inside, sampled at 500 Hz),
+20 m/s, 60 s, SNR 20 dB.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from roadss.core.metrics import band_limit, mac
+from roadss.estimate import KalmanRoadEstimator
+from roadss.io.sensors import observation_set
+from roadss.road import paper_excitation
+from roadss.road.roughness import iri
+from roadss.simulation.drives import simulate_drive
+from roadss.simulation.nonlinear import simulate_nonlinear
+from roadss.vehicle import build_model
+from roadss.vehicle.characteristics import (
+    FRICTION_RMS,
+    FRICTION_VELOCITY,
+    Bilinear,
+    friction_damping,
+    friction_force,
+)
+from roadss.vehicle.files import read_vehicle, vehicle_from_toml, vehicle_template
+from roadss.vehicle.modal import modal_analysis
+from roadss.vehicle.residual import corner_keys, residual_forces
+
+FS, V = 500.0, 20.0
+
+
+def _with_friction(car, **friction):
+    return dataclasses.replace(car, values={**car.values, **friction})
+
+
+def _full(force):
+    return _with_friction(vehicle_template("full"), friction_front=force, friction_rear=force)
+
+
+@pytest.mark.parametrize(
+    "model, keys",
+    [
+        ("quarter", ("friction",)),
+        ("roll", ("friction_left", "friction_right")),
+        ("full", ("friction_front", "friction_rear")),
+    ],
+)
+def test_friction_round_trips_through_the_file(tmp_path, model, keys):
+    car = _with_friction(
+        vehicle_template(model), **{k: 40.0 + 20.0 * i for i, k in enumerate(keys)}
+    )
+    if model == "full":
+        car = _with_friction(car, cs_rear=Bilinear(600.0, 1600.0))
+    car.write(tmp_path / "car.toml")
+    back = read_vehicle(tmp_path / "car.toml")
+    assert back == car and not back.linear
+    assert all(f"{k} = " in car.to_toml() for k in keys)
+    # a car without friction writes no friction key, as before
+    assert "friction" not in vehicle_template(model).to_toml().split("[vehicle]")[1]
+
+
+@pytest.mark.parametrize(
+    "line, message",
+    [
+        ("friction_front = -5.0", "friction_front must be a Coulomb force >= 0 N"),
+        ('friction_front = "60"', "friction_front must be a Coulomb force >= 0 N"),
+        ("friction_frnt = 60.0", "did you mean 'friction_front'"),
+    ],
+)
+def test_bad_friction_is_refused_naming_the_key(line, message):
+    text = vehicle_template("full").to_toml() + line + "\n"
+    with pytest.raises(ValueError, match=message):
+        vehicle_from_toml(text)
+
+
+@pytest.mark.parametrize("sigma", [0.03, 0.1, 0.3])
+def test_equivalent_damping_against_the_closed_form_and_draws(sigma):
+    # Coulomb friction F sign(v) for v ~ N(0, sigma^2): E[v f] / E[v^2] = F sqrt(2 / pi) / sigma
+    # (closed form). The ramp over v_e changes it by (v_e / sigma)^2 / 6 to first order (the
+    # Taylor term of 2 Phi(r) - 1); allow 1.5 times that.
+    force = 150.0
+    closed = force * np.sqrt(2 / np.pi) / sigma
+    ratio = FRICTION_VELOCITY / sigma
+    assert abs(friction_damping(force, sigma) / closed - 1) <= 1.5 * ratio**2 / 6
+    # and the statistical linearisation of the ramp itself, against 1e6 draws (5 standard errors)
+    v = sigma * np.random.default_rng(int(sigma * 100)).standard_normal(1_000_000)
+    num = v * friction_force(force, v)
+    estimate = num.mean() / np.mean(v * v)
+    se = num.std() / np.sqrt(v.size) / np.mean(v * v)
+    assert abs(estimate - friction_damping(force, sigma)) <= 5 * se
+
+
+def test_the_linearised_car_with_friction_oscillates():
+    # The ramp's slope at zero (F / v_e = 30 kN s/m at 150 N) would make the modes overdamped;
+    # the linearised car takes the equivalent damping at FRICTION_RMS, and its modes oscillate.
+    car = _full(150.0)
+    p = car.params()
+    assert p.cs_front == pytest.approx(1000.0 + friction_damping(150.0, FRICTION_RMS))
+    result = modal_analysis(build_model("full", p))
+    assert np.all(result.damping_ratio < 1.0)
+    # at a drive's own rate the damping follows it
+    fast = car.linearised_at({"friction_front": 0.28, "friction_rear": 0.28}).params()
+    assert fast.cs_rear == pytest.approx(1000.0 + friction_damping(150.0, 0.28))
+
+
+def test_residual_forces_hold_the_friction():
+    car = _with_friction(_full(80.0), cs_front=Bilinear(500.0, 1500.0))
+    res = residual_forces(car)
+    model = res.model
+    v = np.random.default_rng(3).uniform(-0.05, 0.05, (4, 300))
+    d = np.zeros_like(v)
+    expected = np.empty_like(v)
+    for i, (corner, (_, cs)) in enumerate(zip(model.corners, corner_keys(model))):
+        force = car.values[cs].force_at(v[i]) + friction_force(80.0, v[i])
+        expected[i] = force - corner.cs * v[i]
+    np.testing.assert_allclose(res.at(d, v), expected, rtol=1e-12, atol=1e-9)
+
+
+def test_simulation_against_an_ode_solver():
+    # The quarter car with 150 N of friction on a class B road, against DOP853 (rtol 1e-10) on
+    # the equations of motion written from the damper's law. The ramp's kinks are not located,
+    # and a ramp crossed within one step is a force jump misplaced by up to a step: the order
+    # lies between 1 and 2 (measured 3.1e-3 and 1.3e-3 of the deflection's RMS at 1 and 2 kHz,
+    # order 1.3 here; 2.0-2.3 on other spans). Allowed: 2e-3 at 2 kHz and an order above 1.
+    force = 150.0
+    car = _with_friction(vehicle_template("quarter"), friction=force)
+    p = car.values
+    ms, mu, ks, cs, kt = p["ms"], p["mu"], p["ks"].rate, p["cs"].rate, p["kt"]
+    exc = paper_excitation("B", speed=V, duration=1.5, fs=2000.0, random_state=1)
+    t, r = exc.time, exc.inputs[0]
+
+    def rhs(tt, y):
+        zs, zu, vs, vu = y
+        suspension = ks * (zs - zu) + cs * (vs - vu) + friction_force(force, vs - vu)
+        return [vs, vu, -suspension / ms, (suspension - kt * (zu - np.interp(tt, t, r))) / mu]
+
+    sol = integrate.solve_ivp(
+        rhs,
+        (t[0], t[-1]),
+        np.zeros(4),
+        t_eval=t,
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12,
+        max_step=1 / 4000,
+    )
+    truth = sol.y[0] - sol.y[1]
+    errors = []
+    for q in (2, 1):
+        out = simulate_nonlinear(car, t[::q], exc.inputs[:1, ::q])
+        d = out.outputs[out.output_names.index("defl")]
+        errors.append(np.sqrt(np.mean((d - truth[::q]) ** 2) / np.mean(truth**2)))
+    assert errors[1] <= 2e-3
+    assert np.log2(errors[0] / errors[1]) > 1.0
+
+
+def _scores(drive, car):
+    est = KalmanRoadEstimator("full", vehicle=car).fit(observation_set(drive.sensors, "full"), V)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = est.road_ - est.road_.mean(axis=1, keepdims=True)
+    worst = float(np.min(mac(band_limit(truth, FS, V), band_limit(road, FS, V))))
+    dx = V / FS
+    error = np.mean([iri(est.road_[i], dx).iri / iri(drive.roads[i], dx).iri - 1 for i in (0, 1)])
+    return worst, 100 * float(error)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_declared_friction_beats_undeclared(seed):
+    # The prototype's figures (the statistical linearisation alone, worst wheel): 60 N on class
+    # C, band MAC 0.979 -> 0.994 and IRI -5 % -> +0.9 %; 150 N on class B, IRI -20 % -> -0.5 %,
+    # band MAC 0.61 -> 0.82. Required here: declared at least as good as those figures (band MAC
+    # >= 0.994 and |IRI| <= 1 % on C; |IRI| <= 3 % and band MAC >= 0.82 on B), and above the
+    # undeclared estimate by at least half the prototype's gain (0.0075 on C, 0.1 on B).
+    drive = simulate_drive(_full(60.0), "C", seed, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+    declared, undeclared = _scores(drive, _full(60.0)), _scores(drive, vehicle_template("full"))
+    assert declared[0] >= 0.994 and abs(declared[1]) <= 1.0
+    assert declared[0] >= undeclared[0] + 0.0075
+    drive = simulate_drive(_full(150.0), "B", seed, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+    declared, undeclared = _scores(drive, _full(150.0)), _scores(drive, vehicle_template("full"))
+    assert declared[0] >= 0.82 and abs(declared[1]) <= 3.0
+    assert declared[0] >= undeclared[0] + 0.1
