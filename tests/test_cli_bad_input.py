@@ -265,3 +265,51 @@ def test_out_that_is_the_wrong_kind_of_path(tmp_path):
     res = run("estimate", str(path), "--speed", "15", "--out", str(tmp_path / "taken"))
     assert res.returncode == 2 and "is a file; expected a folder" in res.stderr
     assert (tmp_path / "taken").read_text() == "x"
+
+
+def _quarter_car(p):
+    assert (
+        run("vehicle", "template", "--model", "quarter", "--out", str(p / "q.toml")).returncode == 0
+    )
+    return ("simulate", "--vehicle", str(p / "q.toml"), "--out", str(p / "out"))
+
+
+# Each message says what is wrong in the user's terms (and no message names an option the
+# command does not have).
+MESSAGES = {
+    "folder as log": (
+        lambda p: ("estimate", str(p), "--speed", "15", "--out", str(p / "out")),
+        "is a folder; expected a file",
+    ),
+    "semicolons": (
+        lambda p: (
+            "estimate",
+            str(
+                _write(
+                    p / "s.csv",
+                    HEADER.replace(",", ";"),
+                    [r.replace(",", ";") for r in _sensor_rows()],
+                )
+            ),
+            "--speed",
+            "15",
+            "--out",
+            str(p / "out"),
+        ),
+        "separates its columns with semicolons",
+    ),
+    "quarter car to simulate": (_quarter_car, "this command drives a full car"),
+    "sensor file to iri": (
+        lambda p: ("iri", str(_write(p / "s.csv", HEADER, _sensor_rows()))),
+        "roadss estimate reads it",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MESSAGES))
+def test_messages_say_what_is_wrong(tmp_path, case):
+    make, expected = MESSAGES[case]
+    res = run(*make(tmp_path))
+    _check(res, tmp_path / "out")
+    assert expected in res.stderr, res.stderr
+    assert "give --model" not in res.stderr, res.stderr
