@@ -113,7 +113,7 @@ def rows(seed):
     return out
 
 
-def main(seeds=3, path="docs/friction/friction.csv"):
+def main(seeds=4, path="docs/friction/friction.csv"):
     """Run ``seeds`` seeds of every case and write the table to ``path``."""
     with one_blas_thread():
         table = [row for seed in range(1, seeds + 1) for row in rows(seed)]
@@ -124,4 +124,4 @@ def main(seeds=3, path="docs/friction/friction.csv"):
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3, *sys.argv[2:3])
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 4, *sys.argv[2:3])
