@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import roadss.vehicle
-from roadss.cli.options import Parser, print_modes
+from roadss.cli.options import Parser, print_modes, warn_data
 from roadss.core.registry import MODEL_NAMES
 
 __all__ = ["add_parser"]
@@ -26,7 +26,10 @@ def _check(args) -> int:
     )
     print(f"{args.file}: a valid {vehicle.model} car ({kind})")
     model = roadss.vehicle.build_model(vehicle.model, vehicle.params())
-    print_modes(vehicle.model, roadss.vehicle.modal_analysis(model))
+    modes = roadss.vehicle.modal_analysis(model)
+    print_modes(vehicle.model, modes)
+    for finding in roadss.vehicle.implausible(vehicle.values, modes):
+        warn_data(f"{args.file}: {finding}")
     return 0
 
 

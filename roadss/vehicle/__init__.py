@@ -26,5 +26,6 @@ _EXPORTS = {
     "files": ["Vehicle", "read_vehicle", "vehicle_from_toml", "vehicle_template", "PARAM_CLASSES"],
     "characteristics": ["Linear", "Bilinear", "Table"],
     "residual": ["ResidualForces", "residual_forces"],
+    "plausibility": ["implausible"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)
