@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 
+import roadss.road
 from roadss.cli.options import (
     positive_float,
     print_identified,
     read_sensors,
     vehicle,
     vehicle_option,
+    warn_data,
 )
 from roadss.core.registry import IDENTIFY, METHODS, MODEL_NAMES
 
@@ -50,6 +52,7 @@ def _estimate(args) -> int:
     if "identified" in s:
         print(f"identified from the drive ({', '.join(s['identified']['parameters'])}):")
         print_identified(s["identified"])
+        _check_level(s)
     for name in est.road_names:
         print(f"  {name:<11} IRI {s['iri_per_road'][name]:6.2f} m/km  ({s['roads'][name]})")
     for axle, pair in s["track_pairs"].items():
@@ -59,6 +62,26 @@ def _estimate(args) -> int:
         )
     print("-> " + ", ".join(str(p) for p in written))
     return 0
+
+
+def _check_level(summary) -> None:
+    """Warn when the identified road level's class is not the estimated profile's class.
+
+    The identification fits the road's level with the car; the class is fitted to the profile
+    that car then estimates. A car that explains the drive gives both the same level (to the
+    band each is fitted over); a class apart, the identified car does not explain the drive.
+    """
+    level = summary["identified"]["parameters"].get("gd_n0")
+    if level is None or summary["road_class"] is None:
+        return
+    identified = roadss.road.class_from_gd(level["value"])
+    if identified != summary["road_class"]:
+        warn_data(
+            f"the identified road level Gd(n0) = {level['value'] * 1e6:.0f}e-6 m^3 is class "
+            f"{identified}, the estimated profile class {summary['road_class']}: the identified "
+            "car does not explain the drive; describe the car (--vehicle) or identify more of it "
+            "(--identify all), and read the class with care"
+        )
 
 
 def add_parser(subparsers) -> None:

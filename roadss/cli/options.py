@@ -305,7 +305,8 @@ def print_modes(name, result) -> None:
 
 
 def print_identified(summary) -> None:
-    """Print one line per identified parameter: prior, value, standard error.
+    """Print one line per identified parameter: prior, value, standard error (and the road
+    level's ISO class).
 
     Parameters
     ----------
@@ -313,9 +314,10 @@ def print_identified(summary) -> None:
         An identification's summary, with its ``parameters``.
     """
     for name, p in summary["parameters"].items():
+        level = f", class {roadss.road.class_from_gd(p['value'])}" if name == "gd_n0" else ""
         print(
             f"  {name:<9} {p['prior']:12.5g} -> {p['value']:12.5g} +- {p['standard_error']:.2g}"
-            f"  (x{p['value'] / p['prior']:.3f})"
+            f"  (x{p['value'] / p['prior']:.3f}{level})"
         )
 
 
