@@ -125,7 +125,7 @@ class MatchedTrace:
         road : ndarray of int, shape (m,)
             Road index per sample (-1: outside a matched run, or on a road not resolved).
         direction : ndarray of int8, shape (m,)
-            +1 or -1 as in :attr:`direction`, 0 where ``road`` is -1.
+            +1 or -1 as in ``direction``, 0 where ``road`` is -1.
         chainage : ndarray [m], shape (m,)
             Chainage along ``road`` (NaN where ``road`` is -1).
         """
@@ -355,7 +355,7 @@ class MapMatcher:
             The fixes' times, strictly increasing.
         x, y : array_like [m], shape (n,)
             The fixes' easting and northing in the network's CRS (see
-            :meth:`RoadNetwork.to_metric`).
+            :meth:`~roadss.network.roads.RoadNetwork.to_metric`).
 
         Returns
         -------
