@@ -356,3 +356,17 @@ def test_bad_settings(grid):
         MapMatcher(network, max_candidates=0)
     with pytest.raises(ValueError, match="time: expected a 1-D array"):
         MapMatcher(network).match([0.0], [0.0], [0.0]).at([[0.0]])
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_samples_at_the_fixes_are_the_fixes(grid, seed):
+    # a second formulation of the interpolation's end points: at a fix's own time, `at` gives
+    # the fix's road, direction and chainage
+    network, matcher = grid
+    rng = np.random.default_rng(seed)
+    t, x, y, *_ = drive(network, random_route(network, 20, rng), rng)
+    trace = matcher.match(t, x, y)
+    road, direction, chainage = trace.at(t)
+    np.testing.assert_array_equal(road, trace.road)
+    np.testing.assert_array_equal(direction, trace.direction)
+    np.testing.assert_allclose(chainage, trace.chainage, rtol=0, atol=1e-9)

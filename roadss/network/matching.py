@@ -158,8 +158,10 @@ class MatchedTrace:
         c[same] = self.chainage[a[same]] + frac[same] * (
             self.chainage[b[same]] - self.chainage[a[same]]
         )
+        # the fixes' direction; across a turn back on the road, the net chainage change's
+        turn = (self.direction[a] != self.direction[b]) & ~ex
         step = np.sign(self.chainage[b] - self.chainage[a]).astype(np.int8)
-        d[same] = np.where((step[same] != 0) & ~ex[same], step[same], self.direction[a[same]])
+        d[same] = np.where(turn[same] & (step[same] != 0), step[same], self.direction[a[same]])
         # Different roads: on the first road until its end, then on the second from its entry.
         leave = self.direction[a]
         left = np.where(leave > 0, lengths[self.road[a]] - self.chainage[a], self.chainage[a])
