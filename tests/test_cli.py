@@ -143,15 +143,15 @@ def test_data_warnings_are_one_line_and_errors_name_the_subcommand(tmp_path):
     assert "warning: IRI" in res.stderr and "in mm" in res.stderr
 
 
-def test_the_cli_copies_of_unit_and_scheduler_names_are_the_library_s():
-    """Units and schedulers are named in the CLI (their modules load NumPy): the same names."""
+def test_unit_and_scheduler_names_are_the_registry_s():
+    """The CLI, the profile reader and the studies take one list each from the registry."""
     from roadss.cli.options import UNITS
-    from roadss.cli.study import SCHEDULERS
+    from roadss.core.registry import LENGTH_UNITS, SCHEDULERS
     from roadss.road import files
     from roadss.workflows import study
 
-    assert UNITS == tuple(files.UNITS)
-    assert SCHEDULERS == tuple(study.SCHEDULERS)
+    assert UNITS == tuple(LENGTH_UNITS) and files.UNITS is LENGTH_UNITS
+    assert tuple(study.SCHEDULERS) == SCHEDULERS
 
 
 def test_help_loads_neither_numpy_nor_the_library():

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import roadss.road
 import roadss.vehicle
+from roadss.core.registry import LENGTH_UNITS
 
 __all__ = [
     "UNITS",
@@ -34,10 +35,8 @@ __all__ = [
     "write_run",
 ]
 
-#: Length units of profile files: the names of :data:`roadss.road.files.UNITS`, kept here
-#: because that module loads NumPy, which ``roadss --help`` does not need (tests/test_cli.py
-#: checks that the two agree).
-UNITS = ("m", "mm", "cm", "km", "in", "ft", "mi")
+#: Length units of profile files (the registry's names).
+UNITS = tuple(LENGTH_UNITS)
 
 #: Beyond these a profile read as metres is no road: IRI of rough unpaved roads stays near
 #: 20 m/km (Sayers' IRI scale); Gd(n0) beyond class H's band.

@@ -5,13 +5,10 @@ from __future__ import annotations
 import sys
 
 from roadss.cli.options import positive_int
+from roadss.core.registry import SCHEDULERS
 
-__all__ = ["SCHEDULERS", "add_parser"]
+__all__ = ["add_parser"]
 
-#: Where a study's scenarios run: the names of :data:`roadss.workflows.study.SCHEDULERS`, kept
-#: here because that module loads NumPy and SciPy, which ``roadss --help`` does not need
-#: (tests/test_cli.py checks that the two agree).
-SCHEDULERS = ("processes", "dask")
 
 
 def _study(args) -> int:

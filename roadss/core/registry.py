@@ -17,6 +17,8 @@ __all__ = [
     "METHODS",
     "ESTIMATORS",
     "IDENTIFY",
+    "LENGTH_UNITS",
+    "SCHEDULERS",
 ]
 
 #: Vehicle models, from the simplest: quarter car (2 DOF), half car pitch and roll (4 DOF
@@ -57,3 +59,19 @@ ESTIMATORS = {
 #: (:func:`roadss.identify.identification.identify_vehicle`): nothing, the payload (sprung mass and
 #: inertias, one factor), or the whole car but the scale.
 IDENTIFY = ("none", "payload", "all")
+
+#: Length units a profile, a distance or a segment may come in, and their size in metres
+#: (the mile is the international mile; 0.1 mi is the US HPMS reporting section).
+LENGTH_UNITS = {
+    "m": 1.0,
+    "mm": 1e-3,
+    "cm": 1e-2,
+    "km": 1e3,
+    "in": 0.0254,
+    "ft": 0.3048,
+    "mi": 1609.344,
+}
+
+#: Where a study's scenarios run (:func:`roadss.workflows.study.run_study`): local processes or
+#: a Dask cluster.
+SCHEDULERS = ("processes", "dask")

@@ -22,12 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from roadss.core.files import atomic_path, write_columns
+from roadss.core.registry import LENGTH_UNITS
 from roadss.core.validation import check_choice, check_positive
 
 __all__ = ["UNITS", "ProfileData", "read_profile", "write_erd"]
 
-#: Length units a profile may come in, and their size in metres.
-UNITS = {"m": 1.0, "mm": 1e-3, "cm": 1e-2, "km": 1e3, "in": 0.0254, "ft": 0.3048, "mi": 1609.344}
+#: Length units a profile may come in, and their size in metres (the registry's).
+UNITS = LENGTH_UNITS
 _ERD_MAGIC = "ERDFILEV2"
 _MIN_SAMPLES = 64
 #: Columns of roadss's own files that are not elevations: the time axis [s], the speed [m/s] and
