@@ -165,6 +165,7 @@ def test_grid_drive_meets_the_targets(grid, seed):
     # regression guard: 98.2-99.4 % exactly on the true road (the rest within 3 m of a junction)
     assert exact >= 0.97, exact
     assert trace.n_off_network == 0 and trace.n_runs == 1
+    assert np.all(trace.direction[network.oneway[trace.road]] == 1)  # one-way roads driven legally
     assert list(trace.road_id[:3]) == [f"r{r}" for r in trace.road[:3]]
 
 
@@ -185,6 +186,10 @@ def test_parallel_roads_10_m_apart(seed):
     right, rms, _ = trace_scores(network, trace, road, truth_dir, chain)
     assert right >= 0.995, right  # the target
     assert rms <= 2.0, rms  # the target
+    # the case is hard for the fixes alone: the nearest road misses where the noise across the
+    # road exceeds 5 m (P(|N(0, 3)| > 5) ~ 10 %, half of it towards the other road: ~5 %)
+    nearest = np.argmin([shapely.distance(shapely.points(x, y), g) for g in geoms[:2]], axis=0)
+    assert np.mean(nearest == road) < 0.995
 
 
 @pytest.mark.parametrize("seed", SEEDS)
