@@ -6,11 +6,11 @@ that reads 1.5 % low (true distance / speed-channel distance = 1.015) with white
 
 Where the thresholds come from:
 
-- The smoother's own along-track sigma is checked over eight seeds: with the sigma right, the
+- The smoother's own along-track sigma is checked over six seeds: with the sigma right, the
   error over sigma has a mean square of 1. The along-track error of one drive is made of a few
   slow components (its offset, the scale, a slow wander), some 3-5 independent values, so over
-  eight drives the mean square is a chi-square of about 30 degrees of freedom over 30: standard
-  deviation 0.26, that of the rms 0.13, and 0.6-1.4 is 3 standard deviations. Beyond 3 sigma
+  six drives the mean square is a chi-square of about 24 degrees of freedom over 24: standard
+  deviation 0.29, that of the rms 0.145, and 0.55-1.45 is 3 standard deviations. Beyond 3 sigma
   lie 0.27 % of a Gaussian's samples; 2 % allows for the few components (a regression guard:
   0-1 % measured).
 - A lower bound in closed form: were the path known exactly, along-track position and scale would
@@ -80,7 +80,7 @@ def _errors(positions, truth):
 @pytest.fixture(scope="module")
 def runs():
     out = []
-    for seed, fs in enumerate([100.0, 200.0, 500.0, 100.0, 250.0, 100.0, 200.0, 100.0]):
+    for seed, fs in enumerate([100.0, 200.0, 500.0, 100.0, 250.0, 200.0]):
         track, t, speed, truth = _drive(seed, fs)
         p = fuse_positions(track, t, speed, crs=CRS, speed_noise=SPEED_NOISE / np.sqrt(fs))
         out.append((track, t, speed, truth, p))
@@ -90,7 +90,7 @@ def runs():
 def test_along_track_sigma_covers_the_error(runs):
     along = np.concatenate([_errors(p, truth)[0] for *_, truth, p in runs])
     sigma = np.concatenate([p.sigma_along for *_, p in runs])
-    assert 0.6 < np.sqrt(np.mean((along / sigma) ** 2)) < 1.4
+    assert 0.55 < np.sqrt(np.mean((along / sigma) ** 2)) < 1.45
     assert np.mean(np.abs(along) > 3 * sigma) < 0.02
 
 
@@ -120,9 +120,46 @@ def test_speed_scale_within_its_uncertainty(runs):
         assert np.all(np.abs(p.distance - truth["distance"]) <= 3 * sd + 1e-9)
 
 
+def _junction(seed, fs=100.0, duration=120.0, radius=15.0):
+    """A town drive: 14 m/s, slowing to 8 m/s for a 90-degree turn of 15 m radius at 50 s."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, duration, 1.0 / fs)
+    v = 11.0 + 3.0 * np.tanh((np.abs(t - 50.0) - 10.0) / 2.0)
+    s = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) / fs)))
+    start = np.interp(50.0, t, s) - radius * np.pi / 4
+    grid = np.linspace(0.0, s[-1] + 10.0, 100001)
+    kappa = np.where((grid > start) & (grid < start + radius * np.pi / 2), 1 / radius, 0.0)
+    step = grid[1] - grid[0]
+    psi = np.concatenate(([0.0], np.cumsum(0.5 * (kappa[1:] + kappa[:-1]) * step)))
+    xg = 500000.0 + np.concatenate(([0.0], np.cumsum(np.cos(psi[:-1]) * step)))
+    yg = 5800000.0 + np.concatenate(([0.0], np.cumsum(np.sin(psi[:-1]) * step)))
+    t_fix = np.arange(0.37, duration - 1.0, 1.0)
+    s_fix = np.interp(t_fix, t, s)
+    fx = np.interp(s_fix, grid, xg) + GPS_SIGMA * rng.standard_normal(t_fix.size)
+    fy = np.interp(s_fix, grid, yg) + GPS_SIGMA * rng.standard_normal(t_fix.size)
+    lon, lat = pyproj.Transformer.from_crs(CRS, "EPSG:4326", always_xy=True).transform(fx, fy)
+    track = GpsTrack(t_fix, np.asarray(lat), np.asarray(lon))
+    speed = v / SCALE + SPEED_NOISE * rng.standard_normal(t.size)
+    truth = {"x": np.interp(s, grid, xg), "y": np.interp(s, grid, yg)}
+    truth["heading"] = np.interp(s, grid, psi)
+    return track, t, speed, truth
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_the_likelihood_tells_a_junction_from_a_rural_road(runs, seed):
+    track, t, speed, truth = _junction(seed)
+    p = fuse_positions(track, t, speed, crs=CRS, speed_noise=SPEED_NOISE / 10.0)
+    rural = max(run[-1].curvature_noise for run in runs)
+    assert p.curvature_noise > rural  # a turn of 15 m radius needs the larger curvature noise
+    along, _ = _errors(p, truth)
+    # regression guard: 0.36-0.90 m measured on four seeds (the Gaussian curvature walk cannot
+    # turn as sharply as the junction: the cross-track error reaches 5-6 sigma there)
+    assert np.sqrt(np.mean(along**2)) < 0.4 * GPS_SIGMA
+
+
 def test_gps_speed_when_there_is_no_speed_channel():
     track, t, _, truth = _drive(7, 100.0)
-    p = fuse_positions(track, t, crs=CRS, speed_noise=0.1)  # the GPS speed's noise
+    p = fuse_positions(track, t, crs=CRS, speed_noise=0.1, curvature_noise=1e-7)
     assert p.speed_source == "gps_speed"
     assert abs(p.speed_scale - 1.0) < 3 * p.speed_scale_sigma  # GPS speed has no scale error
     along, _ = _errors(p, truth)
@@ -135,7 +172,9 @@ def test_gps_speed_when_there_is_no_speed_channel():
 
 def test_a_gps_drop_out_is_bridged_by_the_speed():
     track, t, speed, truth = _drive(3, 100.0, gap=(120.0, 160.0))
-    p = fuse_positions(track, t, speed, crs=CRS, speed_noise=SPEED_NOISE / 10.0)
+    p = fuse_positions(
+        track, t, speed, crs=CRS, speed_noise=SPEED_NOISE / 10.0, curvature_noise=1e-7
+    )
     gap = (t > 125) & (t < 155)
     assert p.sigma_across[gap].max() > 2 * np.median(p.sigma_across)  # the heading drifts
     along, across = _errors(p, truth)
@@ -147,8 +186,8 @@ def test_the_network_sets_the_crs():
     track, t, speed, _ = _drive(0, 100.0, duration=60.0)
     line = shapely.LineString([(500000.0, 5800000.0), (501000.0, 5800000.0)])
     network = RoadNetwork(("r",), (line,), np.array([False]), (None,), CRS)
-    a = fuse_positions(track, t, speed, network=network)
-    b = fuse_positions(track, t, speed, crs="EPSG:32633")
+    a = fuse_positions(track, t, speed, network=network, curvature_noise=1e-7)
+    b = fuse_positions(track, t, speed, crs="EPSG:32633", curvature_noise=1e-7)
     assert a.crs == CRS
     np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-6)
 

@@ -17,15 +17,16 @@ nonlinear measurement |v| and the scale has no place; along a path, the path mus
 the positions are). Only the heading enters nonlinearly (cos, sin), which the iterations resolve.
 
 The smoother runs on nodes every :data:`NODE_STEP` seconds of the sensors' time (a fix between two
-nodes is measured from the earlier node through the speed channel's distance to the fix), and the
-positions at the sensors' rate are interpolated between nodes by that distance. Positions carry
-the covariance the model implies: GPS errors are taken as white, while a real receiver's errors
-are correlated over tens of seconds, so on real data the along-track sigma is a lower bound
-(:doc:`/network`).
+nodes is measured from the earlier node through the speed channel's distance to the fix); between
+nodes the path is the cubic Hermite curve with the nodes' headings, placed by that distance. The
+curvature noise is chosen by the fixes' likelihood unless given. Positions carry the covariance
+the model implies: GPS errors are taken as white, while a real receiver's errors are correlated
+over tens of seconds, so on real data the along-track sigma is a lower bound (:doc:`/network`).
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,11 +37,19 @@ from roadss.core.validation import check_positive
 from roadss.io.gps import GpsTrack
 from roadss.network.roads import RoadNetwork, utm_crs
 
-__all__ = ["NODE_STEP", "Positions", "fuse_positions"]
+__all__ = ["NODE_STEP", "CURVATURE_NOISES", "Positions", "fuse_positions"]
 
 #: Spacing of the smoother's nodes [s].
-NODE_STEP = 0.2
+NODE_STEP = 0.5
+#: The curvature noises [1/m^3] that ``curvature_noise="auto"`` chooses from.
+CURVATURE_NOISES = (1e-8, 1e-7, 1e-6, 1e-5, 1e-4)
 _MAX_ITERATIONS = 20
+_MAX_HALVINGS = 6
+_EYE2 = np.eye(2)
+# added to every step's process noise: 1 cm of position, 1e-4 rad of heading, 1e-6 of
+# curvature and scale per step, negligible beside the model's own but keeping it invertible
+# for the cost of the line search (a car at rest adds no heading or curvature noise)
+_FLOOR = np.diag([1e-4, 1e-4, 1e-8, 1e-12, 1e-12])
 _TOLERANCE = 1e-3  # [m]: largest change of a node's position that ends the iterations
 
 
@@ -75,6 +84,8 @@ class Positions:
         GPS error given when that error is right.
     speed_source : str
         ``"speed"`` (the speed channel) or ``"gps_speed"`` (the GPS speed, interpolated).
+    curvature_noise : float
+        The curvature's random-walk rate [1/m^3] used (given, or chosen by likelihood).
     """
 
     time: np.ndarray
@@ -90,6 +101,7 @@ class Positions:
     speed_scale_sigma: float
     gps_residual_rms: float
     speed_source: str
+    curvature_noise: float
 
 
 def fuse_positions(
@@ -100,7 +112,7 @@ def fuse_positions(
     crs=None,
     gps_sigma=3.0,
     speed_noise: float = 0.05,
-    curvature_noise: float = 1e-7,
+    curvature_noise="auto",
     heading_noise: float = 1e-6,
 ) -> Positions:
     """Fuse GPS fixes with the speed into one position per sensor sample, with its uncertainty.
@@ -124,8 +136,12 @@ def fuse_positions(
         Standard deviation of a fix per axis (e.g. a receiver's error times ``track.hdop``).
     speed_noise : float [m/s]
         Standard deviation of the speed channel's error averaged over one second (white).
-    curvature_noise : float [1/m^3]
-        Rate of the curvature's random walk: its variance grows by this much per metre.
+    curvature_noise : float [1/m^3] or "auto"
+        Rate of the curvature's random walk: its variance grows by this much per metre. With
+        ``"auto"``, the value of :data:`CURVATURE_NOISES` under which the fixes are most likely
+        (the innovations' likelihood, among the values whose iterations converge): small on
+        rural roads and highways (1e-7: curvature changes of 0.003 1/m per 100 m, a 300 m
+        radius), large in towns (1e-6 and more: junction turns).
     heading_noise : float [rad^2/m]
         Rate of the heading's own random walk (lane changes, slip) per metre.
 
@@ -155,9 +171,15 @@ def fuse_positions(
             )
         if not np.all(np.isfinite(speed)) or np.any(speed < 0):
             raise ValueError("speed: expected finite values >= 0 [m/s]")
+    if isinstance(curvature_noise, str):
+        if curvature_noise != "auto":
+            raise ValueError(
+                f"curvature_noise: expected a rate > 0 or 'auto', got {curvature_noise!r}"
+            )
+    else:
+        curvature_noise = check_positive("curvature_noise", curvature_noise)
     noise = {
         "speed_noise": check_positive("speed_noise", speed_noise),
-        "curvature_noise": check_positive("curvature_noise", curvature_noise),
         "heading_noise": check_positive("heading_noise", heading_noise),
     }
     inside = (track.time >= time[0]) & (track.time <= time[-1])
@@ -194,74 +216,121 @@ def fuse_positions(
     t_fix = track.time[inside]
     node_of_fix = np.clip(np.searchsorted(time[nodes], t_fix, side="right") - 1, 0, nodes.size - 1)
     du_fix = np.interp(t_fix, time, u) - u[nodes[node_of_fix]]
-    smoothed, covariance = _smooth(
-        fixes, sigma_fix[inside], node_of_fix, du_fix, u[nodes], time[nodes], noise
-    )
-    predicted = np.array([_advance(smoothed[k], d)[0][:2] for k, d in zip(node_of_fix, du_fix)])
+    candidates = CURVATURE_NOISES if isinstance(curvature_noise, str) else (curvature_noise,)
+    start = _nominal(fixes, du_fix + u[nodes[node_of_fix]], u[nodes])
+    prior = start[0].copy(), np.diag([50.0**2, 50.0**2, 0.5**2, 0.02**2, 0.1**2])
+    best = None
+    for value in candidates:
+        run = _smooth(
+            fixes,
+            sigma_fix[inside],
+            node_of_fix,
+            du_fix,
+            u[nodes],
+            time[nodes],
+            {**noise, "curvature_noise": value},
+            prior,
+            start,
+        )
+        if best is None or (run[3], run[2]) > (best[0][3], best[0][2]):  # converged first
+            best = run, value
+        start = best[0][0]  # the next value starts from the likeliest solution so far
+    (smoothed, covariance, _, converged), chosen = best
+    if not converged:
+        warnings.warn(
+            f"fuse_positions: the smoother's iterations did not converge in {_MAX_ITERATIONS} "
+            "steps; the positions may be poor (check the fixes and gps_sigma)",
+            RuntimeWarning,
+            stacklevel=2,
+        )
+    predicted = _advance(smoothed[node_of_fix], du_fix)[0][:, :2]
     residual = fixes - predicted
-    # the samples between nodes: along the chord, by the speed channel's distance
-    k = np.clip(np.searchsorted(nodes, np.arange(time.size), side="right") - 1, 0, nodes.size - 2)
-    span = u[nodes[k + 1]] - u[nodes[k]]
-    by_time = (time - time[nodes[k]]) / (time[nodes[k + 1]] - time[nodes[k]])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        w = np.where(span > 0, (u - u[nodes[k]]) / span, by_time)
-    psi = smoothed[:, 2]
-    along_dir = np.column_stack([np.cos(psi), np.sin(psi)])
-    across_dir = np.column_stack([-np.sin(psi), np.cos(psi)])
-    pxy = covariance[:, :2, :2]
-    var_along = np.einsum("ki,kij,kj->k", along_dir, pxy, along_dir)
-    var_across = np.einsum("ki,kij,kj->k", across_dir, pxy, across_dir)
-
-    def between(values):
-        return (1 - w) * values[k] + w * values[k + 1]
-
-    sigma_along = np.sqrt(between(var_along))
-    sigma_across = np.sqrt(between(var_across))
+    at = _at_samples(smoothed, covariance, nodes, u, time)
     scale = float(smoothed[0, 4])
     return Positions(
         time=time.copy(),
-        x=between(smoothed[:, 0]),
-        y=between(smoothed[:, 1]),
-        sigma=np.sqrt(0.5 * (sigma_along**2 + sigma_across**2)),
-        sigma_along=sigma_along,
-        sigma_across=sigma_across,
-        heading=between(psi),
+        x=at["x"],
+        y=at["y"],
+        sigma=np.sqrt(0.5 * (at["sigma_along"] ** 2 + at["sigma_across"] ** 2)),
+        sigma_along=at["sigma_along"],
+        sigma_across=at["sigma_across"],
+        heading=at["heading"],
         distance=scale * u,
         crs=target,
         speed_scale=scale,
         speed_scale_sigma=float(np.sqrt(covariance[0, 4, 4])),
         gps_residual_rms=float(np.sqrt(np.mean(residual**2))),
         speed_source=source,
+        curvature_noise=chosen,
     )
 
 
-def _advance(state, du):
-    """The state after the speed channel covers ``du`` [m], and its Jacobian (5, 5)."""
-    x, y, psi, kappa, c = state
+def _at_samples(smoothed, covariance, nodes, u, time) -> dict:
+    """Positions, heading and sigmas at every sample from the nodes': the path between two nodes
+    is the cubic Hermite curve with the nodes' headings, the variances are interpolated."""
+    k = np.clip(np.searchsorted(nodes, np.arange(time.size), side="right") - 1, 0, nodes.size - 2)
+    span = u[nodes[k + 1]] - u[nodes[k]]
+    by_time = (time - time[nodes[k]]) / (time[nodes[k + 1]] - time[nodes[k]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w = np.where(span > 0, (u - u[nodes[k]]) / span, by_time)
+    psi = smoothed[:, 2]
+    along = np.column_stack([np.cos(psi), np.sin(psi)])
+    across = np.column_stack([-np.sin(psi), np.cos(psi)])
+    pxy = covariance[:, :2, :2]
+    var_along = np.einsum("ki,kij,kj->k", along, pxy, along)
+    var_across = np.einsum("ki,kij,kj->k", across, pxy, across)
+    length = (smoothed[k, 4] * span)[:, None]  # the arc between the nodes [m]
+    h00, h10 = 2 * w**3 - 3 * w**2 + 1, w**3 - 2 * w**2 + w
+    h01, h11 = -2 * w**3 + 3 * w**2, w**3 - w**2
+    xy = (
+        h00[:, None] * smoothed[k, :2]
+        + h10[:, None] * length * along[k]
+        + h01[:, None] * smoothed[k + 1, :2]
+        + h11[:, None] * length * along[k + 1]
+    )
+
+    def between(values):
+        return (1 - w) * values[k] + w * values[k + 1]
+
+    return {
+        "x": xy[:, 0],
+        "y": xy[:, 1],
+        "heading": between(psi),
+        "sigma_along": np.sqrt(between(var_along)),
+        "sigma_across": np.sqrt(between(var_across)),
+    }
+
+
+def _advance(states, du):
+    """The states (..., 5) after the speed channel covers ``du`` [m] (...), and the Jacobians
+    (..., 5, 5)."""
+    x, y, psi, kappa, c = np.moveaxis(states, -1, 0)
     s = c * du
     a = psi + 0.5 * kappa * s
     cos_a, sin_a = np.cos(a), np.sin(a)
-    out = np.array([x + s * cos_a, y + s * sin_a, psi + kappa * s, kappa, c])
-    jac = np.eye(5)
-    jac[0, 2], jac[1, 2] = -s * sin_a, s * cos_a
-    jac[0, 3], jac[1, 3] = -s * sin_a * 0.5 * s, s * cos_a * 0.5 * s
-    jac[0, 4] = du * cos_a - s * sin_a * 0.5 * kappa * du
-    jac[1, 4] = du * sin_a + s * cos_a * 0.5 * kappa * du
-    jac[2, 3], jac[2, 4] = s, kappa * du
+    out = np.stack([x + s * cos_a, y + s * sin_a, psi + kappa * s, kappa, c], axis=-1)
+    jac = np.broadcast_to(np.eye(5), states.shape + (5,)).copy()
+    jac[..., 0, 2], jac[..., 1, 2] = -s * sin_a, s * cos_a
+    jac[..., 0, 3], jac[..., 1, 3] = -s * sin_a * 0.5 * s, s * cos_a * 0.5 * s
+    jac[..., 0, 4] = du * cos_a - s * sin_a * 0.5 * kappa * du
+    jac[..., 1, 4] = du * sin_a + s * cos_a * 0.5 * kappa * du
+    jac[..., 2, 3], jac[..., 2, 4] = s, kappa * du
     return out, jac
 
 
-def _process_noise(state, du, dt, noise) -> np.ndarray:
-    """Covariance (5, 5) the model adds over one node step."""
-    ds = abs(state[4] * du)
-    q = np.zeros((5, 5))
-    along = np.array([np.cos(state[2]), np.sin(state[2])])
-    q[:2, :2] = noise["speed_noise"] ** 2 * dt * np.outer(along, along)  # [m^2/s^2 * s * s]
+def _process_noise(states, du, dt, noise) -> np.ndarray:
+    """Covariances (..., 5, 5) the model adds over node steps of ``du`` [m] and ``dt`` [s]."""
+    ds = np.abs(states[..., 4] * du)
+    q = np.zeros(states.shape + (5,))
+    cos, sin = np.cos(states[..., 2]), np.sin(states[..., 2])
+    var = noise["speed_noise"] ** 2 * dt  # [m^2/s^2 * s * s]
+    q[..., 0, 0], q[..., 1, 1] = var * cos * cos, var * sin * sin
+    q[..., 0, 1] = q[..., 1, 0] = var * cos * sin
     qk = noise["curvature_noise"]
-    q[2, 2] = qk * ds**3 / 3 + noise["heading_noise"] * ds
-    q[2, 3] = q[3, 2] = qk * ds**2 / 2
-    q[3, 3] = qk * ds
-    return q
+    q[..., 2, 2] = qk * ds**3 / 3 + noise["heading_noise"] * ds
+    q[..., 2, 3] = q[..., 3, 2] = qk * ds**2 / 2
+    q[..., 3, 3] = qk * ds
+    return q + _FLOOR
 
 
 def _nominal(fixes, u_fix, u_nodes):
@@ -288,47 +357,78 @@ def _nominal(fixes, u_fix, u_nodes):
     return nominal
 
 
-def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise):
-    """The iterated extended RTS smoother over the nodes: states (K, 5), covariances (K, 5, 5)."""
-    n_nodes = u_nodes.size
+def _smooth(fixes, sigma, node_of_fix, du_fix, u_nodes, t_nodes, noise, prior, start):
+    """The iterated extended RTS smoother with a line search (Gauss-Newton on the whole drive's
+    cost, halving a step that does not lower it): states (K, 5), covariances (K, 5, 5), the
+    log-likelihood of the fixes (the last forward pass's innovations), and whether it
+    converged."""
     du_nodes, dt_nodes = np.diff(u_nodes), np.diff(t_nodes)
     order = np.argsort(node_of_fix, kind="stable")
-    first = np.searchsorted(node_of_fix[order], np.arange(n_nodes + 1))
-    nominal = _nominal(fixes, du_fix + u_nodes[node_of_fix], u_nodes)
-    prior_mean = nominal[0].copy()
-    prior_cov = np.diag([50.0**2, 50.0**2, 0.5**2, 0.02**2, 0.1**2])
+    first = np.searchsorted(node_of_fix[order], np.arange(u_nodes.size + 1))
+    steps = (du_nodes, dt_nodes, noise)
+    measured = (fixes, sigma, node_of_fix, du_fix, order, first)
+
+    def cost(states):
+        r0 = states[0] - prior[0]
+        r = states[1:] - _advance(states[:-1], du_nodes)[0]
+        q = _process_noise(states[:-1], *steps)
+        e = (fixes - _advance(states[node_of_fix], du_fix)[0][:, :2]) / sigma[:, None]
+        return 0.5 * (
+            r0 @ np.linalg.solve(prior[1], r0)
+            + np.sum(r * np.linalg.solve(q, r[..., None])[..., 0])
+            + np.sum(e**2)
+        )
+
+    nominal, current = start, cost(start)
     for _ in range(_MAX_ITERATIONS):
-        mf = np.empty((n_nodes, 5))
-        pf = np.empty((n_nodes, 5, 5))
-        mp = np.empty((n_nodes, 5))
-        pp = np.empty((n_nodes, 5, 5))
-        jac = np.empty((n_nodes, 5, 5))
-        m, p = prior_mean.copy(), prior_cov.copy()
-        for k in range(n_nodes):
-            mp[k], pp[k] = m, p
-            for i in order[first[k] : first[k + 1]]:
-                lin = nominal[k]
-                value, h = _advance(lin, du_fix[i])
-                h = h[:2]
-                innovation = fixes[i] - value[:2] - h @ (m - lin)
-                s = h @ p @ h.T + sigma[i] ** 2 * np.eye(2)
-                gain = np.linalg.solve(s, h @ p).T
-                m = m + gain @ innovation
-                p = p - gain @ s @ gain.T
-            mf[k], pf[k] = m, 0.5 * (p + p.T)
-            if k == n_nodes - 1:
+        ms, ps, loglik = _linear_smoother(nominal, prior, steps, measured)
+        if np.max(np.abs(ms[:, :2] - nominal[:, :2])) < _TOLERANCE:
+            return ms, ps, loglik, True
+        for halving in range(_MAX_HALVINGS + 1):
+            trial = nominal + 0.5**halving * (ms - nominal)
+            value = cost(trial)
+            if value <= current:
                 break
-            lin = nominal[k]
-            value, jac[k] = _advance(lin, du_nodes[k])
-            m = value + jac[k] @ (m - lin)
-            p = jac[k] @ pf[k] @ jac[k].T + _process_noise(lin, du_nodes[k], dt_nodes[k], noise)
-        ms, ps = mf.copy(), pf.copy()
-        for k in range(n_nodes - 2, -1, -1):
-            gain = np.linalg.solve(pp[k + 1], jac[k] @ pf[k]).T
-            ms[k] = mf[k] + gain @ (ms[k + 1] - mp[k + 1])
-            ps[k] = pf[k] + gain @ (ps[k + 1] - pp[k + 1]) @ gain.T
-        change = np.max(np.abs(ms[:, :2] - nominal[:, :2]))
-        nominal = ms
-        if change < _TOLERANCE:
-            break
-    return nominal, ps
+        else:
+            return nominal, ps, loglik, False  # no step lowers the cost
+        nominal, current = trial, value
+    return nominal, ps, loglik, False
+
+
+def _linear_smoother(nominal, prior, steps, measured):
+    """One Kalman filter and RTS smoother of the model linearised about ``nominal`` (K, 5)."""
+    du_nodes, dt_nodes, noise = steps
+    fixes, sigma, node_of_fix, du_fix, order, first = measured
+    n_nodes = nominal.shape[0]
+    f_value, f_jac = _advance(nominal[:-1], du_nodes)
+    q = _process_noise(nominal[:-1], du_nodes, dt_nodes, noise)
+    h_value, h_jac = _advance(nominal[node_of_fix], du_fix)
+    h_value, h_jac = h_value[:, :2], h_jac[:, :2]
+    loglik = 0.0
+    mf, pf = np.empty((n_nodes, 5)), np.empty((n_nodes, 5, 5))
+    mp, pp = np.empty((n_nodes, 5)), np.empty((n_nodes, 5, 5))
+    m, p = prior[0].copy(), prior[1].copy()
+    for k in range(n_nodes):
+        mp[k], pp[k] = m, p
+        for i in order[first[k] : first[k + 1]]:
+            h = h_jac[i]
+            innovation = fixes[i] - h_value[i] - h @ (m - nominal[k])
+            s = h @ p @ h.T + sigma[i] ** 2 * _EYE2
+            gain = np.linalg.solve(s, h @ p).T
+            loglik -= 0.5 * (
+                np.linalg.slogdet(s)[1]
+                + innovation @ np.linalg.solve(s, innovation)
+                + 2 * np.log(2 * np.pi)
+            )
+            m = m + gain @ innovation
+            p = p - gain @ s @ gain.T
+        mf[k], pf[k] = m, 0.5 * (p + p.T)
+        if k < n_nodes - 1:
+            m = f_value[k] + f_jac[k] @ (m - nominal[k])
+            p = f_jac[k] @ pf[k] @ f_jac[k].T + q[k]
+    ms, ps = mf.copy(), pf.copy()
+    for k in range(n_nodes - 2, -1, -1):
+        gain = np.linalg.solve(pp[k + 1], f_jac[k] @ pf[k]).T
+        ms[k] = mf[k] + gain @ (ms[k + 1] - mp[k + 1])
+        ps[k] = pf[k] + gain @ (ps[k + 1] - pp[k + 1]) @ gain.T
+    return ms, ps, loglik
