@@ -119,7 +119,7 @@ def scores(network, trace_road, trace_direction, trace_chain, road, direction, c
 
     At a junction the road is undefined within the chainage error: a fix placed on the
     neighbouring road counts as right when it is within ``JUNCTION`` (the GPS error) of its true
-    point and that point is within ``JUNCTION`` of an end of the road it was placed on.
+    point and that point is within ``JUNCTION`` of where the two roads meet.
     """
     exact = (trace_road == road) & (trace_direction == direction)
     lines = np.asarray(network.lines, dtype=object)
@@ -130,12 +130,10 @@ def scores(network, trace_road, trace_direction, trace_chain, road, direction, c
     )
     true = shapely.get_coordinates(shapely.line_interpolate_point(lines[road], chain))
     near = np.hypot(*(got - true).T) <= JUNCTION
-    ends = np.asarray(network.lines, dtype=object)[np.where(on, trace_road, 0)]
-    to_end = np.minimum(
-        shapely.distance(shapely.points(true), shapely.get_point(ends, 0)),
-        shapely.distance(shapely.points(true), shapely.get_point(ends, -1)),
-    )
-    right = exact | (on & near & (to_end <= JUNCTION))
+    # where the true and the matched roads meet (empty where they do not: distance NaN)
+    meet = shapely.intersection(lines[road], lines[np.where(on, trace_road, road)])
+    at_junction = shapely.distance(shapely.points(true), meet) <= JUNCTION
+    right = exact | (on & near & at_junction)
     err = trace_chain[exact] - chain[exact]
     return right.mean(), float(np.sqrt(np.mean(err**2))), exact.mean()
 
@@ -375,3 +373,38 @@ def test_samples_at_the_fixes_are_the_fixes(grid, seed):
     np.testing.assert_array_equal(road, trace.road)
     np.testing.assert_array_equal(direction, trace.direction)
     np.testing.assert_allclose(chainage, trace.chainage, rtol=0, atol=1e-9)
+
+
+def drive_pieces(network, pieces, rng, speed=12.0, sigma=SIGMA):
+    """1 Hz fixes at a constant ``speed`` [m/s] over ``pieces`` (road, from, to chainage [m])."""
+    lines = np.asarray(network.lines, dtype=object)
+    span = np.array([abs(c1 - c0) for _, c0, c1 in pieces])
+    begin = np.concatenate([[0.0], np.cumsum(span)])
+    s = np.arange(0.0, begin[-1], speed)
+    k = np.searchsorted(begin, s, side="right") - 1
+    road = np.array([p[0] for p in pieces])[k]
+    c0 = np.array([p[1] for p in pieces])[k]
+    direction = np.sign([p[2] - p[1] for p in pieces]).astype(int)[k]
+    chain = c0 + direction * (s - begin[k])
+    xy = shapely.get_coordinates(shapely.line_interpolate_point(lines[road], chain))
+    noisy = xy + rng.normal(0.0, sigma, xy.shape)
+    return np.arange(s.size, dtype=float), noisy[:, 0], noisy[:, 1], road, direction, chain
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_roads_joining_another_between_its_ends(seed):
+    # a 1 km road not split at its junctions: one side road ends on it at 300 m from the
+    # south, another starts on it at 500 m to the north; north up the first, east along the
+    # main road, north up the second (a matcher joining road ends only: 92 %, three runs)
+    main = shapely.LineString([(0.0, 0.0), (1000.0, 0.0)])
+    north = shapely.LineString([(500.0, 0.0), (500.0, 400.0)])
+    south = shapely.LineString([(300.0, -400.0), (300.0, 0.0)])
+    network = make_network([main, north, south])
+    rng = np.random.default_rng(seed)
+    pieces = [(2, 0.0, 400.0), (0, 300.0, 500.0), (1, 0.0, 400.0)]
+    t, x, y, road, direction, chain = drive_pieces(network, pieces, rng)
+    trace = MapMatcher(network, gps_sigma=SIGMA).match(t, x, y)
+    assert trace.n_runs == 1  # the turns are routes, not breaks
+    right, rms, _ = trace_scores(network, trace, road, direction, chain)
+    assert right >= 0.995, right  # the target
+    assert rms <= 2.0, rms  # the target

@@ -69,6 +69,10 @@ class MatchedTrace:
         Index of each fix's matched run (-1 off the network).
     travelled : ndarray [m], shape (n,)
         Smoothed distance travelled since the start of the fix's run (NaN off the network).
+    leave_chainage, enter_chainage : ndarray [m], shape (n,)
+        Chainage on the fix's road of the junction by which the route to the next fix leaves
+        it, and of the one by which the route from the previous fix entered it (NaN where the
+        route stays on the road, at a run's ends and off the network).
     """
 
     network: RoadNetwork
@@ -79,6 +83,8 @@ class MatchedTrace:
     offset: np.ndarray
     run: np.ndarray
     travelled: np.ndarray
+    leave_chainage: np.ndarray
+    enter_chainage: np.ndarray
 
     @property
     def road_id(self) -> np.ndarray:
@@ -148,7 +154,6 @@ class MatchedTrace:
         span = np.where(ex, 1.0, self.time[b] - self.time[a])
         frac = np.where(ex, 0.0, (t_in - self.time[a]) / span)
         s = self.travelled[a] + frac * (self.travelled[b] - self.travelled[a])
-        lengths = self.network.lengths
         same = ex | (self.road[a] == self.road[b])
         r = np.full(a.size, -1, dtype=np.int64)
         d = np.zeros(a.size, dtype=np.int8)
@@ -163,10 +168,9 @@ class MatchedTrace:
         step = np.sign(self.chainage[b] - self.chainage[a]).astype(np.int8)
         d[same] = np.where(turn[same] & (step[same] != 0), step[same], self.direction[a[same]])
         # Different roads: on the first road until its end, then on the second from its entry.
-        leave = self.direction[a]
-        left = np.where(leave > 0, lengths[self.road[a]] - self.chainage[a], self.chainage[a])
-        enter = self.direction[b]
-        entered = np.where(enter > 0, self.chainage[b], lengths[self.road[b]] - self.chainage[b])
+        leave, enter = self.direction[a], self.direction[b]
+        left = np.abs(self.leave_chainage[a] - self.chainage[a])
+        entered = np.abs(self.chainage[b] - self.enter_chainage[b])
         first = ~same & (s - self.travelled[a] <= left)
         second = ~same & ~first & (self.travelled[b] - s <= entered)
         r[first], d[first] = self.road[a[first]], leave[first]
@@ -246,32 +250,74 @@ class MapMatcher:
         self._lengths = np.maximum(network.lengths, 1e-9)  # a zero-length road stays an edge
         self._tree = shapely.STRtree(self._lines)
         self._vertices = _Vertices(self._lines)
-        self._start_node, self._end_node, self._graph = self._topology()
+        self._graph = self._topology()
 
     def _topology(self):
-        """Junction of each road's start and end, and the directed graph of road ends."""
-        n = self._lines.size
+        """The junctions along every road and the directed graph between them.
+
+        Road ends within ``node_tolerance`` of each other are one junction, and so is a road end
+        within ``node_tolerance`` of another road's line away from its ends (a T-junction). An
+        edge joins consecutive junctions along a road (both ways unless it is one-way).
+        """
+        n, tol = self._lines.size, self.node_tolerance
         ends = np.concatenate(
             [shapely.get_point(self._lines, 0), shapely.get_point(self._lines, -1)]
         )
-        pairs = shapely.STRtree(ends).query(ends, predicate="dwithin", distance=self.node_tolerance)
+        pairs = shapely.STRtree(ends).query(ends, predicate="dwithin", distance=tol)
         same = coo_matrix((np.ones(pairs.shape[1]), (pairs[0], pairs[1])), shape=(2 * n, 2 * n))
-        n_nodes, node = connected_components(same, directed=False)
-        start, end = node[:n], node[n:]
-        two_way = ~self.network.oneway
-        src = np.concatenate([start, end[two_way]])
-        dst = np.concatenate([end, start[two_way]])
-        weight = np.concatenate([self._lengths, self._lengths[two_way]])
-        # Parallel roads between the same junctions: keep the shortest (a sparse matrix would
+        _, node = connected_components(same, directed=False)
+        end, road = self._tree.query(ends, predicate="dwithin", distance=tol)
+        chain = shapely.line_locate_point(self._lines[road], ends[end])
+        inner = (road != end % n) & (chain > tol) & (chain < self._lengths[road] - tol)
+        on_road = np.concatenate([np.arange(n), np.arange(n), road[inner]])
+        at = np.concatenate([np.zeros(n), self._lengths, chain[inner]])
+        junction = np.concatenate([node[:n], node[n:], node[end[inner]]])
+        order = np.lexsort((at, on_road))
+        on_road, at, junction = on_road[order], at[order], junction[order]
+        # one increasing key over all roads' junctions: chainage plus an offset per road
+        self._road_base = np.concatenate([[0.0], np.cumsum(self._lengths)[:-1]])
+        self._road_base += 2.0 * np.arange(n) + 1.0
+        self._node_key = self._road_base[on_road] + at
+        self._node_chain, self._node_id = at, junction
+        self._road_first = np.searchsorted(on_road, np.arange(n))
+        self._road_last = np.searchsorted(on_road, np.arange(n), side="right") - 1
+        step = on_road[1:] == on_road[:-1]
+        u, v = junction[:-1][step], junction[1:][step]
+        weight = np.maximum(np.diff(at)[step], 1e-9)
+        two_way = ~self.network.oneway[on_road[:-1][step]]
+        src = np.concatenate([u, v[two_way]])
+        dst = np.concatenate([v, u[two_way]])
+        weight = np.concatenate([weight, weight[two_way]])
+        # Parallel edges between the same junctions: keep the shortest (a sparse matrix would
         # add them up).
         order = np.lexsort((weight, dst, src))
         src, dst, weight = src[order], dst[order], weight[order]
         first = np.ones(src.size, dtype=bool)
         first[1:] = (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])
-        graph = coo_matrix(
+        first &= src != dst
+        n_nodes = int(node.max()) + 1
+        return coo_matrix(
             (weight[first], (src[first], dst[first])), shape=(n_nodes, n_nodes)
         ).tocsr()
-        return start, end, graph
+
+    def _exits(self, roads, chain, dirs):
+        """The junctions a state heads for and comes from: indices into the junction arrays.
+
+        Parameters
+        ----------
+        roads, chain, dirs : ndarray, same shape
+            The states' road (a valid one), chainage [m] and direction.
+
+        Returns
+        -------
+        ahead, behind : ndarray of int, same shape
+            The next junction along the road in the direction of travel, and the last one.
+        """
+        key = self._road_base[roads] + chain
+        lo, hi = self._road_first[roads], self._road_last[roads]
+        after = np.clip(np.searchsorted(self._node_key, key, side="left"), lo, hi)
+        before = np.clip(np.searchsorted(self._node_key, key, side="right") - 1, lo, hi)
+        return np.where(dirs > 0, after, before), np.where(dirs > 0, before, after)
 
     def _node_distances(self, nodes):
         """Route distances [m] between junctions ``nodes``, inf beyond ``max_route``."""
@@ -319,23 +365,25 @@ class MapMatcher:
         along : ndarray of bool, shape (m - 1, S, S)
             The route runs along the one road (no junction).
         u_turn : ndarray of bool, shape (m - 1, S, S)
-            The route turns back on the road (on it or at one of its ends).
+            The route turns back on the road (on it or at a junction).
         """
         valid = roads >= 0
         r = np.where(valid, roads, 0)
-        nodes = np.unique(np.concatenate([self._start_node[r[valid]], self._end_node[r[valid]]]))
+        # Leave road a by the junction it heads for, enter road b by the one it comes from.
+        ahead, behind = self._exits(r, chain, dirs)
+        nodes = np.unique(
+            np.concatenate([self._node_id[ahead[valid]], self._node_id[behind[valid]]])
+        )
         local = np.zeros(self._graph.shape[0], dtype=np.int64)
         local[nodes] = np.arange(nodes.size)
         dist_nodes = self._node_distances(nodes)
+        leave = np.abs(self._node_chain[ahead] - chain)[:-1, :, None]
+        enter = np.abs(chain - self._node_chain[behind])[1:, None, :]
+        exit_node = local[self._node_id[ahead]][:-1, :, None]
+        entry_node = local[self._node_id[behind]][1:, None, :]
         ra, rb = r[:-1, :, None], r[1:, None, :]
         ca, cb = chain[:-1, :, None], chain[1:, None, :]
         da, db = dirs[:-1, :, None], dirs[1:, None, :]
-        la, lb = self._lengths[ra], self._lengths[rb]
-        # Leave road a by the end it heads for, enter road b by the end it comes from.
-        leave = np.where(da > 0, la - ca, ca)
-        exit_node = local[np.where(da > 0, self._end_node[ra], self._start_node[ra])]
-        enter = np.where(db > 0, cb, lb - cb)
-        entry_node = local[np.where(db > 0, self._start_node[rb], self._end_node[rb])]
         route = leave + dist_nodes[exit_node, entry_node] + enter
         same = ra == rb
         step = cb - ca
@@ -396,17 +444,32 @@ class MapMatcher:
         road = np.take_along_axis(roads, state, 1)
         chosen_chain = np.take_along_axis(chain, state, 1)
         direction = np.take_along_axis(dirs, state, 1)
-        if m > 1:
-            route, along, _ = self._routes(road, chosen_chain, direction)
-            route, along = route[:, 0, 0], along[:, 0, 0]
-        else:
-            route, along = np.zeros(0), np.zeros(0, dtype=bool)
         return self._assemble(
-            time, x, y, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked, route, along
+            time, x, y, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked
         )
 
-    def _assemble(self, time, x, y, on, road, chain, direction, linked, route, along):
+    def _path(self, road, chain, direction, linked):
+        """Route lengths [m] between consecutive fixes, and where they leave and enter roads.
+
+        Returns the (m - 1,) route lengths and whether each runs along one road, and the (m,)
+        chainages [m] where the route to the next fix leaves the fix's road and where the
+        route from the previous fix entered it (NaN along one road or at a run's ends).
+        """
+        m = road.size
+        leave_at, enter_at = np.full(m, np.nan), np.full(m, np.nan)
+        if m < 2:
+            return np.zeros(0), np.zeros(0, dtype=bool), leave_at, enter_at
+        route, along, _ = self._routes(road[:, None], chain[:, None], direction[:, None])
+        route, along = route[:, 0, 0], along[:, 0, 0]
+        ahead, behind = self._exits(road, chain, direction)
+        across = linked[1:] & ~along
+        leave_at[:-1] = np.where(across, self._node_chain[ahead[:-1]], np.nan)
+        enter_at[1:] = np.where(across, self._node_chain[behind[1:]], np.nan)
+        return route, along, leave_at, enter_at
+
+    def _assemble(self, time, x, y, on, road, chain, direction, linked):
         """The trace of the chosen states: chainage smoothed along each run, offsets, runs."""
+        route, along, leave_at, enter_at = self._path(road, chain, direction, linked)
         run = np.cumsum(~linked) - 1
         step = chain[1:] - chain[:-1]
         # Distance travelled along each run: the signed chainage change along one road
@@ -417,14 +480,9 @@ class MapMatcher:
         smooth = _smooth_runs(time[on], raw, run, self.gps_sigma, self.accel_sigma)
         chosen_road = road
         road, chainage, direction = _across_junctions(
-            road,
-            chain,
-            direction,
-            smooth - raw,
-            self._lengths,
-            linked,
-            np.where(along, np.inf, route),
+            road, chain, direction, smooth - raw, self._lengths, route, leave_at, enter_at
         )
+        _, _, leave_at, enter_at = self._path(road, chainage, direction, linked)
         # The offset from the fix's own projection, onto the road it ends on.
         foot = chain.copy()
         moved = road != chosen_road
@@ -444,40 +502,39 @@ class MapMatcher:
             offset=full(offset, np.nan),
             run=full(run, -1),
             travelled=full(smooth, np.nan),
+            leave_chainage=full(leave_at, np.nan),
+            enter_chainage=full(enter_at, np.nan),
         )
 
 
-def _across_junctions(road, chain, direction, delta, lengths, linked, route):
+def _across_junctions(road, chain, direction, delta, lengths, route, leave_at, enter_at):
     """Each fix moved by its smoothing correction ``delta`` [m] along its run's route.
 
-    A fix whose corrected position lies beyond the end of its road it heads for (or before the
-    end it came from) moves onto the next (previous) fix's road when the two roads meet: the
-    projection of a noisy fix near a junction often picks the wrong one. ``route`` [m] is the
-    route length from each fix to the next across a junction (inf along one road). Returns the
-    fixes' road, chainage and direction.
+    A fix whose corrected position lies past the junction by which the route leaves its road
+    (or before the one by which it entered) moves onto the next (previous) fix's road when the
+    route goes straight from one road to the other there: the projection of a noisy fix near a
+    junction often picks the wrong road. ``route`` [m] is the route length to the next fix,
+    ``leave_at`` and ``enter_at`` [m] the chainages where it leaves and enters roads (NaN along
+    one road). Returns the fixes' road, chainage and direction.
     """
     m = road.size
-    length = lengths[road]
-    ahead = np.where(direction > 0, length - chain, chain)  # to the end it heads for
-    behind = np.where(direction > 0, chain, length - chain)  # from the end it came from
-    nxt = np.minimum(np.arange(m) + 1, m - 1)
-    prv = np.maximum(np.arange(m) - 1, 0)
-    gap_next = np.full(m, np.inf)  # route between the two roads' ends (0: they meet)
-    gap_next[:-1] = np.where(linked[1:], route - ahead[:-1] - behind[1:], np.inf)
+    ahead = direction * (leave_at - chain)  # to the junction the route leaves by
+    behind = direction * (chain - enter_at)  # from the junction it entered by
+    gap_next = np.full(m, np.inf)  # route between the two junctions (0: the same one)
+    gap_next[:-1] = route - ahead[:-1] - behind[1:]
+    gap_next[np.isnan(gap_next)] = np.inf
     gap_prev = np.concatenate([[np.inf], gap_next[:-1]])
-    meet = 1e-3  # [m]: the route is the sum of the two pieces where the roads share a junction
+    meet = 1e-3  # [m]: the route is the sum of the two pieces where they share a junction
     over = (delta > ahead) & (gap_next <= meet)
     under = (-delta > behind) & (gap_prev <= meet) & ~over
     new_road, new_dir = road.copy(), direction.copy()
     moved = chain + direction * delta
-    b = nxt[over]
+    b = np.flatnonzero(over) + 1
     new_road[over], new_dir[over] = road[b], direction[b]
-    entry = np.where(direction[b] > 0, 0.0, lengths[road[b]])
-    moved[over] = entry + direction[b] * (delta[over] - ahead[over])
-    a = prv[under]
+    moved[over] = enter_at[b] + direction[b] * (delta[over] - ahead[over])
+    a = np.flatnonzero(under) - 1
     new_road[under], new_dir[under] = road[a], direction[a]
-    exit_ = np.where(direction[a] > 0, lengths[road[a]], 0.0)
-    moved[under] = exit_ - direction[a] * (-delta[under] - behind[under])
+    moved[under] = leave_at[a] - direction[a] * (-delta[under] - behind[under])
     return new_road, np.clip(moved, 0.0, lengths[new_road]), new_dir
 
 
