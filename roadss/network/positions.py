@@ -6,15 +6,17 @@ channel is the input: over a step in which the speed channel covers du metres, t
 c·du along the heading, the heading turns by kappa·c·du, and the curvature walks at random with
 the distance (a road is made of lines, arcs and clothoids: piecewise-linear curvature). The GPS
 fixes measure (x, y). An iterated extended Kalman filter and Rauch-Tung-Striebel smoother (a
-Gauss-Newton solution of the whole drive, Bell 1994) gives every state and its covariance.
+Gauss-Newton solution of the whole drive, Bell 1994, with a line search on its cost, Sarkka and
+Svensson 2020) gives every state and its covariance.
 
 Why this state, and not the constant-velocity (x, y, vx, vy) model or distance along a path:
 the speed channel measures the speed's magnitude at 100-500 Hz far better than GPS, but nothing
 of its direction. Taken as the input, its integral carries the along-track position between fixes
 exactly, the GPS fixes stay a linear measurement, and the speed-scale error is a state of its own,
 estimated with its uncertainty by the same smoother (in a constant-velocity model the speed is a
-nonlinear measurement |v| and the scale has no place; along a path, the path must be known before
-the positions are). Only the heading enters nonlinearly (cos, sin), which the iterations resolve.
+nonlinear measurement, the velocity's norm, and the scale has no place; along a path, the path
+must be known before the positions are). Only the heading enters nonlinearly (cos, sin), which
+the iterations resolve, starting from the fixes averaged in fives.
 
 The smoother runs on nodes every :data:`NODE_STEP` seconds of the sensors' time (a fix between two
 nodes is measured from the earlier node through the speed channel's distance to the fix); between
@@ -69,7 +71,7 @@ class Positions:
     sigma_along, sigma_across : ndarray [m], shape (n,)
         Standard deviation along and across the heading.
     heading : ndarray [rad], shape (n,)
-        Direction of travel, counter-clockwise from the x (east) axis.
+        Direction of travel, counter-clockwise from the x (east) axis, in (-pi, pi].
     distance : ndarray [m], shape (n,)
         Distance travelled from the first sample: the speed channel's distance times
         ``speed_scale``.
@@ -128,7 +130,8 @@ def fuse_positions(
     speed : array_like [m/s], shape (n,), optional
         The speed channel (>= 0). Default: the track's ``gps_speed`` interpolated to ``time``.
     network : RoadNetwork, optional
-        Project the fixes with :meth:`RoadNetwork.to_metric` (into the network's CRS).
+        Project the fixes with :meth:`~roadss.network.roads.RoadNetwork.to_metric` (into the
+        network's CRS).
     crs : anything pyproj.CRS accepts, optional
         A metric CRS to project to when there is no ``network``; default the UTM zone of the
         fixes (:func:`~roadss.network.roads.utm_crs`).
@@ -191,6 +194,8 @@ def fuse_positions(
             f"track: {int(inside.sum())} fix(es) between {time[0]:g} s and {time[-1]:g} s; at "
             "least 2 are needed"
         )
+    if network is not None and crs is not None:
+        raise ValueError("crs: give a network or a crs, not both (the network's crs is used)")
     if network is not None:
         target = network.crs
         fx, fy = network.to_metric(track.longitude[inside], track.latitude[inside])
@@ -295,7 +300,7 @@ def _at_samples(smoothed, covariance, nodes, u, time) -> dict:
     return {
         "x": xy[:, 0],
         "y": xy[:, 1],
-        "heading": between(psi),
+        "heading": np.angle(np.exp(1j * between(psi))),
         "sigma_along": np.sqrt(between(var_along)),
         "sigma_across": np.sqrt(between(var_across)),
     }
