@@ -2,16 +2,16 @@
 
 A hidden Markov model after Newson & Krumm (2009). The states of a fix are the roads within a
 search radius of it (at most ``max_candidates``, the nearest first), each at the fix's projection
-onto the road. A state's emission is Gaussian in the distance from the fix to the road; a
-transition between the states of consecutive fixes is exponential in
-``|route distance - straight-line distance|``, with the route found on the network's topology
-(roads meeting at shared end points, one-way roads only along their digitisation). Viterbi picks
-the most likely sequence. Candidates, emissions and transitions are computed for all fixes at
+onto the road and in each direction of travel the road allows. A state's emission is Gaussian in
+the distance from the fix to the road; a transition between the states of consecutive fixes is
+exponential in ``|route distance - straight-line distance|``, with the route found on the
+network's topology (junctions where road ends meet each other or another road's line, one-way
+roads only along their digitisation); turning back on a road costs a fixed penalty. Viterbi
+picks the most likely sequence. Candidates, emissions and transitions are computed for all fixes at
 once with shapely 2's vectorised functions and ``(n, K, K)`` arrays; only the Viterbi recursion
 is a compiled loop over the fixes.
 
-The direction of travel is read from the chainage change between matched fixes (or from the road
-end the route leaves or enters by), and the chainage is smoothed along each matched run: the
+The direction of travel is the chosen state's, and the chainage is smoothed along each run: the
 distance travelled is a smooth function of time, the projection of a noisy fix is not. The
 smoothing is a discrete smoothing spline (a Whittaker smoother: squared residuals over
 ``gps_sigma`` plus squared accelerations over ``accel_sigma``), solved as one banded system.
@@ -186,7 +186,7 @@ class MatchedTrace:
 class MapMatcher:
     """A hidden Markov map matcher over a road network (Newson & Krumm 2009).
 
-    Building it indexes the roads (an STR tree) and their topology (a graph of road ends, one-way
+    Building it indexes the roads (an STR tree) and their topology (a graph of junctions, one-way
     roads directed); :meth:`match` then matches any number of traces.
 
     Parameters
@@ -208,7 +208,7 @@ class MapMatcher:
     max_gap : float [s]
         Longest time between consecutive fixes within one run.
     node_tolerance : float [m]
-        Road ends closer than this are one junction.
+        Road ends closer than this to each other, or to another road's line, are one junction.
     accel_sigma : float [m/s^2]
         Scale of the vehicle's acceleration in the chainage smoothing (larger follows the fixes
         more closely).
