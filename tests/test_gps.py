@@ -106,6 +106,18 @@ def test_parquet_log_through_a_channel_map_with_units(tmp_path):
     np.testing.assert_allclose(track.gps_speed, fixes["gps_speed"], rtol=1e-13)
 
 
+def test_csv_log_through_a_channel_map(tmp_path):
+    fixes = _fixes(4)
+    frame = pd.DataFrame(
+        {"t_s": fixes["time"], "Lat": fixes["latitude"], "Lon": fixes["longitude"]}
+    )
+    frame.to_csv(tmp_path / "log.csv", index=False, float_format="%.12g")
+    channels = ChannelMap({"time": "t_s", "latitude": "Lat", "longitude": "Lon"}, {})
+    track = read_gps(tmp_path / "log.csv", channels)
+    np.testing.assert_allclose(track.latitude, fixes["latitude"], rtol=1e-11)
+    np.testing.assert_allclose(track.time, fixes["time"], rtol=0, atol=1e-9)
+
+
 def test_mdf4_log_with_its_own_names(tmp_path):
     from asammdf import MDF, Signal
 

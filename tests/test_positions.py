@@ -200,13 +200,19 @@ def test_the_network_sets_the_crs():
         ({"crs": "EPSG:4326"}, "crs: expected a projected"),
         ({"time_shift": 1e4}, r"track: 0 fix\(es\) between"),
         ({"gps_sigma": -1.0}, "gps_sigma: expected values > 0"),
+        ({"network": True}, "crs: give a network or a crs, not both"),
+        ({"curvature_noise": "high"}, "curvature_noise: expected a rate > 0 or 'auto'"),
     ],
 )
 def test_bad_input(change, match):
     track, t, speed, _ = _drive(0, 100.0, duration=60.0)
     kwargs = {"crs": change.get("crs", CRS)}
-    if "gps_sigma" in change:
-        kwargs["gps_sigma"] = change["gps_sigma"]
+    for name in ("gps_sigma", "curvature_noise"):
+        if name in change:
+            kwargs[name] = change[name]
+    if "network" in change:
+        line = shapely.LineString([(500000.0, 5800000.0), (501000.0, 5800000.0)])
+        kwargs["network"] = RoadNetwork(("r",), (line,), np.array([False]), (None,), CRS)
     if change.get("no_gps_speed"):
         track = GpsTrack(track.time, track.latitude, track.longitude)
     speed = change.get("speed", speed)
