@@ -131,7 +131,7 @@ def point_at(network, road, chainage) -> tuple[np.ndarray, np.ndarray]:
     return shapely.get_x(points), shapely.get_y(points)
 
 
-def segments(network, length) -> geopandas.GeoDataFrame:
+def segments(network, length):
     """Every road cut into segments of ``length`` from its start.
 
     The last piece of a road is merged into the segment before it when it is shorter than half
