@@ -9,6 +9,7 @@ from roadss.cli.options import (
     positive_float,
     print_identified,
     read_sensors,
+    sensor_options,
     vehicle,
     vehicle_option,
     warn_data,
@@ -103,29 +104,12 @@ def add_parser(subparsers) -> None:
         "DIR/profile_distance.csv, DIR/summary.json, DIR/profile.erd and DIR/report.png, on the "
         "input's time base.",
     )
-    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
-    p.add_argument(
-        "--channels",
-        metavar="MAP",
-        default=None,
-        help="channel map (TOML): which log channel is body_acc, defl_fl, ..., speed, and units",
-    )
-    p.add_argument(
-        "--fs",
-        type=positive_float,
-        default=None,
-        help="rate of a log's common time base, Hz (default: its slowest measured channel's)",
-    )
+    sensor_options(p)
     p.add_argument(
         "--format",
         choices=("csv", "parquet"),
         default="csv",
         help="format of profile and profile_distance (default csv)",
-    )
-    p.add_argument(
-        "--speed",
-        type=positive_float,
-        help="constant vehicle speed in m/s (default: the file's speed channel; this overrides it)",
     )
     p.add_argument(
         "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"

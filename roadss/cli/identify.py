@@ -5,9 +5,9 @@ from __future__ import annotations
 import roadss.road
 from roadss.cli.options import (
     UNITS,
-    positive_float,
     print_identified,
     read_sensors,
+    sensor_options,
     vehicle,
     vehicle_option,
     warn_data,
@@ -73,16 +73,7 @@ def add_parser(subparsers) -> None:
         "log-likelihood, iterations, converged). Use the file on other drives with roadss "
         "estimate --vehicle OUT --identify none.",
     )
-    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
-    p.add_argument("--channels", metavar="MAP", default=None, help="a log's channel map (TOML)")
-    p.add_argument(
-        "--fs", type=positive_float, default=None, help="rate of a log's common time base, Hz"
-    )
-    p.add_argument(
-        "--speed",
-        type=positive_float,
-        help="constant vehicle speed in m/s (default: the file's speed channel)",
-    )
+    sensor_options(p)
     p.add_argument(
         "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
     )

@@ -27,6 +27,7 @@ __all__ = [
     "profile_options",
     "read_profile_args",
     "read_sensors",
+    "sensor_options",
     "vehicle",
     "vehicle_option",
     "vehicle_params",
@@ -341,6 +342,35 @@ def warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
             f"the PSD falls with waviness {waviness:.2f}, far from ISO 8608's 2: the class "
             "describes random roads, and this profile may not be one (a sine, a step?)"
         )
+
+
+def sensor_options(p) -> None:
+    """Add a drive's file and what :func:`read_sensors` reads it with: ``--channels``,
+    ``--fs``, ``--speed``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    """
+    p.add_argument("sensors", help="sensor CSV, or a vehicle log (.mf4, .mdf, .parquet, .csv)")
+    p.add_argument(
+        "--channels",
+        metavar="MAP",
+        default=None,
+        help="channel map (TOML): which log channel is body_acc, defl_fl, ..., speed, and units",
+    )
+    p.add_argument(
+        "--fs",
+        type=positive_float,
+        default=None,
+        help="rate of a log's common time base, Hz (default: its slowest measured channel's)",
+    )
+    p.add_argument(
+        "--speed",
+        type=positive_float,
+        help="constant vehicle speed in m/s (default: the file's speed channel; this overrides it)",
+    )
 
 
 def read_sensors(args):
