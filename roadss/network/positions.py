@@ -142,9 +142,10 @@ def fuse_positions(
     curvature_noise : float [1/m^3] or "auto"
         Rate of the curvature's random walk: its variance grows by this much per metre. With
         ``"auto"``, the value of :data:`CURVATURE_NOISES` under which the fixes are most likely
-        (the innovations' likelihood, among the values whose iterations converge): small on
-        rural roads and highways (1e-7: curvature changes of 0.003 1/m per 100 m, a 300 m
-        radius), large in towns (1e-6 and more: junction turns).
+        (the innovations' likelihood, among the values whose iterations converge; searched
+        upwards until the likelihood falls): small on rural roads and highways (1e-7:
+        curvature changes of 0.003 1/m per 100 m, a 300 m radius), large in towns (1e-6 and
+        more: junction turns).
     heading_noise : float [rad^2/m]
         Rate of the heading's own random walk (lane changes, slip) per metre.
 
@@ -239,6 +240,8 @@ def fuse_positions(
         )
         if best is None or (run[3], run[2]) > (best[0][3], best[0][2]):  # converged first
             best = run, value
+        elif run[3] and best[0][3]:
+            break  # past the likelihood's peak
         start = best[0][0]  # the next value starts from the likeliest solution so far
     (smoothed, covariance, _, converged), chosen = best
     if not converged:
