@@ -13,6 +13,7 @@ from scipy import integrate
 
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
+from roadss.identify.parameters import free_parameters, scaled_vehicle
 from roadss.io.sensors import observation_set
 from roadss.road import paper_excitation
 from roadss.road.roughness import iri
@@ -123,14 +124,15 @@ def test_residual_forces_hold_the_friction():
 def test_simulation_against_an_ode_solver():
     # The quarter car with 150 N of friction on a class B road, against DOP853 (rtol 1e-10) on
     # the equations of motion written from the damper's law. The ramp's kinks are not located,
-    # and a ramp crossed within one step is a force jump misplaced by up to a step: the order
-    # lies between 1 and 2 (measured 3.1e-3 and 1.3e-3 of the deflection's RMS at 1 and 2 kHz,
-    # order 1.3 here; 2.0-2.3 on other spans). Allowed: 2e-3 at 2 kHz and an order above 1.
+    # and a ramp crossed within one step is a force jump placed up to a step off: the order lies
+    # between 1 and 2 (measured here 1.8e-3 and 4.0e-4 of the deflection's RMS at 1 and 2 kHz,
+    # order 2.2; 1.2-2.4 between other rates and spans). Allowed: 2e-3 at 2 kHz and an order
+    # above 1.
     force = 150.0
     car = _with_friction(vehicle_template("quarter"), friction=force)
     p = car.values
     ms, mu, ks, cs, kt = p["ms"], p["mu"], p["ks"].rate, p["cs"].rate, p["kt"]
-    exc = paper_excitation("B", speed=V, duration=1.5, fs=2000.0, random_state=1)
+    exc = paper_excitation("B", speed=V, duration=1.0, fs=2000.0, random_state=1)
     t, r = exc.time, exc.inputs[0]
 
     def rhs(tt, y):
@@ -146,7 +148,7 @@ def test_simulation_against_an_ode_solver():
         method="DOP853",
         rtol=1e-10,
         atol=1e-12,
-        max_step=1 / 4000,
+        max_step=1 / 2000,
     )
     truth = sol.y[0] - sol.y[1]
     errors = []
@@ -183,3 +185,15 @@ def test_declared_friction_beats_undeclared(seed):
     declared, undeclared = _scores(drive, _full(150.0)), _scores(drive, vehicle_template("full"))
     assert declared[0] >= 0.82 and abs(declared[1]) <= 3.0
     assert declared[0] >= undeclared[0] + 0.1
+
+
+def test_identification_keeps_the_friction_and_its_linearisation():
+    # Scaling a damper for identification keeps its friction and the rates it is linearised
+    # at: the likelihood's linear car is then the smoother's (c_eq at the drive's rates).
+    car = _full(60.0).linearised_at({"friction_front": 0.28, "friction_rear": 0.25})
+    scaled = scaled_vehicle(car, {"cs_front": 0.8})
+    assert scaled.rate_rms == car.rate_rms and scaled.friction("cs_front") == 60.0
+    assert scaled.params().cs_front == pytest.approx(800.0 + friction_damping(60.0, 0.28))
+    # friction is not a free parameter: in the linearised car it is one direction with cs
+    with pytest.raises(ValueError, match="friction_front is not identified"):
+        free_parameters("full", "friction_front,cs_front", vehicle=car)

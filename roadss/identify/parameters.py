@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 
 from roadss.vehicle.characteristics import Bilinear
-from roadss.vehicle.files import PARAM_CLASSES, Vehicle
+from roadss.vehicle.files import PARAM_CLASSES
 
 __all__ = [
     "BOUNDS",
@@ -97,6 +97,12 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
     dampers = [f"{n}_ratio" for n in dynamic if n.startswith("cs")]
     tyres = [n for n in _fields(model) if n in TYRE_DAMPING]
     for name in names:
+        if name.startswith("friction"):
+            raise ValueError(
+                f"{name} is not identified: the linearised car holds damper friction only as "
+                "damping, with the damper's rate (one direction for both); declare it in the "
+                "vehicle file (own_vehicle.rst, Damper friction)"
+            )
         if name in tyres:
             if vehicle is None or not vehicle.values[name] > 0:
                 raise ValueError(
@@ -143,7 +149,8 @@ def scaled_vehicle(vehicle, factors: dict):
     Returns
     -------
     Vehicle
-        The scaled car.
+        The scaled car (its friction linearised at the same rates,
+        :meth:`~roadss.vehicle.files.Vehicle.linearised_at`).
     """
     values = dict(vehicle.values)
     for name, factor in factors.items():
@@ -156,4 +163,4 @@ def scaled_vehicle(vehicle, factors: dict):
         for target in targets:
             value = values[target]
             values[target] = value * factor if isinstance(value, float) else value.scaled(factor)
-    return Vehicle(vehicle.model, values)
+    return dataclasses.replace(vehicle, values=values)
