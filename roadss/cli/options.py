@@ -112,8 +112,7 @@ def positive_float(text):
 
 
 def profile_options(p) -> None:
-    """Add a profile file and its ``--column``, ``--units``, ``--distance-units``, ``--speed``,
-    ``--resample``.
+    """Add a profile file and the options that read it (column, units, speed, resampling).
 
     Parameters
     ----------
@@ -305,8 +304,7 @@ def print_modes(name, result) -> None:
 
 
 def print_identified(summary) -> None:
-    """Print one line per identified parameter: prior, value, standard error (and the road
-    level's ISO class).
+    """Print one line per identified parameter: prior, value, standard error, road class.
 
     Parameters
     ----------
@@ -345,8 +343,7 @@ def warn_implausible_profile(gd_n0=None, waviness=None, iri=None) -> None:
 
 
 def sensor_options(p) -> None:
-    """Add a drive's file and what :func:`read_sensors` reads it with: ``--channels``,
-    ``--fs``, ``--speed``.
+    """Add a drive's file and what :func:`read_sensors` reads it with (map, rate, speed).
 
     Parameters
     ----------
