@@ -265,7 +265,9 @@ class MapMatcher:
         )
         pairs = shapely.STRtree(ends).query(ends, predicate="dwithin", distance=tol)
         same = coo_matrix((np.ones(pairs.shape[1]), (pairs[0], pairs[1])), shape=(2 * n, 2 * n))
-        _, node = connected_components(same, directed=False)
+        n_nodes, node = connected_components(same, directed=False)
+        self._node_xy = np.zeros((n_nodes, 2))
+        self._node_xy[node] = shapely.get_coordinates(ends)
         end, road = self._tree.query(ends, predicate="dwithin", distance=tol)
         chain = shapely.line_locate_point(self._lines[road], ends[end])
         inner = (road != end % n) & (chain > tol) & (chain < self._lengths[road] - tol)
@@ -295,7 +297,6 @@ class MapMatcher:
         first = np.ones(src.size, dtype=bool)
         first[1:] = (src[1:] != src[:-1]) | (dst[1:] != dst[:-1])
         first &= src != dst
-        n_nodes = int(node.max()) + 1
         return coo_matrix(
             (weight[first], (src[first], dst[first])), shape=(n_nodes, n_nodes)
         ).tocsr()
@@ -320,11 +321,21 @@ class MapMatcher:
         return np.where(dirs > 0, after, before), np.where(dirs > 0, before, after)
 
     def _node_distances(self, nodes):
-        """Route distances [m] between junctions ``nodes``, inf beyond ``max_route``."""
-        batch = max(1, _DIJKSTRA_CELLS // self._graph.shape[0])
+        """Route distances [m] between junctions ``nodes``, inf beyond ``max_route``.
+
+        A route no longer than ``max_route`` stays within that distance of its start, so the
+        search runs on the junctions within ``max_route`` of the box around ``nodes``.
+        """
+        xy = self._node_xy  # one road end's point per junction: within node_tolerance of it
+        margin = self.max_route + self.node_tolerance
+        lo, hi = xy[nodes].min(axis=0) - margin, xy[nodes].max(axis=0) + margin
+        near = np.flatnonzero(np.all((xy >= lo) & (xy <= hi), axis=1))
+        graph = self._graph[near][:, near]
+        local = np.searchsorted(near, nodes)
+        batch = max(1, _DIJKSTRA_CELLS // near.size)
         rows = [
-            dijkstra(self._graph, indices=nodes[k : k + batch], limit=self.max_route)[:, nodes]
-            for k in range(0, nodes.size, batch)
+            dijkstra(graph, indices=local[k : k + batch], limit=self.max_route)[:, local]
+            for k in range(0, local.size, batch)
         ]
         return np.concatenate(rows, axis=0)
 
