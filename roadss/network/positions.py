@@ -224,7 +224,8 @@ def fuse_positions(
     du_fix = np.interp(t_fix, time, u) - u[nodes[node_of_fix]]
     candidates = CURVATURE_NOISES if isinstance(curvature_noise, str) else (curvature_noise,)
     start = _nominal(fixes, du_fix + u[nodes[node_of_fix]], u[nodes])
-    prior = start[0].copy(), np.diag([50.0**2, 50.0**2, 0.5**2, 0.02**2, 0.1**2])
+    # a broad prior: the first fix's region and heading, a straight road, a scale of 1 +- 10 %
+    prior = start[0] * [1, 1, 1, 0, 0] + [0, 0, 0, 0, 1], np.diag([50.0, 50.0, 0.5, 0.02, 0.1]) ** 2
     best = None
     for value in candidates:
         run = _smooth(
