@@ -11,6 +11,7 @@ import pyproj
 import pytest
 import shapely
 
+from roadss.network import matching
 from roadss.network.matching import MapMatcher, MatchedTrace
 from roadss.network.roads import RoadNetwork
 
@@ -408,3 +409,17 @@ def test_roads_joining_another_between_its_ends(seed):
     right, rms, _ = trace_scores(network, trace, road, direction, chain)
     assert right >= 0.995, right  # the target
     assert rms <= 2.0, rms  # the target
+
+
+def test_blocks_do_not_change_the_match(grid, monkeypatch):
+    # a second formulation: the transitions computed in blocks of 37 fixes (the Viterbi scores
+    # carried across) give the same trace as in one block
+    network, matcher = grid
+    rng = np.random.default_rng(4)
+    t, x, y, *_ = drive(network, random_route(network, 30, rng), rng)
+    whole = matcher.match(t, x, y)
+    monkeypatch.setattr(matching, "_CHUNK", 37)
+    blocks = matcher.match(t, x, y)
+    np.testing.assert_array_equal(blocks.road, whole.road)
+    np.testing.assert_array_equal(blocks.direction, whole.direction)
+    np.testing.assert_allclose(blocks.chainage, whole.chainage, rtol=0, atol=1e-9)

@@ -470,8 +470,11 @@ class MapMatcher:
         leave_at, enter_at = np.full(m, np.nan), np.full(m, np.nan)
         if m < 2:
             return np.zeros(0), np.zeros(0, dtype=bool), leave_at, enter_at
-        route, along, _ = self._routes(road[:, None], chain[:, None], direction[:, None])
-        route, along = route[:, 0, 0], along[:, 0, 0]
+        route, along = np.empty(m - 1), np.empty(m - 1, dtype=bool)
+        for lo in range(0, m - 1, _CHUNK):  # blocks bound the junction distance table
+            hi = min(m, lo + _CHUNK + 1)
+            r, a, _ = self._routes(road[lo:hi, None], chain[lo:hi, None], direction[lo:hi, None])
+            route[lo : hi - 1], along[lo : hi - 1] = r[:, 0, 0], a[:, 0, 0]
         ahead, behind = self._exits(road, chain, direction)
         across = linked[1:] & ~along
         leave_at[:-1] = np.where(across, self._node_chain[ahead[:-1]], np.nan)
