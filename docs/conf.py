@@ -43,6 +43,7 @@ suppress_warnings = ["config.cache"]
 nitpick_ignore_regex = [
     (r"py:.*", r"(numpy|np|matplotlib|control|pathlib|dataclasses|pandas|sklearn|scipy)\..*"),
     (r"py:.*", r"threadpoolctl\..*"),
+    (r"py:.*", r"(pyproj|shapely|geopandas|pyogrio)\..*"),
 ]
 
 
