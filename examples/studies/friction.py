@@ -12,7 +12,10 @@ same drives of the car without friction as the baseline. The full-car RTS smooth
 - ``equivalent``: the linear car whose dampers hold the friction's equivalent damping at the
   drive's rms deflection rates (:meth:`~roadss.filter.road_smoother.RoadSmoother.equivalent_car`)
   and no residual-force passes: what the statistical linearisation alone gives;
-- ``baseline``: the car without friction on its own drive.
+- ``baseline``: the car without friction on its own drive;
+- ``declared-tanh``: declared as above, on a drive of a car whose friction is
+  F_c tanh(v / v_e) instead of the ramp (its dampers a dense table of c v + F_c tanh(v / v_e)):
+  how much the estimate depends on the law's shape inside the ramp.
 
 Per row: band MAC per wheel over 1-50 m wavelengths and the IRI error [%] of each front
 track against the true road's.
@@ -35,6 +38,7 @@ from roadss.filter.road_smoother import RoadSmoother
 from roadss.io.sensors import observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
+from roadss.vehicle.characteristics import FRICTION_VELOCITY, Table
 from roadss.vehicle.files import linear_vehicle, vehicle_template
 
 FS, SPEED, DURATION, SNR = 500.0, 20.0, 60.0, 20.0
@@ -53,6 +57,18 @@ def friction_car(force):
     )
 
 
+def tanh_car(force):
+    """The paper's full car whose dampers are tables of c v + F_c tanh(v / v_e)."""
+    car = vehicle_template("full")
+    fine = np.linspace(0.0, 4 * FRICTION_VELOCITY, 41)
+    pos = np.unique(np.concatenate([fine, [0.03, 0.05, 0.1, 0.3, 1.0, 3.0]]))
+    v = np.concatenate([-pos[::-1], pos[1:]])
+    damper = Table(
+        tuple(v), tuple(force * np.tanh(v / FRICTION_VELOCITY) + car.params().cs_front * v)
+    )
+    return dataclasses.replace(car, values={**car.values, "cs_front": damper, "cs_rear": damper})
+
+
 def band_mac(truth, road):
     """Band MAC per wheel over 1-50 m wavelengths, means removed."""
     truth = truth - truth.mean(axis=1, keepdims=True)
@@ -67,7 +83,7 @@ def iri_error(truth, road):
 
 
 def rows(seed):
-    """The rows of one seed: every case, declared, undeclared and baseline."""
+    """The rows of one seed: every case, each way of telling the car."""
     out = []
     for name, road_class, force in CASES:
         car = friction_car(force)
@@ -90,6 +106,12 @@ def rows(seed):
                 plain, road_class, seed, speed=SPEED, duration=DURATION, fs=FS, snr_db=SNR
             ),
             plain,
+        )
+        drives["declared-tanh"] = (
+            simulate_drive(
+                tanh_car(force), road_class, seed, speed=SPEED, duration=DURATION, fs=FS, snr_db=SNR
+            ),
+            car,
         )
         for how, (drive, told) in drives.items():
             obs = observation_set(drive.sensors, "full")
