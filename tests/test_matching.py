@@ -423,3 +423,18 @@ def test_blocks_do_not_change_the_match(grid, monkeypatch):
     np.testing.assert_array_equal(blocks.road, whole.road)
     np.testing.assert_array_equal(blocks.direction, whole.direction)
     np.testing.assert_allclose(blocks.chainage, whole.chainage, rtol=0, atol=1e-9)
+
+
+def test_sigma_per_fix(grid):
+    # a second formulation: gps_sigma for every fix given as an array is the default itself
+    network, matcher = grid
+    rng = np.random.default_rng(5)
+    t, x, y, *_ = drive(network, random_route(network, 20, rng), rng)
+    default = matcher.match(t, x, y)
+    given = matcher.match(t, x, y, sigma=np.full(t.size, SIGMA))
+    np.testing.assert_array_equal(given.road, default.road)
+    np.testing.assert_array_equal(given.chainage, default.chainage)
+    with pytest.raises(ValueError, match=r"sigma: expected one value per fix, shape \(3,\)"):
+        matcher.match([0.0, 1.0, 2.0], [0.0, 1.0, 2.0], [0.0] * 3, sigma=[1.0, 2.0])
+    with pytest.raises(ValueError, match="sigma: expected finite values > 0"):
+        matcher.match([0.0, 1.0], [0.0, 1.0], [0.0, 0.0], sigma=[1.0, -2.0])

@@ -407,7 +407,7 @@ class MapMatcher:
         usable = valid[:-1, :, None] & valid[1:, None, :]
         return np.where(usable, route, np.inf), along & usable, u_turn & usable
 
-    def match(self, time, x, y) -> MatchedTrace:
+    def match(self, time, x, y, sigma=None) -> MatchedTrace:
         """Match one trace of GPS fixes to the network.
 
         Parameters
@@ -417,6 +417,10 @@ class MapMatcher:
         x, y : array_like [m], shape (n,)
             The fixes' easting and northing in the network's CRS (see
             :meth:`~roadss.network.roads.RoadNetwork.to_metric`).
+        sigma : array_like [m], shape (n,), optional
+            Each fix's position error per axis (e.g. ``Positions.sigma`` of
+            :func:`~roadss.network.positions.fuse_positions`), in the emission and the chainage
+            smoothing; ``gps_sigma`` for every fix when None.
 
         Returns
         -------
@@ -424,6 +428,7 @@ class MapMatcher:
             Each fix's road, direction, chainage and offset, with the counts.
         """
         time, x, y = _check_trace(time, x, y)
+        sigma = _check_sigma(sigma, time.size, self.gps_sigma)
         roads, chain, dists = self._candidates(x, y)
         on = np.flatnonzero(roads[:, 0] >= 0)
         # A fix off the network ends the run it interrupts, as does a long gap in time.
@@ -436,7 +441,7 @@ class MapMatcher:
         m, n_states = roads.shape
         dirs = np.tile(np.array([1, -1], dtype=np.int8), (m, n_states // 2))
         roads = np.where((dirs < 0) & self.network.oneway[np.maximum(roads, 0)], -1, roads)
-        emission = np.where(roads >= 0, -0.5 * (dists / self.gps_sigma) ** 2, -np.inf)
+        emission = np.where(roads >= 0, -0.5 * (dists / sigma[on, None]) ** 2, -np.inf)
         straight = np.hypot(np.diff(x[on]), np.diff(y[on]))
         back = np.zeros((m, n_states), dtype=np.int64)
         scores = np.zeros((m, n_states))
@@ -456,7 +461,7 @@ class MapMatcher:
         chosen_chain = np.take_along_axis(chain, state, 1)
         direction = np.take_along_axis(dirs, state, 1)
         return self._assemble(
-            time, x, y, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked
+            time, x, y, sigma, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked
         )
 
     def _path(self, road, chain, direction, linked):
@@ -481,7 +486,7 @@ class MapMatcher:
         enter_at[1:] = np.where(across, self._node_chain[behind[1:]], np.nan)
         return route, along, leave_at, enter_at
 
-    def _assemble(self, time, x, y, on, road, chain, direction, linked):
+    def _assemble(self, time, x, y, sigma, on, road, chain, direction, linked):
         """The trace of the chosen states: chainage smoothed along each run, offsets, runs."""
         route, along, leave_at, enter_at = self._path(road, chain, direction, linked)
         run = np.cumsum(~linked) - 1
@@ -491,7 +496,7 @@ class MapMatcher:
         ds = np.where(linked[1:], np.where(along, direction[1:] * step, route), 0.0)
         raw = np.concatenate([[0.0], np.cumsum(ds)])
         raw = raw - raw[np.searchsorted(run, run)]
-        smooth = _smooth_runs(time[on], raw, run, self.gps_sigma, self.accel_sigma)
+        smooth = _smooth_runs(time[on], raw, run, sigma[on], self.accel_sigma)
         chosen_road = road
         road, chainage, direction = _across_junctions(
             road, chain, direction, smooth - raw, self._lengths, route, leave_at, enter_at
@@ -589,6 +594,21 @@ def _check_trace(time, x, y):
     return time, x, y
 
 
+def _check_sigma(sigma, n, default):
+    """Each fix's position error [m], shape (n,): ``default`` for all when ``sigma`` is None."""
+    if sigma is None:
+        return np.full(n, default)
+    try:
+        arr = np.asarray(sigma, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"sigma: expected a numeric array, got {sigma!r:.60}") from None
+    if arr.shape != (n,):
+        raise ValueError(f"sigma: expected one value per fix, shape ({n},), got {arr.shape}")
+    if not np.all(np.isfinite(arr) & (arr > 0)):
+        raise ValueError("sigma: expected finite values > 0 [m]")
+    return arr
+
+
 def _fill_within_runs(direction, run):
     """Zeros replaced by the previous non-zero value of the same run, else by the next one."""
     return _fill_forward(_fill_forward(direction, run)[::-1], run[::-1])[::-1]
@@ -606,6 +626,8 @@ def _fill_forward(values, run):
 
 def _smooth_runs(t, s, run, sigma, accel_sigma):
     """Whittaker smoother of the distance travelled ``s`` [m] at times ``t`` [s], per run.
+
+    ``sigma`` [m] is each fix's error (shape of ``s``).
 
     Minimises sum((u - s) / sigma)^2 + sum(a / accel_sigma)^2 with ``a`` the second divided
     difference of u (the acceleration) over each three consecutive fixes of a run.
