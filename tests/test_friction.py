@@ -197,3 +197,21 @@ def test_identification_keeps_the_friction_and_its_linearisation():
     # friction is not a free parameter: in the linearised car it is one direction with cs
     with pytest.raises(ValueError, match="friction_front is not identified"):
         free_parameters("full", "friction_front,cs_front", vehicle=car)
+
+
+def test_identifying_a_car_with_friction_takes_the_drive_s_rates():
+    # With friction linearised at a file's nominal 0.1 m/s instead of the drive's rates (0.28
+    # m/s on class C), identify="all" bent the dampers: band MAC 0.978, IRI -4.4 % on seed 1.
+    # Required: band MAC >= 0.99 per wheel (the real-car target for an identified car); IRI
+    # within 3 %, not the target's 2 %: identify="all" on this drive reads +1.0 ... +2.5 % on
+    # two seeds even with the friction known (the likelihood's bias, docs/identify_vehicle.rst).
+    car = _full(60.0)
+    drive = simulate_drive(car, "C", 1, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    est = KalmanRoadEstimator("full", vehicle=car, identify="all").fit(obs, V)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = est.road_ - est.road_.mean(axis=1, keepdims=True)
+    assert np.min(mac(band_limit(truth, FS, V), band_limit(road, FS, V))) >= 0.99
+    dx = V / FS
+    for i in (0, 1):
+        assert abs(iri(est.road_[i], dx).iri / iri(drive.roads[i], dx).iri - 1) <= 0.03

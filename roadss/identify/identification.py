@@ -158,6 +158,8 @@ def identify_vehicle(
     # the nonlinear car's road smoother with its defaults, at the round's car and road level
     smoother = RoadSmoother(model, n_low=n_low)
     record = smoother.record(observations, speed, noise_floor_rel)
+    # friction linearised at the drive's own deflection rates, not a file's nominal rate
+    vehicle = car = smoother.equivalent_car(vehicle, record.detrended, record.names, record.fs)
     for _ in range(int(nonlinear_rounds)):
         # the measurements the current car's linearised model explains, then the car again
         smoothed = smoother.smooth(record, car, gd, auto=False)
