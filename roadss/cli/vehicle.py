@@ -20,10 +20,18 @@ def _template(args) -> int:
 
 def _check(args) -> int:
     """Validate a vehicle file and print the modes of its linearised car."""
+    from roadss.vehicle.characteristics import FRICTION_RMS  # heavy: loads NumPy
+
     vehicle = roadss.vehicle.read_vehicle(args.file)
     kind = (
         "linear" if vehicle.linear else "nonlinear springs or dampers; modes of the linearised car"
     )
+    friction = [k for k, v in vehicle.values.items() if k.startswith("friction") and v]
+    if friction:
+        kind += (
+            f", its damper friction as equivalent damping at a {FRICTION_RMS:g} m/s rms "
+            "deflection rate (an estimate takes the drive's own)"
+        )
     print(f"{args.file}: a valid {vehicle.model} car ({kind})")
     model = roadss.vehicle.build_model(vehicle.model, vehicle.params())
     modes = roadss.vehicle.modal_analysis(model)
