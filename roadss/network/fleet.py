@@ -1,0 +1,927 @@
+"""A simulated fleet with a known answer: a network, its true profiles and IRI, cars, drives.
+
+:func:`simulate_fleet` writes a folder that holds everything a network survey has (the roads, the
+cars' vehicle files, the drives' sensor CSVs with GPS columns, a manifest of the drives) and
+everything it is meant to find (each road's true profile per direction, wheel track and period;
+each segment's true IRI; each drive's true route). :func:`synthetic_network` makes a network of a
+given length when the user brings none.
+
+The truth, as generated:
+
+- **Profiles.** Each road and direction of travel (a lane) has its own left and right wheel track
+  on a grid of ``dx`` in chainage. A unit Gaussian ISO 8608 profile is drawn for each track by
+  spectral synthesis (:func:`roadss.road.iso8608.generate_spectral`, Rayleigh amplitudes, above
+  0.011 cycles/m); the right track's spectrum is ``rho U_left + sqrt(1 - rho^2) U_other`` with
+  ``rho(n) = exp(-(n B / 0.26)^1.34)`` (B the track spacing), so each track keeps the ISO PSD and
+  the squared coherence is ``rho^2``: 0.9 at 0.02 cycles/m and 0.4 at 0.1 for B = 1.45 m, the
+  coherences of an isotropic surface (a fit to those two values, not the isotropic model itself).
+- **Classes.** Each lane is cut into sections of ``section_length`` metres, each of a class drawn
+  from ``classes``; both tracks are multiplied by ``sqrt(Gd(n0))`` of the section's class, the
+  logarithm of the multiplier blended over ``TRANSITION`` metres at each section boundary (a
+  Hann window).
+- **Deterioration.** Between consecutive periods each section deteriorates with probability
+  ``deterioration``: its elevations (both tracks) are multiplied by a factor drawn from
+  ``deterioration_factor``, blended like the classes, and the factors of successive periods
+  multiply. IRI is positively homogeneous in the profile, so a section's IRI rises by its
+  factor, up to the blended ends and the golden car's memory of the section before.
+- **Junctions.** A linear trend is taken out of every track of every period so that it is 0 at
+  both ends of its road: where roads meet, every track is at 0, and the road under the wheels is
+  continuous across a junction. IRI does not change under a linear trend (the golden car's
+  response to a constant slope, started from it, is 0).
+- **IRI.** Each segment's IRI (:func:`roadss.network.referencing.segments`) is the golden car's
+  continuous run over the whole lane in its direction of travel (:func:`roadss.road.iri`, from
+  the lane's start), cut at the segment: the run over the lane up to the segment's end less the
+  run up to its start (the run is causal, so a prefix's run is the whole run's start). MRI is the
+  mean of the two tracks' IRI, HRI the IRI of their mean.
+
+The drives: a random walk over the junctions (road ends within ``JUNCTION_TOLERANCE`` of each
+other; a one-way road only along its digitisation; no U-turn but at a dead end) of a length drawn
+from ``route_km``; a cruise speed per road drawn from ``speed_range``, slowing at some junctions
+and stopping at others, with limited acceleration and braking. A stop is a creep at
+:data:`CREEP_SPEED` for a few seconds: the sensor schema needs a speed > 0. The rear axle starts at
+the route's start and the front axle a wheelbase ahead; each wheel reads its track at its own
+chainage, on the road it is on. The car is simulated from rest at a rate of at least
+:data:`~roadss.simulation.drives.INTERNAL_RATE` (a whole multiple of ``fs``): a car with linear
+dampers by the fast path (:func:`roadss.simulation.linear.simulate`, exact for inputs linear
+between samples), one with bilinear dampers by
+:func:`roadss.simulation.nonlinear.simulate_nonlinear`; the first :data:`SETTLE` seconds are
+dropped, and the sensors are the samples at ``fs``, with Gaussian noise at ``snr_db``. The GPS
+gives the front axle's position on the road's centre line with white Gaussian noise of
+``gps_sigma`` per axis at ``gps_rate``, held between fixes or left empty, and no fix during a
+tunnel.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import geopandas
+import numpy as np
+import pandas as pd
+import pyogrio
+import pyproj
+import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from roadss.core.files import atomic_path, write_columns, write_text
+from roadss.core.validation import check_positive
+from roadss.io.sensors import SensorData
+from roadss.network.referencing import point_at, segments
+from roadss.network.roads import RoadNetwork, utm_crs, write_network
+from roadss.road import class_gd_n0, generate_spectral, iri, write_erd
+from roadss.simulation.drives import INTERNAL_RATE
+from roadss.simulation.linear import simulate
+from roadss.simulation.nonlinear import simulate_nonlinear
+from roadss.vehicle import full_car, vehicle_template
+from roadss.vehicle.characteristics import Bilinear, Linear
+
+__all__ = [
+    "CREEP_SPEED",
+    "JUNCTION_TOLERANCE",
+    "SETTLE",
+    "TRANSITION",
+    "Fleet",
+    "simulate_fleet",
+    "synthetic_network",
+]
+
+#: Road ends closer than this [m] are one junction.
+JUNCTION_TOLERANCE = 1.0
+#: Length [m] over which a section's class (and deterioration) blends into the next one's.
+TRANSITION = 10.0
+#: Speed [m/s] of a stop at a junction (the sensor schema needs a speed > 0).
+CREEP_SPEED = 0.5
+#: Run-up [s] simulated before each record and dropped.
+SETTLE = 3.0
+_ACCELERATION = 1.5  # [m/s^2], largest speed-up
+_BRAKING = 2.5  # [m/s^2], largest slow-down
+_TURN_SPEED = (4.0, 8.0)  # [m/s], speed through a junction where the car slows
+_STOP_SECONDS = (2.0, 6.0)  # [s], length of a stop's creep
+_SLOW, _STOP = 0.4, 0.2  # probability that the car slows, or stops, at a junction
+_TUNNEL_SECONDS = (20.0, 60.0)
+_SPREAD = 0.25  # a car's parameters within +-25 % of the paper's car
+_GEOMETRY_SPREAD = 0.10  # its lengths within +-10 %
+_LENGTHS = ("a1", "a2", "b1", "b2")
+_SPRUNG = ("ms", "ix", "iy")
+_DAMPERS = ("cs_front", "cs_rear")
+_GPKG_DATE = "2000-01-01T00:00:00Z"  # GeoPackage timestamps: fixed, so a seed gives the same bytes
+_COHERENCE_N = 0.26  # [cycles/m x m]: rho = exp(-(n B / 0.26)^1.34)
+_COHERENCE_POWER = 1.34
+
+
+@dataclass(frozen=True)
+class Fleet:
+    """What :func:`simulate_fleet` wrote, and the tables that describe it.
+
+    Attributes
+    ----------
+    folder : Path
+        The output folder.
+    network : RoadNetwork
+        The roads (``network.gpkg``).
+    manifest : pandas.DataFrame
+        One row per drive (``manifest.csv``): ``drive``, ``file`` (its sensor CSV), ``route``
+        (its true route), ``vehicle_file``, ``vehicle``, ``period``, ``start`` (ISO 8601 UTC),
+        ``duration`` [s], ``length`` [m] and ``tunnel`` (1 when it has a GPS gap).
+    vehicles : pandas.DataFrame
+        One row per car (``vehicles.csv``): ``vehicle``, ``file``, ``dampers`` (``linear`` or
+        ``bilinear``), ``rebound_ratio``, ``load`` (its body mass and inertias over those of its
+        unloaded parameters), ``wheelbase`` [m] and ``ms`` [kg].
+    sections : pandas.DataFrame
+        One row per section of a lane (``sections.csv``): ``road_id``, ``road``, ``direction``,
+        ``start``, ``end`` [m], ``road_class`` and ``factor_<period>`` (its elevations over
+        those of the first period).
+    truth : geopandas.GeoDataFrame
+        One row per segment, direction and period (``truth.gpkg``): ``road_id``, ``road``,
+        ``segment``, ``direction``, ``period``, ``start``, ``end`` [m], ``road_class`` (at the
+        segment's middle), ``factor``, ``iri_left``, ``iri_right``, ``mri``, ``hri`` [m/km] and
+        the segment's line.
+    """
+
+    folder: Path
+    network: RoadNetwork
+    manifest: pd.DataFrame
+    vehicles: pd.DataFrame
+    sections: pd.DataFrame
+    truth: geopandas.GeoDataFrame
+
+
+# ---------------------------------------------------------------------------------------------
+# the network and its junctions
+
+
+def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -> RoadNetwork:
+    """A perturbed grid of roads of a given total length, at a real place, in its UTM CRS.
+
+    Junctions on a square grid of ``block`` metres are moved by up to 15 % of a block; each road
+    joins two neighbouring junctions, bent by a random offset of its middle; roads are removed at
+    random while every junction keeps two roads and the network stays connected; 15 % of the
+    roads are made one-way where the network stays strongly connected (every junction reachable
+    from every other). The coordinates are then scaled about the origin so that the roads'
+    total length is ``km``.
+
+    Parameters
+    ----------
+    km : float
+        Total length of the roads [km], > 0.
+    random_state : int, numpy.random.Generator or None
+        Randomness.
+    origin : (float, float)
+        Longitude and latitude [deg, WGS84] of the grid's south-west corner.
+    block : float
+        Nominal distance between junctions [m], before the scaling (a network too short for a
+        3 x 3 grid of such blocks gets smaller ones).
+
+    Returns
+    -------
+    RoadNetwork
+        Roads ``r0000``, ``r0001``, ... (no names), in the UTM zone of ``origin``.
+    """
+    km = check_positive("km", km)
+    block = check_positive("block", block)
+    lon0, lat0 = (float(v) for v in origin)
+    if not (abs(lon0) <= 180 and abs(lat0) <= 84):
+        raise ValueError(
+            f"origin: expected (longitude, latitude) in WGS84 degrees within the UTM zones, "
+            f"got {origin!r}"
+        )
+    rng = np.random.default_rng(random_state)
+    target = km * 1000.0
+    side = max(3, int(np.ceil(np.sqrt(target / (1.6 * block)))) + 1)  # 2 m (m - 1) ~ 1.25 x need
+    ij = np.array([(i, j) for j in range(side) for i in range(side)], dtype=float)
+    xy = (ij + rng.uniform(-0.15, 0.15, ij.shape)) * block
+    edges = [(a, a + 1) for a in range(side * side) if (a + 1) % side]
+    edges += [(a, a + side) for a in range(side * (side - 1))]
+    keep = np.ones(len(edges), dtype=bool)
+    length = np.hypot(*(xy[[b for _, b in edges]] - xy[[a for a, _ in edges]]).T)
+    for e in rng.permutation(len(edges)):
+        if length[keep].sum() - length[e] < 1.05 * target:
+            continue
+        keep[e] = False
+        pairs = np.array(edges)[keep]
+        degree = np.bincount(pairs.ravel(), minlength=side * side)
+        if degree.min() < 2 or _components(pairs, side * side, "weak") > 1:
+            keep[e] = True
+    pairs = np.array(edges)[keep]
+    lines = []
+    for a, b in pairs:
+        p, q = xy[a], xy[b]
+        normal = np.array([p[1] - q[1], q[0] - p[0]])
+        middle = 0.5 * (p + q) + rng.uniform(-0.08, 0.08) * normal
+        lines.append(np.array([p, 0.5 * (p + middle), middle, 0.5 * (middle + q), q]))
+    scale = target / sum(np.hypot(*np.diff(line, axis=0).T).sum() for line in lines)
+    crs = utm_crs([lon0], [lat0])
+    x0, y0 = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True).transform(lon0, lat0)
+    lines = tuple(shapely.LineString(line * scale + [x0, y0]) for line in lines)
+    oneway = np.zeros(len(lines), dtype=bool)
+    for e in rng.permutation(len(lines))[: int(round(0.15 * len(lines)))]:
+        oneway[e] = True
+        if _components(_directed(pairs, oneway), side * side, "strong") > 1:
+            oneway[e] = False
+    ids = tuple(f"r{k:04d}" for k in range(len(lines)))
+    return RoadNetwork(ids, lines, oneway, (None,) * len(lines), crs)
+
+
+def _directed(pairs, oneway) -> np.ndarray:
+    """The directed edges (from, to) of roads ``pairs`` (start, end), two-way ones both ways."""
+    return np.vstack([pairs, pairs[~oneway][:, ::-1]])
+
+
+def _components(pairs, n_nodes, connection) -> int:
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_nodes,) * 2)
+    return connected_components(graph, directed=True, connection=connection)[0]
+
+
+@dataclass(frozen=True)
+class _Junctions:
+    """Each road's start and end junction and, per junction, the ways out of it."""
+
+    start: np.ndarray
+    end: np.ndarray
+    ways: tuple  # per junction: tuple of (road, direction) that leave it
+
+
+def _junctions(network) -> _Junctions:
+    ends = np.array([[line.coords[0], line.coords[-1]] for line in network.lines])
+    points = ends.reshape(-1, 2)
+    parent = np.arange(points.shape[0])
+    for i, j in sorted(cKDTree(points).query_pairs(JUNCTION_TOLERANCE)):
+        ri, rj = _root(parent, i), _root(parent, j)
+        parent[max(ri, rj)] = min(ri, rj)
+    roots = np.array([_root(parent, i) for i in range(points.shape[0])])
+    _, node = np.unique(roots, return_inverse=True)
+    start, end = node[0::2], node[1::2]
+    shared = np.bincount(node, minlength=node.max() + 1) > 1
+    if not shared.any():
+        raise ValueError(
+            f"network: no junction; no two road ends lie within {JUNCTION_TOLERANCE:g} m of each "
+            "other, so no route can leave a road (the fleet's routes turn at road ends)"
+        )
+    ways = [[] for _ in range(node.max() + 1)]
+    for road in range(len(start)):
+        ways[start[road]].append((road, 1))
+        if not network.oneway[road]:
+            ways[end[road]].append((road, -1))
+    return _Junctions(start, end, tuple(tuple(w) for w in ways))
+
+
+def _root(parent, i) -> int:
+    while parent[i] != i:
+        i = parent[i]
+    return int(i)
+
+
+# ---------------------------------------------------------------------------------------------
+# the true profiles
+
+
+def _lanes(network) -> list:
+    """(road, direction) of every lane: +1 for every road, -1 for the two-way ones."""
+    return [
+        (r, d)
+        for r in range(len(network.road_ids))
+        for d in (1, -1)
+        if d > 0 or not network.oneway[r]
+    ]
+
+
+def _blend(values, dx) -> np.ndarray:
+    """``values`` (per sample, piecewise constant) blended over :data:`TRANSITION` by a Hann
+    window, the ends held."""
+    width = max(1, int(round(TRANSITION / dx)))
+    window = np.hanning(width + 2)[1:-1]
+    window /= window.sum()
+    padded = np.concatenate([np.full(width, values[0]), values, np.full(width, values[-1])])
+    return np.convolve(padded, window, mode="same")[width:-width]
+
+
+def _detrend(z) -> np.ndarray:
+    """``z`` less the line through its end values: 0 at both ends."""
+    ramp = np.linspace(0.0, 1.0, z.size)
+    return z - (z[0] * (1.0 - ramp) + z[-1] * ramp)
+
+
+def _lane_profiles(length, dx, settings, rng):
+    """One lane: its sections and its (left, right) tracks per period on the grid k dx."""
+    n_cells = max(int(np.floor(length / dx)), 16)
+    grid = np.arange(n_cells + 1) * dx
+    left = generate_spectral(1.0, grid[-1], dx, rng, amplitudes="random").elevation
+    other = generate_spectral(1.0, grid[-1], dx, rng, amplitudes="random").elevation
+    n = np.fft.rfftfreq(grid.size, dx)
+    rho = np.exp(-((n * settings["track_spacing"] / _COHERENCE_N) ** _COHERENCE_POWER))
+    spectrum = rho * np.fft.rfft(left) + np.sqrt(1.0 - rho**2) * np.fft.rfft(other)
+    right = np.fft.irfft(spectrum, n=grid.size)
+    lo, hi = settings["section_length"]
+    bounds = [0.0]
+    while bounds[-1] < length:
+        bounds.append(bounds[-1] + rng.uniform(lo, hi))
+    if len(bounds) > 2 and length - bounds[-2] < 0.5 * lo:  # no sliver at the end
+        bounds.pop(-2)
+    bounds[-1] = length
+    bounds = np.array(bounds)
+    classes = settings["classes"]
+    section_class = [classes[k] for k in rng.integers(len(classes), size=bounds.size - 1)]
+    n_periods = settings["n_periods"]
+    factor = np.ones((n_periods, bounds.size - 1))
+    lo_f, hi_f = settings["deterioration_factor"]
+    for p in range(1, n_periods):
+        worse = rng.random(bounds.size - 1) < settings["deterioration"]
+        factor[p] = factor[p - 1] * np.where(worse, rng.uniform(lo_f, hi_f, bounds.size - 1), 1.0)
+    which = np.clip(np.searchsorted(bounds, grid, side="right") - 1, 0, bounds.size - 2)
+    level = np.log(np.sqrt([class_gd_n0(c) for c in section_class]))
+    tracks = []
+    for p in range(n_periods):
+        gain = np.exp(_blend(level[which] + np.log(factor[p][which]), dx))
+        tracks.append((_detrend(gain * left), _detrend(gain * right)))
+    return grid, bounds, section_class, factor, tracks
+
+
+def _prefix_iri_sums(z, dx, boundaries) -> np.ndarray:
+    """Sum of the golden car's ``abs(z_s' - z_u')`` [m/m] over the run's slope samples up to each
+    boundary (a distance from the run's start [m]), by :func:`roadss.road.iri` of the prefix."""
+    k = max(1, int(round(round(0.25 / dx, 6))))  # the moving average's samples, as iri takes them
+    n_slopes = z.size - k
+    stop = np.searchsorted(np.arange(n_slopes) * dx, np.asarray(boundaries) - 1e-9, side="left")
+    sums = np.zeros(stop.size)
+    for i, m in enumerate(stop):
+        if m > 0:
+            sums[i] = iri(z[: m + k], dx=dx).iri * m / 1000.0
+    return sums, stop
+
+
+def _lane_truth(grid, tracks, dx, direction, table) -> dict:
+    """Per-segment IRI of one lane's tracks (table: the road's segments, chainages)."""
+    length = grid[-1]
+    start, end = table["start"].to_numpy(), table["end"].to_numpy()
+    order = slice(None, None, direction)  # the lane's samples in its order of travel
+    if direction > 0:
+        a, b = start, np.minimum(end, length)
+    else:
+        a, b = length - np.minimum(end, length), length - start
+    out = {}
+    if length <= 11.0 + 0.25:  # the IRI's start-up needs 11 m (ASTM E1926)
+        return {name: np.full(start.size, np.nan) for name in ("iri_left", "iri_right", "hri")}
+    edges = np.unique(np.concatenate([a, b]))
+    for name, z in (
+        ("iri_left", tracks[0]),
+        ("iri_right", tracks[1]),
+        ("hri", 0.5 * (tracks[0] + tracks[1])),
+    ):
+        sums, stop = _prefix_iri_sums(z[order], dx, edges)
+        at = {float(e): (s, m) for e, s, m in zip(edges, sums, stop)}
+        values = []
+        for lo, hi in zip(a, b):
+            (s0, m0), (s1, m1) = at[float(lo)], at[float(hi)]
+            values.append(1000.0 * (s1 - s0) / (m1 - m0) if m1 > m0 else np.nan)
+        out[name] = np.array(values)
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the cars
+
+
+def _cars(n_vehicles, settings, rng) -> list:
+    """(vehicle, record) of each car: the paper's car varied, some bilinear, some loaded."""
+    paper = vehicle_template("full")
+    cars = []
+    for k in range(n_vehicles):
+        values = dict(paper.values)
+        for name, value in paper.values.items():
+            spread = _GEOMETRY_SPREAD if name in _LENGTHS else _SPREAD
+            if isinstance(value, Linear):
+                if value.rate > 0:
+                    values[name] = Linear(value.rate * rng.uniform(1 - spread, 1 + spread))
+            elif isinstance(value, float):
+                values[name] = value * rng.uniform(1 - spread, 1 + spread)
+        bilinear = rng.random() < settings["bilinear_fraction"]
+        ratio = rng.uniform(2.0, 3.0) if bilinear else 1.0
+        if bilinear:  # the mean of the two coefficients: the drawn linear damping
+            for name in _DAMPERS:
+                c = values[name].rate
+                values[name] = Bilinear(2 * c / (1 + ratio), 2 * c * ratio / (1 + ratio))
+        loaded = rng.random() < settings["loaded_fraction"]
+        load = rng.uniform(1.1, 1.4) if loaded else 1.0
+        for name in _SPRUNG:
+            values[name] = values[name] * load
+        vehicle = dataclasses.replace(paper, values=values)
+        record = {
+            "vehicle": f"car_{k:02d}",
+            "file": f"vehicles/car_{k:02d}.toml",
+            "dampers": "bilinear" if bilinear else "linear",
+            "rebound_ratio": ratio,
+            "load": load,
+            "wheelbase": vehicle.params().wheelbase,
+            "ms": vehicle.params().ms,
+        }
+        cars.append((vehicle, record))
+    return cars
+
+
+# ---------------------------------------------------------------------------------------------
+# the drives
+
+
+def _route(network, junctions, target, rng) -> list:
+    """A random walk of at least ``target`` metres: a list of (road, direction)."""
+    lengths = network.lengths
+    lanes = _lanes(network)
+    road, direction = lanes[rng.integers(len(lanes))]
+    route, total = [(road, direction)], lengths[road]
+    while total < target:
+        at = junctions.end[road] if direction > 0 else junctions.start[road]
+        ways = [w for w in junctions.ways[at] if w != (road, -direction)]
+        if not ways:
+            ways = [w for w in junctions.ways[at]]  # a dead end: turn back
+        if not ways:
+            break  # a one-way road into a dead end: the route ends there
+        road, direction = ways[rng.integers(len(ways))]
+        route.append((road, direction))
+        total += lengths[road]
+    return route
+
+
+def _speed_plan(route_lengths, settings, rng, ds=1.0):
+    """Speed [m/s] on a grid of ``ds`` metres of the route, and that grid."""
+    edges = np.concatenate([[0.0], np.cumsum(route_lengths)])
+    s = np.arange(0.0, edges[-1] + ds, ds)
+    piece = np.clip(np.searchsorted(edges, s, side="right") - 1, 0, len(route_lengths) - 1)
+    lo, hi = settings["speed_range"]
+    limit = rng.uniform(lo, hi, len(route_lengths))[piece]
+    for at in edges[1:-1]:
+        draw = rng.random()
+        if draw < _STOP:
+            creep = CREEP_SPEED * rng.uniform(*_STOP_SECONDS)
+            limit[(s >= at - creep) & (s <= at)] = CREEP_SPEED
+        elif draw < _STOP + _SLOW:
+            i = int(round(at / ds))
+            limit[i] = min(limit[i], rng.uniform(*_TURN_SPEED))
+    # the speed squared may grow by at most 2 a ds per step forward and shrink by 2 b ds
+    v2 = limit**2
+    v2 = np.minimum(v2, np.minimum.accumulate(v2 - 2 * _ACCELERATION * s) + 2 * _ACCELERATION * s)
+    back = (v2 + 2 * _BRAKING * s)[::-1]
+    v2 = np.minimum(v2, np.minimum.accumulate(back)[::-1] - 2 * _BRAKING * s)
+    return s, np.sqrt(np.maximum(v2, CREEP_SPEED**2))
+
+
+def _place(route, route_lengths, lengths, distance):
+    """Road, direction and chainage at each distance [m] along the route."""
+    edges = np.concatenate([[0.0], np.cumsum(route_lengths)])
+    piece = np.clip(np.searchsorted(edges, distance, side="right") - 1, 0, len(route) - 1)
+    road = np.array([r for r, _ in route])[piece]
+    direction = np.array([d for _, d in route])[piece]
+    along = np.clip(distance - edges[piece], 0.0, lengths[road])
+    chainage = np.where(direction > 0, along, lengths[road] - along)
+    return road, direction, chainage
+
+
+def _wheel_road(profiles, road, direction, chainage, side) -> np.ndarray:
+    """The elevation [m] of track ``side`` (0 left, 1 right) under each sample's wheel."""
+    out = np.zeros(chainage.size)
+    for key in set(zip(road.tolist(), direction.tolist())):
+        grid, tracks = profiles[key]
+        at = (road == key[0]) & (direction == key[1])
+        out[at] = np.interp(chainage[at], grid, tracks[side])
+    return out
+
+
+def _drive(network, junctions, car, profiles, settings, rng) -> dict:
+    """One drive: the sensors' columns, the true route's columns and its summary."""
+    vehicle, _ = car
+    params = vehicle.params()
+    wheelbase = params.wheelbase
+    lengths = network.lengths
+    route = _route(network, junctions, rng.uniform(*settings["route_km"]) * 1000.0, rng)
+    route_lengths = lengths[[r for r, _ in route]]
+    s_plan, v_plan = _speed_plan(route_lengths, settings, rng)
+    fs = settings["fs"]
+    over = int(np.ceil(INTERNAL_RATE / fs))
+    rate = fs * over
+    # time at each planned point: the speed is at least CREEP_SPEED, so 1/v is bounded
+    t_plan = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s_plan) / (v_plan[1:] + v_plan[:-1]))])
+    usable = s_plan[-1] - wheelbase  # the front axle stops at the route's end
+    t_end = float(np.interp(usable, s_plan, t_plan))
+    n_int = int(np.floor(t_end * rate)) + 1
+    if (n_int - 1) / rate < SETTLE + 2.0:
+        raise ValueError(
+            f"route_km: a route of {s_plan[-1]:.0f} m leaves less than 2 s after the run-up"
+        )
+    t = np.arange(n_int) / rate
+    speed = np.interp(np.interp(t, t_plan, s_plan), s_plan, v_plan)
+    rear = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) / rate)])
+    rear = np.minimum(rear, usable)
+    front = rear + wheelbase
+    roads = np.zeros((4, n_int))
+    for row, axle in ((0, front), (2, rear)):
+        road, direction, chainage = _place(route, route_lengths, lengths, axle)
+        roads[row] = _wheel_road(profiles, road, direction, chainage, 0)
+        roads[row + 1] = _wheel_road(profiles, road, direction, chainage, 1)
+    if vehicle.linear:
+        result = simulate(full_car(params), t, roads, method="fast")
+    else:
+        result = simulate_nonlinear(vehicle, t, roads)
+    n_settle = int(round(SETTLE * rate))
+    keep = slice(n_settle, None, over)
+    full = SensorData.from_simulation(result)
+    time = np.arange(full.signals[:, keep].shape[1]) / fs
+    sensors = SensorData(time, full.signals[:, keep], full.names, speed[keep])
+    if settings["snr_db"] is not None:
+        sensors = sensors.with_noise(settings["snr_db"], random_state=rng)
+    road, direction, chainage = _place(route, route_lengths, lengths, front[keep])
+    road_rear, direction_rear, chainage_rear = _place(route, route_lengths, lengths, rear[keep])
+    latitude, longitude, tunnel = _gps(network, time, road, chainage, settings, rng)
+    columns = {"time": time, **dict(zip(sensors.names, sensors.signals)), "speed": sensors.speed}
+    columns.update(latitude=latitude, longitude=longitude)
+    truth = {
+        "time": time,
+        "distance": front[keep],
+        "road": road,
+        "direction": direction,
+        "chainage": chainage,
+        "road_rear": road_rear,
+        "direction_rear": direction_rear,
+        "chainage_rear": chainage_rear,
+    }
+    return {
+        "sensors": columns,
+        "route": truth,
+        "duration": float(time[-1]),
+        "length": float(front[keep][-1] - front[keep][0]),
+        "tunnel": tunnel,
+    }
+
+
+def _gps(network, time, road, chainage, settings, rng):
+    """Latitude and longitude columns [deg] at the sensors' samples: fixes at ``gps_rate``."""
+    step = max(1, int(round(settings["fs"] / settings["gps_rate"])))
+    fixes = np.arange(0, time.size, step)
+    tunnel = rng.random() < settings["tunnel_fraction"]
+    if tunnel:
+        gap = rng.uniform(*_TUNNEL_SECONDS)
+        if time[-1] > gap + 10.0:
+            t0 = rng.uniform(5.0, time[-1] - gap - 5.0)
+            fixes = fixes[(time[fixes] < t0) | (time[fixes] >= t0 + gap)]
+        else:
+            tunnel = False
+    x, y = point_at(network, road[fixes], chainage[fixes])
+    sigma = settings["gps_sigma"]
+    x = x + sigma * rng.standard_normal(x.size)
+    y = y + sigma * rng.standard_normal(y.size)
+    to_wgs84 = pyproj.Transformer.from_crs(network.crs, "EPSG:4326", always_xy=True)
+    lon, lat = (np.asarray(v) for v in to_wgs84.transform(x, y))
+    latitude, longitude = np.full(time.size, np.nan), np.full(time.size, np.nan)
+    latitude[fixes], longitude[fixes] = lat, lon
+    if settings["gps_cells"] == "hold":
+        held = np.maximum.accumulate(np.where(np.isfinite(latitude), np.arange(time.size), 0))
+        latitude, longitude = latitude[held], longitude[held]
+    return latitude, longitude, tunnel
+
+
+# ---------------------------------------------------------------------------------------------
+# the whole fleet
+
+
+def _check_pair(name, value, low=0.0):
+    try:
+        a, b = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected a pair (low, high), got {value!r}") from None
+    if not (np.isfinite(a) and np.isfinite(b) and low < a <= b):
+        raise ValueError(f"{name}: expected {low:g} < low <= high, got {value!r}")
+    return a, b
+
+
+def _check_count(name, value, least=1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name}: expected an integer, got {value!r}")
+    if value < least:
+        raise ValueError(f"{name}: expected at least {least}, got {value}")
+    return int(value)
+
+
+def _check_fraction(name, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+        raise ValueError(f"{name}: expected a fraction in [0, 1], got {value!r}")
+    return float(value)
+
+
+def _write_gpkg(frame, path) -> None:
+    """A GeoDataFrame as a GeoPackage layer, atomically, with fixed timestamps."""
+    before = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
+    pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": _GPKG_DATE})
+    try:
+        with atomic_path(path) as tmp:
+            os.unlink(tmp)  # GDAL creates the file; an empty one would not open as a GeoPackage
+            frame.to_file(tmp, layer="truth", driver="GPKG", engine="pyogrio")
+    finally:
+        pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": before})
+
+
+def _write_network(network, path) -> None:
+    before = pyogrio.get_gdal_config_option("OGR_CURRENT_DATE")
+    pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": _GPKG_DATE})
+    try:
+        write_network(network, path)
+    finally:
+        pyogrio.set_gdal_config_options({"OGR_CURRENT_DATE": before})
+
+
+def _write_frame(frame, path) -> None:
+    write_text(path, frame.to_csv(index=False, float_format="%.10g", lineterminator="\n"))
+
+
+def simulate_fleet(
+    out,
+    network=None,
+    km: float = 20.0,
+    n_vehicles: int = 10,
+    n_drives: int = 300,
+    n_periods: int = 2,
+    random_state=None,
+    *,
+    segment_length=100.0,
+    first_period: str = "2026-01",
+    fs: float = 200.0,
+    snr_db: float | None = 20.0,
+    gps_rate: float = 1.0,
+    gps_sigma: float = 3.0,
+    gps_cells: str = "hold",
+    tunnel_fraction: float = 0.1,
+    route_km=(2.0, 5.0),
+    speed_range=(10.0, 25.0),
+    dx: float = 0.05,
+    track_spacing: float = 1.55,
+    classes: str = "BCDE",
+    section_length=(200.0, 600.0),
+    deterioration: float = 0.2,
+    deterioration_factor=(1.3, 1.6),
+    bilinear_fraction: float = 0.3,
+    loaded_fraction: float = 0.3,
+) -> Fleet:
+    """Simulate a fleet of cars driving over a network, with the true answer beside the data.
+
+    Writes into ``out``: ``network.gpkg`` (:func:`~roadss.network.roads.write_network`);
+    ``profiles/<period>/road_<k>.erd`` (road position k, 4 digits: tracks ``fwd_l``, ``fwd_r``
+    for the lane along the digitisation and ``rev_l``, ``rev_r`` against it, on chainage from 0
+    in steps of ``dx``; left and right as seen in the lane's direction of travel);
+    ``sections.csv``; ``truth.gpkg`` (layer ``truth``); ``vehicles/car_<k>.toml`` (vehicle
+    files) and ``vehicles.csv``; ``drives/drive_<k>.csv`` (the sensor schema of
+    :mod:`roadss.io.sensors` with ``speed``, then ``latitude``, ``longitude`` as
+    :mod:`roadss.io.gps` reads them); ``routes/drive_<k>.csv`` (per sample: ``time``,
+    ``distance`` of the front axle along the route [m], ``road`` (position in the network),
+    ``direction``, ``chainage`` [m] of the front axle and the same three of the rear axle,
+    ``road_rear``, ``direction_rear``, ``chainage_rear``); and ``manifest.csv``, written last.
+    The module docstring says how the truth and the drives are made. The same ``random_state``
+    gives the same bytes.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder (created if missing).
+    network : RoadNetwork, optional
+        The roads; default :func:`synthetic_network` of ``km``.
+    km : float
+        Length of the synthetic network [km], > 0 (ignored with ``network``).
+    n_vehicles : int
+        Number of cars, >= 1.
+    n_drives : int
+        Number of drives, >= 1, spread evenly over the periods, each by a car drawn at random.
+    n_periods : int
+        Number of periods (consecutive months from ``first_period``), >= 1.
+    random_state : int, numpy.random.Generator or None
+        Randomness of everything.
+    segment_length : float or str
+        Segment length of the truth [m] (:func:`~roadss.network.referencing.segment_length`).
+    first_period : str
+        The first month, ``"YYYY-MM"``; the periods' labels are months in that form.
+    fs : float
+        Sensor sample rate [Hz].
+    snr_db : float or None
+        Sensor noise on every channel but the speed [dB]; None for none.
+    gps_rate : float
+        GPS fixes per second [Hz], at most ``fs``.
+    gps_sigma : float
+        GPS error per axis [m] (1 sigma, white).
+    gps_cells : {"hold", "empty"}
+        Between fixes, the last fix repeated, or the cells empty (written ``nan``).
+    tunnel_fraction : float
+        Fraction of the drives (drawn at random) with a GPS gap of 20-60 s.
+    route_km : (float, float)
+        Range of the routes' lengths [km].
+    speed_range : (float, float)
+        Range of the cruise speeds [m/s].
+    dx : float
+        Profile spacing [m] (0.25 or less, as ASTM E1926 asks).
+    track_spacing : float
+        Distance between the left and right wheel tracks [m] (the coherence's B).
+    classes : str
+        ISO 8608 class letters a section's class is drawn from, uniformly.
+    section_length : (float, float)
+        Range of the sections' lengths [m].
+    deterioration : float
+        Probability that a section deteriorates between two consecutive periods.
+    deterioration_factor : (float, float)
+        Range of a deteriorating section's factor on its elevations.
+    bilinear_fraction : float
+        Probability that a car has bilinear dampers (rebound 2-3 x compression).
+    loaded_fraction : float
+        Probability that a car is loaded (body mass and inertias +10-40 %).
+
+    Returns
+    -------
+    Fleet
+        The folder, the network and the tables written.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out: {str(out)!r} is a file; expected a folder")
+    n_vehicles = _check_count("n_vehicles", n_vehicles)
+    n_drives = _check_count("n_drives", n_drives)
+    n_periods = _check_count("n_periods", n_periods)
+    if network is None:
+        km = check_positive("km", km)
+    elif not isinstance(network, RoadNetwork):
+        raise TypeError(f"network: expected a RoadNetwork, got {type(network).__name__}")
+    try:
+        first = np.datetime64(first_period, "M")
+    except ValueError:
+        raise ValueError(
+            f"first_period: expected a month 'YYYY-MM', got {first_period!r}"
+        ) from None
+    fs = check_positive("fs", fs)
+    gps_rate = check_positive("gps_rate", gps_rate)
+    if gps_rate > fs:
+        raise ValueError(f"gps_rate: expected at most fs = {fs:g} Hz, got {gps_rate:g}")
+    if snr_db is not None and not np.isfinite(snr_db):
+        raise ValueError(f"snr_db: expected a finite number of dB or None, got {snr_db!r}")
+    if gps_cells not in ("hold", "empty"):
+        raise ValueError(f"gps_cells: expected 'hold' or 'empty', got {gps_cells!r}")
+    dx = check_positive("dx", dx)
+    if dx > 0.25:
+        raise ValueError(f"dx: expected at most 0.25 m (ASTM E1926), got {dx:g}")
+    unknown = [c for c in str(classes) if c not in "ABCDEFGH"]
+    if not classes or unknown:
+        raise ValueError(f"classes: expected ISO 8608 class letters A-H, got {classes!r}")
+    settings = {
+        "n_periods": n_periods,
+        "fs": fs,
+        "snr_db": snr_db,
+        "gps_rate": gps_rate,
+        "gps_sigma": check_positive("gps_sigma", gps_sigma),
+        "gps_cells": gps_cells,
+        "tunnel_fraction": _check_fraction("tunnel_fraction", tunnel_fraction),
+        "route_km": _check_pair("route_km", route_km),
+        "speed_range": _check_pair("speed_range", speed_range, low=CREEP_SPEED),
+        "track_spacing": check_positive("track_spacing", track_spacing),
+        "classes": str(classes),
+        "section_length": _check_pair("section_length", section_length, low=TRANSITION),
+        "deterioration": _check_fraction("deterioration", deterioration),
+        "deterioration_factor": _check_pair("deterioration_factor", deterioration_factor),
+        "bilinear_fraction": _check_fraction("bilinear_fraction", bilinear_fraction),
+        "loaded_fraction": _check_fraction("loaded_fraction", loaded_fraction),
+    }
+    seed = np.random.default_rng(random_state).integers(2**63)
+    streams = np.random.SeedSequence(int(seed)).spawn(5)
+    if network is None:
+        network = synthetic_network(km, np.random.default_rng(streams[0]))
+    table = segments(network, segment_length)
+    junctions = _junctions(network)
+    periods = [str(first + p) for p in range(n_periods)]
+
+    # the truth: profiles, sections, IRI per segment
+    lanes = _lanes(network)
+    lane_streams = streams[1].spawn(len(lanes))
+    profiles = [dict() for _ in range(n_periods)]  # per period: {(road, direction): (grid, tracks)}
+    section_rows, truth_parts = [], []
+    lengths = network.lengths
+    for (road, direction), stream in zip(lanes, lane_streams):
+        grid, bounds, section_class, factor, tracks = _lane_profiles(
+            lengths[road], dx, settings, np.random.default_rng(stream)
+        )
+        for k, c in enumerate(section_class):
+            row = {
+                "road_id": network.road_ids[road],
+                "road": road,
+                "direction": direction,
+                "start": bounds[k],
+                "end": bounds[k + 1],
+                "road_class": c,
+            }
+            row.update({f"factor_{p}": factor[i, k] for i, p in enumerate(periods)})
+            section_rows.append(row)
+        road_table = table[table["road"] == road]
+        middle = 0.5 * (road_table["start"].to_numpy() + road_table["end"].to_numpy())
+        at = np.clip(np.searchsorted(bounds, middle, side="right") - 1, 0, len(section_class) - 1)
+        for i, period in enumerate(periods):
+            profiles[i][(road, direction)] = (grid, tracks[i])
+            values = _lane_truth(grid, tracks[i], dx, direction, road_table)
+            part = road_table.copy()
+            part["direction"] = direction
+            part["period"] = period
+            part["road_class"] = np.array(section_class)[at]
+            part["factor"] = factor[i][at]
+            part["iri_left"], part["iri_right"] = values["iri_left"], values["iri_right"]
+            part["mri"] = 0.5 * (values["iri_left"] + values["iri_right"])
+            part["hri"] = values["hri"]
+            truth_parts.append(part)
+    truth = pd.concat(truth_parts, ignore_index=True)
+    truth = truth.sort_values(
+        ["period", "road", "direction", "segment"], ascending=[True, True, False, True]
+    ).reset_index(drop=True)
+    columns = [
+        "road_id",
+        "road",
+        "segment",
+        "direction",
+        "period",
+        "start",
+        "end",
+        "road_class",
+        "factor",
+        "iri_left",
+        "iri_right",
+        "mri",
+        "hri",
+        "geometry",
+    ]
+    truth = geopandas.GeoDataFrame(truth[columns], geometry="geometry", crs=network.crs)
+    sections = pd.DataFrame(section_rows)
+
+    out.mkdir(parents=True, exist_ok=True)
+    _write_network(network, out / "network.gpkg")
+    for i, period in enumerate(periods):
+        for road in range(len(network.road_ids)):
+            tracks = {}
+            for direction, tag in ((1, "fwd"), (-1, "rev")):
+                if (road, direction) in profiles[i]:
+                    grid, (left, right) = profiles[i][(road, direction)]
+                    tracks.update({f"{tag}_l": left, f"{tag}_r": right})
+            write_erd(
+                out / "profiles" / period / f"road_{road:04d}.erd",
+                dx,
+                tracks,
+                title=f"roadss fleet: road {network.road_ids[road]}, period {period}",
+            )
+    _write_frame(sections, out / "sections.csv")
+    _write_gpkg(truth, out / "truth.gpkg")
+
+    # the cars
+    cars = _cars(n_vehicles, settings, np.random.default_rng(streams[2]))
+    for vehicle, record in cars:
+        vehicle.write(out / record["file"])
+    vehicles = pd.DataFrame([record for _, record in cars])
+    _write_frame(vehicles, out / "vehicles.csv")
+
+    # the drives
+    rng = np.random.default_rng(streams[4])
+    period_of_drive = np.sort(np.arange(n_drives) % n_periods)
+    car_of_drive = rng.integers(n_vehicles, size=n_drives)
+    days = [
+        int(
+            (np.datetime64(first + p + 1, "D") - np.datetime64(first + p, "D"))
+            / np.timedelta64(1, "D")
+        )
+        for p in range(n_periods)
+    ]
+    drive_streams = streams[3].spawn(n_drives)
+    rows = []
+    for k in range(n_drives):
+        p = period_of_drive[k]
+        seconds = int(rng.integers(days[p] * 86400 - 3600))
+        start = np.datetime64(first + p, "s") + np.timedelta64(seconds, "s")
+        drive = _drive(
+            network,
+            junctions,
+            cars[car_of_drive[k]],
+            profiles[p],
+            settings,
+            np.random.default_rng(drive_streams[k]),
+        )
+        name = f"drive_{k:03d}"
+        with atomic_path(out / "drives" / f"{name}.csv") as tmp:
+            write_columns(tmp, drive["sensors"], digits=10)
+        with atomic_path(out / "routes" / f"{name}.csv") as tmp:
+            write_columns(tmp, drive["route"], digits=10)
+        record = cars[car_of_drive[k]][1]
+        rows.append(
+            {
+                "drive": name,
+                "file": f"drives/{name}.csv",
+                "route": f"routes/{name}.csv",
+                "vehicle_file": record["file"],
+                "vehicle": record["vehicle"],
+                "period": periods[p],
+                "start": f"{start}Z",
+                "duration": drive["duration"],
+                "length": drive["length"],
+                "tunnel": int(drive["tunnel"]),
+            }
+        )
+    manifest = pd.DataFrame(rows)
+    _write_frame(manifest, out / "manifest.csv")
+    return Fleet(out, network, manifest, vehicles, sections, truth)
