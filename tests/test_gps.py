@@ -9,8 +9,9 @@ import pandas as pd
 import pytest
 
 from roadss.io.gps import GpsTrack, read_gps
-from roadss.io.logs import ChannelMap
+from roadss.io.logs import ChannelMap, read_channel_map, read_log
 from roadss.io.sensors import read_sensor_csv
+from roadss.vehicle.models import FULL_CORNERS
 
 FS = 100.0  # sensor rate [Hz]
 GPS_RATE = 5.0  # fixes per second
@@ -200,3 +201,33 @@ def test_track_checks(kwargs, match):
     args = {"time": [0.0, 1.0, 2.0], "latitude": [1.0, 1.1, 1.2], "longitude": [2.0, 2.1, 2.2]}
     with pytest.raises(ValueError, match=match):
         GpsTrack(**{**args, **kwargs})
+
+
+def test_one_channel_map_file_serves_the_sensors_and_the_gps(tmp_path):
+    # A logger's Parquet file with the sensors at 200 Hz and the fixes held between updates;
+    # one TOML map names both: read_log takes the sensors, read_gps the fixes.
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fixes = _fixes(5)
+    t = np.arange(fixes["time"][0], fixes["time"][-1] + 0.1, 0.005)
+    held = np.searchsorted(fixes["time"], t, side="right") - 1
+    rng = np.random.default_rng(5)
+    columns = {"t": t, "AccZ": rng.normal(0, 1, t.size)}
+    columns.update({f"Susp{c.upper()}": rng.normal(0, 0.01, t.size) for c in FULL_CORNERS})
+    columns.update({"Lat": fixes["latitude"][held], "Lon": fixes["longitude"][held]})
+    pq.write_table(pa.table(columns), tmp_path / "log.parquet")
+    defl = "\n".join(f'defl_{c} = "Susp{c.upper()}"' for c in FULL_CORNERS)
+    (tmp_path / "map.toml").write_text(
+        f'[channels]\ntime = "t"\nbody_acc = "AccZ"\n{defl}\n'
+        'latitude = { name = "Lat", unit = "deg" }\nlongitude = "Lon"\n'
+    )
+    channels = read_channel_map(tmp_path / "map.toml")
+    sensors, _ = read_log(tmp_path / "log.parquet", channels)
+    assert "latitude" not in sensors.names and sensors.time.size == t.size
+    track = read_gps(tmp_path / "log.parquet", channels)
+    np.testing.assert_allclose(track.latitude, fixes["latitude"], rtol=1e-13)
+    np.testing.assert_allclose(track.time, fixes["time"], rtol=0, atol=0.005)
+    (tmp_path / "bad.toml").write_text('[channels]\nlatitude = { name = "Lat", unit = "km" }\n')
+    with pytest.raises(ValueError, match="unit 'km' is not a unit of angle"):
+        read_channel_map(tmp_path / "bad.toml")

@@ -17,7 +17,16 @@ from pathlib import Path
 
 import numpy as np
 
-from roadss.io.logs import UNITS, ChannelMap, _missing, _open, _read_mdf, _read_table
+from roadss.io.logs import (
+    GPS_QUANTITY,
+    UNITS,
+    ChannelMap,
+    channel_names,
+    log_kind,
+    missing_channel,
+    read_channels,
+    unit_factor,
+)
 
 __all__ = ["GPS_COLUMNS", "OPTIONAL_GPS_COLUMNS", "GPS_UNITS", "GpsTrack", "read_gps"]
 
@@ -26,16 +35,9 @@ GPS_COLUMNS = ("latitude", "longitude")
 #: Columns that may come with the fixes.
 OPTIONAL_GPS_COLUMNS = ("altitude", "heading", "gps_speed", "hdop")
 
-_ANGLE = {"deg": 1.0, "degree": 1.0, "degrees": 1.0, "°": 1.0, "rad": 180.0 / np.pi}
-#: Unit names of the GPS channels and their factor to the units of :class:`GpsTrack`.
-GPS_UNITS = {
-    "latitude": _ANGLE,
-    "longitude": _ANGLE,
-    "heading": _ANGLE,
-    "altitude": UNITS["length"],
-    "gps_speed": UNITS["speed"],
-    "hdop": {"": 1.0, "-": 1.0, "1": 1.0},
-}
+#: Unit names of the GPS channels and their factor to the units of :class:`GpsTrack` (those of
+#: :mod:`roadss.io.logs`, by :data:`~roadss.io.logs.GPS_QUANTITY`).
+GPS_UNITS = {channel: UNITS[quantity] for channel, quantity in GPS_QUANTITY.items()}
 
 
 @dataclass(frozen=True)
@@ -142,22 +144,12 @@ def read_gps(path, channels: ChannelMap = None) -> GpsTrack:
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"GPS file {str(path)!r} does not exist")
-    kinds = {".mf4": "mdf", ".mdf": "mdf", ".parquet": "parquet", ".csv": "csv"}
-    kind = kinds.get(path.suffix.lower())
-    if kind is None:
-        raise ValueError(
-            f"GPS file {str(path)!r}: unknown file type {path.suffix!r}; expected .csv, .mf4, "
-            ".mdf or .parquet"
-        )
+    kind = log_kind(path)
     if kind == "csv" and channels is None:
         raw = _read_sensor_csv_gps(path)
     else:
         if channels is None:
-            if kind == "mdf":
-                with _open(path, "mdf") as mdf:
-                    available = list(mdf.channels_db)
-            else:
-                available = _open(path, kind).column_names
+            available = channel_names(path)
             names = {c: c for c in ("time",) + GPS_COLUMNS + OPTIONAL_GPS_COLUMNS}
             names = {c: n for c, n in names.items() if n in available}
             channels = ChannelMap(names, {})
@@ -167,7 +159,7 @@ def read_gps(path, channels: ChannelMap = None) -> GpsTrack:
             if c in ("time",) + GPS_COLUMNS + OPTIONAL_GPS_COLUMNS
         }
         _require_position(path, wanted)
-        raw = _read_mdf(path, wanted) if kind == "mdf" else _read_table(path, wanted, kind)
+        raw = read_channels(path, wanted)
         raw = {
             c: (t, v * _factor(c, unit or channels.units.get(c))) for c, (t, v, unit) in raw.items()
         }
@@ -185,15 +177,7 @@ def _require_position(path, names) -> None:
 
 def _factor(channel: str, unit) -> float:
     """Factor from ``unit`` (None: the unit of :class:`GpsTrack`) to the track's unit."""
-    if unit is None:
-        return 1.0
-    known = GPS_UNITS[channel]
-    text = {k.lower(): k for k in known}.get(str(unit).strip().lower())
-    if text is None:
-        raise ValueError(
-            f"channel {channel}: unit {unit!r} is not known (known: {', '.join(map(repr, known))})"
-        )
-    return known[text]
+    return 1.0 if unit is None else unit_factor(channel, unit)
 
 
 def _read_sensor_csv_gps(path) -> dict:
@@ -207,7 +191,8 @@ def _read_sensor_csv_gps(path) -> dict:
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise ValueError(f"GPS file {str(path)!r} is not a valid CSV: {exc}") from None
     if "time" not in header:
-        raise ValueError(f"{_missing(path, 'time', 'time', header)}: a time column [s] is needed")
+        missing = missing_channel(path, "time", "time", header)
+        raise ValueError(f"{missing}: a time column [s] is needed")
     _require_position(path, header)
     wanted = ["time"] + [c for c in GPS_COLUMNS + OPTIONAL_GPS_COLUMNS if c in header]
     frame = pd.read_csv(path)

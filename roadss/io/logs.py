@@ -9,8 +9,10 @@ not store it, its unit::
     defl_fl = { name = "SuspTravel_FL", unit = "mm" }
     speed = { name = "GPS_Speed", unit = "km/h" }
 
-Units come from the file where it stores them (MDF4 does), else from the map, else SI; they are
-converted to SI (:data:`UNITS`). The channels are brought onto one uniform time base: the
+The same map may name the GPS channels (``latitude``, ``longitude``, ``altitude``, ``heading``,
+``gps_speed``, ``hdop``: :data:`GPS_QUANTITY`), which :func:`roadss.io.gps.read_gps` reads and
+:func:`read_log` leaves aside. Units come from the file where it stores them (MDF4 does), else
+from the map, else SI (degrees for GPS angles); they are converted to SI (:data:`UNITS`). The channels are brought onto one uniform time base: the
 slowest measured channel's own samples (the speed aside), or a rate given; a faster channel is
 low-passed (zero-phase Butterworth, 8th order, at 0.4 times the target rate) before it is
 interpolated, a slower one is interpolated by a cubic spline; only the span that every channel
@@ -35,7 +37,19 @@ from roadss.core.files import read_toml
 from roadss.core.validation import check_positive
 from roadss.io.sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
 
-__all__ = ["UNITS", "GAP_STEPS", "ChannelMap", "read_channel_map", "read_log"]
+__all__ = [
+    "UNITS",
+    "GAP_STEPS",
+    "GPS_QUANTITY",
+    "ChannelMap",
+    "channel_names",
+    "log_kind",
+    "missing_channel",
+    "read_channel_map",
+    "read_channels",
+    "read_log",
+    "unit_factor",
+]
 
 #: Unit names and their factor to SI, by quantity.
 UNITS = {
@@ -55,6 +69,9 @@ UNITS = {
         "deg/s^2": np.pi / 180,
         "deg/s2": np.pi / 180,
     },
+    # GPS angles are kept in degrees, as WGS84 positions are (factor to degrees)
+    "angle": {"deg": 1.0, "degree": 1.0, "degrees": 1.0, "°": 1.0, "rad": 180.0 / np.pi},
+    "ratio": {"": 1.0, "-": 1.0, "1": 1.0},
 }
 #: A step longer than this many median steps of a channel is a gap.
 GAP_STEPS = 3.0
@@ -67,7 +84,23 @@ _QUANTITY = {
     **{f"defl_{c}": "length" for c in ("fl", "fr", "rl", "rr")},
     **{f"wheel_acc_{c}": "acceleration" for c in ("fl", "fr", "rl", "rr")},
 }
-_SI = {"acceleration": "m/s^2", "length": "m", "speed": "m/s", "angular acceleration": "rad/s^2"}
+#: The GPS channels a map may name too (:mod:`roadss.io.gps` reads them), and their quantities.
+GPS_QUANTITY = {
+    "latitude": "angle",
+    "longitude": "angle",
+    "heading": "angle",
+    "altitude": "length",
+    "gps_speed": "speed",
+    "hdop": "ratio",
+}
+_SI = {
+    "acceleration": "m/s^2",
+    "length": "m",
+    "speed": "m/s",
+    "angular acceleration": "rad/s^2",
+    "angle": "deg",
+    "ratio": "",
+}
 
 
 @dataclass(frozen=True)
@@ -100,7 +133,7 @@ class ChannelMap:
         ChannelMap
             Every roadss channel the file has, under its own name.
         """
-        names = {c: c for c in available if c in _QUANTITY or c == "time"}
+        names = {c: c for c in available if c in _QUANTITY or c in GPS_QUANTITY or c == "time"}
         return cls(names, {})
 
 
@@ -122,9 +155,10 @@ def read_channel_map(path) -> ChannelMap:
     if not isinstance(table, dict) or set(data) - {"channels"}:
         raise ValueError(f"channel map {str(path)!r} needs one [channels] table")
     names, units = {}, {}
+    known = list(_QUANTITY) + list(GPS_QUANTITY) + ["time"]
     for key, value in table.items():
-        if key not in _QUANTITY and key != "time":
-            close = difflib.get_close_matches(key, list(_QUANTITY) + ["time"], n=1)
+        if key not in known:
+            close = difflib.get_close_matches(key, known, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValueError(f"channel map: unknown roadss channel {key!r}{hint}")
         if isinstance(value, str):
@@ -137,7 +171,7 @@ def read_channel_map(path) -> ChannelMap:
                 )
             names[key] = value["name"]
             if "unit" in value:
-                _si_factor(key, value["unit"])  # a unit of the channel's quantity
+                unit_factor(key, value["unit"])  # a unit of the channel's quantity
                 units[key] = str(value["unit"]).strip()
         else:
             raise ValueError(
@@ -147,9 +181,24 @@ def read_channel_map(path) -> ChannelMap:
     return ChannelMap(names, units)
 
 
-def _si_factor(channel: str, unit) -> float:
-    """Factor from ``unit`` to SI for a roadss channel; an error naming both otherwise."""
-    quantity = _QUANTITY[channel]
+def unit_factor(channel: str, unit) -> float:
+    """Factor from ``unit`` to roadss's unit of a channel (SI; degrees for GPS angles).
+
+    Parameters
+    ----------
+    channel : str
+        A roadss channel (``body_acc``, ``defl_fl``, ..., or a GPS channel of
+        :data:`GPS_QUANTITY`).
+    unit : str
+        The unit's name, as a file or a map gives it (case aside).
+
+    Returns
+    -------
+    float
+        The factor; a ``ValueError`` naming the channel, the unit and the known units if it is
+        not a unit of the channel's quantity.
+    """
+    quantity = {**_QUANTITY, **GPS_QUANTITY}[channel]
     known = UNITS[quantity]
     text = str(unit).strip()
     if text not in known:  # "KM/H", "MM": the same units in capitals
@@ -160,6 +209,91 @@ def _si_factor(channel: str, unit) -> float:
             f"(known: {', '.join(known)})"
         )
     return known[text]
+
+
+def log_kind(path) -> str:
+    """The kind of a log by its suffix: ``"mdf"``, ``"parquet"`` or ``"csv"``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+
+    Returns
+    -------
+    str
+        Its kind; a ``ValueError`` naming the file for an unknown suffix.
+    """
+    kinds = {".mf4": "mdf", ".mdf": "mdf", ".parquet": "parquet", ".csv": "csv"}
+    suffix = Path(path).suffix.lower()
+    if suffix not in kinds:
+        raise ValueError(
+            f"log {str(path)!r}: unknown file type {suffix!r}; expected .mf4, .mdf, .parquet "
+            "or .csv"
+        )
+    return kinds[suffix]
+
+
+def channel_names(path) -> list:
+    """The names of a log's channels (MDF4) or columns (Parquet, CSV).
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+
+    Returns
+    -------
+    list of str
+        The names, in the file's order.
+    """
+    kind = log_kind(path)
+    if kind == "mdf":
+        with _open(path, "mdf") as mdf:
+            return list(mdf.channels_db)
+    return list(_open(path, kind).column_names)
+
+
+def read_channels(path, wanted: dict) -> dict:
+    """The channels of a log, each on its own time stamps, with the unit the file stores.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log (MDF4, Parquet or CSV).
+    wanted : dict
+        ``{roadss channel: file channel name}``; ``time`` names a table's time column.
+
+    Returns
+    -------
+    dict
+        ``{roadss channel: (time [s] (n,), values (n,), unit or None)}`` (values as stored,
+        not converted); a ``ValueError`` naming the closest names for a channel not there.
+    """
+    kind = log_kind(path)
+    return _read_mdf(path, wanted) if kind == "mdf" else _read_table(path, wanted, kind)
+
+
+def missing_channel(path, channel: str, name: str, available) -> str:
+    """The message for a channel a log does not have, with the closest names it has.
+
+    Parameters
+    ----------
+    path : str or Path
+        The log.
+    channel : str
+        The roadss channel looked for.
+    name : str
+        The name it was looked for under.
+    available : sequence of str
+        The log's channel names.
+
+    Returns
+    -------
+    str
+        The message.
+    """
+    return _missing(path, channel, name, available)
 
 
 def _open(path, kind: str):
@@ -286,32 +420,18 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
         )
     if not path.is_file():
         raise ValueError(f"log {str(path)!r} does not exist")
-    suffix = path.suffix.lower()
-    kinds = {".mf4": "mdf", ".mdf": "mdf", ".parquet": "parquet", ".csv": "csv"}
-    if suffix not in kinds:
-        raise ValueError(
-            f"log {str(path)!r}: unknown file type {suffix!r}; expected .mf4, .mdf, .parquet "
-            "or .csv"
-        )
-    kind = kinds[suffix]
+    log_kind(path)
     if channels is None:
-        if kind == "mdf":
-            with _open(path, "mdf") as mdf:
-                available = list(mdf.channels_db)
-        else:
-            available = _open(path, kind).column_names
-        channels = ChannelMap.identity(available)
+        channels = ChannelMap.identity(channel_names(path))
     missing = [c for c in REQUIRED_COLUMNS[1:] if c not in channels.names]
     if missing:
         raise ValueError(
             f"log {str(path)!r}: no channel for {', '.join(missing)}; map them with "
             "--channels map.toml"
         )
-    raw = (
-        _read_mdf(path, channels.names)
-        if kind == "mdf"
-        else _read_table(path, channels.names, kind)
-    )
+    # the sensors only: GPS channels are read by roadss.io.gps
+    wanted = {c: n for c, n in channels.names.items() if c in _QUANTITY or c == "time"}
+    raw = read_channels(path, wanted)
     report_channels, rates, data = {}, {}, {}
     for channel, (time, values, file_unit) in raw.items():
         name = channels.names[channel]
@@ -323,7 +443,7 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
                 f"channel {name!r} ({channel}): the file says {file_unit!r}, the map "
                 f"{channels.units[channel]!r}"
             )
-        factor = _si_factor(channel, unit)
+        factor = unit_factor(channel, unit)
         step = _check_gaps(channel, name, time)
         rates[channel] = 1.0 / step
         data[channel] = (time, values * factor)
