@@ -12,16 +12,17 @@ not store it, its unit::
 The same map may name the GPS channels (``latitude``, ``longitude``, ``altitude``, ``heading``,
 ``gps_speed``, ``hdop``: :data:`GPS_QUANTITY`), which :func:`roadss.io.gps.read_gps` reads and
 :func:`read_log` leaves aside. Units come from the file where it stores them (MDF4 does), else
-from the map, else SI (degrees for GPS angles); they are converted to SI (:data:`UNITS`). The channels are brought onto one uniform time base: the
-slowest measured channel's own samples (the speed aside), or a rate given; a faster channel is
-low-passed (zero-phase Butterworth, 8th order, at 0.4 times the target rate) before it is
-interpolated, a slower one is interpolated by a cubic spline; only the span that every channel
-covers is kept. The slowest channel sets the base because a noisy channel interpolated to a
-higher rate has no noise in the band it gained: the filters, which take each channel's noise
-as white at the base rate, would then trust it beyond what it measures. Time stays
-the logger's (it need not start at zero). A gap in a channel (a step longer than
-:data:`GAP_STEPS` times its median step) is an error that gives its times: nothing is
-interpolated across a drop-out.
+from the map, else SI (degrees for GPS angles); they are converted to SI (:data:`UNITS`).
+
+The channels are brought onto one uniform time base: the slowest measured channel's own samples
+(the speed aside), or a rate given; a faster channel is low-passed (zero-phase Butterworth, 8th
+order, at 0.4 times the target rate) before it is interpolated, a slower one is interpolated by
+a cubic spline; only the span that every channel covers is kept. The slowest channel sets the
+base because a noisy channel interpolated to a higher rate has no noise in the band it gained:
+the filters, which take each channel's noise as white at the base rate, would then trust it
+beyond what it measures. Time stays the logger's (it need not start at zero). A gap in a channel
+(a step longer than :data:`GAP_STEPS` times its median step) is an error that gives its times:
+nothing is interpolated across a drop-out.
 """
 
 from __future__ import annotations
