@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from roadss.road import generate_road, iri
-from roadss.road.roughness import IRI_SPEED, golden_car_matrices
+from roadss.road.roughness import IRI_SPEED, golden_car_matrices, interval_iri
 
 
 def _golden_rel_response(freq_hz):
@@ -75,3 +75,21 @@ def test_segments_and_levels():
     with pytest.raises(ValueError, match="covers 10 m; the IRI needs more than the 11 m"):
         iri(p.elevation[:201], 0.05)
     assert iri(p.elevation[:241], 0.05).iri > 0  # 12 m
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_interval_iri_is_the_continuous_run_cut_at_the_edges(seed):
+    # Two formulations of the same run: iri()'s own 100 m segments, and the run over the
+    # profile up to an edge (a causal run: a prefix's run is the whole run's start), differenced.
+    rng = np.random.default_rng(seed)
+    dx = 0.05
+    z = np.cumsum(rng.normal(0.0, 1e-3, 12000))
+    edges = np.array([0.0, 100.0, 200.0, 300.0, 450.0])
+    got = interval_iri(z, dx, edges)
+    whole = iri(z, dx=dx, segment_length=100.0).segments
+    np.testing.assert_allclose(got[:3], [s["iri"] for s in whole[:3]], rtol=1e-12)
+    n = np.round(edges / dx).astype(int)
+    prefix = [0.0] + [iri(z[: m + 5], dx=dx).iri * (m * dx) for m in n[1:]]  # k = 5 samples
+    np.testing.assert_allclose(got, np.diff(prefix) / np.diff(edges), rtol=1e-9)
+    with pytest.raises(ValueError, match="edges"):
+        interval_iri(z, dx, [0.0, 700.0])

@@ -27,7 +27,7 @@ _EXPORTS = {
     ],
     "excitation": ["WheelExcitation", "wheel_inputs", "paper_excitation", "reduced_inputs"],
     "distance": ["speed_profile", "distance_from_speed", "to_uniform_distance", "along_distance"],
-    "roughness": ["iri", "IRIResult", "track_pair_iri", "TrackPairIRI"],
+    "roughness": ["iri", "interval_iri", "IRIResult", "track_pair_iri", "TrackPairIRI"],
     "files": ["read_profile", "write_erd", "ProfileData", "UNITS"],
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

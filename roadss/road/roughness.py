@@ -22,6 +22,7 @@ __all__ = [
     "GOLDEN_CAR",
     "IRI_SPEED",
     "golden_car_matrices",
+    "interval_iri",
     "IRIResult",
     "iri",
     "TrackPairIRI",
@@ -269,6 +270,64 @@ def iri(
             weighted, length = weighted + np.dot(ws, rs), length + ws.sum()
         return IRIResult(float(1000 * weighted / length), segments)
     return IRIResult(float(1000 * np.dot(w, rel) / w.sum()), segments)
+
+
+def interval_iri(elevation, dx: float, edges) -> np.ndarray:
+    """IRI [m/km] of consecutive intervals of one continuous run over a uniform profile.
+
+    The golden car runs once over the whole profile (ASTM E1926, started from its first 11 m),
+    and each interval's IRI is that run's rectified slope averaged over the interval: what a
+    profiler reports for sections of one pass, and the same as the run up to the interval's
+    end less the run up to its start. An interval needs the profile to reach past its end by
+    the 250 mm base.
+
+    Parameters
+    ----------
+    elevation : array_like [m], shape (n,)
+        Profile elevation on a uniform grid.
+    dx : float
+        Sample spacing [m] (0.25 m or finer).
+    edges : array_like [m], shape (m + 1,)
+        Interval edges, increasing, in metres from the first sample; within the profile.
+
+    Returns
+    -------
+    ndarray [m/km], shape (m,)
+        Each interval's IRI.
+
+    Examples
+    --------
+    A sine of 5 mm at 10 m wavelength, two 100 m intervals of a 500 m run:
+
+    >>> import numpy as np
+    >>> x = np.arange(0.0, 500.0, 0.05)
+    >>> z = 0.005 * np.sin(2 * np.pi * x / 10.0)
+    >>> np.round(interval_iri(z, 0.05, [100.0, 200.0, 300.0]), 2)
+    array([2.52, 2.52])
+    """
+    y = check_signal("elevation", elevation, ndim=1, min_length=2)
+    dx = check_positive("dx", dx)
+    edges = np.asarray(edges, dtype=float)
+    if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
+        raise ValueError("edges: expected at least two increasing distances [m]")
+    k = max(1, int(round(round(_BASE / dx, 6))))
+    reach = (y.size - 1 - k) * dx + dx
+    if edges[0] < 0 or edges[-1] > reach + 1e-9:
+        raise ValueError(
+            f"edges: expected distances within the profile's 0-{reach:.6g} m (its length less "
+            f"the 250 mm base), got {edges[0]:.6g}-{edges[-1]:.6g} m"
+        )
+    if reach <= _INIT:
+        raise ValueError(
+            f"elevation covers {reach:.3g} m; the IRI needs more than the {_INIT:g} m of its "
+            "start-up (ASTM E1926)"
+        )
+    p, w, rel = _uniform_response(y, dx, k)
+    total = np.concatenate([[0.0], np.cumsum(w * rel)])
+    index = np.searchsorted(p, edges - 1e-9 * dx, side="left")
+    count = np.diff(index)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return 1000 * np.diff(total[index]) / (count * dx)
 
 
 def _uniform_response(y, dx, k):
