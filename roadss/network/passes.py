@@ -1,0 +1,158 @@
+"""A pass's IRI on each segment it covers: the estimated wheel tracks placed on the chainage.
+
+The estimate gives the road under the front wheels at each sensor sample; map matching gives the
+front axle's road, direction and chainage at the same samples. Each segment the pass covers whole
+(:func:`~roadss.network.referencing.place_on_chainage`) gets the IRI of the left and right tracks
+over it, taken as profilers take sections of one run: the tracks are resampled on a uniform grid
+of the distance along the direction of travel, from up to ``lead_in`` metres before the segment
+(the golden car's start-up and memory, on the same road and direction), and the golden car's run
+is cut at the segment's ends (:func:`~roadss.road.roughness.interval_iri`).
+
+A segment is kept only where the drive was fit for it; otherwise its row says why (``excluded``):
+``stop`` (the speed fell below ``stop_fraction`` of its mean over the segment: stop-and-go moves
+the wavelengths across the car's modes within the segment), ``slow`` (mean speed under
+``min_speed``: the estimate's band of 1-50 m wavelengths sits at frequencies too low for the
+body's response to carry it). Both limits are defaults to be set from a fleet's own evidence.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from roadss.core.validation import check_positive
+from roadss.network.referencing import place_on_chainage
+from roadss.road.roughness import interval_iri
+
+__all__ = ["PASS_COLUMNS", "segment_passes"]
+
+#: The columns of :func:`segment_passes`'s table.
+PASS_COLUMNS = (
+    "road_id",
+    "segment",
+    "direction",
+    "iri_left",
+    "iri_right",
+    "mri",
+    "speed_mean",
+    "speed_min",
+    "excluded",
+)
+
+
+def _lead_in_start(first, road, direction, chainage, lead_in, max_step) -> int:
+    """The earliest sample before ``first`` on the same road and direction, within ``lead_in``
+    metres of chainage and without a gap."""
+    i = first
+    while (
+        i > 0
+        and road[i - 1] == road[first]
+        and direction[i - 1] == direction[first]
+        and abs(chainage[i - 1] - chainage[i]) <= max_step
+        and abs(chainage[first] - chainage[i - 1]) <= lead_in
+    ):
+        i -= 1
+    return i
+
+
+def segment_passes(
+    table,
+    road,
+    direction,
+    chainage,
+    tracks,
+    speed,
+    dx: float = 0.05,
+    lead_in: float = 50.0,
+    min_speed: float = 8.0,
+    stop_fraction: float = 0.3,
+    max_step: float = 1.0,
+) -> pd.DataFrame:
+    """One row per segment that a pass covers whole: its IRI left, right and MRI, or why not.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The segments (:func:`~roadss.network.referencing.segments`).
+    road : array_like of int, shape (n,)
+        The front axle's road position per sample (-1: off the network), e.g. from
+        :meth:`~roadss.network.matching.MatchedTrace.at`.
+    direction : array_like of int, shape (n,)
+        +1 along the road's digitisation, -1 against it (0 off the network).
+    chainage : array_like [m], shape (n,)
+        The front axle's chainage per sample.
+    tracks : array_like [m], shape (2, n)
+        The estimated road under the front left and front right wheels at each sample.
+    speed : array_like [m/s], shape (n,)
+        The speed at each sample.
+    dx : float
+        Grid [m] on which the tracks are resampled for the IRI (0.25 m or finer).
+    lead_in : float
+        Metres of the pass before a segment over which the golden car runs first.
+    min_speed : float
+        Least mean speed [m/s] over a segment.
+    stop_fraction : float
+        Least speed over a segment, as a fraction of its mean.
+    max_step : float
+        Largest chainage step [m] between consecutive samples of one stretch (a larger one is
+        a gap).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`PASS_COLUMNS`: the segment's key, the IRI [m/km] of the left and right
+        tracks and their mean (MRI), the mean and least speed [m/s], and ``excluded`` (``""``
+        for a kept segment, else the reason; its IRI is then NaN).
+    """
+    road = np.asarray(road)
+    direction = np.asarray(direction)
+    chainage = np.asarray(chainage, dtype=float)
+    tracks = np.asarray(tracks, dtype=float)
+    speed = np.asarray(speed, dtype=float)
+    if tracks.ndim != 2 or tracks.shape[0] != 2:
+        raise ValueError(f"tracks: expected shape (2, n) (left, right), got {tracks.shape}")
+    if not (road.size == direction.size == chainage.size == tracks.shape[1] == speed.size):
+        raise ValueError(
+            "road, direction, chainage, tracks, speed: expected one value per sample, got "
+            f"{road.size}, {direction.size}, {chainage.size}, {tracks.shape[1]}, {speed.size}"
+        )
+    for name, value in (("dx", dx), ("lead_in", lead_in), ("min_speed", min_speed)):
+        check_positive(name, value)
+    if not 0 < stop_fraction < 1:
+        raise ValueError(f"stop_fraction: expected a fraction in (0, 1), got {stop_fraction!r}")
+    placed = place_on_chainage(table, road, chainage, direction, max_step=max_step)
+    starts = table["start"].to_numpy(dtype=float)
+    ends = table["end"].to_numpy(dtype=float)
+    rows = []
+    spans = zip(placed["row"], placed["first"], placed["stop"], placed["direction"])
+    for row, first, stop, d in spans:
+        c = chainage[first:stop]
+        inside = (c >= starts[row]) & (c <= ends[row])  # the slice reaches a sample beyond
+        v = speed[first:stop][inside] if inside.any() else speed[first:stop]
+        out = {
+            "road_id": table["road_id"].iloc[row],
+            "segment": int(table["segment"].iloc[row]),
+            "direction": int(d),
+            "iri_left": np.nan,
+            "iri_right": np.nan,
+            "mri": np.nan,
+            "speed_mean": float(v.mean()),
+            "speed_min": float(v.min()),
+            "excluded": "",
+        }
+        if out["speed_min"] < stop_fraction * out["speed_mean"]:
+            out["excluded"] = "stop"
+        elif out["speed_mean"] < min_speed:
+            out["excluded"] = "slow"
+        else:
+            begin = _lead_in_start(first, road, direction, chainage, lead_in, max_step)
+            along = d * chainage[begin:stop]
+            keep = np.concatenate([[True], np.diff(along) > 0])  # a standstill's repeats
+            along, z = along[keep], tracks[:, begin:stop][:, keep]
+            grid = along[0] + dx * np.arange(int(np.floor((along[-1] - along[0]) / dx)) + 1)
+            edges = np.sort(d * np.array([starts[row], ends[row]])) - along[0]
+            edges = np.clip(edges, 0.0, grid[-1] - grid[0] - 0.25)
+            values = [interval_iri(np.interp(grid, along, zi), dx, edges)[0] for zi in z]
+            out.update(iri_left=values[0], iri_right=values[1], mri=float(np.mean(values)))
+        rows.append(out)
+    return pd.DataFrame(rows, columns=list(PASS_COLUMNS))
