@@ -36,17 +36,26 @@ def _drive(speed_of, direction, fs=500.0, seed=1):
     truth = [interval_iri(t, DX, np.arange(0.0, 1000.0, 100.0)[:10]) for t in (left, right)]
     speed = np.array([speed_of(a) for a in along])
     n = along.size
-    return np.zeros(n, int), np.full(n, direction), chainage, tracks, speed, truth, (left, right)
+    return (
+        np.zeros(n, int),
+        np.full(n, direction),
+        chainage,
+        along,
+        tracks,
+        speed,
+        truth,
+        (left, right),
+    )
 
 
 @pytest.mark.parametrize("direction", [1, -1])
 @pytest.mark.parametrize("seed", [1, 2])
 def test_a_pass_reads_each_segment_s_iri(direction, seed):
     table = segments(_network(), 100.0)
-    road, d, chainage, tracks, speed, _, lanes = _drive(
+    road, d, chainage, along, tracks, speed, _, lanes = _drive(
         lambda a: 18 + 4 * np.sin(a / 90), direction, seed=seed
     )
-    found = segment_passes(table, road, d, chainage, tracks, speed)
+    found = segment_passes(table, road, d, chainage, along, tracks, speed)
     assert (found["excluded"] == "").all() and len(found) >= 8
     # the truth: the lane's continuous run from its start, cut at the segments (along travel)
     for _, row in found.iterrows():
@@ -69,7 +78,7 @@ def test_slow_and_stopping_segments_are_excluded_with_their_reason():
             return max(1.0, 20.0 * abs(a - 650) / 50)  # a stop in segment 6
         return 20.0
 
-    found = segment_passes(table, *_drive(speed_of, 1)[:5]).set_index("segment")
+    found = segment_passes(table, *_drive(speed_of, 1)[:6]).set_index("segment")
     assert found.loc[3, "excluded"] == "slow" and np.isnan(found.loc[3, "mri"])
     assert found.loc[6, "excluded"] == "stop"
     assert (found.drop(index=[3, 6])["excluded"] == "").all()
@@ -77,8 +86,10 @@ def test_slow_and_stopping_segments_are_excluded_with_their_reason():
 
 def test_bad_input():
     table = segments(_network(), 100.0)
-    road, d, chainage, tracks, speed = _drive(lambda a: 20.0, 1)[:5]
+    road, d, chainage, along, tracks, speed = _drive(lambda a: 20.0, 1)[:6]
     with pytest.raises(ValueError, match="tracks"):
-        segment_passes(table, road, d, chainage, tracks[0], speed)
+        segment_passes(table, road, d, chainage, along, tracks[0], speed)
     with pytest.raises(ValueError, match="one value per sample"):
-        segment_passes(table, road, d, chainage, tracks, speed[:-1])
+        segment_passes(table, road, d, chainage, along, tracks, speed[:-1])
+    with pytest.raises(ValueError, match="never decreasing"):
+        segment_passes(table, road, d, chainage, along[::-1], tracks, speed)

@@ -4,9 +4,10 @@ The estimate gives the road under the front wheels at each sensor sample; map ma
 front axle's road, direction and chainage at the same samples. Each segment the pass covers whole
 (:func:`~roadss.network.referencing.place_on_chainage`) gets the IRI of the left and right tracks
 over it, taken as profilers take sections of one run: the tracks are resampled on a uniform grid
-of the distance along the direction of travel, from up to ``lead_in`` metres before the segment
-(the golden car's start-up and memory, on the same road and direction), and the golden car's run
-is cut at the segment's ends (:func:`~roadss.road.roughness.interval_iri`).
+of the distance travelled, from up to ``lead_in`` metres before the segment (the golden car's
+start-up and memory; across a junction too, as the road under the wheels is continuous), and the
+golden car's run is cut where the segment's ends lie in the distance travelled, read from the
+chainage of the segment's own samples (:func:`~roadss.road.roughness.interval_iri`).
 
 A segment is kept only where the drive was fit for it; otherwise its row says why (``excluded``):
 ``stop`` (the speed fell below ``stop_fraction`` of its mean over the segment: stop-and-go moves
@@ -40,26 +41,12 @@ PASS_COLUMNS = (
 )
 
 
-def _lead_in_start(first, road, direction, chainage, lead_in, max_step) -> int:
-    """The earliest sample before ``first`` on the same road and direction, within ``lead_in``
-    metres of chainage and without a gap."""
-    i = first
-    while (
-        i > 0
-        and road[i - 1] == road[first]
-        and direction[i - 1] == direction[first]
-        and abs(chainage[i - 1] - chainage[i]) <= max_step
-        and abs(chainage[first] - chainage[i - 1]) <= lead_in
-    ):
-        i -= 1
-    return i
-
-
 def segment_passes(
     table,
     road,
     direction,
     chainage,
+    distance,
     tracks,
     speed,
     dx: float = 0.05,
@@ -81,6 +68,9 @@ def segment_passes(
         +1 along the road's digitisation, -1 against it (0 off the network).
     chainage : array_like [m], shape (n,)
         The front axle's chainage per sample.
+    distance : array_like [m], shape (n,)
+        The distance travelled at each sample, increasing (the estimate's ``distance``): the
+        axis the tracks are resampled on, continuous across junctions.
     tracks : array_like [m], shape (2, n)
         The estimated road under the front left and front right wheels at each sample.
     speed : array_like [m/s], shape (n,)
@@ -88,7 +78,8 @@ def segment_passes(
     dx : float
         Grid [m] on which the tracks are resampled for the IRI (0.25 m or finer).
     lead_in : float
-        Metres of the pass before a segment over which the golden car runs first.
+        Metres travelled before a segment over which the golden car runs first (across a
+        junction too: the road under the wheels is continuous).
     min_speed : float
         Least mean speed [m/s] over a segment.
     stop_fraction : float
@@ -107,15 +98,19 @@ def segment_passes(
     road = np.asarray(road)
     direction = np.asarray(direction)
     chainage = np.asarray(chainage, dtype=float)
+    distance = np.asarray(distance, dtype=float)
     tracks = np.asarray(tracks, dtype=float)
     speed = np.asarray(speed, dtype=float)
     if tracks.ndim != 2 or tracks.shape[0] != 2:
         raise ValueError(f"tracks: expected shape (2, n) (left, right), got {tracks.shape}")
-    if not (road.size == direction.size == chainage.size == tracks.shape[1] == speed.size):
+    sizes = (road.size, direction.size, chainage.size, distance.size, tracks.shape[1], speed.size)
+    if len(set(sizes)) != 1:
         raise ValueError(
-            "road, direction, chainage, tracks, speed: expected one value per sample, got "
-            f"{road.size}, {direction.size}, {chainage.size}, {tracks.shape[1]}, {speed.size}"
+            "road, direction, chainage, distance, tracks, speed: expected one value per sample, "
+            f"got {', '.join(map(str, sizes))}"
         )
+    if np.any(np.diff(distance) < 0):
+        raise ValueError("distance: expected the distance travelled, never decreasing")
     for name, value in (("dx", dx), ("lead_in", lead_in), ("min_speed", min_speed)):
         check_positive(name, value)
     if not 0 < stop_fraction < 1:
@@ -145,12 +140,16 @@ def segment_passes(
         elif out["speed_mean"] < min_speed:
             out["excluded"] = "slow"
         else:
-            begin = _lead_in_start(first, road, direction, chainage, lead_in, max_step)
-            along = d * chainage[begin:stop]
+            begin = int(np.searchsorted(distance, distance[first] - lead_in, side="left"))
+            along = distance[begin:stop]
             keep = np.concatenate([[True], np.diff(along) > 0])  # a standstill's repeats
             along, z = along[keep], tracks[:, begin:stop][:, keep]
             grid = along[0] + dx * np.arange(int(np.floor((along[-1] - along[0]) / dx)) + 1)
-            edges = np.sort(d * np.array([starts[row], ends[row]])) - along[0]
+            # the segment's ends in distance travelled, from its own samples' chainage
+            own = d * chainage[first:stop]
+            order = np.concatenate([[True], np.diff(own) > 0])
+            ends_along = np.sort(d * np.array([starts[row], ends[row]]))
+            edges = np.interp(ends_along, own[order], distance[first:stop][order]) - along[0]
             edges = np.clip(edges, 0.0, grid[-1] - grid[0] - 0.25)
             values = [interval_iri(np.interp(grid, along, zi), dx, edges)[0] for zi in z]
             out.update(iri_left=values[0], iri_right=values[1], mri=float(np.mean(values)))

@@ -5,8 +5,9 @@ cut from its start (chainage 0) into segments of that length. A last piece short
 segment is merged into the segment before it (so that segment is longer by up to half a
 segment); a longer last piece is a segment of its own (shorter than the others), and a road shorter
 than a segment is one segment. A pass of a vehicle covers a segment when its samples run over all
-of it, from before its start to past its end, without a gap; :func:`place_on_chainage` gives the
-slice of samples that does, from which the segment's IRI is computed.
+of it, from its start to its end (to within a sample step: at a road's ends the next sample is on
+the next road), without a gap; :func:`place_on_chainage` gives the slice of samples that does,
+from which the segment's IRI is computed.
 """
 
 from __future__ import annotations
@@ -185,9 +186,10 @@ def place_on_chainage(table, road, chainage, direction, max_step=1.0) -> pd.Data
 
     The samples are cut into stretches where the road and direction stay the same and
     consecutive chainages are at most ``max_step`` apart; a stretch covers a segment of its road
-    when its chainages reach from the segment's start to its end. The slice runs from the last
+    when its chainages reach from the segment's start to its end, to within ``max_step`` (the
+    samples of a road end short of its ends by up to a step). The slice runs from the last
     sample at or before the segment's first end (in the direction of travel) to the first
-    sample at or after its other end.
+    sample at or after its other end, within the stretch.
 
     Parameters
     ----------
@@ -262,11 +264,14 @@ def place_on_chainage(table, road, chainage, direction, max_step=1.0) -> pd.Data
     d = s_dir[which]
     entry = np.where(d > 0, seg_start[row], -seg_end[row])  # where the pass enters, as `along`
     leave = np.where(d > 0, seg_end[row], -seg_start[row])
-    covered = (lo[which] <= entry) & (hi[which] >= leave)
+    # within a sample step of its ends: at a road's ends the next sample is on the next road
+    covered = (lo[which] <= entry + max_step) & (hi[which] >= leave - max_step)
     which, row, entry, leave, d = (v[covered] for v in (which, row, entry, leave, d))
     base = s_id[which] * span
     first = np.searchsorted(keys, base + entry, side="right") - 1  # last sample before entry
     last = np.searchsorted(keys, base + leave, side="left")  # first sample past the leave
+    first = np.maximum(first, s_first[which])  # not before the stretch's first sample
+    last = np.minimum(last, s_last[which])
     order = np.lexsort((entry, s_id[which]))
     out = pd.DataFrame(
         {
