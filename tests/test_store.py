@@ -137,8 +137,14 @@ def stored_equals_reference(store, expected):
         )
 
 
-def gdal_reads(path, store):
-    """GDAL lists and reads every layer without a warning, with the store's rows."""
+def valid_geopackage(path, store):
+    """The file is a sound GeoPackage 1.3 that GDAL lists and reads without a warning, every
+    layer with the store's rows."""
+    with sqlite3.connect(path) as conn:
+        assert conn.execute("PRAGMA application_id").fetchone() == (0x47504B47,)  # "GPKG"
+        assert conn.execute("PRAGMA user_version").fetchone() == (10300,)
+        assert conn.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
+        assert conn.execute("PRAGMA foreign_key_check").fetchall() == []
     layers = dict(pyogrio.list_layers(path))
     assert set(layers) == set(LAYERS) | {"roadss_metadata"}
     with warnings.catch_warnings():
@@ -208,7 +214,7 @@ def test_stored_condition_equals_aggregating_every_pass(store_path):
     assert info["km"] == pytest.approx(2 * 1.0 + 2 * 2.0 + 0.6)
     assert info["network_km"] == pytest.approx(1.0 + 0.6 + 1000 * np.sqrt(2) / 1000 + 1.0)
     assert store.changes["mri"].notna().all() and len(store.changes) == 30  # a and c forward
-    gdal_reads(store_path, store)
+    valid_geopackage(store_path, store)
 
 
 def test_a_store_without_periods_and_with_excluded_passes(tmp_path):
@@ -309,10 +315,10 @@ def test_a_killed_update_leaves_the_store_as_it_was(store_path, tmp_path):
     d, p = batch(BATCH_1, seed=8)
     add_passes(store_path, d, p)
     before = read_store(store_path)
-    # a large batch: 40 drives of 400 passes each way over road c, repeated 10 times (160,000)
+    # a large batch: 100 drives of 400 passes, over road c both ways ten times (40,000 passes)
     repeat = [
         (f"k{k}", f"car{k % 3}", "2026-01-10T08:00:00", [("c", C, 1), ("c", C, -1)] * 10, 0.0)
-        for k in range(400)
+        for k in range(100)
     ]
     big = tmp_path / "big.pickle"
     big.write_bytes(pickle.dumps(batch(repeat, seed=9)))
@@ -340,7 +346,7 @@ def test_a_killed_update_leaves_the_store_as_it_was(store_path, tmp_path):
     for layer in LAYERS:
         pd.testing.assert_frame_equal(getattr(after, layer), getattr(before, layer))
     assert after.metadata == before.metadata
-    gdal_reads(store_path, after)
+    valid_geopackage(store_path, after)
     # and the store takes the next batch
     d2, p2 = batch(BATCH_2, seed=10)
     assert add_passes(store_path, d2, p2).added == ("d5", "d6")

@@ -812,7 +812,8 @@ def add_passes(path, drives, passes) -> StoreUpdate:
             added = added.assign(exclusions=exclusions, added=_now())
             _insert(conn, "drives", added)
             _insert(conn, "passes", passes)
-            rows = _update_condition(conn, metadata, passes, network)
+            usable = passes["excluded"].isna().any()  # else no segment's value changes
+            rows = _update_condition(conn, metadata, passes, network) if usable else 0
             now = _now()
             conn.execute("UPDATE gpkg_contents SET last_change = ?", (now,))
             conn.execute(
