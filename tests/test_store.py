@@ -338,9 +338,10 @@ def test_a_killed_update_leaves_the_store_as_it_was(store_path, tmp_path):
     child.wait()
     assert child.returncode == -signal.SIGKILL
     assert journal.exists()  # a hot journal: the store's file holds a half-written update
-    with sqlite3.connect(store_path) as conn:  # opening it rolls the journal back
-        assert conn.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
-        assert conn.execute("PRAGMA foreign_key_check").fetchall() == []
+    # the first connection that may write rolls the journal back: roadss's own (GDAL's
+    # read-only opening refuses a file with a hot journal, "attempt to write a readonly
+    # database")
+    assert store_info(store_path)["passes"] == len(before.passes)
     assert not journal.exists()
     after = read_store(store_path)
     for layer in LAYERS:

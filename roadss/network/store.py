@@ -692,7 +692,7 @@ def _check_passes(passes, drives, network, period) -> pd.DataFrame:
 
 
 def _aggregate(conn, metadata) -> dict:
-    """The store's condition per value, from every usable pass."""
+    """The store's condition per value, from every usable pass (there is one at least)."""
     columns = list(KEY) + ["vehicle", "sd"] + list(VALUES)
     if metadata["period"]:
         columns.append("period")
@@ -700,8 +700,6 @@ def _aggregate(conn, metadata) -> dict:
     usable = pd.read_sql_query(
         f"SELECT {fields} FROM passes WHERE excluded IS NULL ORDER BY fid", conn
     )
-    if usable.empty:
-        return {}
     options = metadata["aggregation"]
     return {
         value: aggregate_passes(usable, value=value, sd="sd" if value == "mri" else None, **options)
@@ -825,8 +823,6 @@ def add_passes(path, drives, passes) -> StoreUpdate:
 def _update_condition(conn, metadata, batch, network) -> int:
     """Aggregate the store again and replace the rows that can have changed; their number."""
     conditions = _aggregate(conn, metadata)
-    if not conditions:
-        return 0
     by = list(KEY) + (["period"] if metadata["period"] else [])
     touched = batch.loc[batch["excluded"].isna(), by]
     before = _read(conn, "vehicles").set_index("vehicle")
@@ -866,21 +862,28 @@ def _update_condition(conn, metadata, batch, network) -> int:
             zip(sides["road_id"], map(int, sides["segment"]), map(int, sides["direction"])),
         )
         pair = list(KEY) + ["period_from", "period_to"]
-        changes = sides
-        for value, condition in conditions.items():
-            part = condition.changes.merge(sides, on=list(KEY))
-            part = part.rename(columns={s: _named(value, s) for s in _CHANGE_STATS})
-            changes = part if changes is sides else changes.merge(part, on=pair, how="outer")
+        parts = [
+            condition.changes.merge(sides, on=list(KEY)).rename(
+                columns={s: _named(value, s) for s in _CHANGE_STATS}
+            )
+            for value, condition in conditions.items()
+        ]
+        changes = parts[0]
+        for part in parts[1:]:
+            changes = changes.merge(part, on=pair, how="outer")
         for value in VALUES:
             worse = _named(value, "worse")
             changes[worse] = changes[worse].fillna(False).astype(bool)
         if len(changes):
             _insert(conn, "changes", changes, _srs_id(conn), _lines(changes, network))
     # the cars, over the whole store
-    cars = None
-    for value, condition in conditions.items():
-        part = condition.vehicles.rename(columns={s: _named(value, s) for s in _VEHICLE_STATS})
-        cars = part if cars is None else cars.merge(part, on="vehicle", how="outer")
+    parts = [
+        condition.vehicles.rename(columns={s: _named(value, s) for s in _VEHICLE_STATS})
+        for value, condition in conditions.items()
+    ]
+    cars = parts[0]
+    for part in parts[1:]:
+        cars = cars.merge(part, on="vehicle")  # every value has every car
     conn.execute("DELETE FROM vehicles")
     _insert(conn, "vehicles", cars.sort_values("vehicle", kind="stable"))
     return int(len(rows))
