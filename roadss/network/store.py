@@ -1,18 +1,19 @@
 """The fleet store: a GeoPackage that holds every pass of a fleet and each segment's condition.
 
 A store is one GeoPackage file (SQLite in the OGC GeoPackage 1.3 encoding, which GDAL, QGIS and
-geopandas read), written here with Python's :mod:`sqlite3` so that each update is one
+geopandas read), written here with Python's ``sqlite3`` so that each update is one
 transaction. Its layers:
 
 - ``network``: every segment of the network (:func:`~roadss.network.referencing.segments`),
   with its line;
 - ``segments``: the condition of each segment, direction (and period) that has passes, with its
-  line in the direction of travel: the columns of
-  :attr:`~roadss.network.aggregation.NetworkCondition.segments` for MRI, IRI left and IRI right
+  line in the direction of travel: the columns of the ``segments`` of
+  :class:`~roadss.network.aggregation.NetworkCondition` for MRI, IRI left and IRI right
   (:data:`VALUES`) and the segment's ISO 8608 class where the passes give one;
 - ``passes``: one row per drive and segment covered;
 - ``drives``: one row per drive, with the SHA-256 of its file's bytes;
-- ``vehicles``: each car's bias (:attr:`~roadss.network.aggregation.NetworkCondition.vehicles`);
+- ``vehicles``: each car's bias (the ``vehicles`` of
+  :class:`~roadss.network.aggregation.NetworkCondition`);
 - ``changes``: the changes between consecutive periods, with the segment's line;
 - ``roadss_metadata``: the segment length, the CRS, the period, the aggregation's options and the
   roadss version.
@@ -502,8 +503,9 @@ def create_store(
     segment_length : float or str
         Segment length [m], or a text such as ``"100m"`` or ``"0.1mi"``.
     period : {"month", "quarter", "year"}, optional
-        The period of each pass, from its drive's start (:func:`~roadss.network.aggregation.
-        period_of`); default none: every pass of a segment counts together.
+        The period of each pass, from its drive's start
+        (:func:`~roadss.network.aggregation.period_of`); default none: every pass of a segment
+        counts together.
     outlier_alpha : float
         The screening's false-alarm rate per good pass, for
         :func:`~roadss.network.aggregation.aggregate_passes`.
