@@ -149,6 +149,8 @@ def valid_geopackage(path, store):
     assert set(layers) == set(LAYERS) | {"roadss_metadata"}
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # GDAL's complaints about the GeoPackage come as warnings
+        metadata = pyogrio.read_dataframe(path, layer="roadss_metadata")
+        assert set(metadata["key"]) >= set(store.metadata)
         for layer in LAYERS:
             frame = pyogrio.read_dataframe(path, layer=layer)
             assert len(frame) == len(getattr(store, layer)), layer
@@ -223,6 +225,7 @@ def test_a_store_without_periods_and_with_excluded_passes(tmp_path):
     p["excluded"] = np.where(np.arange(len(p)) % 7 == 0, "speed below 5 m/s", None)
     p["sd"] = 0.05
     p.loc[p["excluded"].notna(), ["iri_left", "iri_right", "mri"]] = np.nan  # not checked
+    d["exclusions"] = [{"off the network": 3}, None, "{}", None]
     add_passes(path, d, p)
     store = read_store(path)
     expected = reference(d, p, period=None)
@@ -233,8 +236,33 @@ def test_a_store_without_periods_and_with_excluded_passes(tmp_path):
     counts = store.drives.set_index("drive")["exclusions"]
     excluded = p[p["excluded"].notna()].groupby("drive").size()
     for drive, n in excluded.items():
-        assert counts[drive] == f'{{"speed below 5 m/s": {n}}}'
+        given = '"off the network": 3, ' if drive == "d1" else ""
+        assert counts[drive] == f'{{{given}"speed below 5 m/s": {n}}}'
     assert store_info(path)["excluded"] == int(p["excluded"].notna().sum())
+
+
+def test_the_class_of_a_segment_is_the_lower_median_of_its_passes(tmp_path):
+    path = create_store(tmp_path / "s.gpkg", make_network(), 100.0)
+    d, p = batch(BATCH_1[:3], seed=4)
+    side = (p["road_id"] == "a") & (p["segment"] == 3) & (p["direction"] == 1)
+    assert side.sum() == 3
+    p["road_class"] = None
+    p.loc[side, "road_class"] = ["c", "B", "D"]  # sorted B, C, D: the median is C
+    other = (p["road_id"] == "c") & (p["segment"] == 0) & (p["direction"] == 1)
+    p.loc[other & (p["drive"] == "d1"), "road_class"] = "E"  # of two passes, one gives a class
+    p.loc[other & (p["drive"] == "d2"), "excluded"] = "checks failed"
+    p.loc[other & (p["drive"] == "d2"), "road_class"] = "A"  # excluded: not counted
+    add_passes(path, d, p)
+    classes = read_store(path).segments.set_index(["road_id", "segment", "direction"])
+    assert classes.loc[("a", 3, 1), "road_class"] == "C"
+    assert classes.loc[("c", 0, 1), "road_class"] == "E"
+    assert classes["road_class"].notna().sum() == 2
+    with pytest.raises(ValueError, match="ISO 8608"):
+        add_passes(
+            path,
+            d.assign(drive=["x1", "x2", "x3"], sha256=list("abc")),
+            p.assign(road_class="Z", drive=p["drive"].str.replace("d", "x")),
+        )
 
 
 def test_the_same_drive_twice_is_skipped(store_path, tmp_path):
