@@ -47,7 +47,7 @@ import pandas as pd
 import pyproj
 import shapely
 
-import roadss
+from roadss import __version__
 from roadss.core.files import atomic_path
 from roadss.core.registry import ROAD_CLASSES
 from roadss.core.validation import check_choice, check_positive
@@ -548,7 +548,7 @@ def create_store(
         "period": period,
         "aggregation": options,
         "values": list(VALUES),
-        "roadss_version": roadss.__version__,
+        "roadss_version": __version__,
         "created": _now(),
         "updated": None,
     }
