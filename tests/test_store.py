@@ -299,6 +299,7 @@ def test_bad_input_is_refused_and_leaves_the_store_unchanged(store_path, tmp_pat
         "lacks column": p2.drop(columns="mri"),
         "not in drives": p2.assign(drive="d99"),
         "finite values": p2.assign(mri=-1.0),
+        "differs from the car": p2.assign(vehicle="car9"),
     }
     for message, bad in cases.items():
         with pytest.raises(ValueError, match=message):

@@ -665,7 +665,7 @@ def _check_passes(passes, drives, network, period) -> pd.DataFrame:
         raise ValueError(f"passes: {strays[:5]} are one-way roads; direction -1 is not theirs")
     excluded = out["excluded"] if "excluded" in out.columns else pd.Series([None] * len(out))
     out["excluded"] = [None if pd.isna(e) or e == "" else str(e) for e in excluded]
-    usable = np.array([e is None for e in out["excluded"]])
+    usable = np.array([e is None for e in out["excluded"]], dtype=bool)
     for column in ("iri_left", "iri_right", "mri", "sd"):
         if column == "sd" and column not in out.columns:
             out["sd"] = np.nan
@@ -687,7 +687,10 @@ def _check_passes(passes, drives, network, period) -> pd.DataFrame:
     else:
         out["road_class"] = None
     info = drives.set_index("drive")
-    out["vehicle"] = info["vehicle"].reindex(out["drive"]).to_numpy()
+    vehicle = info["vehicle"].reindex(out["drive"]).to_numpy()
+    if "vehicle" in out.columns and np.any(out["vehicle"].astype(str).to_numpy() != vehicle):
+        raise ValueError("passes['vehicle']: differs from the car of the pass's drive in drives")
+    out["vehicle"] = vehicle
     starts = info["start"].reindex(out["drive"]).to_numpy()
     out["period"] = period_of(starts, period) if period and len(out) else None
     return out
