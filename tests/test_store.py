@@ -428,3 +428,13 @@ def test_attribute_layers_export_to_csv_only(store_path, tmp_path):
     with pytest.raises(ValueError, match="format"):
         export_store(store_path, tmp_path / "x.shp", "shapefile")
     assert not (tmp_path / "passes.geojson").exists()
+
+
+def test_drives_without_passes_are_recorded(store_path):
+    d, p = batch(BATCH_1, seed=13)
+    update = add_passes(store_path, d, p.iloc[:0])
+    assert update.added == tuple(d["drive"]) and update.passes == update.rows == 0
+    store = read_store(store_path)
+    assert len(store.drives) == 4 and store.segments.empty and store.vehicles.empty
+    assert store.drives["start"].iloc[0] == pd.Timestamp("2026-01-04T08:00:00", tz="UTC")
+    assert store_info(store_path)["updated"] is not None
