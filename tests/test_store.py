@@ -77,7 +77,7 @@ def batch(drives, seed, noise=0.02):
                 "sha256": hashlib.sha256(drive.encode()).hexdigest(),
                 "start": start,
                 "km": 0.1 * sum(len(s) for _, s, _ in route),
-                "matched": 0.97,
+                "matched_fraction": 0.97,
             }
         )
         for road, segments, direction in route:
@@ -104,7 +104,7 @@ def reference(drives, passes, period="month"):
     if period:
         frame["period"] = period_of(frame["start"].to_numpy(), period)
     if "excluded" in frame:
-        frame = frame[frame["excluded"].isna()]
+        frame = frame[frame["excluded"].fillna("") == ""]
     frame = frame.assign(sd=frame["sd"] if "sd" in frame else np.nan)
     out = {}
     for value in VALUES:
@@ -222,10 +222,12 @@ def test_stored_condition_equals_aggregating_every_pass(store_path):
 def test_a_store_without_periods_and_with_excluded_passes(tmp_path):
     path = create_store(tmp_path / "s.gpkg", make_network(), "0.1km")
     d, p = batch(BATCH_1, seed=3)
-    p["excluded"] = np.where(np.arange(len(p)) % 7 == 0, "speed below 5 m/s", None)
+    # as roadss.network.passes gives them: a reason, or empty where kept
+    p["excluded"] = np.where(np.arange(len(p)) % 7 == 0, "speed below 5 m/s", "")
     p["sd"] = 0.05
-    p.loc[p["excluded"].notna(), ["iri_left", "iri_right", "mri"]] = np.nan  # not checked
-    d["exclusions"] = [{"off the network": 3}, None, "{}", None]
+    p.loc[p["excluded"] != "", ["iri_left", "iri_right", "mri"]] = np.nan  # not checked
+    # given counts are kept as given; where none are given, the passes' reasons are counted
+    d["exclusions"] = [{"off the network": 3, "speed below 5 m/s": 1}, None, "{}", None]
     add_passes(path, d, p)
     store = read_store(path)
     expected = reference(d, p, period=None)
@@ -234,11 +236,13 @@ def test_a_store_without_periods_and_with_excluded_passes(tmp_path):
         assert store.segments[value].to_numpy() == pytest.approx(want["iri"].to_numpy(), RTOL)
     assert store.segments["period"].isna().all() and store.changes.empty
     counts = store.drives.set_index("drive")["exclusions"]
-    excluded = p[p["excluded"].notna()].groupby("drive").size()
-    for drive, n in excluded.items():
-        given = '"off the network": 3, ' if drive == "d1" else ""
-        assert counts[drive] == f'{{{given}"speed below 5 m/s": {n}}}'
-    assert store_info(path)["excluded"] == int(p["excluded"].notna().sum())
+    excluded = p[p["excluded"] != ""].groupby("drive").size()
+    assert counts["d1"] == '{"off the network": 3, "speed below 5 m/s": 1}'
+    assert counts["d3"] == "{}"
+    for drive in ("d2", "d4"):
+        n = excluded.get(drive, 0)
+        assert counts[drive] == (f'{{"speed below 5 m/s": {n}}}' if n else "{}")
+    assert store_info(path)["excluded"] == int((p["excluded"] != "").sum())
 
 
 def test_the_class_of_a_segment_is_the_lower_median_of_its_passes(tmp_path):
@@ -438,3 +442,19 @@ def test_drives_without_passes_are_recorded(store_path):
     assert len(store.drives) == 4 and store.segments.empty and store.vehicles.empty
     assert store.drives["start"].iloc[0] == pd.Timestamp("2026-01-04T08:00:00", tz="UTC")
     assert store_info(store_path)["updated"] is not None
+
+
+def test_a_pass_may_name_its_period(store_path, tmp_path):
+    d, p = batch(BATCH_1, seed=14)
+    p["period"] = np.where(p["drive"] == "d2", "2025-12", "")  # the others: their drive's start
+    d.loc[d["drive"] == "d2", "start"] = None
+    add_passes(store_path, d, p)
+    periods = read_store(store_path).passes.groupby("drive")["period"].unique()
+    assert periods["d2"].tolist() == ["2025-12"] and periods["d1"].tolist() == ["2026-01"]
+    assert store_info(store_path)["periods"] == ["2025-12", "2026-01"]
+    d2, p2 = batch(BATCH_2, seed=15)
+    with pytest.raises(ValueError, match="no period and their drives no start"):
+        add_passes(store_path, d2.assign(start=None), p2)
+    plain = create_store(tmp_path / "plain.gpkg", make_network(), 100.0)
+    with pytest.raises(ValueError, match="keeps no periods"):
+        add_passes(plain, d, p)

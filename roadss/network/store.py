@@ -148,7 +148,7 @@ _COLUMNS = {
         ("start", "DATETIME"),
         ("end", "DATETIME"),
         ("km", "DOUBLE"),
-        ("matched", "DOUBLE"),
+        ("matched_fraction", "DOUBLE"),
         ("exclusions", "TEXT"),
         ("added", "DATETIME"),
     ],
@@ -202,7 +202,7 @@ class FleetStore:
         (the reason, or None).
     drives : pandas.DataFrame
         One row per drive: ``drive``, ``file``, ``sha256``, ``vehicle``, ``start``, ``end``
-        (UTC), ``km``, ``matched`` (fraction), ``exclusions`` (JSON: passes left out per
+        (UTC), ``km``, ``matched_fraction``, ``exclusions`` (JSON: what was left out, counts per
         reason) and ``added`` (UTC).
     vehicles : pandas.DataFrame
         One row per car: ``vehicle`` and, for each value, ``_passes``, ``_segments``, ``_bias``
@@ -503,9 +503,9 @@ def create_store(
     segment_length : float or str
         Segment length [m], or a text such as ``"100m"`` or ``"0.1mi"``.
     period : {"month", "quarter", "year"}, optional
-        The period of each pass, from its drive's start
-        (:func:`~roadss.network.aggregation.period_of`); default none: every pass of a segment
-        counts together.
+        The period of a pass that does not name its own, from its drive's start
+        (:func:`~roadss.network.aggregation.period_of`); default none: the store keeps no
+        periods, and every pass of a segment counts together.
     outlier_alpha : float
         The screening's false-alarm rate per good pass, for
         :func:`~roadss.network.aggregation.aggregate_passes`.
@@ -572,11 +572,11 @@ def _sha256(file) -> str:
     return digest.hexdigest()
 
 
-def _check_drives(drives, period) -> pd.DataFrame:
+def _check_drives(drives) -> pd.DataFrame:
     """The batch's drives with every column of the ``drives`` table, checked."""
     if not isinstance(drives, pd.DataFrame):
         raise TypeError(f"drives: expected a pandas DataFrame, got {type(drives).__name__}")
-    needed = list(_DRIVE_COLUMNS) + (["start"] if period else [])
+    needed = list(_DRIVE_COLUMNS)
     missing = [c for c in needed if c not in drives.columns]
     if missing:
         raise ValueError(f"drives lacks column(s) {', '.join(missing)}; expected {needed}")
@@ -597,19 +597,17 @@ def _check_drives(drives, period) -> pd.DataFrame:
         out["sha256"] = [_sha256(f) for f in out["file"]]
     for column in ("start", "end"):
         out[column] = _datetimes(out[column]) if column in out.columns else None
-    if period and any(s is None for s in out["start"]):
-        raise ValueError(f"drives['start']: every drive needs its start (the store's {period}s)")
-    for column in ("km", "matched"):
+    for column in ("km", "matched_fraction"):
         out[column] = pd.to_numeric(out[column]) if column in out.columns else np.nan
     given = out["exclusions"] if "exclusions" in out.columns else [None] * len(out)
     out["exclusions"] = [_counts(e, d) for e, d in zip(given, out["drive"])]
     return out
 
 
-def _counts(value, drive) -> dict:
-    """A drive's exclusion counts per reason from a dict, its JSON text or None."""
+def _counts(value, drive) -> dict | None:
+    """A drive's exclusion counts per reason from a dict or its JSON text; None if not given."""
     if value is None or (isinstance(value, float) and np.isnan(value)):
-        return {}
+        return None
     if isinstance(value, str):
         value = json.loads(value)
     if not isinstance(value, dict) or not all(
@@ -631,11 +629,6 @@ def _check_passes(passes, drives, network, period) -> pd.DataFrame:
     if missing:
         raise ValueError(
             f"passes lacks column(s) {', '.join(missing)}; expected {list(_PASS_COLUMNS)}"
-        )
-    if "period" in passes.columns:
-        raise ValueError(
-            "passes: has a 'period' column; the store takes each pass's period from its drive's "
-            "start (create_store(period=...))"
         )
     out = passes.copy().reset_index(drop=True)
     out["drive"] = out["drive"].astype(str)
@@ -691,8 +684,26 @@ def _check_passes(passes, drives, network, period) -> pd.DataFrame:
     if "vehicle" in out.columns and np.any(out["vehicle"].astype(str).to_numpy() != vehicle):
         raise ValueError("passes['vehicle']: differs from the car of the pass's drive in drives")
     out["vehicle"] = vehicle
+    given = out["period"] if "period" in out.columns else pd.Series([None] * len(out))
+    labels = np.array([None if pd.isna(x) or x == "" else str(x) for x in given], dtype=object)
+    unlabelled = np.array([x is None for x in labels], dtype=bool)
+    if not period:
+        if not unlabelled.all():
+            raise ValueError(
+                "passes['period']: the store keeps no periods; create it with period= to keep them"
+            )
+        out["period"] = None
+        return out
     starts = info["start"].reindex(out["drive"]).to_numpy()
-    out["period"] = period_of(starts, period) if period and len(out) else None
+    undated = unlabelled & np.array([x is None for x in starts], dtype=bool)
+    if undated.any():
+        drives_of = sorted(set(out.loc[undated, "drive"]))
+        raise ValueError(
+            f"passes: those of drives {drives_of[:5]} have no period and their drives no start"
+        )
+    if unlabelled.any():
+        labels[unlabelled] = period_of(starts[unlabelled], period)
+    out["period"] = labels
     return out
 
 
@@ -771,16 +782,19 @@ def add_passes(path, drives, passes) -> StoreUpdate:
     drives : pandas.DataFrame
         One row per drive: ``drive`` (its id, unique in the store), ``vehicle`` (the car's id),
         ``file`` (the drive's file); optionally ``sha256`` (the hex SHA-256 of the file's bytes;
-        computed from the file when absent), ``start`` and ``end`` (times; naive ones are UTC;
-        ``start`` is needed when the store has periods), ``km`` [km], ``matched`` (the fraction
-        of the drive matched to the network) and ``exclusions`` (counts per reason of what was
-        left out before the passes, a dict or its JSON text; the passes' own reasons are added).
+        computed from the file when absent), ``start`` and ``end`` (times; naive ones are UTC),
+        ``km`` [km], ``matched_fraction`` (of the drive's fixes on the network) and
+        ``exclusions`` (what was left out, counts per reason, a dict or its JSON text; where
+        not given, the counts of the drive's passes' reasons). Other columns are not kept.
     passes : pandas.DataFrame
         One row per drive and segment covered: ``drive``, ``road_id``, ``segment``,
         ``direction`` (+1 along the road's digitisation, -1 against it), ``iri_left``,
         ``iri_right`` and ``mri`` [m/km]; optionally ``sd`` (the standard deviation of the
-        pass's MRI [m/km], weighting it), ``road_class`` (ISO 8608 class of the pass's profile)
-        and ``excluded`` (the reason it is left out, or empty).
+        pass's MRI [m/km], weighting it), ``road_class`` (ISO 8608 class of the pass's profile),
+        ``excluded`` (the reason it is left out, or empty), ``vehicle`` (its drive's) and
+        ``period`` (a label that sorts in time order; where empty, the period of the drive's
+        ``start``, which it then needs; a store without periods takes none). Other columns are
+        not kept.
 
     Returns
     -------
@@ -789,7 +803,7 @@ def add_passes(path, drives, passes) -> StoreUpdate:
     """
     with _connect(path) as (conn, metadata):
         period = metadata["period"]
-        drives = _check_drives(drives, period)
+        drives = _check_drives(drives)
         with _transaction(conn):
             network = _read(conn, "network")
             passes = _check_passes(passes, drives, network, period)
@@ -807,10 +821,10 @@ def add_passes(path, drives, passes) -> StoreUpdate:
             reasons = passes.dropna(subset=["excluded"]).groupby(["drive", "excluded"]).size()
             exclusions = []
             for drive, given in zip(added["drive"], added["exclusions"]):
-                counts = dict(given)
-                if drive in reasons.index.get_level_values(0):
-                    for reason, n in reasons.loc[drive].items():
-                        counts[reason] = counts.get(reason, 0) + int(n)
+                counts = given
+                if given is None:  # counted from the drive's passes
+                    has = drive in reasons.index.get_level_values(0)
+                    counts = {str(k): int(n) for k, n in reasons.loc[drive].items()} if has else {}
                 exclusions.append(json.dumps(counts, sort_keys=True))
             added = added.assign(exclusions=exclusions, added=_now())
             _insert(conn, "drives", added)
