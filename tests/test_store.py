@@ -458,3 +458,15 @@ def test_a_pass_may_name_its_period(store_path, tmp_path):
     plain = create_store(tmp_path / "plain.gpkg", make_network(), 100.0)
     with pytest.raises(ValueError, match="keeps no periods"):
         add_passes(plain, d, p)
+
+
+def test_a_crs_without_an_epsg_code(tmp_path):
+    crs = pyproj.CRS.from_proj4("+proj=tmerc +lon_0=13.1 +x_0=100000 +ellps=GRS80 +units=m")
+    assert crs.to_epsg() is None
+    line = shapely.LineString([(0, 0), (500, 0)])
+    network = RoadNetwork(("a",), (line,), np.array([False]), (None,), crs)
+    path = create_store(tmp_path / "s.gpkg", network, 100.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert pyogrio.read_dataframe(path, layer="network").crs.equals(crs)
+    assert read_store(path).network.crs.equals(crs)
