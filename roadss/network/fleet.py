@@ -30,8 +30,11 @@ The truth, as generated:
   response to a constant slope, started from it, is 0).
 - **IRI.** Each segment's IRI (:func:`roadss.network.referencing.segments`) is the golden car's
   continuous run over the whole lane in its direction of travel (:func:`roadss.road.iri`, from
-  the lane's start), cut at the segment: the run over the lane up to the segment's end less the
-  run up to its start (the run is causal, so a prefix's run is the whole run's start). MRI is the
+  the lane's start), cut at the segment: the run is taken in pieces of :data:`PIECE` and a
+  segment's IRI is the mean of its pieces. The lane's grid ends on a whole piece (up to 0.25 m
+  short of the road's end: the tracks are 0 beyond it) and ``dx`` is a power of two, so the
+  pieces are whole samples; segment ends are taken to the nearest piece (exact for segment
+  lengths that are multiples of 0.25 m, such as 100 m; within 0.125 m for 0.1 mi). MRI is the
   mean of the two tracks' IRI, HRI the IRI of their mean.
 
 The drives: a random walk over the junctions (road ends within ``JUNCTION_TOLERANCE`` of each
@@ -83,6 +86,8 @@ from roadss.vehicle.characteristics import Bilinear, Linear
 __all__ = [
     "CREEP_SPEED",
     "JUNCTION_TOLERANCE",
+    "PIECE",
+    "SPACINGS",
     "SETTLE",
     "TRANSITION",
     "Fleet",
@@ -98,6 +103,10 @@ TRANSITION = 10.0
 CREEP_SPEED = 0.5
 #: Run-up [s] simulated before each record and dropped.
 SETTLE = 3.0
+#: Length [m] of the pieces of the truth's IRI runs; a lane's grid ends on a whole piece.
+PIECE = 0.25
+#: The profile spacings [m] :func:`simulate_fleet` takes: powers of two, exact in binary.
+SPACINGS = (0.25, 0.125, 0.0625, 0.03125, 0.015625)
 _ACCELERATION = 1.5  # [m/s^2], largest speed-up
 _BRAKING = 2.5  # [m/s^2], largest slow-down
 _TURN_SPEED = (4.0, 8.0)  # [m/s], speed through a junction where the car slows
@@ -308,7 +317,7 @@ def _detrend(z) -> np.ndarray:
 
 def _lane_profiles(length, dx, settings, rng):
     """One lane: its sections and its (left, right) tracks per period on the grid k dx."""
-    n_cells = max(int(np.floor(length / dx)), 16)
+    n_cells = max(int(np.floor(length / PIECE)), 4) * int(round(PIECE / dx))  # ends on a piece
     grid = np.arange(n_cells + 1) * dx
     left = generate_spectral(1.0, grid[-1], dx, rng, amplitudes="random").elevation
     other = generate_spectral(1.0, grid[-1], dx, rng, amplitudes="random").elevation
@@ -341,45 +350,103 @@ def _lane_profiles(length, dx, settings, rng):
     return grid, bounds, section_class, factor, tracks
 
 
-def _prefix_iri_sums(z, dx, boundaries) -> np.ndarray:
-    """Sum of the golden car's ``abs(z_s' - z_u')`` [m/m] over the run's slope samples up to each
-    boundary (a distance from the run's start [m]), by :func:`roadss.road.iri` of the prefix."""
-    k = max(1, int(round(round(0.25 / dx, 6))))  # the moving average's samples, as iri takes them
-    n_slopes = z.size - k
-    stop = np.searchsorted(np.arange(n_slopes) * dx, np.asarray(boundaries) - 1e-9, side="left")
-    sums = np.zeros(stop.size)
-    for i, m in enumerate(stop):
-        if m > 0:
-            sums[i] = iri(z[: m + k], dx=dx).iri * m / 1000.0
-    return sums, stop
-
-
 def _lane_truth(grid, tracks, dx, direction, table) -> dict:
-    """Per-segment IRI of one lane's tracks (table: the road's segments, chainages)."""
+    """Per-segment IRI [m/km] of one lane's tracks (``table``: its road's segments).
+
+    One continuous run of :func:`roadss.road.iri` per track in the lane's order of travel, in
+    pieces of :data:`PIECE` (``dx`` divides it exactly in binary, so the pieces are whole
+    samples) and a tail short of a piece (the whole run's sum less the pieces'): a segment's IRI
+    is the mean over its pieces, its ends taken to the nearest piece, the last segment with the
+    tail.
+    """
     length = grid[-1]
-    start, end = table["start"].to_numpy(), table["end"].to_numpy()
-    order = slice(None, None, direction)  # the lane's samples in its order of travel
+    start, end = table["start"].to_numpy(), np.minimum(table["end"].to_numpy(), length)
     if direction > 0:
-        a, b = start, np.minimum(end, length)
+        a, b = start, end
     else:
-        a, b = length - np.minimum(end, length), length - start
-    out = {}
-    if length <= 11.0 + 0.25:  # the IRI's start-up needs 11 m (ASTM E1926)
+        a, b = length - end, length - start
+    if length <= 11.0 + 2 * PIECE:  # the IRI's start-up needs 11 m (ASTM E1926)
         return {name: np.full(start.size, np.nan) for name in ("iri_left", "iri_right", "hri")}
-    edges = np.unique(np.concatenate([a, b]))
+    first, stop = np.rint(a / PIECE).astype(np.int64), np.rint(b / PIECE).astype(np.int64)
+    order = slice(None, None, direction)  # the lane's samples in its order of travel
+    out = {}
     for name, z in (
         ("iri_left", tracks[0]),
         ("iri_right", tracks[1]),
         ("hri", 0.5 * (tracks[0] + tracks[1])),
     ):
-        sums, stop = _prefix_iri_sums(z[order], dx, edges)
-        at = {float(e): (s, m) for e, s, m in zip(edges, sums, stop)}
-        values = []
-        for lo, hi in zip(a, b):
-            (s0, m0), (s1, m1) = at[float(lo)], at[float(hi)]
-            values.append(1000.0 * (s1 - s0) / (m1 - m0) if m1 > m0 else np.nan)
-        out[name] = np.array(values)
+        run = iri(z[order], dx=dx, segment_length=PIECE)
+        per_piece = int(round(PIECE / dx))
+        sums = [p["iri"] * per_piece for p in run.segments]  # [m/km x samples]
+        n_slopes = z.size - int(round(0.25 / dx))  # the run's slope samples (iri's 250 mm)
+        n_tail = n_slopes - per_piece * len(sums)  # the last slopes, short of a whole piece
+        sums.append(run.iri * n_slopes - sum(sums))
+        cumulative = np.concatenate([[0.0], np.cumsum(sums)])
+        count = np.concatenate([[0], np.cumsum([per_piece] * (len(sums) - 1) + [n_tail])])
+        lo = np.minimum(first, len(sums) - 1)
+        hi = np.where(stop >= len(sums) - 1, len(sums), stop)  # to the end: with the tail
+        with np.errstate(invalid="ignore", divide="ignore"):
+            value = (cumulative[hi] - cumulative[lo]) / (count[hi] - count[lo])
+        out[name] = np.where(hi > lo, value, np.nan)
     return out
+
+
+def _truth(network, table, dx, periods, settings, stream):
+    """Every lane's tracks per period, the sections, and the IRI of every segment."""
+    lanes = _lanes(network)
+    profiles = [dict() for _ in periods]  # per period: {(road, direction): (grid, tracks)}
+    section_rows, parts = [], []
+    lengths = network.lengths
+    for (road, direction), lane_stream in zip(lanes, stream.spawn(len(lanes))):
+        grid, bounds, section_class, factor, tracks = _lane_profiles(
+            lengths[road], dx, settings, np.random.default_rng(lane_stream)
+        )
+        for k, c in enumerate(section_class):
+            row = {
+                "road_id": network.road_ids[road],
+                "road": road,
+                "direction": direction,
+                "start": bounds[k],
+                "end": bounds[k + 1],
+                "road_class": c,
+            }
+            row.update({f"factor_{p}": factor[i, k] for i, p in enumerate(periods)})
+            section_rows.append(row)
+        rows = np.flatnonzero(table["road"].to_numpy() == road)
+        road_table = table.iloc[rows]
+        middle = 0.5 * (road_table["start"].to_numpy() + road_table["end"].to_numpy())
+        at = np.clip(np.searchsorted(bounds, middle, side="right") - 1, 0, len(section_class) - 1)
+        for i, period in enumerate(periods):
+            profiles[i][(road, direction)] = (grid, tracks[i])
+            values = _lane_truth(grid, tracks[i], dx, direction, road_table)
+            values.update(
+                row=rows,
+                direction=np.full(rows.size, direction),
+                period=np.full(rows.size, period, dtype=object),
+                road_class=np.array(section_class, dtype=object)[at],
+                factor=factor[i][at],
+            )
+            parts.append(values)
+    values = {k: np.concatenate([part[k] for part in parts]) for k in parts[0]}
+    row = values.pop("row")
+    frame = pd.DataFrame(
+        {c: table[c].to_numpy()[row] for c in ("road_id", "road", "segment", "start", "end")}
+    )
+    for name in ("direction", "period", "road_class", "factor", "iri_left", "iri_right"):
+        frame[name] = values[name]
+    frame["mri"] = 0.5 * (values["iri_left"] + values["iri_right"])
+    frame["hri"] = values["hri"]
+    frame = frame[
+        ["road_id", "road", "segment", "direction", "period", "start", "end", "road_class"]
+        + ["factor", "iri_left", "iri_right", "mri", "hri"]
+    ]
+    order = np.lexsort((frame["segment"], -frame["direction"], frame["road"], frame["period"]))
+    truth = geopandas.GeoDataFrame(
+        frame.iloc[order].reset_index(drop=True),
+        geometry=table.geometry.to_numpy()[row[order]],
+        crs=network.crs,
+    )
+    return profiles, pd.DataFrame(section_rows), truth
 
 
 # ---------------------------------------------------------------------------------------------
@@ -504,7 +571,7 @@ def _drive(network, junctions, car, profiles, settings, rng) -> dict:
     rate = fs * over
     # time at each planned point: the speed is at least CREEP_SPEED, so 1/v is bounded
     t_plan = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s_plan) / (v_plan[1:] + v_plan[:-1]))])
-    usable = s_plan[-1] - wheelbase  # the front axle stops at the route's end
+    usable = route_lengths.sum() - wheelbase  # the front axle stops at the route's end
     t_end = float(np.interp(usable, s_plan, t_plan))
     n_int = int(np.floor(t_end * rate)) + 1
     if (n_int - 1) / rate < SETTLE + 2.0:
@@ -654,7 +721,7 @@ def simulate_fleet(
     tunnel_fraction: float = 0.1,
     route_km=(2.0, 5.0),
     speed_range=(10.0, 25.0),
-    dx: float = 0.05,
+    dx: float = 0.0625,
     track_spacing: float = 1.55,
     classes: str = "BCDE",
     section_length=(200.0, 600.0),
@@ -716,7 +783,7 @@ def simulate_fleet(
     speed_range : (float, float)
         Range of the cruise speeds [m/s].
     dx : float
-        Profile spacing [m] (0.25 or less, as ASTM E1926 asks).
+        Profile spacing [m], one of :data:`SPACINGS` (0.25 or less, as ASTM E1926 asks).
     track_spacing : float
         Distance between the left and right wheel tracks [m] (the coherence's B).
     classes : str
@@ -761,9 +828,11 @@ def simulate_fleet(
         raise ValueError(f"snr_db: expected a finite number of dB or None, got {snr_db!r}")
     if gps_cells not in ("hold", "empty"):
         raise ValueError(f"gps_cells: expected 'hold' or 'empty', got {gps_cells!r}")
-    dx = check_positive("dx", dx)
-    if dx > 0.25:
-        raise ValueError(f"dx: expected at most 0.25 m (ASTM E1926), got {dx:g}")
+    if dx not in SPACINGS:
+        raise ValueError(
+            f"dx: expected one of {', '.join(f'{v:g}' for v in SPACINGS)} m (at most 0.25 m as "
+            f"ASTM E1926 asks, and a power of two so that segment ends fall on samples), got {dx!r}"
+        )
     unknown = [c for c in str(classes) if c not in "ABCDEFGH"]
     if not classes or unknown:
         raise ValueError(f"classes: expected ISO 8608 class letters A-H, got {classes!r}")
@@ -793,64 +862,7 @@ def simulate_fleet(
     junctions = _junctions(network)
     periods = [str(first + p) for p in range(n_periods)]
 
-    # the truth: profiles, sections, IRI per segment
-    lanes = _lanes(network)
-    lane_streams = streams[1].spawn(len(lanes))
-    profiles = [dict() for _ in range(n_periods)]  # per period: {(road, direction): (grid, tracks)}
-    section_rows, truth_parts = [], []
-    lengths = network.lengths
-    for (road, direction), stream in zip(lanes, lane_streams):
-        grid, bounds, section_class, factor, tracks = _lane_profiles(
-            lengths[road], dx, settings, np.random.default_rng(stream)
-        )
-        for k, c in enumerate(section_class):
-            row = {
-                "road_id": network.road_ids[road],
-                "road": road,
-                "direction": direction,
-                "start": bounds[k],
-                "end": bounds[k + 1],
-                "road_class": c,
-            }
-            row.update({f"factor_{p}": factor[i, k] for i, p in enumerate(periods)})
-            section_rows.append(row)
-        road_table = table[table["road"] == road]
-        middle = 0.5 * (road_table["start"].to_numpy() + road_table["end"].to_numpy())
-        at = np.clip(np.searchsorted(bounds, middle, side="right") - 1, 0, len(section_class) - 1)
-        for i, period in enumerate(periods):
-            profiles[i][(road, direction)] = (grid, tracks[i])
-            values = _lane_truth(grid, tracks[i], dx, direction, road_table)
-            part = road_table.copy()
-            part["direction"] = direction
-            part["period"] = period
-            part["road_class"] = np.array(section_class)[at]
-            part["factor"] = factor[i][at]
-            part["iri_left"], part["iri_right"] = values["iri_left"], values["iri_right"]
-            part["mri"] = 0.5 * (values["iri_left"] + values["iri_right"])
-            part["hri"] = values["hri"]
-            truth_parts.append(part)
-    truth = pd.concat(truth_parts, ignore_index=True)
-    truth = truth.sort_values(
-        ["period", "road", "direction", "segment"], ascending=[True, True, False, True]
-    ).reset_index(drop=True)
-    columns = [
-        "road_id",
-        "road",
-        "segment",
-        "direction",
-        "period",
-        "start",
-        "end",
-        "road_class",
-        "factor",
-        "iri_left",
-        "iri_right",
-        "mri",
-        "hri",
-        "geometry",
-    ]
-    truth = geopandas.GeoDataFrame(truth[columns], geometry="geometry", crs=network.crs)
-    sections = pd.DataFrame(section_rows)
+    profiles, sections, truth = _truth(network, table, dx, periods, settings, streams[1])
 
     out.mkdir(parents=True, exist_ok=True)
     _write_network(network, out / "network.gpkg")
