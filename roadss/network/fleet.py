@@ -29,7 +29,7 @@ The truth, as generated:
   continuous across a junction. IRI does not change under a linear trend (the golden car's
   response to a constant slope, started from it, is 0).
 - **IRI.** Each segment's IRI (:func:`roadss.network.referencing.segments`) is the golden car's
-  continuous run over the whole lane in its direction of travel (:func:`roadss.road.iri`, from
+  continuous run over the whole lane in its direction of travel (:func:`roadss.road.roughness.iri`, from
   the lane's start), cut at the segment: the run is taken in pieces of :data:`PIECE` and a
   segment's IRI is the mean of its pieces. The lane's grid ends on a whole piece (up to 0.25 m
   short of the road's end: the tracks are 0 beyond it) and ``dx`` is a power of two, so the
@@ -353,7 +353,7 @@ def _lane_profiles(length, dx, settings, rng):
 def _lane_truth(grid, tracks, dx, direction, table) -> dict:
     """Per-segment IRI [m/km] of one lane's tracks (``table``: its road's segments).
 
-    One continuous run of :func:`roadss.road.iri` per track in the lane's order of travel, in
+    One continuous run of :func:`roadss.road.roughness.iri` per track in the lane's order of travel, in
     pieces of :data:`PIECE` (``dx`` divides it exactly in binary, so the pieces are whole
     samples) and a tail short of a piece (the whole run's sum less the pieces'): a segment's IRI
     is the mean over its pieces, its ends taken to the nearest piece, the last segment with the
