@@ -29,13 +29,13 @@ The truth, as generated:
   continuous across a junction. IRI does not change under a linear trend (the golden car's
   response to a constant slope, started from it, is 0).
 - **IRI.** Each segment's IRI (:func:`roadss.network.referencing.segments`) is the golden car's
-  continuous run over the whole lane in its direction of travel (:func:`roadss.road.roughness.iri`, from
-  the lane's start), cut at the segment: the run is taken in pieces of :data:`PIECE` and a
-  segment's IRI is the mean of its pieces. The lane's grid ends on a whole piece (up to 0.25 m
-  short of the road's end: the tracks are 0 beyond it) and ``dx`` is a power of two, so the
-  pieces are whole samples; segment ends are taken to the nearest piece (exact for segment
-  lengths that are multiples of 0.25 m, such as 100 m; within 0.125 m for 0.1 mi). MRI is the
-  mean of the two tracks' IRI, HRI the IRI of their mean.
+  continuous run over the whole lane in its direction of travel
+  (:func:`~roadss.road.roughness.iri`, from the lane's start), cut at the segment: the run is
+  taken in pieces of :data:`PIECE` and a segment's IRI is the mean of its pieces. The lane's
+  grid ends on a whole piece (up to 0.25 m short of the road's end: the tracks are 0 beyond it)
+  and ``dx`` is a power of two, so the pieces are whole samples; segment ends are taken to the
+  nearest piece (exact for segment lengths that are multiples of 0.25 m, such as 100 m; within
+  0.125 m for 0.1 mi). MRI is the mean of the two tracks' IRI, HRI the IRI of their mean.
 
 The drives: a random walk over the junctions (road ends within ``JUNCTION_TOLERANCE`` of each
 other; a one-way road only along its digitisation; no U-turn but at a dead end) of a length drawn
@@ -353,8 +353,8 @@ def _lane_profiles(length, dx, settings, rng):
 def _lane_truth(grid, tracks, dx, direction, table) -> dict:
     """Per-segment IRI [m/km] of one lane's tracks (``table``: its road's segments).
 
-    One continuous run of :func:`roadss.road.roughness.iri` per track in the lane's order of travel, in
-    pieces of :data:`PIECE` (``dx`` divides it exactly in binary, so the pieces are whole
+    One continuous run of :func:`~roadss.road.roughness.iri` per track in the lane's order of
+    travel, in pieces of :data:`PIECE` (``dx`` divides it exactly in binary, so the pieces are whole
     samples) and a tail short of a piece (the whole run's sum less the pieces'): a segment's IRI
     is the mean over its pieces, its ends taken to the nearest piece, the last segment with the
     tail.
