@@ -27,7 +27,7 @@ The measured margins, detection rates and costs are in :doc:`/own_data`.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import linalg, signal
@@ -99,9 +99,17 @@ class _ModelFit:
     """
 
     def __init__(self, sensors, speed, params, max_samples, level_from_data=False):
-        obs = observation_set(sensors, "full")
+        # the first max_samples only, before the channels are stacked: the same values (the
+        # full model's observations are the channels themselves) without copying the record
+        head = replace(
+            sensors,
+            time=sensors.time[:max_samples],
+            signals=sensors.signals[:, :max_samples],
+            speed=None if sensors.speed is None else sensors.speed[:max_samples],
+        )
+        obs = observation_set(head, "full")
         self.names = list(obs.names)
-        self.z = signal.detrend(obs.signals[:, :max_samples], axis=1, type="linear")
+        self.z = signal.detrend(obs.signals, axis=1, type="linear")
         fs, speed, gd = sensors.fs, float(np.mean(speed)), class_gd_n0("C")
         car = full_car(params)
         self.noise = np.maximum(noise_floor(self.z, fs), 1e-3 * self.z.var(axis=1))

@@ -558,14 +558,34 @@ def classify_road(elevation, dx: float, band=ISO_BAND, convention: str = "iso") 
     return _fit_class(n, g, dx, band, convention)[0]
 
 
+def _classify_each(rows, dx: float, band=ISO_BAND, convention: str = "iso") -> list:
+    """:func:`classify_road` of every row of ``rows`` (n_rows, n), with one transform for all.
+
+    Each row's fit has the bits of :func:`classify_road` on that row alone: the rows share the
+    transform (:func:`road_psd` on all rows at once gives each row's PSD bit for bit) and the
+    band masks, and each row's levels are reduced as a lone row's. Raises ``ValueError`` as
+    soon as one row would: the caller then classifies the rows one by one, to learn which.
+    """
+    z = check_signal("elevation", rows, ndim=2, min_length=64)
+    check_positive("dx", dx)
+    n, g = road_psd(z, dx, segment_length=_class_segment(z.shape[1], dx, band))
+    return _fit_class(n, g, dx, band, convention, each=True)
+
+
 def _class_segment(n_samples: int, dx: float, band) -> float:
     """Welch segment length [m] of a class fit: resolves the lowest band with a few bins."""
     return min(n_samples * dx, 2.0 / band[0])
 
 
-def _fit_class(n, g, dx: float, band, convention: str) -> list:
+def _fit_class(n, g, dx: float, band, convention: str, each: bool = False) -> list:
     """The class fits of :func:`classify_road` on PSDs g(n), shape (n_freq,) or (n_rows,
-    n_freq): one ClassFit per row."""
+    n_freq): one ClassFit per row.
+
+    With ``each``, every row is fitted as a lone row is (:func:`_classify_each`): the band
+    levels of all rows at once, each row reduced as a lone row's, then each row's fit; the
+    rows' levels taken together would be reduced in another order and differ from
+    :func:`classify_road`'s in the last bits.
+    """
     g = np.atleast_2d(g)
     lo, hi = max(band[0], 2 * n[0]), min(band[1], 0.4 / dx)
     if not hi > lo:
@@ -574,12 +594,29 @@ def _fit_class(n, g, dx: float, band, convention: str) -> list:
             f"{lo:.3g}-{hi:.3g} cycles/m"
         )
     edges = lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)
-    centres, levels = [], []
+    centres, bands = [], []
     for a, b in zip(edges[:-1], edges[1:]):
         sel = (n >= a) & (n < b)
         if sel.any():
             centres.append(np.sqrt(a * b))
-            levels.append(g[:, sel].mean(axis=1))
+            bands.append(sel)
+    if each:
+        # n increases, so each band is a run of bins: a view of the rows, which numpy sums row
+        # by row as it sums a lone row (indexed by a mask, the rows come out column-major and
+        # are summed column by column, in another order)
+        runs = [np.flatnonzero(sel)[[0, -1]] for sel in bands]
+        levels = np.array([g[:, i : j + 1].mean(axis=1) for i, j in runs])  # (n_bands, n_rows)
+        return [
+            fit
+            for r in range(g.shape[0])
+            for fit in _fit_levels(centres, levels[:, r : r + 1], lo, hi, convention)
+        ]
+    return _fit_levels(centres, [g[:, sel].mean(axis=1) for sel in bands], lo, hi, convention)
+
+
+def _fit_levels(centres, levels, lo, hi, convention: str) -> list:
+    """The fits of :func:`_fit_class` from the band levels, (n_bands, n_rows) or a list of
+    n_bands arrays of shape (n_rows,)."""
     if len(centres) < 2 or np.any(np.array(levels) <= 0):
         raise ValueError("elevation has no usable spectrum in the fit band (constant profile?)")
     u, v = np.log10(np.array(centres) / N0), np.log10(np.array(levels).T)  # v: (n_rows, n_bands)

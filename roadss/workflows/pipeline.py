@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,8 +21,8 @@ from roadss.estimate.factory import make_estimator
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
 from roadss.road.files import write_erd
-from roadss.road.iso8608 import ESTIMATE_BAND, classify_road, classify_roads
-from roadss.road.roughness import iri, track_pair_iri
+from roadss.road.iso8608 import ESTIMATE_BAND, _classify_each, classify_road, classify_roads
+from roadss.road.roughness import TrackPairIRI, iri
 from roadss.vehicle import FullCarParams, build_model, group_matrix
 
 __all__ = ["ROAD_MEANING", "TRACK_PAIRS", "road_offsets", "RoadEstimate", "estimate_road"]
@@ -223,7 +224,9 @@ class RoadEstimate:
         lies [m]), ``profile_distance.csv`` (the same on a uniform grid of distance, see
         :meth:`on_distance_grid`) and ``summary.json``.
 
-        All are written to temporary names first and renamed only when all are complete.
+        All are written to temporary names first and renamed only when all are complete. The
+        tables are written on a second thread while this one draws the report (their writer,
+        :func:`roadss.core.files.write_columns`, runs without the GIL).
 
         Parameters
         ----------
@@ -254,14 +257,14 @@ class RoadEstimate:
             **roads,
             **self._positions(self.distance),
         }
-        grid, on_grid = self.on_distance_grid()
+        grid, on_grid = self.on_distance_grid()  # once, for the tables, the ERD and the report
         spatial = {
             "distance": grid,
             **dict(zip(self.road_names, on_grid)),
             **self._positions(grid),
         }
         # heavy: matplotlib loads only when the report is drawn
-        from roadss.workflows.plotting import report_figure  # heavy: matplotlib
+        from roadss.workflows.plotting import _save_report  # heavy: matplotlib
 
         table = f".{format}"
         names = (
@@ -272,13 +275,8 @@ class RoadEstimate:
             "report.png",
         )
         paths = tuple(out / n for n in names)
-        with (
-            atomic_path(paths[0]) as tmp_profile,
-            atomic_path(paths[1]) as tmp_spatial,
-            atomic_path(paths[2]) as tmp_summary,
-            atomic_path(paths[3]) as tmp_erd,
-            atomic_path(paths[4]) as tmp_report,
-        ):
+
+        def tables(tmp_profile, tmp_spatial, tmp_erd):
             for tmp, columns in ((tmp_profile, frame), (tmp_spatial, spatial)):
                 if format == "csv":
                     write_columns(tmp, columns)
@@ -287,7 +285,6 @@ class RoadEstimate:
                     import pyarrow.parquet as pq  # heavy: only for Parquet output
 
                     pq.write_table(pa.table(columns), tmp)
-            tmp_summary.write_text(json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8")
             write_erd(
                 tmp_erd,
                 float(grid[1] - grid[0]),
@@ -296,7 +293,25 @@ class RoadEstimate:
                 # each road's first sample: where the rear axle started, plus the road's offset
                 x0={n: float(grid[0]) + self.offsets[n] for n in self.road_names},
             )
-            report_figure(self).savefig(tmp_report, dpi=110, format="png")
+
+        with (
+            atomic_path(paths[0]) as tmp_profile,
+            atomic_path(paths[1]) as tmp_spatial,
+            atomic_path(paths[2]) as tmp_summary,
+            atomic_path(paths[3]) as tmp_erd,
+            atomic_path(paths[4]) as tmp_report,
+            # The tables are formatted by compiled loops without the GIL (and Parquet by
+            # pyarrow's): a second thread writes them while this one draws the report.
+            ThreadPoolExecutor(max_workers=1) as pool,
+        ):
+            written = pool.submit(tables, tmp_profile, tmp_spatial, tmp_erd)
+            try:
+                tmp_summary.write_text(
+                    json.dumps(self.summary(), indent=2) + "\n", encoding="utf-8"
+                )
+                _save_report(self, tmp_report, (grid, on_grid), dpi=110)
+            finally:
+                written.result()  # the tables' error first, if both fail
         return paths
 
 
@@ -407,9 +422,10 @@ def estimate_road(
     roughness = {name: iri(r, dx, segment_length) for name, r in zip(names, on_grid)}
     pairs = {}
     for axle, (left, right) in TRACK_PAIRS.get(model, {}).items():
-        pair = track_pair_iri(
-            on_grid[names.index(left)], on_grid[names.index(right)], dx, segment_length
-        )
+        # track_pair_iri(left, right) with the two tracks' IRI already computed above (the
+        # same call on the same rows): only the mean track's is new
+        mean_track = 0.5 * (on_grid[names.index(left)] + on_grid[names.index(right)])
+        pair = TrackPairIRI(roughness[left], roughness[right], iri(mean_track, dx, segment_length))
         pairs[axle] = {"left": left, "right": right, **pair.to_dict()}
     class_segments = {
         name: _segment_classes(r, dx, roughness[name].segments) for name, r in zip(names, on_grid)
@@ -489,14 +505,37 @@ def _identified(estimator):
 
 
 def _segment_classes(road, dx, segments):
-    """The ISO class of each IRI segment of a road on a uniform grid (None where too short)."""
-    out = []
+    """The ISO class of each IRI segment of a road on a uniform grid (None where too short).
+
+    Segments of equal length are classified together (:func:`~roadss.road.iso8608._classify_each`:
+    one transform, one band fit, each segment's class and Gd(n0) as
+    :func:`~roadss.road.iso8608.classify_road` gives them alone); a group in which one segment
+    cannot be classified is done one by one, so that only that segment gets None.
+    """
+    parts = []
     for seg in segments:
         part = road[int(round(seg["start"] / dx)) : int(round(seg["end"] / dx)) + 1]
+        parts.append(part - part.mean())
+    values = [None] * len(parts)
+    groups = {}
+    for i, part in enumerate(parts):
+        groups.setdefault(part.size, []).append(i)
+    for group in groups.values():
         try:
-            fit = classify_road(part - part.mean(), dx, band=ESTIMATE_BAND)
-            value = {"road_class": fit.road_class, "gd_n0": fit.gd_n0}
+            fits = _classify_each(np.stack([parts[i] for i in group]), dx, band=ESTIMATE_BAND)
         except ValueError:
-            value = {"road_class": None, "gd_n0": None}
-        out.append({"start": seg["start"], "end": seg["end"], **value})
-    return out
+            fits = []
+            for i in group:
+                try:
+                    fits.append(classify_road(parts[i], dx, band=ESTIMATE_BAND))
+                except ValueError:
+                    fits.append(None)
+        for i, fit in zip(group, fits):
+            values[i] = (
+                {"road_class": None, "gd_n0": None}
+                if fit is None
+                else {"road_class": fit.road_class, "gd_n0": fit.gd_n0}
+            )
+    return [
+        {"start": seg["start"], "end": seg["end"], **value} for seg, value in zip(segments, values)
+    ]

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import ListedColormap, to_hex
+from matplotlib.container import BarContainer
 from matplotlib.figure import Figure
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 
 from roadss.core.metrics import band_limit, psd
 from roadss.core.registry import ROAD_CLASSES
@@ -369,6 +370,38 @@ def _in_class_band(roads, dx: float):
     return shown, f"band-passed to wavelengths {band_m[0]:g}-{band_m[1]:g} m (the class band)"
 
 
+def _bars(ax, left, heights, width, colours, label):
+    """``ax.bar(left, heights, width, align="edge", color=colours, edgecolor="0.25",
+    linewidth=0.4, label=label, zorder=2)``, drawn the same, without its cost on long roads.
+
+    ``Axes.bar`` adds each bar by ``add_patch``, which updates the data limits from the
+    patch's path through its transform, about 1 ms a bar on these shared axes (0.8 s for the
+    800 bars of a 20 km drive's four tracks). Here the same rectangles (no legend label, stuck
+    to zero, as ``bar`` makes them) go in with ``add_artist`` and the data limits take their
+    corners at once; ``ax.containers`` holds them as ``bar`` leaves them.
+    """
+    patches = []
+    for x, h, w, c in zip(left, heights, width, colours):
+        r = Rectangle(
+            (x, 0.0),
+            w,
+            h,
+            facecolor=c,
+            edgecolor="0.25",
+            linewidth=0.4,
+            label="_nolegend_",
+            zorder=2,
+        )
+        r.sticky_edges.y.append(0.0)
+        ax.add_artist(r)
+        patches.append(r)
+    if patches:
+        x0, x1 = np.asarray(left, dtype=float), np.add(left, width, dtype=float)
+        h = np.asarray(heights, dtype=float)
+        ax.update_datalim(np.column_stack([np.r_[x0, x1], np.r_[np.zeros_like(h), h]]))
+    ax.add_container(BarContainer(patches, datavalues=heights, orientation="vertical", label=label))
+
+
 def _profile_panels(estimate):
     """(title, ((road, side), ...)) per panel: one per track pair, left and right, then one per
     road that is in no pair."""
@@ -417,12 +450,37 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
         The profile panels, the IRI panel and the class strip, sharing the distance axis,
         which ends where the data end.
     """
+    return _report_figure(estimate, thresholds, estimate.on_distance_grid())
+
+
+def _save_report(estimate, path, distance_grid, dpi: int = 110) -> None:
+    """:func:`report_figure` saved as PNG, with the roads on the distance grid already computed
+    (``(grid, roads)`` of :meth:`~roadss.workflows.pipeline.RoadEstimate.on_distance_grid`).
+
+    The constrained layout is solved here, at the dpi of the image, and the figure drawn once:
+    ``savefig`` with a layout engine draws the whole figure twice, once with drawing disabled to
+    lay it out, then to render it. The image is the same, pixel for pixel
+    (``tests/test_write_speed_paths.py``).
+    """
+    fig = _report_figure(estimate, FHWA_IRI_BANDS, distance_grid)
+    fig.set_dpi(dpi)  # laid out at the dpi it is drawn at, as savefig's own pass does
+    fig.get_layout_engine().execute(fig)
+    # without an engine, savefig draws once; "none" (an rc file's autolayout would put a layout
+    # in None's place) keeps this layout but savefig's extra pass
+    fig.set_layout_engine(None)
+    if fig.get_layout_engine() is not None:
+        fig.set_layout_engine("none")
+    fig.savefig(path, dpi=dpi, format="png")
+
+
+def _report_figure(estimate, thresholds, distance_grid) -> Figure:
+    """:func:`report_figure` given the roads on the distance grid, ``(grid, roads)``."""
     good, poor = thresholds
     if not 0 < good < poor:
         raise ValueError(
             f"thresholds must be (good, poor) with 0 < good < poor m/km, got {thresholds!r}"
         )
-    grid, on_grid = estimate.on_distance_grid()
+    grid, on_grid = distance_grid
     names = list(estimate.road_names)
     shown, band_words = _in_class_band(on_grid, float(grid[1] - grid[0]))
     shown = dict(zip(names, shown))
@@ -462,17 +520,7 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
         left = [s["start"] + (j + 0.5) * w for s, w in zip(segs, width)]
         values = [s["iri"] for s in segs]
         colours = [IRI_BAND_COLOURS.get(iri_condition(v, thresholds), "0.6") for v in values]
-        ax_i.bar(
-            left,
-            values,
-            width=width,
-            align="edge",
-            color=colours,
-            edgecolor="0.25",
-            linewidth=0.4,
-            label=name,
-            zorder=2,
-        )
+        _bars(ax_i, left, values, width, colours, name)
         for x, w, v in zip(left, width, values) if tags else ():
             tag = name.removeprefix("road_")
             ax_i.text(x + w / 2, v, tag, ha="center", va="bottom", fontsize=6.5)

@@ -15,7 +15,13 @@ import multiprocessing
 import os
 import time
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -379,6 +385,15 @@ _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THR
 
 
 def _local_map(todo, workers):
+    """Rows of ``todo``'s scenarios, as they finish, on ``workers`` processes.
+
+    The coordinating process is one of them: its modules are loaded and its compiled loops
+    warm, while a spawned worker spends seconds starting (the interpreter, the imports, the
+    first calls; ``benchmarks/bench_study.py`` prints how long), so it runs scenarios from the
+    first moment, on a thread of its own, while ``workers - 1`` spawned processes start and
+    take the others. Each process holds one scenario at a time, taken from one queue when it
+    is free: none waits while another has work queued.
+    """
     if workers == 1:
         with one_blas_thread():
             for s in todo:
@@ -389,13 +404,25 @@ def _local_map(todo, workers):
     # environment, and the variables act before NumPy and SciPy load their BLAS libraries.
     saved = {k: os.environ.get(k) for k in _ONE_THREAD}
     os.environ.update(_ONE_THREAD)
+    queue = deque(todo)
     try:
-        with ProcessPoolExecutor(
-            max_workers=workers, mp_context=multiprocessing.get_context("spawn")
-        ) as pool:
-            futures = [pool.submit(run_scenario, s) for s in todo]
-            for f in as_completed(futures):
-                yield f.result()
+        with (
+            ProcessPoolExecutor(
+                max_workers=workers - 1, mp_context=multiprocessing.get_context("spawn")
+            ) as pool,
+            ThreadPoolExecutor(max_workers=1) as here,
+            one_blas_thread(),
+        ):
+            spawned, local = set(), set()
+            while queue or spawned or local:
+                while queue and len(spawned) < workers - 1:  # first: they take seconds to start
+                    spawned.add(pool.submit(run_scenario, queue.popleft()))
+                if queue and not local:
+                    local.add(here.submit(run_scenario, queue.popleft()))
+                done, _ = wait(spawned | local, return_when=FIRST_COMPLETED)
+                for f in done:
+                    (spawned if f in spawned else local).discard(f)
+                    yield f.result()
     finally:
         for k, v in saved.items():
             if v is None:
@@ -435,7 +462,8 @@ def run_study(
     out : str or Path
         Study folder (created if missing); ``study.json`` records the grid.
     workers : int
-        Local worker processes (``scheduler="processes"``).
+        Local processes that run scenarios (``scheduler="processes"``): this one and
+        ``workers - 1`` spawned ones.
     scheduler : {"processes", "dask"}
         Local process pool, or a Dask distributed cluster.
     address : str or dask.distributed.Client, optional
