@@ -59,7 +59,7 @@ def make_network():
 
 
 def truth_of(road_id, segment, direction):
-    """A known IRI [m/km] per segment and direction: 1.5 to 4.4."""
+    """A known IRI [m/km] per segment and direction: 1.5 to 5.1."""
     return 1.5 + 0.1 * (ord(road_id) - ord("a")) * 10 + 0.07 * segment + 0.2 * (direction < 0)
 
 
@@ -411,6 +411,7 @@ def test_exports_round_trip(store_path, tmp_path, layer):
         back.to_crs(CRS).geometry.to_numpy(), table.geometry.to_numpy(), 1e-3
     ).all()
     numeric = [c for c in columns if table[c].dtype.kind in "fi"]
+    # GDAL writes a double's value with 15 significant digits at least: within 1e-15
     np.testing.assert_allclose(
         back[numeric].to_numpy(float), table[numeric].to_numpy(float), rtol=1e-15
     )
