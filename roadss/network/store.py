@@ -89,7 +89,6 @@ _SEGMENT_STATS = ("passes", "iri", "low", "high", "tau", "outliers", "flagged")
 _VEHICLE_STATS = ("passes", "segments", "bias", "low", "high", "flagged")
 _CHANGE_STATS = ("change", "low", "high", "relative", "worse")
 _INT_STATS = {"passes", "outliers", "segments"}
-_BOOL_STATS = {"worse"}
 
 
 def _named(value, stat) -> str:
@@ -97,12 +96,14 @@ def _named(value, stat) -> str:
     return value if stat in ("iri", "change") else f"{value}_{stat}"
 
 
-def _stat_type(stat, bool_flag) -> str:
-    if stat in _INT_STATS or (stat == "flagged" and not bool_flag):
+def _stat_type(stat, flagged="INTEGER") -> str:
+    """The GeoPackage type of a statistic's column (``flagged``: a segment's count of passes,
+    a car's yes or no)."""
+    if stat == "flagged":
+        return flagged
+    if stat in _INT_STATS:
         return "INTEGER"
-    if stat in _BOOL_STATS or stat == "flagged":
-        return "BOOLEAN"
-    return "DOUBLE"
+    return "BOOLEAN" if stat == "worse" else "DOUBLE"
 
 
 _COLUMNS = {
@@ -125,7 +126,7 @@ _COLUMNS = {
         ("vehicles", "INTEGER"),
         ("road_class", "TEXT"),
     ]
-    + [(_named(v, s), _stat_type(s, False)) for v in VALUES for s in _SEGMENT_STATS],
+    + [(_named(v, s), _stat_type(s)) for v in VALUES for s in _SEGMENT_STATS],
     "passes": [
         ("drive", "TEXT"),
         ("vehicle", "TEXT"),
@@ -153,7 +154,7 @@ _COLUMNS = {
         ("added", "DATETIME"),
     ],
     "vehicles": [("vehicle", "TEXT")]
-    + [(_named(v, s), _stat_type(s, True)) for v in VALUES for s in _VEHICLE_STATS],
+    + [(_named(v, s), _stat_type(s, "BOOLEAN")) for v in VALUES for s in _VEHICLE_STATS],
     "changes": [
         ("road_id", "TEXT"),
         ("segment", "INTEGER"),
@@ -161,7 +162,7 @@ _COLUMNS = {
         ("period_from", "TEXT"),
         ("period_to", "TEXT"),
     ]
-    + [(_named(v, s), _stat_type(s, True)) for v in VALUES for s in _CHANGE_STATS],
+    + [(_named(v, s), _stat_type(s, "BOOLEAN")) for v in VALUES for s in _CHANGE_STATS],
 }
 _FEATURES = ("network", "segments", "changes")
 _DESCRIPTIONS = {
