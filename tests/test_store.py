@@ -14,6 +14,7 @@ import os
 import pickle
 import signal
 import sqlite3
+import struct
 import subprocess
 import sys
 import textwrap
@@ -145,6 +146,20 @@ def valid_geopackage(path, store):
         assert conn.execute("PRAGMA user_version").fetchone() == (10300,)
         assert conn.execute("PRAGMA integrity_check").fetchall() == [("ok",)]
         assert conn.execute("PRAGMA foreign_key_check").fetchall() == []
+        contents = dict(conn.execute("SELECT table_name, data_type FROM gpkg_contents"))
+        assert set(contents) == set(LAYERS) | {"roadss_metadata"}
+        columns = conn.execute("SELECT table_name, column_name, srs_id FROM gpkg_geometry_columns")
+        for table, column, srs_id in columns:
+            assert contents[table] == "features"
+            # the GeoPackage binary header (spec 2.1.3): "GP", version 0, flags (little-endian,
+            # an x-y envelope), the srs_id, the envelope minx, maxx, miny, maxy; then WKB
+            for (blob,) in conn.execute(f"SELECT {column} FROM {table}"):
+                magic, version, flags, srs = struct.unpack_from("<2sBBi", blob)
+                assert (magic, version, flags, srs) == (b"GP", 0, 0b011, srs_id)
+                envelope = struct.unpack_from("<4d", blob, 8)
+                line = shapely.from_wkb(blob[40:])
+                x0, y0, x1, y1 = line.bounds
+                assert envelope == (x0, x1, y0, y1) and line.geom_type == "LineString"
     layers = dict(pyogrio.list_layers(path))
     assert set(layers) == set(LAYERS) | {"roadss_metadata"}
     with warnings.catch_warnings():
