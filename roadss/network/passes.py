@@ -4,10 +4,12 @@ The estimate gives the road under the front wheels at each sensor sample; map ma
 front axle's road, direction and chainage at the same samples. Each segment the pass covers whole
 (:func:`~roadss.network.referencing.place_on_chainage`) gets the IRI of the left and right tracks
 over it, taken as profilers take sections of one run: the tracks are resampled on a uniform grid
-of the distance travelled, from up to ``lead_in`` metres before the segment (the golden car's
-start-up and memory; across a junction too, as the road under the wheels is continuous), and the
-golden car's run is cut where the segment's ends lie in the distance travelled, read from the
-chainage of the segment's own samples (:func:`~roadss.road.roughness.interval_iri`).
+of the distance travelled, from up to ``lead_in`` metres before the segment on the same road and
+direction (the golden car's start-up and memory: a road's IRI is run from the road's start, as a
+profiler's run of that road and the network's reference values are, not carried over a junction
+from the road before), and the golden car's run is cut where the segment's ends lie in the
+distance travelled, read from the chainage of the segment's own samples
+(:func:`~roadss.road.roughness.interval_iri`).
 
 A segment is kept only where the drive was fit for it; otherwise its row says why (``excluded``):
 ``stop`` (the speed fell below ``stop_fraction`` of its mean over the segment: stop-and-go moves
@@ -69,8 +71,8 @@ def segment_passes(
     chainage : array_like [m], shape (n,)
         The front axle's chainage per sample.
     distance : array_like [m], shape (n,)
-        The distance travelled at each sample, increasing (the estimate's ``distance``): the
-        axis the tracks are resampled on, continuous across junctions.
+        The distance travelled at each sample, never decreasing (the estimate's ``distance``):
+        the axis the tracks are resampled on.
     tracks : array_like [m], shape (2, n)
         The estimated road under the front left and front right wheels at each sample.
     speed : array_like [m/s], shape (n,)
@@ -78,8 +80,8 @@ def segment_passes(
     dx : float
         Grid [m] on which the tracks are resampled for the IRI (0.25 m or finer).
     lead_in : float
-        Metres travelled before a segment over which the golden car runs first (across a
-        junction too: the road under the wheels is continuous).
+        Metres travelled before a segment, on its road and direction, over which the golden car
+        runs first.
     min_speed : float
         Least mean speed [m/s] over a segment.
     stop_fraction : float
@@ -116,6 +118,10 @@ def segment_passes(
     if not 0 < stop_fraction < 1:
         raise ValueError(f"stop_fraction: expected a fraction in (0, 1), got {stop_fraction!r}")
     placed = place_on_chainage(table, road, chainage, direction, max_step=max_step)
+    # each sample's first sample on its road and direction: a road's IRI is run from its start
+    change = np.ones(road.size, dtype=bool)
+    change[1:] = (road[1:] != road[:-1]) | (direction[1:] != direction[:-1])
+    lane_start = np.maximum.accumulate(np.where(change, np.arange(road.size), 0))
     starts = table["start"].to_numpy(dtype=float)
     ends = table["end"].to_numpy(dtype=float)
     rows = []
@@ -141,6 +147,7 @@ def segment_passes(
             out["excluded"] = "slow"
         else:
             begin = int(np.searchsorted(distance, distance[first] - lead_in, side="left"))
+            begin = max(begin, int(lane_start[first]))  # the run starts on the segment's lane
             along = distance[begin:stop]
             keep = np.concatenate([[True], np.diff(along) > 0])  # a standstill's repeats
             along, z = along[keep], tracks[:, begin:stop][:, keep]
