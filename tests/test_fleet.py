@@ -64,7 +64,7 @@ def test_same_seed_same_bytes(fleet, tmp_path):
     first, second = _digests(fleet.folder), _digests(again.folder)
     assert first == second
     assert any(k.endswith(".gpkg") for k in first)  # the GeoPackages too (fixed timestamps)
-    other = simulate_fleet(tmp_path / "other", random_state=13, **TINY)
+    other = simulate_fleet(tmp_path / "other", random_state=13, **dict(TINY, n_drives=1))
     assert _digests(other.folder)["drives/drive_000.csv"] != first["drives/drive_000.csv"]
 
 
@@ -205,15 +205,21 @@ def test_left_and_right_tracks_are_coherent_at_long_wavelengths(tmp_path):
         tmp_path, network, n_vehicles=1, n_drives=1, n_periods=1, random_state=3,
         classes="C", route_km=(0.3, 0.4), track_spacing=1.45,
     )  # fmt: skip
-    data = read_profile(fleet.folder / "profiles" / "2026-01" / "road_0000.erd")
-    dx = float(data.distance[1] - data.distance[0])
-    pairs = [(data.track(f"{t}_l"), data.track(f"{t}_r")) for t in ("fwd", "rev")]
-    n, g = signal.coherence(*pairs[0], fs=1 / dx, nperseg=4096)
-    g = 0.5 * (g + signal.coherence(*pairs[1], fs=1 / dx, nperseg=4096)[1])
+    coherences = []
+    for road in (0, 1):
+        data = read_profile(fleet.folder / "profiles" / "2026-01" / f"road_{road:04d}.erd")
+        dx = float(data.distance[1] - data.distance[0])
+        for lane in ("fwd", "rev"):
+            left, right = data.track(f"{lane}_l"), data.track(f"{lane}_r")
+            n, g = signal.coherence(left, right, fs=1 / dx, nperseg=4096)
+            coherences.append(g)
+    g = np.mean(coherences, axis=0)
     # the design's coherences of an isotropic surface for tracks 1.45 m apart: ~0.9 at 0.02
-    # cycles/m, ~0.4 at 0.1; Welch over ~80 half-overlapping segments of 2 lanes: +-0.1
-    assert np.interp(0.02, n, g) == pytest.approx(0.9, abs=0.1)
-    assert np.interp(0.1, n, g) == pytest.approx(0.4, abs=0.1)
+    # cycles/m, ~0.4 at 0.1. Welch's estimate over 4 lanes of 4 km in 256 m segments (about
+    # 120 half-overlapping ones) has a standard deviation of sqrt(2 g (1 - g)^2 / 120): 0.012
+    # at 0.9, 0.05 at 0.4; the tolerances are 4 and 3 of them
+    assert np.interp(0.02, n, g) == pytest.approx(0.9, abs=0.05)
+    assert np.interp(0.1, n, g) == pytest.approx(0.4, abs=0.15)
     assert np.interp(1.0, n, g) < 0.1
 
 

@@ -317,7 +317,8 @@ def _detrend(z) -> np.ndarray:
 
 def _lane_profiles(length, dx, settings, rng):
     """One lane: its sections and its (left, right) tracks per period on the grid k dx."""
-    n_cells = max(int(np.floor(length / PIECE)), 4) * int(round(PIECE / dx))  # ends on a piece
+    # the grid ends on a whole piece; at least 16 pieces (4 m), for any dx a spectral profile
+    n_cells = max(int(np.floor(length / PIECE)), 16) * int(round(PIECE / dx))
     grid = np.arange(n_cells + 1) * dx
     left = generate_spectral(1.0, grid[-1], dx, rng, amplitudes="random").elevation
     other = generate_spectral(1.0, grid[-1], dx, rng, amplitudes="random").elevation
@@ -504,7 +505,7 @@ def _route(network, junctions, target, rng) -> list:
         at = junctions.end[road] if direction > 0 else junctions.start[road]
         ways = [w for w in junctions.ways[at] if w != (road, -direction)]
         if not ways:
-            ways = [w for w in junctions.ways[at]]  # a dead end: turn back
+            ways = list(junctions.ways[at])  # a dead end: turn back
         if not ways:
             break  # a one-way road into a dead end: the route ends there
         road, direction = ways[rng.integers(len(ways))]
