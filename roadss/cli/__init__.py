@@ -25,12 +25,25 @@ from roadss.cli import (
     study,
     vehicle,
 )
+from roadss.cli import map as network_map  # the module of ``roadss map``, not the builtin
 from roadss.cli.options import Parser
 
 __all__ = ["build_parser", "main"]
 
 #: The command modules, in the order of ``roadss --help``.
-_COMMANDS = (modal, vehicle, road, iri, simulate, estimate, identify, compare, study, reproduce)
+_COMMANDS = (
+    modal,
+    vehicle,
+    road,
+    iri,
+    simulate,
+    estimate,
+    identify,
+    compare,
+    study,
+    network_map,
+    reproduce,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -10,7 +10,6 @@ from roadss.core.registry import SCHEDULERS
 __all__ = ["add_parser"]
 
 
-
 def _study(args) -> int:
     """Run the scenarios of a study file not yet in ``--out``; 130 when interrupted."""
     from roadss.workflows.study import load_study, read_results, run_study  # heavy: NumPy/SciPy

@@ -7,9 +7,8 @@ MapMatcher`), which gives the front axle's road, direction and chainage at every
 estimate`` does (:func:`~roadss.workflows.pipeline.estimate_road`, the drive's vehicle file where
 the manifest names one); and every segment the drive covers whole gets its IRI
 (:func:`~roadss.network.passes.segment_passes`). A drive whose data the checks refuse gives no
-pass and says why. Per network (:func:`survey`): the drives run in local processes or on Dask,
-and the passes are aggregated per segment, direction and period
-(:func:`~roadss.network.aggregation.aggregate_passes`).
+pass and says why. Per network (:func:`survey`): the drives run in local processes or on Dask;
+the fleet store (:mod:`roadss.network.store`) aggregates their passes.
 """
 
 from __future__ import annotations
@@ -20,30 +19,33 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import shapely
 
 from roadss.core.parallel import run_tasks
 from roadss.io.gps import read_gps
 from roadss.io.logs import log_kind, read_channel_map, read_log
 from roadss.io.sensors import read_sensor_csv
-from roadss.network.aggregation import aggregate_passes, period_of
+from roadss.network.aggregation import period_of
 from roadss.network.matching import MapMatcher
 from roadss.network.passes import PASS_COLUMNS, segment_passes
+from roadss.network.roads import RoadNetwork
 from roadss.vehicle.files import read_vehicle
 from roadss.workflows.pipeline import estimate_road
 
 __all__ = [
     "MANIFEST_COLUMNS",
     "DriveSurvey",
-    "Survey",
     "file_hash",
     "read_manifest",
+    "store_network",
     "survey",
     "survey_drive",
 ]
 
-#: The manifest's columns: the drive's file (required), and optionally its vehicle file, the
-#: vehicle's id, its channel map, its period and its start time (ISO 8601).
-MANIFEST_COLUMNS = ("file", "vehicle_file", "vehicle", "channels", "period", "start")
+#: The manifest's columns: the drive's file (required), and optionally the drive's id (default
+#: the file's name), its vehicle file, the vehicle's id (default the vehicle file's name), its
+#: channel map, its period and its start time (ISO 8601, UTC).
+MANIFEST_COLUMNS = ("drive", "file", "vehicle_file", "vehicle", "channels", "period", "start")
 
 
 @dataclass(frozen=True)
@@ -56,10 +58,11 @@ class DriveSurvey:
         One row per segment covered (:data:`~roadss.network.passes.PASS_COLUMNS`) with the
         drive's ``drive``, ``vehicle`` and ``period``.
     record : dict
-        ``file``, ``sha256``, ``vehicle``, ``period``, ``start_time`` and ``end_time`` [s],
-        ``km`` (matched distance), ``matched_fraction`` (fixes on the network), ``exclusions``
-        (``{reason: segments}``), ``model_check`` (passed or not, None without one) and
-        ``refused`` (the checks' message when the drive gave no pass, else None).
+        ``drive``, ``file``, ``sha256``, ``vehicle``, ``period``, ``start`` and ``end`` (ISO
+        8601 UTC, from the manifest's start; None without), ``km`` (matched distance),
+        ``matched_fraction`` (fixes on the network), ``exclusions`` (``{reason: segments}``;
+        a refused drive counts ``refused``), ``model_check`` (passed or not, None without one)
+        and ``refused`` (the checks' message when the drive gave no pass, else None).
     """
 
     passes: pd.DataFrame
@@ -136,8 +139,9 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
         The roads.
     table : pandas.DataFrame
         Their segments (:func:`~roadss.network.referencing.segments`).
-    period : {"month", "quarter", "year"}
-        The period of a drive whose manifest row gives a ``start`` but no ``period``.
+    period : {"month", "quarter", "year"} or None
+        The period of a drive whose manifest row gives a ``start`` but no ``period`` (None:
+        no period).
 
     Returns
     -------
@@ -151,15 +155,19 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     else:
         sensors = read_sensor_csv(path)
     label = drive.get("period") or (
-        period_of([drive["start"]], period)[0] if drive.get("start") else ""
+        period_of([drive["start"]], period)[0] if drive.get("start") and period else ""
     )
+    start = pd.Timestamp(drive["start"]) if drive.get("start") else None
     record = {
+        "drive": drive["drive"],
         "file": str(path),
         "sha256": file_hash(path),
         "vehicle": drive["vehicle"],
         "period": label,
-        "start_time": float(sensors.time[0]),
-        "end_time": float(sensors.time[-1]),
+        "start": None if start is None else start.isoformat(),
+        "end": None
+        if start is None
+        else (start + pd.Timedelta(seconds=float(sensors.time[-1] - sensors.time[0]))).isoformat(),
         "km": 0.0,
         "matched_fraction": 0.0,
         "exclusions": {},
@@ -178,7 +186,7 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     try:
         estimate = estimate_road(sensors, vehicle=vehicle)
     except ValueError as exc:  # the data checks refuse the drive: no pass, and why
-        record["refused"] = str(exc)
+        record["refused"], record["exclusions"] = str(exc), {"refused": 1}
         return DriveSurvey(_empty_passes(), record)
     if estimate.model_check is not None:
         record["model_check"] = bool(estimate.model_check["passed"])
@@ -193,7 +201,7 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
         str(k): int(v)
         for k, v in passes.loc[passes["excluded"] != "", "excluded"].value_counts().items()
     }
-    passes = passes.assign(drive=record["sha256"][:16], vehicle=drive["vehicle"], period=label)
+    passes = passes.assign(drive=drive["drive"], vehicle=drive["vehicle"], period=label)
     return DriveSurvey(passes, record)
 
 
@@ -206,31 +214,10 @@ def _survey_task(task):
     return survey_drive(*task)
 
 
-@dataclass(frozen=True)
-class Survey:
-    """The passes and drives of a survey, and the condition of the network they give.
-
-    Attributes
-    ----------
-    passes : pandas.DataFrame
-        Every drive's passes (:class:`DriveSurvey`).
-    drives : pandas.DataFrame
-        One row per drive: its record.
-    condition : NetworkCondition or None
-        The segments' MRI, the cars' biases and the changes
-        (:func:`~roadss.network.aggregation.aggregate_passes` of the kept passes; None when no
-        pass was kept).
-    """
-
-    passes: pd.DataFrame
-    drives: pd.DataFrame
-    condition: object
-
-
 def survey(
     manifest, network, table, period="month", scheduler="processes", workers=1, address=None
-) -> Survey:
-    """Survey a network from many drives: each drive's passes, then each segment's condition.
+):
+    """Survey a network from many drives: every drive's passes and record.
 
     Parameters
     ----------
@@ -240,8 +227,8 @@ def survey(
         The roads.
     table : pandas.DataFrame
         Their segments (:func:`~roadss.network.referencing.segments`).
-    period : {"month", "quarter", "year"}
-        The period of drives with a start time and no period.
+    period : {"month", "quarter", "year"} or None
+        The period of drives with a start time and no period (None: no period).
     scheduler : {"processes", "dask"}
         Where the drives run (:func:`roadss.core.parallel.run_tasks`).
     workers : int
@@ -251,14 +238,46 @@ def survey(
 
     Returns
     -------
-    Survey
-        The passes, the drives and the aggregated condition.
+    drives : pandas.DataFrame
+        One row per drive: its record (:class:`DriveSurvey`), in the manifest's order.
+    passes : pandas.DataFrame
+        Every drive's passes, as :func:`roadss.network.store.add_passes` takes them.
     """
     tasks = [(row._asdict(), network, table, period) for row in manifest.itertuples(index=False)]
-    results = list(run_tasks(_survey_task, tasks, scheduler, workers, address))
-    results.sort(key=lambda r: r.record["file"])  # workers finish in any order
-    passes = pd.concat([r.passes for r in results], ignore_index=True)
-    drives = pd.DataFrame([r.record for r in results])
-    kept = passes[passes["excluded"] == ""]
-    condition = aggregate_passes(kept, value="mri") if not kept.empty else None
-    return Survey(passes, drives, condition)
+    results = {
+        r.record["drive"]: r for r in run_tasks(_survey_task, tasks, scheduler, workers, address)
+    }
+    ordered = [results[d] for d in manifest["drive"]]  # workers finish in any order
+    passes = pd.concat([r.passes for r in ordered], ignore_index=True)
+    drives = pd.DataFrame([r.record for r in ordered])
+    return drives, passes
+
+
+def store_network(store):
+    """The roads and segments of a fleet store, as :func:`survey` takes them.
+
+    Parameters
+    ----------
+    store : roadss.network.store.FleetStore
+        The store's tables (:func:`~roadss.network.store.read_store`).
+
+    Returns
+    -------
+    network : RoadNetwork
+        Each road's line, its segments' lines joined in chainage order.
+    table : geopandas.GeoDataFrame
+        The segments.
+    """
+    table = store.network.sort_values(["road", "segment"]).reset_index(drop=True)
+    roads = table.groupby("road", sort=True)
+    lines, ids, oneway, names = [], [], [], []
+    for _, rows in roads:
+        coords = [np.asarray(g.coords) for g in rows.geometry]
+        joined = np.concatenate([coords[0]] + [c[1:] for c in coords[1:]])
+        lines.append(shapely.LineString(joined))
+        ids.append(rows["road_id"].iloc[0])
+        oneway.append(bool(rows["oneway"].iloc[0]))
+        name = rows["name"].iloc[0]
+        names.append(None if pd.isna(name) else str(name))
+    network = RoadNetwork(tuple(ids), tuple(lines), np.array(oneway), tuple(names), table.crs)
+    return network, table
