@@ -3,14 +3,57 @@
 from __future__ import annotations
 
 import roadss.road
-from roadss.cli.options import UNITS, positive_float, read_profile_args, vehicle, vehicle_option
+from roadss.cli.options import (
+    UNITS,
+    positive_float,
+    positive_int,
+    read_profile_args,
+    vehicle,
+    vehicle_option,
+)
 from roadss.core.registry import ROAD_CLASSES
 
 __all__ = ["add_parser"]
 
 
+def _fleet(args) -> int:
+    """Simulate a fleet over ``--network`` or a synthetic one; write its folder."""
+    from roadss.network.fleet import simulate_fleet  # heavy: loads NumPy/SciPy/shapely
+    from roadss.network.roads import read_network  # heavy: loads NumPy/shapely/pyproj
+
+    network = None
+    if args.network is not None:
+        if args.synthetic is not None:
+            raise ValueError("give --network or --synthetic KM, not both")
+        network = read_network(args.network, id_field=args.id_field)
+    fleet = simulate_fleet(
+        args.out,
+        network=network,
+        km=20.0 if args.synthetic is None else args.synthetic,
+        n_vehicles=args.vehicles,
+        n_drives=args.drives,
+        n_periods=args.periods,
+        random_state=args.seed,
+        fs=args.fs,
+        snr_db=args.snr_db,
+        gps_rate=args.gps_rate,
+        gps_sigma=args.gps_sigma,
+    )
+    km = fleet.network.lengths.sum() / 1000
+    print(
+        f"{len(fleet.manifest)} drives of {len(fleet.vehicles)} cars over {km:.1f} km of road, "
+        f"{args.periods} period(s) -> {args.out}/manifest.csv (the truth: {args.out}/truth.gpkg)"
+    )
+    return 0
+
+
 def _simulate(args) -> int:
     """Simulate a full car over ``--class`` or ``--road``; write sensors.csv and truth.csv."""
+    if args.what == "fleet":
+        return _fleet(args)
+    fleet_only = [o for o in ("network", "synthetic") if getattr(args, o) is not None]
+    if fleet_only:
+        raise ValueError(f"--{fleet_only[0]} is an option of roadss simulate fleet")
     from roadss.simulation.drives import simulate_drive  # heavy: loads NumPy/SciPy/control
 
     args.model = "full"
@@ -57,7 +100,19 @@ def add_parser(subparsers) -> None:
         "over an ISO 8608 road or a measured profile. Writes DIR/sensors.csv (time, body_acc, "
         "defl_fl, defl_fr, defl_rl, defl_rr: what roadss estimate reads) and DIR/truth.csv "
         "(time, road_fl, road_fr, road_rl, road_rr). A run-up (--settle) is simulated and "
-        "dropped, so the record starts in steady state.",
+        "dropped, so the record starts in steady state. roadss simulate fleet: many cars "
+        "(random parameters, some bilinear, some loaded) driving many routes over a network "
+        "(yours or a synthetic one) with GPS, over periods in which some sections deteriorate; "
+        "writes DIR/manifest.csv for roadss map build, the network, the cars' vehicle files "
+        "and the truth (DIR/truth.gpkg: each segment's true IRI per direction and period).",
+    )
+    p.add_argument(
+        "what",
+        nargs="?",
+        choices=("drive", "fleet"),
+        default="drive",
+        help="drive (default): one drive of your car; fleet: many drives of many cars over a "
+        "road network with GPS, and the truth (a manifest for roadss map build)",
     )
     vehicle_option(p)
     road = p.add_mutually_exclusive_group()
@@ -100,6 +155,27 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--settle", type=float, default=3.0, help="run-up simulated and dropped, s (default 3)"
+    )
+    fleet = p.add_argument_group("fleet")
+    fleet.add_argument(
+        "--network", metavar="FILE", default=None, help="roads (GeoJSON, GeoPackage, Shapefile)"
+    )
+    fleet.add_argument("--id-field", default="id", help="--network's road id field (default id)")
+    fleet.add_argument(
+        "--synthetic",
+        metavar="KM",
+        type=positive_float,
+        default=None,
+        help="a synthetic network of this many km (default 20, without --network)",
+    )
+    fleet.add_argument("--vehicles", type=positive_int, default=10, help="cars (default 10)")
+    fleet.add_argument("--drives", type=positive_int, default=300, help="drives (default 300)")
+    fleet.add_argument("--periods", type=positive_int, default=2, help="months (default 2)")
+    fleet.add_argument(
+        "--gps-rate", type=positive_float, default=1.0, help="GPS fixes per s (default 1)"
+    )
+    fleet.add_argument(
+        "--gps-sigma", type=positive_float, default=3.0, help="GPS noise per axis, m (default 3)"
     )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_simulate)

@@ -146,7 +146,8 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     Returns
     -------
     DriveSurvey
-        Its passes and record.
+        Its passes and record; a ``ValueError`` for a drive without GPS or whose fixes lie off
+        the network (the data checks' refusal is in the record instead).
     """
     path = Path(drive["file"])
     channels = read_channel_map(drive["channels"]) if drive.get("channels") else None
@@ -176,7 +177,13 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     }
     track = read_gps(path, channels)
     x, y = network.to_metric(track.longitude, track.latitude)
-    matched = MapMatcher(network).match(track.time, x, y)
+    matcher = MapMatcher(network)
+    matched = matcher.match(track.time, x, y)
+    if matched.n_matched == 0:
+        raise ValueError(
+            f"{path}: no GPS fix lies within {matcher.radius:g} m of a road of the network: "
+            "is it the network of this drive (and its CRS right)?"
+        )
     road, direction, chainage = matched.at(sensors.time)
     record["matched_fraction"] = matched.n_matched / matched.n_fixes
     on = road >= 0
