@@ -45,8 +45,8 @@ and stopping at others, with limited acceleration and braking. A stop is a creep
 the route's start and the front axle a wheelbase ahead; each wheel reads its track at its own
 chainage, on the road it is on. The car is simulated from rest at a rate of at least
 :data:`~roadss.simulation.drives.INTERNAL_RATE` (a whole multiple of ``fs``): a car with linear
-dampers by the fast path (:func:`roadss.simulation.linear.simulate`, exact for inputs linear
-between samples), one with bilinear dampers by
+dampers by the fast path (:func:`roadss.simulation.linear.simulate_outputs`, exact for inputs
+linear between samples; the sensors' five outputs alone), one with bilinear dampers by
 :func:`roadss.simulation.nonlinear.simulate_nonlinear`; the first :data:`SETTLE` seconds are
 dropped, and the sensors are the samples at ``fs``, with Gaussian noise at ``snr_db``. The GPS
 gives the front axle's position on the road's centre line with white Gaussian noise of
@@ -61,6 +61,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+import control
 import geopandas
 import numpy as np
 import pandas as pd
@@ -73,12 +74,12 @@ from scipy.spatial import cKDTree
 
 from roadss.core.files import atomic_path, write_columns, write_text
 from roadss.core.validation import check_positive
-from roadss.io.sensors import SensorData
+from roadss.io.sensors import REQUIRED_COLUMNS, SensorData
 from roadss.network.referencing import point_at, segments
 from roadss.network.roads import RoadNetwork, utm_crs, write_network
 from roadss.road import class_gd_n0, generate_spectral, iri, write_erd
 from roadss.simulation.drives import INTERNAL_RATE
-from roadss.simulation.linear import simulate
+from roadss.simulation.linear import simulate_outputs
 from roadss.simulation.nonlinear import simulate_nonlinear
 from roadss.vehicle import full_car, vehicle_template
 from roadss.vehicle.characteristics import Bilinear, Linear
@@ -589,15 +590,19 @@ def _drive(network, junctions, car, profiles, settings, rng) -> dict:
         road, direction, chainage = _place(route, route_lengths, lengths, axle)
         roads[row] = _wheel_road(profiles, road, direction, chainage, 0)
         roads[row + 1] = _wheel_road(profiles, road, direction, chainage, 1)
-    if vehicle.linear:
-        result = simulate(full_car(params), t, roads, method="fast")
-    else:
-        result = simulate_nonlinear(vehicle, t, roads)
     n_settle = int(round(SETTLE * rate))
     keep = slice(n_settle, None, over)
-    full = SensorData.from_simulation(result)
-    time = np.arange(full.signals[:, keep].shape[1]) / fs
-    sensors = SensorData(time, full.signals[:, keep], full.names, speed[keep])
+    names = REQUIRED_COLUMNS[1:]  # body_acc and the four deflections
+    if vehicle.linear:  # the fast path, for the sensors' outputs alone
+        system = full_car(params).statespace()
+        rows = [list(system.output_labels).index(n) for n in names]
+        A, B, C, D = (np.asarray(m) for m in (system.A, system.B, system.C, system.D))
+        outputs = simulate_outputs(control.ss(A, B, C[rows], D[rows]), t, roads)[:, keep]
+    else:
+        outputs = SensorData.from_simulation(simulate_nonlinear(vehicle, t, roads)).signals
+        outputs = outputs[:, keep]
+    time = np.arange(outputs.shape[1]) / fs
+    sensors = SensorData(time, outputs, names, speed[keep])
     if settings["snr_db"] is not None:
         sensors = sensors.with_noise(settings["snr_db"], random_state=rng)
     road, direction, chainage = _place(route, route_lengths, lengths, front[keep])
