@@ -209,7 +209,8 @@ def test_own_files_with_a_time_axis_are_read_as_roads(tmp_path):
     p = read_profile(tmp_path / "truth.csv", speed=15.0)
     np.testing.assert_allclose(p.distance, x, rtol=1e-8, atol=1e-9 * x[-1])
     assert iri(p.track("road_fl"), distance=p.distance).iri == pytest.approx(
-        iri(tracks["road_fl"], distance=x).iri, rel=1e-6  # the time column's 9 digits
+        iri(tracks["road_fl"], distance=x).iri,
+        rel=1e-6,  # the time column's 9 digits
     )
 
 
