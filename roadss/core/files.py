@@ -95,7 +95,7 @@ def write_columns(
     Each value is rounded to ``digits`` significant digits, as ``"%.{digits}g"`` rounds it, and
     written in its shortest exact form: ``0.00123``, ``-7.99154393e-7``, ``1e+25``, ``0``,
     ``-0``, ``nan``, ``inf`` (the text of pyarrow's CSV writer, which this writer wrote through
-    before; :func:`_write_columns_arrow`). The rows are formatted by a compiled loop in blocks
+    before; ``_write_columns_arrow``). The rows are formatted by a compiled loop in blocks
     (numba, without the GIL), several times faster than pyarrow's writer and far faster than
     pandas' ``float_format`` (:doc:`/performance`). Not atomic by itself: give it a path from
     :func:`atomic_path`.

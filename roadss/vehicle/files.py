@@ -176,7 +176,7 @@ class Vehicle:
 
         Each characteristic is taken at its ``linear_rate``; a damper's friction adds its
         statistical linearisation (:func:`~roadss.vehicle.characteristics.friction_damping`)
-        at the rms deflection rate of :attr:`rate_rms`.
+        at the rms deflection rate of ``rate_rms``.
 
         Returns
         -------
