@@ -128,3 +128,15 @@ def test_bad_input_names_what_is_wrong():
         aggregate_passes(frame.to_dict())
     with pytest.raises(ValueError, match="outlier_alpha"):
         aggregate_passes(frame, outlier_alpha=1.5)
+
+
+def test_an_error_all_passes_share_widens_the_interval_in_quadrature():
+    frame, _ = _passes(1, 8, 0.05, seed=2)
+    plain = aggregate_passes(frame, outlier_alpha=1e-12).segments.iloc[0]
+    shared = aggregate_passes(frame, outlier_alpha=1e-12, systematic=0.02).segments.iloc[0]
+    half = (plain["high"] - plain["low"]) / 2
+    expected = np.hypot(half, stats.norm.ppf(0.975) * 0.02 * plain["iri"])
+    assert shared["iri"] == plain["iri"]
+    assert (shared["high"] - shared["low"]) / 2 == pytest.approx(expected, rel=1e-12)
+    with pytest.raises(ValueError, match="systematic"):
+        aggregate_passes(frame, systematic=-0.1)

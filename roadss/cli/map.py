@@ -12,6 +12,10 @@ from roadss.core.registry import SCHEDULERS
 __all__ = ["add_parser"]
 
 _FORMATS = ("geojson", "geoparquet", "csv")
+#: The relative error a segment's passes share: the standard deviation of the per-segment MRI
+#: error at 5 passes or more on a simulated fleet (2.0-2.5 %, docs/network_survey/), which
+#: does not fall with more passes.
+SYSTEMATIC = 0.02
 _PERIODS = ("month", "quarter", "year")
 
 
@@ -71,7 +75,7 @@ def _build(args) -> int:
     building = out.with_name(f".{out.stem}.building.gpkg")
     building.unlink(missing_ok=True)
     try:  # built beside, renamed when whole: --out is never half a store
-        create_store(building, network, args.segment, args.period)
+        create_store(building, network, args.segment, args.period, systematic=args.systematic)
         done = _survey_into(building, manifest, network, table, args)
         os.replace(building, out)
     finally:
@@ -185,6 +189,13 @@ def add_parser(subparsers) -> None:
         default="month",
         help="period of a drive from its start time where the manifest gives no period label "
         "(default month)",
+    )
+    p.add_argument(
+        "--systematic",
+        type=float,
+        default=SYSTEMATIC,
+        help="relative standard deviation of the error a segment's passes share, added to its "
+        f"interval (default {SYSTEMATIC:g}: measured on simulated fleets, docs: network)",
     )
     _run_options(p)
     p.add_argument("--out", required=True, help="the store to write (.gpkg; must not exist)")

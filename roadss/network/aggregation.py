@@ -15,7 +15,8 @@ mean, as meta-analysis combines studies:
 3. **Mean and interval.** Weights 1 / (s_i^2 + tau^2); the interval is the mean +- t(n-1, 0.975)
    times the Hartung-Knapp standard error, never smaller than the weights' own (the
    Knapp-Hartung modification, which keeps the coverage when a few passes agree by chance;
-   Jackson et al., 2017). With one pass, its own s_1 (normal quantile), or no interval.
+   Jackson et al., 2017). With one pass, its own s_1 (normal quantile), or no interval. An error
+   that all passes of a segment share (``systematic``, relative) is added in quadrature.
 4. **Cars.** Each pass is compared with the mean of the *other* cars' passes of its segment;
    a car's bias is the mean over its segments of the relative difference, with a t interval
    from their scatter (a car's passes of one segment share one consensus: the segments are the
@@ -127,7 +128,7 @@ def _screen(frame, groups, alpha) -> np.ndarray:
     return ~testable | (score <= limit)
 
 
-def _random_effects(frame, by) -> pd.DataFrame:
+def _random_effects(frame, by, systematic) -> pd.DataFrame:
     """The random-effects mean and 95 % interval per group (steps 2-3 of the module)."""
     y, s2 = frame["value"], frame["sd"].fillna(0.0) ** 2
     groups = [frame[c] for c in by]
@@ -149,6 +150,8 @@ def _random_effects(frame, by) -> pd.DataFrame:
     se = np.sqrt(np.maximum(hk, 1.0) / sw_star)
     one = np.where(known, stats.norm.ppf(0.975) * np.sqrt(s2), np.nan)  # a single pass
     half = np.where(n >= 2, _t(n) * se, one)
+    # the error common to every pass of a segment, which no number of passes averages out
+    half = np.hypot(half, stats.norm.ppf(0.975) * systematic * mean)
     table = frame[list(by)].assign(
         passes=n.to_numpy(),
         iri=mean.to_numpy(),
@@ -217,6 +220,7 @@ def aggregate_passes(
     outlier_alpha: float = 1e-4,
     bias_tolerance: float = 0.03,
     rise: float = 0.2,
+    systematic: float = 0.0,
 ) -> NetworkCondition:
     """Each segment's IRI with its 95 % interval from many passes of many cars.
 
@@ -238,6 +242,10 @@ def aggregate_passes(
         interval lies wholly beyond it is flagged.
     rise : float
         The relative rise between periods that makes a segment worse (0.2: 20 %).
+    systematic : float
+        Relative standard deviation of the error that every pass of a segment shares (the
+        estimate's own on that stretch of road: no number of passes averages it out), added
+        to the interval in quadrature; 0 leaves the passes' scatter alone.
 
     Returns
     -------
@@ -256,6 +264,10 @@ def aggregate_passes(
         raise ValueError(f"outlier_alpha must lie in (0, 1); got {outlier_alpha!r}")
     check_positive("bias_tolerance", bias_tolerance)
     check_positive("rise", rise)
+    if not (np.isfinite(systematic) and systematic >= 0):
+        raise ValueError(
+            f"systematic must be a relative standard deviation >= 0; got {systematic!r}"
+        )
     values = pd.to_numeric(passes[value], errors="coerce")
     if not np.all(np.isfinite(values)) or np.any(values < 0):
         raise ValueError(f"passes[{value!r}]: expected finite IRI values >= 0 [m/km]")
@@ -267,7 +279,7 @@ def aggregate_passes(
     vehicles = _flag_cars(frame[kept], by, bias_tolerance)
     bad = frame["vehicle"].isin(vehicles.loc[vehicles["flagged"], "vehicle"]).to_numpy()
     use = frame[kept & ~bad]
-    table = _random_effects(use, by) if not use.empty else pd.DataFrame(columns=by)
+    table = _random_effects(use, by, systematic) if not use.empty else pd.DataFrame(columns=by)
     counts = frame.assign(outliers=~kept, flagged=kept & bad).groupby(by, as_index=False)
     counts = counts.agg(
         outliers=("outliers", "sum"), flagged=("flagged", "sum"), vehicles=("vehicle", "nunique")

@@ -491,6 +491,7 @@ def create_store(
     outlier_alpha: float = 1e-4,
     bias_tolerance: float = 0.03,
     rise: float = 0.2,
+    systematic: float = 0.0,
 ) -> Path:
     """Create an empty fleet store for a network cut into segments, atomically.
 
@@ -514,6 +515,8 @@ def create_store(
         The relative bias beyond which a car is flagged (0.03: 3 %).
     rise : float
         The relative rise between periods that makes a segment worse (0.2: 20 %).
+    systematic : float
+        Relative standard deviation of the error a segment's passes share, in its interval.
 
     Returns
     -------
@@ -535,7 +538,12 @@ def create_store(
         "outlier_alpha": float(outlier_alpha),
         "bias_tolerance": check_positive("bias_tolerance", bias_tolerance),
         "rise": check_positive("rise", rise),
+        "systematic": float(systematic),
     }
+    if not (np.isfinite(options["systematic"]) and options["systematic"] >= 0):
+        raise ValueError(
+            f"systematic must be a relative standard deviation >= 0; got {systematic!r}"
+        )
     length = to_metres(segment_length)
     table = cut_segments(network, length)
     table["oneway"] = network.oneway[table["road"].to_numpy()]
