@@ -35,7 +35,7 @@ def implausible(values: dict, modes: ModalResult) -> list:
     ----------
     values : dict
         A vehicle file's ``{field: number or characteristic}``
-        (:attr:`roadss.vehicle.files.Vehicle.values`); dampers are the ``cs*`` fields.
+        (``Vehicle.values`` of :mod:`roadss.vehicle.files`); dampers are the ``cs*`` fields.
     modes : ModalResult
         The modal analysis of its linearised car.
 

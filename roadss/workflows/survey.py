@@ -1,11 +1,12 @@
 """A network survey: many drives of many cars -> each drive's passes -> each segment's condition.
 
 Per drive (:func:`survey_drive`): the sensors and the GPS fixes are read from the same file; the
-fixes are projected to the network's CRS and map-matched (:class:`~roadss.network.matching.
-MapMatcher`), which gives the front axle's road, direction and chainage at every sensor sample
-(the GPS antenna taken at the front axle); the road under the wheels is estimated as ``roadss
-estimate`` does (:func:`~roadss.workflows.pipeline.estimate_road`, the drive's vehicle file where
-the manifest names one); and every segment the drive covers whole gets its IRI
+fixes are projected to the network's CRS and map-matched
+(:class:`~roadss.network.matching.MapMatcher`), which gives the front axle's road, direction and
+chainage at every sensor sample (the GPS antenna taken at the front axle); the road under the
+wheels is estimated as ``roadss estimate`` does
+(:func:`~roadss.workflows.pipeline.estimate_road`, the drive's vehicle file where the manifest
+names one); and every segment the drive covers whole gets its IRI
 (:func:`~roadss.network.passes.segment_passes`). A drive whose data the checks refuse gives no
 pass and says why. Per network (:func:`survey`): the drives run in local processes or on Dask;
 the fleet store (:mod:`roadss.network.store`) aggregates their passes.
