@@ -85,6 +85,21 @@ _UNIT_MISTAKES = (
 )
 
 
+def _steadiest(speed, n_time: int, length: int) -> slice:
+    """The excerpt of ``length`` samples whose speed varies least (relative standard deviation),
+    among starts a quarter of an excerpt apart; the first one at a constant speed."""
+    if np.ndim(speed) == 0 or n_time <= length:
+        return slice(0, length)
+    v = np.asarray(speed, dtype=float)
+    starts = np.arange(0, n_time - length + 1, max(1, length // 4))
+    total = np.concatenate([[0.0], np.cumsum(v)])
+    squares = np.concatenate([[0.0], np.cumsum(v * v)])
+    mean = (total[starts + length] - total[starts]) / length
+    var = (squares[starts + length] - squares[starts]) / length - mean**2
+    best = int(starts[np.argmin(np.sqrt(np.maximum(var, 0.0)) / mean)])
+    return slice(best, best + length)
+
+
 class _ModelFit:
     """The full-car model's innovation log-likelihood of the data, as given, rescaled or with
     channels negated.
@@ -99,18 +114,21 @@ class _ModelFit:
     """
 
     def __init__(self, sensors, speed, params, max_samples, level_from_data=False):
-        # the first max_samples only, before the channels are stacked: the same values (the
-        # full model's observations are the channels themselves) without copying the record
+        # an excerpt of max_samples, before the channels are stacked: the same values (the
+        # full model's observations are the channels themselves) without copying the record;
+        # where the speed varies, the steadiest one, as the model holds one speed
+        part = _steadiest(speed, sensors.time.size, max_samples)
         head = replace(
             sensors,
-            time=sensors.time[:max_samples],
-            signals=sensors.signals[:, :max_samples],
-            speed=None if sensors.speed is None else sensors.speed[:max_samples],
+            time=sensors.time[part],
+            signals=sensors.signals[:, part],
+            speed=None if sensors.speed is None else sensors.speed[part],
         )
         obs = observation_set(head, "full")
         self.names = list(obs.names)
         self.z = signal.detrend(obs.signals, axis=1, type="linear")
-        fs, speed, gd = sensors.fs, float(np.mean(speed)), class_gd_n0("C")
+        excerpt_speed = speed[part] if np.ndim(speed) else speed
+        fs, speed, gd = sensors.fs, float(np.mean(excerpt_speed)), class_gd_n0("C")
         car = full_car(params)
         self.noise = np.maximum(noise_floor(self.z, fs), 1e-3 * self.z.var(axis=1))
         self.aug = augment(car, obs.names, fs, speed, gd)
