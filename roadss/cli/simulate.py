@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import roadss.road
 from roadss.cli.options import (
     UNITS,
@@ -55,6 +57,7 @@ def _simulate(args) -> int:
     if fleet_only:
         raise ValueError(f"--{fleet_only[0]} is an option of roadss simulate fleet")
     from roadss.simulation.drives import simulate_drive  # heavy: loads NumPy/SciPy/control
+    from roadss.simulation.sensor_effects import SensorEffects  # heavy: loads NumPy
 
     args.model = "full"
     tracks = None
@@ -63,6 +66,12 @@ def _simulate(args) -> int:
         distance = profile.distance - profile.distance[0]
         left, right = (list(named.values()) * 2)[:2]  # one track drives both
         tracks = (roadss.road.RoadProfile(distance, left), roadss.road.RoadProfile(distance, right))
+    effects = SensorEffects(
+        accelerometer=args.accelerometer,
+        speed_scale=args.speed_scale,
+        delays=dict(args.delay),
+        gains=dict(args.gain),
+    )
     drive = simulate_drive(
         vehicle(args, only_full=True),
         road_class=args.road_class,
@@ -73,6 +82,7 @@ def _simulate(args) -> int:
         fs=args.fs,
         snr_db=args.snr_db,
         settle=args.settle,
+        effects=None if effects.none else effects,
     )
     written = drive.write(args.out)
     road = f"--road {args.road}" if tracks is not None else f"class {args.road_class}"
@@ -83,6 +93,24 @@ def _simulate(args) -> int:
     )
     print("-> " + ", ".join(str(p) for p in written))
     return 0
+
+
+def _pair(text):
+    """``X,Y`` as two floats [m]."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in m, got {text!r}") from None
+    return x, y
+
+
+def _assignment(text):
+    """``CHANNEL=NUMBER`` as a pair."""
+    name, _, value = text.partition("=")
+    try:
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected CHANNEL=NUMBER, got {text!r}") from None
 
 
 def add_parser(subparsers) -> None:
@@ -155,6 +183,37 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--settle", type=float, default=3.0, help="run-up simulated and dropped, s (default 3)"
+    )
+    sensors = p.add_argument_group("what the sensors get wrong (roadss simulate drive)")
+    sensors.add_argument(
+        "--accelerometer",
+        type=_pair,
+        default=(0.0, 0.0),
+        metavar="X,Y",
+        help="where body_acc is measured, m from the centre of gravity, forward and left "
+        "(default 0,0)",
+    )
+    sensors.add_argument(
+        "--speed-scale",
+        type=positive_float,
+        default=None,
+        help="write a speed column reading this times the true speed (e.g. 1.015)",
+    )
+    sensors.add_argument(
+        "--delay",
+        type=_assignment,
+        action="append",
+        default=[],
+        metavar="CHANNEL=S",
+        help="a channel this many seconds late (repeat; e.g. defl_fl=0.004)",
+    )
+    sensors.add_argument(
+        "--gain",
+        type=_assignment,
+        action="append",
+        default=[],
+        metavar="CHANNEL=F",
+        help="a channel's gain off by this factor (repeat; e.g. defl_rr=1.03)",
     )
     fleet = p.add_argument_group("fleet")
     fleet.add_argument(

@@ -22,6 +22,7 @@ from roadss.io.sensors import SensorData
 from roadss.road import paper_excitation, wheel_inputs
 from roadss.simulation.nonlinear import simulate_nonlinear
 from roadss.simulation.scenario import noise_stream
+from roadss.simulation.sensor_effects import SensorEffects, apply_sensor_effects
 from roadss.vehicle import vehicle_template
 
 __all__ = ["INTERNAL_RATE", "Drive", "check_drive_vehicle", "simulate_drive", "vehicle_drive"]
@@ -94,6 +95,7 @@ def simulate_drive(
     snr_db: float = None,
     settle: float = 3.0,
     amplitudes: str = "fixed",
+    effects: SensorEffects = None,
 ) -> Drive:
     """Simulate a full car driving at constant speed over an ISO road or given tracks.
 
@@ -122,6 +124,9 @@ def simulate_drive(
         Run-up simulated and dropped [s].
     amplitudes : {"fixed", "random"}
         Harmonic amplitudes of an ISO road (:func:`roadss.road.iso8608.generate_spectral`).
+    effects : SensorEffects, optional
+        What the sensors get wrong, applied before the noise
+        (:mod:`roadss.simulation.sensor_effects`); exact sensors when omitted.
 
     Returns
     -------
@@ -175,8 +180,14 @@ def simulate_drive(
     res = simulate_nonlinear(vehicle, exc.time, exc.inputs)
     keep = slice(n_settle, n_settle + (n_keep - 1) * over + 1, over)
     full = SensorData.from_simulation(res)
-    time = exc.time[keep] - exc.time[n_settle]
-    sensors = SensorData(np.arange(time.size) / fs, full.signals[:, keep], full.names)
+    signals, speed_channel = full.signals[:, keep], None
+    time = np.arange(signals.shape[1]) / fs
+    if effects is not None:
+        angular = np.vstack([res["pitch_acc"][keep], res["roll_acc"][keep]])
+        signals = apply_sensor_effects(time, signals, full.names, angular, effects)
+        if effects.speed_scale is not None:
+            speed_channel = np.full(time.size, speed * effects.speed_scale)
+    sensors = SensorData(time, signals, full.names, speed_channel)
     if snr_db is not None:
         sensors = sensors.with_noise(snr_db, random_state=noise_stream(seed))
     return Drive(sensors, exc.inputs[:, keep])
