@@ -11,7 +11,9 @@ and the speed-up of 2 workers over 1 on 16 scenarios of 1e5 samples, process sta
   cached loops, lazy imports);
 - ``scenario_fixed_s``: a scenario of 2000 samples in a warm process, what a scenario costs
   whatever its length;
-- ``pickled_bytes``: a scenario and its result row as they travel to and from a worker.
+- ``pickled_bytes``: a scenario and its result row as they travel to and from a worker;
+- ``scenario_s_1_worker``, ``scenario_s_2_workers``: the mean time of a scenario in each run
+  (two at once on two cores are slower each: memory-bound).
 
 Both sides run with one BLAS thread per worker, as ``run_study`` does.
 """
@@ -27,7 +29,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from roadss.core.threads import one_blas_thread
-from roadss.workflows.study import StudyConfig, run_scenario, run_study, scenarios
+from roadss.workflows.study import StudyConfig, read_results, run_scenario, run_study, scenarios
 
 _ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
@@ -121,12 +123,13 @@ def main():
         fixed.append(time.perf_counter() - t0)
     pickled = len(pickle.dumps(scenario)) + len(pickle.dumps(row))
 
-    walls = {}
+    walls, each = {}, {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as out:
             t0 = time.perf_counter()
             run_study(cfg, out, workers=workers, progress=False)
             walls[workers] = time.perf_counter() - t0
+            each[workers] = float(np.mean([r["scenario_s"] for r in read_results(out)]))
     print(
         json.dumps(
             {
@@ -141,6 +144,8 @@ def main():
                 "worker_warmup_s": round(warmup_s, 2),
                 "scenario_fixed_s": round(min(fixed), 3),
                 "pickled_bytes": pickled,
+                "scenario_s_1_worker": round(each[1], 3),
+                "scenario_s_2_workers": round(each[2], 3),
             }
         )
     )
