@@ -43,8 +43,12 @@ def _survey_into(store, manifest, network, table, args):
     )
     for _, drive in drives[drives["refused"].notna()].iterrows():
         warn_data(f"{drive['file']}: no pass: {drive['refused']}")
-    for _, drive in drives[drives["model_check"] == False].iterrows():  # noqa: E712 (None aside)
-        warn_data(f"{drive['file']}: the car does not explain this drive (its model check)")
+    misfit = [f for f, ok in zip(drives["file"], drives["model_check"]) if ok is False]
+    if misfit:
+        warn_data(
+            f"{len(misfit)} of {len(drives)} drives' cars do not explain them (the model check; "
+            f"first {misfit[0]}): their vehicle files may be wrong, their passes are kept"
+        )
     update = add_passes(store, drives, passes)
     kept = int((passes["excluded"] == "").sum()) if len(passes) else 0
     return (

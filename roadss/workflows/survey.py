@@ -15,6 +15,7 @@ the fleet store (:mod:`roadss.network.store`) aggregates their passes.
 from __future__ import annotations
 
 import hashlib
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +24,7 @@ import pandas as pd
 import shapely
 
 from roadss.core.parallel import run_tasks
+from roadss.core.validation import DataWarning
 from roadss.io.gps import read_gps
 from roadss.io.logs import log_kind, read_channel_map, read_log
 from roadss.io.sensors import read_sensor_csv
@@ -62,8 +64,9 @@ class DriveSurvey:
         ``drive``, ``file``, ``sha256``, ``vehicle``, ``period``, ``start`` and ``end`` (ISO
         8601 UTC, from the manifest's start; None without), ``km`` (matched distance),
         ``matched_fraction`` (fixes on the network), ``exclusions`` (``{reason: segments}``;
-        a refused drive counts ``refused``), ``model_check`` (passed or not, None without one)
-        and ``refused`` (the checks' message when the drive gave no pass, else None).
+        a refused drive counts ``refused``), ``model_check`` (passed or not, None without one),
+        ``refused`` (the checks' message when the drive gave no pass, else None) and
+        ``warnings`` (what the estimate warned of, one message each).
     """
 
     passes: pd.DataFrame
@@ -175,6 +178,7 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
         "exclusions": {},
         "model_check": None,
         "refused": None,
+        "warnings": [],
     }
     track = read_gps(path, channels)
     x, y = network.to_metric(track.longitude, track.latitude)
@@ -192,7 +196,10 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     record["km"] = float(np.nansum(steps) / 1000)
     vehicle = read_vehicle(drive["vehicle_file"]) if drive.get("vehicle_file") else None
     try:
-        estimate = estimate_road(sensors, vehicle=vehicle)
+        with warnings.catch_warnings(record=True) as caught:  # kept in the record, not printed
+            warnings.simplefilter("always", DataWarning)
+            estimate = estimate_road(sensors, vehicle=vehicle)
+        record["warnings"] = [str(w.message) for w in caught if w.category is DataWarning]
     except ValueError as exc:  # the data checks refuse the drive: no pass, and why
         record["refused"], record["exclusions"] = str(exc), {"refused": 1}
         return DriveSurvey(_empty_passes(), record)
