@@ -1,6 +1,6 @@
-"""What real sensors and loggers do to a drive: an accelerometer off the centre of gravity, a
-speed channel off scale, channels late, gains off.
+"""What real sensors and loggers do to a drive, for simulations that measure what they cost.
 
+An accelerometer off the centre of gravity, a speed channel off scale, channels late, gains off.
 Applied to a simulated drive before its noise (:func:`~roadss.simulation.drives.simulate_drive`
 ``effects=``, ``roadss simulate --accelerometer X,Y --speed-scale S --delay CHANNEL=S --gain
 CHANNEL=F``), so that a user can measure what their own car and logger cost. Conventions:
