@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 
 from roadss.cli.options import Parser, positive_int, warn_data
-from roadss.core.registry import SCHEDULERS
+from roadss.core.registry import PERIODS, SCHEDULERS
 
 __all__ = ["add_parser"]
 
@@ -16,10 +16,9 @@ _FORMATS = ("geojson", "geoparquet", "csv")
 #: error at 5 passes or more on a simulated fleet (2.0-2.5 %, docs/network_survey/), which
 #: does not fall with more passes.
 SYSTEMATIC = 0.02
-_PERIODS = ("month", "quarter", "year")
 
 
-def _drives_of(args, manifests):
+def _drives_of(manifests):
     """The manifests' drives, each file checked, as one table."""
     import pandas as pd  # heavy: pandas loads only when a command runs
 
@@ -67,7 +66,7 @@ def _build(args) -> int:
     if out.exists():
         raise ValueError(f"--out {out} exists; add drives to it with roadss map add")
     _check_scheduler(args)
-    manifest = _drives_of(args, [args.manifest])
+    manifest = _drives_of([args.manifest])
     network = read_network(
         args.network,
         id_field=args.id_field,
@@ -94,7 +93,7 @@ def _add(args) -> int:
     from roadss.workflows.survey import store_network  # heavy: loads NumPy/SciPy/shapely
 
     _check_scheduler(args)
-    manifest = _drives_of(args, args.manifests)
+    manifest = _drives_of(args.manifests)
     store = read_store(args.store)
     network, table = store_network(store)
     args.period = store.metadata.get("period")
@@ -189,7 +188,7 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--period",
-        choices=_PERIODS,
+        choices=PERIODS,
         default="month",
         help="period of a drive from its start time where the manifest gives no period label "
         "(default month)",

@@ -19,6 +19,7 @@ __all__ = [
     "IDENTIFY",
     "LENGTH_UNITS",
     "SCHEDULERS",
+    "PERIODS",
 ]
 
 #: Vehicle models, from the simplest: quarter car (2 DOF), half car pitch and roll (4 DOF
@@ -75,3 +76,6 @@ LENGTH_UNITS = {
 #: Where a study's scenarios run (:func:`roadss.workflows.study.run_study`): local processes or
 #: a Dask cluster.
 SCHEDULERS = ("processes", "dask")
+
+#: Period lengths a network's passes are grouped by (:func:`roadss.network.aggregation.period_of`).
+PERIODS = ("month", "quarter", "year")

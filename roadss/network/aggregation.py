@@ -39,14 +39,13 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from roadss.core.registry import PERIODS
 from roadss.core.validation import check_choice, check_positive
 
 __all__ = ["KEY", "PERIODS", "NetworkCondition", "aggregate_passes", "period_of"]
 
 #: The columns that name a segment's side of the road: road, segment index, direction of travel.
 KEY = ("road_id", "segment", "direction")
-#: Period lengths for :func:`period_of`.
-PERIODS = ("month", "quarter", "year")
 
 
 def period_of(time, period: str = "month") -> np.ndarray:
