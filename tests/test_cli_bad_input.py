@@ -313,3 +313,18 @@ def test_messages_say_what_is_wrong(tmp_path, case):
     _check(res, tmp_path / "out")
     assert expected in res.stderr, res.stderr
     assert "give --model" not in res.stderr, res.stderr
+
+
+def test_a_missing_optional_dependency_names_its_extra(tmp_path):
+    """The network commands need the ``network`` extra (pyproject.toml): without shapely the
+    command says so in one line, not with a traceback."""
+    code = (
+        "import sys; sys.modules['shapely'] = None\n"  # as if shapely were not installed
+        "from roadss.cli import main\n"
+        "raise SystemExit(main(['map', 'info', 'store.gpkg']))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines() == [
+        'roadss map: error: shapely is not installed (pip install ".[network]" from the repository)'
+    ]

@@ -28,9 +28,12 @@ def test_estimate_writes_profile_and_summary(sensors, tmp_path, model, columns):
     est = estimate_road(sensors, 15.0, model=model, method="rts")
     profile, spatial, summary, *_ = est.write(tmp_path / model)
     positions = [f"position_{road}" for road in columns[2:]]
-    assert profile.read_text().splitlines()[0].split(",") == columns + positions
-    assert spatial.read_text().splitlines()[0].split(",") == columns[1:] + positions
     data = json.loads(summary.read_text())
+    # the full model flags wheels off the road (this drive's linear tyres pull for a few ms)
+    lifted = any(v["fraction"] > 0 for v in data.get("lift_off", {}).values())
+    flags = [f"lift_off_{road}" for road in columns[2:]] if lifted else []
+    assert profile.read_text().splitlines()[0].split(",") == columns + positions + flags
+    assert spatial.read_text().splitlines()[0].split(",") == columns[1:] + positions
     for key in ("method", "model", "speed", "road_class", "gd_n0", "elapsed_s", "start_time"):
         assert key in data
     assert data["model"] == model and data["speed"] == 15.0

@@ -15,18 +15,15 @@ from matplotlib.colors import to_hex
 
 from roadss.core.metrics import band_limit
 from roadss.core.registry import ESTIMATORS, ROAD_CLASSES
+from roadss.road.iri_bands import FHWA_EDGES, Bands
 from roadss.simulation.scenario import DriveSettings, drive
 from roadss.workflows import study_report as study_report_module
 from roadss.workflows.comparison import ComparisonConfig, comparison_figure
 from roadss.workflows.pipeline import estimate_road
-from roadss.workflows.plotting import (
-    FHWA_IRI_BANDS,
-    IRI_BAND_COLOURS,
-    JOIN_MIN_POINTS,
-    iri_condition,
-    mac_series,
-    report_figure,
-)
+from roadss.workflows.plotting import JOIN_MIN_POINTS, mac_series, report_figure
+
+#: The federal bands' colour by name.
+IRI_BAND_COLOURS = dict(zip(Bands().names, Bands().colours))
 
 SETTINGS = DriveSettings(duration=20.0, speed=15.0)
 
@@ -71,17 +68,6 @@ def _legend_colour(fig, band):
 # --- the road report ---------------------------------------------------------------------
 
 
-def test_iri_condition_follows_the_band_limits():
-    good, poor = FHWA_IRI_BANDS
-    assert (good, poor) == (1.50, 2.68)
-    assert iri_condition(good - 1e-9) == "good"
-    assert iri_condition(good) == "acceptable"
-    assert iri_condition(poor) == "acceptable"
-    assert iri_condition(poor + 1e-9) == "poor"
-    assert iri_condition(float("nan")) is None
-    assert iri_condition(2.0, thresholds=(2.5, 4.0)) == "good"
-
-
 def test_report_one_profile_panel_per_axle_with_left_and_right(rough):
     fig = report_figure(rough)
     panels = _axes(fig, "profile")
@@ -123,7 +109,7 @@ def test_report_profiles_are_in_the_class_band(rough):
 
 
 def test_report_iri_bars_of_a_rough_road_are_poor(rough):
-    assert all(v > FHWA_IRI_BANDS[1] for v in rough.iri.values())  # class C: about 8 m/km
+    assert all(v > FHWA_EDGES[1] for v in rough.iri.values())  # class C: about 8 m/km
     fig = report_figure(rough)
     colours = _bar_colours(fig)
     assert len(colours) == sum(len(s) for s in rough.iri_segments.values())
@@ -133,25 +119,25 @@ def test_report_iri_bars_of_a_rough_road_are_poor(rough):
 
 def test_report_iri_bars_of_a_smooth_road_are_good(smooth):
     segments = [s["iri"] for segs in smooth.iri_segments.values() for s in segs]
-    assert max(segments) < FHWA_IRI_BANDS[0]
+    assert max(segments) < FHWA_EDGES[0]
     fig = report_figure(smooth)
     assert set(_bar_colours(fig)) == {_legend_colour(fig, "good")}
     assert _legend_colour(fig, "good") == to_hex(IRI_BAND_COLOURS["good"])
-    # the same road against stricter bands of an agency: acceptable, and the key says whose
-    strict = report_figure(smooth, thresholds=(0.5, 3.0))
-    assert set(_bar_colours(strict)) == {to_hex(IRI_BAND_COLOURS["acceptable"])}
-    assert "FHWA" not in _axes(strict, "iri")[0].get_legend().get_title().get_text()
+    # the same road against stricter bands of an agency: fair, and the key says whose
+    strict = report_figure(smooth, Bands(edges=(0.5, 3.0)))
+    assert set(_bar_colours(strict)) == {to_hex(IRI_BAND_COLOURS["fair"])}
+    assert "federal" not in _axes(strict, "iri")[0].get_legend().get_title().get_text()
 
 
 def test_report_keys_name_both_scales_and_the_source(rough):
     fig = report_figure(rough)
     (ax_i,) = _axes(fig, "iri")
     legend = ax_i.get_legend()
-    assert legend.get_title().get_text() == "FHWA highway bands (23 CFR 490)"
+    assert legend.get_title().get_text() == "US federal bands (23 CFR 490)"
     assert [t.get_text() for t in legend.get_texts()] == [
-        "good < 1.50 m/km (95 in/mi)",
-        "acceptable 1.50-2.68 m/km (95-170 in/mi)",
-        "poor > 2.68 m/km (170 in/mi)",
+        "good < 1.50 m/km (< 95 in/mi)",
+        "fair 1.50 - 2.68 m/km (95 - 170 in/mi)",
+        "poor > 2.68 m/km (> 170 in/mi)",
     ]
     (ax_c,) = _axes(fig, "class")
     key = ax_c.get_legend()

@@ -248,11 +248,16 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     keep = np.isin(np.round(t, 6), np.round(profile["time"].to_numpy(), 6))
     truth = drive.roads[:, keep]
     est = profile[["road_fl", "road_fr", "road_rl", "road_rr"]].to_numpy().T
+    # the road under a wheel off the road is not known (NaN, a few samples of this class C
+    # drive): compared where every road is known
+    known = ~np.isnan(est).any(axis=0)
+    assert known.mean() > 0.99
+    truth, est = truth[:, known], est[:, known]
     truth, est = truth - truth.mean(1, keepdims=True), est - est.mean(1, keepdims=True)
     band = mac(band_limit(truth, 250.0, 15.0), band_limit(est, 250.0, 15.0))
     s = drive.sensors
     at_250 = SensorData(s.time[keep], s.signals[:, keep], s.names)
-    direct = estimate_road(at_250, 15.0).roads
+    direct = estimate_road(at_250, 15.0).roads[:, known]
     direct = direct - direct.mean(1, keepdims=True)
     same = mac(band_limit(truth, 250.0, 15.0), band_limit(direct, 250.0, 15.0))
     assert np.all(band >= same - 1e-4), (band, same)

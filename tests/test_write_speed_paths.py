@@ -160,6 +160,7 @@ def test_segment_classes_together_are_those_of_each_segment(estimate, drive_c):
             fit = classify_road(part - part.mean(), dx, band=ESTIMATE_BAND)
             expected.append({**seg, "road_class": fit.road_class, "gd_n0": fit.gd_n0})
             expected[-1].pop("iri")
+            expected[-1].pop("lift_off", None)  # an IRI segment's own, not the class's
         assert estimate.class_segments[name] == expected
 
 
@@ -210,11 +211,16 @@ def test_written_files_are_those_of_the_writers_alone(tmp_path, estimate):
     # each writer gives alone
     paths = estimate.write(tmp_path / "out")
     grid, on_grid = estimate.on_distance_grid()
+    roads, flags = dict(zip(estimate.road_names, estimate.roads)), {}
+    if estimate.lifted is not None and estimate.lifted.any():  # NaN under a lifted wheel
+        roads = {n: np.where(f, np.nan, r) for (n, r), f in zip(roads.items(), estimate.lifted)}
+        flags = {f"lift_off_{n}": f.astype(float) for n, f in zip(roads, estimate.lifted)}
     frame = {
         "time": estimate.time,
         "distance": estimate.distance,
-        **dict(zip(estimate.road_names, estimate.roads)),
+        **roads,
         **estimate._positions(estimate.distance),
+        **flags,
     }
     _write_columns_arrow(tmp_path / "p.csv", frame, 9, ",", ",".join(frame) + "\n")
     assert paths[0].read_bytes() == (tmp_path / "p.csv").read_bytes()

@@ -64,6 +64,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: The optional dependencies and the extra of pyproject.toml that installs each.
+_EXTRAS = {
+    "shapely": "network",
+    "pyproj": "network",
+    "pyogrio": "network",
+    "geopandas": "network",
+    "osmium": "network",
+    "dask": "dask",
+    "distributed": "dask",
+}
+
+
 def main(argv=None) -> int:
     """Entry point; returns the exit status (2 on bad input, with one line on stderr).
 
@@ -100,6 +112,11 @@ def main(argv=None) -> int:
     except BrokenPipeError:  # the reader went away (roadss iri ... | head): stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+    except ModuleNotFoundError as exc:  # an optional dependency: name the extra that brings it
+        extra = _EXTRAS.get((exc.name or "").split(".")[0])
+        hint = f' (pip install ".[{extra}]" from the repository)' if extra else ""
+        print(f"roadss {command}: error: {exc.name} is not installed{hint}", file=sys.stderr)
+        return 2
     except (ValueError, TypeError, OSError) as exc:
         message = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         print(f"roadss {command}: error: {message}", file=sys.stderr)

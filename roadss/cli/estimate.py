@@ -6,6 +6,7 @@ import dataclasses
 
 import roadss.road
 from roadss.cli.options import (
+    accelerometer_option,
     positive_float,
     print_identified,
     read_sensors,
@@ -122,11 +123,13 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument(
         "--identify",
-        choices=IDENTIFY,
         default=None,
+        metavar="|".join(IDENTIFY) + "|NAMES",
         help="Kalman methods: identify from the drive first (maximum likelihood): nothing, the "
-        "payload (default: sprung mass and inertias), or all (every mass, spring, damper and "
-        "tyre rate but the front wheel mass); ignored default for ica",
+        "payload (default: sprung mass and inertias), all (every mass, spring, damper and "
+        "tyre rate but the front wheel mass), or comma-separated names (roadss identify "
+        "--free; body_acc_x,body_acc_y: the body accelerometer's position, e.g. "
+        "all,body_acc_x,body_acc_y); ignored default for ica",
     )
     p.add_argument(
         "--payload-search",
@@ -150,6 +153,7 @@ def add_parser(subparsers) -> None:
         "e.g. the four defl_* of compression-positive sensors)",
     )
     vehicle_option(p)
+    accelerometer_option(p, "the estimate reads each there")
     p.add_argument(
         "--no-sign-check",
         action="store_true",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import roadss.road
 from roadss.cli.options import (
     UNITS,
+    accelerometer_option,
     print_identified,
     read_sensors,
     sensor_options,
@@ -78,13 +79,15 @@ def add_parser(subparsers) -> None:
         "--model", choices=MODEL_NAMES, default="full", help="vehicle model (default: full)"
     )
     vehicle_option(p, "the prior: where the identification starts and what it leaves fixed")
+    accelerometer_option(p, "the identification models each there")
     p.add_argument(
         "--free",
         default="all",
         metavar="NAMES",
         help="what to identify: all (default: every mass, spring, damper and tyre rate but "
         "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
-        "damping ct_front, ct_rear only by name, best with --likelihood whittle)",
+        "damping ct_front, ct_rear only by name, best with --likelihood whittle; the body "
+        "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y)",
     )
     p.add_argument(
         "--fix",

@@ -6,7 +6,7 @@ import json
 import os
 from pathlib import Path
 
-from roadss.cli.options import Parser, positive_int, warn_data
+from roadss.cli.options import Parser, positive_float, positive_int, warn_data
 from roadss.core.registry import PERIODS, SCHEDULERS
 
 __all__ = ["add_parser"]
@@ -59,7 +59,6 @@ def _survey_into(store, manifest, network, table, args):
 def _build(args) -> int:
     """Build a store from a manifest of drives over a network file."""
     from roadss.network.referencing import segments  # heavy: loads NumPy/shapely/geopandas
-    from roadss.network.roads import read_network  # heavy: loads NumPy/shapely/pyproj
     from roadss.network.store import create_store  # heavy: loads NumPy/SciPy/shapely
 
     out = Path(args.out)
@@ -67,13 +66,7 @@ def _build(args) -> int:
         raise ValueError(f"--out {out} exists; add drives to it with roadss map add")
     _check_scheduler(args)
     manifest = _drives_of([args.manifest])
-    network = read_network(
-        args.network,
-        id_field=args.id_field,
-        oneway_field=args.oneway_field,
-        name_field=args.name_field,
-        crs=args.crs,
-    )
+    network = _read_network(args)
     table = segments(network, args.segment)
     building = out.with_name(f".{out.stem}.building.gpkg")
     building.unlink(missing_ok=True)
@@ -132,6 +125,111 @@ def _info(args) -> int:
     return 0
 
 
+def _fuse(args) -> int:
+    """Fuse each lane's passes of a manifest's drives into one profile per road and direction."""
+    from roadss.network.fusion import fuse_lanes, write_fused  # heavy: loads NumPy/SciPy
+    from roadss.network.referencing import segments  # heavy: loads NumPy/shapely/geopandas
+    from roadss.workflows.survey import survey  # heavy: loads NumPy/SciPy/shapely
+
+    _check_scheduler(args)
+    manifest = _drives_of([args.manifest])
+    network = _read_network(args)
+    drives, _, profiles = survey(
+        manifest,
+        network,
+        segments(network, 100.0),
+        args.period,
+        args.scheduler,
+        args.workers,
+        args.address,
+        keep_profiles=True,
+    )
+    for _, drive in drives[drives["refused"].notna()].iterrows():
+        warn_data(f"{drive['file']}: no pass: {drive['refused']}")
+    fused = fuse_lanes(profiles, min_passes=args.min_passes, max_shift=args.max_shift)
+    for lane in fused:
+        write_fused(lane, args.out)
+    used = sum(int(lane.alignment["used"].sum()) for lane in fused)
+    print(
+        f"{len(fused)} lanes fused from {used} of {len(profiles)} passes "
+        f"({len(drives)} drives) -> {args.out}"
+    )
+    return 0
+
+
+def _report(args) -> int:
+    """Write a store's web map and network report into a folder."""
+    from roadss.road.iri_bands import parse_bands  # heavy: loads NumPy
+    from roadss.workflows.network_report import write_network_report  # heavy: matplotlib
+    from roadss.workflows.web_map import write_web_map  # heavy: loads NumPy/shapely
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file; expected a folder for the report")
+    if args.tiles_attribution and not args.tiles:
+        raise ValueError("--tiles-attribution credits the tiles of --tiles: give --tiles too")
+    bands = parse_bands(args.bands, args.units)
+    page = write_web_map(
+        args.store,
+        out,
+        bands,
+        tiles=args.tiles,
+        tiles_attribution=args.tiles_attribution,
+    )
+    written = write_network_report(args.store, out, bands, worst=args.worst)
+    print(f"map -> {page} (open it in a browser; it needs no network)")
+    print(f"report -> {written[0]} and {len(written) - 1} more files in {out}")
+    return 0
+
+
+def _read_network(args):
+    """The network file of ``--network`` with the options of :func:`_network_options`."""
+    from roadss.network.roads import read_network  # heavy: loads NumPy/shapely/pyproj
+
+    highways = None
+    if args.highways is not None:
+        from roadss.network.osm import DRIVABLE  # heavy: loads osmium
+
+        kinds = {k.strip() for k in args.highways.split(",") if k.strip()}
+        highways = (kinds - {"drivable"}) | (DRIVABLE if "drivable" in kinds else set())
+    return read_network(
+        args.network,
+        id_field=args.id_field,
+        oneway_field=args.oneway_field,
+        name_field=args.name_field,
+        crs=args.crs,
+        class_field=args.class_field,
+        highways=highways,
+    )
+
+
+def _network_options(p) -> None:
+    p.add_argument(
+        "--network",
+        required=True,
+        help="roads: GeoJSON, GeoPackage, Shapefile or an OpenStreetMap extract (.osm.pbf, .osm)",
+    )
+    p.add_argument("--id-field", default="id", help="the roads' id field (default id)")
+    p.add_argument("--oneway-field", default=None, help="the roads' one-way field")
+    p.add_argument("--name-field", default=None, help="the roads' name field")
+    p.add_argument(
+        "--class-field",
+        default=None,
+        help="the roads' functional class field (motorway, arterial, ...; default every road "
+        "unclassified)",
+    )
+    p.add_argument(
+        "--highways",
+        default=None,
+        help="an OpenStreetMap extract's highway kinds read as roads, comma-separated; "
+        "'drivable' is the default set (motorway to residential, no service): "
+        "drivable,service adds service roads",
+    )
+    p.add_argument(
+        "--crs", default=None, help="metric CRS to work in (default the data's UTM zone)"
+    )
+
+
 def _check_scheduler(args) -> None:
     if args.scheduler == "dask" and args.address is None:
         raise ValueError("--scheduler dask needs --address tcp://host:port")
@@ -151,7 +249,7 @@ def _run_options(p) -> None:
 
 
 def add_parser(subparsers) -> None:
-    """Add the ``map`` command and its actions ``build``, ``add``, ``export``, ``info``.
+    """Add the ``map`` command and its actions: build, add, export, report, info, fuse.
 
     Parameters
     ----------
@@ -176,13 +274,7 @@ def add_parser(subparsers) -> None:
         help="CSV of drives: file (a sensor CSV or log with latitude, longitude), and "
         "optionally drive, vehicle_file, vehicle, channels, period, start",
     )
-    p.add_argument("--network", required=True, help="roads: GeoJSON, GeoPackage or Shapefile")
-    p.add_argument("--id-field", default="id", help="the roads' id field (default id)")
-    p.add_argument("--oneway-field", default=None, help="the roads' one-way field")
-    p.add_argument("--name-field", default=None, help="the roads' name field")
-    p.add_argument(
-        "--crs", default=None, help="metric CRS to work in (default the data's UTM zone)"
-    )
+    _network_options(p)
     p.add_argument(
         "--segment", default="100", help="segment length: 100 (m), 100m or 0.1mi (default 100)"
     )
@@ -219,7 +311,75 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("--out", required=True, help="output file")
     p.set_defaults(func=_export)
+    p = actions.add_parser(
+        "report",
+        help="the store's web map (index.html, offline) and report (summary.md, figures, CSV)",
+        description="Writes DIR/index.html, a map of every segment coloured by its IRI band "
+        "that opens from disk with no network (a layer per period and per change, a popup "
+        "per segment with its interval, passes and cars, a road search), and the network "
+        "report: summary.md, PNG figures and segments.csv.",
+    )
+    p.add_argument("store", help="the store (.gpkg)")
+    p.add_argument("--out", required=True, help="the folder to write (created if missing)")
+    p.add_argument(
+        "--bands",
+        default=None,
+        help="comma-separated IRI edges between bands, in --units (default the US federal "
+        "good < 1.5, poor > 2.7 m/km, i.e. 95 and 170 in/mi)",
+    )
+    p.add_argument(
+        "--units",
+        choices=("m/km", "in/mi"),
+        default="m/km",
+        help="units of --bands and of every value shown (default m/km)",
+    )
+    p.add_argument(
+        "--tiles",
+        default=None,
+        help="background tile URL template with {z}/{x}/{y} (default none: the page works "
+        "offline; with tiles the browser fetches them)",
+    )
+    p.add_argument(
+        "--tiles-attribution", default="", help="the tiles' attribution shown on the map"
+    )
+    p.add_argument(
+        "--worst", type=positive_int, default=20, help="roughest segments listed (default 20)"
+    )
+    p.set_defaults(func=_report)
     p = actions.add_parser("info", help="what a store holds")
     p.add_argument("store", help="the store (.gpkg)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_info)
+    p = actions.add_parser(
+        "fuse",
+        help="each road's passes aligned by their profiles and averaged: ERD per road and "
+        "direction",
+        description="The drives of a manifest map-matched and estimated as for build; each "
+        "lane's (road and direction's) passes aligned to each other by their profiles (GPS "
+        "alone is metres off) and averaged, per period: <out>/<period>/<road>_<fwd|rev>.erd "
+        "(tracks left, right, in chainage order) and .json (the passes used and their shifts).",
+    )
+    p.add_argument("manifest", help="CSV of drives, as for build")
+    _network_options(p)
+    p.add_argument(
+        "--period",
+        choices=PERIODS,
+        default="month",
+        help="period of a drive from its start time where the manifest gives none (default "
+        "month); each period's passes are fused apart",
+    )
+    p.add_argument(
+        "--min-passes",
+        type=positive_int,
+        default=1,
+        help="least passes of a lane to fuse it (default 1)",
+    )
+    p.add_argument(
+        "--max-shift",
+        type=positive_float,
+        default=25.0,
+        help="largest chainage error searched, metres each way (default 25)",
+    )
+    _run_options(p)
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=_fuse)

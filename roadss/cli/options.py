@@ -20,6 +20,8 @@ from roadss.core.registry import LENGTH_UNITS
 __all__ = [
     "UNITS",
     "Parser",
+    "accelerometer_option",
+    "accelerometer_position",
     "positive_float",
     "positive_int",
     "print_identified",
@@ -178,6 +180,51 @@ def vehicle_option(p, what="") -> None:
     )
 
 
+def accelerometer_position(text):
+    """``[NAME=]X,Y`` as ``(name, (x, y))`` [m]; the name defaults to ``body_acc``.
+
+    Parameters
+    ----------
+    text : str
+        E.g. ``0.4,0.2`` or ``body_acc_2=-1.2,0.7``.
+
+    Returns
+    -------
+    tuple
+        ``(name, (x, y))``.
+    """
+    name, _, pair = text.rpartition("=")
+    try:
+        x, y = (float(v) for v in pair.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected [NAME=]X,Y (m from the centre of gravity, forward and left), got {text!r}"
+        ) from None
+    return (name.strip() or "body_acc"), (x, y)
+
+
+def accelerometer_option(p, what: str) -> None:
+    """Add ``--accelerometer [NAME=]X,Y`` (repeatable): where a body accelerometer sits.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser or argument group
+        The command's parser.
+    what : str
+        What the position does in this command, for the help.
+    """
+    p.add_argument(
+        "--accelerometer",
+        type=accelerometer_position,
+        action="append",
+        default=[],
+        metavar="[NAME=]X,Y",
+        help="where a body accelerometer sits, m from the centre of gravity, forward and left "
+        f"(NAME body_acc unless given, e.g. body_acc_2=-1.2,0.7; repeat): {what}; adds to or "
+        "moves the vehicle file's [sensors]",
+    )
+
+
 def read_profile_args(args, path=None, speed=None):
     """Read a command's profile file and the tracks its ``--column`` options name.
 
@@ -243,11 +290,16 @@ def vehicle(args, only_full: bool = False):
     Returns
     -------
     roadss.vehicle.files.Vehicle or None
-        The car; None without a file.
+        The car, with the body accelerometers of ``--accelerometer`` where the command has it
+        (the paper's car with them without a file); None without either.
     """
+    placed = dict(getattr(args, "accelerometer", None) or [])
     if args.vehicle is None:
-        return None
-    vehicle = roadss.vehicle.read_vehicle(args.vehicle)
+        if not placed:
+            return None
+        template = roadss.vehicle.vehicle_template("full" if only_full else args.model)
+        return template.with_sensors(placed)
+    vehicle = roadss.vehicle.read_vehicle(args.vehicle).with_sensors(placed)
     if only_full and vehicle.model != "full":
         raise ValueError(
             f"--vehicle {args.vehicle} describes a {vehicle.model} car; this command drives a "
@@ -313,9 +365,14 @@ def print_identified(summary) -> None:
     """
     for name, p in summary["parameters"].items():
         level = f", class {roadss.road.class_from_gd(p['value'])}" if name == "gd_n0" else ""
+        change = (  # a position [m] moves, the other parameters scale
+            f"{p['value'] - p['prior']:+.3f} m"
+            if name.startswith("body_acc")
+            else f"x{p['value'] / p['prior']:.3f}{level}"
+        )
         print(
             f"  {name:<9} {p['prior']:12.5g} -> {p['value']:12.5g} +- {p['standard_error']:.2g}"
-            f"  (x{p['value'] / p['prior']:.3f}{level})"
+            f"  ({change})"
         )
 
 

@@ -7,6 +7,7 @@ import argparse
 import roadss.road
 from roadss.cli.options import (
     UNITS,
+    accelerometer_option,
     positive_float,
     positive_int,
     read_profile_args,
@@ -66,14 +67,19 @@ def _simulate(args) -> int:
         distance = profile.distance - profile.distance[0]
         left, right = (list(named.values()) * 2)[:2]  # one track drives both
         tracks = (roadss.road.RoadProfile(distance, left), roadss.road.RoadProfile(distance, right))
+    car = vehicle(args, only_full=True)
+    placed = {} if car is None else dict(car.sensors)
     effects = SensorEffects(
-        accelerometer=args.accelerometer,
+        accelerometer=placed.pop("body_acc", (0.0, 0.0)),
         speed_scale=args.speed_scale,
         delays=dict(args.delay),
         gains=dict(args.gain),
+        accelerometers=placed,
+        gyros=args.gyros,
+        wheel_accelerometers=args.wheel_accelerometers,
     )
     drive = simulate_drive(
-        vehicle(args, only_full=True),
+        car,
         road_class=args.road_class,
         seed=args.seed,
         tracks=tracks,
@@ -83,6 +89,7 @@ def _simulate(args) -> int:
         snr_db=args.snr_db,
         settle=args.settle,
         effects=None if effects.none else effects,
+        lift_off=args.lift_off,
     )
     written = drive.write(args.out)
     road = f"--road {args.road}" if tracks is not None else f"class {args.road_class}"
@@ -91,17 +98,15 @@ def _simulate(args) -> int:
         f"{drive.sensors.time[-1]:.1f} s at {args.speed:g} m/s over {road}, {args.fs:g} Hz, "
         f"{noise} (after a {args.settle:g} s run-up)"
     )
+    if drive.tyre_forces is not None:
+        lifted = (drive.tyre_forces <= 0).mean(axis=1)
+        print(
+            "wheels off the road: "
+            + ", ".join(f"{c} {100 * f:.2g} %" for c, f in zip(("fl", "fr", "rl", "rr"), lifted))
+            + " of the samples"
+        )
     print("-> " + ", ".join(str(p) for p in written))
     return 0
-
-
-def _pair(text):
-    """``X,Y`` as two floats [m]."""
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in m, got {text!r}") from None
-    return x, y
 
 
 def _assignment(text):
@@ -185,13 +190,17 @@ def add_parser(subparsers) -> None:
         "--settle", type=float, default=3.0, help="run-up simulated and dropped, s (default 3)"
     )
     sensors = p.add_argument_group("what the sensors get wrong (roadss simulate drive)")
+    accelerometer_option(
+        sensors,
+        "the drive writes each as a column (body_acc at 0,0 unless given)",
+    )
     sensors.add_argument(
-        "--accelerometer",
-        type=_pair,
-        default=(0.0, 0.0),
-        metavar="X,Y",
-        help="where body_acc is measured, m from the centre of gravity, forward and left "
-        "(default 0,0)",
+        "--gyros", action="store_true", help="write the gyros' pitch_rate and roll_rate, rad/s"
+    )
+    sensors.add_argument(
+        "--wheel-accelerometers",
+        action="store_true",
+        help="write wheel_acc_fl ... wheel_acc_rr, m/s^2 (a car without tyre damping)",
     )
     sensors.add_argument(
         "--speed-scale",
@@ -214,6 +223,15 @@ def add_parser(subparsers) -> None:
         default=[],
         metavar="CHANNEL=F",
         help="a channel's gain off by this factor (repeat; e.g. defl_rr=1.03)",
+    )
+    tyres = p.add_argument_group(
+        "the tyres (roadss simulate drive; footprints: the vehicle file's tyre_contact_* keys)"
+    )
+    tyres.add_argument(
+        "--lift-off",
+        action="store_true",
+        help="unilateral tyres: a tyre's force never pulls, its wheel leaves the road instead "
+        "(default: linear tyres that hold on to the road)",
     )
     fleet = p.add_argument_group("fleet")
     fleet.add_argument(

@@ -36,7 +36,8 @@ from roadss.core.validation import DataWarning
 from roadss.filter import SteadyStateFilter, augment, noise_floor
 from roadss.io.sensors import DEFL_COLUMNS, WHEEL_ACC_COLUMNS, SensorData, observation_set
 from roadss.road.iso8608 import class_gd_n0
-from roadss.vehicle import full_car
+from roadss.vehicle.accelerometers import is_body_accelerometer
+from roadss.vehicle.models import build_model
 
 __all__ = [
     "MAX_SPEED",
@@ -81,8 +82,15 @@ _UNIT_MISTAKES = (
     (WHEEL_ACC_COLUMNS, _G, "g", "m/s^2"),
     (("pitch_acc",), np.pi / 180.0, "deg/s^2", "rad/s^2"),
     (("roll_acc",), np.pi / 180.0, "deg/s^2", "rad/s^2"),
+    (("pitch_rate",), np.pi / 180.0, "deg/s", "rad/s"),
+    (("roll_rate",), np.pi / 180.0, "deg/s", "rad/s"),
     (DEFL_COLUMNS, 0.01, "cm", "m"),
 )
+
+
+def _accelerometer(name: str) -> bool:
+    """Whether a channel is an accelerometer's (body, pitch, roll or wheel)."""
+    return name.endswith("_acc") or is_body_accelerometer(name)
 
 
 def _steadiest(speed, n_time: int, length: int) -> slice:
@@ -110,10 +118,13 @@ class _ModelFit:
     rescaled by c too (the same sensor in another unit). The filter is linear, so the
     innovations of the data with channel signs d are sum_i d_i e_i, e_i those of channel i
     alone: one filter pass per channel gives the log-likelihood of every sign pattern,
-    -(d' Q d) / 2 + const with Q_ij = sum_k e_i' S^-1 e_j.
+    -(d' Q d) / 2 + const with Q_ij = sum_k e_i' S^-1 e_j. The body accelerometers sit where
+    ``accelerometers`` places them (:func:`~roadss.vehicle.models.build_model`).
     """
 
-    def __init__(self, sensors, speed, params, max_samples, level_from_data=False):
+    def __init__(
+        self, sensors, speed, params, max_samples, level_from_data=False, accelerometers=None
+    ):
         # an excerpt of max_samples, before the channels are stacked: the same values (the
         # full model's observations are the channels themselves) without copying the record;
         # where the speed varies, the steadiest one, as the model holds one speed
@@ -129,7 +140,7 @@ class _ModelFit:
         self.z = signal.detrend(obs.signals, axis=1, type="linear")
         excerpt_speed = speed[part] if np.ndim(speed) else speed
         fs, speed, gd = sensors.fs, float(np.mean(excerpt_speed)), class_gd_n0("C")
-        car = full_car(params)
+        car = build_model("full", params, accelerometers)
         self.noise = np.maximum(noise_floor(self.z, fs), 1e-3 * self.z.var(axis=1))
         self.aug = augment(car, obs.names, fs, speed, gd)
         if level_from_data:  # the road level whose deflection variance the data have
@@ -323,7 +334,9 @@ def _negation_gains(fit, signs):
     return dict(zip(fit.names, map(float, gains)))
 
 
-def check_signs(sensors, speed, max_samples: int = 30_000, params=None) -> SignCheck:
+def check_signs(
+    sensors, speed, max_samples: int = 30_000, params=None, accelerometers=None
+) -> SignCheck:
     """Find channels whose sign is the opposite of the convention, by the full-car model.
 
     Parameters
@@ -337,6 +350,9 @@ def check_signs(sensors, speed, max_samples: int = 30_000, params=None) -> SignC
         grows with the record; 30 000 samples is 150 s at 200 Hz).
     params : FullCarParams, optional
         The car (default: the paper's).
+    accelerometers : dict, optional
+        ``{body accelerometer: (x, y)}`` [m]: where they sit (the vehicle file's
+        ``[sensors]``; ``body_acc`` at the centre of gravity by default).
 
     Returns
     -------
@@ -344,7 +360,7 @@ def check_signs(sensors, speed, max_samples: int = 30_000, params=None) -> SignC
         The flipped channels (none when the signs fit), the evidence and whether it is
         ambiguous.
     """
-    fit = _ModelFit(sensors, speed, params, max_samples)
+    fit = _ModelFit(sensors, speed, params, max_samples, accelerometers=accelerometers)
     names = fit.names
     signs = np.ones(len(names))
     first = gains = _negation_gains(fit, signs)
@@ -423,11 +439,14 @@ def _unit_key(channels, unit) -> str:
     return f"{'+'.join(channels)} in {unit}"
 
 
-def check_unit_scale(sensors, speed, max_samples: int = 5_000, params=None) -> UnitCheck:
+def check_unit_scale(
+    sensors, speed, max_samples: int = 5_000, params=None, accelerometers=None
+) -> UnitCheck:
     """Find channels in a unit that keeps a plausible magnitude, by the full-car model.
 
-    The candidates are an accelerometer in g (``body_acc``, the ``wheel_acc_*`` together),
-    ``pitch_acc`` or ``roll_acc`` in deg/s^2, and the deflections in cm. Each is converted to SI
+    The candidates are an accelerometer in g (each body accelerometer, the ``wheel_acc_*``
+    together), ``pitch_acc`` or ``roll_acc`` in deg/s^2, a gyro in deg/s, and the deflections
+    in cm. Each is converted to SI
     and the innovation log-likelihood (with the density's change of scale) compared with the
     data as given, each side taken with its best pattern of channel signs (a unit mistake may
     come with sign mistakes, and a sign search in the wrong unit finds wrong flips); the best
@@ -446,21 +465,28 @@ def check_unit_scale(sensors, speed, max_samples: int = 5_000, params=None) -> U
         The check uses at most this many samples from the start of the record.
     params : FullCarParams, optional
         The car (default: the paper's).
+    accelerometers : dict, optional
+        ``{body accelerometer: (x, y)}`` [m]: where they sit (as :func:`check_signs`).
 
     Returns
     -------
     UnitCheck
         The unit mistakes found (none when the units fit) and the evidence.
     """
-    fit = _ModelFit(sensors, speed, params, max_samples, level_from_data=True)
+    fit = _ModelFit(
+        sensors, speed, params, max_samples, level_from_data=True, accelerometers=accelerometers
+    )
     names = fit.names
+    others = tuple(
+        ((n,), _G, "g", "m/s^2") for n in names if n != "body_acc" and is_body_accelerometer(n)
+    )
     candidates = [
         (tuple(c for c in channels if c in names), factor, unit, si)
-        for channels, factor, unit, si in _UNIT_MISTAKES
+        for channels, factor, unit, si in _UNIT_MISTAKES + others
         if any(c in names for c in channels)
     ]
     candidates = [c for c in candidates if c[0]]
-    means = {n: float(np.mean(sensors[n])) for n in names if n.endswith("_acc")}
+    means = {n: float(np.mean(sensors[n])) for n in names if _accelerometer(n)}
     scale = np.ones(len(names))
     found, first = [], None
     while candidates:
@@ -497,7 +523,7 @@ def _conversion(names, channels, factor) -> np.ndarray:
     """
     out = np.ones(len(names))
     if set(channels) <= set(DEFL_COLUMNS):
-        out[[i for i, n in enumerate(names) if n.endswith("_acc")]] = 1.0 / factor
+        out[[i for i, n in enumerate(names) if not n.startswith("defl_")]] = 1.0 / factor
     else:
         out[[names.index(c) for c in channels]] = factor
     return out
@@ -525,7 +551,7 @@ def check_units(sensors, speed=None) -> None:
             f"wheel-hop mode (~10 Hz; at least {_MIN_FS:g} Hz needed): is time in ms?"
         )
     for name, x in zip(sensors.names, sensors.signals):
-        kind = "defl" if name.startswith("defl") else "acc" if name.endswith("_acc") else None
+        kind = "defl" if name.startswith("defl") else "acc" if _accelerometer(name) else None
         if kind is None:
             continue
         limit, unit, hint = _LIMITS[kind]

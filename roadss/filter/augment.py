@@ -15,6 +15,7 @@ from scipy import linalg
 
 from roadss.core.validation import check_positive
 from roadss.road.iso8608 import N0
+from roadss.vehicle.accelerometers import is_body_accelerometer
 from roadss.vehicle.models import VehicleModel
 
 __all__ = ["AugmentedModel", "augment", "sensor_rows"]
@@ -128,6 +129,13 @@ def sensor_rows(vehicle: VehicleModel, sensors) -> list:
             "wheel_acc_* cannot be measurements of a car with tyre damping (ct > 0): its wheel "
             "accelerations hold the road's rate, which the road model has no state for; use the "
             "deflections"
+        )
+    unplaced = [s for s in missing if is_body_accelerometer(s)]
+    if unplaced:
+        raise ValueError(
+            f"{unplaced[0]} has no position: declare where it sits in the vehicle file's "
+            f"[sensors] table ({unplaced[0]} = [x, y], m from the centre of gravity, forward "
+            f"and left) or with --accelerometer {unplaced[0]}=X,Y"
         )
     if missing:
         raise ValueError(

@@ -48,7 +48,6 @@ from roadss.filter.steady_state import SteadyStateFilter, filterpy_filter
 from roadss.road.distance import along_distance, speed_profile
 from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
 from roadss.vehicle.files import friction_key
-from roadss.vehicle.models import build_model
 from roadss.vehicle.residual import corner_keys
 
 __all__ = ["CLASS_FIT_RATE", "RATE_BAND", "SETTLE", "Record", "RoadSmoother", "Smoothing"]
@@ -253,7 +252,7 @@ class RoadSmoother:
         response, z_fit, added = None, z, 0.0
         if not car.linear:
             check_positive("nonlinear_passes", self.nonlinear_passes)
-            model = build_model(self.model, car.params())
+            model = car.linear_model(self.model)
             response = ResidualResponse(car, model, names, fs)
             if first is not None:
                 z_fit, added = self._correct(z, response, first, aug.road_index)
@@ -335,7 +334,7 @@ class RoadSmoother:
         """
         if car.linear:
             return car
-        model = build_model(self.model, car.params())
+        model = car.linear_model(self.model)
         sos = signal.butter(4, min(RATE_BAND, 0.4 * fs), fs=fs, output="sos")
         groups = self._friction_corners(car, model)
         rates = {}
@@ -365,7 +364,7 @@ class RoadSmoother:
         return check_innovations(e, ss.S, fs, names)
 
     def _run(self, z, names, R, fs, speed, gd, car, smooth, trend=True, alongside=None, zd=None):
-        aug = augment(build_model(self.model, car.params()), names, fs, speed, gd, self.n_low)
+        aug = augment(car.linear_model(self.model), names, fs, speed, gd, self.n_low)
         ss = SteadyStateFilter(aug, R)
         return (aug, ss) + self._pass(ss, z, smooth, trend, alongside, zd)
 
@@ -405,7 +404,7 @@ class RoadSmoother:
         (:func:`~roadss.filter.road_level.road_level`; ``speed`` constant or per sample). At
         constant speed the record's transform and the car's transfer at its frequencies are
         computed while the noise covariance still is (``pending``, on the worker)."""
-        band, model = self.class_band, build_model(self.model, car.params())
+        band, model = self.class_band, car.linear_model(self.model)
         given = {}
         if np.ndim(speed) == 0:
             spectrum = band_spectrum(detrended, fs, speed, band)
@@ -443,7 +442,7 @@ class RoadSmoother:
             and long_enough
         ):
             return None
-        model = build_model(self.model, car.params())
+        model = car.linear_model(self.model)
         wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
         f_max = 2 * self._preview_band(mean)[1]
         q = band_factor(fs, f_max)

@@ -39,13 +39,20 @@ from roadss.filter.road_smoother import RoadSmoother
 from roadss.filter.steady_state import SteadyStateFilter
 from roadss.identify.likelihood import ExactLikelihood, WhittleLikelihood, prepare_record
 from roadss.identify.optimise import maximise
-from roadss.identify.parameters import BOUNDS, FIXED, free_parameters, scaled_vehicle
+from roadss.identify.parameters import (
+    BOUNDS,
+    FIXED,
+    POSITION_BOUND,
+    POSITIONS,
+    free_parameters,
+    parameter_values,
+    scaled_vehicle,
+)
 from roadss.identify.results import Identification, Parameter
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.characteristics import Bilinear, Linear
-from roadss.vehicle.files import Vehicle, vehicle_template
-from roadss.vehicle.models import build_model
+from roadss.vehicle.files import vehicle_template
 
 __all__ = ["identify_vehicle"]
 
@@ -172,7 +179,7 @@ def identify_vehicle(
         args = (prior, speed, rates, fixed, gd0, fit_road_level, log_bounds)
         found = _identify(dataclasses.replace(observations, signals=linear), *args, theta, *options)
         car, gd = found.vehicle, found.gd_n0
-        theta = np.log([p.value / p.prior for p in found.parameters][: theta.size])
+        theta = np.array([_coordinate(p) for p in found.parameters][: theta.size])
     if not ratios:
         return found
     # the ratios' errors are taken as uncorrelated with the rates' (a separate least squares)
@@ -189,6 +196,14 @@ def identify_vehicle(
     return dataclasses.replace(found, parameters=parameters, covariance=cov)
 
 
+def _coordinate(parameter) -> float:
+    """The optimiser's coordinate of an identified parameter: a position's offset [m] from its
+    prior, the log of another's factor."""
+    if parameter.name in POSITIONS:
+        return parameter.value - parameter.prior
+    return float(np.log(parameter.value / parameter.prior))
+
+
 def _ratio_of(damper) -> float:
     """Rebound-to-compression ratio of a damper (1 unless bilinear)."""
     return damper.rebound / damper.compression if isinstance(damper, Bilinear) else 1.0
@@ -203,19 +218,21 @@ def _damper_ratios(smoothed, n_low, car, ratios, observations, speed, gd):
     b_j are a generalised least squares on the innovations of the stationary filter (linear in
     its data). Returns the measurements less every residual, the ratios and their standard
     errors."""
-    model = build_model(car.model, car.params())
+    model = car.linear_model()
     names, z = observations.names, np.asarray(observations.signals, dtype=float)
     fs = 1.0 / float(observations.time[1] - observations.time[0])
     fields = [n[: -len("_ratio")] for n in ratios]
     rate = {f: car.values[f].linear_rate() for f in fields}
-    plain = Vehicle(car.model, {**car.values, **{f: Linear(rate[f]) for f in fields}})
+    plain = dataclasses.replace(car, values={**car.values, **{f: Linear(rate[f]) for f in fields}})
     x = smoothed.states[: ResidualResponse(plain, model, names, fs).n_states]
     roads = smoothed.road
     other = 0.0 if plain.linear else ResidualResponse(plain, model, names, fs)(x, None, roads)[1]
     z_other = z - other
     Y = [
         ResidualResponse(
-            Vehicle(car.model, {**plain.values, f: Bilinear(rate[f] - 1.0, rate[f] + 1.0)}),
+            dataclasses.replace(
+                plain, values={**plain.values, f: Bilinear(rate[f] - 1.0, rate[f] + 1.0)}
+            ),
             model,
             names,
             fs,
@@ -248,7 +265,9 @@ def _identify(
     data = prepare_record(observations, speed, prior, reference, reference_noise, noise_floor_rel)
     kind = WhittleLikelihood if likelihood == "whittle" else ExactLikelihood
     loglik = kind(prior, names, gd0, fit_level, data, observations.names, n_low)
-    lo, hi = np.full(len(names), log_bounds[0]), np.full(len(names), log_bounds[1])
+    position = [n in POSITIONS for n in names]
+    lo = np.where(position, -POSITION_BOUND, log_bounds[0])
+    hi = np.where(position, POSITION_BOUND, log_bounds[1])
     if fit_level:
         lo = np.append(lo, np.log(class_gd_n0("A") / 4 / gd0))
         hi = np.append(hi, np.log(class_gd_n0("H") * 4 / gd0))
@@ -260,11 +279,17 @@ def _identify(
     except np.linalg.LinAlgError:
         cov = np.full((theta.size, theta.size), np.nan)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    identified = scaled_vehicle(prior, dict(zip(names, np.exp(theta[: len(names)]))))
-    params = prior.params()
-    priors = [1.0 if n == "payload" else float(getattr(params, n)) for n in names]
+    identified = scaled_vehicle(prior, parameter_values(names, theta))
+    params, placed = prior.params(), prior.sensors.get("body_acc", (0.0, 0.0))
+    axis = {n: i for i, n in enumerate(POSITIONS)}
+    priors = [
+        1.0 if n == "payload" else placed[axis[n]] if n in axis else float(getattr(params, n))
+        for n in names
+    ]
     parameters = tuple(
-        Parameter(n, p, p * float(np.exp(t)), p * float(np.exp(t)) * s)
+        Parameter(n, p, p + float(t), float(s))
+        if n in POSITIONS
+        else Parameter(n, p, p * float(np.exp(t)), p * float(np.exp(t)) * s)
         for n, p, t, s in zip(names, priors, theta, se)
     )
     level = float(np.exp(theta[-1])) if fit_level else 1.0

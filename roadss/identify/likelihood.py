@@ -25,11 +25,11 @@ from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import road_spectrum
 from roadss.filter.road_level import tapered_spectrum, track_response
 from roadss.filter.steady_state import SteadyStateFilter
-from roadss.identify.parameters import scaled_vehicle
+from roadss.identify.parameters import parameter_values, scaled_vehicle
 from roadss.road.distance import distance_from_speed, speed_profile
 from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.files import vehicle_template
-from roadss.vehicle.models import build_model, group_matrix
+from roadss.vehicle.models import group_matrix
 from roadss.vehicle.params import FullCarParams
 
 __all__ = [
@@ -50,8 +50,9 @@ IDENTIFY_RATE = 200.0
 class ExactLikelihood:
     """The exact log-likelihood of the record, a function of log factors and log road level.
 
-    Calling it with ``theta`` (log factors of the free parameters, then the log of Gd(n0) / gd0
-    when the level is fitted) returns the log-likelihood [nats], the innovations, shape
+    Calling it with ``theta`` (log factors of the free parameters, or a position's offset [m]:
+    :func:`~roadss.identify.parameters.parameter_values`, then the log of Gd(n0) / gd0 when the
+    level is fitted) returns the log-likelihood [nats], the innovations, shape
     (n_z, n_time), and their covariance, shape (n_z, n_z).
 
     Parameters
@@ -93,11 +94,11 @@ class ExactLikelihood:
         AugmentedModel
             The model the filter runs on.
         """
-        factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
+        factors = parameter_values(self.free, theta)
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
         aug = augment(
-            build_model(car.model, car.params()),
+            car.linear_model(),
             self.names,
             self.fs,
             self.speed,
@@ -173,10 +174,10 @@ class WhittleLikelihood(ExactLikelihood):
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood and the covariance per frequency at ``theta``."""
-        factors = dict(zip(self.free, np.exp(theta[: len(self.free)])))
+        factors = parameter_values(self.free, theta)
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
-        model = build_model(car.model, car.params())
+        model = car.linear_model()
         T = track_response(model, self.names, self.omega, self.speed)
         road = road_spectrum(self.omega, self.speed, self.gd0 * level, self.n_low, self.fs)
         sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]

@@ -3,11 +3,18 @@
 A car's responses are unchanged when every mass, inertia, stiffness and damping rate is scaled
 by one factor, so one parameter is held at its prior value (:data:`FIXED`) and the others are
 identified relative to it (:doc:`/identify_vehicle`).
+
+The body accelerometer's position is no factor: ``body_acc_x`` and ``body_acc_y``
+(:data:`POSITIONS`) are offsets [m] from the prior's position (the vehicle file's ``[sensors]``,
+the centre of gravity by default), so that a drive whose accelerometer sits elsewhere is not
+explained by bent springs and dampers.
 """
 
 from __future__ import annotations
 
 import dataclasses
+
+import numpy as np
 
 from roadss.vehicle.characteristics import Bilinear
 from roadss.vehicle.files import PARAM_CLASSES
@@ -17,8 +24,11 @@ __all__ = [
     "FIXED",
     "GEOMETRY",
     "PAYLOAD",
+    "POSITIONS",
+    "POSITION_BOUND",
     "TYRE_DAMPING",
     "free_parameters",
+    "parameter_values",
     "scaled_vehicle",
 ]
 
@@ -37,6 +47,15 @@ TYRE_DAMPING = ("ct", "ct_front", "ct_rear", "ct_left", "ct_right")
 
 #: Default bounds of every factor on the prior value.
 BOUNDS = (1.0 / 3.0, 3.0)
+
+#: The body accelerometer's position, forward and left [m]: each identified as an offset from
+#: the prior's, and the body lever it needs (the pitch model has x only, the roll model y only).
+POSITIONS = {"body_acc_x": "pitch", "body_acc_y": "roll"}
+
+#: Bound [m] of a position's offset from the prior: the body's half length and more.
+POSITION_BOUND = 2.5
+
+_MODEL_DOFS = {"quarter": (), "pitch": ("pitch",), "roll": ("roll",), "full": ("pitch", "roll")}
 
 
 def _fields(model: str) -> tuple:
@@ -58,11 +77,14 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         The model.
     identify : {"none", "payload", "all"} or sequence of str
         ``"payload"``: the sprung mass and its inertias by one factor; ``"all"``: the payload
-        and every wheel mass, spring, damper and tyre rate but ``fixed``; or field names of the
+        and every wheel mass, spring, damper and tyre rate but ``fixed`` (``"all"`` among
+        names: those and the names, e.g. ``"all,body_acc_x,body_acc_y"``); or field names of the
         model's parameters (:mod:`roadss.vehicle.params`), ``"payload"`` among them if wanted
         (the inertias ``ix``, ``iy`` on their own are biased: module docstring), and
         ``<damper>_ratio`` (e.g. ``cs_front_ratio``) for a damper's rebound-to-compression
-        ratio; tyre damping (``ct_front``, ...) when the prior car has some.
+        ratio; tyre damping (``ct_front``, ...) when the prior car has some; the body
+        accelerometer's position ``body_acc_x``, ``body_acc_y`` (:data:`POSITIONS`, the models
+        with that lever).
     fixed : str, optional
         The parameter held for the scale (default :data:`FIXED` of the model).
     vehicle : Vehicle, optional
@@ -94,9 +116,15 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
             return ("payload",) + rest + ratios
         identify = [s.strip() for s in identify.split(",") if s.strip()]
     names = tuple(identify)
+    if "all" in names:  # "all" and more: the body accelerometer's position, a damper's ratio
+        rest = tuple(n for n in names if n != "all")
+        names = free_parameters(model, "all", fixed, vehicle) + rest
     dampers = [f"{n}_ratio" for n in dynamic if n.startswith("cs")]
     tyres = [n for n in _fields(model) if n in TYRE_DAMPING]
+    positions = [n for n, dof in POSITIONS.items() if dof in _MODEL_DOFS[model]]
     for name in names:
+        if name in positions:
+            continue
         if name.startswith("friction"):
             raise ValueError(
                 f"{name} is not identified: the linearised car holds damper friction only as "
@@ -112,12 +140,12 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         elif name not in dynamic and name != "payload" and name not in dampers:
             raise ValueError(
                 f"cannot identify {name!r} of a {model} car: choose among payload, "
-                f"{', '.join(dynamic)}, {', '.join(dampers)}, {', '.join(tyres)} (geometry is "
-                "not identified)"
+                f"{', '.join(dynamic + tuple(dampers + tyres + positions))} (geometry is not "
+                "identified)"
             )
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
-    covered = set(names) - {"payload"} - set(dampers)
+    covered = set(names) - {"payload"} - set(dampers) - set(POSITIONS)
     if "payload" in names:
         both = covered & set(PAYLOAD)
         if both:
@@ -134,6 +162,25 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
     return names
 
 
+def parameter_values(names, theta) -> dict:
+    """What the optimiser's coordinates stand for: a factor, or a position's offset.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The free parameters.
+    theta : array_like, shape (>= len(names),)
+        Their coordinates: the log of a factor, or a position's offset [m]
+        (:data:`POSITIONS`); entries beyond ``names`` are ignored.
+
+    Returns
+    -------
+    dict
+        ``{name: factor or offset [m]}``, as :func:`scaled_vehicle` takes them.
+    """
+    return {n: float(t) if n in POSITIONS else float(np.exp(t)) for n, t in zip(names, theta)}
+
+
 def scaled_vehicle(vehicle, factors: dict):
     """The vehicle with parameters multiplied by factors (a spring or damper: all its forces).
 
@@ -144,7 +191,8 @@ def scaled_vehicle(vehicle, factors: dict):
     factors : dict
         ``{name: factor}``; ``"payload"`` scales the sprung mass and its inertias;
         ``"<damper>_ratio"`` is not a factor but the damper's rebound-to-compression ratio (a
-        bilinear damper of the same mean rate).
+        bilinear damper of the same mean rate); ``body_acc_x``, ``body_acc_y`` are offsets [m]
+        of the body accelerometer from the vehicle's position of it (:data:`POSITIONS`).
 
     Returns
     -------
@@ -153,7 +201,12 @@ def scaled_vehicle(vehicle, factors: dict):
         :meth:`~roadss.vehicle.files.Vehicle.linearised_at`).
     """
     values = dict(vehicle.values)
+    position = list(vehicle.sensors.get("body_acc", (0.0, 0.0)))
+    for axis, name in enumerate(POSITIONS):
+        position[axis] += factors.get(name, 0.0)
     for name, factor in factors.items():
+        if name in POSITIONS:
+            continue
         if name.endswith("_ratio"):  # a damper's rebound/compression ratio, its mean kept
             field = name[: -len("_ratio")]
             mean = values[field].linear_rate()
@@ -163,4 +216,9 @@ def scaled_vehicle(vehicle, factors: dict):
         for target in targets:
             value = values[target]
             values[target] = value * factor if isinstance(value, float) else value.scaled(factor)
-    return dataclasses.replace(vehicle, values=values)
+    moved = (
+        vehicle.with_sensors({"body_acc": tuple(position)})
+        if set(factors) & set(POSITIONS)
+        else vehicle
+    )
+    return dataclasses.replace(moved, values=values)

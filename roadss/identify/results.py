@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from roadss.core.files import write_text
+from roadss.identify.parameters import POSITIONS
 
 __all__ = ["Identification", "Parameter"]
 
@@ -20,10 +21,11 @@ class Parameter:
     Attributes
     ----------
     name : str
-        Field name, or ``"payload"`` (a factor on the sprung mass and inertias).
+        Field name, ``"payload"`` (a factor on the sprung mass and inertias), or the body
+        accelerometer's position ``body_acc_x``, ``body_acc_y`` [m].
     prior : float
         Its value in the prior vehicle (a bilinear or tabulated characteristic: its linearised
-        rate; the payload: 1).
+        rate; the payload: 1; a position: the vehicle's, 0 at the centre of gravity).
     value : float
         The identified value, same unit.
     standard_error : float
@@ -47,8 +49,9 @@ class Identification:
     parameters : tuple of Parameter
         The free parameters, then ``gd_n0`` (the road level [m^3]).
     covariance : ndarray, shape (n, n)
-        Covariance of the estimates' logarithms (the inverse Fisher information), in the order
-        of ``parameters`` (the road level last, when it was fitted).
+        Covariance of the estimates' logarithms (of a position: of the position itself [m^2];
+        the inverse Fisher information), in the order of ``parameters`` (the road level last,
+        when it was fitted).
     log_likelihood : float
         At the optimum, of the decimated record.
     iterations : int
@@ -90,8 +93,13 @@ class Identification:
 
     @property
     def factors(self) -> dict:
-        """``{name: value / prior}`` of the free parameters."""
-        return {p.name: p.value / p.prior for p in self.parameters[:-1]}
+        """``{name: value / prior}`` of the free parameters but a position (no factor)."""
+        return {p.name: p.value / p.prior for p in self.parameters[:-1] if p.name not in POSITIONS}
+
+    @property
+    def positions(self) -> dict:
+        """``{name: value [m]}`` of the identified body accelerometer position's coordinates."""
+        return {p.name: p.value for p in self.parameters if p.name in POSITIONS}
 
     def summary(self) -> dict:
         """The identification as JSON-ready data.

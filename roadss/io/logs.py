@@ -8,6 +8,12 @@ not store it, its unit::
     body_acc = "AccZ_Body"
     defl_fl = { name = "SuspTravel_FL", unit = "mm" }
     speed = { name = "GPS_Speed", unit = "km/h" }
+    body_acc_2 = { name = "AccZ_RearLeft", unit = "g" }  # more body accelerometers
+    pitch_rate = { name = "GyroY", unit = "deg/s" }      # gyros: pitch_rate, roll_rate
+
+A map says where a channel is in the file, not where its sensor sits on the car: the body
+accelerometers' positions are the vehicle file's (its ``[sensors]`` table,
+:mod:`roadss.vehicle.files`), which stays the same for every drive of the car.
 
 The same map may name the GPS channels (``latitude``, ``longitude``, ``altitude``, ``heading``,
 ``gps_speed``, ``hdop``: :data:`GPS_QUANTITY`), which :func:`roadss.io.gps.read_gps` reads and
@@ -37,6 +43,7 @@ from scipy import interpolate, signal
 from roadss.core.files import read_toml
 from roadss.core.validation import check_positive
 from roadss.io.sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
+from roadss.vehicle.accelerometers import is_body_accelerometer
 
 __all__ = [
     "UNITS",
@@ -70,6 +77,7 @@ UNITS = {
         "deg/s^2": np.pi / 180,
         "deg/s2": np.pi / 180,
     },
+    "angular rate": {"rad/s": 1.0, "deg/s": np.pi / 180, "°/s": np.pi / 180},
     # GPS angles are kept in degrees, as WGS84 positions are (factor to degrees)
     "angle": {"deg": 1.0, "degree": 1.0, "degrees": 1.0, "°": 1.0, "rad": 180.0 / np.pi},
     "ratio": {"": 1.0, "-": 1.0, "1": 1.0},
@@ -81,6 +89,8 @@ _QUANTITY = {
     "body_acc": "acceleration",
     "pitch_acc": "angular acceleration",
     "roll_acc": "angular acceleration",
+    "pitch_rate": "angular rate",
+    "roll_rate": "angular rate",
     "speed": "speed",
     **{f"defl_{c}": "length" for c in ("fl", "fr", "rl", "rr")},
     **{f"wheel_acc_{c}": "acceleration" for c in ("fl", "fr", "rl", "rr")},
@@ -99,9 +109,15 @@ _SI = {
     "length": "m",
     "speed": "m/s",
     "angular acceleration": "rad/s^2",
+    "angular rate": "rad/s",
     "angle": "deg",
     "ratio": "",
 }
+
+
+def _quantity(channel: str):
+    """The quantity of a sensor channel (``body_acc_<k>`` an acceleration), None for others."""
+    return "acceleration" if is_body_accelerometer(channel) else _QUANTITY.get(channel)
 
 
 @dataclass(frozen=True)
@@ -134,7 +150,7 @@ class ChannelMap:
         ChannelMap
             Every roadss channel the file has, under its own name.
         """
-        names = {c: c for c in available if c in _QUANTITY or c in GPS_QUANTITY or c == "time"}
+        names = {c: c for c in available if _quantity(c) or c in GPS_QUANTITY or c == "time"}
         return cls(names, {})
 
 
@@ -158,7 +174,7 @@ def read_channel_map(path) -> ChannelMap:
     names, units = {}, {}
     known = list(_QUANTITY) + list(GPS_QUANTITY) + ["time"]
     for key, value in table.items():
-        if key not in known:
+        if key not in known and not _quantity(key):
             close = difflib.get_close_matches(key, known, n=1)
             hint = f"; did you mean {close[0]!r}?" if close else ""
             raise ValueError(f"channel map: unknown roadss channel {key!r}{hint}")
@@ -199,7 +215,7 @@ def unit_factor(channel: str, unit) -> float:
         The factor; a ``ValueError`` naming the channel, the unit and the known units if it is
         not a unit of the channel's quantity.
     """
-    quantity = {**_QUANTITY, **GPS_QUANTITY}[channel]
+    quantity = _quantity(channel) or GPS_QUANTITY[channel]
     known = UNITS[quantity]
     text = str(unit).strip()
     if text not in known:  # "KM/H", "MM": the same units in capitals
@@ -431,14 +447,14 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
             "--channels map.toml"
         )
     # the sensors only: GPS channels are read by roadss.io.gps
-    wanted = {c: n for c, n in channels.names.items() if c in _QUANTITY or c == "time"}
+    wanted = {c: n for c, n in channels.names.items() if _quantity(c) or c == "time"}
     raw = read_channels(path, wanted)
     report_channels, rates, data = {}, {}, {}
     for channel, (time, values, file_unit) in raw.items():
         name = channels.names[channel]
         if not np.all(np.isfinite(values)) or not np.all(np.isfinite(time)):
             raise ValueError(f"channel {name!r} ({channel}) holds NaN or infinite values")
-        unit = file_unit or channels.units.get(channel) or _SI[_QUANTITY[channel]]
+        unit = file_unit or channels.units.get(channel) or _SI[_quantity(channel)]
         if file_unit and channel in channels.units and channels.units[channel] != file_unit:
             raise ValueError(
                 f"channel {name!r} ({channel}): the file says {file_unit!r}, the map "
@@ -485,6 +501,7 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
         report_channels[channel]["resampled"] = how
     names = list(REQUIRED_COLUMNS[1:])
     names += [c for c in _QUANTITY if c in resampled and c not in names and c != SPEED_COLUMN]
+    names += [c for c in resampled if is_body_accelerometer(c) and c not in names]
     sensors = SensorData(
         grid,
         np.vstack([resampled[c] for c in names]),

@@ -1,10 +1,14 @@
 """Sensor data: the CSV schema, the paper's observation sets, and measurement noise at a given SNR.
 
-CSV schema (one row per sample): ``time`` [s], ``body_acc`` [m/s^2] (heave at the centre of
-gravity), ``defl_fl``, ``defl_fr``, ``defl_rl``, ``defl_rr`` [m] (body corner - wheel); optional
-``pitch_acc``, ``roll_acc`` [rad/s^2], ``wheel_acc_fl`` ... ``wheel_acc_rr`` [m/s^2], and
-``speed`` [m/s] (> 0) when the speed varies along the drive. A car without deflection sensors
-may give the four wheel accelerations instead of the four deflections (full model only).
+CSV schema (one row per sample): ``time`` [s], ``body_acc`` [m/s^2] (the body's vertical
+acceleration, at the centre of gravity unless the vehicle file places it), ``defl_fl``,
+``defl_fr``, ``defl_rl``, ``defl_rr`` [m] (body corner - wheel); optional ``pitch_acc``,
+``roll_acc`` [rad/s^2], ``wheel_acc_fl`` ... ``wheel_acc_rr`` [m/s^2] (wheel accelerometers),
+``pitch_rate``, ``roll_rate`` [rad/s] (gyros), more body accelerometers ``body_acc_<k>`` [m/s^2]
+(``body_acc_2``, ``body_acc_fl``, ...: each where the vehicle file's ``[sensors]`` table places
+it, :mod:`roadss.vehicle.accelerometers`; a file carries values, not positions), and ``speed``
+[m/s] (> 0) when the speed varies along the drive. A car without deflection sensors may give the
+four wheel accelerations instead of the four deflections (full model only).
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import numpy as np
 from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import check_signal
 from roadss.road.distance import speed_profile
+from roadss.vehicle.accelerometers import is_body_accelerometer
 from roadss.vehicle.models import FULL_CORNERS, group_matrix
 
 __all__ = [
@@ -29,14 +34,45 @@ __all__ = [
     "add_noise",
     "read_sensor_csv",
     "MIN_DURATION_S",
+    "GYRO_COLUMNS",
+    "is_optional_column",
 ]
 
 DEFL_COLUMNS = tuple(f"defl_{c}" for c in FULL_CORNERS)
 WHEEL_ACC_COLUMNS = tuple(f"wheel_acc_{c}" for c in FULL_CORNERS)
 REQUIRED_COLUMNS = ("time", "body_acc") + DEFL_COLUMNS
-OPTIONAL_COLUMNS = ("pitch_acc", "roll_acc") + WHEEL_ACC_COLUMNS
+GYRO_COLUMNS = ("pitch_rate", "roll_rate")
+OPTIONAL_COLUMNS = ("pitch_acc", "roll_acc") + WHEEL_ACC_COLUMNS + GYRO_COLUMNS
 SPEED_COLUMN = "speed"
 MIN_DURATION_S = 2.0
+
+
+def is_optional_column(name: str) -> bool:
+    """Whether ``name`` is an optional channel.
+
+    One of ``OPTIONAL_COLUMNS``, or a body accelerometer besides ``body_acc``
+    (``body_acc_<k>``).
+
+    Parameters
+    ----------
+    name : str
+        A column name.
+
+    Returns
+    -------
+    bool
+        True for ``pitch_rate``, ``wheel_acc_fl``, ``body_acc_2``, ...
+    """
+    return name in OPTIONAL_COLUMNS or (name != "body_acc" and is_body_accelerometer(name))
+
+
+def _optional(names) -> list:
+    """The optional channels among ``names``: :data:`OPTIONAL_COLUMNS` in that order, then the
+    other body accelerometers in the order of ``names``."""
+    names = list(names)
+    return [c for c in OPTIONAL_COLUMNS if c in names] + [
+        c for c in names if c not in OPTIONAL_COLUMNS and is_optional_column(c)
+    ]
 
 
 @dataclass(frozen=True)
@@ -79,7 +115,7 @@ class SensorData:
         result : SimulationResult
             Full-car simulation.
         optional : sequence of str
-            Optional channels to keep (from ``OPTIONAL_COLUMNS``).
+            Optional channels to keep (:func:`is_optional_column`; outputs of the result).
         speed : array_like, shape (n_time,), optional
             Speed of every sample [m/s], kept as ``speed``.
         """
@@ -152,7 +188,8 @@ class Observations:
 def observation_set(sensors: SensorData, model: str) -> Observations:
     """The paper's observation set (Section 5) for a model, from full-car sensors.
 
-    quarter: mean of the four deflections and the chassis acceleration; pitch: front and rear
+    quarter: mean of the four deflections and the chassis acceleration (``body_acc``, when the
+    sensors have it); pitch: front and rear
     mean deflections and the acceleration; roll: left and right mean deflections and the
     acceleration; full: the four deflections (when measured) and the acceleration, plus the
     optional channels (``pitch_acc``, ``roll_acc``, ``wheel_acc_*``) that were measured.
@@ -178,8 +215,9 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
             "roll": ("_left", "_right"),
             "full": tuple(f"_{c}" for c in FULL_CORNERS),
         }[model]
-        names = [f"defl{s}" for s in suffixes] + ["body_acc"]
-        rows = list(defl) + [sensors["body_acc"]]
+        body = ["body_acc"] if "body_acc" in sensors.names else []  # the checks may leave it out
+        names = [f"defl{s}" for s in suffixes] + body
+        rows = list(defl) + [sensors[c] for c in body]
     elif model == "full":  # accelerometers only
         names, rows = ["body_acc"], [sensors["body_acc"]]
     else:
@@ -188,10 +226,9 @@ def observation_set(sensors: SensorData, model: str) -> Observations:
             f"({', '.join(DEFL_COLUMNS)}); from accelerations alone only the full model estimates"
         )
     if model == "full":
-        for extra in OPTIONAL_COLUMNS:
-            if extra in sensors.names:
-                names.append(extra)
-                rows.append(sensors[extra])
+        for extra in _optional(sensors.names):
+            names.append(extra)
+            rows.append(sensors[extra])
     return Observations(model, sensors.time, np.vstack(rows), tuple(names))
 
 
@@ -289,7 +326,8 @@ def read_sensor_csv(path) -> SensorData:
             f"required: {', '.join(REQUIRED_COLUMNS)} "
             f"(or {', '.join(WHEEL_ACC_COLUMNS)} in place of the deflections)"
         )
-    keep = required + [c for c in OPTIONAL_COLUMNS + (SPEED_COLUMN,) if c in frame.columns]
+    keep = required + [c for c in _optional(frame.columns)]
+    keep += [SPEED_COLUMN] if SPEED_COLUMN in frame.columns else []
     for c in keep:
         values = pd.to_numeric(frame[c], errors="coerce")
         bad = values.isna() & frame[c].notna()

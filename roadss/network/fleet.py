@@ -173,7 +173,8 @@ def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -
     random while every junction keeps two roads and the network stays connected; 15 % of the
     roads are made one-way where the network stays strongly connected (every junction reachable
     from every other). The coordinates are then scaled about the origin so that the roads'
-    total length is ``km``.
+    total length is ``km``. The roads of the grid's outer ring are of functional class
+    ``"arterial"``, the others ``"local"`` (from the grid alone: no random draw).
 
     Parameters
     ----------
@@ -190,7 +191,8 @@ def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -
     Returns
     -------
     RoadNetwork
-        Roads ``r0000``, ``r0001``, ... (no names), in the UTM zone of ``origin``.
+        Roads ``r0000``, ``r0001``, ... (no names, with their functional classes), in the UTM
+        zone of ``origin``.
     """
     km = check_positive("km", km)
     block = check_positive("block", block)
@@ -234,7 +236,12 @@ def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -
         if _components(_directed(pairs, oneway), side * side, "strong") > 1:
             oneway[e] = False
     ids = tuple(f"r{k:04d}" for k in range(len(lines)))
-    return RoadNetwork(ids, lines, oneway, (None,) * len(lines), crs)
+    column, row = pairs % side, pairs // side
+    ring = ((row[:, 0] == row[:, 1]) & np.isin(row[:, 0], (0, side - 1))) | (
+        (column[:, 0] == column[:, 1]) & np.isin(column[:, 0], (0, side - 1))
+    )
+    classes = tuple(np.where(ring, "arterial", "local").tolist())
+    return RoadNetwork(ids, lines, oneway, (None,) * len(lines), crs, classes)
 
 
 def _directed(pairs, oneway) -> np.ndarray:

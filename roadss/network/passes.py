@@ -11,6 +11,12 @@ from the road before), and the golden car's run is cut where the segment's ends 
 distance travelled, read from the chainage of the segment's own samples
 (:func:`~roadss.road.roughness.interval_iri`).
 
+Each kept segment also gets the ISO 8608 class of its two tracks over it, fitted together in
+the band the estimate carries (wavelengths 1-50 m,
+:func:`~roadss.road.iso8608.classify_roads`): one 100 m segment resolves that band's long end
+with a single Welch segment, so a pass's class is a rough reading, and the store gives the
+segment the median class of its passes.
+
 A segment is kept only where the drive was fit for it; otherwise its row says why (``excluded``):
 ``stop`` (the speed fell below ``stop_fraction`` of its mean over the segment: stop-and-go moves
 the wavelengths across the car's modes within the segment), ``slow`` (mean speed under
@@ -25,6 +31,7 @@ import pandas as pd
 
 from roadss.core.validation import check_positive
 from roadss.network.referencing import place_on_chainage
+from roadss.road.iso8608 import classify_roads
 from roadss.road.roughness import interval_iri
 
 __all__ = ["PASS_COLUMNS", "segment_passes"]
@@ -37,6 +44,7 @@ PASS_COLUMNS = (
     "iri_left",
     "iri_right",
     "mri",
+    "road_class",
     "speed_mean",
     "speed_min",
     "excluded",
@@ -94,8 +102,9 @@ def segment_passes(
     -------
     pandas.DataFrame
         Columns :data:`PASS_COLUMNS`: the segment's key, the IRI [m/km] of the left and right
-        tracks and their mean (MRI), the mean and least speed [m/s], and ``excluded`` (``""``
-        for a kept segment, else the reason; its IRI is then NaN).
+        tracks and their mean (MRI), the ISO 8608 ``road_class`` of the two tracks (None where
+        the segment is left out or too short to fit), the mean and least speed [m/s], and
+        ``excluded`` (``""`` for a kept segment, else the reason; its IRI is then NaN).
     """
     road = np.asarray(road)
     direction = np.asarray(direction)
@@ -137,6 +146,7 @@ def segment_passes(
             "iri_left": np.nan,
             "iri_right": np.nan,
             "mri": np.nan,
+            "road_class": None,
             "speed_mean": float(v.mean()),
             "speed_min": float(v.min()),
             "excluded": "",
@@ -158,7 +168,11 @@ def segment_passes(
             ends_along = np.sort(d * np.array([starts[row], ends[row]]))
             edges = np.interp(ends_along, own[order], distance[first:stop][order]) - along[0]
             edges = np.clip(edges, 0.0, grid[-1] - grid[0] - 0.25)
-            values = [interval_iri(np.interp(grid, along, zi), dx, edges)[0] for zi in z]
+            on_grid = np.vstack([np.interp(grid, along, zi) for zi in z])
+            values = [interval_iri(zi, dx, edges)[0] for zi in on_grid]
             out.update(iri_left=values[0], iri_right=values[1], mri=float(np.mean(values)))
+            inside = slice(int(edges[0] / dx), int(np.ceil(edges[1] / dx)) + 1)
+            if on_grid[:, inside].shape[1] >= 64:  # the segment's own tracks, both at once
+                out["road_class"] = classify_roads(on_grid[:, inside], dx).road_class
         rows.append(out)
     return pd.DataFrame(rows, columns=list(PASS_COLUMNS))

@@ -4,7 +4,8 @@ Every later stage (map matching, linear referencing, segments) works in metres: 
 projected to a metric CRS (a UTM zone chosen from the data unless the user names one), and
 positions given in WGS84 degrees are projected into it with :meth:`RoadNetwork.to_metric`.
 :func:`read_network` reads the user's GeoJSON, GeoPackage or Shapefile (through pyogrio, GDAL's
-reader); :func:`write_network` writes a GeoPackage or GeoJSON.
+reader) or an OpenStreetMap extract (through :mod:`roadss.network.osm`); :func:`write_network`
+writes a GeoPackage or GeoJSON.
 """
 
 from __future__ import annotations
@@ -21,12 +22,16 @@ import shapely
 
 from roadss.core.files import atomic_path
 
-__all__ = ["RoadNetwork", "utm_crs", "read_network", "write_network"]
+__all__ = ["UNCLASSIFIED", "RoadNetwork", "utm_crs", "read_network", "write_network"]
+
+#: The functional class of a road whose network file gives it none.
+UNCLASSIFIED = "unclassified"
 
 _WGS84 = pyproj.CRS.from_epsg(4326)
 _DRIVERS = {".gpkg": "GPKG", ".geojson": "GeoJSON", ".json": "GeoJSON"}
 _TRUE = {"1", "true", "t", "yes", "y"}
 _FALSE = {"0", "false", "f", "no", "n", ""}
+_OSM_SUFFIXES = (".osm.pbf", ".pbf", ".osm", ".osm.gz", ".osm.bz2")
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,6 +50,9 @@ class RoadNetwork:
         Each road's name, or None.
     crs : pyproj.CRS
         The metric CRS of ``lines`` (axes easting, northing in m).
+    functional_classes : tuple of str, length n_roads
+        Each road's functional class as the network file names it (motorway, arterial, local,
+        ...), :data:`UNCLASSIFIED` where it gives none; default (None) every road unclassified.
     """
 
     road_ids: tuple
@@ -52,6 +60,7 @@ class RoadNetwork:
     oneway: np.ndarray
     names: tuple
     crs: pyproj.CRS
+    functional_classes: tuple | None = None
 
     def __post_init__(self):
         n = len(self.road_ids)
@@ -59,7 +68,15 @@ class RoadNetwork:
             raise ValueError("road_ids: a network needs at least one road")
         if len(set(self.road_ids)) != n:
             raise ValueError("road_ids: every road id must be unique")
-        for name, value in (("lines", self.lines), ("oneway", self.oneway), ("names", self.names)):
+        classes = self.functional_classes
+        classes = (UNCLASSIFIED,) * n if classes is None else tuple(_class_of(c) for c in classes)
+        object.__setattr__(self, "functional_classes", classes)
+        for name, value in (
+            ("lines", self.lines),
+            ("oneway", self.oneway),
+            ("names", self.names),
+            ("functional_classes", classes),
+        ):
             if len(value) != n:
                 raise ValueError(f"{name}: expected {n} entries (one per road), got {len(value)}")
         if not all(isinstance(line, shapely.LineString) for line in self.lines):
@@ -141,6 +158,14 @@ def _metric_crs(crs) -> pyproj.CRS:
     return out
 
 
+def _class_of(value) -> str:
+    """A road's functional class as text; :data:`UNCLASSIFIED` for an empty value."""
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return UNCLASSIFIED
+    text = str(value).strip()
+    return text or UNCLASSIFIED
+
+
 def _flag(value, road_id, field) -> bool:
     if value is None:
         return False
@@ -179,16 +204,27 @@ def _line(geometry, road_id) -> shapely.LineString:
 
 
 def read_network(
-    path, id_field="id", oneway_field=None, name_field=None, crs=None, layer=None
+    path,
+    id_field="id",
+    oneway_field=None,
+    name_field=None,
+    crs=None,
+    layer=None,
+    class_field=None,
+    highways=None,
 ) -> RoadNetwork:
-    """Read a road network (GeoJSON, GeoPackage, Shapefile) and project it to metres.
+    """Read a road network (GeoJSON, GeoPackage, Shapefile, OSM extract) and project it to metres.
 
     Parameters
     ----------
     path : str or Path
         The file (``.geojson``/``.json``, ``.gpkg``, ``.shp``): one feature per road, a
         LineString digitised from the road's chainage 0, or a MultiLineString whose pieces join
-        end to start (they are merged).
+        end to start (they are merged). Or an OpenStreetMap extract (``.osm.pbf``, ``.pbf``,
+        ``.osm``, ``.osm.gz``, ``.osm.bz2``), read by
+        :func:`~roadss.network.osm.read_osm_roads`: each drivable way is a road, its id
+        ``way/<id>``, its one-way rule, name and class from its own tags (so the field
+        arguments and ``layer`` are not given with it).
     id_field : str
         The attribute holding each road's id (unique; kept as text).
     oneway_field : str, optional
@@ -202,6 +238,13 @@ def read_network(
         coordinates are within degree ranges.
     layer : str or int, optional
         The layer of a file that holds several (GeoPackage); default its only layer.
+    class_field : str, optional
+        The attribute holding each road's functional class (motorway, arterial, local, ...: any
+        text; an empty value is :data:`UNCLASSIFIED`), which the network report sums the
+        kilometres of each condition band by. Default: every road unclassified.
+    highways : collection of str, optional
+        OSM extracts only: the ``highway`` values that are roads. Default
+        :data:`roadss.network.osm.DRIVABLE` (motorway to residential, no ``service``).
 
     Returns
     -------
@@ -211,6 +254,15 @@ def read_network(
     path = Path(path)
     if not path.exists():
         raise ValueError(f"network file {str(path)!r} does not exist")
+    if path.name.lower().endswith(_OSM_SUFFIXES):
+        return _read_osm_network(
+            path, id_field, oneway_field, name_field, crs, layer, class_field, highways
+        )
+    if highways is not None:
+        raise ValueError(
+            f"highways: only an OpenStreetMap extract (.osm.pbf, .osm) has highway kinds; "
+            f"{str(path)!r} is not one (its roads are all read)"
+        )
     try:
         layers = pyogrio.list_layers(path)
         if layer is None and len(layers) > 1:
@@ -231,6 +283,7 @@ def read_network(
         ("id_field", id_field),
         ("oneway_field", oneway_field),
         ("name_field", name_field),
+        ("class_field", class_field),
     ):
         if field is not None and field not in columns:
             raise ValueError(
@@ -266,7 +319,23 @@ def read_network(
                 "write the CRS into the file"
             )
         file_crs = _WGS84
-    source = pyproj.CRS.from_user_input(file_crs)
+    lines, target = _projected(lines, pyproj.CRS.from_user_input(file_crs), crs)
+    oneway = (
+        np.zeros(len(ids), dtype=bool)
+        if oneway_field is None
+        else np.array([_flag(v, i, oneway_field) for v, i in zip(columns[oneway_field], ids)])
+    )
+    names = (
+        (None,) * len(ids)
+        if name_field is None
+        else tuple(None if v is None else str(v) for v in columns[name_field])
+    )
+    classes = None if class_field is None else tuple(columns[class_field])
+    return RoadNetwork(tuple(ids), tuple(lines), oneway, names, target, classes)
+
+
+def _projected(lines, source, crs) -> tuple[tuple, pyproj.CRS]:
+    """Lines in ``source`` projected to the metric ``crs`` (default their UTM zone), and it."""
     to_wgs84 = pyproj.Transformer.from_crs(source, _WGS84, always_xy=True)
     if crs is None:
         coords = shapely.get_coordinates(lines)
@@ -278,25 +347,43 @@ def read_network(
         np.asarray(lines, dtype=object),
         lambda xy: np.column_stack(to_target.transform(xy[:, 0], xy[:, 1])),
     )
-    oneway = (
-        np.zeros(len(ids), dtype=bool)
-        if oneway_field is None
-        else np.array([_flag(v, i, oneway_field) for v, i in zip(columns[oneway_field], ids)])
+    return tuple(lines), target
+
+
+def _read_osm_network(
+    path, id_field, oneway_field, name_field, crs, layer, class_field, highways
+) -> RoadNetwork:
+    """An OpenStreetMap extract's roads as a network; its tags are the fields, none is given."""
+    for argument, value in (
+        ("id_field", None if id_field == "id" else id_field),  # "id" is the default
+        ("oneway_field", oneway_field),
+        ("name_field", name_field),
+        ("class_field", class_field),
+        ("layer", layer),
+    ):
+        if value is not None:
+            raise ValueError(
+                f"{argument}: {value!r} given with the OpenStreetMap extract {str(path)!r}, "
+                "whose roads' ids, one-way rules, names and classes are its ways' own tags; "
+                f"leave {argument} out"
+            )
+    # local import: osmium (a compiled reader) loads only for an OSM file, never for a GeoPackage
+    from roadss.network.osm import DRIVABLE, read_osm_roads
+
+    roads = read_osm_roads(path, DRIVABLE if highways is None else highways)
+    lines, target = _projected(roads.lines, _WGS84, crs)
+    return RoadNetwork(
+        roads.road_ids, lines, roads.oneway, roads.names, target, roads.functional_classes
     )
-    names = (
-        (None,) * len(ids)
-        if name_field is None
-        else tuple(None if v is None else str(v) for v in columns[name_field])
-    )
-    return RoadNetwork(tuple(ids), tuple(lines), oneway, names, target)
 
 
 def write_network(network: RoadNetwork, path) -> Path:
     """Write a network as a GeoPackage or GeoJSON, atomically, in its CRS.
 
-    The fields are ``id``, ``oneway`` (1 or 0) and ``name``:
-    ``read_network(path, oneway_field="oneway", name_field="name", crs=network.crs)`` reads it
-    back. A GeoJSON file in a CRS other than WGS84 carries the CRS the way GDAL writes it.
+    The fields are ``id``, ``oneway`` (1 or 0), ``name`` and ``functional_class``:
+    ``read_network(path, oneway_field="oneway", name_field="name",
+    class_field="functional_class", crs=network.crs)`` reads it back. A GeoJSON file in a CRS
+    other than WGS84 carries the CRS the way GDAL writes it.
 
     Parameters
     ----------
@@ -316,11 +403,12 @@ def write_network(network: RoadNetwork, path) -> Path:
         raise ValueError(
             f"path: {str(path)!r} has suffix {path.suffix!r}; expected .gpkg, .geojson or .json"
         )
-    fields = ["id", "oneway", "name"]
+    fields = ["id", "oneway", "name", "functional_class"]
     values = [
         np.array(network.road_ids, dtype=object),
         network.oneway.astype(np.int32),
         np.array(network.names, dtype=object),
+        np.array(network.functional_classes, dtype=object),
     ]
     geometry = shapely.to_wkb(np.asarray(network.lines, dtype=object))
     with atomic_path(path) as tmp:

@@ -54,7 +54,7 @@ from roadss.core.validation import check_choice, check_positive
 from roadss.network.aggregation import KEY, PERIODS, aggregate_passes, period_of
 from roadss.network.referencing import segment_length as to_metres
 from roadss.network.referencing import segments as cut_segments
-from roadss.network.roads import RoadNetwork
+from roadss.network.roads import UNCLASSIFIED, RoadNetwork
 
 __all__ = [
     "EXPORT_FORMATS",
@@ -115,6 +115,7 @@ _COLUMNS = {
         ("end", "DOUBLE"),
         ("oneway", "BOOLEAN"),
         ("name", "TEXT"),
+        ("functional_class", "TEXT"),
     ],
     "segments": [
         ("road_id", "TEXT"),
@@ -180,6 +181,8 @@ _ORDER = {
     "vehicles": ("vehicle",),
 }
 _PASS_COLUMNS = ("drive",) + KEY + ("iri_left", "iri_right", "mri")
+# columns added after the first stores were written, and what a store without one reads
+_ADDED = {("network", "functional_class"): UNCLASSIFIED}
 _DRIVE_COLUMNS = ("drive", "vehicle", "file")
 
 
@@ -191,7 +194,9 @@ class FleetStore:
     ----------
     network : geopandas.GeoDataFrame
         Every segment of the network: ``road_id``, ``road`` (its position in the network),
-        ``segment``, ``start``, ``end`` [m], ``oneway``, ``name``, the segment's line.
+        ``segment``, ``start``, ``end`` [m], ``oneway``, ``name``, ``functional_class`` (the
+        road's, "unclassified" where the network gives none, and in a store written before
+        the column), the segment's line.
     segments : geopandas.GeoDataFrame
         One row per segment, direction and period with passes: the key, ``period``, ``start``,
         ``end`` [m], ``vehicles``, ``road_class`` and, for each value of :data:`VALUES`, its
@@ -410,6 +415,11 @@ def _connect(path):
     """A connection to the store at ``path`` (autocommit: transactions are explicit) and its
     metadata; ValueError if ``path`` is not a roadss fleet store."""
     path = Path(path)
+    if not path.exists():
+        raise ValueError(
+            f"path: {str(path)!r} does not exist; expected a fleet store (.gpkg, made by "
+            "roadss map build)"
+        )
     if not path.is_file():
         raise ValueError(f"path: {str(path)!r} is not a file; expected a fleet store (.gpkg)")
     with closing(sqlite3.connect(path, isolation_level=None, timeout=60.0)) as conn:
@@ -417,9 +427,10 @@ def _connect(path):
             conn.execute("PRAGMA synchronous = FULL")
             rows = conn.execute(f"SELECT key, value FROM {_METADATA}").fetchall()
         except sqlite3.DatabaseError as exc:
+            found = "no SQLite file" if "file is not a database" in str(exc) else f"no {_METADATA}"
             raise ValueError(
-                f"path: {str(path)!r} is not a roadss fleet store (a GeoPackage with a "
-                f"{_METADATA} table): {exc}"
+                f"path: {str(path)!r} is not a roadss fleet store ({found}; a network file? "
+                "roadss map build makes a store from a manifest of drives and a network)"
             ) from None
         metadata = {key: json.loads(value) for key, value in rows}
         if metadata.get("format") != _FORMAT:
@@ -444,10 +455,13 @@ def _read(conn, table) -> pd.DataFrame:
     and, for a layer with geometry, a GeoDataFrame."""
     spatial = table in _FEATURES
     names = (["geom"] if spatial else []) + [name for name, _ in _COLUMNS[table]]
-    fields = ", ".join(_quoted(n) for n in names)
+    present = {row[1] for row in conn.execute(f"PRAGMA table_info({table})")}
+    missing = {n: _ADDED[table, n] for n in names if n not in present and (table, n) in _ADDED}
+    fields = ", ".join(_quoted(n) for n in names if n not in missing)
     order = ", ".join(_quoted(c) for c in _ORDER.get(table, ())) or "fid"
     cursor = conn.execute(f"SELECT {fields} FROM {table} ORDER BY {order}")
-    frame = pd.DataFrame(cursor.fetchall(), columns=names)
+    frame = pd.DataFrame(cursor.fetchall(), columns=[n for n in names if n not in missing])
+    frame = frame.assign(**missing)[names]
     for name, kind in _COLUMNS[table]:
         column = frame[name]
         if kind == "INTEGER":
@@ -548,6 +562,8 @@ def create_store(
     table = cut_segments(network, length)
     table["oneway"] = network.oneway[table["road"].to_numpy()]
     table["name"] = np.asarray(network.names, dtype=object)[table["road"].to_numpy()]
+    classes = np.asarray(network.functional_classes, dtype=object)
+    table["functional_class"] = classes[table["road"].to_numpy()]
     srs = _srs(network.crs)
     metadata = {
         "format": _FORMAT,
@@ -917,21 +933,27 @@ def _update_condition(conn, metadata, batch, network) -> int:
     return int(len(rows))
 
 
-def read_store(path) -> FleetStore:
-    """Read every table of a fleet store.
+def read_store(path, layers=LAYERS) -> FleetStore:
+    """Read the tables of a fleet store.
 
     Parameters
     ----------
     path : str or Path
         The store (:func:`create_store`).
+    layers : sequence of str
+        The layers to read (of :data:`LAYERS`); the others are None. A map needs its segments
+        and changes, not the passes (one row per drive and segment: millions in a large store).
 
     Returns
     -------
     FleetStore
         The layers as GeoDataFrames (in the store's CRS) and DataFrames, and the metadata.
     """
+    unknown = sorted(set(layers) - set(LAYERS))
+    if unknown:
+        raise ValueError(f"layers must be of {', '.join(LAYERS)}; got {', '.join(unknown)}")
     with _connect(path) as (conn, metadata):
-        tables = {layer: _read(conn, layer) for layer in LAYERS}
+        tables = {layer: _read(conn, layer) if layer in layers else None for layer in LAYERS}
     return FleetStore(**tables, metadata=metadata)
 
 

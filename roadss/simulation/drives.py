@@ -6,6 +6,11 @@ The car (a vehicle file's, nonlinear or not) is simulated by
 the output rate: what an ideal data logger would record. The record starts in steady state:
 ``settle`` seconds are simulated first and dropped (over a measured profile they are its first
 ``settle x speed`` metres).
+
+The tyres: a vehicle file's contact lengths (``tyre_contact_front``, ``tyre_contact_rear``)
+make each wheel feel the road averaged over its footprint
+(:func:`~roadss.road.footprint.footprint_average`), and ``lift_off`` makes the tyres unilateral
+(:mod:`roadss.vehicle.tyre_contact`). ``truth.csv`` holds the road itself, not the road felt.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import check_positive
 from roadss.io.sensors import SensorData
 from roadss.road import paper_excitation, wheel_inputs
+from roadss.road.footprint import footprint_average
 from roadss.simulation.nonlinear import simulate_nonlinear
 from roadss.simulation.scenario import noise_stream
 from roadss.simulation.sensor_effects import SensorEffects, apply_sensor_effects
@@ -42,13 +48,18 @@ class Drive:
     Attributes
     ----------
     sensors : SensorData
-        ``body_acc``, ``defl_fl`` ... ``defl_rr`` (noisy when asked), time from 0.
+        ``body_acc``, ``defl_fl`` ... ``defl_rr`` and the channels the effects add (noisy
+        when asked), time from 0.
     roads : ndarray, shape (4, n_time)
         Road elevation [m] under the wheels fl, fr, rl, rr.
+    tyre_forces : ndarray, shape (4, n_time), optional
+        A drive with ``lift_off``: each tyre's force on its wheel [N], static load included; 0
+        where the wheel is off the road. Not written to the files.
     """
 
     sensors: object
     roads: np.ndarray
+    tyre_forces: np.ndarray = None
 
     def write(self, out) -> tuple:
         """Write ``out/sensors.csv`` (the sensor schema) and ``out/truth.csv``.
@@ -96,6 +107,7 @@ def simulate_drive(
     settle: float = 3.0,
     amplitudes: str = "fixed",
     effects: SensorEffects = None,
+    lift_off: bool = False,
 ) -> Drive:
     """Simulate a full car driving at constant speed over an ISO road or given tracks.
 
@@ -125,8 +137,13 @@ def simulate_drive(
     amplitudes : {"fixed", "random"}
         Harmonic amplitudes of an ISO road (:func:`roadss.road.iso8608.generate_spectral`).
     effects : SensorEffects, optional
-        What the sensors get wrong, applied before the noise
-        (:mod:`roadss.simulation.sensor_effects`); exact sensors when omitted.
+        What the sensors get wrong and which they are, applied before the noise
+        (:mod:`roadss.simulation.sensor_effects`); exact sensors when omitted. The
+        accelerometers sit where the effects place them; without effects, where the vehicle's
+        ``sensors`` (its ``[sensors]`` table) place them.
+    lift_off : bool
+        Unilateral tyres: a tyre's force never pulls, its wheel leaves the road instead
+        (:mod:`roadss.vehicle.tyre_contact`); False: linear tyres that hold on to the road.
 
     Returns
     -------
@@ -147,6 +164,10 @@ def simulate_drive(
         )
     check_positive("speed", speed)
     check_positive("fs", fs)
+    if effects is None and vehicle.sensors:
+        others = {k: v for k, v in vehicle.sensors.items() if k != "body_acc"}
+        at = vehicle.sensors.get("body_acc", (0.0, 0.0))
+        effects = SensorEffects(at, accelerometers=others)
     if not settle >= 0:
         raise ValueError(f"settle must be >= 0 s, got {settle!r}")
     over = int(np.ceil(INTERNAL_RATE / fs))
@@ -177,20 +198,41 @@ def simulate_drive(
             f"the tracks leave no record after the {settle} s run-up at {speed} m/s "
             f"({left.distance[-1]:.1f} m of road, wheelbase {wheelbase:.2f} m)"
         )
-    res = simulate_nonlinear(vehicle, exc.time, exc.inputs)
+    # the body's motion at the centre of gravity: the effects place the accelerometers
+    felt = _felt_roads(vehicle, exc.inputs, speed / rate)
+    res = simulate_nonlinear(
+        dataclasses.replace(vehicle, sensors={}), exc.time, felt, lift_off=lift_off
+    )
     keep = slice(n_settle, n_settle + (n_keep - 1) * over + 1, over)
-    full = SensorData.from_simulation(res)
-    signals, speed_channel = full.signals[:, keep], None
+    added = () if effects is None else effects.added_channels
+    full = SensorData.from_simulation(res, [c for c in added if c not in effects.accelerometers])
+    signals, names, speed_channel = full.signals[:, keep], full.names, None
     time = np.arange(signals.shape[1]) / fs
     if effects is not None:
+        # more body accelerometers: the centre of gravity's acceleration, placed by the effects
+        at_cg = np.repeat(res["body_acc"][keep][None], len(effects.accelerometers), axis=0)
+        signals, names = np.vstack([signals, at_cg]), names + tuple(effects.accelerometers)
         angular = np.vstack([res["pitch_acc"][keep], res["roll_acc"][keep]])
-        signals = apply_sensor_effects(time, signals, full.names, angular, effects)
+        signals = apply_sensor_effects(time, signals, names, angular, effects)
         if effects.speed_scale is not None:
             speed_channel = np.full(time.size, speed * effects.speed_scale)
-    sensors = SensorData(time, signals, full.names, speed_channel)
+    sensors = SensorData(time, signals, names, speed_channel)
     if snr_db is not None:
         sensors = sensors.with_noise(snr_db, random_state=noise_stream(seed))
-    return Drive(sensors, exc.inputs[:, keep])
+    forces = None
+    if lift_off:
+        forces = np.vstack([res[f"tyre_force_{c}"][keep] for c in ("fl", "fr", "rl", "rr")])
+    return Drive(sensors, exc.inputs[:, keep], forces)
+
+
+def _felt_roads(vehicle, roads, dx):
+    """The roads under the wheels fl, fr, rl, rr as their footprints feel them (step dx [m])."""
+    felt = np.array(roads, dtype=float, copy=True)
+    for rows, tyre in (((0, 1), "kt_front"), ((2, 3), "kt_rear")):
+        length = vehicle.contact_length(tyre)
+        if length > 0:
+            felt[list(rows)] = footprint_average(felt[list(rows)], dx, length)
+    return felt
 
 
 def check_drive_vehicle(vehicle, models, what: str, models_full: str) -> None:

@@ -5,7 +5,9 @@ The car is its linearised model driven by the road and by the residual suspensio
 (first-order hold) and the linear part is integrated exactly, by the discretisation of
 :func:`~roadss.simulation.linear.simulate`'s fast path. The residuals at the end of a step
 depend on the state there, so each step solves n_corners implicit equations by Newton's method
-(semi-smooth: the curves are piecewise linear, their slopes are exact).
+(semi-smooth: the curves are piecewise linear, their slopes are exact). With ``lift_off``, the
+tyres are unilateral (:mod:`roadss.vehicle.tyre_contact`): their residuals are n_corners more
+curves of the same kind, functions of the linear tyre forces, and the step solves for both.
 
 Accuracy: a linear car has no residual and its result is the fast path's (which agrees with
 ``control.forced_response`` to rounding, measured in :doc:`/own_vehicle`). Otherwise the hold
@@ -24,26 +26,28 @@ from roadss.core.compiled import jit
 from roadss.simulation.linear import SimulationResult, _check_inputs, foh_matrices
 from roadss.vehicle.curve_kernel import curve
 from roadss.vehicle.residual import ResidualForces, residual_forces
+from roadss.vehicle.tyre_contact import contact_matrices, static_loads
 
 __all__ = ["simulate_nonlinear"]
 
 
 @jit
-def _equations(g, p0, S, knots, forces, counts, below, above):
-    """The step's equations G(g) = g - R(p0 + S g) at residual forces g, and their Jacobian."""
+def _equations(g, p0, S, knots, forces, counts, below, above, target):
+    """The step's equations G(g) = g - R(p0 + S g) at residual forces g, and their Jacobian;
+    curve j adds to force ``target[j]``."""
     nc, nr = g.size, S.shape[0]
     p = p0 + S @ g
     G = g.copy()
     J = np.eye(nc)
     for j in range(nr):
         v, s = curve(p[j], j, knots, forces, counts, below, above)
-        G[j % nc] -= v
-        J[j % nc] -= s * S[j]
+        G[target[j]] -= v
+        J[target[j]] -= s * S[j]
     return G, J
 
 
 @jit
-def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X, F, tol):
+def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, target, X, F, tol):
     """The time loop in place on X and F; returns the number of steps whose Newton iteration
     did not converge.
 
@@ -56,7 +60,7 @@ def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X
         c = Ad @ X[k] + B0 @ u[k] + B1 @ u[k + 1] + Bf0 @ F[k]
         p0 = P @ c + Pu @ u[k + 1]
         g = F[k].copy()
-        G, J = _equations(g, p0, S, knots, forces, counts, below, above)
+        G, J = _equations(g, p0, S, knots, forces, counts, below, above, target)
         converged = False
         for _ in range(50):
             dg = np.linalg.solve(J, G)
@@ -65,7 +69,9 @@ def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X
             step = 1.0
             for _ in range(30):
                 trial = g - step * dg
-                G_trial, J_trial = _equations(trial, p0, S, knots, forces, counts, below, above)
+                G_trial, J_trial = _equations(
+                    trial, p0, S, knots, forces, counts, below, above, target
+                )
                 if np.max(np.abs(G_trial)) < np.max(np.abs(G)) or step * np.max(np.abs(dg)) <= (
                     tol * (1.0 + np.max(np.abs(trial)))
                 ):
@@ -82,7 +88,15 @@ def _step(Ad, B0, B1, Bf0, Bf1, P, Pu, u, knots, forces, counts, below, above, X
     return failed
 
 
-def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
+def _contact_curves(loads, bilateral):
+    """The unilateral tyres' residual curves r(p) = max(0, -W - p) of the dynamic tyre force p
+    [N]: one knot at -W, slope -1 below and 0 above; a bilateral tyre's curve is zero."""
+    knots = -loads[:, None]
+    below = np.where(bilateral, 0.0, -1.0)
+    return knots, np.zeros_like(knots), np.ones(loads.size, dtype=np.int64), below
+
+
+def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None, lift_off=False):
     """Response of a car with nonlinear springs and dampers to road inputs, from rest.
 
     Parameters
@@ -96,12 +110,16 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
         samples.
     residuals : ResidualForces, optional
         The car's residual forces (default :func:`roadss.vehicle.residual.residual_forces`).
+    lift_off : bool
+        Unilateral tyres (:mod:`roadss.vehicle.tyre_contact`): a tyre's force never pulls,
+        and a wheel whose linear tyre would pull leaves the road. False: linear tyres.
 
     Returns
     -------
     SimulationResult
         Time, inputs, the linear model's outputs and states, and the residual forces as the
-        extra outputs ``residual_force_<corner>`` [N].
+        extra outputs ``residual_force_<corner>`` [N]; with ``lift_off``, also each tyre's
+        force on its wheel, ``tyre_force_<corner>`` [N] (static load included, >= 0).
     """
     res = residuals if residuals is not None else residual_forces(vehicle)
     model = res.model
@@ -109,19 +127,37 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
     t, dt, u = _check_inputs(sys, t, u)
     A, B = model.state_matrices()
     Bf, Df = model.force_matrices()
+    P, Pu = res.deflection_matrices()
+    nc = len(model.corners)
+    curves = [res.knots, res.forces, res.counts, res.slope_below, res.slope_above]
+    target = np.arange(2 * nc) % nc
+    if lift_off:
+        loads = static_loads(model)
+        Br, Dr, Pt, Ptu, bilateral = contact_matrices(model)
+        knots, forces, counts, below = _contact_curves(loads, bilateral)
+        width = max(curves[0].shape[1], 1)
+        curves = [
+            np.vstack([curves[0], np.repeat(knots, width, axis=1)]),
+            np.vstack([curves[1], np.repeat(forces, width, axis=1)]),
+            np.concatenate([curves[2], counts]),
+            np.concatenate([curves[3], below]),
+            np.concatenate([curves[4], np.zeros(nc)]),
+        ]
+        Bf, Df = np.hstack([Bf, Br]), np.hstack([Df, Dr])
+        P, Pu = np.vstack([P, Pt]), np.vstack([Pu, Ptu])
+        target = np.concatenate([target, nc + np.arange(nc)])
     Ad, B0, B1 = foh_matrices(A, np.hstack([B, Bf]), dt)
     X = np.zeros((t.size, A.shape[0]))
     F = np.zeros((t.size, Bf.shape[1]))
+    if lift_off:  # at rest the suspension's residuals are zero, a tyre's need not be
+        start = np.maximum(0.0, -loads - Ptu @ u[:, 0])
+        F[0, nc:] = np.where(below < 0, start, 0.0)
     m = B.shape[1]
-    P, Pu = res.deflection_matrices()
     matrices = (Ad, B0[:, :m], B1[:, :m], B0[:, m:], B1[:, m:], P, Pu, u.T)
     failed = _step(
         *(np.ascontiguousarray(a) for a in matrices),
-        res.knots,
-        res.forces,
-        res.counts,
-        res.slope_below,
-        res.slope_above,
+        *(np.ascontiguousarray(c) for c in curves),
+        target,
         X,
         F,
         1e-12,
@@ -133,8 +169,15 @@ def simulate_nonlinear(vehicle, t, u, residuals: ResidualForces | None = None):
         )
     names, C, D = model.output_matrices()
     x, f = X.T, F.T
-    y = np.vstack([C @ x + D @ u + Df @ f, f])
+    y = np.vstack([C @ x + D @ u + Df @ f, f[:nc]])
     force_names = tuple(("residual_force_" + c).rstrip("_") for c in model.corner_names)
+    if lift_off:
+        # W + p + r, which is max(0, W + p) at each step's solution: written so, the force of a
+        # wheel in the air is exactly zero
+        tyre = loads[:, None] + Pt @ x + Ptu @ u
+        tyre = np.where(bilateral[:, None], tyre, np.maximum(tyre, 0.0))
+        y = np.vstack([y, tyre])
+        force_names += tuple(("tyre_force_" + c).rstrip("_") for c in model.corner_names)
     return SimulationResult(
         t, u, y, x, model.input_names, tuple(names) + force_names, model.state_names
     )

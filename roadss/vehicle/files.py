@@ -8,10 +8,19 @@ a damper (``cs*``) is a number [N s/m], ``{ compression = C1, rebound = C2 }`` (
 ``{ velocity = [...], force = [...] }`` (m/s, N), force positive in rebound. Tyre damping
 (``ct*``, optional) is a number [N s/m]. Damper friction (``friction*``, optional, one per
 damper key: ``friction_front`` with ``cs_front``) is the Coulomb force [N] of each of those
-dampers, smoothed over :data:`~roadss.vehicle.characteristics.FRICTION_VELOCITY`. Keys left out
-take the paper's values (no tyre damping, no friction). The linear models are built from the
+dampers, smoothed over :data:`~roadss.vehicle.characteristics.FRICTION_VELOCITY`. A tyre's
+contact length (``tyre_contact*``, optional, one per tyre key: ``tyre_contact_front`` with
+``kt_front``) is the length [m] of its footprint, over which the tyre averages the road
+(:mod:`roadss.road.footprint`). Keys left out take the paper's values (no tyre damping, no
+friction, a point contact). The linear models are built from the
 linearised characteristics (:meth:`Vehicle.params`); the characteristics themselves are kept
 for nonlinear work.
+
+An optional ``[sensors]`` table says where the body accelerometers sit: ``body_acc = [x, y]``
+and any others, ``body_acc_2 = [x, y]``, ... [m from the centre of gravity, x forward, y left;
+:mod:`roadss.vehicle.accelerometers`]. ``body_acc`` left out is at the centre of gravity; every
+other body accelerometer a drive has must be there. Gyros and wheel accelerometers need no
+position.
 """
 
 from __future__ import annotations
@@ -27,6 +36,7 @@ import numpy as np
 from roadss.core.files import read_toml, write_text
 from roadss.core.registry import MODEL_NAMES
 from roadss.core.validation import check_choice
+from roadss.vehicle.accelerometers import check_positions
 from roadss.vehicle.characteristics import (
     FRICTION_RMS,
     FRICTION_VELOCITY,
@@ -34,6 +44,7 @@ from roadss.vehicle.characteristics import (
     characteristic_from_toml,
     friction_damping,
 )
+from roadss.vehicle.models import VehicleModel, build_model
 from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
 if sys.version_info >= (3, 11):
@@ -44,6 +55,8 @@ else:  # Python 3.10
 __all__ = [
     "PARAM_CLASSES",
     "Vehicle",
+    "contact_key",
+    "contact_keys",
     "friction_key",
     "friction_keys",
     "linear_vehicle",
@@ -64,6 +77,8 @@ PARAM_CLASSES = {
 def _kind(field: str) -> str:
     if field.startswith("friction"):
         return "friction"
+    if field.startswith("tyre_contact"):
+        return "contact"
     return "spring" if field.startswith("ks") else "damper" if field.startswith("cs") else "number"
 
 
@@ -102,6 +117,41 @@ def friction_keys(model: str) -> tuple:
     return tuple(friction_key(f.name) for f in dataclasses.fields(cls) if _kind(f.name) == "damper")
 
 
+def contact_key(tyre: str) -> str:
+    """The contact-length key of a tyre key: ``tyre_contact_front`` for ``kt_front``.
+
+    Parameters
+    ----------
+    tyre : str
+        A tyre-stiffness field, ``kt`` or ``kt_<side>``.
+
+    Returns
+    -------
+    str
+        ``tyre_contact`` or ``tyre_contact_<side>``.
+    """
+    if not tyre.startswith("kt"):
+        raise ValueError(f"tyre must be a tyre-stiffness key (kt, kt_<side>), got {tyre!r}")
+    return "tyre_contact" + tyre[2:]
+
+
+def contact_keys(model: str) -> tuple:
+    """The contact-length keys of a model, one per tyre-stiffness key.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+
+    Returns
+    -------
+    tuple of str
+        E.g. ``("tyre_contact_front", "tyre_contact_rear")`` for the full car.
+    """
+    cls = PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]
+    return tuple(contact_key(f.name) for f in dataclasses.fields(cls) if f.name.startswith("kt"))
+
+
 @dataclass(frozen=True)
 class Vehicle:
     """A vehicle described by a file: a model and its characteristics.
@@ -115,16 +165,41 @@ class Vehicle:
         springs and dampers as :class:`~roadss.vehicle.characteristics.Linear`,
         :class:`~roadss.vehicle.characteristics.Bilinear` or
         :class:`~roadss.vehicle.characteristics.Table`; and the dampers' Coulomb friction [N]
-        under the friction keys (:func:`friction_keys`; a key left out is 0).
+        under the friction keys (:func:`friction_keys`; a key left out is 0); the tyres'
+        contact lengths [m] under the contact keys (:func:`contact_keys`; a key left out is 0,
+        a point contact).
     rate_rms : dict, optional
         ``{friction key: rms deflection rate [m/s]}`` at which :meth:`params` linearises that
         friction (:meth:`linearised_at`); a key left out takes
         :data:`~roadss.vehicle.characteristics.FRICTION_RMS`. Not part of the file.
+    sensors : dict, optional
+        ``{body accelerometer: (x, y)}`` [m from the centre of gravity, forward and left]: the
+        file's ``[sensors]`` table (``body_acc`` at the centre of gravity when left out).
     """
 
     model: str
     values: dict
     rate_rms: dict = dataclasses.field(default_factory=dict)
+    sensors: dict = dataclasses.field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "sensors", check_positions(self.sensors, "sensors"))
+
+    def with_sensors(self, positions: dict):
+        """The same car with body accelerometers placed (added to, or moving, its own).
+
+        Parameters
+        ----------
+        positions : dict
+            ``{body accelerometer: (x, y)}`` [m from the centre of gravity, forward and left].
+
+        Returns
+        -------
+        Vehicle
+            The car with ``sensors`` updated.
+        """
+        placed = check_positions(positions, "positions")
+        return dataclasses.replace(self, sensors={**self.sensors, **placed})
 
     @property
     def linear(self) -> bool:
@@ -132,7 +207,7 @@ class Vehicle:
         return all(
             isinstance(v, Linear) if _kind(k) != "friction" else v == 0.0
             for k, v in self.values.items()
-            if _kind(k) != "number"
+            if _kind(k) not in ("number", "contact")
         )
 
     def friction(self, damper: str) -> float:
@@ -149,6 +224,21 @@ class Vehicle:
             F_c [N].
         """
         return float(self.values.get(friction_key(damper), 0.0))
+
+    def contact_length(self, tyre: str) -> float:
+        """The contact length [m] of a tyre key's tyres (0, a point contact, when not given).
+
+        Parameters
+        ----------
+        tyre : str
+            A tyre-stiffness field, e.g. ``kt_front``.
+
+        Returns
+        -------
+        float
+            The footprint's length L [m].
+        """
+        return float(self.values.get(contact_key(tyre), 0.0))
 
     def linearised_at(self, rates: dict):
         """The car whose :meth:`params` take friction at the given rms deflection rates.
@@ -186,13 +276,29 @@ class Vehicle:
         numbers = {}
         for k, v in self.values.items():
             kind = _kind(k)
-            if kind == "friction":
+            if kind in ("friction", "contact"):
                 continue
             numbers[k] = v if kind == "number" else v.linear_rate()
             if kind == "damper" and self.friction(k) > 0:
                 rms = self.rate_rms.get(friction_key(k), FRICTION_RMS)
                 numbers[k] += friction_damping(self.friction(k), rms)
         return PARAM_CLASSES[self.model](**numbers)
+
+    def linear_model(self, model: str = None) -> VehicleModel:
+        """The linear model of the car: its :meth:`params` and where its accelerometers sit.
+
+        Parameters
+        ----------
+        model : {"quarter", "pitch", "roll", "full"}, optional
+            The model (default the file's).
+
+        Returns
+        -------
+        VehicleModel
+            :func:`~roadss.vehicle.models.build_model` of the linearised car, with the body
+            accelerometers of ``sensors``.
+        """
+        return build_model(self.model if model is None else model, self.params(), self.sensors)
 
     def to_toml(self) -> str:
         """The vehicle as a commented TOML file (units in comments); reads back identically.
@@ -211,6 +317,7 @@ class Vehicle:
             "# deflection = body corner - wheel, force positive in rebound. Tyre damping",
             "# (ct_*, optional): a number [N s/m], 0 for none. Damper friction (friction_*,",
             f"# optional): Coulomb force [N], F clip(v / {FRICTION_VELOCITY!r} m/s, -1, 1).",
+            "# Tyre contact length (tyre_contact_*, optional): the footprint [m], 0 for a point.",
             f'model = "{self.model}"',
             "",
             "[vehicle]",
@@ -223,6 +330,13 @@ class Vehicle:
             value = float(self.values.get(key, 0.0))
             if value > 0:
                 lines.append(f"{key} = {value!r}  # Coulomb friction of each such damper [N]")
+        for key in contact_keys(self.model):
+            value = float(self.values.get(key, 0.0))
+            if value > 0:
+                lines.append(f"{key} = {value!r}  # contact length of each such tyre [m]")
+        if self.sensors:
+            lines += ["", "[sensors]  # body accelerometers: [x forward, y left] m from the CG"]
+            lines += [f"{name} = [{x!r}, {y!r}]" for name, (x, y) in self.sensors.items()]
         return "\n".join(lines) + "\n"
 
     def write(self, path) -> Path:
@@ -331,11 +445,16 @@ def vehicle_from_toml(text: str) -> Vehicle:
 
 def _vehicle_from(data: dict, where: str) -> Vehicle:
     """Validate a parsed vehicle file; ``where`` names it in the messages."""
-    unknown = sorted(set(data) - {"model", "vehicle"})
+    unknown = sorted(set(data) - {"model", "vehicle", "sensors"})
     if unknown:
         raise ValueError(
-            f"{where}: unknown top-level key(s) {', '.join(unknown)}; expected model and [vehicle]"
+            f"{where}: unknown top-level key(s) {', '.join(unknown)}; expected model, [vehicle] "
+            "and optionally [sensors]"
         )
+    sensors = data.get("sensors", {})
+    if not isinstance(sensors, dict):
+        raise ValueError(f"{where}: [sensors] must be a table")
+    sensors = check_positions(sensors, f"{where}: [sensors]")
     model = data.get("model")
     if model is None:
         raise ValueError(f"{where} needs model = one of {', '.join(MODEL_NAMES)}")
@@ -345,7 +464,7 @@ def _vehicle_from(data: dict, where: str) -> Vehicle:
         raise ValueError(f"{where}: [vehicle] must be a table")
     cls = PARAM_CLASSES[model]
     fields = {f.name: f for f in dataclasses.fields(cls)}
-    known = list(fields) + list(friction_keys(model))
+    known = list(fields) + list(friction_keys(model)) + list(contact_keys(model))
     for key in table:
         if key not in known:
             close = difflib.get_close_matches(key, known, n=1)
@@ -377,6 +496,19 @@ def _vehicle_from(data: dict, where: str) -> Vehicle:
             ):
                 raise ValueError(f"{key} must be a Coulomb force >= 0 N, got {value!r}")
             values[key] = float(value)
-    vehicle = Vehicle(model, values)
+    for key in contact_keys(model):
+        if key in table:
+            value = table[key]
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not np.isfinite(value)
+                or not 0 <= value < 1
+            ):
+                raise ValueError(
+                    f"{key} must be a tyre's contact length in m, >= 0 and < 1, got {value!r}"
+                )
+            values[key] = float(value)
+    vehicle = Vehicle(model, values, sensors=sensors)
     vehicle.params()  # the parameter set checks signs and finiteness, naming the field
     return vehicle

@@ -3,7 +3,10 @@
 Coordinates: ``x`` forward and ``y`` to the left of the centre of gravity [m]; displacements up
 from static equilibrium [m]; pitch positive nose-up and roll positive left side up [rad]. A body
 corner at ``(x, y)`` moves by ``z + x*theta + y*phi``; suspension deflection is body corner minus
-wheel displacement, tyre deflection is wheel displacement minus road elevation.
+wheel displacement, tyre deflection is wheel displacement minus road elevation. A body
+accelerometer at ``(x, y)`` therefore reads ``z'' + x*theta'' + y*phi''`` (the levers the model
+has: ``x`` alone for the pitch model, none for the quarter car); a gyro reads the rates
+``theta'``, ``phi'`` wherever it sits on the rigid body (:mod:`roadss.vehicle.accelerometers`).
 
 A tyre may damp (``ct``): its force kt (r - z_w) + ct (r' - z_w') then depends on the road's
 rate r'. The state space keeps the road elevation as its only input by the usual change of
@@ -14,13 +17,14 @@ not have them as outputs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import control
 import numpy as np
 
 from roadss.core.registry import MODEL_NAMES
 from roadss.core.validation import check_choice
+from roadss.vehicle.accelerometers import BODY_ACC, check_positions
 from roadss.vehicle.params import FullCarParams, PitchParams, QuarterCarParams, RollParams
 
 __all__ = [
@@ -89,6 +93,10 @@ class VehicleModel:
         The suspension corners, in input order.
     params : dataclass or None
         The parameter set the model was built from.
+    accelerometers : tuple of (str, float, float)
+        The declared body accelerometers ``(name, x, y)`` [m from the centre of gravity,
+        forward and left] (:mod:`roadss.vehicle.accelerometers`); ``body_acc`` is at the
+        centre of gravity unless declared.
     """
 
     name: str
@@ -96,6 +104,7 @@ class VehicleModel:
     body_inertia: tuple
     corners: tuple
     params: object = None
+    accelerometers: tuple = ()
 
     # -- names -------------------------------------------------------------------------------
     @property
@@ -191,10 +200,13 @@ class VehicleModel:
     def output_matrices(self):
         """Named outputs as ``(names, C, D)`` with x the states and u the road elevations.
 
-        Outputs: ``body_disp``, ``body_vel``, ``body_acc`` (heave at the centre of gravity), then
-        ``pitch``, ``pitch_acc`` and/or ``roll``, ``roll_acc`` where present, then per corner
-        ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``, ``wheel_acc_<c>`` (the last not
-        with tyre damping: it holds the road's rate).
+        Outputs: ``body_disp``, ``body_vel`` (heave at the centre of gravity), ``body_acc``
+        (the body's vertical acceleration where that accelerometer is declared, the centre of
+        gravity by default), then ``pitch``, ``pitch_acc`` and/or ``roll``, ``roll_acc`` where
+        present, then per corner ``defl_<c>``, ``defl_vel_<c>``, ``tyre_defl_<c>``,
+        ``wheel_acc_<c>`` (the last not with tyre damping: it holds the road's rate), then the
+        gyros' ``pitch_rate`` and/or ``roll_rate`` [rad/s] where present, then the other declared
+        body accelerometers (``body_acc_<k>``) in their declared order.
 
         Returns
         -------
@@ -223,13 +235,20 @@ class VehicleModel:
         """
         n = self.n_dof
         acc_f = -np.linalg.inv(self.mass_matrix) @ self._corner_vectors().T
-        acc_dof = self._outputs()[3]
-        D_f = np.where(acc_dof[:, None] >= 0, acc_f[np.maximum(acc_dof, 0)], 0.0)
+        D_f = self._outputs()[3] @ acc_f
         return np.vstack([np.zeros((n, len(self.corners))), acc_f]), D_f
 
+    def _levers(self, x: float, y: float) -> np.ndarray:
+        """Weights on the coordinates' accelerations, shape (n_dof,), of the body's vertical
+        acceleration at (x, y): 1 on heave, x on pitch, y on roll (those the model has)."""
+        lever = {"heave": 1.0, "pitch": x, "roll": y}
+        weights = np.zeros(self.n_dof)
+        weights[: len(self.body_dofs)] = [lever[d] for d in self.body_dofs]
+        return weights
+
     def _outputs(self):
-        """(names, C, D, acc_dof): acc_dof is the coordinate an output is the acceleration of,
-        -1 for the others."""
+        """(names, C, D, W): row i of W, shape (n_outputs, n_dof), weighs the coordinates'
+        accelerations that output i is made of (zero for an output that is no acceleration)."""
         n, nc = self.n_dof, len(self.corners)
         M, K, Cd, B = (
             self.mass_matrix,
@@ -240,14 +259,17 @@ class VehicleModel:
         Minv, E = np.linalg.inv(M), self._rate_offset()
         acc_x = np.hstack([-Minv @ K, -Minv @ Cd])  # q_ddot = acc_x @ x + acc_u @ u (+ E u')
         acc_u = Minv @ (B - Cd @ E)
-        zero_x, zero_u = np.zeros(2 * n), np.zeros(nc)
-        names, rows_c, rows_d, acc_dof = [], [], [], []
+        zero_x, zero_u, zero_q = np.zeros(2 * n), np.zeros(nc), np.zeros(n)
+        names, rows_c, rows_d, weights = [], [], [], []
 
-        def add(name, c, d=zero_u, dof=-1):
+        def add(name, c, d=zero_u, w=zero_q):
             names.append(name)
             rows_c.append(c)
             rows_d.append(d)
-            acc_dof.append(dof)
+            weights.append(w)
+
+        def acc(w):  # the acceleration of sum_j w_j q_j
+            return w @ acc_x, w @ acc_u, w
 
         def pos(i):
             e = zero_x.copy()
@@ -257,12 +279,14 @@ class VehicleModel:
         def vel(i):
             return pos(n + i)
 
+        unit = np.eye(n)
+        placed = {name: self._levers(x, y) for name, x, y in self.accelerometers}
         add("body_disp", pos(0))
         add("body_vel", vel(0), E[0])
-        add("body_acc", acc_x[0], acc_u[0], 0)
+        add(BODY_ACC, *acc(placed.pop(BODY_ACC, unit[0])))
         for j, dof in enumerate(self.body_dofs[1:], start=1):
             add(dof, pos(j))
-            add(f"{dof}_acc", acc_x[j], acc_u[j], j)
+            add(f"{dof}_acc", *acc(unit[j]))
         Dc = self._corner_vectors()
         nb = len(self.body_dofs)
         for i, c in enumerate(self.corners):
@@ -273,8 +297,12 @@ class VehicleModel:
             d_tyre[i] = -1.0
             add(f"tyre_defl{s}", pos(nb + i), d_tyre)
             if not self.tyre_damped:
-                add(f"wheel_acc{s}", acc_x[nb + i], acc_u[nb + i], nb + i)
-        return tuple(names), np.array(rows_c), np.array(rows_d), np.array(acc_dof)
+                add(f"wheel_acc{s}", *acc(unit[nb + i]))
+        for j, dof in enumerate(self.body_dofs[1:], start=1):
+            add(f"{dof}_rate", vel(j), E[j])
+        for name, w in placed.items():
+            add(name, *acc(w))
+        return tuple(names), np.array(rows_c), np.array(rows_d), np.array(weights)
 
     def state_matrices(self):
         """``(A, B)`` of x_dot = A x + B u, shapes (2 n_dof, 2 n_dof) and (2 n_dof, n_corners).
@@ -437,7 +465,7 @@ def full_car(params: FullCarParams | None = None) -> VehicleModel:
 _BUILDERS = {"quarter": quarter_car, "pitch": pitch_model, "roll": roll_model, "full": full_car}
 
 
-def build_model(name: str, params=None) -> VehicleModel:
+def build_model(name: str, params=None, accelerometers=None) -> VehicleModel:
     """Build a model by name.
 
     Parameters
@@ -446,13 +474,21 @@ def build_model(name: str, params=None) -> VehicleModel:
         Which model.
     params : dataclass, optional
         Its parameter set; the paper's defaults when omitted.
+    accelerometers : dict, optional
+        ``{name: (x, y)}``: where the body accelerometers sit [m from the centre of gravity,
+        forward and left] (:func:`roadss.vehicle.accelerometers.check_positions`); each is an
+        output (``body_acc`` at the centre of gravity when it is not among them).
 
     Returns
     -------
     VehicleModel
         The model.
     """
-    return _BUILDERS[check_choice("model", name, MODEL_NAMES)](params)
+    model = _BUILDERS[check_choice("model", name, MODEL_NAMES)](params)
+    placed = check_positions(accelerometers)
+    if not placed:
+        return model
+    return replace(model, accelerometers=tuple((n, x, y) for n, (x, y) in placed.items()))
 
 
 def _check_params(p, expected):

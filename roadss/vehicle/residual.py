@@ -21,7 +21,7 @@ from scipy.special import ndtr
 
 from roadss.vehicle.characteristics import FRICTION_VELOCITY, friction_force
 from roadss.vehicle.curve_kernel import evaluate
-from roadss.vehicle.models import VehicleModel, build_model
+from roadss.vehicle.models import VehicleModel
 
 __all__ = ["ResidualForces", "residual_forces", "corner_keys"]
 
@@ -168,7 +168,7 @@ def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForce
         The residuals.
     """
     if model is None:
-        model = build_model(vehicle.model, vehicle.params())
+        model = vehicle.linear_model()
     curves = []  # (knots, residual forces, slope below, slope above)
     for kind in ("spring", "damper"):
         for corner, keys in zip(model.corners, corner_keys(model)):

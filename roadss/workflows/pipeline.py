@@ -18,6 +18,9 @@ from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import DataWarning, check_choice, check_positive
 from roadss.estimate import sensor_checks, wheelbase_checks
 from roadss.estimate.factory import make_estimator
+from roadss.estimate.lift_off import detect_lift_off
+from roadss.estimate.tyre_footprint import roads_without_footprint
+from roadss.identify.parameters import POSITIONS
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
 from roadss.road.files import write_erd
@@ -134,6 +137,12 @@ class RoadEstimate:
         The Kalman methods' test of their innovations against the model
         (:meth:`roadss.filter.model_check.ModelCheck.to_dict`): ``passed``, and ``findings``
         naming each channel and band that the model does not explain.
+    lifted : ndarray of bool, shape (n_roads, n_time), or None
+        The Kalman methods on the full model: where the wheel of each road was off the road
+        (:func:`roadss.estimate.lift_off.detect_lift_off`); the road there is not known.
+    lift_off : dict or None
+        Per road, ``{"fraction", "seconds"}``: the share of the samples and the seconds its
+        wheel was off the road.
     """
 
     time: np.ndarray
@@ -156,6 +165,8 @@ class RoadEstimate:
     source: dict = None
     identified: dict = None
     model_check: dict = None
+    lifted: np.ndarray = None
+    lift_off: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -169,8 +180,11 @@ class RoadEstimate:
             ``iri_per_road``, m/km), ``iri_segments``, ``track_pairs`` (MRI and HRI),
             ``class_segments``, ``elapsed_s``, ``mass_factor``, ``n_samples``, ``duration_s``,
             ``distance_m``, ``source`` for a vehicle log, and ``identified`` (what was identified
-            by the drive: :meth:`roadss.identify.results.Identification.summary`), and
-            ``model_check`` (the Kalman methods: whether the model explains the data).
+            by the drive: :meth:`roadss.identify.results.Identification.summary`),
+            ``model_check`` (the Kalman methods: whether the model explains the data), and
+            ``lift_off`` (the Kalman methods on the full model: per road the fraction and
+            seconds its wheel was off the road; each segment of ``iri_segments`` then carries
+            its ``lift_off`` fraction).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -197,6 +211,7 @@ class RoadEstimate:
             **({} if self.source is None else {"source": self.source}),
             **({} if self.identified is None else {"identified": self.identified}),
             **({} if self.model_check is None else {"model_check": self.model_check}),
+            **({} if self.lift_off is None else {"lift_off": self.lift_off}),
         }
 
     def on_distance_grid(self):
@@ -221,7 +236,9 @@ class RoadEstimate:
         """Write the estimate's files into folder ``out``.
 
         ``profile.csv`` (time, distance, the roads, then ``position_<road>``: where each road
-        lies [m]), ``profile_distance.csv`` (the same on a uniform grid of distance, see
+        lies [m]; when a wheel was off the road, ``lift_off_<road>`` too: 1 where that road's
+        wheel was off the road, and the road there is empty, NaN: not known),
+        ``profile_distance.csv`` (the same on a uniform grid of distance, see
         :meth:`on_distance_grid`) and ``summary.json``.
 
         All are written to temporary names first and renamed only when all are complete. The
@@ -251,11 +268,16 @@ class RoadEstimate:
                 f"out {str(out)!r} is a file; expected a folder for the estimate's files"
             )
         roads = dict(zip(self.road_names, self.roads))
+        flags = {}
+        if self.lifted is not None and self.lifted.any():  # the road there is not known
+            roads = {n: np.where(f, np.nan, r) for (n, r), f in zip(roads.items(), self.lifted)}
+            flags = {f"lift_off_{n}": f.astype(float) for n, f in zip(self.road_names, self.lifted)}
         frame = {
             "time": self.time,
             "distance": self.distance,
             **roads,
             **self._positions(self.distance),
+            **flags,
         }
         grid, on_grid = self.on_distance_grid()  # once, for the tables, the ERD and the report
         spatial = {
@@ -366,7 +388,9 @@ def estimate_road(
         refused.
     check_signs : bool
         Refuse data in which a channel's sign is the opposite of the convention, and flips the
-        data do not support.
+        data do not support. When ``identify`` frees the body accelerometer's position
+        (``body_acc_x``, ``body_acc_y``), the checks by the model leave ``body_acc`` out: the
+        model does not know where it sits yet.
     params : dataclass, optional
         The car's parameters for ``model``; default the paper's.
     vehicle : Vehicle, optional
@@ -407,7 +431,13 @@ def estimate_road(
         speed, speed_name = check_positive("speed", speed), "speed"
     if flip:
         sensors = sensor_checks.flip_channels(sensors, tuple(flip))
-    _check_data(sensors, speed, speed_name, params, tuple(flip), check_signs)
+    placed = {} if vehicle is None else vehicle.sensors
+    checked = sensors
+    if _frees_position(identify) and any(c.startswith("defl_") for c in sensors.names):
+        # body_acc is not where the model places it until identified: the checks by the model
+        # read the other channels
+        checked = _without(sensors, "body_acc")
+    _check_data(checked, speed, speed_name, params, placed, tuple(flip), check_signs)
     obs = observation_set(sensors, model)
     t0 = time.perf_counter()
     estimator.fit(obs, speed=speed)
@@ -416,6 +446,8 @@ def estimate_road(
     if check is not None and not check.passed:
         warnings.warn(_misfit_message(check, estimator), DataWarning, 2)
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
+    if vehicle is not None:  # the road itself, not the road the tyres felt
+        roads = roads_without_footprint(roads, sensors.fs, speed, vehicle)
     dx, on_grid = along_distance(roads, sensors.fs, speed)
     fit = classify_roads(on_grid, dx)
     names = tuple(estimator.road_names_)
@@ -437,6 +469,7 @@ def estimate_road(
             distance_from_speed(speed, sensors.fs),
             (float(speed.min()), float(speed.max())),
         )
+    lifted = _lift_off(estimator, model, sensors.fs, distance, roughness)
     return RoadEstimate(
         obs.time,
         distance,
@@ -457,28 +490,86 @@ def estimate_road(
         speed_range,
         identified=_identified(estimator),
         model_check=None if check is None else check.to_dict(),
+        lifted=None if lifted is None else lifted.lifted,
+        lift_off=None if lifted is None else _lift_off_summary(lifted, sensors.fs),
     )
 
 
-def _check_data(sensors, speed, speed_name, params, flip, signs) -> None:
+def _frees_position(identify) -> bool:
+    """Whether an ``identify`` choice frees the body accelerometer's position."""
+    names = identify.split(",") if isinstance(identify, str) else (identify or ())
+    return any(str(n).strip() in POSITIONS for n in names)
+
+
+def _without(sensors, name):
+    """The sensors without channel ``name``."""
+    keep = [i for i, n in enumerate(sensors.names) if n != name]
+    names = tuple(sensors.names[i] for i in keep)
+    return SensorData(sensors.time, sensors.signals[keep], names, sensors.speed)
+
+
+def _lift_off(estimator, model, fs, distance, roughness):
+    """The Kalman methods' lift-off on the full model (None otherwise: a reduced model's wheel
+    rides a mean of tracks); each IRI segment gets its ``lift_off`` fraction, and a wheel off the
+    road is a warning naming it."""
+    states = getattr(estimator, "states_", None)
+    if states is None or model != "full":
+        return None
+    found = detect_lift_off(build_model(model, estimator.vehicle_.params()), states, fs)
+    for i, name in enumerate(found.road_names):
+        segments = roughness[name].segments
+        fractions = found.segment_fractions(distance, segments)[i]
+        for seg, fraction in zip(segments, fractions):
+            seg["lift_off"] = float(fraction)
+    lifted = {n: f for n, f in found.fractions().items() if f > 0}
+    if lifted:
+        warnings.warn(
+            "wheels off the road (the tyre force the estimate needs would pull): "
+            + ", ".join(f"{n} {100 * f:.2g} % of the drive" for n, f in lifted.items())
+            + "; the road under them is not known: NaN in profile.csv, and the segments "
+            "carry their lift_off fraction",
+            DataWarning,
+            3,
+        )
+    return found
+
+
+def _lift_off_summary(found, fs) -> dict:
+    """Per road, the fraction and seconds its wheel was off the road."""
+    return {
+        name: {"fraction": float(f.mean()), "seconds": round(float(f.sum() / fs), 6)}
+        for name, f in zip(found.road_names, found.lifted)
+    }
+
+
+def _check_data(sensors, speed, speed_name, params, placed, flip, signs) -> None:
     """The checks before the fit, cheapest and most basic first.
 
     Magnitudes (and a given speed over 90 m/s), then the wheelbase delay between the front and
     rear deflections (which columns ride which track, and the speed it measures), then units by
     the model (an accelerometer in g), then signs by the model, with the user's flips checked
     again. Each finding is a ``ValueError`` naming the channel or argument; a speed that the
-    delay contradicts on a drive where the delay is weak is a warning.
+    delay contradicts on a drive where the delay is weak is a warning. ``placed``: where the
+    body accelerometers sit (the vehicle file's ``[sensors]``).
     """
     sensor_checks.check_units(sensors, speed=speed if speed_name == "speed" else None)
     delay = wheelbase_checks.wheelbase_delay(sensors, params)
     wheelbase_checks.check_layout(sensors, params, delay=delay)
     wheelbase_checks.check_speed(sensors, speed, params, delay=delay, name=speed_name)
     full = params if isinstance(params, FullCarParams) else None
-    units = sensor_checks.check_unit_scale(sensors, speed, params=full)
+    units = sensor_checks.check_unit_scale(sensors, speed, params=full, accelerometers=placed)
     if units.findings:
         raise ValueError(units.message())
     if signs:
-        message = sensor_checks.check_signs(sensors, speed, params=full).message(given=flip)
+        check = sensor_checks.check_signs(sensors, speed, params=full, accelerometers=placed)
+        message = check.message(given=flip)
+        if message and "body_acc" in sensors.names and "body_acc" not in placed:
+            # an accelerometer far from the centre of gravity, undeclared, reads like a flip
+            message += (
+                "; or body_acc is not at the centre of gravity: declare where it sits "
+                "(--accelerometer X,Y, or [sensors] in the vehicle file) or identify it "
+                "(--identify payload,body_acc_x,body_acc_y)"
+            )
         if message:
             raise ValueError(message)
 

@@ -4,21 +4,19 @@ from __future__ import annotations
 
 import numpy as np
 from matplotlib import colormaps
-from matplotlib.colors import ListedColormap, to_hex
+from matplotlib.colors import ListedColormap, to_hex, to_rgb
 from matplotlib.container import BarContainer
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch, Rectangle
 
 from roadss.core.metrics import band_limit, psd
 from roadss.core.registry import ROAD_CLASSES
+from roadss.road.iri_bands import FHWA_EDGES, Bands
 from roadss.road.iso8608 import ESTIMATE_BAND
 from roadss.vehicle.modal import frequency_response
 
 __all__ = [
-    "FHWA_IRI_BANDS",
-    "IRI_BAND_COLOURS",
     "JOIN_MIN_POINTS",
-    "iri_condition",
     "mac_series",
     "bode_figure",
     "traces_figure",
@@ -303,46 +301,8 @@ def mac_series(ax, series: dict, snr_axis: bool = False) -> list:
     return handles
 
 
-#: IRI condition bands of the FHWA for highways [m/km]: good below 95 in/mi (1.50 m/km),
-#: acceptable 95-170 in/mi (1.50-2.68 m/km), poor above 170 in/mi (23 CFR 490.311, the FHWA's
-#: pavement condition measures).
-FHWA_IRI_BANDS = (1.50, 2.68)
-
-#: Colour of each IRI condition band (the bars of the road report).
-IRI_BAND_COLOURS = {"good": "#2e7d32", "acceptable": "#f2b01e", "poor": "#c62828"}
-_IRI_BAND_TINTS = {"good": "#e8f5e9", "acceptable": "#fff6dc", "poor": "#fdecec"}
-_IN_PER_MI = 63.36  # 1 m/km in in/mi (63 360 in to the mile, 1000 m to the km)
-
-
-def iri_condition(iri_value: float, thresholds=FHWA_IRI_BANDS):
-    """The condition band of an IRI: ``"good"``, ``"acceptable"`` or ``"poor"``.
-
-    Good below the first threshold, poor above the second, acceptable from one to the other
-    (both included), as the FHWA's bands are written.
-
-    Parameters
-    ----------
-    iri_value : float
-        IRI [m/km].
-    thresholds : (float, float)
-        Good/acceptable and acceptable/poor limits [m/km]; default :data:`FHWA_IRI_BANDS`.
-
-    Returns
-    -------
-    str or None
-        The band; None for an IRI that is not a number (a segment too short to rate).
-
-    Examples
-    --------
-    >>> iri_condition(1.2), iri_condition(2.0), iri_condition(8.0)
-    ('good', 'acceptable', 'poor')
-    """
-    good, poor = thresholds
-    if not np.isfinite(iri_value):
-        return None
-    if iri_value < good:
-        return "good"
-    return "acceptable" if iri_value <= poor else "poor"
+#: How much of a band's colour tints its span behind the IRI bars (the rest is white).
+_BAND_TINT = 0.14
 
 
 def _envelope(x, y, bins: int = 4000):
@@ -425,7 +385,7 @@ _CLASS_COLOURS = [
 _SIDE_STYLE = {"left": {"color": "#202020", "lw": 0.8}, "right": {"color": "#2f7fc1", "lw": 0.8}}
 
 
-def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
+def report_figure(estimate, bands: Bands | None = None) -> Figure:
     """A road report: profiles per axle, IRI per segment against condition bands, class per segment.
 
     The profiles are shown band-passed to the class band, wavelengths 1-50 m
@@ -440,9 +400,10 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
     ----------
     estimate : RoadEstimate
         An estimate (:func:`roadss.workflows.pipeline.estimate_road`).
-    thresholds : (float, float)
-        IRI limits [m/km] of good/acceptable and acceptable/poor; default the FHWA's for
-        highways (:data:`FHWA_IRI_BANDS`). Agencies' bands differ: give yours.
+    bands : Bands or None
+        The condition bands (:class:`~roadss.road.iri_bands.Bands`, edges in m/km); None for the
+        US federal good, fair and poor (:data:`~roadss.road.iri_bands.FHWA_EDGES`). Agencies'
+        bands differ: give yours.
 
     Returns
     -------
@@ -450,7 +411,7 @@ def report_figure(estimate, thresholds=FHWA_IRI_BANDS) -> Figure:
         The profile panels, the IRI panel and the class strip, sharing the distance axis,
         which ends where the data end.
     """
-    return _report_figure(estimate, thresholds, estimate.on_distance_grid())
+    return _report_figure(estimate, bands or Bands(), estimate.on_distance_grid())
 
 
 def _save_report(estimate, path, distance_grid, dpi: int = 110) -> None:
@@ -462,7 +423,7 @@ def _save_report(estimate, path, distance_grid, dpi: int = 110) -> None:
     lay it out, then to render it. The image is the same, pixel for pixel
     (``tests/test_write_speed_paths.py``).
     """
-    fig = _report_figure(estimate, FHWA_IRI_BANDS, distance_grid)
+    fig = _report_figure(estimate, Bands(), distance_grid)
     fig.set_dpi(dpi)  # laid out at the dpi it is drawn at, as savefig's own pass does
     fig.get_layout_engine().execute(fig)
     # without an engine, savefig draws once; "none" (an rc file's autolayout would put a layout
@@ -473,13 +434,8 @@ def _save_report(estimate, path, distance_grid, dpi: int = 110) -> None:
     fig.savefig(path, dpi=dpi, format="png")
 
 
-def _report_figure(estimate, thresholds, distance_grid) -> Figure:
+def _report_figure(estimate, bands, distance_grid) -> Figure:
     """:func:`report_figure` given the roads on the distance grid, ``(grid, roads)``."""
-    good, poor = thresholds
-    if not 0 < good < poor:
-        raise ValueError(
-            f"thresholds must be (good, poor) with 0 < good < poor m/km, got {thresholds!r}"
-        )
     grid, on_grid = distance_grid
     names = list(estimate.road_names)
     shown, band_words = _in_class_band(on_grid, float(grid[1] - grid[0]))
@@ -508,10 +464,12 @@ def _report_figure(estimate, thresholds, distance_grid) -> Figure:
         ax.legend(fontsize=7.5, ncol=2, loc="upper right")
 
     iri_values = [s["iri"] for n in names for s in estimate.iri_segments[n]]
-    top = max(poor * 1.4, np.nanmax(iri_values) * 1.22 if np.isfinite(iri_values).any() else 0)
-    for lo, hi, band in ((0, good, "good"), (good, poor, "acceptable"), (poor, top, "poor")):
-        ax_i.axhspan(lo, hi, color=_IRI_BAND_TINTS[band], lw=0, zorder=0)
-    for limit in (good, poor):
+    edges = list(bands.edges)
+    top = max(edges[-1] * 1.4, np.nanmax(iri_values) * 1.22 if np.isfinite(iri_values).any() else 0)
+    for lo, hi, colour in zip([0.0] + edges, edges + [top], bands.colours):
+        tint = _BAND_TINT * np.array(to_rgb(colour)) + (1 - _BAND_TINT)
+        ax_i.axhspan(lo, hi, color=tint, lw=0, zorder=0)
+    for limit in edges:
         ax_i.axhline(limit, color="0.4", lw=0.8, ls="--", zorder=1)
     tags = len(names) > 1 and len(names) * len(segments) <= 80
     for j, name in enumerate(names):
@@ -519,7 +477,7 @@ def _report_figure(estimate, thresholds, distance_grid) -> Figure:
         width = [(s["end"] - s["start"]) / (len(names) + 1) for s in segs]
         left = [s["start"] + (j + 0.5) * w for s, w in zip(segs, width)]
         values = [s["iri"] for s in segs]
-        colours = [IRI_BAND_COLOURS.get(iri_condition(v, thresholds), "0.6") for v in values]
+        colours = [bands.colours[b] if b >= 0 else "0.6" for b in bands.band_of(values)]
         _bars(ax_i, left, values, width, colours, name)
         for x, w, v in zip(left, width, values) if tags else ():
             tag = name.removeprefix("road_")
@@ -535,26 +493,16 @@ def _report_figure(estimate, thresholds, distance_grid) -> Figure:
         fontsize=8.5,
         loc="left",
     )
-    fhwa = tuple(thresholds) == FHWA_IRI_BANDS
+    other = "in/mi" if bands.units == "m/km" else "m/km"
     band_handles = [
-        Patch(
-            facecolor=IRI_BAND_COLOURS[band],
-            edgecolor="0.25",
-            label=text,
-        )
-        for band, text in (
-            ("good", f"good < {good:.2f} m/km ({good * _IN_PER_MI:.0f} in/mi)"),
-            (
-                "acceptable",
-                f"acceptable {good:.2f}-{poor:.2f} m/km "
-                f"({good * _IN_PER_MI:.0f}-{poor * _IN_PER_MI:.0f} in/mi)",
-            ),
-            ("poor", f"poor > {poor:.2f} m/km ({poor * _IN_PER_MI:.0f} in/mi)"),
-        )
+        Patch(facecolor=colour, edgecolor="0.25", label=f"{label} ({extra.split(' ', 1)[1]})")
+        for colour, label, extra in zip(bands.colours, bands.labels(), bands.labels(other))
     ]
     ax_i.legend(
         handles=band_handles,
-        title="FHWA highway bands (23 CFR 490)" if fhwa else "condition bands (as given)",
+        title="US federal bands (23 CFR 490)"
+        if np.allclose(bands.edges, FHWA_EDGES, rtol=1e-9)
+        else "condition bands (as given)",
         fontsize=7,
         title_fontsize=7.5,
         loc="upper left",

@@ -3,8 +3,10 @@
 Per drive (:func:`survey_drive`): the sensors and the GPS fixes are read from the same file; the
 fixes are projected to the network's CRS and map-matched
 (:class:`~roadss.network.matching.MapMatcher`), which gives the front axle's road, direction and
-chainage at every sensor sample (the GPS antenna taken at the front axle); the road under the
-wheels is estimated as ``roadss estimate`` does
+chainage at every sensor sample (the GPS antenna taken at the front axle); the speed channel's
+scale is measured against the matched GPS distance and applied where it is off
+(:func:`~roadss.network.speed_scale.speed_scale`); the road under the wheels is estimated as
+``roadss estimate`` does
 (:func:`~roadss.workflows.pipeline.estimate_road`, the drive's vehicle file where the manifest
 names one); and every segment the drive covers whole gets its IRI
 (:func:`~roadss.network.passes.segment_passes`). A drive whose data the checks refuse gives no
@@ -14,6 +16,7 @@ the fleet store (:mod:`roadss.network.store`) aggregates their passes.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import warnings
 from dataclasses import dataclass
@@ -29,9 +32,11 @@ from roadss.io.gps import read_gps
 from roadss.io.logs import log_kind, read_channel_map, read_log
 from roadss.io.sensors import read_sensor_csv
 from roadss.network.aggregation import period_of
+from roadss.network.fusion import pass_profiles
 from roadss.network.matching import MapMatcher
 from roadss.network.passes import PASS_COLUMNS, segment_passes
 from roadss.network.roads import RoadNetwork
+from roadss.network.speed_scale import speed_scale
 from roadss.vehicle.files import read_vehicle
 from roadss.workflows.pipeline import estimate_road
 
@@ -65,12 +70,19 @@ class DriveSurvey:
         8601 UTC, from the manifest's start; None without), ``km`` (matched distance),
         ``matched_fraction`` (fixes on the network), ``exclusions`` (``{reason: segments}``;
         a refused drive counts ``refused``), ``model_check`` (passed or not, None without one),
-        ``refused`` (the checks' message when the drive gave no pass, else None) and
-        ``warnings`` (what the estimate warned of, one message each).
+        ``speed_scale`` (the speed channel's scale against the GPS distance; None without a
+        speed channel, NaN without a long enough run), ``refused`` (the checks' message when
+        the drive gave no pass, else None) and ``warnings`` (the speed's correction and what the
+        estimate warned of, one message each).
+    profiles : tuple of PassProfile
+        The drive's passes of each lane, its estimated front tracks on its own chainage
+        (:func:`~roadss.network.fusion.pass_profiles`), kept when asked for
+        (``keep_profiles=True``); empty otherwise.
     """
 
     passes: pd.DataFrame
     record: dict
+    profiles: tuple = ()
 
 
 def file_hash(path) -> str:
@@ -131,7 +143,9 @@ def read_manifest(path) -> pd.DataFrame:
     return frame[list(MANIFEST_COLUMNS)]
 
 
-def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSurvey:
+def survey_drive(
+    drive: dict, network, table, period: str = "month", keep_profiles: bool = False
+) -> DriveSurvey:
     """The passes of one drive over the network's segments.
 
     Parameters
@@ -146,12 +160,16 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     period : {"month", "quarter", "year"} or None
         The period of a drive whose manifest row gives a ``start`` but no ``period`` (None:
         no period).
+    keep_profiles : bool
+        Keep the drive's estimated tracks of each lane on its chainage, for profile fusion
+        (:mod:`roadss.network.fusion`).
 
     Returns
     -------
     DriveSurvey
-        Its passes and record; a ``ValueError`` for a drive without GPS or whose fixes lie off
-        the network (the data checks' refusal is in the record instead).
+        Its passes, record and (with ``keep_profiles``) profiles; a ``ValueError`` for a drive
+        without GPS or whose fixes lie off the network (the data checks' refusal is in the
+        record instead).
     """
     path = Path(drive["file"])
     channels = read_channel_map(drive["channels"]) if drive.get("channels") else None
@@ -177,6 +195,7 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
         "matched_fraction": 0.0,
         "exclusions": {},
         "model_check": None,
+        "speed_scale": None,
         "refused": None,
         "warnings": [],
     }
@@ -195,11 +214,21 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
     steps = np.abs(np.diff(chainage)) * (on[1:] & on[:-1] & (road[1:] == road[:-1]))
     record["km"] = float(np.nansum(steps) / 1000)
     vehicle = read_vehicle(drive["vehicle_file"]) if drive.get("vehicle_file") else None
+    corrected = []
+    if sensors.speed is not None:
+        scale = speed_scale(matched, sensors.time, sensors.speed)
+        record["speed_scale"] = scale.scale
+        if scale.significant:  # the tyre's radius is not the one the channel assumes
+            sensors = dataclasses.replace(sensors, speed=sensors.speed * scale.scale)
+            corrected = [f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}"]
+    record["warnings"] = corrected
     try:
         with warnings.catch_warnings(record=True) as caught:  # kept in the record, not printed
             warnings.simplefilter("always", DataWarning)
             estimate = estimate_road(sensors, vehicle=vehicle)
-        record["warnings"] = [str(w.message) for w in caught if w.category is DataWarning]
+        record["warnings"] = corrected + [
+            str(w.message) for w in caught if w.category is DataWarning
+        ]
     except ValueError as exc:  # the data checks refuse the drive: no pass, and why
         record["refused"], record["exclusions"] = str(exc), {"refused": 1}
         return DriveSurvey(_empty_passes(), record)
@@ -217,7 +246,23 @@ def survey_drive(drive: dict, network, table, period: str = "month") -> DriveSur
         for k, v in passes.loc[passes["excluded"] != "", "excluded"].value_counts().items()
     }
     passes = passes.assign(drive=drive["drive"], vehicle=drive["vehicle"], period=label)
-    return DriveSurvey(passes, record)
+    profiles = ()
+    if keep_profiles:
+        profiles = tuple(
+            pass_profiles(
+                road,
+                direction,
+                chainage,
+                sensors.time,
+                estimate.roads[front],
+                speed,
+                network.road_ids,
+                drive=drive["drive"],
+                vehicle=drive["vehicle"],
+                period=label,
+            )
+        )
+    return DriveSurvey(passes, record, profiles)
 
 
 def _empty_passes() -> pd.DataFrame:
@@ -225,12 +270,20 @@ def _empty_passes() -> pd.DataFrame:
 
 
 def _survey_task(task):
-    """:func:`survey_drive` of one ``(drive, network, table, period)`` (a worker's task)."""
+    """:func:`survey_drive` of one ``(drive, network, table, period, keep_profiles)`` (a worker's
+    task)."""
     return survey_drive(*task)
 
 
 def survey(
-    manifest, network, table, period="month", scheduler="processes", workers=1, address=None
+    manifest,
+    network,
+    table,
+    period="month",
+    scheduler="processes",
+    workers=1,
+    address=None,
+    keep_profiles=False,
 ):
     """Survey a network from many drives: every drive's passes and record.
 
@@ -250,6 +303,8 @@ def survey(
         Local worker processes.
     address : str or dask.distributed.Client, optional
         Dask scheduler (``scheduler="dask"``).
+    keep_profiles : bool
+        Also return every drive's pass profiles (:func:`survey_drive`).
 
     Returns
     -------
@@ -257,14 +312,21 @@ def survey(
         One row per drive: its record (:class:`DriveSurvey`), in the manifest's order.
     passes : pandas.DataFrame
         Every drive's passes, as :func:`roadss.network.store.add_passes` takes them.
+    profiles : list of PassProfile
+        With ``keep_profiles`` only: every drive's pass profiles, in the manifest's order.
     """
-    tasks = [(row._asdict(), network, table, period) for row in manifest.itertuples(index=False)]
+    tasks = [
+        (row._asdict(), network, table, period, keep_profiles)
+        for row in manifest.itertuples(index=False)
+    ]
     results = {
         r.record["drive"]: r for r in run_tasks(_survey_task, tasks, scheduler, workers, address)
     }
     ordered = [results[d] for d in manifest["drive"]]  # workers finish in any order
     passes = pd.concat([r.passes for r in ordered], ignore_index=True)
     drives = pd.DataFrame([r.record for r in ordered])
+    if keep_profiles:
+        return drives, passes, [p for r in ordered for p in r.profiles]
     return drives, passes
 
 

@@ -1,0 +1,213 @@
+"""The tyre: its footprint and its lift-off, simulated and estimated.
+
+Footprint. The paper's full car with contact length L in every tyre (the vehicle file's
+``tyre_contact_front``, ``tyre_contact_rear``: each wheel feels the road averaged over L,
+:mod:`roadss.road.footprint`), linear tyres, simulated by
+:func:`roadss.simulation.drives.simulate_drive` (2 kHz inside, 500 Hz, 60 s, SNR 20 dB, 20 m/s)
+on classes C and E, L = 0.1, 0.2, 0.3 m; estimated by
+:func:`roadss.workflows.pipeline.estimate_road` (RTS smoother, nothing identified) with the car
+
+- ``declared``: its contact lengths in the vehicle file (the footprint undone);
+- ``not declared``: the paper's car, a point contact;
+- ``baseline``: the point-contact car on its own drive (same road and noise).
+
+Per row: band MAC per wheel over 1-50 m wavelengths, the IRI error [%] of each front track as
+the estimate reports it against the true road's, and what the footprint does to the true road's
+own IRI (``iri_felt_pct``: the IRI of the road the front left tyre felt against the road's).
+
+Lift-off. The same car with L = 0.2 m and unilateral tyres (``lift_off=True``), on classes A-D
+at 10 and 25 m/s and class E at 30 m/s, the paper's car and randomised cars (every mass, spring,
+damper and tyre rate times a factor in 0.8-1.25, a seed per car); estimated as above with the
+car declared. Per drive and wheel: the share of the samples the wheel was off the road (the
+simulation's tyre force zero), the share the estimate flags, the flagged share of the lifted
+samples (recall) and of the samples on the road (false alarms), the same per second (a second
+with a lift: any lifted sample in it), and the IRI error of the front tracks' 100 m segments
+with and without a lift.
+
+    python examples/studies/tyre.py [seeds] [footprint.csv] [lift_off.csv]
+"""
+
+import csv
+import dataclasses
+import sys
+import warnings
+
+import numpy as np
+
+from roadss.core.files import atomic_path
+from roadss.core.metrics import band_limit, mac
+from roadss.core.threads import one_blas_thread
+from roadss.core.validation import DataWarning
+from roadss.road.footprint import footprint_average
+from roadss.road.roughness import iri
+from roadss.simulation.drives import simulate_drive
+from roadss.vehicle.files import vehicle_template
+from roadss.workflows.pipeline import estimate_road
+
+FS, DURATION, SNR = 500.0, 60.0, 20.0
+WHEELS = ("fl", "fr", "rl", "rr")
+SCALED = ("ms", "ix", "iy", "mu_front", "mu_rear", "kt_front", "kt_rear")
+
+
+def with_contact(car, length):
+    """The car with contact length ``length`` [m] in every tyre."""
+    values = {**car.values, "tyre_contact_front": length, "tyre_contact_rear": length}
+    return dataclasses.replace(car, values=values)
+
+
+def random_car(seed):
+    """The paper's car with every mass, spring, damper and tyre rate times a factor in
+    0.8-1.25 (log-uniform), drawn from ``seed``."""
+    car = vehicle_template("full")
+    rng = np.random.default_rng(seed)
+    keys = SCALED + ("ks_front", "ks_rear", "cs_front", "cs_rear")
+    values = dict(car.values)
+    for key in keys:
+        factor = float(np.exp(rng.uniform(np.log(0.8), np.log(1.25))))
+        value = values[key]
+        values[key] = value * factor if key in SCALED else type(value)(value.rate * factor)
+    return dataclasses.replace(car, values=values)
+
+
+def estimate(drive, car, speed):
+    """The pipeline's estimate of ``drive`` with ``car`` declared (its warnings kept quiet)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        return estimate_road(drive.sensors, speed=speed, vehicle=car, identify="none")
+
+
+def scores(drive, result, speed):
+    """Band MAC per wheel and the front tracks' IRI errors [%]."""
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    roads = result.roads
+    macs = mac(band_limit(truth, FS, speed), band_limit(roads, FS, speed))
+    dx = speed / FS
+    errors = [
+        100.0 * (result.iri[f"road_{w}"] / iri(truth[i], dx).iri - 1.0)
+        for i, w in enumerate(("fl", "fr"))
+    ]
+    return macs, errors
+
+
+def footprint_rows(seed):
+    """The footprint study's rows of one seed."""
+    out, speed = [], 20.0
+    plain = vehicle_template("full")
+    for road_class in ("C", "E"):
+        base = simulate_drive(
+            plain, road_class, seed, speed=speed, duration=DURATION, fs=FS, snr_db=SNR
+        )
+        for length in (0.1, 0.2, 0.3):
+            car = with_contact(plain, length)
+            drive = simulate_drive(
+                car, road_class, seed, speed=speed, duration=DURATION, fs=FS, snr_db=SNR
+            )
+            dx = speed / FS
+            felt = footprint_average(drive.roads[0], dx, length)
+            felt_pct = 100.0 * (iri(felt, dx).iri / iri(drive.roads[0], dx).iri - 1.0)
+            for how, (d, told) in {
+                "declared": (drive, car),
+                "not declared": (drive, plain),
+                "baseline": (base, plain),
+            }.items():
+                macs, errors = scores(d, estimate(d, told, speed), speed)
+                row = {
+                    "road_class": road_class,
+                    "contact_m": length,
+                    "seed": seed,
+                    "footprint": how,
+                    **{f"band_mac_{w}": round(float(m), 5) for w, m in zip(WHEELS, macs)},
+                    "band_mac_worst": round(float(np.min(macs)), 5),
+                    "iri_error_fl_pct": round(errors[0], 2),
+                    "iri_error_fr_pct": round(errors[1], 2),
+                    "iri_felt_pct": round(felt_pct, 2),
+                }
+                out.append(row)
+                print(row, flush=True)
+    return out
+
+
+def per_second(flags, n_per_second):
+    """Whether each whole second holds a True sample, per row."""
+    n = flags.shape[1] // n_per_second
+    return flags[:, : n * n_per_second].reshape(flags.shape[0], n, n_per_second).any(axis=2)
+
+
+def lift_off_rows(seed):
+    """The lift-off study's rows of one seed: the paper's car and a randomised one."""
+    out = []
+    cases = [(c, v) for c in "ABCD" for v in (10.0, 25.0)] + [("E", 30.0)]
+    for car_name, car in (("paper", vehicle_template("full")), ("random", random_car(seed))):
+        car = with_contact(car, 0.2)
+        for road_class, speed in cases:
+            drive = simulate_drive(
+                car,
+                road_class,
+                seed,
+                speed=speed,
+                duration=DURATION,
+                fs=FS,
+                snr_db=SNR,
+                lift_off=True,
+            )
+            result = estimate(drive, car, speed)
+            lifted, flagged = drive.tyre_forces <= 0.0, result.lifted
+            sec_lifted = per_second(lifted, int(FS))
+            sec_flagged = per_second(flagged, int(FS))
+            dx = speed / FS
+            truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+            seg_with, seg_without = [], []
+            for i, w in enumerate(("fl", "fr")):
+                true_segments = iri(truth[i], dx, 100.0).segments
+                for est_seg, true_seg in zip(result.iri_segments[f"road_{w}"], true_segments):
+                    error = 100.0 * (est_seg["iri"] / true_seg["iri"] - 1.0)
+                    x = np.arange(truth.shape[1]) * dx
+                    inside = (x >= true_seg["start"]) & (x <= true_seg["end"])
+                    (seg_with if lifted[i, inside].any() else seg_without).append(error)
+
+            def share(a, where):
+                return round(float(a[where].mean()), 5) if where.any() else ""
+
+            row = {
+                "car": car_name,
+                "road_class": road_class,
+                "speed": speed,
+                "seed": seed,
+                "lifted": round(float(lifted.mean()), 5),
+                "flagged": round(float(flagged.mean()), 5),
+                "recall": share(flagged, lifted),
+                "false_alarms": share(flagged, ~lifted),
+                "seconds_lifted": round(float(sec_lifted.mean()), 4),
+                "second_recall": share(sec_flagged, sec_lifted),
+                "second_false_alarms": share(sec_flagged, ~sec_lifted),
+                "segments_with_lift": len(seg_with),
+                "iri_error_with_lift_pct": round(float(np.mean(seg_with)), 2) if seg_with else "",
+                "iri_error_without_lift_pct": (
+                    round(float(np.mean(seg_without)), 2) if seg_without else ""
+                ),
+                "iri_abs_error_without_lift_pct": (
+                    round(float(np.mean(np.abs(seg_without))), 2) if seg_without else ""
+                ),
+            }
+            out.append(row)
+            print(row, flush=True)
+    return out
+
+
+def write(path, table):
+    """Write ``table`` (a list of dicts) to ``path`` as CSV, atomically."""
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(table[0]))
+        writer.writeheader()
+        writer.writerows(table)
+
+
+def main(seeds=3, footprint="docs/tyre/footprint.csv", lift_off="docs/tyre/lift_off.csv"):
+    """Run ``seeds`` seeds of both studies and write their tables."""
+    with one_blas_thread():
+        write(footprint, [row for seed in range(1, seeds + 1) for row in footprint_rows(seed)])
+        write(lift_off, [row for seed in range(1, seeds + 1) for row in lift_off_rows(seed)])
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3, *sys.argv[2:4])

@@ -1,0 +1,310 @@
+"""Profile fusion on synthetic lanes with known shifts, stretches and noise.
+
+A lane's true tracks are ISO 8608 class C profiles; a pass reads them at its own chainage
+``s = c + shift + stretch * c`` (so its error at c is ``shift + stretch * c``) and adds noise
+of the road's own spectral shape (an independent ISO profile, band-passed to 1-50 m and scaled),
+the estimate's error as it looks in that band.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from roadss.network.fleet import simulate_fleet
+from roadss.network.fusion import (
+    PassProfile,
+    align_passes,
+    fuse_lanes,
+    fuse_passes,
+    pass_profiles,
+    write_fused,
+)
+from roadss.road import class_gd_n0, generate_spectral, read_profile
+
+DX = 0.05
+LENGTH = 300.0
+_FINE = 0.01  # [m], the truth's grid (a pass interpolates it)
+
+
+def _run(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
+    )
+
+
+def _band(x, dx=DX):
+    sos = signal.butter(2, [1 / 50, 1 / 1], btype="bandpass", fs=1 / dx, output="sos")
+    return signal.sosfiltfilt(sos, x, axis=-1)
+
+
+def _lane(seed):
+    """The true tracks on a fine grid, 40 m beyond the lane at both ends, wavelengths of 0.5 m
+    and longer (what a pass's grid of 5 cm holds without aliasing)."""
+    rng = np.random.default_rng(seed)
+    tracks = [
+        generate_spectral(class_gd_n0("C"), LENGTH + 80.0, _FINE, rng, band=(0.011, 2.0)).elevation
+        for _ in range(2)
+    ]
+    return np.arange(tracks[0].size) * _FINE - 40.0, np.vstack(tracks)
+
+
+def _pass(lane, shift, stretch, noise, rng, name, lo=0.0, hi=LENGTH):
+    """A pass over ``lo..hi`` of its own chainage, its error ``shift + stretch c``, and noise of
+    rms ``noise`` [m] in the 1-50 m band."""
+    x, z = lane
+    first, last = int(np.ceil(lo / DX)), int(np.floor(hi / DX))
+    s = np.arange(first, last + 1) * DX
+    c = (s - shift) / (1.0 + stretch)
+    tracks = np.vstack([np.interp(c, x, row) for row in z])
+    if noise > 0:
+        e = _band(
+            np.vstack([generate_spectral(1.0, s[-1] - s[0], DX, rng).elevation for _ in "lr"])
+        )
+        tracks = tracks + noise * e[:, : s.size] / np.std(e)
+    return PassProfile("r7", 1, first, DX, tracks, s / 15.0, drive=name)
+
+
+def _truth_on(lane, fused, shift=0.0):
+    """The true tracks where the fused profile places them: its chainage less the passes'
+    mean shift (the fused profile sits where the passes' chainage puts it on average)."""
+    x, z = lane
+    return np.vstack([np.interp(fused.chainage - shift, x, row) for row in z])
+
+
+def _rows(lane):
+    """``(x, row)`` of each true track, as :func:`numpy.interp` takes them."""
+    x, z = lane
+    return [(x, row) for row in z]
+
+
+def _band_rms(a, b):
+    """rms of a - b in the 1-50 m band over the points both have [m]."""
+    ok = np.all(np.isfinite(a) & np.isfinite(b), axis=0)
+    return float(np.sqrt(np.mean(_band(a[:, ok] - b[:, ok]) ** 2)))
+
+
+def _signal_rms(lane):
+    return float(np.std(_band(lane[1], _FINE)))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_alignment_recovers_known_shifts_to_a_fraction_of_a_sample(seed):
+    lane = _lane(seed)
+    rng = np.random.default_rng(100 + seed)
+    shifts = rng.uniform(-20.0, 20.0, 5)  # within max_shift = 25 m
+    noise = 0.2 * _signal_rms(lane)
+    passes = [_pass(lane, e, 0.0, noise, rng, f"p{k}") for k, e in enumerate(shifts)]
+    found = align_passes(passes, spacing=None)
+    assert found["aligned"].all()
+    # the gauge: shifts have mean 0 (the GPS unbiased over passes), so compare deviations
+    error = (found["shift"] - found["shift"].mean()) - (shifts - shifts.mean())
+    # a fraction of a sample: a quarter of dx
+    assert np.max(np.abs(error)) < 0.25 * DX, error.to_numpy()
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_alignment_follows_a_stretch(seed):
+    lane = _lane(seed)
+    rng = np.random.default_rng(200 + seed)
+    shifts, stretches = rng.uniform(-5.0, 5.0, 5), rng.uniform(-0.005, 0.005, 5)
+    noise = 0.2 * _signal_rms(lane)
+    passes = [
+        _pass(lane, e, s, noise, rng, f"p{k}") for k, (e, s) in enumerate(zip(shifts, stretches))
+    ]
+    found = align_passes(passes)
+    c = np.linspace(10.0, LENGTH - 10.0, 15)
+    got = np.vstack([np.interp(c, k, e) for k, e in zip(found["knots"], found["shifts"])])
+    # pass k reads chainage c where its own says (1 + stretch) c + shift: its error there
+    true = shifts[:, None] + stretches[:, None] * c
+    error = (got - got.mean(axis=0)) - (true - true.mean(axis=0))
+    # the stretch over 300 m moves the ends by up to 1.5 m: followed to within a sample
+    assert np.max(np.abs(error)) < DX, error
+    # one shift per pass: a pass is either left unaligned (its correlation with the others
+    # falls below the threshold) or its ends stay off by more than five samples
+    fixed = align_passes(passes, spacing=None)
+    off = fixed["shift"].to_numpy()[:, None]
+    worst = np.nanmax(np.abs((off - np.nanmean(off)) - (true - true.mean(axis=0))))
+    assert not fixed["aligned"].all() or worst > 5 * DX
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_fusing_n_passes_reduces_the_error_as_one_over_sqrt_n(seed):
+    lane = _lane(seed)
+    rng = np.random.default_rng(300 + seed)
+    noise = 0.2 * _signal_rms(lane)
+    shifts = rng.uniform(-4, 4, 16)
+    passes = [_pass(lane, e, 0.0, noise, rng, f"p{k}") for k, e in enumerate(shifts)]
+    # each pass's own error: its tracks against the truth where it read it
+    own = [
+        _band_rms(p.tracks, np.vstack([np.interp(p.chainage - e, *_row) for _row in _rows(lane)]))
+        for p, e in zip(passes, shifts)
+    ]
+    for n in (1, 4, 16):
+        fused = fuse_passes(passes[:n])
+        error = _band_rms(fused.tracks, _truth_on(lane, fused, shifts[:n].mean()))
+        # the mean of n independent errors of rms sigma_k has rms sqrt(sum sigma_k^2) / n;
+        # allowed 25 % above it for the weights' and the alignment's own errors, and 10 % below
+        # for the finite record (about 1200 independent values in the band over both tracks:
+        # a few per cent of scatter in an rms)
+        expected = np.sqrt(np.sum(np.square(own[:n]))) / n
+        assert 0.9 * expected < error < 1.25 * expected, (n, error / expected)
+        assert np.all(fused.n_passes[200:-200] == n)  # 10 m in from the ends: all passes
+
+
+@pytest.mark.parametrize("seed", [7, 8])
+def test_one_bad_pass_does_not_spoil_the_fused_profile(seed):
+    lane = _lane(seed)
+    other = _lane(seed + 50)  # a pass of another road, told to be of this one
+    rng = np.random.default_rng(400 + seed)
+    noise = 0.2 * _signal_rms(lane)
+    shifts = rng.uniform(-4, 4, 6)
+    good = [_pass(lane, e, 0.0, noise, rng, f"p{k}") for k, e in enumerate(shifts)]
+    wrong_road = _pass(other, 0.0, 0.0, noise, rng, "wrong road")
+    loud = _pass(lane, 1.0, 0.0, 8 * noise, rng, "loud")  # a car described wrongly
+    alone = fuse_passes(good)
+    reference = _band_rms(alone.tracks, _truth_on(lane, alone, shifts.mean()))
+    for bad in (wrong_road, loud):
+        fused = fuse_passes(good[:3] + [bad] + good[3:])
+        row = fused.alignment.set_index("drive").loc[bad.drive]
+        assert not row["used"] and row["reason"] in ("unaligned", "outlier")
+        # without the bad pass the result is that of the good ones (equal to rounding)
+        error = _band_rms(fused.tracks, _truth_on(lane, fused, shifts.mean()))
+        assert error < 1.05 * reference, (bad.drive, error / reference)
+
+
+def test_a_pass_covering_part_of_the_lane_leaves_no_step():
+    lane = _lane(9)
+    rng = np.random.default_rng(9)
+    noise = 0.2 * _signal_rms(lane)
+    whole = [_pass(lane, e, 0.0, noise, rng, f"p{k}") for k, e in enumerate((1.0, -2.0, 0.5))]
+    part = _pass(lane, 0.0, 0.0, noise, rng, "part", lo=100.0, hi=200.0)
+    level = 0.05  # [m]: the estimate's level over its own drive is not the others'
+    part = PassProfile(part.road_id, 1, part.first, DX, part.tracks + level, part.time, "part")
+    fused = fuse_passes(whole + [part])
+    assert set(np.unique(fused.n_passes[200:-200])) == {3, 4}
+    without = fuse_passes(whole)
+    lo = max(fused.first, without.first)
+    hi = min(fused.first + fused.tracks.shape[1], without.first + without.tracks.shape[1])
+    change = (
+        fused.tracks[:, lo - fused.first : hi - fused.first]
+        - without.tracks[:, lo - without.first : hi - without.first]
+    )
+    # as placed, the pass would lift the mean by level / 4 where it starts and ends; levelled,
+    # what is left is its noise's share, a fifth of that step or less
+    assert np.abs(np.diff(change, axis=1)).max() < 0.2 * level / 4
+
+
+def test_the_erd_written_reads_back(tmp_path):
+    lane = _lane(10)
+    rng = np.random.default_rng(10)
+    passes = [_pass(lane, e, 0.0, 0.001, rng, f"p{k}") for k, e in enumerate((1.0, -1.0, 2.0))]
+    passes = [
+        PassProfile(p.road_id, -1, p.first, DX, p.tracks, p.time, p.drive, period="2026-01")
+        for p in passes
+    ]
+    fused = fuse_lanes(passes)[0]
+    erd, info = write_fused(fused, tmp_path)
+    assert erd == tmp_path / "2026-01" / "r7_rev.erd"
+    profile = read_profile(erd)
+    assert profile.names == ("left", "right")
+    np.testing.assert_allclose(profile.distance, (np.arange(fused.tracks.shape[1])) * DX)
+    # 10 significant digits written: equal to 1e-9 of the values' scale
+    scale = np.abs(fused.tracks).max()
+    for name, row in zip(profile.names, fused.tracks):
+        np.testing.assert_allclose(profile.track(name), row, rtol=0, atol=1e-9 * scale)
+    summary = json.loads(info.read_text())
+    assert summary["first_chainage"] == pytest.approx(fused.chainage[0])
+    assert summary["passes_used"] == 3 and len(summary["passes"]) == 3
+    row = summary["passes"][0]
+    assert {"drive", "shift", "knots", "shifts", "weight", "used", "reason"} <= set(row)
+    assert len(row["knots"]) == len(row["shifts"]) >= 2
+
+
+def test_pass_profiles_cut_a_drive_into_lanes_on_the_chainage_grid():
+    # a drive along road 0 (chainage 0 -> 120 m), then against road 1 (90 -> 10 m)
+    t = np.arange(0.0, 20.0, 0.01)
+    speed = np.full(t.size, 10.0)
+    along = speed * t
+    road = np.where(along < 120.0, 0, 1)
+    direction = np.where(road == 0, 1, -1)
+    chainage = np.where(road == 0, along, 90.0 - (along - 120.0))
+    road[chainage < 10.0] = -1  # off the network
+    tracks = np.vstack([np.sin(chainage / 7.0), np.cos(chainage / 5.0)])
+    out = pass_profiles(road, direction, chainage, t, tracks, speed, ["a", "b"], drive="d")
+    assert [(p.road_id, p.direction) for p in out] == [("a", 1), ("b", -1)]
+    for p in out:
+        c = p.chainage
+        np.testing.assert_allclose(c, np.round(c / DX) * DX, atol=1e-9)  # on the grid k dx
+        # linear interpolation of a sine sampled every 10 cm: within (0.1 m)^2 / 8 / 5^2
+        np.testing.assert_allclose(p.tracks[0], np.sin(c / 7.0), atol=2e-3)
+        np.testing.assert_allclose(p.tracks[1], np.cos(c / 5.0), atol=2e-3)
+        assert p.drive == "d"
+    assert out[1].chainage[0] >= 10.0 and out[1].chainage[-1] <= 90.0
+
+
+def test_bad_input_names_the_argument():
+    lane = _lane(11)
+    rng = np.random.default_rng(11)
+    p = _pass(lane, 0.0, 0.0, 0.001, rng, "p")
+    other_lane = PassProfile("r8", 1, p.first, DX, p.tracks, p.time)
+    with pytest.raises(ValueError, match="passes: expected at least one"):
+        fuse_passes([])
+    with pytest.raises(ValueError, match="passes: expected passes of one road and direction"):
+        fuse_passes([p, other_lane])
+    with pytest.raises(TypeError, match="passes: expected PassProfile"):
+        align_passes([p, p.tracks])
+    with pytest.raises(ValueError, match="max_shift"):
+        align_passes([p, p], max_shift=-1.0)
+    with pytest.raises(ValueError, match="band_m"):
+        align_passes([p, p], band_m=(50.0, 1.0))
+    with pytest.raises(ValueError, match="iterations"):
+        align_passes([p, p], iterations=0)
+    with pytest.raises(ValueError, match="min_passes"):
+        fuse_lanes([p], min_passes=0)
+    bad = PassProfile("r7", 1, 0, DX, np.full((2, 10), np.nan), np.zeros(10))
+    with pytest.raises(ValueError, match="non-finite"):
+        fuse_passes([bad])
+    with pytest.raises(ValueError, match="tracks: expected shape"):
+        pass_profiles([0], [1], [0.0], [0.0], np.zeros((3, 1)), [10.0], ["a"])
+    with pytest.raises(TypeError, match="fused"):
+        write_fused(p, "/tmp")
+
+
+def test_map_fuse_writes_an_erd_per_lane(tmp_path):
+    fleet = tmp_path / "fleet"
+    simulate_fleet(
+        fleet, km=1.0, n_vehicles=1, n_drives=2, n_periods=1, random_state=4, route_km=(0.6, 0.8)
+    )
+    out = tmp_path / "fused"
+    res = _run(
+        "map",
+        "fuse",
+        str(fleet / "manifest.csv"),
+        "--network",
+        str(fleet / "network.gpkg"),
+        "--out",
+        str(out),
+    )
+    assert res.returncode == 0, res.stderr
+    assert "lanes fused from" in res.stdout
+    erds = sorted(out.glob("2026-01/*.erd"))
+    assert erds and len(erds) == len(list(out.glob("2026-01/*.json")))
+    for erd in erds:
+        profile = read_profile(erd)
+        assert profile.names == ("left", "right") and np.all(np.isfinite(profile.track("left")))
+        summary = json.loads(erd.with_suffix(".json").read_text())
+        assert summary["passes_used"] >= 1 and summary["dx"] == DX
+    res = _run(
+        "map",
+        "fuse",
+        str(tmp_path / "none.csv"),
+        "--network",
+        str(fleet / "network.gpkg"),
+        "--out",
+        str(out),
+    )
+    assert res.returncode == 2 and "manifest" in res.stderr and "Traceback" not in res.stderr
