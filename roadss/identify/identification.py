@@ -162,8 +162,11 @@ def identify_vehicle(
         return _identify(observations, *args, theta, *options)
     check_positive("nonlinear_rounds", nonlinear_rounds)
     car, gd, ratio_se, start = vehicle, gd0, {}, dict(ratio)
-    # the nonlinear car's road smoother with its defaults, at the round's car and road level
-    smoother = RoadSmoother(model, n_low=n_low)
+    # the nonlinear car's road smoother at the round's car and road level; without the
+    # wheelbase preview, which refines the final roads only: a round needs the car's states and
+    # the measurements its linearised model explains (at a varying speed the preview is most of
+    # a round's time)
+    smoother = RoadSmoother(model, n_low=n_low, preview=False)
     record = smoother.record(observations, speed, noise_floor_rel)
     # friction linearised at the drive's own deflection rates, not a file's nominal rate
     vehicle = car = smoother.equivalent_car(vehicle, record.detrended, record.names, record.fs)
