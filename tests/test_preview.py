@@ -241,3 +241,23 @@ def test_per_bin_solve_is_lapacks():
         b = rng.standard_normal((50, k)) + 1j * rng.standard_normal((50, k))
         ref = np.linalg.solve(A, b[:, :, None])[:, :, 0]
         np.testing.assert_allclose(_solve_per_bin(A, b), ref, rtol=1e-10, atol=1e-12)
+
+
+def test_the_delay_factor_is_the_mean_of_the_delays_phasors():
+    """Closed forms: one delay d gives its own phasor, delays d1 and d2 in equal shares the mean
+    of their phasors, within the binning's phase error (bins a quarter sample wide: |theta| / 8
+    at most) and the linear interpolation's between the 2048 frequencies it is computed at
+    ((step d_max)^2 / 8, step the frequencies' spacing)."""
+    from roadss.filter.preview import _delay_factor
+
+    theta = np.linspace(0.0, np.pi, 501)
+    step = np.pi / 2047
+
+    def interpolation(d_max):
+        return (step * d_max) ** 2 / 8
+
+    one = _delay_factor(np.full(300, 41.3), theta)
+    assert np.all(np.abs(one - np.exp(-1j * 41.3 * theta)) <= interpolation(41.3) + 1e-12)
+    mixed = _delay_factor(np.r_[np.full(200, 30.0), np.full(200, 45.0)], theta)
+    want = 0.5 * (np.exp(-30j * theta) + np.exp(-45j * theta))
+    assert np.all(np.abs(mixed - want) <= theta / 8 + interpolation(45.0) + 1e-12)
