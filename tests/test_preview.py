@@ -261,3 +261,54 @@ def test_the_delay_factor_is_the_mean_of_the_delays_phasors():
     mixed = _delay_factor(np.r_[np.full(200, 30.0), np.full(200, 45.0)], theta)
     want = 0.5 * (np.exp(-30j * theta) + np.exp(-45j * theta))
     assert np.all(np.abs(mixed - want) <= theta / 8 + interpolation(45.0) + 1e-12)
+
+
+def test_moving_pieces_are_the_stretches_at_half_the_median_speed():
+    from roadss.filter.preview import moving_pieces
+
+    fs = 10.0
+    assert moving_pieces(np.full(300, 12.0), fs) == [slice(0, 300)]
+    v = np.r_[np.full(200, 20.0), np.full(50, 0.0), np.full(150, 18.0), np.full(30, 2.0)]
+    v = np.r_[v, np.full(80, 15.0)]  # the last stretch, 8 s, is too short
+    assert np.median(v) == 18.0
+    assert moving_pieces(v, fs) == [slice(0, 200), slice(250, 400)]
+    assert moving_pieces(v, fs, min_duration=8.0)[-1] == slice(430, 510)
+
+
+def stop_and_go_drive(seed, duration=120.0):
+    """The paper's car between 2 and 22 m/s on class C, stopping twice to a crawl of 0.5 m/s
+    (20 dB): the speed, the wheel excitation and the full-car observations."""
+    from roadss import full_car
+    from roadss.io.sensors import SensorData
+    from roadss.road import paper_excitation
+    from roadss.simulation.linear import simulate
+
+    t = np.arange(int(duration * FS) + 1) / FS
+    v = np.maximum(12.0 + 10.0 * np.cos(4 * np.pi * t / duration), 0.5)
+    exc = paper_excitation("C", speed=v, fs=FS, random_state=seed)
+    sensors = SensorData.from_simulation(simulate(full_car(), exc.time, exc.inputs), speed=v)
+    return v, exc, observation_set(sensors.with_noise(20.0, random_state=seed + 1), "full")
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_stop_and_go_previews_each_stretch_between_the_stops(seed):
+    """Between the stops each stretch is previewed on its own; at a crawl the roads are the
+    exact smoother's, to rounding. Regression guard: on the samples at 8 m/s or more, band MAC
+    0.9913-0.9974 without the preview and 0.9932-0.9987 with it (gains 0.0006-0.0019 per wheel,
+    the whole record solved at once gave the same in four times the time): each wheel must gain
+    0.0003."""
+    from roadss.filter.preview import moving_pieces
+
+    v, exc, obs = stop_and_go_drive(seed)
+    plain = KalmanRoadEstimator("full", preview=False).fit(obs, v)
+    ahead = KalmanRoadEstimator("full").fit(obs, v)
+    moving = v >= 8.0
+    before = band_macs(plain.road_[:, moving], exc.inputs[:, moving], speed=v.mean())
+    after = band_macs(ahead.road_[:, moving], exc.inputs[:, moving], speed=v.mean())
+    assert np.all(after > before + 0.0003), (before, after)
+    pieces = moving_pieces(v, FS)
+    assert len(pieces) == 3  # two stops
+    crawl = np.flatnonzero(v <= 1.0)
+    np.testing.assert_allclose(
+        ahead.road_[:, crawl], plain.road_[:, crawl], rtol=0, atol=1e-9 * np.ptp(plain.road_)
+    )

@@ -37,6 +37,7 @@ __all__ = [
     "band_difference",
     "blend_ends",
     "end_weight",
+    "moving_pieces",
     "preview_roads",
     "preview_roads_varying",
     "preview_transfer",
@@ -281,7 +282,8 @@ def preview_roads_varying(
     are solved by conjugate gradients, preconditioned by the constant-speed smoother at the
     mean speed (:func:`preview_roads`'s equations) with the delay's factor averaged over the
     drive (``_delay_factor``), which makes a few iterations enough while the speed stays
-    within about half of its mean either way (in stop-and-go driving they reach ``max_iter``).
+    within about half of its mean either way (stop-and-go drives are solved between their
+    stops: :func:`moving_pieces`).
 
     Parameters
     ----------
@@ -396,6 +398,40 @@ def preview_roads_varying(
     out[front] = u[:, lead:]
     out[rear] = (D @ u.T).T
     return out
+
+
+def moving_pieces(speed, fs: float, min_duration: float = 10.0) -> list:
+    """The stretches of a drive that the varying-speed preview solves, one by one.
+
+    They are the stretches at half the median speed or faster, for ``min_duration`` seconds or
+    more. In stop-and-go driving the speed spans tens of times its lowest, and the conjugate gradients,
+    preconditioned at one speed, reach their most iterations unconverged (a fleet's drive of
+    0.5-24 m/s: 100 iterations, three quarters of the drive's estimate); a preview stopped
+    early is worse than none (measured: band MAC 0.94-0.98 after 10-30 iterations, 0.995
+    without the preview). Between stops each stretch is solved on its own, at its own mean
+    speed, and blended with the exact smoother at its ends
+    (:func:`blend_ends`); the slow stretches keep the exact smoother's roads.
+
+    Parameters
+    ----------
+    speed : array_like, shape (n_time,)
+        Speed [m/s] per sample.
+    fs : float
+        Sample rate [Hz].
+    min_duration : float
+        Shortest stretch [s] (the preview's shortest record).
+
+    Returns
+    -------
+    list of slice
+        The stretches in order, as sample slices (one slice of the whole record when the car is
+        never slower than half its median speed).
+    """
+    v = np.asarray(speed, dtype=float)
+    fast = np.r_[False, v >= 0.5 * float(np.median(v)), False]
+    edges = np.flatnonzero(np.diff(fast.astype(int)))
+    runs = zip(edges[::2], edges[1::2])
+    return [slice(int(a), int(b)) for a, b in runs if (b - a) / fs >= min_duration]
 
 
 def _delay_factor(delay, theta, bin_width: float = 0.25, n_grid: int = 2048) -> np.ndarray:

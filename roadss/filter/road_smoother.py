@@ -38,6 +38,7 @@ from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import (
     PREVIEW_TRACKS,
     blend_ends,
+    moving_pieces,
     preview_roads,
     preview_roads_varying,
     preview_transfer,
@@ -293,6 +294,16 @@ class RoadSmoother:
         if preview is None:
             road = states[rows]
             level = self._road_level(road, fs, profile)
+        elif isinstance(ahead, list):  # pieces between slow stretches, each blended on its own
+            _, q, f_max = preview
+            road = states[rows].copy()
+            for piece, interior in ahead:
+                at = slice(piece.start * q, min((piece.stop - 1) * q + 1, road.shape[1]))
+                road[:, at] = blend_ends(
+                    interior, road[:, at], fs, self._preview_band(speed), factor=q, f_pass=f_max
+                )[0]
+            level = self._road_level(road, fs, profile)
+            states[rows] = road
         else:  # the class from the blend at the preview's rate
             _, q, f_max = preview
             coarse_speed = profile if np.ndim(profile) == 0 else profile[::q]
@@ -468,11 +479,30 @@ class RoadSmoother:
                 )
         else:
             coarse_speed = np.asarray(speed, dtype=float)[::q]
+            pieces = moving_pieces(coarse_speed, fs / q)
+            if not pieces:
+                return None
 
-            def solve(zq, gd, Rq):
+            def piece_roads(zq, gd, Rq, piece):
                 return preview_roads_varying(
-                    model, names, zq, fs / q, coarse_speed, gd, Rq, wheelbase, self.n_low, f_max
+                    model,
+                    names,
+                    zq[:, piece],
+                    fs / q,
+                    coarse_speed[piece],
+                    gd,
+                    Rq,
+                    wheelbase,
+                    self.n_low,
+                    f_max,
                 )
+
+            if pieces == [slice(0, coarse_speed.size)]:
+                solve = functools.partial(piece_roads, piece=pieces[0])
+            else:
+
+                def solve(zq, gd, Rq):
+                    return [(p, piece_roads(zq, gd, Rq, p)) for p in pieces]
 
         def run(zd, gd, R):
             # white noise of variance r per sample at fs has r / q per sample at fs / q
