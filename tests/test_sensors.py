@@ -125,7 +125,7 @@ def _rows(n=500, dt=0.01):
         ("decreasing", "strictly increasing"),
         ("nonuniform", "uniformly"),
         ("short", "at least 2 s"),
-        ("speed", "column 'speed' must be > 0 \\(m/s\\), got -1 at row 12"),
+        ("speed", "must be >= 0 \\(m/s; the model drives forwards\\), got -1 at row 12"),
     ],
 )
 def test_reader_rejects_bad_files(tmp_path, case, match):

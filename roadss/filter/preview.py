@@ -403,14 +403,14 @@ def preview_roads_varying(
 def moving_pieces(speed, fs: float, min_duration: float = 10.0) -> list:
     """The stretches of a drive that the varying-speed preview solves, one by one.
 
-    They are the stretches at half the median speed or faster, for ``min_duration`` seconds or
-    more. In stop-and-go driving the speed spans tens of times its lowest, and the conjugate gradients,
-    preconditioned at one speed, reach their most iterations unconverged (a fleet's drive of
-    0.5-24 m/s: 100 iterations, three quarters of the drive's estimate); a preview stopped
-    early is worse than none (measured: band MAC 0.94-0.98 after 10-30 iterations, 0.995
-    without the preview). Between stops each stretch is solved on its own, at its own mean
-    speed, and blended with the exact smoother at its ends
-    (:func:`blend_ends`); the slow stretches keep the exact smoother's roads.
+    They are the stretches at half the median speed or faster (and at 1 m/s or faster), for
+    ``min_duration`` seconds or more. In stop-and-go driving the speed spans tens of times its
+    lowest, and the conjugate gradients, preconditioned at one speed, reach their most
+    iterations unconverged (a fleet's drive of 0.5-24 m/s: 100 iterations, three quarters of
+    the drive's estimate); a preview stopped early is worse than none (measured: band MAC
+    0.94-0.98 after 10-30 iterations, 0.995 without the preview). Between stops each stretch
+    is solved on its own, at its own mean speed, and blended with the exact smoother at its
+    ends (:func:`blend_ends`); the slow stretches keep the exact smoother's roads.
 
     Parameters
     ----------
@@ -428,7 +428,7 @@ def moving_pieces(speed, fs: float, min_duration: float = 10.0) -> list:
         never slower than half its median speed).
     """
     v = np.asarray(speed, dtype=float)
-    fast = np.r_[False, v >= 0.5 * float(np.median(v)), False]
+    fast = np.r_[False, v >= max(0.5 * float(np.median(v)), 1.0), False]
     edges = np.flatnonzero(np.diff(fast.astype(int)))
     runs = zip(edges[::2], edges[1::2])
     return [slice(int(a), int(b)) for a, b in runs if (b - a) / fs >= min_duration]

@@ -7,7 +7,8 @@ acceleration, at the centre of gravity unless the vehicle file places it), ``def
 ``pitch_rate``, ``roll_rate`` [rad/s] (gyros), more body accelerometers ``body_acc_<k>`` [m/s^2]
 (``body_acc_2``, ``body_acc_fl``, ...: each where the vehicle file's ``[sensors]`` table places
 it, :mod:`roadss.vehicle.accelerometers`; a file carries values, not positions), and ``speed``
-[m/s] (> 0) when the speed varies along the drive. A car without deflection sensors may give the
+[m/s] (>= 0: a stop's 0 is read as :data:`~roadss.road.distance.STANDSTILL`) when the speed
+varies along the drive. A car without deflection sensors may give the
 four wheel accelerations instead of the four deflections (full model only).
 """
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import check_signal
-from roadss.road.distance import speed_profile
+from roadss.road.distance import speed_profile, standstill_floor
 from roadss.vehicle.accelerometers import is_body_accelerometer
 from roadss.vehicle.models import FULL_CORNERS, group_matrix
 
@@ -263,7 +264,8 @@ def read_sensor_csv(path) -> SensorData:
     Raises ``ValueError`` naming the problem for: a missing or empty file, missing columns (the
     four deflections may be left out when the four wheel accelerations are given),
     non-numeric or NaN/infinite values, non-increasing or non-uniform time, fewer than 2 s, a
-    ``speed`` that is not > 0.
+    negative ``speed`` (a car that stops reads 0, taken as
+    :data:`~roadss.road.distance.STANDSTILL`).
 
     Parameters
     ----------
@@ -362,11 +364,13 @@ def read_sensor_csv(path) -> SensorData:
     speed = None
     if SPEED_COLUMN in keep:
         speed = data[:, keep.index(SPEED_COLUMN)].copy()
-        if np.any(speed <= 0):
-            row = int(np.argmax(speed <= 0))
+        if np.any(speed < 0):
+            row = int(np.argmax(speed < 0))
             raise ValueError(
-                f"column 'speed' must be > 0 (m/s), got {float(speed[row]):g} at row {row + 2}"
+                f"column 'speed' must be >= 0 (m/s; the model drives forwards), got "
+                f"{float(speed[row]):g} at row {row + 2}"
             )
+        speed = standstill_floor(speed, "column 'speed'")[0]  # a stop reads 0
         data = np.delete(data, keep.index(SPEED_COLUMN), axis=1)
         keep.remove(SPEED_COLUMN)
     return SensorData(t, data[:, 1:].T.copy(), tuple(keep[1:]), speed)

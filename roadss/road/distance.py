@@ -6,7 +6,19 @@ import numpy as np
 
 from roadss.core.validation import check_positive, check_signal
 
-__all__ = ["speed_profile", "distance_from_speed", "to_uniform_distance", "along_distance"]
+__all__ = [
+    "STANDSTILL",
+    "speed_profile",
+    "standstill_floor",
+    "distance_from_speed",
+    "to_uniform_distance",
+    "along_distance",
+]
+
+#: Speed [m/s] under which a car stands still. A measured speed of 0 (a stop at a junction:
+#: every logger's speed channel reads it) is read at this speed, so that the distance grows
+#: strictly along the drive; a minute stood adds 6 cm.
+STANDSTILL = 0.001
 
 
 def speed_profile(speed, n_time: int) -> np.ndarray:
@@ -35,6 +47,35 @@ def speed_profile(speed, n_time: int) -> np.ndarray:
         i = int(np.argmax(v <= 0))
         raise ValueError(f"speed must be > 0 everywhere, got {float(v[i]):g} at sample {i}")
     return v
+
+
+def standstill_floor(speed, name: str = "speed") -> tuple:
+    """A measured speed with its standstill's samples at :data:`STANDSTILL`.
+
+    Parameters
+    ----------
+    speed : array_like, shape (n_time,)
+        Measured speed [m/s], >= 0 (a car that stops reads 0; a negative speed, reversing, is
+        refused: the model drives forwards).
+    name : str
+        What the speed is called in the error (a column, a channel).
+
+    Returns
+    -------
+    speed : ndarray, shape (n_time,)
+        The speed, at least :data:`STANDSTILL` [m/s].
+    still : int
+        How many samples were below it.
+    """
+    v = check_signal(name, speed, ndim=1)
+    if np.any(v < 0):
+        i = int(np.argmax(v < 0))
+        raise ValueError(
+            f"{name} must be >= 0 (m/s; the model drives forwards), got {float(v[i]):g} at "
+            f"sample {i}"
+        )
+    still = v < STANDSTILL
+    return np.where(still, STANDSTILL, v), int(np.count_nonzero(still))
 
 
 def distance_from_speed(speed, fs: float) -> np.ndarray:
