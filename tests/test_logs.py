@@ -318,3 +318,26 @@ def test_a_file_the_library_cannot_read(tmp_path, suffix):
     )  # fmt: skip
     assert res.returncode == 2 and len(res.stderr.splitlines()) == 1, res.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_a_speed_channel_that_stops_is_read_and_one_that_reverses_is_refused(tmp_path):
+    """A 10 Hz speed that brakes to 0, stands 3 s and drives off: its spline on the 500 Hz
+    grid dips below 0 beside the stop (a cubic's overshoot), which is the stop, not reversing;
+    a recorded negative speed is refused."""
+    from roadss.road.distance import STANDSTILL
+
+    channels, *_ = _sines()
+    t_gps = channels["GPS_Speed"][0]
+    kmh = np.interp(t_gps - t_gps[0], [0, 6, 8, 11, 13, 21], [50, 50, 0, 0, 50, 50])
+    channels["GPS_Speed"] = (t_gps, kmh, "km/h")
+    _write_mdf(tmp_path / "log.mf4", channels)
+    (tmp_path / "map.toml").write_text(MAP)
+    sensors, _ = read_log(tmp_path / "log.mf4", read_channel_map(tmp_path / "map.toml"))
+    stood = (sensors.time > t_gps[0] + 8.5) & (sensors.time < t_gps[0] + 10.5)
+    assert np.all(sensors.speed[stood] == STANDSTILL) and sensors.speed.min() == STANDSTILL
+    # the spline's overshoot at the kinks, above as below: within 1 % of the 50 km/h
+    assert abs(sensors.speed.max() - 50 / 3.6) <= 0.01 * 50 / 3.6
+    channels["GPS_Speed"] = (t_gps, np.where(t_gps > t_gps[0] + 9, -2.0, kmh), "km/h")
+    _write_mdf(tmp_path / "back.mf4", channels)
+    with pytest.raises(ValueError, match="channel speed must be >= 0"):
+        read_log(tmp_path / "back.mf4", read_channel_map(tmp_path / "map.toml"))

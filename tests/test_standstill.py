@@ -21,9 +21,8 @@ def band_macs(estimate, roads, speed):
 
 
 def test_a_stop_is_read_at_the_standstill_speed_and_reversing_is_refused():
-    v, still = standstill_floor([12.0, 3.0, 0.0, 0.0, 0.0005, 2.0])
+    v = standstill_floor([12.0, 3.0, 0.0, 0.0, 0.0005, 2.0])
     np.testing.assert_array_equal(v, [12.0, 3.0, STANDSTILL, STANDSTILL, STANDSTILL, 2.0])
-    assert still == 3
     assert np.all(np.diff(distance_from_speed(v, FS)) > 0)
     with pytest.raises(ValueError, match=r"channel speed must be >= 0 .* got -0.2 at sample 1"):
         standstill_floor([1.0, -0.2], "channel speed")

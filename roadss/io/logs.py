@@ -43,7 +43,7 @@ from scipy import interpolate, signal
 from roadss.core.files import read_toml
 from roadss.core.validation import check_positive
 from roadss.io.sensors import DEFL_COLUMNS, REQUIRED_COLUMNS, SPEED_COLUMN, SensorData
-from roadss.road.distance import standstill_floor
+from roadss.road.distance import STANDSTILL, standstill_floor
 from roadss.vehicle.accelerometers import is_body_accelerometer
 
 __all__ = [
@@ -509,8 +509,9 @@ def read_log(path, channels: ChannelMap = None, fs: float = None) -> tuple:
         tuple(names),
         resampled.get(SPEED_COLUMN),
     )
-    if sensors.speed is not None:  # a stop reads 0
-        speed = standstill_floor(sensors.speed, "channel speed")[0]
+    if sensors.speed is not None:  # a stop reads 0, and its spline dips below it
+        standstill_floor(data[SPEED_COLUMN][1], "channel speed")  # a recorded one: reversing
+        speed = np.maximum(sensors.speed, STANDSTILL)
         sensors = SensorData(sensors.time, sensors.signals, sensors.names, speed)
     defl = [rates[c] for c in DEFL_COLUMNS if c in rates]
     report = {

@@ -370,7 +370,7 @@ def read_sensor_csv(path) -> SensorData:
                 f"column 'speed' must be >= 0 (m/s; the model drives forwards), got "
                 f"{float(speed[row]):g} at row {row + 2}"
             )
-        speed = standstill_floor(speed, "column 'speed'")[0]  # a stop reads 0
+        speed = standstill_floor(speed, "column 'speed'")  # a stop reads 0
         data = np.delete(data, keep.index(SPEED_COLUMN), axis=1)
         keep.remove(SPEED_COLUMN)
     return SensorData(t, data[:, 1:].T.copy(), tuple(keep[1:]), speed)

@@ -49,7 +49,7 @@ def speed_profile(speed, n_time: int) -> np.ndarray:
     return v
 
 
-def standstill_floor(speed, name: str = "speed") -> tuple:
+def standstill_floor(speed, name: str = "speed") -> np.ndarray:
     """A measured speed with its standstill's samples at :data:`STANDSTILL`.
 
     Parameters
@@ -62,10 +62,8 @@ def standstill_floor(speed, name: str = "speed") -> tuple:
 
     Returns
     -------
-    speed : ndarray, shape (n_time,)
+    ndarray, shape (n_time,)
         The speed, at least :data:`STANDSTILL` [m/s].
-    still : int
-        How many samples were below it.
     """
     v = check_signal(name, speed, ndim=1)
     if np.any(v < 0):
@@ -74,8 +72,7 @@ def standstill_floor(speed, name: str = "speed") -> tuple:
             f"{name} must be >= 0 (m/s; the model drives forwards), got {float(v[i]):g} at "
             f"sample {i}"
         )
-    still = v < STANDSTILL
-    return np.where(still, STANDSTILL, v), int(np.count_nonzero(still))
+    return np.maximum(v, STANDSTILL)
 
 
 def distance_from_speed(speed, fs: float) -> np.ndarray:
