@@ -26,6 +26,8 @@ def test_a_stop_is_read_at_the_standstill_speed_and_reversing_is_refused():
     assert np.all(np.diff(distance_from_speed(v, FS)) > 0)
     with pytest.raises(ValueError, match=r"channel speed must be >= 0 .* got -0.2 at sample 1"):
         standstill_floor([1.0, -0.2], "channel speed")
+    with pytest.raises(ValueError, match="speed is 0 throughout: the car never moves"):
+        standstill_floor(np.zeros(50))
 
 
 def test_a_drive_with_stops_is_estimated_between_them(tmp_path):

@@ -56,7 +56,7 @@ def standstill_floor(speed, name: str = "speed") -> np.ndarray:
     ----------
     speed : array_like, shape (n_time,)
         Measured speed [m/s], >= 0 (a car that stops reads 0; a negative speed, reversing, is
-        refused: the model drives forwards).
+        refused: the model drives forwards; and so is a car that never moves).
     name : str
         What the speed is called in the error (a column, a channel).
 
@@ -72,6 +72,8 @@ def standstill_floor(speed, name: str = "speed") -> np.ndarray:
             f"{name} must be >= 0 (m/s; the model drives forwards), got {float(v[i]):g} at "
             f"sample {i}"
         )
+    if np.all(v < STANDSTILL):
+        raise ValueError(f"{name} is 0 throughout: the car never moves, so no road is measured")
     return np.maximum(v, STANDSTILL)
 
 
