@@ -40,8 +40,9 @@ The truth, as generated:
 The drives: a random walk over the junctions (road ends within ``JUNCTION_TOLERANCE`` of each
 other; a one-way road only along its digitisation; no U-turn but at a dead end) of a length drawn
 from ``route_km``; a cruise speed per road drawn from ``speed_range``, slowing at some junctions
-and stopping at others, with limited acceleration and braking. A stop is a creep at
-:data:`CREEP_SPEED` for a few seconds: the sensor schema needs a speed > 0. The rear axle starts at
+and stopping at others, with limited acceleration and braking. At a stop the car stands still
+for a few seconds, its speed column 0 (:data:`~roadss.road.distance.STANDSTILL`). The rear axle
+starts at
 the route's start and the front axle a wheelbase ahead; each wheel reads its track at its own
 chainage, on the road it is on. The car is simulated from rest at a rate of at least
 :data:`~roadss.simulation.drives.INTERNAL_RATE` (a whole multiple of ``fs``): a car with linear
@@ -85,7 +86,6 @@ from roadss.vehicle import full_car, vehicle_template
 from roadss.vehicle.characteristics import Bilinear, Linear
 
 __all__ = [
-    "CREEP_SPEED",
     "JUNCTION_TOLERANCE",
     "PIECE",
     "SPACINGS",
@@ -100,8 +100,6 @@ __all__ = [
 JUNCTION_TOLERANCE = 1.0
 #: Length [m] over which a section's class (and deterioration) blends into the next one's.
 TRANSITION = 10.0
-#: Speed [m/s] of a stop at a junction (the sensor schema needs a speed > 0).
-CREEP_SPEED = 0.5
 #: Run-up [s] simulated before each record and dropped.
 SETTLE = 3.0
 #: Length [m] of the pieces of the truth's IRI runs; a lane's grid ends on a whole piece.
@@ -111,7 +109,7 @@ SPACINGS = (0.25, 0.125, 0.0625, 0.03125, 0.015625)
 _ACCELERATION = 1.5  # [m/s^2], largest speed-up
 _BRAKING = 2.5  # [m/s^2], largest slow-down
 _TURN_SPEED = (4.0, 8.0)  # [m/s], speed through a junction where the car slows
-_STOP_SECONDS = (2.0, 6.0)  # [s], length of a stop's creep
+_STOP_SECONDS = (2.0, 6.0)  # [s], how long the car stands at a stop
 _SLOW, _STOP = 0.4, 0.2  # probability that the car slows, or stops, at a junction
 _TUNNEL_SECONDS = (20.0, 60.0)
 _SPREAD = 0.25  # a car's parameters within +-25 % of the paper's car
@@ -523,17 +521,20 @@ def _route(network, junctions, target, rng) -> list:
 
 
 def _speed_plan(route_lengths, settings, rng, ds=1.0):
-    """Speed [m/s] on a grid of ``ds`` metres of the route, and that grid."""
+    """Speed [m/s] on a grid of ``ds`` metres of the route, that grid, and the stops: (index on
+    the grid, where the speed is 0, and seconds stood)."""
     edges = np.concatenate([[0.0], np.cumsum(route_lengths)])
     s = np.arange(0.0, edges[-1] + ds, ds)
     piece = np.clip(np.searchsorted(edges, s, side="right") - 1, 0, len(route_lengths) - 1)
     lo, hi = settings["speed_range"]
     limit = rng.uniform(lo, hi, len(route_lengths))[piece]
+    stops = []
     for at in edges[1:-1]:
         draw = rng.random()
         if draw < _STOP:
-            creep = CREEP_SPEED * rng.uniform(*_STOP_SECONDS)
-            limit[(s >= at - creep) & (s <= at)] = CREEP_SPEED
+            i = int(round(at / ds))
+            limit[i] = 0.0
+            stops.append((i, rng.uniform(*_STOP_SECONDS)))
         elif draw < _STOP + _SLOW:
             i = int(round(at / ds))
             limit[i] = min(limit[i], rng.uniform(*_TURN_SPEED))
@@ -542,7 +543,7 @@ def _speed_plan(route_lengths, settings, rng, ds=1.0):
     v2 = np.minimum(v2, np.minimum.accumulate(v2 - 2 * _ACCELERATION * s) + 2 * _ACCELERATION * s)
     back = (v2 + 2 * _BRAKING * s)[::-1]
     v2 = np.minimum(v2, np.minimum.accumulate(back)[::-1] - 2 * _BRAKING * s)
-    return s, np.sqrt(np.maximum(v2, CREEP_SPEED**2))
+    return s, np.sqrt(np.maximum(v2, 0.0)), sorted(stops)
 
 
 def _place(route, route_lengths, lengths, distance):
@@ -574,12 +575,16 @@ def _drive(network, junctions, car, profiles, settings, rng) -> dict:
     lengths = network.lengths
     route = _route(network, junctions, rng.uniform(*settings["route_km"]) * 1000.0, rng)
     route_lengths = lengths[[r for r, _ in route]]
-    s_plan, v_plan = _speed_plan(route_lengths, settings, rng)
+    s_plan, v_plan, stops = _speed_plan(route_lengths, settings, rng)
     fs = settings["fs"]
     over = int(np.ceil(INTERNAL_RATE / fs))
     rate = fs * over
-    # time at each planned point: the speed is at least CREEP_SPEED, so 1/v is bounded
+    # time at each planned point (a stop is one point at 0, between two that move), then each
+    # stop's point twice, the second as many seconds later as the car stands there
     t_plan = np.concatenate([[0.0], np.cumsum(2.0 * np.diff(s_plan) / (v_plan[1:] + v_plan[:-1]))])
+    for i, seconds in reversed(stops):
+        t_plan = np.r_[t_plan[: i + 1], t_plan[i:] + seconds]
+        s_plan, v_plan = np.r_[s_plan[: i + 1], s_plan[i:]], np.r_[v_plan[: i + 1], v_plan[i:]]
     usable = route_lengths.sum() - wheelbase  # the front axle stops at the route's end
     t_end = float(np.interp(usable, s_plan, t_plan))
     n_int = int(np.floor(t_end * rate)) + 1
@@ -858,7 +863,7 @@ def simulate_fleet(
         "gps_cells": gps_cells,
         "tunnel_fraction": _check_fraction("tunnel_fraction", tunnel_fraction),
         "route_km": _check_pair("route_km", route_km),
-        "speed_range": _check_pair("speed_range", speed_range, low=CREEP_SPEED),
+        "speed_range": _check_pair("speed_range", speed_range),
         "track_spacing": check_positive("track_spacing", track_spacing),
         "classes": str(classes),
         "section_length": _check_pair("section_length", section_length, low=TRANSITION),
