@@ -5,8 +5,11 @@ network, three cars, twelve drives at 200 Hz with 1 Hz GPS, 20 dB). Then, timed 
 build`` runs it (each drive read, map-matched, its road estimated with its car's file, its
 segments' IRI; the passes added to a new store), once with one worker and once with two, in this
 run. Prints one JSON line: ``km`` (the drives' matched km), ``one_worker_s``, ``two_workers_s``,
-``km_per_core_minute`` (one worker; target >= 300), ``speed_up_2_workers`` (target >= 1.6) and
-``match_points_per_s`` (the matching alone, over the drives' fixes, one worker).
+``km_per_core_minute`` (one worker's wall time; target >= 300), ``one_worker_cpu_s`` and
+``km_per_cpu_minute`` (the CPU time of that run, all its threads: the estimate runs its preview
+and FFTs beside the smoother, so one worker uses more than one core),
+``speed_up_2_workers`` (target >= 1.6) and ``match_points_per_s`` (the matching alone, over the
+drives' fixes, one worker).
 """
 
 import json
@@ -23,15 +26,17 @@ from roadss.workflows.survey import read_manifest, survey
 
 
 def build(folder, fleet, workers):
-    """Survey the fleet's drives into a new store with ``workers`` processes; seconds, km."""
+    """Survey the fleet's drives into a new store with ``workers`` processes: wall seconds, CPU
+    seconds of this process (all of the work with one worker, which runs here), km."""
     manifest = read_manifest(fleet.folder / "manifest.csv")
     table = segments(fleet.network, 100.0)
     store = folder / f"network_{workers}.gpkg"
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     drives, passes = survey(manifest, fleet.network, table, "month", workers=workers)
     create_store(store, fleet.network, 100.0, "month")
     add_passes(store, drives, passes)
-    return time.perf_counter() - start, float(drives["km"].sum())
+    elapsed, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return elapsed, cpu, float(drives["km"].sum())
 
 
 def main():
@@ -45,8 +50,8 @@ def main():
         random_state=8,
         snr_db=20.0,
     )
-    one, km = build(folder, fleet, 1)
-    two, _ = build(folder, fleet, 2)
+    one, one_cpu, km = build(folder, fleet, 1)
+    two, _, _ = build(folder, fleet, 2)
     matcher, fixes, seconds = MapMatcher(fleet.network), 0, 0.0
     for file in fleet.manifest["file"]:
         track = read_gps(fleet.folder / file)
@@ -62,6 +67,8 @@ def main():
                 "one_worker_s": round(one, 2),
                 "two_workers_s": round(two, 2),
                 "km_per_core_minute": round(km / (one / 60.0), 1),
+                "one_worker_cpu_s": round(one_cpu, 2),
+                "km_per_cpu_minute": round(km / (one_cpu / 60.0), 1),
                 "speed_up_2_workers": round(one / two, 2),
                 "match_points_per_s": round(fixes / seconds),
             }
