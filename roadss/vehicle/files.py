@@ -113,8 +113,7 @@ def friction_keys(model: str) -> tuple:
     tuple of str
         E.g. ``("friction_front", "friction_rear")`` for the full car.
     """
-    cls = PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]
-    return tuple(friction_key(f.name) for f in dataclasses.fields(cls) if _kind(f.name) == "damper")
+    return _keys_of(model, "cs", friction_key)
 
 
 def contact_key(tyre: str) -> str:
@@ -148,8 +147,13 @@ def contact_keys(model: str) -> tuple:
     tuple of str
         E.g. ``("tyre_contact_front", "tyre_contact_rear")`` for the full car.
     """
+    return _keys_of(model, "kt", contact_key)
+
+
+def _keys_of(model: str, prefix: str, key_of) -> tuple:
+    """``key_of(field)`` for each of the model's parameter fields that start with ``prefix``."""
     cls = PARAM_CLASSES[check_choice("model", model, MODEL_NAMES)]
-    return tuple(contact_key(f.name) for f in dataclasses.fields(cls) if f.name.startswith("kt"))
+    return tuple(key_of(f.name) for f in dataclasses.fields(cls) if f.name.startswith(prefix))
 
 
 @dataclass(frozen=True)
