@@ -83,6 +83,13 @@ class KalmanRoadEstimator(BaseEstimator):
         (:mod:`roadss.filter.residual_response`), ``nonlinear_passes`` times.
     nonlinear_passes : int
         Passes of that correction for a nonlinear ``vehicle``.
+    correct_speed : {"auto", True, False}
+        With the preview: correct the speed by its scale from the wheelbase delay, the lag
+        between each track's front and rear roads
+        (:mod:`roadss.filter.wheelbase_scale`), when it is significant. ``"auto"`` corrects
+        when the car is described (``params`` or ``vehicle`` given): the paper's car standing
+        in for another one, even identified (``identify="all"`` leaves the lengths), reads
+        the lag percents off (:doc:`/real_cars`), so there the scale is only measured.
 
     Attributes
     ----------
@@ -116,6 +123,11 @@ class KalmanRoadEstimator(BaseEstimator):
         The final pass's innovations against their model, per channel and octave band
         (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
         says, ``model_check_.findings`` names the channel and the band.
+    speed_scale_ : WheelbaseScale or None
+        The speed's scale by the wheelbase delay
+        (:class:`~roadss.filter.wheelbase_scale.WheelbaseScale`: ``scale`` multiplies the
+        speed, ``applied`` says whether the roads are at the corrected speed; the distance of
+        ``road_``'s samples is then the corrected speed's); None without the preview.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
         out (:meth:`roadss.filter.steady_state.SteadyStateFilter.observer`): a fixed-gain
@@ -149,6 +161,7 @@ class KalmanRoadEstimator(BaseEstimator):
         params=None,
         vehicle=None,
         nonlinear_passes=4,
+        correct_speed="auto",
     ):
         self.model = model
         self.smoother = smoother
@@ -164,6 +177,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.params = params
         self.vehicle = vehicle
         self.nonlinear_passes = nonlinear_passes
+        self.correct_speed = correct_speed
 
     @property
     def model_check_(self) -> ModelCheck:
@@ -234,6 +248,9 @@ class KalmanRoadEstimator(BaseEstimator):
         else:
             gd = class_gd_n0(self.road_class)
         car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
+        check_choice("correct_speed", self.correct_speed, ("auto", True, False))
+        described = self.params is not None or self.vehicle is not None  # its wheelbase too
+        correct = described if self.correct_speed == "auto" else bool(self.correct_speed)
         smoother = RoadSmoother(
             self.model,
             self.smoother,
@@ -242,6 +259,7 @@ class KalmanRoadEstimator(BaseEstimator):
             self.class_band,
             self.backend,
             self.nonlinear_passes,
+            correct_speed=correct,
         )
         # the noise levels in a second thread, meanwhile the road level or the identification
         record = smoother.record(observations, speed, floor)
@@ -270,5 +288,6 @@ class KalmanRoadEstimator(BaseEstimator):
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
+        self.speed_scale_ = result.speed_scale
         self._model_check = functools.cache(result.model_check)
         return self

@@ -18,10 +18,16 @@ residual gives back the equivalent damping's force, so the corrected measurement
 lock as far as the passes resolve it; the smoother itself stays linear and never switches
 state, so a stick shorter than the rates' error is smeared over the ramp (the limits are
 measured in :doc:`/own_vehicle`).
+
+Before the preview, the speed's scale is measured on the smoother's roads, whose wheels are
+independent (:func:`~roadss.filter.wheelbase_scale.wheelbase_scale`: the lag between each
+track's front and rear roads); with ``correct_speed``, a significant scale re-runs the preview,
+the blend and the class fit at the corrected speed.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -46,6 +52,7 @@ from roadss.filter.preview import (
 from roadss.filter.residual_response import ResidualResponse
 from roadss.filter.road_level import band_spectrum, road_level, track_response
 from roadss.filter.steady_state import SteadyStateFilter, filterpy_filter
+from roadss.filter.wheelbase_scale import wheelbase_scale
 from roadss.road.distance import along_distance, speed_profile
 from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
 from roadss.vehicle.files import friction_key
@@ -126,6 +133,10 @@ class Smoothing:
         ``model_check()`` tests the final pass's innovations against their model
         (:func:`~roadss.filter.model_check.check_innovations`) and returns the
         :class:`~roadss.filter.model_check.ModelCheck`: computed when asked, not by the fit.
+    speed_scale : WheelbaseScale or None
+        The speed's scale by the wheelbase delay
+        (:func:`~roadss.filter.wheelbase_scale.wheelbase_scale`; ``applied`` when the preview,
+        the blend and the class fit ran at the corrected speed); None without the preview.
     """
 
     states: np.ndarray
@@ -137,6 +148,7 @@ class Smoothing:
     linear_measurements: np.ndarray
     observer: control.StateSpace
     model_check: object
+    speed_scale: object = None
 
 
 class RoadSmoother:
@@ -159,6 +171,9 @@ class RoadSmoother:
         Steady-state LTI recurrences, or filterpy's KalmanFilter and rts_smoother.
     nonlinear_passes : int
         Passes of the residual-force correction for a nonlinear car.
+    correct_speed : bool
+        Correct the speed by its scale from the wheelbase delay when significant (only right
+        for a car described: a wrong car's roads give a wrong lag).
 
     Notes
     -----
@@ -175,6 +190,7 @@ class RoadSmoother:
         class_band=ESTIMATE_BAND,
         backend="fast",
         nonlinear_passes=4,
+        correct_speed=False,
     ):
         self.model = model
         self.smoother = smoother
@@ -183,6 +199,7 @@ class RoadSmoother:
         self.class_band = class_band
         self.backend = backend
         self.nonlinear_passes = nonlinear_passes
+        self.correct_speed = correct_speed
 
     @staticmethod
     def record(observations, speed, noise_floor_rel) -> Record:
@@ -291,6 +308,15 @@ class RoadSmoother:
         if response is not None:
             states[: response.n_states] += added
         rows = aug.road_index
+        scale = None
+        if preview is not None:
+            scale = self._speed_scale(car, states[rows], fs, profile)
+            if scale is not None and scale.significant and self.correct_speed:
+                profile, speed = profile * scale.scale, speed * scale.scale
+                preview = self._preview(car, names, fs, profile, z.shape[1])
+                scale = dataclasses.replace(scale, applied=preview is not None)
+                if preview is not None:  # the preview again, on the same data, at that speed
+                    ahead = preview[0](z_fit - trends, gd=gd, R=R)
         if preview is None:
             road = states[rows]
             level = self._road_level(road, fs, profile)
@@ -318,7 +344,13 @@ class RoadSmoother:
             )
             states[rows] = road
         check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
-        return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check)
+        return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale)
+
+    def _speed_scale(self, car, road, fs, speed):
+        """The speed's scale by the lag between the front and rear ``road`` of each track."""
+        model = car.linear_model(self.model)
+        tracks = PREVIEW_TRACKS[self.model]
+        return wheelbase_scale(road, model.input_names, fs, speed, model.params.wheelbase, tracks)
 
     def equivalent_car(self, car, detrended, names, fs):
         """The car with each damper's friction linearised at the drive's rms deflection rate.

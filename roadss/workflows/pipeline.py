@@ -143,6 +143,10 @@ class RoadEstimate:
     lift_off : dict or None
         Per road, ``{"fraction", "seconds"}``: the share of the samples and the seconds its
         wheel was off the road.
+    speed_scale : dict or None
+        The Kalman methods with the preview: the speed's scale by the wheelbase delay
+        (:meth:`roadss.filter.wheelbase_scale.WheelbaseScale.to_dict`); when ``applied``, the
+        speed, the distance and every IRI are the corrected speed's.
     """
 
     time: np.ndarray
@@ -167,6 +171,7 @@ class RoadEstimate:
     model_check: dict = None
     lifted: np.ndarray = None
     lift_off: dict = None
+    speed_scale: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -184,7 +189,8 @@ class RoadEstimate:
             ``model_check`` (the Kalman methods: whether the model explains the data), and
             ``lift_off`` (the Kalman methods on the full model: per road the fraction and
             seconds its wheel was off the road; each segment of ``iri_segments`` then carries
-            its ``lift_off`` fraction).
+            its ``lift_off`` fraction), ``speed_scale`` (the speed's scale by the wheelbase
+            delay, and whether it was applied).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -212,6 +218,7 @@ class RoadEstimate:
             **({} if self.identified is None else {"identified": self.identified}),
             **({} if self.model_check is None else {"model_check": self.model_check}),
             **({} if self.lift_off is None else {"lift_off": self.lift_off}),
+            **({} if self.speed_scale is None else {"speed_scale": self.speed_scale}),
         }
 
     def on_distance_grid(self):
@@ -445,6 +452,12 @@ def estimate_road(
     check = getattr(estimator, "model_check_", None)
     if check is not None and not check.passed:
         warnings.warn(_misfit_message(check, estimator), DataWarning, 2)
+    scale = getattr(estimator, "speed_scale_", None)
+    if scale is not None and scale.applied:  # the roads are at the corrected speed already
+        speed = speed * scale.scale
+        warnings.warn(
+            f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}", DataWarning, 2
+        )
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     if vehicle is not None:  # the road itself, not the road the tyres felt
         roads = roads_without_footprint(roads, sensors.fs, speed, vehicle)
@@ -492,6 +505,7 @@ def estimate_road(
         model_check=None if check is None else check.to_dict(),
         lifted=None if lifted is None else lifted.lifted,
         lift_off=None if lifted is None else _lift_off_summary(lifted, sensors.fs),
+        speed_scale=None if scale is None else scale.to_dict(),
     )
 
 

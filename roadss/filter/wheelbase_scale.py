@@ -1,0 +1,177 @@
+"""The speed channel's scale by the wheelbase delay of the estimated roads (no GPS needed).
+
+The rear wheels ride the road the front wheels rode a wheelbase L earlier. A speed channel that
+reads 1 / s times the true speed (a worn tyre, another size than the one the channel was set
+for: 1-3 % is common) puts the drive's distance at 1 / s times the true one, so that on that
+distance each rear road repeats its front road L / s later. The lag d between a track's front and
+rear roads, measured on the distance the speed gives, measures the scale, s = L / d, with no
+GPS. The roads are the smoother's with independent wheels (the preview assumes the lag and
+cannot measure it).
+
+The lag is read from the slope of the cross-spectrum's phase (the classical time-delay estimate,
+Carter 1987): the rear road shifted back by the lag so far, both tracks' cross-spectra between
+front and rear (Welch, Hann windows of :data:`SEGMENT` m, half overlapping) over the wavelengths
+of :data:`BAND`, whose phase is -2 pi n e for a remaining lag e at spatial frequency n; e by
+least squares weighted by the inverse variance of each phase, (1 - g^2) / (2 K g^2) for
+coherence g^2 (its estimate's bias removed) and K segments, over the frequencies of coherence
+:data:`MIN_COHERENCE` or more; its standard deviation from the same weights; three rounds.
+
+What it needs and what can mislead it (measured in :doc:`/real_cars`):
+
+- the car described: a wrong car's inversion puts other phases on the front and rear roads,
+  and the lag is then percents off (the paper's car standing in for one within +-25 %);
+- the speed right in its shape: a constant scale is what is measured;
+- no time offset between the front and rear deflection channels: a rear channel late by dt
+  adds v dt to the lag, which at one speed reads as a scale (at 20 m/s, 1 ms reads as 0.7 %).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import signal
+
+from roadss.road.distance import distance_from_speed, speed_profile
+
+__all__ = ["BAND", "MIN_COHERENCE", "SEGMENT", "SMALLEST", "WheelbaseScale", "wheelbase_scale"]
+
+#: Wavelengths [m] whose phase is read: the band where the roads are estimated best (the body
+#: modes' long waves and the wheel hop's short ones carry less of the road).
+BAND = (1.0, 30.0)
+#: Length [m] of each Welch segment: a few of the longest wavelengths.
+SEGMENT = 64.0
+#: Smallest scale error corrected (relative): above the lag's bias on drives of cars described,
+#: randomised (:doc:`/real_cars`), and a wheelbase's usual tolerance (8 mm in 2.7 m).
+SMALLEST = 0.003
+#: Lowest coherence of a spatial frequency whose phase is read: below it the phase's variance
+#: (1 - g^2) / (2 K g^2) no longer holds (the phase wraps), and such bins, at the short
+#: wavelengths, would weigh the most.
+MIN_COHERENCE = 0.5
+#: Distance grid of the roads [m].
+_STEP = 0.05
+_ROUNDS = 3
+
+
+@dataclass(frozen=True)
+class WheelbaseScale:
+    """The speed's scale by the wheelbase delay (:func:`wheelbase_scale`).
+
+    Attributes
+    ----------
+    scale : float
+        True distance over the distance the speed gives (multiply the speed by it).
+    sigma : float
+        Its standard deviation, from the phases' scatter.
+    metres : float
+        Distance the lag is read on [m], per track.
+    significant : bool
+        Whether the scale differs from 1 by more than three standard deviations and by more
+        than :data:`SMALLEST`.
+    applied : bool
+        Whether the estimate was corrected by it (it is, when significant and the car is
+        described).
+    """
+
+    scale: float
+    sigma: float
+    metres: float
+    significant: bool
+    applied: bool = False
+
+    def describe(self) -> str:
+        """One line for a warning: how far off the speed reads.
+
+        Returns
+        -------
+        str
+            As ``"the speed reads +1.5 % against the wheelbase delay (1.2 km, +-0.02 % at
+            95 %)"``.
+        """
+        off = 1.0 / self.scale - 1.0
+        return (
+            f"the speed reads {100 * off:+.2f} % against the wheelbase delay "
+            f"({self.metres / 1000:.2g} km, +-{200 * self.sigma:.2g} % at 95 %)"
+        )
+
+    def to_dict(self) -> dict:
+        """JSON-ready: ``scale``, ``sigma``, ``metres``, ``significant``, ``applied``.
+
+        Returns
+        -------
+        dict
+            The attributes as plain Python values.
+        """
+        return {
+            "scale": float(self.scale),
+            "sigma": float(self.sigma),
+            "metres": float(self.metres),
+            "significant": bool(self.significant),
+            "applied": bool(self.applied),
+        }
+
+
+def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks):
+    """Measure the speed's scale from the lag between each track's front and rear roads.
+
+    Parameters
+    ----------
+    road : ndarray, shape (n_roads, n_time)
+        The wheels' roads [m], estimated with independent wheels.
+    names : sequence of str
+        The road rows' names.
+    fs : float
+        Sample rate [Hz].
+    speed : float or array_like, shape (n_time,)
+        The speed [m/s] whose scale is measured, constant or per sample.
+    wheelbase : float
+        The car's wheelbase [m].
+    tracks : sequence of (str, str)
+        The (front road, rear road) of each track, e.g.
+        :data:`~roadss.filter.preview.PREVIEW_TRACKS`.
+
+    Returns
+    -------
+    WheelbaseScale or None
+        None when the drive is shorter than four segments beyond the wheelbase, or no phase
+        is read (no coherence in the band).
+    """
+    road = np.asarray(road, dtype=float)
+    distance = distance_from_speed(speed_profile(speed, road.shape[1]), fs)
+    spacing = float(np.max(np.diff(distance)))
+    shortest = max(BAND[0], 6.0 * spacing)  # a wavelength the samples still resolve
+    if shortest >= BAND[1]:
+        return None
+    per_segment = int(round(SEGMENT / _STEP))
+    pairs = [(list(names).index(front), list(names).index(rear)) for front, rear in tracks]
+    lag = float(wheelbase)
+    for _ in range(_ROUNDS):
+        grid = np.arange(0.0, distance[-1] - lag - _STEP, _STEP)
+        if grid.size < 4 * per_segment:
+            return None
+        segments = 2 * grid.size // per_segment - 1  # half-overlapping
+        moment = curvature = 0.0
+        for front, rear in pairs:
+            a = np.interp(grid, distance, road[front])
+            b = np.interp(grid + lag, distance, road[rear])
+            n, cross = signal.csd(a, b, fs=1.0 / _STEP, nperseg=per_segment)
+            _, pa = signal.welch(a, fs=1.0 / _STEP, nperseg=per_segment)
+            _, pb = signal.welch(b, fs=1.0 / _STEP, nperseg=per_segment)
+            band = (n >= 1.0 / BAND[1]) & (n <= 1.0 / shortest)
+            measured = np.abs(cross[band]) ** 2 / np.maximum(pa[band] * pb[band], 1e-300)
+            # the estimate's bias (1 / K for unrelated signals) removed; only the bins where
+            # the phase's variance formula holds are read
+            coherence = np.minimum((segments * measured - 1.0) / (segments - 1.0), 1.0 - 1e-12)
+            kept = coherence >= MIN_COHERENCE
+            weight = 2.0 * segments * coherence[kept] / (1.0 - coherence[kept])  # 1 / var
+            moment += np.sum(weight * n[band][kept] * np.angle(cross[band][kept]))
+            curvature += np.sum(weight * n[band][kept] ** 2)
+        if not curvature > 0:
+            return None
+        lag -= moment / (2.0 * np.pi * curvature)
+        sigma_lag = 1.0 / (2.0 * np.pi * np.sqrt(curvature))
+    scale = float(wheelbase / lag)
+    sigma = float(scale * sigma_lag / lag)
+    error = abs(scale - 1.0)
+    significant = bool(error > 3.0 * sigma and error > SMALLEST)
+    return WheelbaseScale(scale, sigma, float(grid[-1]), significant)

@@ -1,0 +1,155 @@
+"""The speed's scale by the wheelbase delay: on roads with a known lag, and in the estimate."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from roadss.core.validation import DataWarning
+from roadss.filter.preview import PREVIEW_TRACKS
+from roadss.filter.wheelbase_scale import SMALLEST, wheelbase_scale
+from roadss.simulation.drives import simulate_drive
+from roadss.simulation.sensor_effects import SensorEffects
+from roadss.vehicle.files import vehicle_template
+from roadss.workflows.pipeline import estimate_road
+
+NAMES = ("road_fl", "road_fr", "road_rl", "road_rr")
+TRACKS = PREVIEW_TRACKS["full"]
+WHEELBASE = 2.7
+FS = 200.0
+
+
+def _track(rng, length, step=0.01):
+    """A rough track on a fine grid [m]: white noise integrated once (a -2 slope, as ISO 8608)
+    and low-passed at 0.4 m wavelength."""
+    x = np.arange(0.0, length, step)
+    sos = signal.butter(4, 1 / 0.4, fs=1 / step, output="sos")
+    z = signal.sosfiltfilt(sos, np.cumsum(rng.standard_normal(x.size)) * step)
+    return x, z - np.polyval(np.polyfit(x, z, 1), x)
+
+
+def _roads(rng, true_speed, noise=0.0):
+    """Four wheels' roads on two tracks sampled at FS along a drive at ``true_speed`` (per
+    sample): the rear wheels exactly a wheelbase behind; independent noise of ``noise`` times
+    each road's rms added."""
+    distance = np.concatenate([[0.0], np.cumsum(0.5 * (true_speed[1:] + true_speed[:-1]) / FS)])
+    roads = []
+    for _ in range(2):
+        x, z = _track(rng, distance[-1] + WHEELBASE + 5.0)
+        front = np.interp(distance + WHEELBASE, x, z)
+        rear = np.interp(distance, x, z)
+        roads.append((front, rear))
+    out = np.array([roads[0][0], roads[1][0], roads[0][1], roads[1][1]])
+    return out + noise * out.std(axis=1, keepdims=True) * rng.standard_normal(out.shape)
+
+
+@pytest.mark.parametrize("reading", [1.0, 1.025, 0.97])
+@pytest.mark.parametrize("varying", [False, True])
+def test_the_scale_of_a_known_lag(reading, varying):
+    """The roads' lag is the wheelbase exactly: a speed read ``reading`` times too high gives
+    the scale 1 / reading (the closed form), to its standard deviation."""
+    rng = np.random.default_rng(3)
+    t = np.arange(int(60 * FS)) / FS
+    true = 15.0 + (5.0 * np.sin(2 * np.pi * t / 40.0) if varying else 0.0 * t)
+    roads = _roads(rng, true, noise=0.05)
+    found = wheelbase_scale(roads, NAMES, FS, reading * true, WHEELBASE, TRACKS)
+    assert abs(found.scale - 1 / reading) < 5 * found.sigma + 1e-4
+    assert found.sigma < 1e-3
+    assert found.significant == (reading != 1.0)
+    assert found.applied is False
+    travelled = np.sum(true) / FS  # [m]
+    assert found.metres == pytest.approx(reading * travelled, rel=0.02)
+
+
+def test_a_constant_speed_is_a_number_or_an_array():
+    rng = np.random.default_rng(4)
+    roads = _roads(rng, np.full(int(40 * FS), 12.0), noise=0.2)
+    one = wheelbase_scale(roads, NAMES, FS, 12.0 * 1.02, WHEELBASE, TRACKS)
+    many = wheelbase_scale(
+        roads, NAMES, FS, np.full(roads.shape[1], 12.0 * 1.02), WHEELBASE, TRACKS
+    )
+    assert one == many
+
+
+def test_the_standard_deviation_follows_the_scatter():
+    """Over seeds, the scale's errors scatter as its standard deviation says (the phase
+    variance (1 - g^2) / (2 K g^2) of the cross-spectrum; a factor 2 either way)."""
+    z = []
+    for seed in range(16):
+        rng = np.random.default_rng(100 + seed)
+        roads = _roads(rng, np.full(int(60 * FS), 10.0), noise=0.3)
+        found = wheelbase_scale(roads, NAMES, FS, 10.0, WHEELBASE, TRACKS)
+        z.append((found.scale - 1.0) / found.sigma)
+    assert 0.5 < np.std(z) < 2.0
+    assert abs(np.mean(z)) < 3 * 2.0 / np.sqrt(len(z))
+
+
+def test_a_drive_too_short_to_read_gives_none():
+    rng = np.random.default_rng(5)
+    roads = _roads(rng, np.full(int(10 * FS), 10.0))  # 100 m: under four 64 m segments
+    assert wheelbase_scale(roads, NAMES, FS, 10.0, WHEELBASE, TRACKS) is None
+
+
+def test_a_small_error_is_not_significant():
+    rng = np.random.default_rng(6)
+    roads = _roads(rng, np.full(int(60 * FS), 15.0))
+    found = wheelbase_scale(roads, NAMES, FS, 15.0 * (1 + SMALLEST / 2), WHEELBASE, TRACKS)
+    assert abs(found.scale * (1 + SMALLEST / 2) - 1) < 1e-3
+    assert not found.significant
+
+
+def _estimate(drive, **kwargs):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        estimate = estimate_road(drive.sensors, **kwargs)
+    return estimate, [str(w.message) for w in caught if w.category is DataWarning]
+
+
+@pytest.fixture(scope="module")
+def drives():
+    """The paper's car on class C at 20 m/s, its speed channel right and 2 % high."""
+    return {
+        reading: simulate_drive(
+            road_class="C",
+            seed=2,
+            speed=20.0,
+            fs=500.0,
+            duration=40.0,
+            snr_db=20.0,
+            effects=SensorEffects(speed_scale=reading),
+        )
+        for reading in (1.0, 1.02)
+    }
+
+
+def test_a_described_car_s_speed_is_corrected(drives, tmp_path):
+    """With the car described, a speed channel 2 % high is found and corrected: the estimate's
+    IRI and distance are those of the same drive with the right speed channel (the second
+    formulation), within the scale's error."""
+    car = vehicle_template("full")
+    right, right_warnings = _estimate(drives[1.0], vehicle=car)
+    high, high_warnings = _estimate(drives[1.02], vehicle=car)
+    assert right.speed_scale["applied"] is False
+    assert abs(right.speed_scale["scale"] - 1) < SMALLEST
+    assert not any("wheelbase delay" in w for w in right_warnings)
+    assert high.speed_scale["applied"] is True
+    assert high.speed_scale["scale"] == pytest.approx(1 / 1.02, abs=5e-4)
+    assert any("+2.0" in w and "wheelbase delay" in w for w in high_warnings)
+    for name in ("road_fl", "road_fr"):
+        assert high.iri[name] == pytest.approx(right.iri[name], rel=2e-3)
+    assert high.distance[-1] == pytest.approx(right.distance[-1], rel=5e-4)
+    assert high.speed == pytest.approx(20.0, rel=5e-4)
+    high.write(tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["speed_scale"]["applied"] is True
+
+
+def test_the_paper_s_car_standing_in_only_measures(drives):
+    """Without the car described the lag is read but not applied (the stand-in's roads put
+    the lag percents off: docs/real_cars.rst), and nothing is said."""
+    estimate, said = _estimate(drives[1.02])
+    assert estimate.speed_scale["applied"] is False
+    assert estimate.speed == pytest.approx(20.4)
+    assert not any("wheelbase delay" in w for w in said)
