@@ -35,6 +35,7 @@ def _estimate(args) -> int:
         flip=args.flip,
         check_signs=not args.no_sign_check,
         vehicle=vehicle(args),
+        correct_speed={"auto": "auto", "on": True, "off": False}[args.speed_correction],
     )
     if source is not None:
         est = dataclasses.replace(est, source=source)
@@ -160,6 +161,14 @@ def add_parser(subparsers) -> None:
         help="skip the sign check: neither refuse channels whose sign the model finds flipped "
         "nor re-check a --flip against the data (magnitudes, units, layout and speed are "
         "still checked)",
+    )
+    p.add_argument(
+        "--speed-correction",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="Kalman methods: scale the speed by the one the wheelbase delay of the estimated "
+        "roads measures when they differ by 0.3 %% or more: auto (default) when the car is "
+        "described (--vehicle), on, or off; summary.json's speed_scale says what was read",
     )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_estimate)

@@ -17,6 +17,7 @@ def make_estimator(
     random_state=0,
     params=None,
     vehicle=None,
+    correct_speed="auto",
 ):
     """An unfitted road estimator by method name.
 
@@ -37,6 +38,10 @@ def make_estimator(
     vehicle : Vehicle, optional
         The car of a vehicle file, instead of ``params``: the Kalman methods estimate with its
         nonlinear springs and dampers, ICA with its linearised car.
+    correct_speed : {"auto", True, False}
+        Kalman methods: correct the speed by its scale from the wheelbase delay
+        (:class:`~roadss.estimate.kalman.KalmanRoadEstimator`; ``"auto"``: when the car is
+        described).
 
     Returns
     -------
@@ -58,6 +63,11 @@ def make_estimator(
             raise ValueError(
                 f"identify={identify!r} applies to the Kalman methods (kalman, rts), not to ica"
             )
+        if correct_speed not in ("auto", False):
+            raise ValueError(
+                f"correct_speed={correct_speed!r} applies to the Kalman methods (kalman, rts), "
+                "not to ica"
+            )
         return RoadICA(model, params=params, random_state=random_state)
     return KalmanRoadEstimator(
         model,
@@ -65,4 +75,5 @@ def make_estimator(
         params=params,
         vehicle=vehicle,
         identify=identify,
+        correct_speed=correct_speed,
     )

@@ -356,6 +356,7 @@ def estimate_road(
     check_signs: bool = True,
     params=None,
     vehicle=None,
+    correct_speed="auto",
 ) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
@@ -403,6 +404,11 @@ def estimate_road(
     vehicle : Vehicle, optional
         The car of a vehicle file (:func:`roadss.vehicle.files.read_vehicle`), instead of
         ``params``: the Kalman methods use its nonlinear springs and dampers.
+    correct_speed : {"auto", True, False}
+        Kalman methods: correct the speed by its scale from the wheelbase delay
+        (:mod:`roadss.filter.wheelbase_scale`) when it is significant; ``"auto"``: when the car
+        is described (``params`` or ``vehicle``). A correction is a warning, and the
+        summary's ``speed_scale`` says what was read.
 
     Returns
     -------
@@ -424,6 +430,7 @@ def estimate_road(
         random_state=random_state,
         params=params,
         vehicle=vehicle,
+        correct_speed=correct_speed,
     )
     if vehicle is not None:
         params = vehicle.params()
