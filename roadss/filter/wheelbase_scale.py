@@ -10,11 +10,11 @@ cannot measure it).
 
 The lag is read from the slope of the cross-spectrum's phase (the classical time-delay estimate,
 Carter 1987): the rear road shifted back by the lag so far, both tracks' cross-spectra between
-front and rear (Welch, Hann windows of :data:`SEGMENT` m, half overlapping) over the wavelengths
+front and rear (Welch's, Hann windows of :data:`SEGMENT` m, half overlapping) over the wavelengths
 of :data:`BAND`, whose phase is -2 pi n e for a remaining lag e at spatial frequency n; e by
 least squares weighted by the inverse variance of each phase, (1 - g^2) / (2 K g^2) for
 coherence g^2 (its estimate's bias removed) and K segments, over the frequencies of coherence
-:data:`MIN_COHERENCE` or more; its standard deviation from the same weights; three rounds.
+:data:`MIN_COHERENCE` or more; its standard deviation from the same weights; two rounds.
 
 What it needs and what can mislead it (measured in :doc:`/real_cars`):
 
@@ -30,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
+from scipy import fft, signal
 
 from roadss.road.distance import distance_from_speed, speed_profile
 
@@ -48,9 +48,9 @@ SMALLEST = 0.003
 #: (1 - g^2) / (2 K g^2) no longer holds (the phase wraps), and such bins, at the short
 #: wavelengths, would weigh the most.
 MIN_COHERENCE = 0.5
-#: Distance grid of the roads [m].
-_STEP = 0.05
-_ROUNDS = 3
+#: Distance grid of the roads [m]: ten points per shortest wavelength.
+_STEP = 0.1
+_ROUNDS = 2
 
 
 @dataclass(frozen=True)
@@ -143,29 +143,32 @@ def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks):
     if shortest >= BAND[1]:
         return None
     per_segment = int(round(SEGMENT / _STEP))
+    hop = per_segment // 2
+    window = signal.get_window("hann", per_segment)
+    n = fft.rfftfreq(per_segment, _STEP)
+    band = (n >= 1.0 / BAND[1]) & (n <= 1.0 / shortest)
+    n = n[band]
     pairs = [(list(names).index(front), list(names).index(rear)) for front, rear in tracks]
     lag = float(wheelbase)
     for _ in range(_ROUNDS):
         grid = np.arange(0.0, distance[-1] - lag - _STEP, _STEP)
         if grid.size < 4 * per_segment:
             return None
-        segments = 2 * grid.size // per_segment - 1  # half-overlapping
         moment = curvature = 0.0
         for front, rear in pairs:
-            a = np.interp(grid, distance, road[front])
-            b = np.interp(grid + lag, distance, road[rear])
-            n, cross = signal.csd(a, b, fs=1.0 / _STEP, nperseg=per_segment)
-            _, pa = signal.welch(a, fs=1.0 / _STEP, nperseg=per_segment)
-            _, pb = signal.welch(b, fs=1.0 / _STEP, nperseg=per_segment)
-            band = (n >= 1.0 / BAND[1]) & (n <= 1.0 / shortest)
-            measured = np.abs(cross[band]) ** 2 / np.maximum(pa[band] * pb[band], 1e-300)
+            a = _segment_spectra(np.interp(grid, distance, road[front]), window, hop, band)
+            b = _segment_spectra(np.interp(grid + lag, distance, road[rear]), window, hop, band)
+            segments = a.shape[0]  # half-overlapping Hann: nearly independent
+            cross = np.mean(np.conj(a) * b, axis=0)
+            power = np.mean(np.abs(a) ** 2, axis=0) * np.mean(np.abs(b) ** 2, axis=0)
+            measured = np.abs(cross) ** 2 / np.maximum(power, 1e-300)
             # the estimate's bias (1 / K for unrelated signals) removed; only the bins where
             # the phase's variance formula holds are read
             coherence = np.minimum((segments * measured - 1.0) / (segments - 1.0), 1.0 - 1e-12)
             kept = coherence >= MIN_COHERENCE
             weight = 2.0 * segments * coherence[kept] / (1.0 - coherence[kept])  # 1 / var
-            moment += np.sum(weight * n[band][kept] * np.angle(cross[band][kept]))
-            curvature += np.sum(weight * n[band][kept] ** 2)
+            moment += np.sum(weight * n[kept] * np.angle(cross[kept]))
+            curvature += np.sum(weight * n[kept] ** 2)
         if not curvature > 0:
             return None
         lag -= moment / (2.0 * np.pi * curvature)
@@ -175,3 +178,11 @@ def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks):
     error = abs(scale - 1.0)
     significant = bool(error > 3.0 * sigma and error > SMALLEST)
     return WheelbaseScale(scale, sigma, float(grid[-1]), significant)
+
+
+def _segment_spectra(x, window, hop, band):
+    """The transforms of x's Hann-windowed segments (each less its mean) in ``band``, shape
+    (n_segments, n_band): Welch's segments, kept for the cross-spectrum and both powers."""
+    frames = np.lib.stride_tricks.sliding_window_view(x, window.size)[::hop]
+    frames = frames - frames.mean(axis=1, keepdims=True)
+    return fft.rfft(frames * window, axis=1)[:, band]
