@@ -19,6 +19,8 @@ from roadss.core.registry import IDENTIFY, METHODS, MODEL_NAMES
 
 __all__ = ["add_parser"]
 
+_SWITCH = {"auto": "auto", "on": True, "off": False}
+
 
 def _estimate(args) -> int:
     """Estimate the road of a drive, write its files and print its summary."""
@@ -35,7 +37,8 @@ def _estimate(args) -> int:
         flip=args.flip,
         check_signs=not args.no_sign_check,
         vehicle=vehicle(args),
-        correct_speed={"auto": "auto", "on": True, "off": False}[args.speed_correction],
+        correct_speed=_SWITCH[args.speed_correction],
+        correct_delays=_SWITCH[args.delay_correction],
     )
     if source is not None:
         est = dataclasses.replace(est, source=source)
@@ -169,6 +172,15 @@ def add_parser(subparsers) -> None:
         help="Kalman methods: scale the speed by the one the wheelbase delay of the estimated "
         "roads measures when they differ by 0.3 %% or more: auto (default) when the car is "
         "described (--vehicle), on, or off; summary.json's speed_scale says what was read",
+    )
+    p.add_argument(
+        "--delay-correction",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="Kalman methods, full model: find each channel's delay against body_acc by the "
+        "car's model and shift the channels out of step back first: auto (default) when the "
+        "car is described (--vehicle), on, or off; summary.json's channel_delays says what was "
+        "read",
     )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_estimate)

@@ -18,6 +18,7 @@ def make_estimator(
     params=None,
     vehicle=None,
     correct_speed="auto",
+    correct_delays="auto",
 ):
     """An unfitted road estimator by method name.
 
@@ -42,6 +43,10 @@ def make_estimator(
         Kalman methods: correct the speed by its scale from the wheelbase delay
         (:class:`~roadss.estimate.kalman.KalmanRoadEstimator`; ``"auto"``: when the car is
         described).
+    correct_delays : {"auto", True, False}
+        Kalman methods: shift channels that arrive late back in step first
+        (:class:`~roadss.estimate.kalman.KalmanRoadEstimator`; ``"auto"``: when the car is
+        described).
 
     Returns
     -------
@@ -63,11 +68,11 @@ def make_estimator(
             raise ValueError(
                 f"identify={identify!r} applies to the Kalman methods (kalman, rts), not to ica"
             )
-        if correct_speed not in ("auto", False):
-            raise ValueError(
-                f"correct_speed={correct_speed!r} applies to the Kalman methods (kalman, rts), "
-                "not to ica"
-            )
+        for name, value in (("correct_speed", correct_speed), ("correct_delays", correct_delays)):
+            if value not in ("auto", False):
+                raise ValueError(
+                    f"{name}={value!r} applies to the Kalman methods (kalman, rts), not to ica"
+                )
         return RoadICA(model, params=params, random_state=random_state)
     return KalmanRoadEstimator(
         model,
@@ -76,4 +81,5 @@ def make_estimator(
         vehicle=vehicle,
         identify=identify,
         correct_speed=correct_speed,
+        correct_delays=correct_delays,
     )

@@ -6,11 +6,13 @@ The road level (ISO class) and, optionally, the payload or the whole car
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 from sklearn.base import BaseEstimator
 
 from roadss.core.validation import check_choice, check_positive
+from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
@@ -90,6 +92,13 @@ class KalmanRoadEstimator(BaseEstimator):
         when the car is described (``params`` or ``vehicle`` given): the paper's car standing
         in for another one, even identified (``identify="all"`` leaves the lengths), reads
         the lag percents off (:doc:`/real_cars`), so there the scale is only measured.
+    correct_delays : {"auto", True, False}
+        Full model: estimate each channel's time offset against ``body_acc`` (a logger's
+        channels that arrive late) by the car's model
+        (:func:`~roadss.filter.channel_delays.channel_delays`) and shift the channels that are
+        significantly out of step back before anything else (identification included).
+        ``"auto"``: when the car is described, as for ``correct_speed`` (a wrong car reads
+        the delays up to 2 ms off).
 
     Attributes
     ----------
@@ -128,6 +137,9 @@ class KalmanRoadEstimator(BaseEstimator):
         (:class:`~roadss.filter.wheelbase_scale.WheelbaseScale`: ``scale`` multiplies the
         speed, ``applied`` says whether the roads are at the corrected speed; the distance of
         ``road_``'s samples is then the corrected speed's); None without the preview.
+    channel_delays_ : ChannelDelays or None
+        The channels' delays (:class:`~roadss.filter.channel_delays.ChannelDelays`;
+        ``applied`` when the fit ran on the shifted channels); None when not estimated.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
         out (:meth:`roadss.filter.steady_state.SteadyStateFilter.observer`): a fixed-gain
@@ -162,6 +174,7 @@ class KalmanRoadEstimator(BaseEstimator):
         vehicle=None,
         nonlinear_passes=4,
         correct_speed="auto",
+        correct_delays="auto",
     ):
         self.model = model
         self.smoother = smoother
@@ -178,6 +191,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.vehicle = vehicle
         self.nonlinear_passes = nonlinear_passes
         self.correct_speed = correct_speed
+        self.correct_delays = correct_delays
 
     @property
     def model_check_(self) -> ModelCheck:
@@ -249,8 +263,10 @@ class KalmanRoadEstimator(BaseEstimator):
             gd = class_gd_n0(self.road_class)
         car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
         check_choice("correct_speed", self.correct_speed, ("auto", True, False))
+        check_choice("correct_delays", self.correct_delays, ("auto", True, False))
         described = self.params is not None or self.vehicle is not None  # its wheelbase too
         correct = described if self.correct_speed == "auto" else bool(self.correct_speed)
+        align = described if self.correct_delays == "auto" else bool(self.correct_delays)
         smoother = RoadSmoother(
             self.model,
             self.smoother,
@@ -263,6 +279,22 @@ class KalmanRoadEstimator(BaseEstimator):
         )
         # the noise levels in a second thread, meanwhile the road level or the identification
         record = smoother.record(observations, speed, floor)
+        delays = None
+        if align and self.model == "full" and len(observations.names) > 1:
+            delays = channel_delays(
+                record.detrended,
+                record.names,
+                record.fs,
+                record.speed,
+                car.linear_model(self.model),
+                record.noise.result(),
+                self.n_low,
+            )
+            if delays.significant:  # the channels back in step, then everything else
+                signals = delays.shift(observations.signals, record.fs)
+                observations = dataclasses.replace(observations, signals=signals)
+                record = smoother.record(observations, speed, floor)
+                delays = dataclasses.replace(delays, applied=True)
         if self.identify != "none":
             found = identify_vehicle(
                 observations,
@@ -289,5 +321,6 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
         self.speed_scale_ = result.speed_scale
+        self.channel_delays_ = delays
         self._model_check = functools.cache(result.model_check)
         return self

@@ -147,6 +147,10 @@ class RoadEstimate:
         The Kalman methods with the preview: the speed's scale by the wheelbase delay
         (:meth:`roadss.filter.wheelbase_scale.WheelbaseScale.to_dict`); when ``applied``, the
         speed, the distance and every IRI are the corrected speed's.
+    channel_delays : dict or None
+        The Kalman methods on the full model, with the car described: each channel's delay
+        against the reference (:meth:`roadss.filter.channel_delays.ChannelDelays.to_dict`);
+        when ``applied``, the channels were shifted back before the estimate.
     """
 
     time: np.ndarray
@@ -172,6 +176,7 @@ class RoadEstimate:
     lifted: np.ndarray = None
     lift_off: dict = None
     speed_scale: dict = None
+    channel_delays: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -190,7 +195,8 @@ class RoadEstimate:
             ``lift_off`` (the Kalman methods on the full model: per road the fraction and
             seconds its wheel was off the road; each segment of ``iri_segments`` then carries
             its ``lift_off`` fraction), ``speed_scale`` (the speed's scale by the wheelbase
-            delay, and whether it was applied).
+            delay, and whether it was applied), ``channel_delays`` (each channel's delay
+            against the reference, and whether the channels were shifted).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -219,6 +225,7 @@ class RoadEstimate:
             **({} if self.model_check is None else {"model_check": self.model_check}),
             **({} if self.lift_off is None else {"lift_off": self.lift_off}),
             **({} if self.speed_scale is None else {"speed_scale": self.speed_scale}),
+            **({} if self.channel_delays is None else {"channel_delays": self.channel_delays}),
         }
 
     def on_distance_grid(self):
@@ -357,6 +364,7 @@ def estimate_road(
     params=None,
     vehicle=None,
     correct_speed="auto",
+    correct_delays="auto",
 ) -> RoadEstimate:
     """Estimate the road under a vehicle from its sensor data.
 
@@ -409,6 +417,11 @@ def estimate_road(
         (:mod:`roadss.filter.wheelbase_scale`) when it is significant; ``"auto"``: when the car
         is described (``params`` or ``vehicle``). A correction is a warning, and the
         summary's ``speed_scale`` says what was read.
+    correct_delays : {"auto", True, False}
+        Kalman methods on the full model: estimate each channel's delay against ``body_acc``
+        and shift the channels out of step back first
+        (:mod:`roadss.filter.channel_delays`); ``"auto"``: when the car is described. A
+        shift is a warning, and the summary's ``channel_delays`` says what was read.
 
     Returns
     -------
@@ -431,6 +444,7 @@ def estimate_road(
         params=params,
         vehicle=vehicle,
         correct_speed=correct_speed,
+        correct_delays=correct_delays,
     )
     if vehicle is not None:
         params = vehicle.params()
@@ -459,6 +473,13 @@ def estimate_road(
     check = getattr(estimator, "model_check_", None)
     if check is not None and not check.passed:
         warnings.warn(_misfit_message(check, estimator), DataWarning, 2)
+    delays = getattr(estimator, "channel_delays_", None)
+    if delays is not None and delays.applied:
+        warnings.warn(
+            f"channels out of step: {delays.describe()}; shifted back before the estimate",
+            DataWarning,
+            2,
+        )
     scale = getattr(estimator, "speed_scale_", None)
     if scale is not None and scale.applied:  # the roads are at the corrected speed already
         speed = speed * scale.scale
@@ -513,6 +534,7 @@ def estimate_road(
         lifted=None if lifted is None else lifted.lifted,
         lift_off=None if lifted is None else _lift_off_summary(lifted, sensors.fs),
         speed_scale=None if scale is None else scale.to_dict(),
+        channel_delays=None if delays is None else delays.to_dict(),
     )
 
 
