@@ -59,8 +59,9 @@ _RATE = 250.0  # the record is read at about this rate [Hz]
 
 
 def reference_channel(names) -> str:
-    """The channel the others' delays are counted from: ``body_acc`` when measured, else the
-    first channel.
+    """The channel the others' delays are counted from.
+
+    ``body_acc`` when measured, else the first channel.
 
     Parameters
     ----------
