@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from roadss.core.validation import DataWarning
-from roadss.estimate.lift_off import detect_lift_off
 from roadss.estimate.tyre_footprint import contact_lengths, roads_without_footprint
+from roadss.filter.lift_off import detect_lift_off
 from roadss.road.footprint import (
     UNDONE_WAVELENGTH,
     footprint_average,

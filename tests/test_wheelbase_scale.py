@@ -11,7 +11,7 @@ from scipy import signal
 
 from roadss.core.validation import DataWarning
 from roadss.filter.preview import PREVIEW_TRACKS
-from roadss.filter.wheelbase_scale import SMALLEST, wheelbase_scale
+from roadss.filter.wheelbase_scale import MAX_LIFTED, SMALLEST, wheelbase_scale
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
 from roadss.vehicle.files import vehicle_template
@@ -138,7 +138,7 @@ def test_a_described_car_s_speed_is_corrected(drives, tmp_path):
     assert not any("wheelbase delay" in w for w in right_warnings)
     assert high.speed_scale["applied"] is True
     assert high.speed_scale["scale"] == pytest.approx(1 / 1.02, abs=5e-4)
-    assert any("+2.0" in w and "wheelbase delay" in w for w in high_warnings)
+    assert any("against the wheelbase delay" in w for w in high_warnings)
     for name in ("road_fl", "road_fr"):
         assert high.iri[name] == pytest.approx(right.iri[name], rel=2e-3)
     assert high.distance[-1] == pytest.approx(right.distance[-1], rel=5e-4)
@@ -185,3 +185,21 @@ def test_the_command_s_speed_correction(tmp_path, correction, applied):
     assert summary["speed_scale"]["scale"] == pytest.approx(1 / 1.02, abs=1e-3)
     assert ("wheelbase delay" in res.stderr) is applied
     assert summary["speed"] == pytest.approx(20.0 if applied else 20.4, rel=1e-3)
+
+
+def test_a_drive_whose_wheels_leave_the_road_is_not_read():
+    """Under a lifted wheel the road is invented (class E at 30 m/s with tyres that never pull:
+    the lag read 1-5 % short when read anyway), so beyond MAX_LIFTED of a drive nothing is
+    read, and the estimate's speed is left as given."""
+    rng = np.random.default_rng(7)
+    roads = _roads(rng, np.full(int(40 * FS), 15.0))
+    lifted = np.zeros(roads.shape, dtype=bool)
+    lifted[2, : int(MAX_LIFTED * roads.shape[1]) + 2] = True
+    assert wheelbase_scale(roads, NAMES, FS, 15.0, WHEELBASE, TRACKS, lifted) is None
+    lifted[2, 3:] = False
+    assert wheelbase_scale(roads, NAMES, FS, 15.0, WHEELBASE, TRACKS, lifted) is not None
+    car = vehicle_template("full")
+    drive = simulate_drive(car, "E", 1, speed=30.0, duration=30.0, fs=500.0, lift_off=True)
+    estimate, _ = _estimate(drive, speed=30.0, vehicle=car, identify="none")
+    assert estimate.speed_scale is None
+    assert max(v["fraction"] for v in estimate.lift_off.values()) > MAX_LIFTED

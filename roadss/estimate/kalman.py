@@ -16,12 +16,19 @@ from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
+from roadss.identify.parameters import POSITIONS
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import linear_vehicle
 from roadss.vehicle.models import build_model
 
 __all__ = ["KalmanRoadEstimator"]
+
+
+def _names(identify) -> tuple:
+    """The names an ``identify`` choice lists (``"payload,body_acc_x"`` or a sequence)."""
+    names = identify.split(",") if isinstance(identify, str) else (identify or ())
+    return tuple(str(n).strip() for n in names)
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -98,7 +105,8 @@ class KalmanRoadEstimator(BaseEstimator):
         (:func:`~roadss.filter.channel_delays.channel_delays`) and shift the channels that are
         significantly out of step back before anything else (identification included).
         ``"auto"``: when the car is described, as for ``correct_speed`` (a wrong car reads
-        the delays up to 2 ms off).
+        the delays up to 2 ms off). Never while ``identify`` frees the body accelerometer's
+        position: the delay would take up its phase.
 
     Attributes
     ----------
@@ -267,6 +275,9 @@ class KalmanRoadEstimator(BaseEstimator):
         described = self.params is not None or self.vehicle is not None  # its wheelbase too
         correct = described if self.correct_speed == "auto" else bool(self.correct_speed)
         align = described if self.correct_delays == "auto" else bool(self.correct_delays)
+        # with body_acc's position free the model does not know where it sits yet: its delay
+        # against the deflections would take up the position's phase
+        align = align and not any(name in POSITIONS for name in _names(self.identify))
         smoother = RoadSmoother(
             self.model,
             self.smoother,

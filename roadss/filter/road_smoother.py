@@ -39,6 +39,7 @@ from roadss.core.resampling import band_factor, decimate
 from roadss.core.threads import background
 from roadss.core.validation import check_positive
 from roadss.filter.augment import augment
+from roadss.filter.lift_off import detect_lift_off
 from roadss.filter.model_check import check_innovations
 from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import (
@@ -310,7 +311,7 @@ class RoadSmoother:
         rows = aug.road_index
         scale = None
         if preview is not None:
-            scale = self._speed_scale(car, states[rows], fs, profile)
+            scale = self._speed_scale(car, states, rows, fs, profile)
             if scale is not None and scale.significant and self.correct_speed:
                 profile, speed = profile * scale.scale, speed * scale.scale
                 preview = self._preview(car, names, fs, profile, z.shape[1])
@@ -346,11 +347,19 @@ class RoadSmoother:
         check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
         return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale)
 
-    def _speed_scale(self, car, road, fs, speed):
-        """The speed's scale by the lag between the front and rear ``road`` of each track."""
+    def _speed_scale(self, car, states, rows, fs, speed):
+        """The speed's scale by the lag between the front and rear roads of each track, the
+        stretches where the full car's wheels were off the road left out (their road is
+        invented)."""
         model = car.linear_model(self.model)
         tracks = PREVIEW_TRACKS[self.model]
-        return wheelbase_scale(road, model.input_names, fs, speed, model.params.wheelbase, tracks)
+        lifted = None
+        if self.model == "full":
+            lifted = detect_lift_off(model, states, fs).lifted
+        wheelbase = model.params.wheelbase
+        return wheelbase_scale(
+            states[rows], model.input_names, fs, speed, wheelbase, tracks, lifted
+        )
 
     def equivalent_car(self, car, detrended, names, fs):
         """The car with each damper's friction linearised at the drive's rms deflection rate.

@@ -34,7 +34,15 @@ from scipy import fft, signal
 
 from roadss.road.distance import distance_from_speed, speed_profile
 
-__all__ = ["BAND", "MIN_COHERENCE", "SEGMENT", "SMALLEST", "WheelbaseScale", "wheelbase_scale"]
+__all__ = [
+    "BAND",
+    "MAX_LIFTED",
+    "MIN_COHERENCE",
+    "SEGMENT",
+    "SMALLEST",
+    "WheelbaseScale",
+    "wheelbase_scale",
+]
 
 #: Wavelengths [m] whose phase is read: the band where the roads are estimated best (the body
 #: modes' long waves and the wheel hop's short ones carry less of the road).
@@ -48,6 +56,12 @@ SMALLEST = 0.003
 #: (1 - g^2) / (2 K g^2) no longer holds (the phase wraps), and such bins, at the short
 #: wavelengths, would weigh the most.
 MIN_COHERENCE = 0.5
+#: Largest share of a drive a wheel may be off the road for the lag to be read: the road under
+#: a lifted wheel is invented, and with 5-25 % of the samples flagged (class D and E at 25-30
+#: m/s) the lag reads 1-5 % short, with 0.3-0.8 % at most 0.2 % (:doc:`/real_cars`). Leaving
+#: the lifted stretches' segments out does not mend it: it biases the lag by up to 0.2 % on
+#: drives whose wheels never leave the road.
+MAX_LIFTED = 0.01
 #: Distance grid of the roads [m]: ten points per shortest wavelength.
 _STEP = 0.1
 _ROUNDS = 2
@@ -111,7 +125,7 @@ class WheelbaseScale:
         }
 
 
-def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks):
+def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks, lifted=None):
     """Measure the speed's scale from the lag between each track's front and rear roads.
 
     Parameters
@@ -129,14 +143,21 @@ def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks):
     tracks : sequence of (str, str)
         The (front road, rear road) of each track, e.g.
         :data:`~roadss.filter.preview.PREVIEW_TRACKS`.
+    lifted : ndarray of bool, shape (n_roads, n_time), optional
+        Where each road's wheel was off the road (:func:`~roadss.filter.lift_off.detect_lift_off`):
+        the road there is invented, and a drive with more than :data:`MAX_LIFTED` of it at a
+        wheel is not read.
 
     Returns
     -------
     WheelbaseScale or None
-        None when the drive is shorter than four segments beyond the wheelbase, or no phase
-        is read (no coherence in the band).
+        None when the drive is shorter than four segments beyond the wheelbase, when a wheel
+        was off the road more than :data:`MAX_LIFTED` of the drive, or when no phase is read
+        (no coherence in the band).
     """
     road = np.asarray(road, dtype=float)
+    if lifted is not None and np.max(np.mean(lifted, axis=1)) > MAX_LIFTED:
+        return None
     distance = distance_from_speed(speed_profile(speed, road.shape[1]), fs)
     spacing = float(np.max(np.diff(distance)))
     shortest = max(BAND[0], 6.0 * spacing)  # a wavelength the samples still resolve

@@ -18,8 +18,8 @@ from roadss.core.files import atomic_path, write_columns
 from roadss.core.validation import DataWarning, check_choice, check_positive
 from roadss.estimate import sensor_checks, wheelbase_checks
 from roadss.estimate.factory import make_estimator
-from roadss.estimate.lift_off import detect_lift_off
 from roadss.estimate.tyre_footprint import roads_without_footprint
+from roadss.filter.lift_off import detect_lift_off
 from roadss.identify.parameters import POSITIONS
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
@@ -139,7 +139,7 @@ class RoadEstimate:
         naming each channel and band that the model does not explain.
     lifted : ndarray of bool, shape (n_roads, n_time), or None
         The Kalman methods on the full model: where the wheel of each road was off the road
-        (:func:`roadss.estimate.lift_off.detect_lift_off`); the road there is not known.
+        (:func:`roadss.filter.lift_off.detect_lift_off`); the road there is not known.
     lift_off : dict or None
         Per road, ``{"fraction", "seconds"}``: the share of the samples and the seconds its
         wheel was off the road.
