@@ -81,7 +81,8 @@ def main(drives=10, path="docs/real_cars/channel_delays.csv"):
                 row[f"{name}_band_mac"] = round(worst, 4)
                 row[f"{name}_iri_fl_pct"] = round(errors[0], 2)
                 row[f"{name}_iri_fr_pct"] = round(errors[1], 2)
-                row[f"{name}_speed_applied"] = estimate.speed_scale["applied"]
+                scale = estimate.speed_scale  # None: not read (wheels off the road)
+                row[f"{name}_speed_applied"] = None if scale is None else scale["applied"]
             rows.append(row)
             print(row, flush=True)
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:

@@ -81,7 +81,8 @@ def main(drives=8, path="docs/real_cars/wheelbase_speed.csv"):
                 for told, identify in WAYS:
                     vehicle = car if told == "told" else None
                     estimate = estimate_road(drive.sensors, vehicle=vehicle, identify=identify)
-                    found = estimate.speed_scale or {}
+                    found = estimate.speed_scale or {}  # empty: not read (wheels off the road)
+                    scale = found.get("scale", float("nan"))
                     worst, errors = score(drive, estimate, speed)
                     row = {
                         "drive": k + 1,
@@ -91,9 +92,9 @@ def main(drives=8, path="docs/real_cars/wheelbase_speed.csv"):
                         "car": told,
                         "identify": identify,
                         "scale_true": round(1.0 / reading, 5),
-                        "scale": round(found.get("scale", float("nan")), 5),
+                        "scale": round(scale, 5),
                         "sigma": round(found.get("sigma", float("nan")), 5),
-                        "scale_error_pct": round(100 * (found.get("scale") * reading - 1), 3),
+                        "scale_error_pct": round(100 * (scale * reading - 1), 3),
                         "applied": found.get("applied", False),
                         "band_mac_worst": round(worst, 4),
                         "iri_error_fl_pct": round(errors[0], 2),

@@ -16,19 +16,13 @@ from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
-from roadss.identify.parameters import POSITIONS
+from roadss.identify.parameters import frees_position
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import linear_vehicle
 from roadss.vehicle.models import build_model
 
 __all__ = ["KalmanRoadEstimator"]
-
-
-def _names(identify) -> tuple:
-    """The names an ``identify`` choice lists (``"payload,body_acc_x"`` or a sequence)."""
-    names = identify.split(",") if isinstance(identify, str) else (identify or ())
-    return tuple(str(n).strip() for n in names)
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -277,7 +271,7 @@ class KalmanRoadEstimator(BaseEstimator):
         align = described if self.correct_delays == "auto" else bool(self.correct_delays)
         # with body_acc's position free the model does not know where it sits yet: its delay
         # against the deflections would take up the position's phase
-        align = align and not any(name in POSITIONS for name in _names(self.identify))
+        align = align and not frees_position(self.identify)
         smoother = RoadSmoother(
             self.model,
             self.smoother,

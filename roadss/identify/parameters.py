@@ -25,6 +25,7 @@ __all__ = [
     "GEOMETRY",
     "PAYLOAD",
     "POSITIONS",
+    "frees_position",
     "POSITION_BOUND",
     "TYRE_DAMPING",
     "free_parameters",
@@ -66,6 +67,23 @@ def _fields(model: str) -> tuple:
 def _dynamic_fields(model: str) -> tuple:
     """The masses, springs, dampers and tyre rates: what ``"all"`` frees (but one)."""
     return tuple(n for n in _fields(model) if n not in GEOMETRY + TYRE_DAMPING)
+
+
+def frees_position(identify) -> bool:
+    """Whether an ``identify`` choice frees the body accelerometer's position.
+
+    Parameters
+    ----------
+    identify : str or sequence of str or None
+        As :func:`free_parameters` takes it (``"payload,body_acc_x"``, a list of names).
+
+    Returns
+    -------
+    bool
+        True when it names one of :data:`POSITIONS`.
+    """
+    names = identify.split(",") if isinstance(identify, str) else (identify or ())
+    return any(str(n).strip() in POSITIONS for n in names)
 
 
 def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=None) -> tuple:

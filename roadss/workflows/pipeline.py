@@ -20,7 +20,7 @@ from roadss.estimate import sensor_checks, wheelbase_checks
 from roadss.estimate.factory import make_estimator
 from roadss.estimate.tyre_footprint import roads_without_footprint
 from roadss.filter.lift_off import detect_lift_off
-from roadss.identify.parameters import POSITIONS
+from roadss.identify.parameters import frees_position
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
 from roadss.road.files import write_erd
@@ -461,7 +461,7 @@ def estimate_road(
         sensors = sensor_checks.flip_channels(sensors, tuple(flip))
     placed = {} if vehicle is None else vehicle.sensors
     checked = sensors
-    if _frees_position(identify) and any(c.startswith("defl_") for c in sensors.names):
+    if frees_position(identify) and any(c.startswith("defl_") for c in sensors.names):
         # body_acc is not where the model places it until identified: the checks by the model
         # read the other channels
         checked = _without(sensors, "body_acc")
@@ -536,12 +536,6 @@ def estimate_road(
         speed_scale=None if scale is None else scale.to_dict(),
         channel_delays=None if delays is None else delays.to_dict(),
     )
-
-
-def _frees_position(identify) -> bool:
-    """Whether an ``identify`` choice frees the body accelerometer's position."""
-    names = identify.split(",") if isinstance(identify, str) else (identify or ())
-    return any(str(n).strip() in POSITIONS for n in names)
 
 
 def _without(sensors, name):
