@@ -57,11 +57,12 @@ SMALLEST = 0.003
 #: wavelengths, would weigh the most.
 MIN_COHERENCE = 0.5
 #: Largest share of a drive a wheel may be off the road for the lag to be read: the road under
-#: a lifted wheel is invented, and with 5-25 % of the samples flagged (class D and E at 25-30
-#: m/s) the lag reads 1-5 % short, with 0.3-0.8 % at most 0.2 % (:doc:`/real_cars`). Leaving
-#: the lifted stretches' segments out does not mend it: it biases the lag by up to 0.2 % on
-#: drives whose wheels never leave the road.
-MAX_LIFTED = 0.01
+#: a lifted wheel is invented, and the lag then reads short, by about 0.15 % per 1 % of the
+#: samples flagged (tyres that never pull: 0.8 % flagged on class C at 25 m/s read -0.17 %, 8 %
+#: on class D -1.2 %, 20 % on class E at 30 m/s -3.9 %; :doc:`/real_cars`). Leaving the lifted
+#: stretches out does not mend it: it biases the lag by 0.2-0.5 % on drives whose wheels stay
+#: on the road.
+MAX_LIFTED = 0.02
 #: Distance grid of the roads [m]: ten points per shortest wavelength.
 _STEP = 0.1
 _ROUNDS = 2
