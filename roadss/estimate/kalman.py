@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 
+import numpy as np
 from sklearn.base import BaseEstimator
 
 from roadss.core.validation import check_choice, check_positive
@@ -57,7 +58,9 @@ class KalmanRoadEstimator(BaseEstimator):
         Parameters identified from the drive by maximum likelihood before estimating
         (:func:`roadss.identify.identification.identify_vehicle`): ``"payload"`` a factor on
         the sprung mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but
-        ``fixed``. For a linear car the identified road level then sets the road filter.
+        ``fixed``; a channel's gain ``gain_<channel>`` (a calibration off: the channel is
+        divided by it before the roads are estimated). For a linear car the identified road
+        level then sets the road filter.
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -314,6 +317,12 @@ class KalmanRoadEstimator(BaseEstimator):
                 likelihood="exact",
             )
             car = found.vehicle
+            if found.gains:  # each channel as the truth: read back by its identified gain
+                read = np.array([found.gains.get(n, 1.0) for n in observations.names])
+                observations = dataclasses.replace(
+                    observations, signals=observations.signals / read[:, None]
+                )
+                record = smoother.record(observations, speed, floor)
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
         result = smoother.smooth(record, car, gd, auto)

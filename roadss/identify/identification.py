@@ -42,6 +42,7 @@ from roadss.identify.optimise import maximise
 from roadss.identify.parameters import (
     BOUNDS,
     FIXED,
+    GAIN,
     POSITION_BOUND,
     POSITIONS,
     free_parameters,
@@ -138,6 +139,14 @@ def identify_vehicle(
             f"vehicle describes a {vehicle.model} car; the observations are of {model}"
         )
     names = free_parameters(model, free, fixed, vehicle)
+    unmeasured = [
+        n for n in names if n.startswith(GAIN) and n[len(GAIN) :] not in observations.names
+    ]
+    if unmeasured:
+        raise ValueError(
+            f"free: {', '.join(unmeasured)} names no measured channel; the channels are "
+            f"{', '.join(observations.names)}"
+        )
     fixed = FIXED[model] if fixed is None else fixed
     lo_f, hi_f = (float(b) for b in bounds)
     if not 0 < lo_f < 1 < hi_f:
@@ -286,7 +295,11 @@ def _identify(
     params, placed = prior.params(), prior.sensors.get("body_acc", (0.0, 0.0))
     axis = {n: i for i, n in enumerate(POSITIONS)}
     priors = [
-        1.0 if n == "payload" else placed[axis[n]] if n in axis else float(getattr(params, n))
+        1.0
+        if n == "payload" or n.startswith(GAIN)
+        else placed[axis[n]]
+        if n in axis
+        else float(getattr(params, n))
         for n in names
     ]
     parameters = tuple(

@@ -9,7 +9,8 @@ decimated to :data:`IDENTIFY_RATE` and detrended; its Fisher information
 comes from one run per parameter at a small step. The Whittle likelihood has the rear wheels
 follow the front wheels' road a wheelbase later (the exact one treats the wheel roads as
 independent). A profiled reference road makes the road a measured input: the road states are
-observed with a small noise.
+observed with a small noise. A channel's gain (``gain_<channel>``) scales its row of the
+model's outputs: the measured channel is that factor times what the car's model says.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import road_spectrum
 from roadss.filter.road_level import tapered_spectrum, track_response
 from roadss.filter.steady_state import SteadyStateFilter
-from roadss.identify.parameters import parameter_values, scaled_vehicle
+from roadss.identify.parameters import gains, parameter_values, scaled_vehicle
 from roadss.road.distance import distance_from_speed, speed_profile
 from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.files import vehicle_template
@@ -105,11 +106,17 @@ class ExactLikelihood:
             self.gd0 * level,
             self.n_low,
         )
+        aug = dataclasses.replace(aug, H=self.gains(factors)[:, None] * aug.H)
         if self.reference is None:
             return aug
         rows = np.zeros((len(aug.road_index), aug.F.shape[0]))
         rows[np.arange(len(aug.road_index)), aug.road_index] = 1.0
         return dataclasses.replace(aug, H=np.vstack([aug.H, rows]))
+
+    def gains(self, factors) -> np.ndarray:
+        """Each measured channel's gain (1 unless ``gain_<channel>`` is free), shape (n_z,)."""
+        found = gains(factors)
+        return np.array([found.get(name, 1.0) for name in self.names])
 
     @staticmethod
     def information(base, runs, h):
@@ -178,7 +185,9 @@ class WhittleLikelihood(ExactLikelihood):
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
         model = car.linear_model()
-        T = track_response(model, self.names, self.omega, self.speed)
+        T = self.gains(factors)[None, :, None] * track_response(
+            model, self.names, self.omega, self.speed
+        )
         road = road_spectrum(self.omega, self.speed, self.gd0 * level, self.n_low, self.fs)
         sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]
         L = np.linalg.cholesky(sigma)

@@ -8,6 +8,10 @@ The body accelerometer's position is no factor: ``body_acc_x`` and ``body_acc_y`
 (:data:`POSITIONS`) are offsets [m] from the prior's position (the vehicle file's ``[sensors]``,
 the centre of gravity by default), so that a drive whose accelerometer sits elsewhere is not
 explained by bent springs and dampers.
+
+Nor is a sensor's gain: ``gain_<channel>`` (e.g. ``gain_defl_fl``, :data:`GAIN`) is the factor
+by which that channel reads the truth (a calibration off), a factor on its row of the model's
+outputs, not on the car (:func:`gains`).
 """
 
 from __future__ import annotations
@@ -24,8 +28,10 @@ __all__ = [
     "FIXED",
     "GEOMETRY",
     "PAYLOAD",
+    "GAIN",
     "POSITIONS",
     "frees_position",
+    "gains",
     "POSITION_BOUND",
     "TYRE_DAMPING",
     "free_parameters",
@@ -52,6 +58,9 @@ BOUNDS = (1.0 / 3.0, 3.0)
 #: The body accelerometer's position, forward and left [m]: each identified as an offset from
 #: the prior's, and the body lever it needs (the pitch model has x only, the roll model y only).
 POSITIONS = {"body_acc_x": "pitch", "body_acc_y": "roll"}
+
+#: Prefix of a channel's gain: ``gain_defl_fl`` is the factor by which ``defl_fl`` reads.
+GAIN = "gain_"
 
 #: Bound [m] of a position's offset from the prior: the body's half length and more.
 POSITION_BOUND = 2.5
@@ -102,7 +111,10 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         ``<damper>_ratio`` (e.g. ``cs_front_ratio``) for a damper's rebound-to-compression
         ratio; tyre damping (``ct_front``, ...) when the prior car has some; the body
         accelerometer's position ``body_acc_x``, ``body_acc_y`` (:data:`POSITIONS`, the models
-        with that lever).
+        with that lever); a measured channel's gain, ``gain_<channel>`` (:data:`GAIN`; only
+        with the car held: a gain common to the deflections reads as the payload or the
+        springs; which channels are measured is checked by
+        :func:`~roadss.identify.identification.identify_vehicle`).
     fixed : str, optional
         The parameter held for the scale (default :data:`FIXED` of the model).
     vehicle : Vehicle, optional
@@ -141,7 +153,7 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
     tyres = [n for n in _fields(model) if n in TYRE_DAMPING]
     positions = [n for n, dof in POSITIONS.items() if dof in _MODEL_DOFS[model]]
     for name in names:
-        if name in positions:
+        if name in positions or name.startswith(GAIN):
             continue
         if name.startswith("friction"):
             raise ValueError(
@@ -161,9 +173,17 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
                 f"{', '.join(dynamic + tuple(dampers + tyres + positions))} (geometry is not "
                 "identified)"
             )
+    car = [n for n in names if not n.startswith(GAIN) and n not in POSITIONS]
+    if car and any(n.startswith(GAIN) for n in names):
+        raise ValueError(
+            f"a channel's gain is identified with the car held, not with {', '.join(car)}: a "
+            "gain common to the deflections is the payload's or the springs' twin (the car "
+            "reads the same); describe the car (its vehicle file) and free only the gains"
+        )
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
-    covered = set(names) - {"payload"} - set(dampers) - set(POSITIONS)
+    covered = {n for n in names if not n.startswith(GAIN)} - {"payload"} - set(dampers)
+    covered -= set(POSITIONS)
     if "payload" in names:
         both = covered & set(PAYLOAD)
         if both:
@@ -178,6 +198,22 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
             f"(e.g. leave out {fixed})"
         )
     return names
+
+
+def gains(factors: dict) -> dict:
+    """The channels' gains among identified factors.
+
+    Parameters
+    ----------
+    factors : dict
+        ``{name: factor}`` (:func:`parameter_values`, or an identification's values).
+
+    Returns
+    -------
+    dict
+        ``{channel: gain}`` for each ``gain_<channel>``: the factor by which it reads.
+    """
+    return {n[len(GAIN) :]: float(v) for n, v in factors.items() if n.startswith(GAIN)}
 
 
 def parameter_values(names, theta) -> dict:
@@ -210,7 +246,8 @@ def scaled_vehicle(vehicle, factors: dict):
         ``{name: factor}``; ``"payload"`` scales the sprung mass and its inertias;
         ``"<damper>_ratio"`` is not a factor but the damper's rebound-to-compression ratio (a
         bilinear damper of the same mean rate); ``body_acc_x``, ``body_acc_y`` are offsets [m]
-        of the body accelerometer from the vehicle's position of it (:data:`POSITIONS`).
+        of the body accelerometer from the vehicle's position of it (:data:`POSITIONS`); a
+        channel's gain (``gain_<channel>``) is not the car's and is left out.
 
     Returns
     -------
@@ -223,7 +260,7 @@ def scaled_vehicle(vehicle, factors: dict):
     for axis, name in enumerate(POSITIONS):
         position[axis] += factors.get(name, 0.0)
     for name, factor in factors.items():
-        if name in POSITIONS:
+        if name in POSITIONS or name.startswith(GAIN):
             continue
         if name.endswith("_ratio"):  # a damper's rebound/compression ratio, its mean kept
             field = name[: -len("_ratio")]

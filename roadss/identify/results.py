@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from roadss.core.files import write_text
-from roadss.identify.parameters import POSITIONS
+from roadss.identify.parameters import POSITIONS, gains
 
 __all__ = ["Identification", "Parameter"]
 
@@ -95,6 +95,11 @@ class Identification:
     def factors(self) -> dict:
         """``{name: value / prior}`` of the free parameters but a position (no factor)."""
         return {p.name: p.value / p.prior for p in self.parameters[:-1] if p.name not in POSITIONS}
+
+    @property
+    def gains(self) -> dict:
+        """``{channel: gain}`` of the identified channels' gains (the factor each reads by)."""
+        return gains(self.factors)
 
     @property
     def positions(self) -> dict:
