@@ -114,7 +114,18 @@ class ExactLikelihood:
         return dataclasses.replace(aug, H=np.vstack([aug.H, rows]))
 
     def gains(self, factors) -> np.ndarray:
-        """Each measured channel's gain (1 unless ``gain_<channel>`` is free), shape (n_z,)."""
+        """Each measured channel's gain: 1 unless ``gain_<channel>`` is free.
+
+        Parameters
+        ----------
+        factors : dict
+            The free parameters' values (:func:`~roadss.identify.parameters.parameter_values`).
+
+        Returns
+        -------
+        ndarray, shape (n_z,)
+            The factor by which each channel of ``names`` reads the model's output.
+        """
         found = gains(factors)
         return np.array([found.get(name, 1.0) for name in self.names])
 
