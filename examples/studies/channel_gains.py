@@ -4,7 +4,8 @@ The paper's car on class C at 20 m/s (500 Hz, 60 s, 20 dB), its deflections read
 and -3 % off (:mod:`roadss.simulation.sensor_effects`), estimated by
 :func:`roadss.workflows.pipeline.estimate_road` with the car told: with the gains left, with
 the four gains identified. Per seed and way: the gains found, the worst wheel's band MAC over
-1-50 m and the front tracks' IRI error [%] against the true road's; "right gains" is the same road and noise read by right sensors.
+1-50 m and the front tracks' IRI error [%] against the true road's; "right gains" is the same
+road and noise read by right sensors.
 
     python examples/studies/channel_gains.py [seeds] [out.csv]
 """
