@@ -133,7 +133,8 @@ def add_parser(subparsers) -> None:
         "payload (default: sprung mass and inertias), all (every mass, spring, damper and "
         "tyre rate but the front wheel mass), or comma-separated names (roadss identify "
         "--free; body_acc_x,body_acc_y: the body accelerometer's position, e.g. "
-        "all,body_acc_x,body_acc_y); ignored default for ica",
+        "all,body_acc_x,body_acc_y; gain_<channel>: a channel's gain, with the car held, e.g. "
+        "gain_defl_fl,gain_defl_rr); ignored default for ica",
     )
     p.add_argument(
         "--payload-search",

@@ -87,7 +87,8 @@ def add_parser(subparsers) -> None:
         help="what to identify: all (default: every mass, spring, damper and tyre rate but "
         "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
         "damping ct_front, ct_rear only by name, best with --likelihood whittle; the body "
-        "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y)",
+        "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y; "
+        "a channel's gain gain_<channel>, alone: with the car held)",
     )
     p.add_argument(
         "--fix",
