@@ -14,9 +14,11 @@ depend on it; R the measurement noise). Only the quadratic form depends on the d
 
     Q(d) = sum_f u^H Sigma^-1 u,   u_s = Z_s exp(i w d_s),
 
-minimised by BFGS with its gradient in closed form, first on the frequencies below
-:data:`COARSE_TOP` (whose phase does not wrap within :data:`MAX_DELAY`), then on the whole
-band from there; the standard deviations from Q's Hessian times the taper's variance factor.
+summed band by band of :data:`GROUP` Hz (the cross-products Z Z^H of a band added, the model
+and the phase taken at its centre), minimised by BFGS with its gradient in closed form, first
+on the frequencies below :data:`COARSE_TOP` (whose phase does not wrap within
+:data:`MAX_DELAY`), then on the whole band from there; the standard deviations from Q's Hessian
+times the taper's variance factor.
 
 It needs the car described: the paper's car standing in for one within +-25 % reads delays up
 to 2 ms off (measured in :doc:`/real_cars`).
@@ -38,6 +40,7 @@ from roadss.vehicle.models import VehicleModel
 __all__ = [
     "BAND",
     "COARSE_TOP",
+    "GROUP",
     "MAX_DELAY",
     "SMALLEST",
     "ChannelDelays",
@@ -50,6 +53,9 @@ __all__ = [
 BAND = (0.5, 60.0)
 #: Top [Hz] of the first, coarse fit: one period there is longer than twice :data:`MAX_DELAY`.
 COARSE_TOP = 8.0
+#: Width [Hz] of the bands whose cross-products are summed: the delays' phase changes across
+#: one by at most pi GROUP MAX_DELAY (0.04 rad).
+GROUP = 0.25
 #: Largest delay [s] looked for: a few messages of a 100 Hz bus.
 MAX_DELAY = 0.05
 #: Smallest delay [s] corrected: above the delays' bias on randomised cars described
@@ -193,23 +199,33 @@ def channel_delays(
     zq = decimate(np.asarray(z, dtype=float), q, fs, top)
     fq = fs / q
     Z, omega, variance_factor = tapered_spectrum(zq, fq, (BAND[0], min(top, 0.4 * fq)))
-    T = _transfer(model, names, omega)
-    road = road_spectrum(omega, speed, class_gd_n0("C"), n_low, fq)
+    # the record's cross-products summed over bands of GROUP Hz: the model and the delays'
+    # phase barely change across one, and a long drive costs what a minute does
+    group = np.floor((omega - omega[0]) / (2 * np.pi * GROUP)).astype(int)
+    counts = np.bincount(group)
+    centre = np.bincount(group, omega) / np.maximum(counts, 1)
+    products = np.zeros((counts.size, len(names), len(names)), dtype=complex)
+    np.add.at(products, group, Z[:, :, None] * np.conj(Z[:, None, :]))  # Z_s conj(Z_t)
+    keep = counts > 0
+    centre, products = centre[keep], products[keep]
+    T = _transfer(model, names, centre)
+    road = road_spectrum(centre, speed, class_gd_n0("C"), n_low, fq)
     sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + np.asarray(R)[None] / q
-    inverse = np.linalg.inv(sigma)
+    weights = np.linalg.inv(sigma) * np.swapaxes(products, 1, 2)  # A_st M_ts
 
     def form(x, rows):
-        """Q and its gradient in the free delays x [ms], on the frequencies ``rows``."""
+        """Q and its gradient in the free delays x [ms], on the bands ``rows``."""
         d = np.zeros(len(names))
         d[free] = 1e-3 * x
-        u = Z[rows] * np.exp(1j * omega[rows, None] * d[None])
-        Au = np.einsum("fst,ft->fs", inverse[rows], u)
-        gradient = 2e-3 * np.sum(omega[rows, None] * np.imag(np.conj(u) * Au), axis=0)
-        return float(np.real(np.vdot(u, Au))), gradient[free]
+        w = centre[rows]
+        phase = np.exp(1j * w[:, None, None] * (d[None, None, :] - d[None, :, None]))
+        E = weights[rows] * phase  # E_st = A_st M_ts exp(i w (d_t - d_s))
+        gradient = np.real(1j * w[:, None] * (E.sum(axis=1) - E.sum(axis=2))).sum(axis=0)
+        return float(np.real(E.sum())), 1e-3 * gradient[free]
 
     bound = [(-1e3 * MAX_DELAY, 1e3 * MAX_DELAY)] * len(free)
     x = np.zeros(len(free))
-    for rows in (omega <= 2 * np.pi * COARSE_TOP, slice(None)):
+    for rows in (centre <= 2 * np.pi * COARSE_TOP, slice(None)):
         x = optimize.minimize(form, x, args=(rows,), jac=True, method="L-BFGS-B", bounds=bound).x
     step = 1e-3  # [ms]
     hessian = np.array(
