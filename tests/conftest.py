@@ -1,8 +1,23 @@
 """Shared test fixtures."""
 
 import dataclasses
+import subprocess
+import sys
 
 import pytest
+
+
+@pytest.fixture
+def run_cli():
+    """A function (*args) -> CompletedProcess: ``python -m roadss.cli`` run with args, its
+    output captured as text."""
+
+    def run(*args):
+        return subprocess.run(
+            [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
+        )
+
+    return run
 
 
 @pytest.fixture

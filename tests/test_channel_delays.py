@@ -2,8 +2,6 @@
 
 import dataclasses
 import json
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -142,22 +140,16 @@ def test_without_the_car_described_nothing_is_estimated():
     assert "channel_delays" not in estimate.summary()
 
 
-def _run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
-    )
-
-
 @pytest.mark.parametrize("correction, applied", [("on", True), ("off", None)])
-def test_the_command_s_delay_correction(tmp_path, correction, applied):
+def test_the_command_s_delay_correction(tmp_path, run_cli, correction, applied):
     drive = tmp_path / "drive"
-    made = _run(
+    made = run_cli(
         "simulate", "--class", "C", "--speed", "20", "--duration", "30", "--snr-db", "20",
         "--delay", "defl_fr=0.01", "--out", str(drive),
     )  # fmt: skip
     assert made.returncode == 0, made.stderr
     out = tmp_path / "out"
-    res = _run(
+    res = run_cli(
         "estimate", str(drive / "sensors.csv"), "--speed", "20", "--delay-correction",
         correction, "--out", str(out),
     )  # fmt: skip

@@ -1,8 +1,6 @@
 """The speed's scale by the wheelbase delay: on roads with a known lag, and in the estimate."""
 
 import json
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -157,25 +155,19 @@ def test_the_paper_s_car_standing_in_only_measures(drives):
     assert not any("wheelbase delay" in w for w in said)
 
 
-def _run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
-    )
-
-
 @pytest.mark.parametrize("correction, applied", [("auto", False), ("on", True), ("off", False)])
-def test_the_command_s_speed_correction(tmp_path, correction, applied):
+def test_the_command_s_speed_correction(tmp_path, run_cli, correction, applied):
     """``roadss estimate --speed-correction``: the paper's car drives with a speed column 2 %
     high; told nothing about the car, auto only measures; on corrects (the car is the paper's
     here, so rightly); off leaves it."""
     drive = tmp_path / "drive"
-    made = _run(
+    made = run_cli(
         "simulate", "--class", "C", "--speed", "20", "--duration", "30", "--snr-db", "20",
         "--speed-scale", "1.02", "--out", str(drive),
     )  # fmt: skip
     assert made.returncode == 0, made.stderr
     out = tmp_path / "out"
-    res = _run(
+    res = run_cli(
         "estimate", str(drive / "sensors.csv"), "--speed-correction", correction,
         "--out", str(out),
     )  # fmt: skip

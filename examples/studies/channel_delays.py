@@ -12,14 +12,13 @@ wheel's band MAC over 1-50 m and the front tracks' IRI error [%] against the tru
     python examples/studies/channel_delays.py [drives] [out.csv]
 """
 
-import csv
 import sys
 import warnings
 
 import numpy as np
 from wheelbase_speed import CLASSES, random_car, score
 
-from roadss.core.files import atomic_path
+from roadss.core.files import write_table
 from roadss.core.threads import one_blas_thread
 from roadss.filter.channel_delays import channel_delays
 from roadss.filter.noise import measurement_covariance
@@ -85,10 +84,7 @@ def main(drives=10, path="docs/real_cars/channel_delays.csv"):
                 row[f"{name}_speed_applied"] = None if scale is None else scale["applied"]
             rows.append(row)
             print(row, flush=True)
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(rows, path, markdown=False)
     return rows
 
 

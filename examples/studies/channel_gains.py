@@ -10,13 +10,12 @@ road and noise read by right sensors.
     python examples/studies/channel_gains.py [seeds] [out.csv]
 """
 
-import csv
 import sys
 import warnings
 
 from wheelbase_speed import score
 
-from roadss.core.files import atomic_path
+from roadss.core.files import write_table
 from roadss.core.threads import one_blas_thread
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
@@ -67,10 +66,7 @@ def main(seeds=2, path="docs/real_cars/channel_gains.csv"):
                 row["payload"] = round(found.get("payload", {}).get("value", 1.0), 4)
                 rows.append(row)
                 print(row, flush=True)
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(rows, path, markdown=False)
     return rows
 
 

@@ -12,14 +12,13 @@ the estimate reports on its own distance, against the true road's).
     python examples/studies/wheelbase_speed.py [drives] [out.csv]
 """
 
-import csv
 import dataclasses
 import sys
 import warnings
 
 import numpy as np
 
-from roadss.core.files import atomic_path
+from roadss.core.files import write_table
 from roadss.core.metrics import band_limit, mac
 from roadss.core.threads import one_blas_thread
 from roadss.road.roughness import iri
@@ -102,10 +101,7 @@ def main(drives=8, path="docs/real_cars/wheelbase_speed.csv"):
                     }
                     rows.append(row)
                     print(row, flush=True)
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(rows, path, markdown=False)
     return rows
 
 

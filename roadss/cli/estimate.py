@@ -166,22 +166,24 @@ def add_parser(subparsers) -> None:
         "nor re-check a --flip against the data (magnitudes, units, layout and speed are "
         "still checked)",
     )
-    p.add_argument(
-        "--speed-correction",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="Kalman methods: scale the speed by the one the wheelbase delay of the estimated "
-        "roads measures when they differ by 0.3 %% or more: auto (default) when the car is "
-        "described (--vehicle), on, or off; summary.json's speed_scale says what was read",
-    )
-    p.add_argument(
-        "--delay-correction",
-        choices=("auto", "on", "off"),
-        default="auto",
-        help="Kalman methods, full model: find each channel's delay against body_acc by the "
-        "car's model and shift the channels out of step back first: auto (default) when the "
-        "car is described (--vehicle), on, or off; summary.json's channel_delays says what was "
-        "read",
-    )
+    for name, what in (
+        (
+            "--speed-correction",
+            "scale the speed by the one the wheelbase delay of the estimated roads measures "
+            "when they differ by 0.3 %% or more",
+        ),
+        (
+            "--delay-correction",
+            "full model: find each channel's delay against body_acc by the car's model and "
+            "shift the channels out of step back first",
+        ),
+    ):
+        p.add_argument(
+            name,
+            choices=tuple(_SWITCH),
+            default="auto",
+            help=f"Kalman methods: {what}: auto (default) when the car is described "
+            "(--vehicle), on, or off; summary.json says what was read",
+        )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=_estimate)
