@@ -1,5 +1,6 @@
 """The speed's scale by the wheelbase delay: on roads with a known lag, and in the estimate."""
 
+import dataclasses
 import json
 import warnings
 
@@ -10,8 +11,13 @@ from scipy import signal
 from roadss.core.validation import DataWarning
 from roadss.filter.preview import PREVIEW_TRACKS
 from roadss.filter.wheelbase_scale import MAX_LIFTED, SMALLEST, wheelbase_scale
+from roadss.io.sensors import SensorData
+from roadss.road.distance import STANDSTILL
+from roadss.road.excitation import paper_excitation
 from roadss.simulation.drives import simulate_drive
+from roadss.simulation.linear import simulate
 from roadss.simulation.sensor_effects import SensorEffects
+from roadss.vehicle import full_car
 from roadss.vehicle.files import vehicle_template
 from roadss.workflows.pipeline import estimate_road
 
@@ -195,3 +201,29 @@ def test_a_drive_whose_wheels_leave_the_road_is_not_read():
     estimate, _ = _estimate(drive, speed=30.0, vehicle=car, identify="none")
     assert estimate.speed_scale is None
     assert max(v["fraction"] for v in estimate.lift_off.values()) > MAX_LIFTED
+
+
+def test_a_stop_and_go_drive_s_speed_is_corrected_between_its_stops():
+    """120 s at 0-22 m/s, standing still twice (the preview solved stretch by stretch between
+    the stops): a speed column 2 % high is read as 1 / 1.02 and the estimate is the right
+    speed's, its distance and band MAC (the second formulation)."""
+    fs = 200.0
+    t = np.arange(int(120 * fs) + 1) / fs
+    v = np.maximum(10.0 + 12.0 * np.cos(4 * np.pi * t / 120), 0.0)
+    exc = paper_excitation("C", speed=np.maximum(v, STANDSTILL), fs=fs, random_state=3)
+    result = simulate(full_car(), exc.time, exc.inputs)
+    noisy = SensorData.from_simulation(result, speed=np.maximum(v, STANDSTILL)).with_noise(20, 4)
+    estimates = []
+    for reading in (1.0, 1.02):
+        sensors = dataclasses.replace(noisy, speed=np.maximum(reading * v, STANDSTILL))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DataWarning)
+            estimates.append(estimate_road(sensors, vehicle=vehicle_template("full")))
+    right, high = estimates
+    assert right.speed_scale["applied"] is False
+    assert high.speed_scale["applied"] is True
+    assert high.speed_scale["scale"] == pytest.approx(1 / 1.02, abs=5e-4)
+    assert high.distance[-1] == pytest.approx(right.distance[-1], rel=5e-4)
+    moving = v >= 8.0
+    for a, b in zip(right.roads[:, moving], high.roads[:, moving]):
+        assert np.linalg.norm(a - b) < 0.02 * np.linalg.norm(a)
