@@ -16,7 +16,7 @@ import sys
 import warnings
 
 import numpy as np
-from wheelbase_speed import CLASSES, random_car, score
+from wheelbase_speed import random_drive, score
 
 from roadss.core.files import write_table
 from roadss.core.threads import one_blas_thread
@@ -44,10 +44,7 @@ def main(drives=10, path="docs/real_cars/channel_delays.csv"):
     with one_blas_thread(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the rows record what the warnings say
         for k in range(drives):
-            rng = np.random.default_rng(200 + k)
-            car = random_car(rng)
-            road_class = CLASSES[k % len(CLASSES)]
-            speed = float(np.round(rng.uniform(5.0, 30.0), 1))
+            rng, car, road_class, speed = random_drive(k, 200)
             late = {n: float(np.round(rng.uniform(0.0, 0.010), 4)) for n in DEFLECTIONS}
 
             drive, in_step = (

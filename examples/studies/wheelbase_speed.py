@@ -48,6 +48,13 @@ def random_car(rng):
     return dataclasses.replace(paper, values=values)
 
 
+def random_drive(k, base):
+    """Drive k's randomness (seeded by base + k), car, ISO class and speed [m/s]."""
+    rng = np.random.default_rng(base + k)
+    car = random_car(rng)
+    return rng, car, CLASSES[k % len(CLASSES)], float(np.round(rng.uniform(5.0, 30.0), 1))
+
+
 def score(drive, estimate, speed):
     truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
     road = estimate.roads - estimate.roads.mean(axis=1, keepdims=True)
@@ -57,15 +64,12 @@ def score(drive, estimate, speed):
     return worst, errors
 
 
-def main(drives=8, path="docs/real_cars/wheelbase_speed.csv"):
+def main(drives=10, path="docs/real_cars/wheelbase_speed.csv"):
     rows = []
     with one_blas_thread(), warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the warnings are what the rows record
         for k in range(drives):
-            rng = np.random.default_rng(100 + k)
-            car = random_car(rng)
-            road_class = CLASSES[k % len(CLASSES)]
-            speed = float(np.round(rng.uniform(5.0, 30.0), 1))
+            _, car, road_class, speed = random_drive(k, 100)
             for reading in READINGS:
                 drive = simulate_drive(
                     car,
