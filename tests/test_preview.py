@@ -5,7 +5,7 @@ import pytest
 
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.filter.preview import _transfer, blend_ends
+from roadss.filter.preview import blend_ends, road_transfer
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import build_model
@@ -40,7 +40,7 @@ def test_transfer_is_python_controls_frequency_response(name):
     names = model.output_matrices()[0]
     sensors = [n for n in names if n.startswith(("defl", "body_acc"))]
     omega = np.array([0.5, 3.0, 10.0, 40.0, 120.0])
-    T = _transfer(model, sensors, omega)
+    T = road_transfer(model, sensors, omega)
     sys = model.statespace()
     rows = [list(sys.output_labels).index(s) for s in sensors]
     reference = np.moveaxis(sys(1j * omega)[rows], -1, 0)  # (n_freq, n_outputs, n_inputs)

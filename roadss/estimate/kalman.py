@@ -142,6 +142,10 @@ class KalmanRoadEstimator(BaseEstimator):
         (:class:`~roadss.filter.wheelbase_scale.WheelbaseScale`: ``scale`` multiplies the
         speed, ``applied`` says whether the roads are at the corrected speed; the distance of
         ``road_``'s samples is then the corrected speed's); None without the preview.
+    iri_correction_ : IRICorrection or None
+        The smoother's noise and gain on the IRI of ``road_``
+        (:class:`~roadss.filter.iri_correction.IRICorrection`): ``correct(iri, road, speed)``
+        gives the road's IRI from the estimate's; None for the causal filter.
     channel_delays_ : ChannelDelays or None
         The channels' delays (:class:`~roadss.filter.channel_delays.ChannelDelays`;
         ``applied`` when the fit ran on the shifted channels); None when not estimated.
@@ -335,6 +339,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
         self.speed_scale_ = result.speed_scale
+        self.iri_correction_ = result.iri_correction
         self.channel_delays_ = delays
         self._model_check = functools.cache(result.model_check)
         return self

@@ -32,7 +32,7 @@ import numpy as np
 from scipy import ndimage, optimize
 
 from roadss.core.resampling import band_factor, decimate
-from roadss.filter.preview import _transfer, road_spectrum
+from roadss.filter.preview import road_spectrum, road_transfer
 from roadss.filter.road_level import tapered_spectrum
 from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.models import VehicleModel
@@ -208,7 +208,7 @@ def channel_delays(
     np.add.at(products, group, Z[:, :, None] * np.conj(Z[:, None, :]))  # Z_s conj(Z_t)
     keep = counts > 0
     centre, products = centre[keep], products[keep]
-    T = _transfer(model, names, centre)
+    T = road_transfer(model, names, centre)
     road = road_spectrum(centre, speed, class_gd_n0("C"), n_low, fq)
     sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + np.asarray(R)[None] / q
     weights = np.linalg.inv(sigma) * np.swapaxes(products, 1, 2)  # A_st M_ts

@@ -42,6 +42,7 @@ __all__ = [
     "preview_roads_varying",
     "preview_transfer",
     "road_spectrum",
+    "road_transfer",
     "track_transfer",
 ]
 
@@ -53,8 +54,23 @@ PREVIEW_TRACKS = {
 }
 
 
-def _transfer(model: VehicleModel, sensors, omega) -> np.ndarray:
-    """T(i w) from the road inputs to ``sensors``, shape (n_freq, n_sensors, n_roads)."""
+def road_transfer(model: VehicleModel, sensors, omega) -> np.ndarray:
+    """The car's transfer T(i w) from its road inputs to ``sensors``.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The (linear) car.
+    sensors : sequence of str
+        Output names.
+    omega : ndarray, shape (n_freq,)
+        Angular frequencies [rad/s].
+
+    Returns
+    -------
+    ndarray, shape (n_freq, n_sensors, n_roads)
+        T (outputs per unit road elevation, in the model's input order).
+    """
     A, B = model.state_matrices()
     _, C, D = model.output_matrices()
     rows = sensor_rows(model, sensors)
@@ -184,7 +200,7 @@ def preview_transfer(
     """
     _, omega, used = _frequencies(n_time, fs, f_max)
     omega = omega[:used]
-    return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
+    return track_transfer(road_transfer(model, sensors, omega), model, omega, speed, wheelbase)
 
 
 def preview_roads(
@@ -319,7 +335,7 @@ def preview_roads_varying(
         (np.r_[1 - w, w], (np.r_[rows, rows], np.r_[j, j + 1])), shape=(n_time, n_s)
     )
     n_fft, omega, used = _frequencies(n_s, fs, f_max)
-    T = _transfer(model, sensors, omega[:used])  # (used, n_sensors, n_roads)
+    T = road_transfer(model, sensors, omega[:used])  # (used, n_sensors, n_roads)
     Rinv = 1.0 / np.diag(np.asarray(R, dtype=float))
     # the prior: an AR(1) sequence in distance, stationary from the first sample
     a = 2 * np.pi * n_low

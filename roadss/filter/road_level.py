@@ -29,7 +29,7 @@ import numpy as np
 from scipy import fft, optimize, signal
 
 from roadss.core.validation import check_positive
-from roadss.filter.preview import _transfer, road_spectrum, track_transfer
+from roadss.filter.preview import road_spectrum, road_transfer, track_transfer
 from roadss.road.iso8608 import ESTIMATE_BAND, class_gd_n0
 from roadss.vehicle.models import VehicleModel
 
@@ -128,7 +128,7 @@ def track_response(model: VehicleModel, sensors, omega, speed: float) -> np.ndar
         The transfer (from each road input for a model without preview).
     """
     wheelbase = getattr(model.params, "wheelbase", None)
-    return track_transfer(_transfer(model, sensors, omega), model, omega, speed, wheelbase)
+    return track_transfer(road_transfer(model, sensors, omega), model, omega, speed, wheelbase)
 
 
 #: Length [s] of the pieces a record at varying speed is cut into, each taken at its mean speed.

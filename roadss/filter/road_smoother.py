@@ -39,6 +39,7 @@ from roadss.core.resampling import band_factor, decimate
 from roadss.core.threads import background
 from roadss.core.validation import check_positive
 from roadss.filter.augment import augment
+from roadss.filter.iri_correction import iri_correction
 from roadss.filter.lift_off import detect_lift_off
 from roadss.filter.model_check import check_innovations
 from roadss.filter.noise import measurement_covariance
@@ -71,6 +72,16 @@ SETTLE = 2.0
 #: A fast record's roads are decimated to about this rate [Hz] for their class fit (the class
 #: band lies well below it at road speeds).
 CLASS_FIT_RATE = 200.0
+
+
+def _speeds(speed, n_speeds: int = 6) -> np.ndarray:
+    """The speeds [m/s] at which a drive's IRI correction is evaluated: its one speed, or
+    ``n_speeds`` quantiles of its moving speed (above 1 m/s)."""
+    speed = np.asarray(speed, dtype=float)
+    moving = speed[speed > 1.0] if speed.ndim else speed[None]
+    if moving.size == 0:
+        moving = np.array([max(float(np.max(speed)), 1.0)])
+    return np.unique(np.quantile(moving, np.linspace(0.0, 1.0, n_speeds)))
 
 
 @dataclass(frozen=True)
@@ -138,6 +149,9 @@ class Smoothing:
         The speed's scale by the wheelbase delay
         (:func:`~roadss.filter.wheelbase_scale.wheelbase_scale`; ``applied`` when the preview,
         the blend and the class fit ran at the corrected speed); None without the preview.
+    iri_correction : IRICorrection or None
+        What the smoother's noise and gain do to the IRI of ``road``
+        (:func:`~roadss.filter.iri_correction.iri_correction`), at the drive's speeds.
     """
 
     states: np.ndarray
@@ -150,6 +164,7 @@ class Smoothing:
     observer: control.StateSpace
     model_check: object
     speed_scale: object = None
+    iri_correction: object = None
 
 
 class RoadSmoother:
@@ -345,7 +360,15 @@ class RoadSmoother:
             )
             states[rows] = road
         check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
-        return Smoothing(states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale)
+        correction = None
+        if self.smoother:  # the causal filter's error is another's
+            band = None if preview is None else np.array(self._preview_band(1.0))
+            correction = iri_correction(
+                car.linear_model(self.model), names, R, gd, _speeds(profile), fs, self.n_low, band
+            )
+        return Smoothing(
+            states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale, correction
+        )
 
     def _speed_scale(self, car, states, rows, fs, speed):
         """The speed's scale by the lag between the front and rear roads of each track, the

@@ -64,6 +64,8 @@ def segment_passes(
     min_speed: float = 8.0,
     stop_fraction: float = 0.3,
     max_step: float = 1.0,
+    correction=None,
+    track_names=("road_fl", "road_fr"),
 ) -> pd.DataFrame:
     """One row per segment that a pass covers whole: its IRI left, right and MRI, or why not.
 
@@ -97,6 +99,13 @@ def segment_passes(
     max_step : float
         Largest chainage step [m] between consecutive samples of one stretch (a larger one is
         a gap).
+    correction : IRICorrection, optional
+        The smoother's noise and gain on the IRI of its roads
+        (:class:`~roadss.filter.iri_correction.IRICorrection`, the estimate's
+        ``iri_correction``): each segment's IRI is then the road's, corrected at the segment's
+        mean speed; without it, the IRI of the estimated tracks.
+    track_names : (str, str)
+        The names of the two ``tracks`` among the correction's roads.
 
     Returns
     -------
@@ -170,6 +179,11 @@ def segment_passes(
             edges = np.clip(edges, 0.0, grid[-1] - grid[0] - 0.25)
             on_grid = np.vstack([np.interp(grid, along, zi) for zi in z])
             values = [interval_iri(zi, dx, edges)[0] for zi in on_grid]
+            if correction is not None:  # the road's IRI: the estimate's noise and gain undone
+                values = [
+                    float(correction.correct(value, name, out["speed_mean"]))
+                    for value, name in zip(values, track_names)
+                ]
             out.update(iri_left=values[0], iri_right=values[1], mri=float(np.mean(values)))
             inside = slice(int(edges[0] / dx), int(np.ceil(edges[1] / dx)) + 1)
             if on_grid[:, inside].shape[1] >= 64:  # the segment's own tracks, both at once

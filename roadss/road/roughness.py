@@ -22,6 +22,7 @@ __all__ = [
     "GOLDEN_CAR",
     "IRI_SPEED",
     "golden_car_matrices",
+    "golden_car_response",
     "interval_iri",
     "IRIResult",
     "iri",
@@ -58,6 +59,34 @@ def golden_car_matrices():
     )
     B = np.array([[0.0], [0.0], [0.0], [k1 / mu]])
     return A, B
+
+
+def golden_car_response(n) -> np.ndarray:
+    """The IRI's response to a profile harmonic: ``z_s' - z_u'`` per unit elevation.
+
+    The golden car at 80 km/h behind the 250 mm moving average, at ``n`` cycles/m: what makes a
+    profile's IRI from its spectrum. For a Gaussian profile of one-sided PSD G(n) [m^3], IRI =
+    sqrt(2 / pi) sigma / v (the mean of a rectified Gaussian), sigma^2 = int |H(n)|^2 G(n) dn
+    and v = :data:`IRI_SPEED`.
+
+    Parameters
+    ----------
+    n : array_like
+        Spatial frequencies [cycles/m].
+
+    Returns
+    -------
+    ndarray of complex
+        H(n) [m/s per m], shape of ``n``.
+    """
+    n = np.asarray(n, dtype=float)
+    A, B = golden_car_matrices()
+    omega = 2 * np.pi * n.ravel() * IRI_SPEED
+    lam, V = np.linalg.eig(A)
+    left = np.array([0.0, 1.0, 0.0, -1.0]) @ V  # z_s' - z_u' on the modes
+    right = np.linalg.solve(V, B[:, 0])
+    H = (left * right / (1j * omega[:, None] - lam[None, :])).sum(axis=1)
+    return (H * np.sinc(n.ravel() * _BASE)).reshape(n.shape)
 
 
 @dataclass(frozen=True)

@@ -151,6 +151,10 @@ class RoadEstimate:
         The Kalman methods on the full model, with the car described: each channel's delay
         against the reference (:meth:`roadss.filter.channel_delays.ChannelDelays.to_dict`);
         when ``applied``, the channels were shifted back before the estimate.
+    iri_correction : IRICorrection or None
+        The Kalman smoothers: what their noise adds to and their gain takes from the IRI of
+        ``roads`` (:class:`~roadss.filter.iri_correction.IRICorrection`; ``correct(iri, road,
+        speed)`` gives the road's IRI from the estimate's, as the network's passes take it).
     """
 
     time: np.ndarray
@@ -177,6 +181,7 @@ class RoadEstimate:
     lift_off: dict = None
     speed_scale: dict = None
     channel_delays: dict = None
+    iri_correction: object = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -535,6 +540,7 @@ def estimate_road(
         lift_off=None if lifted is None else _lift_off_summary(lifted, sensors.fs),
         speed_scale=None if scale is None else scale.to_dict(),
         channel_delays=None if delays is None else delays.to_dict(),
+        iri_correction=getattr(estimator, "iri_correction_", None),
     )
 
 

@@ -239,7 +239,14 @@ def survey_drive(
         sensors.speed if sensors.speed is not None else np.full(sensors.time.size, estimate.speed)
     )
     passes = segment_passes(
-        table, road, direction, chainage, estimate.distance, estimate.roads[front], speed
+        table,
+        road,
+        direction,
+        chainage,
+        estimate.distance,
+        estimate.roads[front],
+        speed,
+        correction=estimate.iri_correction,
     )
     record["exclusions"] = {
         str(k): int(v)

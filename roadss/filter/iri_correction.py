@@ -1,0 +1,241 @@
+"""The road's IRI from the estimate's: what the smoother's noise adds and its gain takes away.
+
+Frequency by frequency the smoother's road is s_hat = K s + G v: the road through the gain
+K = Sigma M, below 1 where the noise dominates, and the sensors' noise v through
+G = Sigma P^H T^H N^-1, with M = P^H T^H N^-1 T P and Sigma = (S^-1 + M)^-1 (the Wiener smoother of
+:mod:`roadss.filter.preview`: T the car's transfer, P the wheelbase delay, N the noise
+covariance, S the ISO prior's spectrum). On a stretch whose road has the spectrum S_loc the
+estimate's spectrum is K S_loc K^H + Sigma M Sigma: the noise term is the same wherever the road
+is, the gain's scales the road. The IRI is the mean of a rectified Gaussian, sqrt(2 / pi) times
+the rms of the golden car's output (:func:`~roadss.road.roughness.golden_car_response`), so its
+square adds like the spectra:
+
+    IRI_est^2 = g IRI^2 + IRI_noise^2,   IRI = sqrt((IRI_est^2 - IRI_noise^2) / g),
+
+with IRI_noise^2 the golden car's weighted integral of the noise term and g that of the gain's
+term over that of the prior (the road's spectrum taken of the prior's shape, scaled). Without the
+correction a smooth stretch of a drive whose prior is set by its rough stretches reads high (the
+gain is about 1 there, the noise is the drive's), and a drive at a poor signal-to-noise ratio
+reads low (the gain shrinks the road); measured in :doc:`/network`.
+
+The formula holds for the car the smoother ran on and white noise of the covariance it used;
+it takes the preview's form inside the preview's band and the exact smoother's (independent
+wheels, P = I) outside it, as the smoother's blend does
+(:func:`~roadss.filter.preview.blend_ends`); a nonlinear car is taken as its linearisation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from roadss.core.validation import check_positive
+from roadss.filter.preview import PREVIEW_TRACKS, road_spectrum, road_transfer
+from roadss.road.roughness import IRI_SPEED, golden_car_response
+from roadss.vehicle.models import VehicleModel
+
+__all__ = ["IRICorrection", "iri_correction"]
+
+#: Spatial frequencies [cycles/m] over which the golden car's weight is integrated: it falls as
+#: n^3 below the body's mode and vanishes at the moving average's 4 cycles/m.
+BAND = (1e-3, 8.0)
+
+
+@dataclass(frozen=True)
+class IRICorrection:
+    """The smoother's noise and gain on the IRI of its roads, at a grid of speeds.
+
+    Attributes
+    ----------
+    road_names : tuple of str
+        The estimated roads, in the model's input order.
+    speeds : ndarray, shape (n_speed,)
+        Speeds [m/s] of the grid, increasing.
+    noise : ndarray, shape (n_speed, n_roads, n_roads)
+        The IRI^2 [(m/km)^2] that the noise adds to a combination c of the roads, c^T noise c.
+    signal : ndarray, shape (n_speed, n_roads, n_roads)
+        The same of the road through the gain, under the prior [(m/km)^2].
+    prior : ndarray, shape (n_speed, n_roads, n_roads)
+        The same of the prior itself [(m/km)^2]: ``signal / prior`` is the gain g.
+    """
+
+    road_names: tuple
+    speeds: np.ndarray
+    noise: np.ndarray
+    signal: np.ndarray
+    prior: np.ndarray
+
+    def _weights(self, road) -> np.ndarray:
+        """The combination of the roads: one name, or a mapping of names to weights."""
+        items = {road: 1.0} if isinstance(road, str) else dict(road)
+        unknown = [k for k in items if k not in self.road_names]
+        if unknown:
+            raise ValueError(
+                f"road: expected names among {', '.join(self.road_names)}, got {unknown}"
+            )
+        c = np.zeros(len(self.road_names))
+        for name, weight in items.items():
+            c[self.road_names.index(name)] = weight
+        return c
+
+    def _at(self, forms, c, speed) -> np.ndarray:
+        """c^T form c at ``speed`` (linear between the grid's speeds, held beyond)."""
+        values = np.einsum("i,sij,j->s", c, forms, c)
+        return np.interp(np.asarray(speed, dtype=float), self.speeds, values)
+
+    def noise_iri(self, road, speed) -> np.ndarray:
+        """The IRI [m/km] of the estimate's noise alone.
+
+        Parameters
+        ----------
+        road : str or dict
+            A road's name, or ``{name: weight}`` for a combination (the half-car's mean of
+            two tracks: 0.5 each).
+        speed : float or array_like
+            Speed(s) [m/s].
+
+        Returns
+        -------
+        ndarray
+            IRI_noise, shape of ``speed``.
+        """
+        return np.sqrt(self._at(self.noise, self._weights(road), speed))
+
+    def gain(self, road, speed) -> np.ndarray:
+        """The squared IRI's gain g of the road through the smoother (1: none lost).
+
+        Parameters
+        ----------
+        road : str or dict
+            As for :meth:`noise_iri`.
+        speed : float or array_like
+            Speed(s) [m/s].
+
+        Returns
+        -------
+        ndarray
+            g, shape of ``speed``.
+        """
+        c = self._weights(road)
+        return self._at(self.signal, c, speed) / self._at(self.prior, c, speed)
+
+    def correct(self, iri, road, speed) -> np.ndarray:
+        """The road's IRI from the IRI of its estimate, sqrt((IRI_est^2 - IRI_noise^2) / g).
+
+        Parameters
+        ----------
+        iri : float or array_like
+            IRI [m/km] of the estimated road (a whole drive's or a segment's).
+        road : str or dict
+            As for :meth:`noise_iri`.
+        speed : float or array_like
+            The speed [m/s] over each value (a segment's mean).
+
+        Returns
+        -------
+        ndarray
+            The road's IRI [m/km], broadcast; 0 where the noise explains the whole IRI, NaN
+            where ``iri`` is.
+        """
+        c = self._weights(road)
+        noise, gain = self._at(self.noise, c, speed), self.gain(road, speed)
+        iri = np.asarray(iri, dtype=float)
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(np.maximum(iri**2 - noise, 0.0) / gain)
+
+
+def _herm(X) -> np.ndarray:
+    """The conjugate transpose of each bin's matrix."""
+    return np.conj(X).transpose(0, 2, 1)
+
+
+def _posterior(T, S, n_inv):
+    """Per bin the noise term Sigma M Sigma, the gain K = Sigma M, for roads of prior S."""
+    M = np.einsum("fsi,s,fsj->fij", np.conj(T), n_inv, T)
+    k = M.shape[1]
+    sigma = np.linalg.inv(M + np.eye(k)[None] / S[:, None, None])
+    return sigma @ M @ sigma, sigma @ M
+
+
+def iri_correction(
+    model: VehicleModel,
+    sensors,
+    R,
+    gd_n0: float,
+    speeds,
+    fs: float,
+    n_low: float = 0.011,
+    preview_band=None,
+    n_grid: int = 1200,
+) -> IRICorrection:
+    """The smoother's noise and gain on the IRI of its roads, at each of ``speeds``.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The (linear) car the smoother ran on.
+    sensors : sequence of str
+        The measured outputs.
+    R : array_like, shape (n_sensors, n_sensors)
+        The measurement-noise covariance per sample at ``fs`` (its diagonal is used).
+    gd_n0 : float
+        The road level of the smoother's ISO prior [m^3].
+    speeds : float or array_like
+        Speed(s) [m/s] at which to evaluate.
+    fs : float
+        Sample rate [Hz] of ``R``.
+    n_low : float
+        The prior's shaping-filter cut-off [cycles/m].
+    preview_band : (float, float), optional
+        Spatial frequencies [cycles/m] where the roads come from the wheelbase preview (the
+        models of :data:`~roadss.filter.preview.PREVIEW_TRACKS`); None: the exact smoother's
+        everywhere.
+    n_grid : int
+        Spatial frequencies of the integral, log-spaced over :data:`BAND`.
+
+    Returns
+    -------
+    IRICorrection
+        Its quadratic forms at the speeds, sorted.
+    """
+    check_positive("gd_n0", gd_n0)
+    check_positive("fs", fs)
+    speeds = np.sort(np.atleast_1d(np.asarray(speeds, dtype=float)))
+    if speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise ValueError(f"speeds: expected positive speeds [m/s], got {speeds}")
+    n_inv = 1.0 / np.diag(np.asarray(R, dtype=float))
+    roads = model.input_names
+    preview = preview_band is not None and model.name in PREVIEW_TRACKS
+    if preview:
+        tracks = PREVIEW_TRACKS[model.name]
+        front = [roads.index(f) for f, _ in tracks]
+        rear = [roads.index(r) for _, r in tracks]
+    forms = np.zeros((3, speeds.size, len(roads), len(roads)))
+    for k, v in enumerate(speeds):
+        n = np.geomspace(BAND[0], min(BAND[1], 0.999 * fs / (2 * v)), n_grid)
+        omega = 2 * np.pi * n * v
+        T = road_transfer(model, sensors, omega)
+        S = road_spectrum(omega, v, gd_n0, n_low, fs)
+        noise, gain = _posterior(T, S, n_inv)
+        signal = gain @ _herm(gain) * S[:, None, None]
+        prior = np.eye(len(roads))[None] * S[:, None, None] + 0j
+        if preview:  # inside the band each track's road from both axles' responses
+            inside = (n >= preview_band[0]) & (n <= preview_band[1])
+            delay = np.exp(-1j * omega[inside] * model.params.wheelbase / v)
+            TP = T[inside][:, :, front] + delay[:, None, None] * T[inside][:, :, rear]
+            track_noise, track_gain = _posterior(TP, S[inside], n_inv)
+            # the wheel roads r = W s of the track roads s: the rear a delayed copy of the front
+            W = np.zeros((inside.sum(), len(roads), len(front)), dtype=complex)
+            W[:, front, range(len(front))] = 1.0
+            W[:, rear, range(len(front))] = delay[:, None]
+            s_in = S[inside, None, None]
+            noise[inside] = W @ track_noise @ _herm(W)
+            signal[inside] = W @ track_gain @ _herm(track_gain) @ _herm(W) * s_in
+            prior[inside] = W @ _herm(W) * s_in
+        # per-sample spectrum -> one-sided spatial PSD 2 v / fs; IRI^2 = 2 / pi sigma^2 / v_IRI^2
+        weight = np.abs(golden_car_response(n)) ** 2 * 2 * v / fs
+        weight *= 2 / np.pi * (1000 / IRI_SPEED) ** 2
+        for j, term in enumerate((noise, signal, prior)):
+            forms[j, k] = np.trapezoid(weight[:, None, None] * term.real, n, axis=0)
+    return IRICorrection(tuple(roads), speeds, *forms)
