@@ -66,10 +66,12 @@ def test_iri_per_segment(sensors):
             (270, 360),
         ]
         assert len(segs) == 5 and segs[-1]["end"] == pytest.approx(covered, abs=1e-6)
-        # the whole-record IRI is the length-weighted mean of the segments'
+        # the profile's whole-record IRI is the length-weighted mean of its segments'; the
+        # road's are each the profile's corrected on its own, so their mean is the whole's
+        # within the correction's curvature over the segments' spread (3e-5 here)
         lengths = np.array([s["end"] - s["start"] for s in segs])
         mean = np.dot(lengths, [s["iri"] for s in segs]) / lengths.sum()
-        assert mean == pytest.approx(summary["iri_per_road"][name], rel=1e-6)
+        assert mean == pytest.approx(summary["iri_per_road"][name], rel=1e-3)
     with pytest.raises(ValueError, match="segment_length"):
         estimate_road(sensors, 15.0, model="quarter", method="kalman", segment_length=0.0)
 

@@ -145,8 +145,9 @@ def test_cli_two_tracks(tmp_path):
 
 def test_estimate_writes_an_erd_whose_iri_is_the_summary_s(tmp_path):
     """ERD round trip: ``roadss iri DIR/profile.erd --column road_fl`` equals the IRI of
-    ``profile_distance.csv`` and of ``summary.json``; the summary holds MRI and HRI per axle
-    and a class per segment; the report is drawn."""
+    ``profile_distance.csv`` and the profile's IRI in ``summary.json``, whose road IRI is that
+    with the smoother's noise and gain undone; the summary holds MRI and HRI per axle and a
+    class per segment; the report is drawn."""
     from roadss.simulation.scenario import DriveSettings, drive
     from roadss.workflows.pipeline import estimate_road
 
@@ -170,7 +171,10 @@ def test_estimate_writes_an_erd_whose_iri_is_the_summary_s(tmp_path):
         assert res.returncode == 0, res.stderr
         runs[name] = json.loads(res.stdout)["iri"]
     assert runs["profile.erd"] == pytest.approx(runs["profile_distance.csv"], rel=1e-6)
-    assert runs["profile.erd"] == pytest.approx(summary["iri_per_road"]["road_fl"], rel=1e-6)
+    fix = summary["iri_correction"]["road_fl"]
+    assert runs["profile.erd"] == pytest.approx(fix["profile_iri"], rel=1e-6)
+    road = np.sqrt((fix["profile_iri"] ** 2 - fix["noise_iri"] ** 2) / fix["gain"])
+    assert summary["iri_per_road"]["road_fl"] == pytest.approx(road, rel=1e-9)
     front = summary["track_pairs"]["front axle"]
     assert (front["left"], front["right"]) == ("road_fl", "road_fr")
     assert front["mri"] == pytest.approx(

@@ -179,13 +179,30 @@ def test_a_segment_that_cannot_be_classified_is_none_alone():
 
 
 def test_track_pairs_are_those_of_track_pair_iri(estimate, drive_c):
+    """The summary's IRI, MRI and HRI are track_pair_iri's of the estimated profiles, each value
+    the road's by the estimate's correction (at the drive's one speed)."""
     dx, on_grid = along_distance(estimate.roads, drive_c.fs, 15.0)  # as estimate_road has them
     roads = dict(zip(estimate.road_names, on_grid))
+    fix = estimate.iri_correction
     for pair in estimate.track_pairs.values():
-        expected = track_pair_iri(roads[pair["left"]], roads[pair["right"]], dx, 50.0)
-        assert pair == {"left": pair["left"], "right": pair["right"], **expected.to_dict()}
+        left, right = pair["left"], pair["right"]
+        expected = track_pair_iri(roads[left], roads[right], dx, 50.0).to_dict()
+        both = {left: 0.5, right: 0.5}
+        for got, want in zip(pair["segments"], expected["segments"]):
+            road_left = fix.correct(want["iri_left"], left, 15.0)
+            road_right = fix.correct(want["iri_right"], right, 15.0)
+            assert got["iri_left"] == pytest.approx(road_left, rel=1e-12)
+            assert got["iri_right"] == pytest.approx(road_right, rel=1e-12)
+            assert got["mri"] == pytest.approx(0.5 * (road_left + road_right), rel=1e-12)
+            assert got["hri"] == pytest.approx(fix.correct(want["hri"], both, 15.0), rel=1e-12)
+        road_left = fix.correct(expected["iri_left"], left, 15.0)
+        road_right = fix.correct(expected["iri_right"], right, 15.0)
+        assert pair["mri"] == pytest.approx(0.5 * (road_left + road_right), rel=1e-12)
+        assert pair["hri"] == pytest.approx(fix.correct(expected["hri"], both, 15.0), rel=1e-12)
     for name in estimate.road_names:
-        assert estimate.iri[name] == iri(roads[name], dx, 50.0).iri
+        assert estimate.profile_iri[name] == iri(roads[name], dx, 50.0).iri
+        whole = fix.correct(estimate.profile_iri[name], name, 15.0)
+        assert estimate.iri[name] == pytest.approx(whole, rel=1e-12)
 
 
 def _pixels(png):

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from selenium.webdriver.support.ui import WebDriverWait
 
+from roadss.cli.map import SYSTEMATIC
 from roadss.network.fleet import simulate_fleet
 from roadss.network.referencing import segments
 from roadss.network.store import add_passes, create_store, read_store
@@ -47,7 +48,7 @@ def main(out="docs/network_map"):
         read_manifest(fleet.folder / "manifest.csv"), fleet.network, table, "month", workers=2
     )
     store = folder / "network.gpkg"
-    create_store(store, fleet.network, 100.0, "month", systematic=0.02)
+    create_store(store, fleet.network, 100.0, "month", systematic=SYSTEMATIC)
     add_passes(store, drives, passes)
     page = write_web_map(store, folder / "map", title="roadss network map: a simulated fleet")
     fleet_store = read_store(store, ("segments",))

@@ -12,10 +12,10 @@ from roadss.core.registry import PERIODS, SCHEDULERS
 __all__ = ["add_parser"]
 
 _FORMATS = ("geojson", "geoparquet", "csv")
-#: The relative error a segment's passes share: the standard deviation of the per-segment MRI
-#: error at 5 passes or more on a simulated fleet (2.0-2.5 %, docs/network_survey/), which
-#: does not fall with more passes.
-SYSTEMATIC = 0.02
+#: The relative error a segment's passes share: on a simulated fleet (docs/network_survey/),
+#: the per-segment MRI error at 5 passes or more less the passes' own scatter, in quadrature
+#: (0.86 % rms less 0.60 %), which more passes do not average out.
+SYSTEMATIC = 0.006
 
 
 def _drives_of(manifests):

@@ -167,7 +167,7 @@ def iri_correction(
     fs: float,
     n_low: float = 0.011,
     preview_band=None,
-    n_grid: int = 1200,
+    n_grid: int = 400,
 ) -> IRICorrection:
     """The smoother's noise and gain on the IRI of its roads, at each of ``speeds``.
 
@@ -192,7 +192,8 @@ def iri_correction(
         models of :data:`~roadss.filter.preview.PREVIEW_TRACKS`); None: the exact smoother's
         everywhere.
     n_grid : int
-        Spatial frequencies of the integral, log-spaced over :data:`BAND`.
+        Spatial frequencies of the integral, log-spaced over :data:`BAND` (400 give the
+        IRI_noise of 20 000 within 1e-4).
 
     Returns
     -------

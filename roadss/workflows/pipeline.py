@@ -5,6 +5,7 @@ The road under each wheel, its ISO class and its IRI per segment, written as CSV
 
 from __future__ import annotations
 
+import functools
 import json
 import time
 import warnings
@@ -25,7 +26,7 @@ from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
 from roadss.road.files import write_erd
 from roadss.road.iso8608 import ESTIMATE_BAND, _classify_each, classify_road, classify_roads
-from roadss.road.roughness import TrackPairIRI, iri
+from roadss.road.roughness import IRIResult, TrackPairIRI, iri
 from roadss.vehicle import FullCarParams, build_model, group_matrix
 
 __all__ = ["ROAD_MEANING", "TRACK_PAIRS", "road_offsets", "RoadEstimate", "estimate_road"]
@@ -109,7 +110,10 @@ class RoadEstimate:
     elapsed_s : float
         Estimation time [s].
     iri : dict
-        IRI [m/km] of each estimated road (ASTM E1926 on a uniform grid in distance).
+        IRI [m/km] of the road under each wheel (ASTM E1926 on a uniform grid in distance):
+        for the Kalman smoothers the estimated road's with what their noise adds and their gain
+        takes away undone (``iri_correction``), so that it is the road's and not the smoothed
+        profile's; for the others the estimated road's.
     iri_segments : dict
         Per road, the IRI of consecutive segments: a list of ``{"start", "end", "iri"}``
         (m of ``distance``, m, m/km).
@@ -153,8 +157,12 @@ class RoadEstimate:
         when ``applied``, the channels were shifted back before the estimate.
     iri_correction : IRICorrection or None
         The Kalman smoothers: what their noise adds to and their gain takes from the IRI of
-        ``roads`` (:class:`~roadss.filter.iri_correction.IRICorrection`; ``correct(iri, road,
-        speed)`` gives the road's IRI from the estimate's, as the network's passes take it).
+        ``roads`` (:class:`~roadss.filter.iri_correction.IRICorrection`): every IRI above is
+        ``correct(profile IRI, road, speed)``, sqrt((IRI_profile^2 - IRI_noise^2) / gain),
+        each segment's at its own mean speed over distance.
+    profile_iri : dict or None
+        With ``iri_correction``: the IRI [m/km] of each estimated profile itself, as
+        ``roadss iri`` reads ``profile.csv``.
     """
 
     time: np.ndarray
@@ -182,6 +190,7 @@ class RoadEstimate:
     speed_scale: dict = None
     channel_delays: dict = None
     iri_correction: object = None
+    profile_iri: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -201,7 +210,9 @@ class RoadEstimate:
             seconds its wheel was off the road; each segment of ``iri_segments`` then carries
             its ``lift_off`` fraction), ``speed_scale`` (the speed's scale by the wheelbase
             delay, and whether it was applied), ``channel_delays`` (each channel's delay
-            against the reference, and whether the channels were shifted).
+            against the reference, and whether the channels were shifted), ``iri_correction``
+            (the Kalman smoothers: per road the noise's IRI, the gain and the estimated
+            profile's own IRI, from which every IRI here is the road's).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -231,6 +242,21 @@ class RoadEstimate:
             **({} if self.lift_off is None else {"lift_off": self.lift_off}),
             **({} if self.speed_scale is None else {"speed_scale": self.speed_scale}),
             **({} if self.channel_delays is None else {"channel_delays": self.channel_delays}),
+            **({} if self.iri_correction is None else {"iri_correction": self._correction()}),
+        }
+
+    def _correction(self) -> dict:
+        """Per road the noise's IRI and the gain at the mean speed over distance, and the IRI of
+        the estimated profile itself."""
+        v = _distance_speed(np.diff(self.distance) / np.diff(self.time))
+        fix = self.iri_correction
+        return {
+            name: {
+                "noise_iri": float(fix.noise_iri(name, v)),
+                "gain": float(fix.gain(name, v)),
+                "profile_iri": float(value),
+            }
+            for name, value in self.profile_iri.items()
         }
 
     def on_distance_grid(self):
@@ -497,17 +523,6 @@ def estimate_road(
     dx, on_grid = along_distance(roads, sensors.fs, speed)
     fit = classify_roads(on_grid, dx)
     names = tuple(estimator.road_names_)
-    roughness = {name: iri(r, dx, segment_length) for name, r in zip(names, on_grid)}
-    pairs = {}
-    for axle, (left, right) in TRACK_PAIRS.get(model, {}).items():
-        # track_pair_iri(left, right) with the two tracks' IRI already computed above (the
-        # same call on the same rows): only the mean track's is new
-        mean_track = 0.5 * (on_grid[names.index(left)] + on_grid[names.index(right)])
-        pair = TrackPairIRI(roughness[left], roughness[right], iri(mean_track, dx, segment_length))
-        pairs[axle] = {"left": left, "right": right, **pair.to_dict()}
-    class_segments = {
-        name: _segment_classes(r, dx, roughness[name].segments) for name, r in zip(names, on_grid)
-    }
     if np.ndim(speed) == 0:
         distance, speed_range = speed * (obs.time - obs.time[0]), None
     else:
@@ -515,6 +530,24 @@ def estimate_road(
             distance_from_speed(speed, sensors.fs),
             (float(speed.min()), float(speed.max())),
         )
+    correction = getattr(estimator, "iri_correction_", None)
+    road_iri = functools.partial(
+        _road_iri, correction, distance, np.broadcast_to(speed, obs.time.shape)
+    )
+    roughness = {name: iri(r, dx, segment_length) for name, r in zip(names, on_grid)}
+    profile_iri = {name: r.iri for name, r in roughness.items()}
+    roughness = {name: road_iri(r, name) for name, r in roughness.items()}
+    pairs = {}
+    for axle, (left, right) in TRACK_PAIRS.get(model, {}).items():
+        # track_pair_iri(left, right) with the two tracks' IRI already computed above (the
+        # same call on the same rows): only the mean track's is new
+        mean_track = 0.5 * (on_grid[names.index(left)] + on_grid[names.index(right)])
+        mean_iri = road_iri(iri(mean_track, dx, segment_length), {left: 0.5, right: 0.5})
+        pair = TrackPairIRI(roughness[left], roughness[right], mean_iri)
+        pairs[axle] = {"left": left, "right": right, **pair.to_dict()}
+    class_segments = {
+        name: _segment_classes(r, dx, roughness[name].segments) for name, r in zip(names, on_grid)
+    }
     lifted = _lift_off(estimator, model, sensors.fs, distance, roughness)
     return RoadEstimate(
         obs.time,
@@ -540,8 +573,30 @@ def estimate_road(
         lift_off=None if lifted is None else _lift_off_summary(lifted, sensors.fs),
         speed_scale=None if scale is None else scale.to_dict(),
         channel_delays=None if delays is None else delays.to_dict(),
-        iri_correction=getattr(estimator, "iri_correction_", None),
+        iri_correction=correction,
+        profile_iri=None if correction is None else profile_iri,
     )
+
+
+def _distance_speed(speed) -> float:
+    """The mean speed [m/s] over distance (each sample weighted by the metres it covers)."""
+    speed = np.asarray(speed, dtype=float)
+    return float(np.sum(speed**2) / np.sum(speed)) if np.sum(speed) > 0 else 0.0
+
+
+def _road_iri(correction, distance, speed, result, road):
+    """The road's IRI from the estimate's ``result`` (:class:`~roadss.road.roughness.IRIResult`
+    of ``road``, a name or ``{name: weight}``), each segment corrected at its own mean speed over
+    distance, the whole at the drive's; ``result`` itself without a ``correction``."""
+    if correction is None:
+        return result
+    segments = []
+    for seg in result.segments:
+        inside = (distance >= seg["start"]) & (distance < seg["end"])
+        v = _distance_speed(speed[inside] if inside.any() else speed)
+        segments.append({**seg, "iri": float(correction.correct(seg["iri"], road, v))})
+    whole = float(correction.correct(result.iri, road, _distance_speed(speed)))
+    return IRIResult(whole, segments)
 
 
 def _without(sensors, name):
