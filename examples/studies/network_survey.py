@@ -7,7 +7,8 @@ vehicle file, its segments' IRI), stored, and held against the truth:
 
 - per segment, direction and period with at least ``MIN_PASSES`` passes: the median and 95th
   percentile of |MRI / true MRI - 1|, and the share of segments whose 95 % interval holds the
-  true MRI, by number of passes;
+  true MRI, by number of passes, from the passes' scatter alone and with the error they share
+  (``roadss map build``'s ``--systematic``);
 - the segments whose true MRI rose by 20 % or more between the periods: the share found
   (``worse``), and the share of the others called worse;
 - each car's bias and flag;
@@ -24,7 +25,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
+from roadss.cli.map import SYSTEMATIC
 from roadss.core.files import write_text
 from roadss.network.fleet import simulate_fleet
 from roadss.network.referencing import segments
@@ -33,6 +36,19 @@ from roadss.workflows.survey import read_manifest, survey
 
 KEY = ["road_id", "segment", "direction", "period"]
 MIN_PASSES = 5
+Z95 = stats.norm.ppf(0.975)
+
+
+def coverage(seg, systematic) -> dict:
+    """The share of segments whose 95 % interval, the error their passes share (``systematic``,
+    relative) added in quadrature as ``roadss map build`` does, holds the true MRI, by passes."""
+    half = np.hypot((seg["mri_high"] - seg["mri_low"]) / 2, Z95 * systematic * seg["mri"])
+    held = np.abs(seg["mri"] - seg["mri_true"]) <= half
+    return {
+        f"{lo}-{hi}": float(held[(seg.mri_passes >= lo) & (seg.mri_passes <= hi)].mean())
+        for lo, hi in ((2, 4), (5, 9), (10, 1000))
+        if ((seg.mri_passes >= lo) & (seg.mri_passes <= hi)).any()
+    }
 
 
 def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_survey"):
@@ -63,11 +79,6 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
     seg["error"] = seg["mri"] / seg["mri_true"] - 1
     seg["covered"] = (seg["mri_low"] <= seg["mri_true"]) & (seg["mri_true"] <= seg["mri_high"])
     many = seg[seg["mri_passes"] >= MIN_PASSES]
-    coverage = {
-        f"{lo}-{hi}": float(seg[(seg.mri_passes >= lo) & (seg.mri_passes <= hi)].covered.mean())
-        for lo, hi in ((2, 4), (5, 9), (10, 1000))
-        if ((seg.mri_passes >= lo) & (seg.mri_passes <= hi)).any()
-    }
     changes = pd.DataFrame(got.changes.drop(columns="geometry"))
     wide = truth.pivot_table(index=KEY[:3], columns="period", values="mri")
     summary = {
@@ -76,7 +87,8 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
         "median_abs_error": float(np.median(np.abs(many["error"]))),
         "p95_abs_error": float(np.quantile(np.abs(many["error"]), 0.95)),
         "mean_error": float(many["error"].mean()),
-        "coverage_by_passes": coverage,
+        "coverage_by_passes": coverage(seg, 0.0),
+        "coverage_with_shared_error": coverage(seg, SYSTEMATIC),
         "vehicles": got.vehicles.to_dict(orient="records"),
         "km_per_core_minute": float(drive_table["km"].sum() / (elapsed * workers / 60)),
         "elapsed_s": round(elapsed, 1),

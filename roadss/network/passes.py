@@ -9,7 +9,10 @@ direction (the golden car's start-up and memory: a road's IRI is run from the ro
 profiler's run of that road and the network's reference values are, not carried over a junction
 from the road before), and the golden car's run is cut where the segment's ends lie in the
 distance travelled, read from the chainage of the segment's own samples
-(:func:`~roadss.road.roughness.interval_iri`).
+(:func:`~roadss.road.roughness.interval_iri`). Given the estimate's ``correction``, each
+value is then the road's IRI rather than the estimated profile's: the smoother's noise and gain
+undone at the segment's mean speed (:mod:`roadss.filter.iri_correction`), without which a
+smooth stretch of a rough drive reads high on every pass.
 
 Each kept segment also gets the ISO 8608 class of its two tracks over it, fitted together in
 the band the estimate carries (wavelengths 1-50 m,
