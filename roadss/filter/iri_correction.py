@@ -35,7 +35,7 @@ from roadss.filter.preview import PREVIEW_TRACKS, road_spectrum, road_transfer
 from roadss.road.roughness import IRI_SPEED, golden_car_response
 from roadss.vehicle.models import VehicleModel
 
-__all__ = ["IRICorrection", "iri_correction"]
+__all__ = ["BAND", "IRICorrection", "iri_correction"]
 
 #: Spatial frequencies [cycles/m] over which the golden car's weight is integrated: it falls as
 #: n^3 below the body's mode and vanishes at the moving average's 4 cycles/m.

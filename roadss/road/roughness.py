@@ -66,7 +66,7 @@ def golden_car_response(n) -> np.ndarray:
 
     The golden car at 80 km/h behind the 250 mm moving average, at ``n`` cycles/m: what makes a
     profile's IRI from its spectrum. For a Gaussian profile of one-sided PSD G(n) [m^3], IRI =
-    sqrt(2 / pi) sigma / v (the mean of a rectified Gaussian), sigma^2 = int |H(n)|^2 G(n) dn
+    sqrt(2 / pi) sigma / v (the mean of a rectified Gaussian), ``sigma^2 = int |H(n)|^2 G(n) dn``
     and v = :data:`IRI_SPEED`.
 
     Parameters
