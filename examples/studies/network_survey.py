@@ -11,12 +11,16 @@ vehicle file, its segments' IRI), stored, and held against the truth:
   (``roadss map build``'s ``--systematic``);
 - the segments whose true MRI rose by 20 % or more between the periods: the share found
   (``worse``), and the share of the others called worse;
-- each car's bias and flag;
+- each car's bias and flag; and, given a car's id, the same fleet surveyed again with that car's
+  springs told 40 % softer than they are: whether it is flagged, and how far the consensus of
+  each segment moved;
 - the time: km of drive per core-minute, end to end.
 
     python examples/studies/network_survey.py [km] [vehicles] [drives] [periods] [workers] [out]
+        [vehicle told wrongly]
 """
 
+import dataclasses
 import json
 import sys
 import tempfile
@@ -32,6 +36,8 @@ from roadss.core.files import write_text
 from roadss.network.fleet import simulate_fleet
 from roadss.network.referencing import segments
 from roadss.network.store import add_passes, create_store, read_store
+from roadss.vehicle.characteristics import Linear
+from roadss.vehicle.files import read_vehicle
 from roadss.workflows.survey import read_manifest, survey
 
 KEY = ["road_id", "segment", "direction", "period"]
@@ -51,8 +57,51 @@ def coverage(seg, systematic) -> dict:
     }
 
 
-def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_survey"):
-    """Simulate, survey and score a fleet; write ``out``/summary.json and ``out``/segments.csv."""
+def survey_store(folder, name, fleet, manifest, table, workers):
+    """``roadss map build``'s survey of ``manifest`` into ``folder``/``name``: the drives' table,
+    the store read back and the wall seconds."""
+    start = time.perf_counter()
+    drive_table, passes = survey(manifest, fleet.network, table, "month", workers=workers)
+    store = folder / name
+    create_store(store, fleet.network, 100.0, "month")
+    add_passes(store, drive_table, passes)
+    return drive_table, read_store(store), time.perf_counter() - start
+
+
+def mistold(folder, fleet, manifest, table, right, workers, vehicle, factor=1.4):
+    """The fleet surveyed again with ``vehicle``'s file telling springs ``factor`` times softer
+    than the car's: whether the store flags the car, its bias, and how far the consensus of each
+    segment with ``MIN_PASSES`` passes in both surveys moved from the ``right`` store's."""
+    rows = manifest["vehicle"] == vehicle
+    if not rows.any():
+        raise ValueError(f"mistold: no drive of vehicle {vehicle!r} in the manifest")
+    car = read_vehicle(manifest.loc[rows, "vehicle_file"].iloc[0])
+    values = dict(car.values)
+    for key in ("ks_front", "ks_rear"):
+        values[key] = Linear(values[key].rate / factor)
+    wrong = dataclasses.replace(car, values=values).write(folder / "mistold.toml")
+    manifest = manifest.assign(vehicle_file=manifest["vehicle_file"].where(~rows, str(wrong)))
+    _, got, _ = survey_store(folder, "mistold.gpkg", fleet, manifest, table, workers)
+    cars = got.vehicles.set_index("vehicle")
+    moved = got.segments.merge(right.segments, on=KEY, suffixes=("", "_right"))
+    moved = moved[(moved["mri_passes"] >= MIN_PASSES) & (moved["mri_passes_right"] >= MIN_PASSES)]
+    change = np.abs(moved["mri"] / moved["mri_right"] - 1)
+    return {
+        "vehicle": vehicle,
+        "springs_factor": factor,
+        "flagged": bool(cars.loc[vehicle, "mri_flagged"]),
+        "bias": float(cars.loc[vehicle, "mri_bias"]),
+        "others_flagged": int(cars.drop(index=vehicle)["mri_flagged"].sum()),
+        "segments_compared": int(len(moved)),
+        "consensus_change_max": float(change.max()),
+        "consensus_moved_over_1pct": int((change > 0.01).sum()),
+    }
+
+
+def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_survey", wrong=""):
+    """Simulate, survey and score a fleet; write ``out``/summary.json and ``out``/segments.csv.
+    With ``wrong`` (a vehicle id), also survey it with that car's springs told 40 % softer
+    than they are (:func:`mistold`)."""
     folder = Path(tempfile.mkdtemp())
     fleet = simulate_fleet(
         folder / "fleet",
@@ -65,13 +114,9 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
     )
     manifest = read_manifest(folder / "fleet" / "manifest.csv")
     table = segments(fleet.network, 100.0)
-    start = time.perf_counter()
-    drive_table, passes = survey(manifest, fleet.network, table, "month", workers=workers)
-    store = folder / "network.gpkg"
-    create_store(store, fleet.network, 100.0, "month")
-    add_passes(store, drive_table, passes)
-    elapsed = time.perf_counter() - start
-    got = read_store(store)
+    drive_table, got, elapsed = survey_store(
+        folder, "network.gpkg", fleet, manifest, table, workers
+    )
     truth = pd.DataFrame(fleet.truth.drop(columns="geometry"))
     seg = pd.DataFrame(got.segments.drop(columns="geometry")).merge(
         truth[KEY + ["mri"]], on=KEY, suffixes=("", "_true")
@@ -101,6 +146,8 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
         summary["worse_recall"] = float(scored.loc[scored.rose, "mri_worse"].mean())
         summary["worse_false_alarms"] = float(scored.loc[~scored.rose, "mri_worse"].mean())
         summary["changes_scored"] = int(len(scored))
+    if wrong:
+        summary["mistold"] = mistold(folder, fleet, manifest, table, got, workers, wrong)
     out = Path(out)
     write_text(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
     seg.to_csv(out / "segments.csv", index=False)  # the table behind the summary
@@ -110,5 +157,5 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
 
 if __name__ == "__main__":
     args = sys.argv[1:]
-    casts = (float, int, int, int, int, str)
+    casts = (float, int, int, int, int, str, str)
     main(*(cast(a) for cast, a in zip(casts, args)))
