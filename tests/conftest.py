@@ -38,3 +38,29 @@ def random_full_car():
         )
 
     return draw
+
+
+@pytest.fixture
+def sectioned_tracks():
+    """A function (seed, length, dx, section, classes) -> (left, right) RoadProfile: two tracks
+    whose ISO class changes every ``section`` metres, drawn from ``classes`` (the fleet
+    simulator's roads: the level blends between sections' centres)."""
+    import numpy as np
+
+    from roadss.road import class_gd_n0
+    from roadss.road.iso8608 import RoadProfile, generate_spectral
+
+    def tracks(seed, length=2600.0, dx=0.02, section=200.0, classes="BCDE"):
+        rng = np.random.default_rng(seed)
+        x = np.arange(0.0, length, dx)
+        drawn = [classes[k] for k in rng.integers(len(classes), size=int(length // section) + 1)]
+        level = np.log(np.sqrt([class_gd_n0(c) for c in drawn]))
+        factor = np.exp(np.interp(x, (np.arange(len(drawn)) + 0.5) * section, level))
+        scale = factor / np.sqrt(class_gd_n0("C"))
+        out = []
+        for k in range(2):
+            base = generate_spectral(class_gd_n0("C"), length, dx, random_state=10 * seed + k)
+            out.append(RoadProfile(x, base.elevation[: x.size] * scale))
+        return tuple(out)
+
+    return tracks

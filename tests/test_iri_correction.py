@@ -8,7 +8,6 @@ from roadss.filter.iri_correction import iri_correction
 from roadss.filter.preview import preview_roads
 from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0
-from roadss.road.iso8608 import RoadProfile, generate_spectral
 from roadss.road.roughness import interval_iri, iri
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.files import vehicle_template
@@ -63,29 +62,15 @@ def test_correct_inverts_its_own_model(car):
         iri_correction(car, SENSORS, R, class_gd_n0("C"), [0.0, 10.0], 500.0)
 
 
-def _mixed_tracks(seed, length=2600.0, dx=0.02, section=200.0, classes="BCDE"):
-    """Two tracks whose ISO class changes every ``section`` metres (the fleet's roads)."""
-    rng = np.random.default_rng(seed)
-    x = np.arange(0.0, length, dx)
-    drawn = [classes[k] for k in rng.integers(len(classes), size=int(length // section) + 1)]
-    level = np.log(np.sqrt([class_gd_n0(c) for c in drawn]))
-    factor = np.exp(np.interp(x, (np.arange(len(drawn)) + 0.5) * section, level))
-    tracks = []
-    for k in range(2):
-        base = generate_spectral(class_gd_n0("C"), length, dx, random_state=10 * seed + k)
-        tracks.append(RoadProfile(x, base.elevation[: x.size] * factor / np.sqrt(class_gd_n0("C"))))
-    return tuple(tracks)
-
-
 @pytest.mark.parametrize("seed", [1, 2])
-def test_smooth_stretches_of_a_rough_drive_read_true_once_corrected(seed):
+def test_smooth_stretches_of_a_rough_drive_read_true_once_corrected(seed, sectioned_tracks):
     """A drive over classes B-E (the prior set by the whole drive, the noise 20 dB of its
     signal): the 100 m IRI of its smooth stretches reads high by the drive's noise; corrected,
     the segments' mean error is within 0.5 % (the correction's claim: unbiased) and the median
     error no larger than the raw one's."""
     fs, speed = 500.0, 20.0
     drive = simulate_drive(
-        tracks=_mixed_tracks(seed), seed=seed, speed=speed, fs=fs, snr_db=20.0, duration=122.0
+        tracks=sectioned_tracks(seed), seed=seed, speed=speed, fs=fs, snr_db=20.0, duration=122.0
     )
     est = KalmanRoadEstimator(vehicle=vehicle_template("full"))
     est.fit(observation_set(drive.sensors, "full"), speed)

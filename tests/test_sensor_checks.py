@@ -10,8 +10,11 @@ from roadss.core.validation import DataWarning
 from roadss.estimate.sensor_checks import SIGN_MARGIN, check_signs, check_units, flip_channels
 from roadss.io.sensors import SensorData
 from roadss.road import paper_excitation
+from roadss.simulation.drives import simulate_drive
 from roadss.simulation.linear import simulate
 from roadss.vehicle import FullCarParams, full_car
+from roadss.vehicle.characteristics import Bilinear
+from roadss.vehicle.files import vehicle_template
 from roadss.workflows.pipeline import estimate_road
 
 DEFL = ("defl_fl", "defl_fr", "defl_rl", "defl_rr")
@@ -103,6 +106,37 @@ def test_estimate_refuses_a_flipped_channel_and_flip_fixes_it():
     assert _band_corr(exc.inputs[0], blind.roads[0], sensors.fs, speed) < -0.5
     with pytest.raises(ValueError, match="flip names 'defl_xx'"):
         estimate_road(sensors, speed, flip=["defl_xx"])
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_an_asymmetric_damper_on_a_road_of_changing_roughness_keeps_its_signs(
+    seed, sectioned_tracks
+):
+    """Dampers of 2.5 : 1 rebound to compression jack the body as the road's roughness changes
+    section by section: deflections far below the body mode that the linear model does not
+    explain, which read as flipped channels (3 of 3 such drives of 150 s refused, by 14-280 nats
+    per sample) until the checks read the data above LOW_CUT. A deflection flipped on the same
+    drive is still named."""
+    car = vehicle_template("full")
+    values = dict(car.values)
+    for name in ("cs_front", "cs_rear"):
+        c, ratio = values[name].rate, 2.5
+        values[name] = Bilinear(2 * c / (1 + ratio), 2 * c * ratio / (1 + ratio))
+    car = dataclasses.replace(car, values=values)
+    drive = simulate_drive(
+        car,
+        tracks=sectioned_tracks(seed),
+        seed=seed,
+        speed=15.0,
+        fs=200.0,
+        snr_db=20.0,
+        duration=120.0,
+    )
+    found = check_signs(drive.sensors, 15.0, params=car.params())
+    assert found.flipped == ()
+    assert max(found.gains.values()) < -SIGN_MARGIN
+    flipped = flip_channels(drive.sensors, ("defl_rl",))
+    assert check_signs(flipped, 15.0, params=car.params()).flipped == ("defl_rl",)
 
 
 def test_units_that_betray_a_mistake():

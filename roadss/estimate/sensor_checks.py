@@ -40,6 +40,7 @@ from roadss.vehicle.accelerometers import is_body_accelerometer
 from roadss.vehicle.models import build_model
 
 __all__ = [
+    "LOW_CUT",
     "MAX_SPEED",
     "SIGN_MARGIN",
     "UNIT_MARGIN",
@@ -61,6 +62,13 @@ SIGN_MARGIN = 0.2
 #: cm to m) must bring to be reported: between what the conversion costs on drives of randomised
 #: cars in the right unit and what it gains in the wrong one (:doc:`/own_data`).
 UNIT_MARGIN = 0.2
+
+#: Cut-off [Hz] of the high-pass through which the model fits of the sign and unit checks read
+#: the data. Below it lie a drive's quasi-static deflections, which no linear road model
+#: explains: an asymmetric damper's jacking, which follows the road's roughness section by
+#: section (bilinear cars of a fleet had 8 of 20 drives refused as sign-flipped without it),
+#: a load that shifts; the signs and units show at the body and wheel modes, above 0.7 Hz.
+LOW_CUT = 0.2
 
 _GRAVITY = 9.81  # m/s^2: what an up-pointing accelerometer reads at rest
 _G = 9.80665  # m/s^2 per g (standard gravity, as the channel maps convert it)
@@ -110,7 +118,7 @@ def _steadiest(speed, n_time: int, length: int) -> slice:
 
 class _ModelFit:
     """The full-car model's innovation log-likelihood of the data, as given, rescaled or with
-    channels negated.
+    channels negated (the data high-passed at :data:`LOW_CUT`).
 
     Built once per drive: the road-augmented model at the drive's rate and mean speed, with a
     class C road (or the road level that gives the deflections' variance), and each channel's
@@ -137,9 +145,12 @@ class _ModelFit:
         )
         obs = observation_set(head, "full")
         self.names = list(obs.names)
-        self.z = signal.detrend(obs.signals, axis=1, type="linear")
         excerpt_speed = speed[part] if np.ndim(speed) else speed
         fs, speed, gd = sensors.fs, float(np.mean(excerpt_speed)), class_gd_n0("C")
+        high_pass = signal.butter(2, LOW_CUT, "highpass", fs=fs, output="sos")
+        self.z = signal.sosfiltfilt(
+            high_pass, signal.detrend(obs.signals, axis=1, type="linear"), axis=1
+        )
         car = build_model("full", params, accelerometers)
         self.noise = np.maximum(noise_floor(self.z, fs), 1e-3 * self.z.var(axis=1))
         self.aug = augment(car, obs.names, fs, speed, gd)
