@@ -94,6 +94,23 @@ def test_a_car_described_wrongly_is_flagged_and_does_not_move_the_consensus():
     np.testing.assert_allclose(seg["iri"], unbiased["iri"], rtol=1e-12)
 
 
+def test_a_car_whose_model_its_drives_contradict_is_flagged_whatever_its_bias():
+    """A car within the bias tolerance (2 % high: a wrong spring's IRI moves little) but named
+    a misfit is flagged and left out: the consensus is the other cars' alone. If every car is a
+    misfit, none is flagged (there would be no consensus)."""
+    frame, _ = _passes(200, 10, 0.04, seed=7, n_cars=5, bias=[0.0, 0.0, 0.0, 0.0, 0.02])
+    assert not aggregate_passes(frame).vehicles["flagged"].any()
+    condition = aggregate_passes(frame, misfits={"car4"})
+    cars = condition.vehicles.set_index("vehicle")
+    assert cars.loc["car4", "flagged"] and cars.loc["car4", "misfit"]
+    assert not cars.loc[["car0", "car1", "car2", "car3"], ["flagged", "misfit"]].any().any()
+    without = aggregate_passes(frame[frame["vehicle"] != "car4"]).segments
+    np.testing.assert_allclose(condition.segments["iri"], without["iri"], rtol=1e-12)
+    everyone = {f"car{k}" for k in range(5)}
+    cars = aggregate_passes(frame, misfits=everyone).vehicles
+    assert not cars["flagged"].any() and cars["misfit"].all()
+
+
 def test_segments_that_got_worse_are_found():
     rng = np.random.default_rng(6)
     truth = rng.uniform(1.0, 6.0, 500)

@@ -450,6 +450,37 @@ def test_attribute_layers_export_to_csv_only(store_path, tmp_path):
     assert not (tmp_path / "passes.geojson").exists()
 
 
+def test_a_car_whose_model_check_fails_is_flagged_and_an_older_store_learns_it(store_path):
+    """A drive's model check (``model_check`` of the drives table) is stored; a car whose
+    checked drives fail on more than half is a misfit, flagged and left out of the consensus
+    though its bias is nothing (the aggregation with ``misfits`` gives the same rows). A store
+    written before the column (emulated by dropping it) gains it with its next batch."""
+    with sqlite3.connect(store_path) as conn:
+        conn.execute("ALTER TABLE drives DROP COLUMN model_check")
+        for name in ("drives_checked", "drives_failed", "misfit"):
+            conn.execute(f"ALTER TABLE vehicles DROP COLUMN {name}")
+    assert read_store(store_path).drives.empty
+    d, p = batch(BATCH_1, seed=0)
+    # car1's model fails every time; d1 was refused: no check
+    checks = [None if k == "d1" else c != "car1" for k, c in zip(d["drive"], d["vehicle"])]
+    d["model_check"] = pd.Series(checks, dtype=object)
+    add_passes(store_path, d, p)
+    store = read_store(store_path)
+    assert list(store.drives["model_check"]) == list(d["model_check"])
+    cars = store.vehicles.set_index("vehicle")
+    assert cars.loc["car1", "misfit"] and cars.loc["car1", "mri_flagged"]
+    assert cars.loc["car1", "drives_failed"] == cars.loc["car1", "drives_checked"] > 0
+    assert not cars.drop(index="car1")["misfit"].any()
+    expected = aggregate_passes(
+        p.merge(d[["drive", "vehicle"]], on="drive").assign(period="2026-01"),
+        value="mri",
+        misfits={"car1"},
+    )
+    got = store.segments.set_index(["road_id", "segment", "direction"])["mri"]
+    want = expected.segments.set_index(["road_id", "segment", "direction"])["iri"]
+    np.testing.assert_allclose(got.loc[want.index], want, rtol=RTOL)
+
+
 def test_drives_without_passes_are_recorded(store_path):
     d, p = batch(BATCH_1, seed=13)
     update = add_passes(store_path, d, p.iloc[:0])

@@ -129,6 +129,7 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
     summary = {
         "fleet": {"km": km, "vehicles": vehicles, "drives": drives, "periods": periods},
         "segments_scored": int(len(many)),
+        "drives_refused": int(drive_table["refused"].notna().sum()),
         "median_abs_error": float(np.median(np.abs(many["error"]))),
         "p95_abs_error": float(np.quantile(np.abs(many["error"]), 0.95)),
         "mean_error": float(many["error"].mean()),

@@ -23,7 +23,11 @@ mean, as meta-analysis combines studies:
    independent draws). The car whose whole interval lies furthest beyond ``bias_tolerance`` is
    flagged (described wrongly: a spring, a mass, a sensor) and left out of the others'
    consensus, and so on until no car is beyond it (at least one car stays); the segments are
-   aggregated without the flagged cars' passes (counted as such).
+   aggregated without the flagged cars' passes (counted as such). A car whose own drives say
+   that its model does not explain its data (``misfits``: the estimate's model check failed on
+   most of them, :mod:`roadss.filter.model_check`) is flagged from the start, whatever its bias:
+   a wrong spring changes the road's waveform more than its IRI, so its bias can stay within
+   the tolerance while its model is plainly wrong.
 5. **Periods.** With a period per pass, every segment is aggregated per period; the change
    between consecutive periods is the difference of the means, its half-interval the root sum
    of squares of the two half-intervals (conservative: the quantiles add in quadrature), and a
@@ -87,8 +91,8 @@ class NetworkCondition:
     vehicles : pandas.DataFrame
         One row per car: ``vehicle``, ``passes`` and ``segments`` (compared with other
         cars'), ``bias``
-        (relative, e.g. 0.05 reads 5 % high), ``low`` and ``high`` (its 95 % interval) and
-        ``flagged``.
+        (relative, e.g. 0.05 reads 5 % high), ``low`` and ``high`` (its 95 % interval),
+        ``flagged`` and ``misfit`` (flagged for its model, whatever its bias).
     changes : pandas.DataFrame
         With periods, one row per segment, direction and pair of consecutive periods:
         the key, ``period_from``, ``period_to``, ``change`` [m/km], ``low``, ``high``,
@@ -193,14 +197,17 @@ def _bias(frame, by, vehicles, reference) -> pd.DataFrame:
     return pd.concat([out, extra], ignore_index=True) if missing else out
 
 
-def _flag_cars(frame, by, tolerance):
+def _flag_cars(frame, by, tolerance, misfits=()):
     """The cars' biases, flagging the worst car beyond ``tolerance`` until none is left.
 
     One car at a time, because a car far off biases the others' consensus too: with it in,
-    every other car would read low.
+    every other car would read low. The ``misfits`` are flagged first (unless they are all the
+    cars: then none of them is, as there would be no consensus left).
     """
-    flagged = set()
     names = frame["vehicle"].unique()
+    flagged = set(misfits) & set(names)
+    if len(flagged) >= len(names):
+        flagged = set()
     while True:
         reference = ~frame["vehicle"].isin(flagged).to_numpy()
         cars = _bias(frame, by, names, reference)
@@ -208,6 +215,7 @@ def _flag_cars(frame, by, tolerance):
         candidates = cars[beyond & ~cars["vehicle"].isin(flagged)]
         if candidates.empty or len(flagged) + 1 >= len(names):
             cars["flagged"] = cars["vehicle"].isin(flagged)
+            cars["misfit"] = cars["vehicle"].isin(set(misfits))
             return cars
         flagged.add(candidates.loc[candidates["bias"].abs().idxmax(), "vehicle"])
 
@@ -220,6 +228,7 @@ def aggregate_passes(
     bias_tolerance: float = 0.03,
     rise: float = 0.2,
     systematic: float = 0.0,
+    misfits=(),
 ) -> NetworkCondition:
     """Each segment's IRI with its 95 % interval from many passes of many cars.
 
@@ -245,6 +254,9 @@ def aggregate_passes(
         Relative standard deviation of the error that every pass of a segment shares (the
         estimate's own on that stretch of road: no number of passes averages it out), added
         to the interval in quadrature; 0 leaves the passes' scatter alone.
+    misfits : collection of str
+        The cars whose model their own drives contradict (step 4 of the module): flagged and
+        left out whatever their bias.
 
     Returns
     -------
@@ -275,7 +287,7 @@ def aggregate_passes(
     frame["value"] = values.to_numpy(dtype=float)
     frame["sd"] = passes[sd].to_numpy(dtype=float) if sd else np.nan
     kept = _screen(frame, [frame[c] for c in by], outlier_alpha)
-    vehicles = _flag_cars(frame[kept], by, bias_tolerance)
+    vehicles = _flag_cars(frame[kept], by, bias_tolerance, misfits)
     bad = frame["vehicle"].isin(vehicles.loc[vehicles["flagged"], "vehicle"]).to_numpy()
     use = frame[kept & ~bad]
     table = _random_effects(use, by, systematic) if not use.empty else pd.DataFrame(columns=by)

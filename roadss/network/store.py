@@ -152,9 +152,15 @@ _COLUMNS = {
         ("km", "DOUBLE"),
         ("matched_fraction", "DOUBLE"),
         ("exclusions", "TEXT"),
+        ("model_check", "BOOLEAN"),
         ("added", "DATETIME"),
     ],
-    "vehicles": [("vehicle", "TEXT")]
+    "vehicles": [
+        ("vehicle", "TEXT"),
+        ("drives_checked", "INTEGER"),
+        ("drives_failed", "INTEGER"),
+        ("misfit", "BOOLEAN"),
+    ]
     + [(_named(v, s), _stat_type(s, "BOOLEAN")) for v in VALUES for s in _VEHICLE_STATS],
     "changes": [
         ("road_id", "TEXT"),
@@ -182,7 +188,15 @@ _ORDER = {
 }
 _PASS_COLUMNS = ("drive",) + KEY + ("iri_left", "iri_right", "mri")
 # columns added after the first stores were written, and what a store without one reads
-_ADDED = {("network", "functional_class"): UNCLASSIFIED}
+_ADDED = {
+    ("network", "functional_class"): UNCLASSIFIED,
+    ("drives", "model_check"): None,
+    ("vehicles", "drives_checked"): 0,
+    ("vehicles", "drives_failed"): 0,
+    ("vehicles", "misfit"): False,
+}
+# of those, the columns that add_passes writes: added to an older store's table first
+_MIGRATED = tuple(key for key in _ADDED if key[0] in ("drives", "vehicles"))
 _DRIVE_COLUMNS = ("drive", "vehicle", "file")
 
 
@@ -468,8 +482,9 @@ def _read(conn, table) -> pd.DataFrame:
             frame[name] = column.astype(np.int64) if column.notna().all() else column
         elif kind == "DOUBLE":
             frame[name] = column.astype(float)
-        elif kind == "BOOLEAN":
-            frame[name] = column.astype(bool)
+        elif kind == "BOOLEAN":  # a drive's model check may be unknown: None
+            known = column.notna().all()
+            frame[name] = column.astype(bool) if known else _nullable_booleans(column)
         elif kind == "DATETIME":
             frame[name] = pd.to_datetime(column, utc=True, format="ISO8601")
         else:
@@ -626,6 +641,8 @@ def _check_drives(drives) -> pd.DataFrame:
         out[column] = pd.to_numeric(out[column]) if column in out.columns else np.nan
     given = out["exclusions"] if "exclusions" in out.columns else [None] * len(out)
     out["exclusions"] = [_counts(e, d) for e, d in zip(given, out["drive"])]
+    checks = out["model_check"] if "model_check" in out.columns else [None] * len(out)
+    out["model_check"] = [None if pd.isna(c) else bool(c) for c in checks]
     return out
 
 
@@ -741,7 +758,9 @@ def _aggregate(conn, metadata) -> dict:
     usable = pd.read_sql_query(
         f"SELECT {fields} FROM passes WHERE excluded IS NULL ORDER BY fid", conn
     )
-    options = metadata["aggregation"]
+    options = dict(metadata["aggregation"])
+    checks = _model_checks(conn)
+    options["misfits"] = set(checks.loc[checks["misfit"], "vehicle"])
     return {
         value: aggregate_passes(usable, value=value, sd="sd" if value == "mri" else None, **options)
         for value in VALUES
@@ -830,6 +849,7 @@ def add_passes(path, drives, passes) -> StoreUpdate:
         period = metadata["period"]
         drives = _check_drives(drives)
         with _transaction(conn):
+            _migrate(conn)
             network = _read(conn, "network")
             passes = _check_passes(passes, drives, network, period)
             stored = dict(conn.execute("SELECT sha256, drive FROM drives").fetchall())
@@ -862,6 +882,34 @@ def add_passes(path, drives, passes) -> StoreUpdate:
                 f"UPDATE {_METADATA} SET value = ? WHERE key = 'updated'", (json.dumps(now),)
             )
     return StoreUpdate(tuple(added["drive"]), tuple(skipped), int(len(passes)), rows)
+
+
+def _migrate(conn) -> None:
+    """Add to an older store's tables the columns that :func:`add_passes` writes and it lacks
+    (:data:`_MIGRATED`), NULL in its rows, within the batch's transaction."""
+    types = {(t, n): kind for t, columns in _COLUMNS.items() for n, kind in columns}
+    for table, name in _MIGRATED:
+        present = {row[1] for row in conn.execute(f"PRAGMA table_info({table})")}
+        if name not in present:
+            conn.execute(f"ALTER TABLE {table} ADD COLUMN {_quoted(name)} {types[table, name]}")
+
+
+def _nullable_booleans(column) -> pd.Series:
+    """True, False or None per value of an SQLite BOOLEAN column read with NULLs."""
+    return pd.Series([None if pd.isna(c) else bool(c) for c in column], column.index, object)
+
+
+def _model_checks(conn) -> pd.DataFrame:
+    """Per car, its drives whose model check ran (``drives_checked``) and failed
+    (``drives_failed``), and ``misfit``: failed on more than half of them."""
+    drives = pd.read_sql_query("SELECT vehicle, model_check FROM drives", conn)
+    checked = drives.dropna(subset=["model_check"])
+    counts = pd.DataFrame({"vehicle": drives["vehicle"].unique()})
+    failed = checked.assign(failed=checked["model_check"] == 0).groupby("vehicle")["failed"]
+    counts["drives_checked"] = counts["vehicle"].map(failed.size()).fillna(0).astype(int)
+    counts["drives_failed"] = counts["vehicle"].map(failed.sum()).fillna(0).astype(int)
+    counts["misfit"] = counts["drives_failed"] > counts["drives_checked"] / 2
+    return counts
 
 
 def _update_condition(conn, metadata, batch, network) -> int:
@@ -922,12 +970,15 @@ def _update_condition(conn, metadata, batch, network) -> int:
             _insert(conn, "changes", changes, _srs_id(conn), _lines(changes, network))
     # the cars, over the whole store
     parts = [
-        condition.vehicles.rename(columns={s: _named(value, s) for s in _VEHICLE_STATS})
+        condition.vehicles.drop(columns="misfit").rename(
+            columns={s: _named(value, s) for s in _VEHICLE_STATS}
+        )
         for value, condition in conditions.items()
     ]
     cars = parts[0]
     for part in parts[1:]:
         cars = cars.merge(part, on="vehicle")  # every value has every car
+    cars = cars.merge(_model_checks(conn), on="vehicle", how="left")
     conn.execute("DELETE FROM vehicles")
     _insert(conn, "vehicles", cars.sort_values("vehicle", kind="stable"))
     return int(len(rows))
