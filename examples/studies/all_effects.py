@@ -23,14 +23,13 @@ against the true road's.
     python examples/studies/all_effects.py [seeds] [out.csv]
 """
 
-import csv
 import dataclasses
 import sys
 import warnings
 
 import numpy as np
 
-from roadss.core.files import atomic_path
+from roadss.core.files import write_table
 from roadss.core.metrics import band_limit, mac
 from roadss.core.threads import one_blas_thread
 from roadss.core.validation import DataWarning
@@ -115,10 +114,7 @@ def main(seeds=2, path="docs/real_cars/all_effects.csv", ways=WAYS):
                 row["warnings"] = len([w for w in caught if w.category is DataWarning])
                 rows.append(row)
                 print(row, flush=True)
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    write_table(rows, path, markdown=False)
     return rows
 
 
