@@ -14,7 +14,7 @@ __all__ = ["add_parser"]
 _FORMATS = ("geojson", "geoparquet", "csv")
 #: The relative error a segment's passes share: on a simulated fleet (docs/network_survey/),
 #: the per-segment MRI error at 5 passes or more less the passes' own scatter, in quadrature
-#: (0.86 % rms less 0.60 %), which more passes do not average out.
+#: (0.80 % rms less 0.48 %: 0.64 %), which more passes do not average out.
 SYSTEMATIC = 0.006
 
 
