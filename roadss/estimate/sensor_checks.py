@@ -40,6 +40,7 @@ from roadss.vehicle.accelerometers import is_body_accelerometer
 from roadss.vehicle.models import build_model
 
 __all__ = [
+    "HIGH_PASS_FROM",
     "LOW_CUT",
     "MAX_SPEED",
     "SIGN_MARGIN",
@@ -69,6 +70,12 @@ UNIT_MARGIN = 0.2
 #: section (bilinear cars of a fleet had 8 of 20 drives refused as sign-flipped without it),
 #: a load that shifts; the signs and units show at the body and wheel modes, above 0.7 Hz.
 LOW_CUT = 0.2
+
+#: Shortest excerpt [s] that is high-passed: on shorter ones the filter lifts the negation
+#: gains of channels the model cannot explain above :data:`SIGN_MARGIN` (white noise: up to
+#: 0.61 nats per sample on 6 s at 100 Hz, 0.085 on 30 s, against 0.07 and 0.014 unfiltered),
+#: and a damper's jacking needs roughness sections hundreds of metres long to show.
+HIGH_PASS_FROM = 30.0
 
 _GRAVITY = 9.81  # m/s^2: what an up-pointing accelerometer reads at rest
 _G = 9.80665  # m/s^2 per g (standard gravity, as the channel maps convert it)
@@ -118,7 +125,8 @@ def _steadiest(speed, n_time: int, length: int) -> slice:
 
 class _ModelFit:
     """The full-car model's innovation log-likelihood of the data, as given, rescaled or with
-    channels negated (the data high-passed at :data:`LOW_CUT`).
+    channels negated (the data high-passed at :data:`LOW_CUT` when the excerpt is at least
+    :data:`HIGH_PASS_FROM` long).
 
     Built once per drive: the road-augmented model at the drive's rate and mean speed, with a
     class C road (or the road level that gives the deflections' variance), and each channel's
@@ -147,10 +155,10 @@ class _ModelFit:
         self.names = list(obs.names)
         excerpt_speed = speed[part] if np.ndim(speed) else speed
         fs, speed, gd = sensors.fs, float(np.mean(excerpt_speed)), class_gd_n0("C")
-        high_pass = signal.butter(2, LOW_CUT, "highpass", fs=fs, output="sos")
-        self.z = signal.sosfiltfilt(
-            high_pass, signal.detrend(obs.signals, axis=1, type="linear"), axis=1
-        )
+        self.z = signal.detrend(obs.signals, axis=1, type="linear")
+        if self.z.shape[1] >= HIGH_PASS_FROM * fs:
+            high_pass = signal.butter(2, LOW_CUT, "highpass", fs=fs, output="sos")
+            self.z = signal.sosfiltfilt(high_pass, self.z, axis=1)
         car = build_model("full", params, accelerometers)
         self.noise = np.maximum(noise_floor(self.z, fs), 1e-3 * self.z.var(axis=1))
         self.aug = augment(car, obs.names, fs, speed, gd)
