@@ -749,8 +749,9 @@ def _check_passes(passes, drives, network, period) -> pd.DataFrame:
     return out
 
 
-def _aggregate(conn, metadata) -> dict:
-    """The store's condition per value, from every usable pass (there is one at least)."""
+def _aggregate(conn, metadata, checks) -> dict:
+    """The store's condition per value, from every usable pass (there is one at least); the
+    cars that ``checks`` (:func:`_model_checks`) calls misfits are flagged."""
     columns = list(KEY) + ["vehicle", "sd"] + list(VALUES)
     if metadata["period"]:
         columns.append("period")
@@ -759,7 +760,6 @@ def _aggregate(conn, metadata) -> dict:
         f"SELECT {fields} FROM passes WHERE excluded IS NULL ORDER BY fid", conn
     )
     options = dict(metadata["aggregation"])
-    checks = _model_checks(conn)
     options["misfits"] = set(checks.loc[checks["misfit"], "vehicle"])
     return {
         value: aggregate_passes(usable, value=value, sd="sd" if value == "mri" else None, **options)
@@ -914,7 +914,8 @@ def _model_checks(conn) -> pd.DataFrame:
 
 def _update_condition(conn, metadata, batch, network) -> int:
     """Aggregate the store again and replace the rows that can have changed; their number."""
-    conditions = _aggregate(conn, metadata)
+    checks = _model_checks(conn)
+    conditions = _aggregate(conn, metadata, checks)
     by = list(KEY) + (["period"] if metadata["period"] else [])
     touched = batch.loc[batch["excluded"].isna(), by]
     before = _read(conn, "vehicles").set_index("vehicle")
@@ -978,7 +979,7 @@ def _update_condition(conn, metadata, batch, network) -> int:
     cars = parts[0]
     for part in parts[1:]:
         cars = cars.merge(part, on="vehicle")  # every value has every car
-    cars = cars.merge(_model_checks(conn), on="vehicle", how="left")
+    cars = cars.merge(checks, on="vehicle", how="left")
     conn.execute("DELETE FROM vehicles")
     _insert(conn, "vehicles", cars.sort_values("vehicle", kind="stable"))
     return int(len(rows))
