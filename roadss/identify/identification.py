@@ -57,6 +57,11 @@ from roadss.vehicle.files import vehicle_template
 
 __all__ = ["identify_vehicle"]
 
+#: Relative change of the road level below which a nonlinear car's rounds may stop: the level is
+#: known to a fraction of a percent, but the smoother's states hardly move with it (ISO classes
+#: are a factor 4 apart).
+LEVEL_TOLERANCE = 0.1
+
 
 def identify_vehicle(
     observations,
@@ -72,6 +77,7 @@ def identify_vehicle(
     gd_n0: float = None,
     fit_road_level: bool = True,
     nonlinear_rounds: int = 3,
+    round_tolerance: float = 1.0,
     likelihood: str = "auto",
 ) -> Identification:
     """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
@@ -113,7 +119,14 @@ def identify_vehicle(
     fit_road_level : bool
         Identify the road level too (False: hold it at ``gd_n0``).
     nonlinear_rounds : int
-        Rounds of estimation and identification for a nonlinear car.
+        Most rounds of estimation and identification for a nonlinear car.
+    round_tolerance : float
+        The rounds stop once a round has moved no parameter by ``round_tolerance`` of its
+        standard error or more, nor the road level by :data:`LEVEL_TOLERANCE`: the next round's
+        states would come from a car the data cannot tell from this one (on fleet drives of
+        bilinear cars: two rounds where three were run, the passes' IRI unchanged; measured in
+        ``benchmarks/bench_map.py``'s docstring). A parameter without a standard error (a
+        singular information) does not hold the rounds.
     likelihood : {"auto", "exact", "whittle"}
         The exact time-domain likelihood (independent wheel roads), or the Whittle
         frequency-domain one in which the rear wheels follow the front wheels' road (constant
@@ -170,7 +183,7 @@ def identify_vehicle(
         args = (vehicle, speed, rates, fixed, gd0, fit_road_level, log_bounds)
         return _identify(observations, *args, theta, *options)
     check_positive("nonlinear_rounds", nonlinear_rounds)
-    car, gd, ratio_se, start = vehicle, gd0, {}, dict(ratio)
+    car, gd, ratio_se, start, previous = vehicle, gd0, {}, dict(ratio), dict(ratio)
     # the nonlinear car's road smoother at the round's car and road level; without the
     # wheelbase preview, which refines the final roads only: a round needs the car's states and
     # the measurements its linearised model explains (at a varying speed the preview is most of
@@ -191,7 +204,20 @@ def identify_vehicle(
         args = (prior, speed, rates, fixed, gd0, fit_road_level, log_bounds)
         found = _identify(dataclasses.replace(observations, signals=linear), *args, theta, *options)
         car, gd = found.vehicle, found.gd_n0
-        theta = np.array([_coordinate(p) for p in found.parameters][: theta.size])
+        moved = np.array([_coordinate(p) for p in found.parameters][: theta.size]) - theta
+        theta = theta + moved
+        # settled: no parameter moved by round_tolerance of its standard error (one without
+        # one holds nothing), nor the road level by LEVEL_TOLERANCE
+        bound = round_tolerance * np.nan_to_num(np.sqrt(np.diag(found.covariance)), nan=np.inf)
+        settled = bool(np.all(np.abs(moved[: len(rates)]) < bound[: len(rates)]))
+        settled &= all(
+            abs(ratio[n] - previous[n]) < round_tolerance * np.nan_to_num(ratio_se[n], nan=np.inf)
+            for n in ratios
+        )
+        settled &= not fit_road_level or abs(moved[-1]) < np.log1p(LEVEL_TOLERANCE)
+        if settled:  # the next round's states would come from the car of this one
+            break
+        previous = dict(ratio)
     if not ratios:
         return found
     # the ratios' errors are taken as uncorrelated with the rates' (a separate least squares)

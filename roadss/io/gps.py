@@ -195,13 +195,13 @@ def _read_sensor_csv_gps(path) -> dict:
         raise ValueError(f"{missing}: a time column [s] is needed")
     _require_position(path, header)
     wanted = ["time"] + [c for c in GPS_COLUMNS + OPTIONAL_GPS_COLUMNS if c in header]
-    frame = pd.read_csv(path)
-    frame.columns = header
+    frame = pd.read_csv(path, usecols=[i for i, c in enumerate(header) if c in wanted])
+    frame.columns = [c for c in header if c in wanted]
     data = {}
     for c in wanted:
         values = pd.to_numeric(frame[c], errors="coerce")
-        bad = values.isna() & frame[c].notna() & (frame[c].astype(str).str.strip() != "")
-        if bad.any():
+        unread = values.isna() & frame[c].notna()  # an empty cell reads as NaN: not an error
+        if unread.any() and (bad := unread & (frame[c].astype(str).str.strip() != "")).any():
             row = int(np.argmax(bad.to_numpy()))
             raise ValueError(
                 f"column {c!r} holds a non-numeric value {frame[c].iloc[row]!r} at row {row + 2}"
