@@ -1,15 +1,19 @@
 """A network survey end to end, logs to store: km of drive per core-minute, and 2 workers' speed-up.
 
 A fleet is simulated once (:func:`roadss.network.fleet.simulate_fleet`: a 4 km synthetic
-network, three cars, twelve drives at 200 Hz with 1 Hz GPS, 20 dB). Then, timed as ``roadss map
-build`` runs it (each drive read, map-matched, its road estimated with its car's file, its
-segments' IRI; the passes added to a new store), once with one worker and once with two, in this
-run. Prints one JSON line: ``km`` (the drives' matched km), ``one_worker_s``, ``two_workers_s``,
-``km_per_core_minute`` (one worker's wall time; target >= 300), ``one_worker_cpu_s`` and
-``km_per_cpu_minute`` (the CPU time of that run, all its threads: the estimate runs its preview
-and FFTs beside the smoother, so one worker uses more than one core),
-``speed_up_2_workers`` (target >= 1.6) and ``match_points_per_s`` (the matching alone, over the
-drives' fixes, one worker).
+network, three cars (one with bilinear dampers), 36 drives at 200 Hz with 1 Hz GPS, 20 dB).
+Then, timed as ``roadss map build`` runs it (each drive read, map-matched, its road estimated
+with its car's file, its segments' IRI; the passes added to a new store), once with one worker
+and once with two, in this run. Prints one JSON line:
+
+- ``km``: the drives' matched km; ``one_worker_s``, ``two_workers_s``: wall times;
+- ``km_per_core_minute``: km over one worker's wall time (target >= 300);
+- ``one_worker_cpu_s``, ``km_per_cpu_minute``: the CPU time of that run, all its threads (the
+  estimate runs its preview and FFTs beside the smoother, so one worker uses more than a core);
+- ``speed_up_2_workers`` (target >= 1.6);
+- ``worker_start_s``: two spawned workers' start (each imports roadss), a fixed cost of every
+  batch that a batch of a few drives does not amortise;
+- ``match_points_per_s``: the matching alone, over the drives' fixes, one worker.
 """
 
 import json
@@ -17,6 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from roadss.core.parallel import run_tasks
 from roadss.io.gps import read_gps
 from roadss.network.fleet import simulate_fleet
 from roadss.network.matching import MapMatcher
@@ -45,13 +50,17 @@ def main():
         folder / "fleet",
         km=4.0,
         n_vehicles=3,
-        n_drives=12,
+        n_drives=36,
         n_periods=1,
         random_state=8,
         snr_db=20.0,
     )
     one, one_cpu, km = build(folder, fleet, 1)
     two, _, _ = build(folder, fleet, 2)
+    start = time.perf_counter()
+    manifest = fleet.folder / "manifest.csv"
+    list(run_tasks(read_manifest, [manifest] * 2, workers=2))  # the workers' imports, no work
+    worker_start = time.perf_counter() - start
     matcher, fixes, seconds = MapMatcher(fleet.network), 0, 0.0
     for file in fleet.manifest["file"]:
         track = read_gps(fleet.folder / file)
@@ -70,6 +79,7 @@ def main():
                 "one_worker_cpu_s": round(one_cpu, 2),
                 "km_per_cpu_minute": round(km / (one_cpu / 60.0), 1),
                 "speed_up_2_workers": round(one / two, 2),
+                "worker_start_s": round(worker_start, 2),
                 "match_points_per_s": round(fixes / seconds),
             }
         )

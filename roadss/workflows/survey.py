@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -276,6 +277,14 @@ def _empty_passes() -> pd.DataFrame:
     return pd.DataFrame(columns=list(PASS_COLUMNS) + ["drive", "vehicle", "period"])
 
 
+def _file_size(file) -> int:
+    """Bytes of ``file``, 0 where it cannot be read (its drive's task says why)."""
+    try:
+        return os.path.getsize(file)
+    except OSError:
+        return 0
+
+
 def _survey_task(task):
     """:func:`survey_drive` of one ``(drive, network, table, period, keep_profiles)`` (a worker's
     task)."""
@@ -326,6 +335,8 @@ def survey(
         (row._asdict(), network, table, period, keep_profiles)
         for row in manifest.itertuples(index=False)
     ]
+    # the longest drives (the largest files) first: no worker is left with a long one at the end
+    tasks.sort(key=lambda task: -_file_size(task[0]["file"]))
     results = {
         r.record["drive"]: r for r in run_tasks(_survey_task, tasks, scheduler, workers, address)
     }
