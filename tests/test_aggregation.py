@@ -111,6 +111,19 @@ def test_a_car_whose_model_its_drives_contradict_is_flagged_whatever_its_bias():
     assert not cars["flagged"].any() and cars["misfit"].all()
 
 
+def test_a_flagged_cars_passes_do_not_decide_which_other_passes_are_screened_out():
+    """Segment 0: car6 read 50 % high, and so did the misfit car7; the consensus must be the
+    other cars' passes alone (a second formulation). With car7 in the screening, car6's pass
+    looks like one of two and is kept; without it, it is one in seven and left out."""
+    frame, _ = _passes(20, 8, 0.01, seed=8, n_cars=8)
+    frame.loc[(frame["segment"] == 0) & frame["vehicle"].isin(["car6", "car7"]), "iri"] *= 1.5
+    condition = aggregate_passes(frame, misfits={"car7"})
+    without = aggregate_passes(frame[frame["vehicle"] != "car7"]).segments
+    np.testing.assert_allclose(condition.segments["iri"], without["iri"], rtol=1e-12)
+    first = condition.segments.iloc[0]
+    assert (first["outliers"], first["flagged"], first["passes"]) == (1, 1, 6)
+
+
 def test_segments_that_got_worse_are_found():
     rng = np.random.default_rng(6)
     truth = rng.uniform(1.0, 6.0, 500)

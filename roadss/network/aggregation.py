@@ -23,7 +23,8 @@ mean, as meta-analysis combines studies:
    independent draws). The car whose whole interval lies furthest beyond ``bias_tolerance`` is
    flagged (described wrongly: a spring, a mass, a sensor) and left out of the others'
    consensus, and so on until no car is beyond it (at least one car stays); the segments are
-   aggregated without the flagged cars' passes (counted as such). A car whose own drives say
+   screened again and aggregated without the flagged cars' passes (counted as such): a wrong
+   car's passes decide neither a segment's mean nor which of the others' passes agree. A car whose own drives say
    that its model does not explain its data (``misfits``: the estimate's model check failed on
    most of them, :mod:`roadss.filter.model_check`) is flagged from the start, whatever its bias:
    a wrong spring changes the road's waveform more than its IRI, so its bias can stay within
@@ -289,9 +290,13 @@ def aggregate_passes(
     kept = _screen(frame, [frame[c] for c in by], outlier_alpha)
     vehicles = _flag_cars(frame[kept], by, bias_tolerance, misfits)
     bad = frame["vehicle"].isin(vehicles.loc[vehicles["flagged"], "vehicle"]).to_numpy()
+    if bad.any():  # screened again without the flagged cars: they must not decide who agrees
+        good = frame[~bad]
+        kept = np.zeros(len(frame), dtype=bool)
+        kept[~bad] = _screen(good, [good[c] for c in by], outlier_alpha)
     use = frame[kept & ~bad]
     table = _random_effects(use, by, systematic) if not use.empty else pd.DataFrame(columns=by)
-    counts = frame.assign(outliers=~kept, flagged=kept & bad).groupby(by, as_index=False)
+    counts = frame.assign(outliers=~kept & ~bad, flagged=bad).groupby(by, as_index=False)
     counts = counts.agg(
         outliers=("outliers", "sum"), flagged=("flagged", "sum"), vehicles=("vehicle", "nunique")
     )
