@@ -59,19 +59,41 @@ def coverage(seg, systematic) -> dict:
 
 def survey_store(folder, name, fleet, manifest, table, workers):
     """``roadss map build``'s survey of ``manifest`` into ``folder``/``name``: the drives' table,
-    the store read back and the wall seconds."""
+    their passes, the store read back and the wall seconds."""
     start = time.perf_counter()
     drive_table, passes = survey(manifest, fleet.network, table, "month", workers=workers)
-    store = folder / name
+    got = stored(folder / name, fleet, drive_table, passes)
+    return drive_table, passes, got, time.perf_counter() - start
+
+
+def stored(store, fleet, drive_table, passes):
+    """A new store at ``store`` of these drives and passes, read back."""
     create_store(store, fleet.network, 100.0, "month")
     add_passes(store, drive_table, passes)
-    return drive_table, read_store(store), time.perf_counter() - start
+    return read_store(store)
+
+
+def compared(got, reference) -> pd.DataFrame:
+    """The segments with ``MIN_PASSES`` passes in both stores, both stores' columns (the
+    reference's suffixed ``_ref``), with ``change``, |MRI / reference MRI - 1|, and ``beyond``,
+    whether the MRI lies outside the reference's 95 % interval."""
+    both = got.segments.merge(reference.segments, on=KEY, suffixes=("", "_ref"))
+    both = both[(both["mri_passes"] >= MIN_PASSES) & (both["mri_passes_ref"] >= MIN_PASSES)]
+    low, high = both["mri_low_ref"], both["mri_high_ref"]
+    return both.assign(
+        change=np.abs(both["mri"] / both["mri_ref"] - 1),
+        beyond=(both["mri"] < low) | (both["mri"] > high),
+    )
 
 
 def mistold(folder, fleet, manifest, table, right, workers, vehicle, factor=1.4):
     """The fleet surveyed again with ``vehicle``'s file telling springs ``factor`` times softer
     than the car's: whether the store flags the car, its bias, and how far the consensus of each
-    segment with ``MIN_PASSES`` passes in both surveys moved from the ``right`` store's."""
+    segment with ``MIN_PASSES`` passes in both surveys moved from the ``right`` survey's (its
+    drives' table, passes and store). A flagged car's passes are left out of the consensus, so
+    the move is split: against the right survey less that car's drives (what the wrong car's
+    own passes still do), and that survey against the whole right one (what losing its passes
+    does, within the segments' intervals or not)."""
     rows = manifest["vehicle"] == vehicle
     if not rows.any():
         raise ValueError(f"mistold: no drive of vehicle {vehicle!r} in the manifest")
@@ -81,11 +103,16 @@ def mistold(folder, fleet, manifest, table, right, workers, vehicle, factor=1.4)
         values[key] = Linear(values[key].rate / factor)
     wrong = dataclasses.replace(car, values=values).write(folder / "mistold.toml")
     manifest = manifest.assign(vehicle_file=manifest["vehicle_file"].where(~rows, str(wrong)))
-    _, got, _ = survey_store(folder, "mistold.gpkg", fleet, manifest, table, workers)
+    _, _, got, _ = survey_store(folder, "mistold.gpkg", fleet, manifest, table, workers)
     cars = got.vehicles.set_index("vehicle")
-    moved = got.segments.merge(right.segments, on=KEY, suffixes=("", "_right"))
-    moved = moved[(moved["mri_passes"] >= MIN_PASSES) & (moved["mri_passes_right"] >= MIN_PASSES)]
-    change = np.abs(moved["mri"] / moved["mri_right"] - 1)
+    right_drives, right_passes, right = right
+    others = stored(
+        folder / "without.gpkg",
+        fleet,
+        right_drives[right_drives["vehicle"] != vehicle],
+        right_passes[right_passes["vehicle"] != vehicle],
+    )
+    moved, own, lost = compared(got, right), compared(got, others), compared(others, right)
     return {
         "vehicle": vehicle,
         "springs_factor": factor,
@@ -93,8 +120,13 @@ def mistold(folder, fleet, manifest, table, right, workers, vehicle, factor=1.4)
         "bias": float(cars.loc[vehicle, "mri_bias"]),
         "others_flagged": int(cars.drop(index=vehicle)["mri_flagged"].sum()),
         "segments_compared": int(len(moved)),
-        "consensus_change_max": float(change.max()),
-        "consensus_moved_over_1pct": int((change > 0.01).sum()),
+        "consensus_change_max": float(moved["change"].max()),
+        "consensus_moved_over_1pct": int((moved["change"] > 0.01).sum()),
+        "consensus_moved_beyond_interval": int(moved["beyond"].sum()),
+        "own_passes_change_max": float(own["change"].max()),
+        "own_passes_moved_over_1pct": int((own["change"] > 0.01).sum()),
+        "losing_passes_change_max": float(lost["change"].max()),
+        "losing_passes_moved_over_1pct": int((lost["change"] > 0.01).sum()),
     }
 
 
@@ -114,7 +146,7 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
     )
     manifest = read_manifest(folder / "fleet" / "manifest.csv")
     table = segments(fleet.network, 100.0)
-    drive_table, got, elapsed = survey_store(
+    drive_table, passes, got, elapsed = survey_store(
         folder, "network.gpkg", fleet, manifest, table, workers
     )
     truth = pd.DataFrame(fleet.truth.drop(columns="geometry"))
@@ -148,7 +180,8 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
         summary["worse_false_alarms"] = float(scored.loc[~scored.rose, "mri_worse"].mean())
         summary["changes_scored"] = int(len(scored))
     if wrong:
-        summary["mistold"] = mistold(folder, fleet, manifest, table, got, workers, wrong)
+        right = (drive_table, passes, got)
+        summary["mistold"] = mistold(folder, fleet, manifest, table, right, workers, wrong)
     out = Path(out)
     write_text(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
     seg.to_csv(out / "segments.csv", index=False)  # the table behind the summary
