@@ -24,11 +24,11 @@ mean, as meta-analysis combines studies:
    flagged (described wrongly: a spring, a mass, a sensor) and left out of the others'
    consensus, and so on until no car is beyond it (at least one car stays); the segments are
    screened again and aggregated without the flagged cars' passes (counted as such): a wrong
-   car's passes decide neither a segment's mean nor which of the others' passes agree. A car whose own drives say
-   that its model does not explain its data (``misfits``: the estimate's model check failed on
-   most of them, :mod:`roadss.filter.model_check`) is flagged from the start, whatever its bias:
-   a wrong spring changes the road's waveform more than its IRI, so its bias can stay within
-   the tolerance while its model is plainly wrong.
+   car's passes decide neither a segment's mean nor which of the others' passes agree. A car
+   whose own drives say that its model does not explain its data (``misfits``: the estimate's
+   model check failed on most of them, :mod:`roadss.filter.model_check`) is flagged from the
+   start, whatever its bias: a wrong spring changes the road's waveform more than its IRI, so
+   its bias can stay within the tolerance while its model is plainly wrong.
 5. **Periods.** With a period per pass, every segment is aggregated per period; the change
    between consecutive periods is the difference of the means, its half-interval the root sum
    of squares of the two half-intervals (conservative: the quantiles add in quadrature), and a

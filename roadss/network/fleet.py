@@ -69,8 +69,6 @@ import pandas as pd
 import pyogrio
 import pyproj
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from roadss.core.files import atomic_path, write_columns, write_text
@@ -209,14 +207,26 @@ def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -
     edges += [(a, a + side) for a in range(side * (side - 1))]
     keep = np.ones(len(edges), dtype=bool)
     length = np.hypot(*(xy[[b for _, b in edges]] - xy[[a for a, _ in edges]]).T)
+    # every junction keeps two roads (a grid's corners have two), so a removal needs its ends'
+    # degrees alone; and the network stays connected when its ends are still linked
+    near = [set() for _ in range(side * side)]
+    for a, b in edges:
+        near[a].add(b)
+        near[b].add(a)
+    total = float(length.sum())
     for e in rng.permutation(len(edges)):
-        if length[keep].sum() - length[e] < 1.05 * target:
+        if total - length[e] < 1.05 * target:
             continue
-        keep[e] = False
-        pairs = np.array(edges)[keep]
-        degree = np.bincount(pairs.ravel(), minlength=side * side)
-        if degree.min() < 2 or _components(pairs, side * side, "weak") > 1:
-            keep[e] = True
+        a, b = edges[e]
+        if len(near[a]) <= 2 or len(near[b]) <= 2:
+            continue
+        near[a].discard(b)
+        near[b].discard(a)
+        if _reaches(near, near, a, b):
+            keep[e], total = False, total - length[e]
+        else:
+            near[a].add(b)
+            near[b].add(a)
     pairs = np.array(edges)[keep]
     lines = []
     for a, b in pairs:
@@ -229,10 +239,23 @@ def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -
     x0, y0 = pyproj.Transformer.from_crs("EPSG:4326", crs, always_xy=True).transform(lon0, lat0)
     lines = tuple(shapely.LineString(line * scale + [x0, y0]) for line in lines)
     oneway = np.zeros(len(lines), dtype=bool)
+    # a one-way road a -> b keeps the network strongly connected when b still reaches a
+    out = [set() for _ in range(side * side)]
+    into = [set() for _ in range(side * side)]
+    for a, b in pairs:
+        out[a].add(b)
+        out[b].add(a)
+        into[a].add(b)
+        into[b].add(a)
     for e in rng.permutation(len(lines))[: int(round(0.15 * len(lines)))]:
-        oneway[e] = True
-        if _components(_directed(pairs, oneway), side * side, "strong") > 1:
-            oneway[e] = False
+        a, b = (int(v) for v in pairs[e])
+        out[b].discard(a)
+        into[a].discard(b)
+        if _reaches(out, into, b, a):
+            oneway[e] = True
+        else:
+            out[b].add(a)
+            into[a].add(b)
     ids = tuple(f"r{k:04d}" for k in range(len(lines)))
     column, row = pairs % side, pairs // side
     ring = ((row[:, 0] == row[:, 1]) & np.isin(row[:, 0], (0, side - 1))) | (
@@ -242,14 +265,34 @@ def synthetic_network(km, random_state=None, origin=(4.9, 52.37), block=400.0) -
     return RoadNetwork(ids, lines, oneway, (None,) * len(lines), crs, classes)
 
 
-def _directed(pairs, oneway) -> np.ndarray:
-    """The directed edges (from, to) of roads ``pairs`` (start, end), two-way ones both ways."""
-    return np.vstack([pairs, pairs[~oneway][:, ::-1]])
-
-
-def _components(pairs, n_nodes, connection) -> int:
-    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n_nodes,) * 2)
-    return connected_components(graph, directed=True, connection=connection)[0]
+def _reaches(out, into, source, target) -> bool:
+    """Whether a path leads from ``source`` to ``target`` along the arcs ``out[node]`` (the
+    nodes each node leads to; ``into[node]``: those leading to it), by a breadth-first search
+    from both ends that grows the smaller side: on a grid a road's ends are linked within a few
+    blocks, so each search stays local and the network is built in near-linear time (the
+    components of the whole graph at every step made it quadratic)."""
+    if source == target:
+        return True
+    ahead, behind = {source}, {target}
+    forward, backward = [source], [target]
+    while forward and backward:
+        grow_ahead = len(forward) <= len(backward)
+        frontier, seen, other, arcs = (
+            (forward, ahead, behind, out) if grow_ahead else (backward, behind, ahead, into)
+        )
+        nxt = []
+        for node in frontier:
+            for step in arcs[node]:
+                if step in other:
+                    return True
+                if step not in seen:
+                    seen.add(step)
+                    nxt.append(step)
+        if grow_ahead:
+            forward = nxt
+        else:
+            backward = nxt
+    return False
 
 
 @dataclass(frozen=True)
