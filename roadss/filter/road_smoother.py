@@ -60,7 +60,15 @@ from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
 from roadss.vehicle.files import friction_key
 from roadss.vehicle.residual import corner_keys
 
-__all__ = ["CLASS_FIT_RATE", "RATE_BAND", "SETTLE", "Record", "RoadSmoother", "Smoothing"]
+__all__ = [
+    "CLASS_FIT_RATE",
+    "PASS_TOLERANCE",
+    "RATE_BAND",
+    "SETTLE",
+    "Record",
+    "RoadSmoother",
+    "Smoothing",
+]
 
 #: Low-pass cut-off [Hz] of the measured deflections whose rates set a friction's equivalent
 #: damping (the body and wheel-hop modes pass; the sensors' broadband noise does not).
@@ -68,6 +76,11 @@ RATE_BAND = 15.0
 
 #: Seconds of the final pass's innovations left out of its model check: the filter's start.
 SETTLE = 2.0
+
+#: A nonlinear car's correction passes stop early once a pass has moved the corrected
+#: measurements by less than this fraction of each channel's noise (rms): each pass shrinks the
+#: move about eightfold, so the next would move them by a hundredth of the noise.
+PASS_TOLERANCE = 0.1
 
 #: A fast record's roads are decimated to about this rate [Hz] for their class fit (the class
 #: band lies well below it at road speeds).
@@ -129,8 +142,8 @@ class Smoothing:
         The road elevation(s) [m].
     gd_n0 : float
         Road level of the final pass's road filter [m^3].
-    level : float
-        Gd(n0) [m^3] of the class fit on ``road``.
+    level : float or None
+        Gd(n0) [m^3] of the class fit on ``road`` (None without summaries).
     log_likelihood : float
         Innovation log-likelihood of the final pass.
     R : ndarray, shape (n_z, n_z)
@@ -151,7 +164,8 @@ class Smoothing:
         the blend and the class fit ran at the corrected speed); None without the preview.
     iri_correction : IRICorrection or None
         What the smoother's noise and gain do to the IRI of ``road``
-        (:func:`~roadss.filter.iri_correction.iri_correction`), at the drive's speeds.
+        (:func:`~roadss.filter.iri_correction.iri_correction`), at the drive's speeds; None for
+        the causal filter and without summaries.
     """
 
     states: np.ndarray
@@ -186,7 +200,8 @@ class RoadSmoother:
     backend : {"fast", "filterpy"}
         Steady-state LTI recurrences, or filterpy's KalmanFilter and rts_smoother.
     nonlinear_passes : int
-        Passes of the residual-force correction for a nonlinear car.
+        Most passes of the residual-force correction for a nonlinear car (fewer once settled:
+        :data:`PASS_TOLERANCE`).
     correct_speed : bool
         Correct the speed by its scale from the wheelbase delay when significant (only right
         for a car described: a wrong car's roads give a wrong lag).
@@ -250,7 +265,9 @@ class RoadSmoother:
         noise = background().submit(measurement_covariance, detrended, fs, noise_floor_rel)
         return Record(z, detrended, observations.names, fs, mean, profile, noise)
 
-    def smooth(self, record: Record, car, gd: float, auto: bool) -> Smoothing:
+    def smooth(
+        self, record: Record, car, gd: float, auto: bool, summaries: bool = True
+    ) -> Smoothing:
         """The roads under ``car`` from ``record``.
 
         Parameters
@@ -264,6 +281,10 @@ class RoadSmoother:
         auto : bool
             Read the road level from the data: for a linear car from the measurements'
             spectrum, for a nonlinear one from a first pass's road.
+        summaries : bool
+            Also fit the road's class and compute the IRI correction (False: a round of
+            identification, which needs the states alone; ``level`` and ``iri_correction`` are
+            then None, a tenth of a nonlinear car's round).
 
         Returns
         -------
@@ -314,12 +335,20 @@ class RoadSmoother:
             n = response.n_states
             cov = ss.smoothed_covariance() if self.smoother else ss.P_post
             # each pass is causal for the filter (filtered states in, filtered states out)
+            noise = np.sqrt(np.diag(R))
             for k in range(passes):
                 est = (xs if self.smoother else xf).copy()
                 est[:n] += added
-                z_fit, added = self._correct(z, response, est, aug.road_index, cov)
-                last = run if k == passes - 1 else None
-                xf, xs, ll, trends, ahead = self._pass(ss, z_fit, self.smoother, alongside=last)
+                z_next, added = self._correct(z, response, est, aug.road_index, cov)
+                # settled: the correction moved by less than PASS_TOLERANCE of the noise
+                moved = np.sqrt(np.mean((z_next - z_fit) ** 2, axis=1))
+                last = k == passes - 1 or bool(np.all(moved < PASS_TOLERANCE * noise))
+                z_fit = z_next
+                xf, xs, ll, trends, ahead = self._pass(
+                    ss, z_fit, self.smoother, alongside=run if last else None
+                )
+                if last:
+                    break
         states = xs if self.smoother else xf
         if response is not None:
             states[: response.n_states] += added
@@ -335,7 +364,7 @@ class RoadSmoother:
                     ahead = preview[0](z_fit - trends, gd=gd, R=R)
         if preview is None:
             road = states[rows]
-            level = self._road_level(road, fs, profile)
+            level = self._road_level(road, fs, profile) if summaries else None
         elif isinstance(ahead, list):  # pieces between slow stretches, each blended on its own
             _, q, f_max = preview
             road = states[rows].copy()
@@ -344,7 +373,7 @@ class RoadSmoother:
                 road[:, at] = blend_ends(
                     interior, road[:, at], fs, self._preview_band(speed), factor=q, f_pass=f_max
                 )[0]
-            level = self._road_level(road, fs, profile)
+            level = self._road_level(road, fs, profile) if summaries else None
             states[rows] = road
         else:  # the class from the blend at the preview's rate
             _, q, f_max = preview
@@ -356,12 +385,14 @@ class RoadSmoother:
                 self._preview_band(speed),
                 factor=q,
                 f_pass=f_max,
-                on_coarse=lambda coarse: self._road_level(coarse, fs / q, coarse_speed),
+                on_coarse=(lambda c: self._road_level(c, fs / q, coarse_speed))
+                if summaries
+                else None,
             )
             states[rows] = road
         check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
         correction = None
-        if self.smoother:  # the causal filter's error is another's
+        if self.smoother and summaries:  # the causal filter's error is another's
             band = None if preview is None else np.array(self._preview_band(1.0))
             correction = iri_correction(
                 car.linear_model(self.model), names, R, gd, _speeds(profile), fs, self.n_low, band

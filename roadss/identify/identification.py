@@ -194,7 +194,7 @@ def identify_vehicle(
     vehicle = car = smoother.equivalent_car(vehicle, record.detrended, record.names, record.fs)
     for _ in range(int(nonlinear_rounds)):
         # the measurements the current car's linearised model explains, then the car again
-        smoothed = smoother.smooth(record, car, gd, auto=False)
+        smoothed = smoother.smooth(record, car, gd, auto=False, summaries=False)
         linear = smoothed.linear_measurements
         if ratios:
             linear, ratio, ratio_se = _damper_ratios(
