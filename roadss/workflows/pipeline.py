@@ -29,7 +29,15 @@ from roadss.road.iso8608 import ESTIMATE_BAND, _classify_each, classify_road, cl
 from roadss.road.roughness import IRIResult, TrackPairIRI, iri
 from roadss.vehicle import FullCarParams, build_model, group_matrix
 
-__all__ = ["ROAD_MEANING", "TRACK_PAIRS", "road_offsets", "RoadEstimate", "estimate_road"]
+__all__ = [
+    "ROAD_MEANING",
+    "TRACK_PAIRS",
+    "road_offsets",
+    "RoadEstimate",
+    "RoadFit",
+    "estimate_road",
+    "fit_road",
+]
 
 
 #: What each estimated road is: the wheel track(s) it stands for.
@@ -382,6 +390,196 @@ class RoadEstimate:
         return paths
 
 
+@dataclass(frozen=True)
+class RoadFit:
+    """A road estimator fitted on checked data (:func:`fit_road`).
+
+    Attributes
+    ----------
+    estimator : object
+        The fitted estimator (:func:`~roadss.estimate.factory.make_estimator`).
+    sensors : SensorData
+        The data as fitted (the user's flips applied).
+    observations : Observations
+        The model's observation set of them.
+    speed : float or ndarray, shape (n_time,)
+        Speed [m/s], scaled by the wheelbase delay's reading where that was applied.
+    distance : ndarray, shape (n_time,)
+        Distance [m] travelled from the first sample, at ``speed``.
+    roads : ndarray, shape (n_roads, n_time)
+        The estimated roads [m], each less its mean, a vehicle file's tyre footprint undone.
+    road_names : tuple of str
+        Their names (``road_fl``, ...).
+    model, method : str
+        The model and method fitted.
+    params : dataclass or None
+        The car's parameters (a vehicle file's, linearised), None for the paper's.
+    elapsed : float
+        Seconds of the fit alone.
+    model_check : ModelCheck or None
+        The Kalman methods' test of the innovations (:mod:`roadss.filter.model_check`).
+    channel_delays, speed_scale : object or None
+        What the full car's Kalman methods read of the channels' delays and the speed's scale.
+    """
+
+    estimator: object
+    sensors: SensorData
+    observations: object
+    speed: object
+    distance: np.ndarray
+    roads: np.ndarray
+    road_names: tuple
+    model: str
+    method: str
+    params: object
+    elapsed: float
+    model_check: object
+    channel_delays: object
+    speed_scale: object
+
+
+def fit_road(
+    sensors: SensorData,
+    speed=None,
+    model: str = "full",
+    method: str = "rts",
+    identify=None,
+    random_state: int = 0,
+    flip=(),
+    check_signs: bool = True,
+    params=None,
+    vehicle=None,
+    correct_speed="auto",
+    correct_delays="auto",
+) -> RoadFit:
+    """The data checked and the road estimator fitted: :func:`estimate_road` without summaries.
+
+    The road's class, IRI and lift-off summaries are left out (a network survey takes them per
+    segment of its own); the checks and warnings are :func:`estimate_road`'s.
+
+    Parameters
+    ----------
+    sensors : SensorData
+        Full-car sensor channels (e.g. from :func:`roadss.io.sensors.read_sensor_csv`).
+    speed : float, optional
+        Constant speed [m/s]; default the measured ``sensors.speed`` (per sample), which a given
+        value overrides.
+    model : {"quarter", "pitch", "roll", "full"}
+        Model whose road inputs are estimated (the paper's observation set for it).
+    method : {"ica", "kalman", "rts"}
+        :class:`~roadss.estimate.road_ica.RoadICA` (defaults), Kalman filter, or RTS smoother.
+    identify : {"none", "payload", "all"} or sequence of str, optional
+        Kalman methods: what to identify from the drive first
+        (:func:`roadss.identify.identification.identify_vehicle`); default ``"payload"`` for them
+        and ``"none"`` for ICA.
+    random_state : int
+        ICA seed.
+    flip : sequence of str
+        Channels to negate first (e.g. ``("defl_fl", "defl_fr", "defl_rl", "defl_rr")`` for
+        compression-positive deflection sensors). The signs are checked again after the flips:
+        a flip that leaves a channel of the wrong sign, or that the data do not support, is
+        refused.
+    check_signs : bool
+        Refuse data in which a channel's sign is the opposite of the convention, and flips the
+        data do not support. When ``identify`` frees the body accelerometer's position
+        (``body_acc_x``, ``body_acc_y``), the checks by the model leave ``body_acc`` out: the
+        model does not know where it sits yet.
+    params : dataclass, optional
+        The car's parameters for ``model``; default the paper's.
+    vehicle : Vehicle, optional
+        The car of a vehicle file (:func:`roadss.vehicle.files.read_vehicle`), instead of
+        ``params``: the Kalman methods use its nonlinear springs and dampers.
+    correct_speed : {"auto", True, False}
+        Kalman methods: correct the speed by its scale from the wheelbase delay
+        (:mod:`roadss.filter.wheelbase_scale`) when it is significant; ``"auto"``: when the car
+        is described (``params`` or ``vehicle``). A correction is a warning, and the
+        summary's ``speed_scale`` says what was read.
+    correct_delays : {"auto", True, False}
+        Kalman methods on the full model: estimate each channel's delay against ``body_acc``
+        and shift the channels out of step back first
+        (:mod:`roadss.filter.channel_delays`); ``"auto"``: when the car is described. A
+        shift is a warning, and the summary's ``channel_delays`` says what was read.
+
+    Returns
+    -------
+    RoadFit
+        The fitted estimator and its roads.
+    """
+    estimator = make_estimator(
+        method,
+        model,
+        identify=("none" if method == "ica" else "payload") if identify is None else identify,
+        random_state=random_state,
+        params=params,
+        vehicle=vehicle,
+        correct_speed=correct_speed,
+        correct_delays=correct_delays,
+    )
+    if vehicle is not None:
+        params = vehicle.params()
+    if speed is None:
+        if sensors.speed is None:
+            raise ValueError(
+                "speed is needed: give a constant speed or sensors with a measured speed"
+            )
+        speed, speed_name = sensors.speed, "the speed column"
+    else:
+        speed, speed_name = check_positive("speed", speed), "speed"
+    if flip:
+        sensors = sensor_checks.flip_channels(sensors, tuple(flip))
+    placed = {} if vehicle is None else vehicle.sensors
+    checked = sensors
+    if frees_position(identify) and any(c.startswith("defl_") for c in sensors.names):
+        # body_acc is not where the model places it until identified: the checks by the model
+        # read the other channels
+        checked = _without(sensors, "body_acc")
+    _check_data(checked, speed, speed_name, params, placed, tuple(flip), check_signs)
+    obs = observation_set(sensors, model)
+    t0 = time.perf_counter()
+    estimator.fit(obs, speed=speed)
+    elapsed = time.perf_counter() - t0
+    check = getattr(estimator, "model_check_", None)
+    if check is not None and not check.passed:
+        warnings.warn(_misfit_message(check, estimator), DataWarning, 3)
+    delays = getattr(estimator, "channel_delays_", None)
+    if delays is not None and delays.applied:
+        warnings.warn(
+            f"channels out of step: {delays.describe()}; shifted back before the estimate",
+            DataWarning,
+            3,
+        )
+    scale = getattr(estimator, "speed_scale_", None)
+    if scale is not None and scale.applied:  # the roads are at the corrected speed already
+        speed = speed * scale.scale
+        warnings.warn(
+            f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}", DataWarning, 3
+        )
+    roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
+    if vehicle is not None:  # the road itself, not the road the tyres felt
+        roads = roads_without_footprint(roads, sensors.fs, speed, vehicle)
+    names = tuple(estimator.road_names_)
+    if np.ndim(speed) == 0:
+        distance = speed * (obs.time - obs.time[0])
+    else:
+        distance = distance_from_speed(speed, sensors.fs)
+    return RoadFit(
+        estimator,
+        sensors,
+        obs,
+        speed,
+        distance,
+        roads,
+        names,
+        model,
+        method,
+        params,
+        elapsed,
+        check,
+        delays,
+        scale,
+    )
+
+
 def estimate_road(
     sensors: SensorData,
     speed=None,
@@ -467,69 +665,39 @@ def estimate_road(
     >>> estimate.road_names, estimate.road_class
     (('road_fl', 'road_fr', 'road_rl', 'road_rr'), 'C')
     """
-    estimator = make_estimator(
-        method,
-        model,
-        identify=("none" if method == "ica" else "payload") if identify is None else identify,
-        random_state=random_state,
-        params=params,
-        vehicle=vehicle,
-        correct_speed=correct_speed,
-        correct_delays=correct_delays,
-    )
-    if vehicle is not None:
-        params = vehicle.params()
     check_positive("segment_length", segment_length)
-    if speed is None:
-        if sensors.speed is None:
-            raise ValueError(
-                "speed is needed: give a constant speed or sensors with a measured speed"
-            )
-        speed, speed_name = sensors.speed, "the speed column"
-    else:
-        speed, speed_name = check_positive("speed", speed), "speed"
-    if flip:
-        sensors = sensor_checks.flip_channels(sensors, tuple(flip))
-    placed = {} if vehicle is None else vehicle.sensors
-    checked = sensors
-    if frees_position(identify) and any(c.startswith("defl_") for c in sensors.names):
-        # body_acc is not where the model places it until identified: the checks by the model
-        # read the other channels
-        checked = _without(sensors, "body_acc")
-    _check_data(checked, speed, speed_name, params, placed, tuple(flip), check_signs)
-    obs = observation_set(sensors, model)
-    t0 = time.perf_counter()
-    estimator.fit(obs, speed=speed)
-    elapsed = time.perf_counter() - t0
-    check = getattr(estimator, "model_check_", None)
-    if check is not None and not check.passed:
-        warnings.warn(_misfit_message(check, estimator), DataWarning, 2)
-    delays = getattr(estimator, "channel_delays_", None)
-    if delays is not None and delays.applied:
-        warnings.warn(
-            f"channels out of step: {delays.describe()}; shifted back before the estimate",
-            DataWarning,
-            2,
-        )
-    scale = getattr(estimator, "speed_scale_", None)
-    if scale is not None and scale.applied:  # the roads are at the corrected speed already
-        speed = speed * scale.scale
-        warnings.warn(
-            f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}", DataWarning, 2
-        )
-    roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
-    if vehicle is not None:  # the road itself, not the road the tyres felt
-        roads = roads_without_footprint(roads, sensors.fs, speed, vehicle)
+    fit = fit_road(
+        sensors,
+        speed,
+        model,
+        method,
+        identify,
+        random_state,
+        flip,
+        check_signs,
+        params,
+        vehicle,
+        correct_speed,
+        correct_delays,
+    )
+    estimator, sensors, obs, speed, roads = (
+        fit.estimator,
+        fit.sensors,
+        fit.observations,
+        fit.speed,
+        fit.roads,
+    )
+    params, check, delays, scale, distance = (
+        fit.params,
+        fit.model_check,
+        fit.channel_delays,
+        fit.speed_scale,
+        fit.distance,
+    )
     dx, on_grid = along_distance(roads, sensors.fs, speed)
-    fit = classify_roads(on_grid, dx)
-    names = tuple(estimator.road_names_)
-    if np.ndim(speed) == 0:
-        distance, speed_range = speed * (obs.time - obs.time[0]), None
-    else:
-        distance, speed_range = (
-            distance_from_speed(speed, sensors.fs),
-            (float(speed.min()), float(speed.max())),
-        )
+    classes = classify_roads(on_grid, dx)
+    names = fit.road_names
+    speed_range = None if np.ndim(speed) == 0 else (float(speed.min()), float(speed.max()))
     correction = getattr(estimator, "iri_correction_", None)
     road_iri = functools.partial(
         _road_iri, correction, distance, np.broadcast_to(speed, obs.time.shape)
@@ -557,9 +725,9 @@ def estimate_road(
         method,
         model,
         float(np.mean(speed)),
-        fit.road_class,
-        fit.gd_n0,
-        elapsed,
+        classes.road_class,
+        classes.gd_n0,
+        fit.elapsed,
         {k: r.iri for k, r in roughness.items()},
         {k: r.segments for k, r in roughness.items()},
         road_offsets(model, getattr(params, "wheelbase", FullCarParams().wheelbase)),

@@ -6,8 +6,8 @@ fixes are projected to the network's CRS and map-matched
 chainage at every sensor sample (the GPS antenna taken at the front axle); the speed channel's
 scale is measured against the matched GPS distance and applied where it is off
 (:func:`~roadss.network.speed_scale.speed_scale`); the road under the wheels is estimated as
-``roadss estimate`` does
-(:func:`~roadss.workflows.pipeline.estimate_road`, the drive's vehicle file where the manifest
+``roadss estimate`` does, without the drive's own summaries
+(:func:`~roadss.workflows.pipeline.fit_road`, the drive's vehicle file where the manifest
 names one); and every segment the drive covers whole gets its IRI
 (:func:`~roadss.network.passes.segment_passes`). A drive whose data the checks refuse gives no
 pass and says why. Per network (:func:`survey`): the drives run in local processes or on Dask;
@@ -39,7 +39,7 @@ from roadss.network.passes import PASS_COLUMNS, segment_passes
 from roadss.network.roads import RoadNetwork
 from roadss.network.speed_scale import speed_scale
 from roadss.vehicle.files import read_vehicle
-from roadss.workflows.pipeline import estimate_road
+from roadss.workflows.pipeline import fit_road
 
 __all__ = [
     "MANIFEST_COLUMNS",
@@ -226,28 +226,30 @@ def survey_drive(
     try:
         with warnings.catch_warnings(record=True) as caught:  # kept in the record, not printed
             warnings.simplefilter("always", DataWarning)
-            estimate = estimate_road(sensors, vehicle=vehicle)
+            fit = fit_road(sensors, vehicle=vehicle)
         record["warnings"] = corrected + [
             str(w.message) for w in caught if w.category is DataWarning
         ]
     except ValueError as exc:  # the data checks refuse the drive: no pass, and why
         record["refused"], record["exclusions"] = str(exc), {"refused": 1}
         return DriveSurvey(_empty_passes(), record)
-    if estimate.model_check is not None:
-        record["model_check"] = bool(estimate.model_check["passed"])
-    front = [estimate.road_names.index(n) for n in ("road_fl", "road_fr")]
+    if fit.model_check is not None:
+        record["model_check"] = bool(fit.model_check.passed)
+    front = [fit.road_names.index(n) for n in ("road_fl", "road_fr")]
     speed = (
-        sensors.speed if sensors.speed is not None else np.full(sensors.time.size, estimate.speed)
+        sensors.speed
+        if sensors.speed is not None
+        else np.full(sensors.time.size, float(np.mean(fit.speed)))
     )
     passes = segment_passes(
         table,
         road,
         direction,
         chainage,
-        estimate.distance,
-        estimate.roads[front],
+        fit.distance,
+        fit.roads[front],
         speed,
-        correction=estimate.iri_correction,
+        correction=getattr(fit.estimator, "iri_correction_", None),
     )
     record["exclusions"] = {
         str(k): int(v)
@@ -262,7 +264,7 @@ def survey_drive(
                 direction,
                 chainage,
                 sensors.time,
-                estimate.roads[front],
+                fit.roads[front],
                 speed,
                 network.road_ids,
                 drive=drive["drive"],
