@@ -1,18 +1,20 @@
 """A channel's gain (a calibration off), identified with the car described, and read back."""
 
+import dataclasses
 import warnings
 
 import numpy as np
 import pytest
 
 from roadss.core.validation import DataWarning
+from roadss.estimate.sensor_checks import undo_gains
 from roadss.identify import identify_vehicle
 from roadss.identify.parameters import free_parameters, gains
 from roadss.io.sensors import observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
-from roadss.vehicle.files import vehicle_template
+from roadss.vehicle.files import read_vehicle, vehicle_from_toml, vehicle_template
 from roadss.workflows.pipeline import estimate_road
 
 GAINS = {"defl_fl": 1.03, "defl_fr": 0.98, "defl_rl": 1.01, "defl_rr": 0.97}
@@ -79,3 +81,54 @@ def test_the_road_of_a_car_whose_gains_are_off():
     assert max(abs(left.iri[n] / right.iri[n] - 1) for n in ("road_fl", "road_fr")) > 0.01
     found = read.identified["parameters"]
     assert np.isclose(found["gain_defl_fl"]["value"], 1.03, atol=0.006)
+
+
+def test_a_vehicle_files_gains_read_back_and_bad_ones_are_refused(tmp_path):
+    car = dataclasses.replace(vehicle_template("full"), gains=dict(GAINS))
+    again = read_vehicle(car.write(tmp_path / "car.toml"))
+    assert again.gains == GAINS and again.values == car.values
+    text = (tmp_path / "car.toml").read_text()
+    for bad, message in (
+        ("defl_xx = 1.02", "'defl_xx' is not a sensor channel"),
+        ("defl_fl = 0", "a gain is a finite factor > 0"),
+        ("defl_fl = true", "a gain is a finite factor > 0"),
+        ('defl_fl = "1.02"', "a gain is a finite factor > 0"),
+    ):
+        broken = text.split("[gains]")[0] + f"[gains]\n{bad}\n"
+        with pytest.raises(ValueError, match=message):
+            vehicle_from_toml(broken)
+
+
+def test_a_cars_known_gains_give_the_road_of_right_sensors():
+    """The file's [gains] undone before the estimate: the gained drive's roads are those of the
+    same drive read by right sensors. The simulator applies the gains before the noise, whose
+    level follows each channel's power, so the data divided by their gains are the right
+    sensors' to rounding; the roads then agree to the tolerances of the fit's own searches
+    (the road level's, the channels' delays: 5e-9 of the norm measured, 1e-6 allowed), where the
+    gains left in move them by over a thousandth."""
+    car = dataclasses.replace(vehicle_template("full"), gains=dict(GAINS))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        plain = vehicle_template("full")
+        right = estimate_road(_drive(4, {}).sensors, 20.0, vehicle=plain, identify="none")
+        off = _drive(4, GAINS).sensors
+        told = estimate_road(off, 20.0, vehicle=car, identify="none")
+        left = estimate_road(off, 20.0, vehicle=plain, identify="none")
+    scale = np.linalg.norm(right.roads)
+    assert np.linalg.norm(told.roads - right.roads) <= 1e-6 * scale
+    assert np.linalg.norm(left.roads - right.roads) >= 1e-3 * scale
+
+
+def test_identified_gains_go_to_the_written_file_composed_with_the_priors(tmp_path):
+    """A prior file that knows defl_fl's gain as 1.01 on data read by it: the 1.03 gain then
+    found on top (of 1.0403 / 1.01) is written as their product, 1.0403."""
+    true = {"defl_fl": 1.0403}
+    drive = _drive(5, true)
+    prior = dataclasses.replace(vehicle_template("full"), gains={"defl_fl": 1.01})
+    sensors = undo_gains(drive.sensors, prior.gains)
+    found = identify_vehicle(
+        observation_set(sensors, "full"), 20.0, prior, free="gain_defl_fl", likelihood="whittle"
+    )
+    written = read_vehicle(found.write(tmp_path / "found.toml")[0])
+    assert written.gains["defl_fl"] == pytest.approx(1.01 * found.gains["defl_fl"], rel=1e-12)
+    assert written.gains["defl_fl"] == pytest.approx(1.0403, abs=0.006)  # as found above

@@ -20,11 +20,14 @@ __all__ = ["add_parser"]
 
 def _identify(args) -> int:
     """Identify a car from a drive; write its vehicle file and report, print the parameters."""
-    from roadss.estimate.sensor_checks import check_units  # heavy: loads NumPy/SciPy
+    from roadss.estimate.sensor_checks import check_units, undo_gains  # heavy: NumPy/SciPy
     from roadss.identify import identify_vehicle  # heavy: loads NumPy/SciPy/control
     from roadss.io.sensors import observation_set  # heavy: loads NumPy/control
 
     sensors, _ = read_sensors(args)
+    prior = vehicle(args)
+    if prior is not None:  # the channels as right sensors read them (the file's [gains])
+        sensors = undo_gains(sensors, prior.gains)
     check_units(sensors)
     reference = None
     if args.reference is not None:
@@ -33,7 +36,7 @@ def _identify(args) -> int:
     found = identify_vehicle(
         observation_set(sensors, args.model),
         speed,
-        vehicle(args),
+        prior,
         free=args.free,
         fixed=args.fix,
         reference=reference,

@@ -73,7 +73,7 @@ def _simulate(args) -> int:
         accelerometer=placed.pop("body_acc", (0.0, 0.0)),
         speed_scale=args.speed_scale,
         delays=dict(args.delay),
-        gains=dict(args.gain),
+        gains={**({} if car is None else car.gains), **dict(args.gain)},
         accelerometers=placed,
         gyros=args.gyros,
         wheel_accelerometers=args.wheel_accelerometers,
@@ -222,7 +222,8 @@ def add_parser(subparsers) -> None:
         action="append",
         default=[],
         metavar="CHANNEL=F",
-        help="a channel's gain off by this factor (repeat; e.g. defl_rr=1.03)",
+        help="a channel's gain off by this factor (repeat; e.g. defl_rr=1.03); over the "
+        "vehicle file's [gains]",
     )
     tyres = p.add_argument_group(
         "the tyres (roadss simulate drive; footprints: the vehicle file's tyre_contact_* keys)"

@@ -51,6 +51,7 @@ __all__ = [
     "check_unit_scale",
     "check_units",
     "flip_channels",
+    "undo_gains",
 ]
 
 #: Per-sample log-likelihood gain [nats] that flipping a channel must bring to be reported. It
@@ -344,6 +345,29 @@ def flip_channels(sensors, channels):
         )
     sign = np.array([-1.0 if n in channels else 1.0 for n in sensors.names])
     return SensorData(sensors.time, sensors.signals * sign[:, None], sensors.names, sensors.speed)
+
+
+def undo_gains(sensors, gains):
+    """A copy of ``sensors`` with each channel divided by its known gain.
+
+    Parameters
+    ----------
+    sensors : SensorData
+        Sensor data.
+    gains : dict
+        ``{channel: gain}``, the factor each channel reads by (a vehicle file's ``[gains]``,
+        :mod:`roadss.vehicle.channel_gains`); a channel the data lack is passed over (a drive
+        need not carry every sensor of its car).
+
+    Returns
+    -------
+    SensorData
+        The data as right sensors would read them (``sensors`` itself without gains).
+    """
+    if not any(n in gains for n in sensors.names):
+        return sensors
+    gain = np.array([gains.get(n, 1.0) for n in sensors.names])
+    return SensorData(sensors.time, sensors.signals / gain[:, None], sensors.names, sensors.speed)
 
 
 def _negation_gains(fit, signs):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -134,6 +135,9 @@ class Identification:
     def write(self, path) -> tuple:
         """Write the identified vehicle file and, beside it, ``<stem>.json`` (:meth:`summary`).
 
+        Identified channel gains go to the file's ``[gains]``, composed with the prior file's
+        (the data were read by those first), so that the file reads the next drives right.
+
         Parameters
         ----------
         path : str or Path
@@ -147,4 +151,8 @@ class Identification:
         path = Path(path)
         report = path.with_suffix(".json")
         text = json.dumps(self.summary(), indent=2, allow_nan=True) + "\n"
-        return self.vehicle.write(path), write_text(report, text)
+        vehicle, known = self.vehicle, self.vehicle.gains
+        if self.gains:  # in [gains]: each the prior file's gain times the one found on top of it
+            found = {c: known.get(c, 1.0) * g for c, g in self.gains.items()}
+            vehicle = dataclasses.replace(vehicle, gains={**known, **found})
+        return vehicle.write(path), write_text(report, text)

@@ -20,7 +20,9 @@ An optional ``[sensors]`` table says where the body accelerometers sit: ``body_a
 and any others, ``body_acc_2 = [x, y]``, ... [m from the centre of gravity, x forward, y left;
 :mod:`roadss.vehicle.accelerometers`]. ``body_acc`` left out is at the centre of gravity; every
 other body accelerometer a drive has must be there. Gyros and wheel accelerometers need no
-position.
+position. An optional ``[gains]`` table holds known sensor gains, ``defl_fl = 1.03`` (the
+channel reads 3 % high; :mod:`roadss.vehicle.channel_gains`): the estimate divides each channel
+by its gain first.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from roadss.core.files import read_toml, write_text
 from roadss.core.registry import MODEL_NAMES
 from roadss.core.validation import check_choice
 from roadss.vehicle.accelerometers import check_positions
+from roadss.vehicle.channel_gains import check_gains
 from roadss.vehicle.characteristics import (
     FRICTION_RMS,
     FRICTION_VELOCITY,
@@ -179,15 +182,20 @@ class Vehicle:
     sensors : dict, optional
         ``{body accelerometer: (x, y)}`` [m from the centre of gravity, forward and left]: the
         file's ``[sensors]`` table (``body_acc`` at the centre of gravity when left out).
+    gains : dict, optional
+        ``{channel: gain}``: the factor each channel reads by (the file's ``[gains]`` table,
+        :mod:`roadss.vehicle.channel_gains`); a channel left out reads right.
     """
 
     model: str
     values: dict
     rate_rms: dict = dataclasses.field(default_factory=dict)
     sensors: dict = dataclasses.field(default_factory=dict)
+    gains: dict = dataclasses.field(default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "sensors", check_positions(self.sensors, "sensors"))
+        object.__setattr__(self, "gains", check_gains(self.gains, "gains"))
 
     def with_sensors(self, positions: dict):
         """The same car with body accelerometers placed (added to, or moving, its own).
@@ -341,6 +349,9 @@ class Vehicle:
         if self.sensors:
             lines += ["", "[sensors]  # body accelerometers: [x forward, y left] m from the CG"]
             lines += [f"{name} = [{x!r}, {y!r}]" for name, (x, y) in self.sensors.items()]
+        if self.gains:
+            lines += ["", "[gains]  # the factor each channel reads by (1.03: 3 % high)"]
+            lines += [f"{name} = {gain!r}" for name, gain in self.gains.items()]
         return "\n".join(lines) + "\n"
 
     def write(self, path) -> Path:
@@ -449,16 +460,18 @@ def vehicle_from_toml(text: str) -> Vehicle:
 
 def _vehicle_from(data: dict, where: str) -> Vehicle:
     """Validate a parsed vehicle file; ``where`` names it in the messages."""
-    unknown = sorted(set(data) - {"model", "vehicle", "sensors"})
+    unknown = sorted(set(data) - {"model", "vehicle", "sensors", "gains"})
     if unknown:
         raise ValueError(
             f"{where}: unknown top-level key(s) {', '.join(unknown)}; expected model, [vehicle] "
-            "and optionally [sensors]"
+            "and optionally [sensors] and [gains]"
         )
-    sensors = data.get("sensors", {})
-    if not isinstance(sensors, dict):
-        raise ValueError(f"{where}: [sensors] must be a table")
+    sensors, gains = data.get("sensors", {}), data.get("gains", {})
+    for name, table in (("sensors", sensors), ("gains", gains)):
+        if not isinstance(table, dict):
+            raise ValueError(f"{where}: [{name}] must be a table")
     sensors = check_positions(sensors, f"{where}: [sensors]")
+    gains = check_gains(gains, f"{where}: [gains]")
     model = data.get("model")
     if model is None:
         raise ValueError(f"{where} needs model = one of {', '.join(MODEL_NAMES)}")
@@ -513,6 +526,6 @@ def _vehicle_from(data: dict, where: str) -> Vehicle:
                     f"{key} must be a tyre's contact length in m, >= 0 and < 1, got {value!r}"
                 )
             values[key] = float(value)
-    vehicle = Vehicle(model, values, sensors=sensors)
+    vehicle = Vehicle(model, values, sensors=sensors, gains=gains)
     vehicle.params()  # the parameter set checks signs and finiteness, naming the field
     return vehicle

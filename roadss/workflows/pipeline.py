@@ -488,7 +488,8 @@ def fit_road(
         The car's parameters for ``model``; default the paper's.
     vehicle : Vehicle, optional
         The car of a vehicle file (:func:`roadss.vehicle.files.read_vehicle`), instead of
-        ``params``: the Kalman methods use its nonlinear springs and dampers.
+        ``params``: the Kalman methods use its nonlinear springs and dampers; each channel is
+        first divided by its known gain (the file's ``[gains]``).
     correct_speed : {"auto", True, False}
         Kalman methods: correct the speed by its scale from the wheelbase delay
         (:mod:`roadss.filter.wheelbase_scale`) when it is significant; ``"auto"``: when the car
@@ -525,6 +526,8 @@ def fit_road(
         speed, speed_name = sensors.speed, "the speed column"
     else:
         speed, speed_name = check_positive("speed", speed), "speed"
+    if vehicle is not None:  # the channels as right sensors read them
+        sensors = sensor_checks.undo_gains(sensors, vehicle.gains)
     if flip:
         sensors = sensor_checks.flip_channels(sensors, tuple(flip))
     placed = {} if vehicle is None else vehicle.sensors
@@ -640,7 +643,8 @@ def estimate_road(
         The car's parameters for ``model``; default the paper's.
     vehicle : Vehicle, optional
         The car of a vehicle file (:func:`roadss.vehicle.files.read_vehicle`), instead of
-        ``params``: the Kalman methods use its nonlinear springs and dampers.
+        ``params``: the Kalman methods use its nonlinear springs and dampers; each channel is
+        first divided by its known gain (the file's ``[gains]``).
     correct_speed : {"auto", True, False}
         Kalman methods: correct the speed by its scale from the wheelbase delay
         (:mod:`roadss.filter.wheelbase_scale`) when it is significant; ``"auto"``: when the car
