@@ -6,7 +6,7 @@ import pytest
 from roadss.io.sensors import read_sensor_csv
 from roadss.simulation.scenario import DriveSettings, drive
 from roadss.workflows.comparison import ComparisonConfig, headline_table, run_comparison
-from roadss.workflows.pipeline import estimate_road
+from roadss.workflows.pipeline import estimate_road, fit_road
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +47,17 @@ def test_full_rts_finds_the_class_and_distance(sensors):
     est = estimate_road(sensors, 15.0, model="full", method="rts")
     assert est.road_class == "C"
     np.testing.assert_allclose(est.distance, 15.0 * est.time)
+
+
+def test_the_fit_alone_is_the_estimates_roads(sensors):
+    """fit_road is estimate_road before its summaries: the same roads, distance and speed (one
+    computation, deterministic with nothing identified), and the summaries left to the caller."""
+    fit = fit_road(sensors, 15.0, identify="none")
+    est = estimate_road(sensors, 15.0, identify="none")
+    np.testing.assert_array_equal(fit.roads, est.roads)
+    np.testing.assert_array_equal(fit.distance, est.distance)
+    assert fit.road_names == est.road_names and fit.speed == est.speed == 15.0
+    assert fit.model_check is not None and not hasattr(fit, "iri")
 
 
 def test_iri_per_segment(sensors):

@@ -55,7 +55,7 @@ from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.characteristics import Bilinear, Linear
 from roadss.vehicle.files import vehicle_template
 
-__all__ = ["identify_vehicle"]
+__all__ = ["LEVEL_TOLERANCE", "identify_vehicle"]
 
 #: Relative change of the road level below which a nonlinear car's rounds may stop: the level is
 #: known to a fraction of a percent, but the smoother's states hardly move with it (ISO classes
