@@ -117,7 +117,9 @@ class IRICorrection:
         ndarray
             g, shape of ``speed``.
         """
-        c = self._weights(road)
+        return self._gain(self._weights(road), speed)
+
+    def _gain(self, c, speed) -> np.ndarray:
         return self._at(self.signal, c, speed) / self._at(self.prior, c, speed)
 
     def correct(self, iri, road, speed) -> np.ndarray:
@@ -139,7 +141,7 @@ class IRICorrection:
             where ``iri`` is.
         """
         c = self._weights(road)
-        noise, gain = self._at(self.noise, c, speed), self.gain(road, speed)
+        noise, gain = self._at(self.noise, c, speed), self._gain(c, speed)
         iri = np.asarray(iri, dtype=float)
         with np.errstate(invalid="ignore"):
             return np.sqrt(np.maximum(iri**2 - noise, 0.0) / gain)
