@@ -12,6 +12,8 @@ import pytest
 
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
+from roadss.filter import road_smoother
+from roadss.identify import identify_vehicle
 from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0
 from roadss.simulation.drives import simulate_drive
@@ -102,3 +104,24 @@ def test_vehicle_errors():
         KalmanRoadEstimator("full", vehicle=car)._prior()
     with pytest.raises(ValueError, match="params or vehicle"):
         KalmanRoadEstimator("quarter", vehicle=car, params=car.params())._prior()
+
+
+def test_stopping_the_passes_and_rounds_once_settled_costs_a_fraction_of_the_error(monkeypatch):
+    """The correction passes stop once a pass moves the corrected data by less than a tenth of
+    the noise, and identification's rounds once a round moves the payload by less than its
+    standard error. Against running every pass and round (the second formulation): the roads
+    move by under 5 % of their error against the truth (the skipped pass would have moved the
+    data by about a hundredth of the noise), the payload by under half its standard error."""
+    car = _random_car(np.random.default_rng(2), "bilinear")
+    drive = simulate_drive(car, "C", 2, speed=V, duration=40.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    early = KalmanRoadEstimator("full", vehicle=car, identify="none").fit(obs, V).road_
+    settled = identify_vehicle(obs, V, car, free="payload")
+    monkeypatch.setattr(road_smoother, "PASS_TOLERANCE", 0.0)
+    full = KalmanRoadEstimator("full", vehicle=car, identify="none").fit(obs, V).road_
+    every = identify_vehicle(obs, V, car, free="payload", round_tolerance=0.0)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    error = np.linalg.norm(full - full.mean(axis=1, keepdims=True) - truth)
+    assert np.linalg.norm(early - full) <= 0.05 * error
+    payload = {p.name: p for p in every.parameters}["payload"]
+    assert abs(settled.factors["payload"] - payload.value) <= 0.5 * payload.standard_error
