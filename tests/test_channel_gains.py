@@ -90,9 +90,11 @@ def test_a_vehicle_files_gains_read_back_and_bad_ones_are_refused(tmp_path):
     text = (tmp_path / "car.toml").read_text()
     for bad, message in (
         ("defl_xx = 1.02", "'defl_xx' is not a sensor channel"),
-        ("defl_fl = 0", "a gain is a finite factor > 0"),
-        ("defl_fl = true", "a gain is a finite factor > 0"),
-        ('defl_fl = "1.02"', "a gain is a finite factor > 0"),
+        ("defl_fl = 0", "a gain is a calibration.s factor within 0.5-2"),
+        ("defl_fl = 3", "a percentage is not a factor"),
+        ("defl_fll = 1.02", "did you mean .defl_fl."),
+        ("defl_fl = true", "is a bool; a gain is a number"),
+        ('defl_fl = "1.02"', "is a str; a gain is a number"),
     ):
         broken = text.split("[gains]")[0] + f"[gains]\n{bad}\n"
         with pytest.raises(ValueError, match=message):
@@ -117,6 +119,7 @@ def test_a_cars_known_gains_give_the_road_of_right_sensors():
     scale = np.linalg.norm(right.roads)
     assert np.linalg.norm(told.roads - right.roads) <= 1e-6 * scale
     assert np.linalg.norm(left.roads - right.roads) >= 1e-3 * scale
+    assert told.summary()["sensor_gains"] == GAINS and "sensor_gains" not in right.summary()
 
 
 def test_identified_gains_go_to_the_written_file_composed_with_the_priors(tmp_path):

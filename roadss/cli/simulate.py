@@ -222,8 +222,8 @@ def add_parser(subparsers) -> None:
         action="append",
         default=[],
         metavar="CHANNEL=F",
-        help="a channel's gain off by this factor (repeat; e.g. defl_rr=1.03); over the "
-        "vehicle file's [gains]",
+        help="a channel's gain off by this factor (repeat; e.g. defl_rr=1.03); it replaces "
+        "that channel's gain in the vehicle file's [gains], which the other channels keep",
     )
     tyres = p.add_argument_group(
         "the tyres (roadss simulate drive; footprints: the vehicle file's tyre_contact_* keys)"

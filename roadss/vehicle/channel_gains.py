@@ -10,12 +10,19 @@ deflections and the payload cannot be told apart on one drive, :doc:`/real_cars`
 
 from __future__ import annotations
 
+import difflib
+
 import numpy as np
 
 from roadss.vehicle.accelerometers import is_body_accelerometer
 from roadss.vehicle.models import FULL_CORNERS
 
-__all__ = ["GAIN_CHANNELS", "check_gains"]
+__all__ = ["GAIN_CHANNELS", "GAIN_RANGE", "check_gains"]
+
+#: The factors a gain may take: a sensor's calibration is off by percents, not by a factor 2
+#: (``3`` for 3 % is a mistake; a channel in another unit, cm for m, is caught by the data's
+#: unit checks, :mod:`roadss.estimate.sensor_checks`).
+GAIN_RANGE = (0.5, 2.0)
 
 #: The channels other than body accelerometers (``body_acc``, ``body_acc_<k>``) that a gain can
 #: name: the outputs of the models' sensors.
@@ -40,25 +47,28 @@ def check_gains(gains, where: str = "gains") -> dict:
     -------
     dict
         ``{channel: gain}`` as floats, in the given order; ``{}`` for None. A ``ValueError``
-        names the entry for a name that is no sensor channel or a gain that is not a finite
-        number > 0.
+        names the entry for a name that is no sensor channel or a gain that is not a number
+        within :data:`GAIN_RANGE`.
     """
     checked = {}
     for name, value in (gains or {}).items():
         if not (name in GAIN_CHANNELS or is_body_accelerometer(name)):
+            close = difflib.get_close_matches(str(name), GAIN_CHANNELS + ("body_acc",), n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
             raise ValueError(
-                f"{where}: {name!r} is not a sensor channel; expected one of "
+                f"{where}: {name!r} is not a sensor channel{hint}; expected one of "
                 f"{', '.join(GAIN_CHANNELS)}, body_acc or body_acc_<k>"
             )
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, (int, float))
-            or not np.isfinite(value)
-            or value <= 0
-        ):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(
-                f"{where}: {name} = {value!r}; a gain is a finite factor > 0 (1.03: the channel "
-                "reads 3 % high)"
+                f"{where}: {name} = {value!r} is a {type(value).__name__}; a gain is a number "
+                "(1.03: the channel reads 3 % high)"
+            )
+        if not (np.isfinite(value) and GAIN_RANGE[0] <= value <= GAIN_RANGE[1]):
+            raise ValueError(
+                f"{where}: {name} = {value!r}; a gain is a calibration's factor within "
+                f"{GAIN_RANGE[0]:g}-{GAIN_RANGE[1]:g} (1.03: the channel reads 3 % high; a "
+                "percentage is not a factor, and a wrong unit is the unit checks' business)"
             )
         checked[str(name)] = float(value)
     return checked

@@ -171,6 +171,8 @@ class RoadEstimate:
     profile_iri : dict or None
         With ``iri_correction``: the IRI [m/km] of each estimated profile itself, as
         ``roadss iri`` reads ``profile.csv``.
+    sensor_gains : dict or None
+        The vehicle file's known gains that the channels were divided by first.
     """
 
     time: np.ndarray
@@ -199,6 +201,7 @@ class RoadEstimate:
     channel_delays: dict = None
     iri_correction: object = None
     profile_iri: dict = None
+    sensor_gains: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -220,7 +223,8 @@ class RoadEstimate:
             delay, and whether it was applied), ``channel_delays`` (each channel's delay
             against the reference, and whether the channels were shifted), ``iri_correction``
             (the Kalman smoothers: per road the noise's IRI, the gain and the estimated
-            profile's own IRI, from which every IRI here is the road's).
+            profile's own IRI, from which every IRI here is the road's), ``sensor_gains`` (the
+            vehicle file's known gains that the channels were divided by).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -251,6 +255,7 @@ class RoadEstimate:
             **({} if self.speed_scale is None else {"speed_scale": self.speed_scale}),
             **({} if self.channel_delays is None else {"channel_delays": self.channel_delays}),
             **({} if self.iri_correction is None else {"iri_correction": self._correction()}),
+            **({} if not self.sensor_gains else {"sensor_gains": self.sensor_gains}),
         }
 
     def _correction(self) -> dict:
@@ -420,6 +425,9 @@ class RoadFit:
         The Kalman methods' test of the innovations (:mod:`roadss.filter.model_check`).
     channel_delays, speed_scale : object or None
         What the full car's Kalman methods read of the channels' delays and the speed's scale.
+    sensor_gains : dict
+        The vehicle file's known gains of the data's channels, which they were divided by
+        (``{}`` without).
     """
 
     estimator: object
@@ -436,6 +444,7 @@ class RoadFit:
     model_check: object
     channel_delays: object
     speed_scale: object
+    sensor_gains: dict
 
 
 def fit_road(
@@ -526,8 +535,10 @@ def fit_road(
         speed, speed_name = sensors.speed, "the speed column"
     else:
         speed, speed_name = check_positive("speed", speed), "speed"
+    gains = {}
     if vehicle is not None:  # the channels as right sensors read them
-        sensors = sensor_checks.undo_gains(sensors, vehicle.gains)
+        gains = {n: g for n, g in vehicle.gains.items() if n in sensors.names}
+        sensors = sensor_checks.undo_gains(sensors, gains)
     if flip:
         sensors = sensor_checks.flip_channels(sensors, tuple(flip))
     placed = {} if vehicle is None else vehicle.sensors
@@ -580,6 +591,7 @@ def fit_road(
         check,
         delays,
         scale,
+        gains,
     )
 
 
@@ -747,6 +759,7 @@ def estimate_road(
         channel_delays=None if delays is None else delays.to_dict(),
         iri_correction=correction,
         profile_iri=None if correction is None else profile_iri,
+        sensor_gains=fit.sensor_gains,
     )
 
 
@@ -848,11 +861,16 @@ def _misfit_message(check, estimator) -> str:
     """One line: the model does not explain the data, where, and what to try."""
     found = getattr(estimator, "identification_", None)
     car = "the identified car" if found is not None else "the car"
-    hint = (
-        "describe the car (--vehicle) or identify more of it (--identify all)"
-        if getattr(estimator, "identify", "none") != "all"
-        else "check the vehicle file and the sensors (units, positions, timing)"
-    )
+    described = getattr(estimator, "vehicle", None) is not None
+    if getattr(estimator, "identify", "none") == "all":
+        hint = "check the vehicle file and the sensors (units, positions, timing, gains)"
+    elif described:
+        hint = (
+            "check the vehicle file (springs, dampers, [sensors], [gains]) or identify more "
+            "of the car (--identify all)"
+        )
+    else:
+        hint = "describe the car (--vehicle) or identify more of it (--identify all)"
     return (
         f"{car} does not explain the data: {'; '.join(check.findings)}; the road, its class and "
         f"IRI are uncertain: {hint}"
