@@ -113,6 +113,27 @@ def test_bad_vehicle_files_are_named(tmp_path, case):
     assert len(res.stderr.splitlines()) == 1
 
 
+@pytest.mark.parametrize("model", ["quarter", "full"])
+def test_the_template_shows_the_optional_tables_commented_out(tmp_path, model):
+    """``roadss vehicle template`` ends with [sensors] and [gains] commented out: read as
+    written it is the paper's car; with them uncommented, those tables are read."""
+    out = tmp_path / "car.toml"
+    res = subprocess.run(
+        [sys.executable, "-m", "roadss.cli", "vehicle", "template", "--model", model,
+         "--out", str(out)],
+        capture_output=True, text=True,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr
+    assert read_vehicle(out).values == vehicle_template(model).values
+    text = out.read_text()
+    assert "# [sensors]" in text and "# [gains]" in text
+    edited = text.replace("# [sensors]\n# body_acc", "[sensors]\nbody_acc").replace(
+        "# [gains]\n# defl_fl", "[gains]\ndefl_fl"
+    )
+    car = vehicle_from_toml(edited)
+    assert car.sensors == {"body_acc": (0.4, 0.2)} and car.gains == {"defl_fl": 1.03}
+
+
 def test_estimating_with_the_users_car(tmp_path):
     """A car unlike the paper's in every respect, driven clean: with its vehicle file the
     smoother recovers the road as well as the paper's car's own model does on its drives, and

@@ -9,9 +9,28 @@ from roadss.core.registry import MODEL_NAMES
 __all__ = ["add_parser"]
 
 
+#: The optional tables, commented out at the end of a template: what a user may add.
+OPTIONAL_TABLES = """
+# Optional: where the body accelerometers sit, [x forward, y left] in m from the centre of
+# gravity (body_acc at the centre of gravity when left out; more as body_acc_2, ...)
+# [sensors]
+# body_acc = [0.4, 0.2]
+
+# Optional: known sensor gains, the factor each channel reads by (1.03: 3 % high; a factor
+# within 0.5-2), divided out before the estimate (roadss identify --free gain_defl_fl,... finds
+# and writes them)
+# [gains]
+# defl_fl = 1.03
+"""
+
+
 def _template(args) -> int:
-    """Write the paper's car of ``--model`` as a vehicle file to edit."""
-    roadss.vehicle.vehicle_template(args.model).write(args.out)
+    """Write the paper's car of ``--model`` as a vehicle file to edit, the optional tables
+    commented out at its end."""
+    from roadss.core.files import write_text  # heavy: loads NumPy
+
+    text = roadss.vehicle.vehicle_template(args.model).to_toml() + OPTIONAL_TABLES
+    write_text(args.out, text)
     print(
         f"{args.out}: the paper's {args.model} car; edit it, then roadss vehicle check {args.out}"
     )
