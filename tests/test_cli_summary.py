@@ -17,7 +17,7 @@ def _summary(level, road_class):
 
 def test_identified_level_prints_its_class(capsys):
     print_identified(_summary(808.13e-6, "C")["identified"])
-    assert "(x3.157, class D)" in capsys.readouterr().out
+    assert "(x3.157, the road's level: class D)" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("level, road_class, warns", [(808e-6, "C", True), (300e-6, "C", False)])

@@ -22,6 +22,7 @@ def _identify(args) -> int:
     """Identify a car from a drive; write its vehicle file and report, print the parameters."""
     from roadss.estimate.sensor_checks import check_units, undo_gains  # heavy: NumPy/SciPy
     from roadss.identify import identify_vehicle  # heavy: loads NumPy/SciPy/control
+    from roadss.identify.parameters import GAIN, POSITIONS  # heavy: loads NumPy
     from roadss.io.sensors import observation_set  # heavy: loads NumPy/control
 
     sensors, _ = read_sensors(args)
@@ -45,9 +46,14 @@ def _identify(args) -> int:
     written = found.write(args.out)
     how = "with the reference road" if reference is not None else "from the responses alone"
     state = "converged" if found.converged else "NOT converged"
+    # a car's rates free: one of them is held, or the car's scale is not identifiable
+    others = ("payload", "gd_n0") + tuple(POSITIONS)
+    rates = [p.name for p in found.parameters if p.name not in others]
+    rates = [n for n in rates if not n.startswith(GAIN) and not n.endswith("_ratio")]
+    held = f" ({found.fixed} held for the scale)" if rates else ""
     print(
         f"identified {how}, {found.fs:g} Hz, {found.iterations} iterations, {state}; "
-        f"log-likelihood {found.log_likelihood:.1f} ({found.fixed} held for the scale)"
+        f"log-likelihood {found.log_likelihood:.1f}{held}"
     )
     print_identified(found.summary())
     if found.at_bounds:

@@ -364,7 +364,11 @@ def print_identified(summary) -> None:
         An identification's summary, with its ``parameters``.
     """
     for name, p in summary["parameters"].items():
-        level = f", class {roadss.road.class_from_gd(p['value'])}" if name == "gd_n0" else ""
+        level = (
+            f", the road's level: class {roadss.road.class_from_gd(p['value'])}"
+            if name == "gd_n0"
+            else ""
+        )
         change = (  # a position [m] moves, the other parameters scale
             f"{p['value'] - p['prior']:+.3f} m"
             if name.startswith("body_acc")
