@@ -1,6 +1,8 @@
 """A channel's gain (a calibration off), identified with the car described, and read back."""
 
 import dataclasses
+import subprocess
+import sys
 import warnings
 
 import numpy as np
@@ -135,3 +137,30 @@ def test_identified_gains_go_to_the_written_file_composed_with_the_priors(tmp_pa
     written = read_vehicle(found.write(tmp_path / "found.toml")[0])
     assert written.gains["defl_fl"] == pytest.approx(1.01 * found.gains["defl_fl"], rel=1e-12)
     assert written.gains["defl_fl"] == pytest.approx(1.0403, abs=0.006)  # as found above
+
+
+def test_identify_says_when_the_identified_car_does_not_explain_the_drive(tmp_path):
+    """A drive at 15 m/s identified as if at 20 m/s: the gain comes out wrong (0.94 for 1.03
+    measured) and the identified car's innovations say so on stderr; at the right speed the gain
+    is found and nothing is said."""
+    car = vehicle_template("full").write(tmp_path / "car.toml")
+    drive = tmp_path / "drive"
+    common = ["--vehicle", str(car), "--duration", "30", "--snr-db", "20", "--seed", "1"]
+    _cli("simulate", *common, "--speed", "15", "--gain", "defl_fl=1.03", "--out", str(drive))
+    for speed, warned in (("20", True), ("15", False)):
+        out = tmp_path / f"found_{speed}.toml"
+        res = _cli(
+            "identify", str(drive / "sensors.csv"), "--speed", speed, "--vehicle", str(car),
+            "--free", "gain_defl_fl", "--out", str(out),
+        )  # fmt: skip
+        assert ("does not explain the data" in res.stderr) == warned, res.stderr
+    found = read_vehicle(tmp_path / "found_15.toml").gains["defl_fl"]
+    assert found == pytest.approx(1.03, abs=0.01)  # the identification's 0.2-0.5 %, doubled
+
+
+def _cli(*args):
+    res = subprocess.run(
+        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    return res

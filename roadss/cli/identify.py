@@ -20,6 +20,7 @@ __all__ = ["add_parser"]
 
 def _identify(args) -> int:
     """Identify a car from a drive; write its vehicle file and report, print the parameters."""
+    from roadss.estimate import KalmanRoadEstimator  # heavy: loads NumPy/SciPy/control
     from roadss.estimate.sensor_checks import check_units, undo_gains  # heavy: NumPy/SciPy
     from roadss.identify import identify_vehicle  # heavy: loads NumPy/SciPy/control
     from roadss.identify.parameters import GAIN, POSITIONS  # heavy: loads NumPy
@@ -56,6 +57,17 @@ def _identify(args) -> int:
         f"log-likelihood {found.log_likelihood:.1f}{held}"
     )
     print_identified(found.summary())
+    # does the identified car explain the drive? (a wrong --speed, a sensor off, a car the
+    # free parameters cannot describe: the fit is still a maximum, of the wrong model)
+    read = undo_gains(sensors, found.gains)
+    estimator = KalmanRoadEstimator(args.model, vehicle=found.vehicle, identify="none")
+    check = estimator.fit(observation_set(read, args.model), speed).model_check_
+    if not check.passed:
+        warn_data(
+            f"the identified car does not explain the data: {'; '.join(check.findings)}; its "
+            "parameters are uncertain: check the speed (--speed), the sensors (units, "
+            "positions, timing) and the prior vehicle file, or free more of the car"
+        )
     if found.at_bounds:
         warn_data(
             f"{', '.join(found.at_bounds)} ended at a bound (a factor 1/3 or 3 on the prior, or a "
