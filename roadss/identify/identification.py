@@ -125,8 +125,8 @@ def identify_vehicle(
         standard error or more, nor the road level by :data:`LEVEL_TOLERANCE`: the next round's
         states would come from a car the data cannot tell from this one (on fleet drives of
         bilinear cars: two rounds where three were run, the passes' IRI unchanged; measured in
-        ``benchmarks/bench_map.py``'s docstring). A parameter without a standard error (a
-        singular information) does not hold the rounds.
+        :doc:`/network`). A parameter without a standard error (a singular information) does
+        not hold the rounds.
     likelihood : {"auto", "exact", "whittle"}
         The exact time-domain likelihood (independent wheel roads), or the Whittle
         frequency-domain one in which the rear wheels follow the front wheels' road (constant
