@@ -1,15 +1,22 @@
 """Running independent tasks: in this process, in local worker processes, or on a Dask cluster.
 
-Local workers are spawned processes with one BLAS thread each (the workers are the parallelism):
-the thread variables are set before the workers start, so that NumPy and SciPy read them when
-they load their BLAS libraries. Results come back as they finish, not in order.
+With ``workers`` local workers, the coordinating process is one of them: its modules are loaded
+and its compiled loops warm, while a spawned worker spends seconds starting (the interpreter,
+the imports, the first calls; ``benchmarks/bench_map.py`` prints how long), so it runs tasks
+from the first moment, on a thread of its own, while ``workers - 1`` spawned processes start and
+take the others. Each worker holds one task at a time, taken from one queue when it is free:
+none waits while another has work queued. Every worker has one BLAS thread (the workers are the
+parallelism): the thread variables are set before the spawned ones start, so that NumPy and
+SciPy read them when they load their BLAS libraries. Results come back as they finish, not in
+order.
 """
 
 from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
 
 from roadss.core.registry import SCHEDULERS
 from roadss.core.threads import one_blas_thread
@@ -29,9 +36,10 @@ def run_tasks(function, items, scheduler: str = "processes", workers: int = 1, a
     items : sequence
         Its arguments, one task each (picklable).
     scheduler : {"processes", "dask"}
-        Local processes (one per worker; ``workers=1`` runs here, in order) or a Dask cluster.
+        Local workers (``workers=1`` runs here, in order) or a Dask cluster.
     workers : int
-        Local worker processes (``scheduler="processes"``), >= 1.
+        Local workers (``scheduler="processes"``), >= 1: this process and ``workers - 1``
+        spawned ones.
     address : str or dask.distributed.Client, optional
         Dask scheduler address (``tcp://host:8786``) or a Client (``scheduler="dask"``).
 
@@ -61,13 +69,26 @@ def run_tasks(function, items, scheduler: str = "processes", workers: int = 1, a
 def _processes(function, items, workers):
     saved = {k: os.environ.get(k) for k in _ONE_THREAD}
     os.environ.update(_ONE_THREAD)
+    queue = deque(items)
+    pool = ProcessPoolExecutor(
+        max_workers=workers - 1, mp_context=multiprocessing.get_context("spawn")
+    )
     try:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            futures = [pool.submit(function, item) for item in items]
-            for future in as_completed(futures):
-                yield future.result()
+        with ThreadPoolExecutor(1, thread_name_prefix="roadss-task") as here, one_blas_thread():
+            spawned, local = set(), set()
+            while queue or spawned or local:
+                while queue and len(spawned) < workers - 1:  # first: they take seconds to start
+                    spawned.add(pool.submit(function, queue.popleft()))
+                if queue and not local:
+                    local.add(here.submit(function, queue.popleft()))
+                done, _ = wait(spawned | local, return_when=FIRST_COMPLETED)
+                for future in done:
+                    (spawned if future in spawned else local).discard(future)
+                    yield future.result()
     finally:
+        # the last results are in: the spawned processes' exit (their interpreters' teardown,
+        # ~0.5 s) need not hold the caller
+        pool.shutdown(wait=False, cancel_futures=True)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)

@@ -11,17 +11,9 @@ from __future__ import annotations
 
 import hashlib
 import json
-import multiprocessing
 import os
 import time
 import traceback
-from collections import deque
-from concurrent.futures import (
-    FIRST_COMPLETED,
-    ProcessPoolExecutor,
-    ThreadPoolExecutor,
-    wait,
-)
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,8 +22,8 @@ from tqdm.auto import tqdm
 
 from roadss.core.files import read_toml, write_text
 from roadss.core.metrics import DEFAULT_BAND_M
+from roadss.core.parallel import run_tasks
 from roadss.core.registry import ESTIMATORS, MODEL_NAMES, ROAD_AMPLITUDES, ROAD_CLASSES
-from roadss.core.threads import one_blas_thread
 from roadss.core.validation import check_choice
 from roadss.estimate.factory import make_estimator
 from roadss.simulation.drives import check_drive_vehicle, vehicle_drive
@@ -381,69 +373,6 @@ def _append(fd, row):
     os.fsync(fd)
 
 
-_ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-
-
-def _local_map(todo, workers):
-    """Rows of ``todo``'s scenarios, as they finish, on ``workers`` processes.
-
-    The coordinating process is one of them: its modules are loaded and its compiled loops
-    warm, while a spawned worker spends seconds starting (the interpreter, the imports, the
-    first calls; ``benchmarks/bench_study.py`` prints how long), so it runs scenarios from the
-    first moment, on a thread of its own, while ``workers - 1`` spawned processes start and
-    take the others. Each process holds one scenario at a time, taken from one queue when it
-    is free: none waits while another has work queued.
-    """
-    if workers == 1:
-        with one_blas_thread():
-            for s in todo:
-                yield run_scenario(s)
-        return
-
-    # Workers are the parallelism: one BLAS thread each. Spawned processes inherit the
-    # environment, and the variables act before NumPy and SciPy load their BLAS libraries.
-    saved = {k: os.environ.get(k) for k in _ONE_THREAD}
-    os.environ.update(_ONE_THREAD)
-    queue = deque(todo)
-    try:
-        with (
-            ProcessPoolExecutor(
-                max_workers=workers - 1, mp_context=multiprocessing.get_context("spawn")
-            ) as pool,
-            ThreadPoolExecutor(max_workers=1) as here,
-            one_blas_thread(),
-        ):
-            spawned, local = set(), set()
-            while queue or spawned or local:
-                while queue and len(spawned) < workers - 1:  # first: they take seconds to start
-                    spawned.add(pool.submit(run_scenario, queue.popleft()))
-                if queue and not local:
-                    local.add(here.submit(run_scenario, queue.popleft()))
-                done, _ = wait(spawned | local, return_when=FIRST_COMPLETED)
-                for f in done:
-                    (spawned if f in spawned else local).discard(f)
-                    yield f.result()
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-
-
-def _dask_map(todo, address):
-    from dask.distributed import Client, as_completed  # optional (the dask extra): distributed only
-
-    client = Client(address) if isinstance(address, str) else address
-    try:
-        futures = client.map(run_scenario, todo, pure=False)
-        for f in as_completed(futures):
-            yield f.result()
-    finally:
-        if isinstance(address, str):
-            client.close()
-
-
 def run_study(
     cfg: StudyConfig,
     out,
@@ -508,7 +437,7 @@ def run_study(
         size = os.fstat(fd).st_size
         if size and os.pread(fd, 1, size - 1) != b"\n":
             os.write(fd, b"\n")  # seal a line torn by a crash, so the next row starts clean
-        rows = _local_map(todo, workers) if scheduler == "processes" else _dask_map(todo, address)
+        rows = run_tasks(run_scenario, todo, scheduler, workers, address)
         with tqdm(
             total=len(grid),
             initial=counts["already_done"],
