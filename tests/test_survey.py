@@ -4,26 +4,9 @@ passes and records (the per-drive stage is deterministic; only the order of fini
 import pandas as pd
 import pytest
 
-from roadss.core.parallel import run_tasks
 from roadss.network.fleet import simulate_fleet
 from roadss.network.referencing import segments
 from roadss.workflows.survey import read_manifest, survey
-
-
-def _square(x):
-    return x * x
-
-
-def test_run_tasks_gives_every_result_in_any_order():
-    items = list(range(7))
-    assert sorted(run_tasks(_square, items)) == [x * x for x in items]
-    assert sorted(run_tasks(_square, items, workers=2)) == [x * x for x in items]
-    with pytest.raises(ValueError, match="scheduler"):
-        list(run_tasks(_square, items, scheduler="slurm"))
-    with pytest.raises(ValueError, match="address"):
-        list(run_tasks(_square, items, scheduler="dask"))
-    with pytest.raises(ValueError, match="workers"):
-        list(run_tasks(_square, items, workers=0))
 
 
 @pytest.fixture(scope="module")

@@ -70,9 +70,15 @@ def _processes(function, items, workers):
     saved = {k: os.environ.get(k) for k in _ONE_THREAD}
     os.environ.update(_ONE_THREAD)
     queue = deque(items)
+    context = multiprocessing.get_context("spawn")
+    started = context.Value("i", 0)  # spawned workers so far: the next one's core
     pool = ProcessPoolExecutor(
-        max_workers=workers - 1, mp_context=multiprocessing.get_context("spawn")
+        workers - 1,
+        mp_context=context,
+        initializer=_pin,
+        initargs=(_spare_cores(workers - 1), started),
     )
+    finished = False
     try:
         with ThreadPoolExecutor(1, thread_name_prefix="roadss-task") as here, one_blas_thread():
             spawned, local = set(), set()
@@ -85,15 +91,37 @@ def _processes(function, items, workers):
                 for future in done:
                     (spawned if future in spawned else local).discard(future)
                     yield future.result()
+        finished = True
     finally:
-        # the last results are in: the spawned processes' exit (their interpreters' teardown,
-        # ~0.5 s) need not hold the caller
-        pool.shutdown(wait=False, cancel_futures=True)
+        # once every result is in, the spawned processes' exit (their interpreters' teardown,
+        # ~0.5 s) need not hold the caller; after an error, one may still be starting and
+        # reading what it was given: they are waited for
+        pool.shutdown(wait=not finished, cancel_futures=True)
         for k, v in saved.items():
             if v is None:
                 os.environ.pop(k, None)
             else:
                 os.environ[k] = v
+
+
+def _spare_cores(n):
+    """The last ``n`` of the cores this process may use, one per spawned worker; none if there
+    are fewer or the system cannot pin (the coordinating process is not pinned: its stages'
+    threads move to where there is room)."""
+    if not hasattr(os, "sched_setaffinity"):
+        return []
+    cores = sorted(os.sched_getaffinity(0))
+    return cores[-n:] if len(cores) > n else []
+
+
+def _pin(cores, started):
+    """A spawned worker's start: on a core of its own, if one is left. A worker that stays on
+    one core keeps its caches: measured on two cores, 5 % off a survey's wall time
+    (``benchmarks/bench_map.py``)."""
+    with started.get_lock():
+        index, started.value = started.value, started.value + 1
+    if index < len(cores):
+        os.sched_setaffinity(0, {cores[index]})
 
 
 def _dask(function, items, address):

@@ -359,14 +359,18 @@ def preview_roads_varying(
         full[:, :used] = spec
         return fft.irfft(full, n=n_fft, axis=1, workers=2)[:, :n]
 
+    # frequency last, contiguous: the products below run along it (~2-3x faster than on T)
+    T_by_freq = np.ascontiguousarray(T.transpose(1, 2, 0))  # (n_sensors, n_roads, used)
+    T_by_freq_conj = np.conj(T_by_freq)
+
     def forward(u):  # track roads -> the sensors' response
         r = np.empty((len(roads), n_time))
         r[front] = u[:, lead:]
         r[rear] = (D @ u.T).T
-        return signal_of(np.einsum("fsr,rf->sf", T, spectrum(r)), n_time)
+        return signal_of(np.einsum("srf,rf->sf", T_by_freq, spectrum(r)), n_time)
 
     def adjoint(y):
-        r = signal_of(np.einsum("fsr,sf->rf", np.conj(T), spectrum(y)), n_time)
+        r = signal_of(np.einsum("srf,sf->rf", T_by_freq_conj, spectrum(y)), n_time)
         u = (D.T @ r[rear].T).T
         u[:, lead:] += r[front]
         return u
@@ -388,11 +392,11 @@ def preview_roads_varying(
         + np.conj(c) * np.conj(cross.transpose(0, 2, 1))
     )
     K += np.eye(k)[None] / road_spectrum(omega, v_mean, gd_n0, n_low, fs)[:, None, None]
-    K_inv = np.linalg.inv(K)
+    K_inv = np.ascontiguousarray(np.linalg.inv(K).transpose(1, 2, 0))  # (k, k, n_freq)
 
     def precondition(u):
-        U = fft.rfft(u, n=n_fft, axis=1, workers=2).T  # (n_freq, k)
-        return fft.irfft(np.einsum("fij,fj->if", K_inv, U), n=n_fft, axis=1, workers=2)[:, :n_s]
+        U = fft.rfft(u, n=n_fft, axis=1, workers=2)  # (k, n_freq)
+        return fft.irfft(np.einsum("ijf,jf->if", K_inv, U), n=n_fft, axis=1, workers=2)[:, :n_s]
 
     b = adjoint(Rinv[:, None] * z)
     u = precondition(b)
@@ -464,9 +468,13 @@ def _delay_factor(delay, theta, bin_width: float = 0.25, n_grid: int = 2048) -> 
     and the factor computed on ``n_grid`` frequencies and interpolated (it is smooth on the
     scale of one over the delays' range)."""
     counts, edges = np.histogram(delay, bins=max(1, int(np.ptp(delay) / bin_width) + 1))
-    centres, share = 0.5 * (edges[1:] + edges[:-1]), counts / counts.sum()
+    share, width, first = counts / counts.sum(), edges[1] - edges[0], 0.5 * (edges[0] + edges[1])
     grid = np.linspace(0.0, float(theta[-1]) if theta.size else 0.0, n_grid)
-    on_grid = np.exp(-1j * grid[:, None] * centres[None]) @ share
+    # sum_k share_k exp(-i grid_m (first + k width)): the bins' centres are evenly spaced, so
+    # on the even grid it is a chirp z-transform (n log n where the direct sum took seconds on
+    # drives of stops and starts, whose delays span hundreds of samples)
+    turn = np.exp(-1j * (grid[1] - grid[0]) * width)
+    on_grid = np.exp(-1j * grid * first) * signal.czt(share, m=n_grid, w=turn, a=1.0)
     return np.interp(theta, grid, on_grid.real) + 1j * np.interp(theta, grid, on_grid.imag)
 
 

@@ -42,41 +42,41 @@ def maximise(loglik, theta, lo, hi, max_iter=40, tol=1e-3):
     converged : bool
         Whether the expected gain fell below ``tol``.
     """
-    p = theta.size
-    base = loglik(theta)
-    lam, converged, iterations = 1e-3, False, 0
+    # one pool for the search: a thread started per iteration waits for the GIL to start
+    with ThreadPoolExecutor(2, thread_name_prefix="roadss-score") as pool:
+        p = theta.size
+        base = loglik(theta)
+        lam, converged, iterations = 1e-3, False, 0
 
-    def runs_at(theta):
-        points = [theta + STEP * np.eye(p)[i] for i in range(p)]
-        with ThreadPoolExecutor(2) as pool:
-            return list(pool.map(loglik, points))
+        def runs_at(theta):
+            return list(pool.map(loglik, [theta + STEP * np.eye(p)[i] for i in range(p)]))
 
-    while iterations < max_iter:
-        iterations += 1
-        grad, info = loglik.information(base, runs_at(theta), STEP)
-        blocked = ((theta <= lo) & (grad < 0)) | ((theta >= hi) & (grad > 0))
-        free = ~blocked
-        if not np.any(free):
-            converged = True
-            break
-        accepted = False
-        for _ in range(12):
-            step = np.zeros(p)
-            A = info[np.ix_(free, free)]
-            A = A + lam * np.diag(np.diag(A))
-            step[free] = np.linalg.solve(A, grad[free])
-            new = np.clip(theta + step, lo, hi)
-            gain = grad @ (new - theta)
-            if gain < tol:
+        while iterations < max_iter:
+            iterations += 1
+            grad, info = loglik.information(base, runs_at(theta), STEP)
+            blocked = ((theta <= lo) & (grad < 0)) | ((theta >= hi) & (grad > 0))
+            free = ~blocked
+            if not np.any(free):
                 converged = True
                 break
-            trial = loglik(new)
-            if np.isfinite(trial[0]) and trial[0] > base[0]:
-                theta, base, accepted = new, trial, True
-                lam = max(lam / 10, 1e-6)
+            accepted = False
+            for _ in range(12):
+                step = np.zeros(p)
+                A = info[np.ix_(free, free)]
+                A = A + lam * np.diag(np.diag(A))
+                step[free] = np.linalg.solve(A, grad[free])
+                new = np.clip(theta + step, lo, hi)
+                gain = grad @ (new - theta)
+                if gain < tol:
+                    converged = True
+                    break
+                trial = loglik(new)
+                if np.isfinite(trial[0]) and trial[0] > base[0]:
+                    theta, base, accepted = new, trial, True
+                    lam = max(lam / 10, 1e-6)
+                    break
+                lam *= 10
+            if converged or not accepted:  # no step improves the likelihood: not converged
                 break
-            lam *= 10
-        if converged or not accepted:  # no step improves the likelihood: not converged
-            break
-    _, info = loglik.information(base, runs_at(theta), STEP)
-    return theta, base[0], info, iterations, converged
+        _, info = loglik.information(base, runs_at(theta), STEP)
+        return theta, base[0], info, iterations, converged
