@@ -11,8 +11,9 @@ and once with two, in this run. Prints one JSON line:
 - ``one_worker_cpu_s``, ``km_per_cpu_minute``: the CPU time of that run, all its threads (the
   estimate runs its preview and FFTs beside the smoother, so one worker uses more than a core);
 - ``speed_up_2_workers`` (target >= 1.6);
-- ``worker_start_s``: two spawned workers' start (each imports roadss), a fixed cost of every
-  batch that a batch of a few drives does not amortise;
+- ``worker_start_s``: a spawned worker's start (it imports roadss; this process, the other
+  worker, runs a task meanwhile), a fixed cost of every batch that a batch of a few drives
+  does not amortise;
 - ``match_points_per_s``: the matching alone, over the drives' fixes, one worker.
 """
 
