@@ -97,11 +97,12 @@ def place(network, route, s):
     return roads[k], dirs[k], chain, xy
 
 
-def drive(network, route, rng, fs=1.0, sigma=SIGMA, speed=(8.0, 16.0)):
+def drive(network, route, rng, fs=1.0, sigma=SIGMA, speed=(8.0, 16.0), odometer=False):
     """Fixes at ``fs`` [Hz] along ``route`` at a smoothly varying speed [m/s], with the truth.
 
     Returns time, x, y (with GPS noise ``sigma`` per axis) and the true road, direction and
-    chainage of each fix.
+    chainage of each fix; with ``odometer``, also the path distance [m] (an exact speed
+    channel's integral).
     """
     total = network.lengths[[r for r, _ in route]].sum()
     lo, hi = speed
@@ -112,6 +113,8 @@ def drive(network, route, rng, fs=1.0, sigma=SIGMA, speed=(8.0, 16.0)):
     t, s = t[s < total - 1e-6], s[s < total - 1e-6]
     road, direction, chain, xy = place(network, route, s)
     noisy = xy + rng.normal(0.0, sigma, xy.shape)
+    if odometer:
+        return t, noisy[:, 0], noisy[:, 1], road, direction, chain, s
     return t, noisy[:, 0], noisy[:, 1], road, direction, chain
 
 
@@ -280,6 +283,54 @@ def test_samples_between_fixes(grid, seed):
     )
     assert right >= 0.995, right  # the target
     assert rms <= 2.0, rms  # the target
+
+
+def _change_over(error, right, road, lag):
+    """Rms change of the chainage error over ``lag`` samples, where both are on one road."""
+    both = right[:-lag] & right[lag:] & (road[:-lag] == road[lag:])
+    return float(np.sqrt(np.mean((error[lag:] - error[:-lag])[both] ** 2)))
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_the_odometer_carries_the_chainage_between_fixes(grid, seed):
+    # the same drive at 10 Hz, with the speed channel's distance: the chainage is the odometer
+    # plus a smooth correction, so its error is nearly one offset along a road
+    network, matcher = grid
+    rng = np.random.default_rng(seed)
+    t, x, y, road, direction, chain, s = drive(
+        network, random_route(network, 40, rng), rng, fs=10, odometer=True
+    )
+    fixes = slice(0, None, 10)
+    inside = t <= t[fixes][-1]
+    truth = road[inside], direction[inside], chain[inside]
+    lag = 17  # samples: about 20 m at the drive's mean speed of 12 m/s, a fusion window
+    changes, errors = [], []
+    for trace, odometer in (
+        (matcher.match(t[fixes], x[fixes], y[fixes]), None),
+        (matcher.match(t[fixes], x[fixes], y[fixes], odometer=s[fixes]), s[inside]),
+    ):
+        at_road, at_dir, at_chain = trace.at(t[inside], odometer)
+        right, rms, _ = scores(network, at_road, at_dir, at_chain, *truth)
+        assert right >= 0.995, right  # the target
+        on = (at_road == truth[0]) & (at_dir == truth[1])
+        changes.append(_change_over(at_chain - truth[2], on, truth[0], lag))
+        errors.append(rms)
+    assert errors[1] <= min(2.0, errors[0]), errors  # the target, and no worse than in time
+    # profile fusion follows a pass's misplacement by 20 m windows; 0.1 m left between passes
+    # costs about 0.004 of band MAC (docs/network): measured 0.03-0.06 m, 0.6-0.75 in time
+    assert changes[1] <= 0.1, changes
+    assert changes[1] <= 0.2 * changes[0], changes
+
+
+def test_bad_odometer(grid):
+    network, matcher = grid
+    rng = np.random.default_rng(1)
+    t, x, y, *_ = drive(network, random_route(network, 5, rng), rng)
+    with pytest.raises(ValueError, match="odometer: expected a finite distance per fix"):
+        matcher.match(t, x, y, odometer=np.zeros(t.size - 1))
+    trace = matcher.match(t, x, y, odometer=np.arange(t.size) * 10.0)
+    with pytest.raises(ValueError, match="odometer: expected one distance per time"):
+        trace.at(t, np.zeros(3))
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -73,6 +73,9 @@ class MatchedTrace:
         Chainage on the fix's road of the junction by which the route to the next fix leaves
         it, and of the one by which the route from the previous fix entered it (NaN where the
         route stays on the road, at a run's ends and off the network).
+    odometer : ndarray [m], shape (n,) or None
+        The speed channel's distance at each fix (:meth:`MapMatcher.match`'s ``odometer``),
+        None without one.
     """
 
     network: RoadNetwork
@@ -85,6 +88,7 @@ class MatchedTrace:
     travelled: np.ndarray
     leave_chainage: np.ndarray
     enter_chainage: np.ndarray
+    odometer: np.ndarray | None = None
 
     @property
     def road_id(self) -> np.ndarray:
@@ -114,17 +118,22 @@ class MatchedTrace:
         """Number of matched runs."""
         return int(self.run.max()) + 1 if self.n_matched else 0
 
-    def at(self, time) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def at(self, time, odometer=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Road, direction and chainage at sample times, interpolated within matched runs.
 
-        Between two fixes of a run the travelled distance is interpolated linearly in time and
-        placed on the first fix's road up to its end, then on the second fix's road; a sample
-        on a road passed wholly between two fixes is not placed.
+        Between two fixes of a run the travelled distance is interpolated linearly in time (in
+        the speed channel's distance where the trace and the call both give it) and placed on
+        the first fix's road up to its end, then on the second fix's road; a sample on a road
+        passed wholly between two fixes is not placed.
 
         Parameters
         ----------
         time : array_like [s], shape (m,)
             Sample times, e.g. a drive's sensor samples.
+        odometer : array_like [m], shape (m,), optional
+            The speed channel's distance at those times, on the origin of the trace's own
+            ``odometer`` (between fixes 10-25 m apart a car's speed changes: in time, the
+            distance between them is placed as if it did not).
 
         Returns
         -------
@@ -153,6 +162,18 @@ class MatchedTrace:
         a, b, t_in, ex = a[inside], b[inside], t[inside], exact[inside]
         span = np.where(ex, 1.0, self.time[b] - self.time[a])
         frac = np.where(ex, 0.0, (t_in - self.time[a]) / span)
+        if odometer is not None and self.odometer is not None:
+            odometer = np.asarray(odometer, dtype=float)
+            if odometer.shape != t.shape:
+                raise ValueError(
+                    f"odometer: expected one distance per time, shape {t.shape}; "
+                    f"got {odometer.shape}"
+                )
+            covered = self.odometer[b] - self.odometer[a]
+            moving = ~ex & (covered > 1e-3)  # standing still: in time
+            frac[moving] = np.clip(
+                (odometer[inside][moving] - self.odometer[a[moving]]) / covered[moving], 0.0, 1.0
+            )
         s = self.travelled[a] + frac * (self.travelled[b] - self.travelled[a])
         same = ex | (self.road[a] == self.road[b])
         r = np.full(a.size, -1, dtype=np.int64)
@@ -214,6 +235,10 @@ class MapMatcher:
         more closely).
     u_turn_penalty : float
         Log-likelihood cost of turning back on a road (on it or at a junction).
+    odometer_sigma : float [m/s^2]
+        Scale of the acceleration of the chainage less the speed channel's distance, where
+        :meth:`match` is given that distance (a speed scale error, the lane's path against the
+        road's line: small).
     """
 
     def __init__(
@@ -228,6 +253,7 @@ class MapMatcher:
         node_tolerance=1.0,
         accel_sigma=1.0,
         u_turn_penalty=10.0,
+        odometer_sigma=0.02,
     ):
         if not isinstance(network, RoadNetwork):
             raise TypeError(f"network: expected a RoadNetwork, got {type(network).__name__}")
@@ -244,6 +270,7 @@ class MapMatcher:
         self.max_gap = check_positive("max_gap", max_gap)
         self.node_tolerance = check_positive("node_tolerance", node_tolerance)
         self.accel_sigma = check_positive("accel_sigma", accel_sigma)
+        self.odometer_sigma = check_positive("odometer_sigma", odometer_sigma)
         self.u_turn_penalty = check_positive("u_turn_penalty", u_turn_penalty)
         self._backward = 2.0 * np.sqrt(2.0) * self.gps_sigma  # 2 sigma of a chainage step
         self._lines = np.asarray(network.lines, dtype=object)
@@ -407,7 +434,7 @@ class MapMatcher:
         usable = valid[:-1, :, None] & valid[1:, None, :]
         return np.where(usable, route, np.inf), along & usable, u_turn & usable
 
-    def match(self, time, x, y, sigma=None) -> MatchedTrace:
+    def match(self, time, x, y, sigma=None, odometer=None) -> MatchedTrace:
         """Match one trace of GPS fixes to the network.
 
         Parameters
@@ -421,6 +448,12 @@ class MapMatcher:
             Each fix's position error per axis (e.g. ``Positions.sigma`` of
             :func:`~roadss.network.positions.fuse_positions`), in the emission and the chainage
             smoothing; ``gps_sigma`` for every fix when None.
+        odometer : array_like [m], shape (n,), optional
+            The distance the speed channel gives at each fix (its integral, any origin). The
+            chainage along a run is then smoothed as the odometer plus a smooth correction
+            (``odometer_sigma``), not as a smooth curve of time: the speed channel carries the
+            distance from fix to fix far better than two fixes 3 m off each, so the chainage's
+            error is nearly one offset over hundreds of metres instead of one per fix.
 
         Returns
         -------
@@ -429,6 +462,13 @@ class MapMatcher:
         """
         time, x, y = _check_trace(time, x, y)
         sigma = _check_sigma(sigma, time.size, self.gps_sigma)
+        if odometer is not None:
+            odometer = np.asarray(odometer, dtype=float)
+            if odometer.shape != time.shape or not np.all(np.isfinite(odometer)):
+                raise ValueError(
+                    f"odometer: expected a finite distance per fix, shape {time.shape}; "
+                    f"got shape {odometer.shape}"
+                )
         roads, chain, dists = self._candidates(x, y)
         on = np.flatnonzero(roads[:, 0] >= 0)
         # A fix off the network ends the run it interrupts, as does a long gap in time.
@@ -461,7 +501,7 @@ class MapMatcher:
         chosen_chain = np.take_along_axis(chain, state, 1)
         direction = np.take_along_axis(dirs, state, 1)
         return self._assemble(
-            time, x, y, sigma, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked
+            time, x, y, sigma, on, road[:, 0], chosen_chain[:, 0], direction[:, 0], linked, odometer
         )
 
     def _path(self, road, chain, direction, linked):
@@ -486,7 +526,7 @@ class MapMatcher:
         enter_at[1:] = np.where(across, self._node_chain[behind[1:]], np.nan)
         return route, along, leave_at, enter_at
 
-    def _assemble(self, time, x, y, sigma, on, road, chain, direction, linked):
+    def _assemble(self, time, x, y, sigma, on, road, chain, direction, linked, odometer=None):
         """The trace of the chosen states: chainage smoothed along each run, offsets, runs."""
         route, along, leave_at, enter_at = self._path(road, chain, direction, linked)
         run = np.cumsum(~linked) - 1
@@ -496,7 +536,13 @@ class MapMatcher:
         ds = np.where(linked[1:], np.where(along, direction[1:] * step, route), 0.0)
         raw = np.concatenate([[0.0], np.cumsum(ds)])
         raw = raw - raw[np.searchsorted(run, run)]
-        smooth = _smooth_runs(time[on], raw, run, sigma[on], self.accel_sigma)
+        if odometer is None:
+            smooth = _smooth_runs(time[on], raw, run, sigma[on], self.accel_sigma)
+        else:  # the odometer's distance since the run's start, and a smooth correction to it
+            moved = odometer[on] - odometer[on][np.searchsorted(run, run)]
+            smooth = moved + _smooth_runs(
+                time[on], raw - moved, run, sigma[on], self.odometer_sigma
+            )
         chosen_road = road
         road, chainage, direction = _across_junctions(
             road, chain, direction, smooth - raw, self._lengths, route, leave_at, enter_at
@@ -523,6 +569,7 @@ class MapMatcher:
             travelled=full(smooth, np.nan),
             leave_chainage=full(leave_at, np.nan),
             enter_chainage=full(enter_at, np.nan),
+            odometer=odometer,
         )
 
 

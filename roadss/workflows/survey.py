@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import shapely
+from scipy import integrate
 
 from roadss.core.parallel import run_tasks
 from roadss.core.validation import DataWarning
@@ -203,13 +204,22 @@ def survey_drive(
     track = read_gps(path, channels)
     x, y = network.to_metric(track.longitude, track.latitude)
     matcher = MapMatcher(network)
-    matched = matcher.match(track.time, x, y)
+    # the speed channel's distance carries the chainage from fix to fix
+    odometer = None
+    if sensors.speed is not None:
+        odometer = integrate.cumulative_trapezoid(sensors.speed, sensors.time, initial=0.0)
+    matched = matcher.match(
+        track.time,
+        x,
+        y,
+        odometer=None if odometer is None else np.interp(track.time, sensors.time, odometer),
+    )
     if matched.n_matched == 0:
         raise ValueError(
             f"{path}: no GPS fix lies within {matcher.radius:g} m of a road of the network: "
             "is it the network of this drive (and its CRS right)?"
         )
-    road, direction, chainage = matched.at(sensors.time)
+    road, direction, chainage = matched.at(sensors.time, odometer)
     record["matched_fraction"] = matched.n_matched / matched.n_fixes
     on = road >= 0
     steps = np.abs(np.diff(chainage)) * (on[1:] & on[:-1] & (road[1:] == road[:-1]))
