@@ -308,3 +308,31 @@ def test_map_fuse_writes_an_erd_per_lane(tmp_path):
         str(out),
     )
     assert res.returncode == 2 and "manifest" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_a_pass_drifting_at_long_waves_leaves_no_step_in_the_band():
+    # a pass's estimate drifts at waves longer than the band (its car barely feels them): its
+    # long waves are set to the others', so where it starts and ends the fused profile's band
+    # changes by its noise's share, as a pass without the drift changes it
+    lane = _lane(11)
+    rng = np.random.default_rng(11)
+    noise = 0.2 * _signal_rms(lane)
+    whole = [_pass(lane, e, 0.0, noise, rng, f"p{k}") for k, e in enumerate((1.0, -2.0, 0.5))]
+    part = _pass(lane, 0.0, 0.0, noise, rng, "part", lo=100.0, hi=200.0)
+    drift = 15 * noise * np.sin(2 * np.pi * part.chainage / 150.0)  # 150 m: beyond the band
+    drifting = PassProfile(part.road_id, 1, part.first, DX, part.tracks + drift, part.time, "d")
+    without = fuse_passes(whole)
+
+    def change(fused):
+        """Band rms of the fused profile less the one without the part [m]."""
+        lo = max(fused.first, without.first)
+        hi = min(fused.first + fused.tracks.shape[1], without.first + without.tracks.shape[1])
+        return _band_rms(
+            fused.tracks[:, lo - fused.first : hi - fused.first],
+            without.tracks[:, lo - without.first : hi - without.first],
+        )
+
+    steady, drifted = change(fuse_passes(whole + [part])), change(fuse_passes(whole + [drifting]))
+    # levelled by its mean only, the drift's ends (13 noise rms each) are steps of 1/4 of it in
+    # the average: 2.9 times the noise's share then, 1.02 now
+    assert drifted < 1.3 * steady, (drifted, steady)

@@ -42,9 +42,12 @@ weight per pass: the inverse of its own variance where each pass gives one (``si
 inverse of its band-limited mean square difference from the mean of the others (a pass's noise,
 as the others see it). With three passes or more, a pass whose band rms difference from the
 point-wise median of the passes exceeds ``outlier`` times the passes' median difference is left
-out (one bad pass: a wrong car, a wrong road). Before averaging, each pass's mean level over
-its overlap is set to the consensus' (the estimates are zero mean over their own drives), so
-that a pass ending within the lane leaves no step. The fused profile keeps, at each point, the
+out (one bad pass: a wrong car, a wrong road). Before averaging, each pass's waves longer
+than the band (its difference from the consensus, smoothed over twice the band's longest
+wavelength) are set to the consensus' (the estimates are zero mean over their own drives, and
+each drifts at the long waves its car barely feels), so that a pass ending within the lane
+leaves no step: on the fusion study's fleet this lifted the fused profile's band MAC from
+0.993-0.996 to 0.9975-0.9978 (docs/network). The fused profile keeps, at each point, the
 number of passes and their weighted scatter.
 """
 
@@ -703,9 +706,16 @@ def _span(y) -> slice:
     return slice(finite[0], finite[-1] + 1)
 
 
-def _placed(passes, table, used, start, size) -> dict:
-    """The passes ``used`` placed on the common grid by their shift models, each pass's mean
-    level over its overlap set to the consensus' (the point-wise median): ``{k: (2, size)}``."""
+def _placed(passes, table, used, start, size, longest) -> dict:
+    """The passes ``used`` placed on the common grid by their shift models, each pass's long
+    waves set to the consensus' (the point-wise median): ``{k: (2, size)}``.
+
+    A pass's difference from the consensus is smoothed by a Hann window of twice ``longest``
+    [m] (the band's longest wavelength: the window's response is 1/2 at twice it and 0 at it,
+    so the band is kept) and taken off. Where only a constant was taken off (each pass's mean
+    level), the passes' own drifts at the long waves (a single pass's coherence with the truth
+    falls to 0.94 at 50 m) made a step in the average wherever a pass began or ended.
+    """
     placed = {}
     for k in used:
         row = table.iloc[k]
@@ -716,8 +726,16 @@ def _placed(passes, table, used, start, size) -> dict:
         with warnings.catch_warnings():  # points no pass reaches: all NaN, as meant
             warnings.simplefilter("ignore", RuntimeWarning)
             consensus = np.nanmedian(np.stack(list(placed.values())), axis=0)
+        window = np.hanning(int(round(2.0 * longest / passes[0].dx)) | 1)[None]
         for k, y in placed.items():
-            placed[k] = y - np.nanmean(y - consensus, axis=1, keepdims=True)
+            difference = y - consensus
+            known = np.isfinite(difference)
+            total = signal.fftconvolve(np.where(known, difference, 0.0), window, "same", axes=1)
+            weight = signal.fftconvolve(known.astype(float), window, "same", axes=1)
+            reach = weight > 1e-6 * window.sum()  # the window's sum is its peak's scale
+            level = np.nanmean(difference, axis=1, keepdims=True)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                placed[k] = y - np.where(reach, total / weight, level)
     return placed
 
 
@@ -787,7 +805,7 @@ def fuse_passes(
     start = min(passes[k].first for k in used) - int(np.ceil(max_shift / dx))
     size = max(passes[k].first + passes[k].tracks.shape[1] for k in used) - start
     size += 2 * int(np.ceil(max_shift / dx))
-    placed = _placed(passes, table, used, start, size)
+    placed = _placed(passes, table, used, start, size, band_m[1])
     if len(placed) >= 3:  # an outlier: far from the point-wise median of the passes
         with warnings.catch_warnings():  # points no pass reaches: all NaN, as meant
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -806,7 +824,7 @@ def fuse_passes(
                 table = _alignment_table(
                     passes, table["knots"], shifts, table["correlation"], table["aligned"]
                 ).assign(reason=table["reason"])
-            placed = _placed(passes, table, used, start, size)
+            placed = _placed(passes, table, used, start, size, band_m[1])
     weight = {k: 1.0 for k in placed}
     if all(passes[k].sigma is not None for k in placed):
         weight = {k: 1.0 / check_positive("sigma", passes[k].sigma) ** 2 for k in placed}
