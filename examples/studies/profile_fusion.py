@@ -16,7 +16,11 @@ sample (the fleet's ``routes/``):
   the interval (the golden car run from the interval's start, the truth's alike) against the
   truth's;
 - the alignment: each pass's chainage error left after the fusion's shift model, and the
-  GPS's own (the matched chainage less the true one), rms over the interval.
+  GPS's own (the matched chainage less the true one), rms over the interval;
+- ``true``: the band MAC and rms error with each profile placed by its known chainage error (a
+  single pass by its GPS error, the fused profile by its passes' weighted error left after
+  their shifts), over the points that all the fused passes cover: what the profile is, with
+  neither the passes' ends nor an alignment to the truth in the score.
 
     python examples/studies/profile_fusion.py [drives] [workers] [work] [out]
 
@@ -149,6 +153,20 @@ def _shape_scores(p_chainage, tracks, truth, lo, hi, dx, direction, road_id):
     return _scores(c, tracks, truth, lo, hi, dx, direction, with_iri=False)
 
 
+def _true_scores(fused, chosen, gps_error, truth, lo, hi, direction):
+    """:func:`_scores` of the fused profile placed by its passes' weighted chainage error left
+    after their shifts, over the points all its passes cover."""
+    c = fused.chainage
+    left = np.zeros(c.size)
+    for p, (_, t) in zip(chosen, fused.alignment.iterrows()):
+        if t["used"]:
+            error = gps_error[id(p)] - np.interp(p.chainage, t["knots"], t["shifts"])
+            left += t["weight"] * np.interp(c, p.chainage, error, left=np.nan, right=np.nan)
+    ok = np.isfinite(left) & np.all(np.isfinite(fused.tracks), axis=0)
+    ok &= fused.n_passes == int(fused.alignment["used"].sum())
+    return _scores(c[ok] - left[ok], fused.tracks[:, ok], truth, lo, hi, fused.dx, direction, False)
+
+
 def main(drives=40, workers=2, work=None, out="docs/network_survey"):
     """Simulate, survey, fuse and score; write ``out``/fusion.json and ``out``/fusion.csv."""
     work = Path(work) if work else Path(tempfile.mkdtemp())
@@ -175,10 +193,14 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
         if len(candidates) < MIN_CANDIDATES:
             continue
         dx = candidates[0].dx
+        gps_error = {id(p): _gps_error(folder, network, p) for p in candidates}
         single = {  # each pass scored once
             id(p): {
                 "placed": _scores(p.chainage, p.tracks, truth, lo, hi, dx, key[1]),
                 "shape": _shape_scores(p.chainage, p.tracks, truth, lo, hi, dx, key[1], key[0]),
+                "true": _scores(
+                    p.chainage - gps_error[id(p)], p.tracks, truth, lo, hi, dx, key[1], False
+                ),
             }
             for p in candidates
         }
@@ -202,6 +224,8 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                             row[f"{how}_{kind}_{metric}"] = value
                     if align:
                         table = fused.alignment
+                        true = _true_scores(fused, chosen, gps_error, truth, lo, hi, key[1])
+                        row["fused_true_mac"], row["fused_true_rms"] = true["mac"], true["rms"]
                         grid = np.arange(lo, hi, 0.5)
                         residual = {}  # each used pass's error left, on the interval
                         for k, (p, (_, t)) in enumerate(zip(chosen, table.iterrows())):
@@ -233,6 +257,7 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                 for kind, metrics in (
                     ("placed", ("mac", "rms", "iri_error", "iri_bias")),
                     ("shape", ("mac", "rms")),
+                    ("true", ("mac", "rms")),
                 ):
                     for metric in metrics:
                         values = np.array([s[kind][metric] for s in singles])
