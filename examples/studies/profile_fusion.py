@@ -115,8 +115,10 @@ def _scores(chainage, tracks, truth, lo, hi, dx, direction, with_iri=True):
     fs = 1.0 / dx
     a, b = band_limit(true, fs, 1.0, BAND), band_limit(tracks, fs, 1.0, BAND)
     inside = (chainage >= lo) & (chainage <= hi)
+    per_track = mac(a[:, inside], b[:, inside])
     out = {
-        "mac": float(np.mean(mac(a[:, inside], b[:, inside]))),
+        "mac": float(np.mean(per_track)),
+        "worst_track_mac": float(np.min(per_track)),
         "rms": float(np.sqrt(np.mean((a[:, inside] - b[:, inside]) ** 2))),
     }
     if not with_iri or chainage.min() > lo - 0.5 or chainage.max() < hi + 0.5:
@@ -225,7 +227,8 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                     if align:
                         table = fused.alignment
                         true = _true_scores(fused, chosen, gps_error, truth, lo, hi, key[1])
-                        row["fused_true_mac"], row["fused_true_rms"] = true["mac"], true["rms"]
+                        for metric in ("mac", "worst_track_mac", "rms"):
+                            row[f"fused_true_{metric}"] = true[metric]
                         grid = np.arange(lo, hi, 0.5)
                         residual = {}  # each used pass's error left, on the interval
                         for k, (p, (_, t)) in enumerate(zip(chosen, table.iterrows())):
@@ -257,14 +260,16 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                 for kind, metrics in (
                     ("placed", ("mac", "rms", "iri_error", "iri_bias")),
                     ("shape", ("mac", "rms")),
-                    ("true", ("mac", "rms")),
+                    ("true", ("mac", "worst_track_mac", "rms")),
                 ):
                     for metric in metrics:
                         values = np.array([s[kind][metric] for s in singles])
                         if metric == "iri_bias":  # the best: the smallest bias either way
                             best = values[np.nanargmin(np.abs(values))]
                         else:
-                            best = np.nanmax(values) if metric == "mac" else np.nanmin(values)
+                            best = (
+                                np.nanmax(values) if metric.endswith("mac") else np.nanmin(values)
+                            )
                         row[f"best_{kind}_{metric}"] = float(best)
                         row[f"median_{kind}_{metric}"] = float(np.nanmedian(values))
                 rows.append(row)
