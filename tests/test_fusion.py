@@ -87,6 +87,16 @@ def _band_rms(a, b):
     return float(np.sqrt(np.mean(_band(a[:, ok] - b[:, ok]) ** 2)))
 
 
+def _difference(fused, other):
+    """``fused``'s tracks less ``other``'s over the chainage both cover [m], shape (2, n)."""
+    lo = max(fused.first, other.first)
+    hi = min(fused.first + fused.tracks.shape[1], other.first + other.tracks.shape[1])
+    return (
+        fused.tracks[:, lo - fused.first : hi - fused.first]
+        - other.tracks[:, lo - other.first : hi - other.first]
+    )
+
+
 def _signal_rms(lane):
     return float(np.std(_band(lane[1], _FINE)))
 
@@ -186,13 +196,7 @@ def test_a_pass_covering_part_of_the_lane_leaves_no_step():
     part = PassProfile(part.road_id, 1, part.first, DX, part.tracks + level, part.time, "part")
     fused = fuse_passes(whole + [part])
     assert set(np.unique(fused.n_passes[200:-200])) == {3, 4}
-    without = fuse_passes(whole)
-    lo = max(fused.first, without.first)
-    hi = min(fused.first + fused.tracks.shape[1], without.first + without.tracks.shape[1])
-    change = (
-        fused.tracks[:, lo - fused.first : hi - fused.first]
-        - without.tracks[:, lo - without.first : hi - without.first]
-    )
+    change = _difference(fused, fuse_passes(whole))
     # as placed, the pass would lift the mean by level / 4 where it starts and ends; levelled,
     # what is left is its noise's share, a fifth of that step or less
     assert np.abs(np.diff(change, axis=1)).max() < 0.2 * level / 4
@@ -325,12 +329,7 @@ def test_a_pass_drifting_at_long_waves_leaves_no_step_in_the_band():
 
     def change(fused):
         """Band rms of the fused profile less the one without the part [m]."""
-        lo = max(fused.first, without.first)
-        hi = min(fused.first + fused.tracks.shape[1], without.first + without.tracks.shape[1])
-        return _band_rms(
-            fused.tracks[:, lo - fused.first : hi - fused.first],
-            without.tracks[:, lo - without.first : hi - without.first],
-        )
+        return float(np.sqrt(np.mean(_band(_difference(fused, without)) ** 2)))
 
     steady, drifted = change(fuse_passes(whole + [part])), change(fuse_passes(whole + [drifting]))
     # levelled by its mean only, the drift's ends (13 noise rms each) are steps of 1/4 of it in
