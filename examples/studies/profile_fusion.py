@@ -12,7 +12,8 @@ sample (the fleet's ``routes/``):
   scored as well;
 - scores on the interval, per track: the band (1-50 m) MAC and rms error against the true
   profile where the profile's own chainage puts it (``placed``) and after aligning it to the
-  truth by the same correlation (``shape``: what the profile is, wherever it is); the IRI of
+  truth by the same correlation (``shape``: what the profile is, wherever it is; a fused
+  profile over the points all its passes cover, its ends drifting where few remain); the IRI of
   the interval (the golden car run from the interval's start, the truth's alike) against the
   truth's;
 - the alignment: each pass's chainage error left after the fusion's shift model, and the
@@ -147,7 +148,7 @@ def _shape_scores(p_chainage, tracks, truth, lo, hi, dx, direction, road_id):
     own = PassProfile(road_id, direction, first, dx, tracks, p_chainage)
     table = align_passes([ref, own])
     if not table["aligned"].all():
-        return {"mac": np.nan, "rms": np.nan}
+        return {"mac": np.nan, "worst_track_mac": np.nan, "rms": np.nan}
     # the profile's value at true chainage c is its own at c + e(c), e its error less the
     # truth's (the gauge splits the difference between the two)
     error = [np.interp(p_chainage, table["knots"].iat[k], table["shifts"].iat[k]) for k in (0, 1)]
@@ -215,10 +216,19 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                 singles = [single[id(p)] for p in chosen]
                 for how, align in (("fused", True), ("gps_mean", False)):
                     fused = fuse_passes(chosen, align=align)
+                    # its ends, where a few passes remain and the cars slow for a junction,
+                    # drift at 20-50 m and would rule the shape's alignment (docs/network)
+                    full = fused.n_passes == int(fused.alignment["used"].sum())
                     scores = {
                         "placed": _scores(fused.chainage, fused.tracks, truth, lo, hi, dx, key[1]),
                         "shape": _shape_scores(
-                            fused.chainage, fused.tracks, truth, lo, hi, dx, key[1], key[0]
+                            fused.chainage[full],
+                            fused.tracks[:, full],
+                            truth,
+                            lo,
+                            hi,
+                            dx,
+                            *key[::-1],
                         ),
                     }
                     for kind in ("placed", "shape"):
@@ -259,7 +269,7 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                             )
                 for kind, metrics in (
                     ("placed", ("mac", "rms", "iri_error", "iri_bias")),
-                    ("shape", ("mac", "rms")),
+                    ("shape", ("mac", "worst_track_mac", "rms")),
                     ("true", ("mac", "worst_track_mac", "rms")),
                 ):
                     for metric in metrics:

@@ -46,9 +46,9 @@ out (one bad pass: a wrong car, a wrong road). Before averaging, each pass's wav
 than the band (its difference from the consensus, smoothed over twice the band's longest
 wavelength) are set to the consensus' (the estimates are zero mean over their own drives, and
 each drifts at the long waves its car barely feels), so that a pass ending within the lane
-leaves no step: on the fusion study's fleet this lifted the fused profile's band MAC from
-0.993-0.996 to 0.9975-0.9978 (docs/network). The fused profile keeps, at each point, the
-number of passes and their weighted scatter.
+leaves no step (docs/network has the figures). The fused profile keeps, at each point, the
+number of passes and their weighted scatter: its ends, where a few passes remain and the cars
+slow for a junction, drift at 20-50 m more than the part all passes cover.
 """
 
 from __future__ import annotations
