@@ -195,7 +195,7 @@ def test_identification_keeps_the_friction_and_its_linearisation():
     assert scaled.rate_rms == car.rate_rms and scaled.friction("cs_front") == 60.0
     assert scaled.params().cs_front == pytest.approx(800.0 + friction_damping(60.0, 0.28))
     # friction is not a free parameter: in the linearised car it is one direction with cs
-    with pytest.raises(ValueError, match="friction_front is not identified"):
+    with pytest.raises(ValueError, match="friction_front is not a parameter of the likelihood"):
         free_parameters("full", "friction_front,cs_front", vehicle=car)
 
 

@@ -361,9 +361,10 @@ def print_identified(summary) -> None:
     Parameters
     ----------
     summary : dict
-        An identification's summary, with its ``parameters``.
+        An identification's summary, with its ``parameters`` and, where the friction was
+        searched, its ``friction``.
     """
-    for name, p in summary["parameters"].items():
+    for name, p in summary.get("parameters", {}).items():
         level = (
             f", the road's level: class {roadss.road.class_from_gd(p['value'])}"
             if name == "gd_n0"
@@ -377,6 +378,12 @@ def print_identified(summary) -> None:
         print(
             f"  {name:<9} {p['prior']:12.5g} -> {p['value']:12.5g} +- {p['standard_error']:.2g}"
             f"  ({change})"
+        )
+    search = summary.get("friction")
+    for name, value in (search or {}).get("values", {}).items():
+        print(
+            f"  {name:<9} {value:12.5g} N  (the innovations' deviance least of "
+            f"{search['evaluations']} estimates: {search['deviance']:.3g})"
         )
 
 

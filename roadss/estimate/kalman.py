@@ -13,17 +13,23 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from roadss.core.validation import check_choice, check_positive
+from roadss.estimate.friction_search import search_friction
 from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
-from roadss.identify.parameters import frees_position
+from roadss.identify.parameters import frees_position, split_friction
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import linear_vehicle
 from roadss.vehicle.models import build_model
 
 __all__ = ["KalmanRoadEstimator"]
+
+
+def _with_friction(car, values):
+    """``car`` (a vehicle) with the friction ``values`` [N] per key."""
+    return dataclasses.replace(car, values={**car.values, **values})
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -228,6 +234,54 @@ class KalmanRoadEstimator(BaseEstimator):
             )
         return self.vehicle
 
+    def _delays(self, smoother, observations, record, linear, speed, floor):
+        """The channels' delays against ``body_acc`` by the linear model ``linear``, and the
+        observations and record shifted back when they are significant."""
+        delays = channel_delays(
+            record.detrended,
+            record.names,
+            record.fs,
+            record.speed,
+            linear,
+            record.noise.result(),
+            self.n_low,
+        )
+        if delays.significant:  # the channels back in step, then everything else
+            signals = delays.shift(observations.signals, record.fs)
+            observations = dataclasses.replace(observations, signals=signals)
+            record = smoother.record(observations, speed, floor)
+            delays = dataclasses.replace(delays, applied=True)
+        return delays, observations, record
+
+    def _fit_car(self, smoother, observations, record, car, gd, auto, free, speed, floor):
+        """Identify what ``free`` names of ``car`` (if anything), then smooth: the result, the
+        car, the identification (or None), the record, the observations and the road level."""
+        found = None
+        if free != "none":
+            found = identify_vehicle(
+                observations,
+                record.profile,
+                car,
+                free=free,
+                fixed=self.fixed,
+                n_low=self.n_low,
+                gd_n0=gd,
+                # the estimator's accuracy (docs/comparison.rst) was measured with the exact
+                # likelihood; identify_vehicle's default takes the Whittle one where it applies
+                likelihood="exact",
+            )
+            car = found.vehicle
+            if found.gains:  # each channel as the truth: read back by its identified gain
+                read = np.array([found.gains.get(n, 1.0) for n in observations.names])
+                observations = dataclasses.replace(
+                    observations, signals=observations.signals / read[:, None]
+                )
+                record = smoother.record(observations, speed, floor)
+            if auto and car.linear:  # the likelihood's road level: no class pass needed
+                gd, auto = found.gd_n0, False
+        result = smoother.smooth(record, car, gd, auto)
+        return result, car, found, record, observations, gd
+
     def fit(self, observations, speed=None, reference=None):
         """Estimate the road(s) from an observation set.
 
@@ -291,45 +345,53 @@ class KalmanRoadEstimator(BaseEstimator):
         )
         # the noise levels in a second thread, meanwhile the road level or the identification
         record = smoother.record(observations, speed, floor)
-        delays = None
-        if align and self.model == "full" and len(observations.names) > 1:
-            delays = channel_delays(
-                record.detrended,
-                record.names,
-                record.fs,
-                record.speed,
-                car.linear_model(self.model),
-                record.noise.result(),
-                self.n_low,
+        align = align and self.model == "full" and len(observations.names) > 1
+        friction, free = split_friction(self.model, self.identify)
+        delays = search = None
+        if align and not friction:
+            linear = car.linear_model(self.model)
+            delays, observations, record = self._delays(
+                smoother, observations, record, linear, speed, floor
             )
-            if delays.significant:  # the channels back in step, then everything else
-                signals = delays.shift(observations.signals, record.fs)
-                observations = dataclasses.replace(observations, signals=signals)
-                record = smoother.record(observations, speed, floor)
-                delays = dataclasses.replace(delays, applied=True)
-        if self.identify != "none":
-            found = identify_vehicle(
-                observations,
-                record.profile,
-                car,
-                free=self.identify,
-                fixed=self.fixed,
-                n_low=self.n_low,
-                gd_n0=gd,
-                # the estimator's accuracy (docs/comparison.rst) was measured with the exact
-                # likelihood; identify_vehicle's default takes the Whittle one where it applies
-                likelihood="exact",
-            )
-            car = found.vehicle
-            if found.gains:  # each channel as the truth: read back by its identified gain
-                read = np.array([found.gains.get(n, 1.0) for n in observations.names])
-                observations = dataclasses.replace(
-                    observations, signals=observations.signals / read[:, None]
+        if friction:  # each candidate's car identified and its road estimated
+            best = {}  # the run of least deviance so far (only it is kept: runs are large)
+
+            def deviance(values):
+                run = self._fit_car(
+                    smoother,
+                    observations,
+                    record,
+                    _with_friction(car, values),
+                    gd,
+                    auto,
+                    free,
+                    speed,
+                    floor,
                 )
-                record = smoother.record(observations, speed, floor)
-            if auto and car.linear:  # the likelihood's road level: no class pass needed
-                gd, auto = found.gd_n0, False
-        result = smoother.smooth(record, car, gd, auto)
+                value = run[0].model_check().deviance
+                if not best or value < best["deviance"]:
+                    best.update(deviance=value, values=values, run=run)
+                return value
+
+            search = search_friction(deviance, friction)
+            car = _with_friction(car, search.values)
+            run = best["run"]
+            if align:  # the delays by the car found (its friction at the drive's rates)
+                linear = smoother.equivalent_car(
+                    car, record.detrended, record.names, record.fs
+                ).linear_model(self.model)
+                delays, observations, record = self._delays(
+                    smoother, observations, record, linear, speed, floor
+                )
+                if delays.applied:  # that car fitted again on the channels in step
+                    run = self._fit_car(
+                        smoother, observations, record, car, gd, auto, free, speed, floor
+                    )
+            result, car, found, record, observations, gd = run
+        else:
+            result, car, found, record, observations, gd = self._fit_car(
+                smoother, observations, record, car, gd, auto, free, speed, floor
+            )
         self.road_, self.states_ = result.road, result.states
         self.road_names_ = build_model(self.model).input_names
         self.log_likelihood_, self.R_ = result.log_likelihood, result.R
@@ -341,5 +403,6 @@ class KalmanRoadEstimator(BaseEstimator):
         self.speed_scale_ = result.speed_scale
         self.iri_correction_ = result.iri_correction
         self.channel_delays_ = delays
+        self.friction_search_ = search
         self._model_check = functools.cache(result.model_check)
         return self

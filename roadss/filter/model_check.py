@@ -117,6 +117,19 @@ class ModelCheck:
         return tuple(lines)
 
     @property
+    def deviance(self) -> float:
+        """How far the innovations are from their model, as one number: the mean over channels
+        and bands of r - ln r - 1 for each power ratio r (0 where the model holds).
+
+        r - ln r - 1 is the Whittle deviance of a band's variance measured at r times the
+        model's: it weighs power the model lacks (r > 1) and power it expects but does not
+        find (r < 1) as a likelihood does. Every band and channel weighs alike, so that the
+        few low bands where a car's body modes lie count as much as the many bins above.
+        """
+        r = np.maximum(self.power_ratio, 1e-12)
+        return float(np.mean(r - np.log(r) - 1.0))
+
+    @property
     def passed(self) -> bool:
         """Whether no channel exceeds the limit in any band."""
         return not bool(np.any(self.power_ratio > self.limit))

@@ -21,7 +21,7 @@ import dataclasses
 import numpy as np
 
 from roadss.vehicle.characteristics import Bilinear
-from roadss.vehicle.files import PARAM_CLASSES
+from roadss.vehicle.files import PARAM_CLASSES, friction_keys
 
 __all__ = [
     "BOUNDS",
@@ -35,6 +35,7 @@ __all__ = [
     "POSITION_BOUND",
     "TYRE_DAMPING",
     "free_parameters",
+    "split_friction",
     "parameter_values",
     "scaled_vehicle",
 ]
@@ -93,6 +94,46 @@ def frees_position(identify) -> bool:
     """
     names = identify.split(",") if isinstance(identify, str) else (identify or ())
     return any(str(n).strip() in POSITIONS for n in names)
+
+
+def split_friction(model: str, identify) -> tuple:
+    """An ``identify`` choice's damper friction keys apart from what else it names.
+
+    Friction is not a parameter of the likelihood (:func:`free_parameters` refuses it): the
+    estimator searches it around the identification
+    (:mod:`roadss.estimate.friction_search`).
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+    identify : {"none", "payload", "all"} or sequence of str
+        As :func:`free_parameters` takes it, friction keys
+        (:func:`~roadss.vehicle.files.friction_keys` of the model) among the names.
+
+    Returns
+    -------
+    (tuple of str, str or tuple of str)
+        The friction keys named, and the rest of the choice (``"none"`` when nothing is left).
+    """
+    if isinstance(identify, str) and identify in ("none", "payload", "all"):
+        return (), identify
+    names = identify.split(",") if isinstance(identify, str) else list(identify)
+    names = [str(n).strip() for n in names if str(n).strip()]
+    friction = tuple(n for n in names if n.startswith("friction"))
+    known = friction_keys(model)
+    for name in friction:
+        if name not in known:
+            raise ValueError(
+                f"cannot identify {name!r} of a {model} car: its friction keys are "
+                f"{', '.join(known)}"
+            )
+    if len(set(friction)) != len(friction):
+        raise ValueError(f"a parameter is named twice in {', '.join(names)}")
+    rest = tuple(n for n in names if not n.startswith("friction"))
+    if not friction:
+        return (), identify
+    return friction, (",".join(rest) if rest else "none")
 
 
 def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=None) -> tuple:
@@ -157,9 +198,11 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
             continue
         if name.startswith("friction"):
             raise ValueError(
-                f"{name} is not identified: the linearised car holds damper friction only as "
-                "damping, with the damper's rate (one direction for both); declare it in the "
-                "vehicle file (own_vehicle.rst, Damper friction)"
+                f"{name} is not a parameter of the likelihood: the linearised car holds damper "
+                "friction only as damping, with the damper's rate (one direction for both); "
+                "declare it in the vehicle file, or let the estimate search it (roadss "
+                "estimate --identify payload,friction_front,friction_rear; own_vehicle.rst, "
+                "Damper friction)"
             )
         if name in tyres:
             if vehicle is None or not vehicle.values[name] > 0:

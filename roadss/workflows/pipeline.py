@@ -880,7 +880,11 @@ def _misfit_message(check, estimator) -> str:
 def _identified(estimator):
     """The estimator's identification as JSON-ready data, or None."""
     found = getattr(estimator, "identification_", None)
-    return None if found is None else found.summary()
+    search = getattr(estimator, "friction_search_", None)
+    out = None if found is None else found.summary()
+    if search is not None:  # searched around the likelihood (roadss.estimate.friction_search)
+        out = {**(out or {}), "friction": search.summary()}
+    return out
 
 
 def _segment_classes(road, dx, segments):

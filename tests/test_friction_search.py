@@ -1,0 +1,108 @@
+"""Damper friction found from the drive: the search, its parsing, and on simulated drives."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from roadss.core.metrics import band_limit, mac
+from roadss.estimate import KalmanRoadEstimator
+from roadss.estimate.friction_search import search_friction
+from roadss.filter.model_check import ModelCheck
+from roadss.identify.parameters import split_friction
+from roadss.io.sensors import observation_set
+from roadss.road.roughness import iri
+from roadss.simulation.drives import simulate_drive
+from roadss.vehicle.files import vehicle_template
+
+FS, V = 500.0, 20.0
+
+
+def _car(front, rear):
+    car = vehicle_template("full")
+    return dataclasses.replace(
+        car, values={**car.values, "friction_front": front, "friction_rear": rear}
+    )
+
+
+def test_the_search_finds_a_known_minimum():
+    # A cost with a known minimum (a bowl at 83 N front, 121 N rear, and its coupling): the
+    # common value first, then each key alone, to the search's resolution.
+    def cost(v):
+        a, b = v["friction_front"] - 83.0, v["friction_rear"] - 121.0
+        return a**2 + b**2 + 0.3 * a * b
+
+    found = search_friction(cost, ("friction_front", "friction_rear"), tolerance=0.5)
+    # coordinate descent on a coupled bowl stops within the coupling's share of the start's
+    # distance (0.15 of it per sweep): a few newtons
+    assert found.values["friction_front"] == pytest.approx(83.0, abs=5.0)
+    assert found.values["friction_rear"] == pytest.approx(121.0, abs=5.0)
+    assert found.deviance == pytest.approx(cost(found.values))
+    one = search_friction(lambda v: abs(v["friction"] - 57.0), ("friction",), tolerance=0.5)
+    assert one.values["friction"] == pytest.approx(57.0, abs=1.0)
+    assert len({tuple(v.values()) for v, _ in one.evaluations}) == len(one.evaluations)
+
+
+def test_the_search_refuses_what_it_cannot_search():
+    with pytest.raises(ValueError, match="keys: expected one friction key"):
+        search_friction(lambda v: 0.0, ())
+    with pytest.raises(ValueError, match="grid: expected 3 or more ascending"):
+        search_friction(lambda v: 0.0, ("friction",), grid=(0.0, 50.0, 40.0))
+
+
+def test_split_friction():
+    assert split_friction("full", "payload,friction_front,friction_rear") == (
+        ("friction_front", "friction_rear"),
+        "payload",
+    )
+    assert split_friction("full", ["friction_rear"]) == (("friction_rear",), "none")
+    assert split_friction("full", "all") == ((), "all")
+    assert split_friction("roll", "friction_left") == (("friction_left",), "none")
+    with pytest.raises(ValueError, match="friction keys are friction_front, friction_rear"):
+        split_friction("full", "friction_left")
+    with pytest.raises(ValueError, match="named twice"):
+        split_friction("full", "friction_front,friction_front")
+
+
+def test_the_deviance_is_the_whittle_deviance_of_the_power_ratios():
+    ratios = np.array([[1.0, 2.0], [0.5, 1.0]])
+    check = ModelCheck(("a", "b"), ((0.5, 1.0), (1.0, 2.0)), ratios, np.full((2, 2), 3.0))
+    expected = np.mean([0.0, 2.0 - np.log(2.0) - 1.0, 0.5 - np.log(0.5) - 1.0, 0.0])
+    assert check.deviance == pytest.approx(expected, rel=1e-12)
+    assert ModelCheck(("a",), ((0.5, 1.0),), np.ones((1, 1)), np.ones((1, 1))).deviance == 0.0
+
+
+def _scores(drive, estimator):
+    est = estimator.fit(observation_set(drive.sensors, "full"), V)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = est.road_ - est.road_.mean(axis=1, keepdims=True)
+    worst = float(np.min(mac(band_limit(truth, FS, V), band_limit(road, FS, V))))
+    dx = V / FS
+    errors = [iri(est.road_[i], dx).iri / iri(drive.roads[i], dx).iri - 1 for i in (0, 1)]
+    return est, worst, 100 * float(np.max(np.abs(errors)))
+
+
+@pytest.mark.parametrize(
+    ("friction", "road_class", "seed"), [(60.0, "C", 2), (150.0, "B", 1), (100.0, "D", 3)]
+)
+def test_friction_found_from_the_drive(friction, road_class, seed):
+    # The real-car targets for an effect not declared: IRI within 2 % (3 % for 150 N on class
+    # B) and, on C and D, band MAC >= 0.99 per wheel; not declared at all, the same drives read
+    # -5 %, -20 % and -2.5 %. The friction itself within 15 % (what it moves the IRI by: about
+    # 0.1 % per percent on class B). The rest of the car is the paper's, its payload free.
+    drive = simulate_drive(
+        _car(friction, friction), road_class, seed, speed=V, duration=60.0, fs=FS, snr_db=20.0
+    )
+    free = "payload,friction_front,friction_rear"
+    prior = vehicle_template("full")
+    est, worst, error = _scores(drive, KalmanRoadEstimator("full", vehicle=prior, identify=free))
+    assert error <= (3.0 if road_class == "B" else 2.0)
+    if road_class != "B":
+        assert worst >= 0.99
+    for key in ("friction_front", "friction_rear"):
+        assert est.friction_search_.values[key] == pytest.approx(friction, rel=0.15)
+        assert est.vehicle_.values[key] == est.friction_search_.values[key]
+    _, _, undeclared = _scores(
+        drive, KalmanRoadEstimator("full", vehicle=prior, identify="payload")
+    )
+    assert error < undeclared
