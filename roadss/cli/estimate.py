@@ -56,7 +56,9 @@ def _estimate(args) -> int:
         f"(Gd(n0) = {s['gd_n0'] * 1e6:.0f}e-6 m^3)"
     )
     if "identified" in s:
-        print(f"identified from the drive ({', '.join(s['identified']['parameters'])}):")
+        found = s["identified"]
+        names = [*found.get("parameters", {}), *found.get("friction", {}).get("values", {})]
+        print(f"identified from the drive ({', '.join(names)}):")
         print_identified(s["identified"])
         _check_level(s)
     for name in est.road_names:
@@ -77,7 +79,7 @@ def _check_level(summary) -> None:
     that car then estimates. A car that explains the drive gives both the same level (to the
     band each is fitted over); a class apart, the identified car does not explain the drive.
     """
-    level = summary["identified"]["parameters"].get("gd_n0")
+    level = summary["identified"].get("parameters", {}).get("gd_n0")
     if level is None or summary["road_class"] is None:
         return
     identified = roadss.road.class_from_gd(level["value"])
@@ -134,7 +136,9 @@ def add_parser(subparsers) -> None:
         "tyre rate but the front wheel mass), or comma-separated names (roadss identify "
         "--free; body_acc_x,body_acc_y: the body accelerometer's position, e.g. "
         "all,body_acc_x,body_acc_y; gain_<channel>: a channel's gain, with the car held, e.g. "
-        "gain_defl_fl,gain_defl_rr); ignored default for ica",
+        "gain_defl_fl,gain_defl_rr; friction_front,friction_rear: the dampers' friction, "
+        "searched for the estimate the model contradicts least, e.g. "
+        "payload,friction_front,friction_rear); ignored default for ica",
     )
     p.add_argument(
         "--payload-search",

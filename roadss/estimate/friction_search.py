@@ -19,6 +19,8 @@ from there. Measured in :doc:`/own_vehicle` (Damper friction).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from scipy import optimize
 
@@ -31,6 +33,7 @@ GRID = (0.0, 20.0, 40.0, 70.0, 100.0, 150.0, 200.0, 300.0, 400.0)
 TOLERANCE = 2.0
 
 
+@dataclass(frozen=True)
 class FrictionSearch:
     """What :func:`search_friction` found.
 
@@ -44,10 +47,9 @@ class FrictionSearch:
         Every candidate tried and its deviance, in order.
     """
 
-    def __init__(self, values, deviance, evaluations):
-        self.values = values
-        self.deviance = deviance
-        self.evaluations = evaluations
+    values: dict
+    deviance: float
+    evaluations: list
 
     def summary(self) -> dict:
         """The search as JSON-ready data.

@@ -13,7 +13,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 
 from roadss.core.validation import check_choice, check_positive
-from roadss.estimate.friction_search import search_friction
+from roadss.estimate.friction_search import GRID, search_friction
 from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
@@ -66,7 +66,10 @@ class KalmanRoadEstimator(BaseEstimator):
         the sprung mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but
         ``fixed``; a channel's gain ``gain_<channel>`` (a calibration off: the channel is
         divided by it before the roads are estimated). For a linear car the identified road
-        level then sets the road filter.
+        level then sets the road filter. Damper friction keys among the names
+        (``"payload,friction_front,friction_rear"``) are searched around that: each candidate
+        friction's car identified and its road estimated, the one whose innovations the model
+        contradicts least kept (:mod:`roadss.estimate.friction_search`; ``friction_search_``).
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -109,7 +112,10 @@ class KalmanRoadEstimator(BaseEstimator):
         significantly out of step back before anything else (identification included).
         ``"auto"``: when the car is described, as for ``correct_speed`` (a wrong car reads
         the delays up to 2 ms off). Never while ``identify`` frees the body accelerometer's
-        position: the delay would take up its phase.
+        position (the delay would take up its phase), unless it searches friction too: then
+        the delays are read by the car found, position and all. With a friction search the
+        delays are read after it, by the car found, and the friction searched again near that
+        value on the channels in step (late channels read as friction).
 
     Attributes
     ----------
@@ -139,6 +145,8 @@ class KalmanRoadEstimator(BaseEstimator):
         The measurements less the modelled response to a nonlinear car's residual suspension
         forces at the final states (what the linearised car explains); the measurements
         themselves for a linear car.
+    friction_search_ : FrictionSearch or None
+        The friction found and every candidate tried, where ``identify`` names friction keys.
     model_check_ : ModelCheck
         The final pass's innovations against their model, per channel and octave band
         (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
@@ -253,6 +261,33 @@ class KalmanRoadEstimator(BaseEstimator):
             delays = dataclasses.replace(delays, applied=True)
         return delays, observations, record
 
+    def _search_friction(
+        self, smoother, observations, record, car, gd, auto, free, speed, floor, grid
+    ):
+        """The friction search on ``car`` (:func:`search_friction` over ``grid``), and the run
+        of :meth:`_fit_car` at the friction found."""
+        friction, _ = split_friction(self.model, self.identify)
+        best = {}  # the run of least deviance so far (only it is kept: runs are large)
+
+        def deviance(values):
+            run = self._fit_car(
+                smoother,
+                observations,
+                record,
+                _with_friction(car, values),
+                gd,
+                auto,
+                free,
+                speed,
+                floor,
+            )
+            value = run[0].model_check().deviance
+            if not best or value < best["deviance"]:
+                best.update(deviance=value, run=run)
+            return value
+
+        return search_friction(deviance, friction, grid), best["run"]
+
     def _fit_car(self, smoother, observations, record, car, gd, auto, free, speed, floor):
         """Identify what ``free`` names of ``car`` (if anything), then smooth: the result, the
         car, the identification (or None), the record, the observations and the road level."""
@@ -329,10 +364,7 @@ class KalmanRoadEstimator(BaseEstimator):
         check_choice("correct_delays", self.correct_delays, ("auto", True, False))
         described = self.params is not None or self.vehicle is not None  # its wheelbase too
         correct = described if self.correct_speed == "auto" else bool(self.correct_speed)
-        align = described if self.correct_delays == "auto" else bool(self.correct_delays)
-        # with body_acc's position free the model does not know where it sits yet: its delay
-        # against the deflections would take up the position's phase
-        align = align and not frees_position(self.identify)
+        in_step = described if self.correct_delays == "auto" else bool(self.correct_delays)
         smoother = RoadSmoother(
             self.model,
             self.smoother,
@@ -345,7 +377,11 @@ class KalmanRoadEstimator(BaseEstimator):
         )
         # the noise levels in a second thread, meanwhile the road level or the identification
         record = smoother.record(observations, speed, floor)
-        align = align and self.model == "full" and len(observations.names) > 1
+        in_step = in_step and self.model == "full" and len(observations.names) > 1
+        # with body_acc's position free the model does not know where it sits yet: its delay
+        # against the deflections would take up the position's phase (a friction search reads
+        # the delays by the car it found, position and all)
+        align = in_step and not frees_position(self.identify)
         friction, free = split_friction(self.model, self.identify)
         delays = search = None
         if align and not friction:
@@ -354,39 +390,27 @@ class KalmanRoadEstimator(BaseEstimator):
                 smoother, observations, record, linear, speed, floor
             )
         if friction:  # each candidate's car identified and its road estimated
-            best = {}  # the run of least deviance so far (only it is kept: runs are large)
-
-            def deviance(values):
-                run = self._fit_car(
-                    smoother,
-                    observations,
-                    record,
-                    _with_friction(car, values),
-                    gd,
-                    auto,
-                    free,
-                    speed,
-                    floor,
+            prior, grid = car, GRID
+            for first in (True, False):
+                search, run = self._search_friction(
+                    smoother, observations, record, prior, gd, auto, free, speed, floor, grid
                 )
-                value = run[0].model_check().deviance
-                if not best or value < best["deviance"]:
-                    best.update(deviance=value, values=values, run=run)
-                return value
-
-            search = search_friction(deviance, friction)
-            car = _with_friction(car, search.values)
-            run = best["run"]
-            if align:  # the delays by the car found (its friction at the drive's rates)
+                car = _with_friction(prior, search.values)
+                if not (in_step and first):
+                    break
+                # the delays by the car found (identified, its friction at the drive's rates)
                 linear = smoother.equivalent_car(
-                    car, record.detrended, record.names, record.fs
+                    run[1], record.detrended, record.names, record.fs
                 ).linear_model(self.model)
                 delays, observations, record = self._delays(
                     smoother, observations, record, linear, speed, floor
                 )
-                if delays.applied:  # that car fitted again on the channels in step
-                    run = self._fit_car(
-                        smoother, observations, record, car, gd, auto, free, speed, floor
-                    )
+                if not delays.applied:
+                    break
+                # channels out of step read as friction: searched again, with them in step,
+                # near the value found
+                common = float(np.mean(list(search.values.values())))
+                grid = tuple(max(common, GRID[1]) * np.linspace(0.5, 1.5, 5))
             result, car, found, record, observations, gd = run
         else:
             result, car, found, record, observations, gd = self._fit_car(

@@ -118,9 +118,9 @@ class ModelCheck:
 
     @property
     def deviance(self) -> float:
-        """How far the innovations are from their model, as one number: the mean over channels
-        and bands of r - ln r - 1 for each power ratio r (0 where the model holds).
+        """How far the innovations are from their model, as one number (0 where it holds).
 
+        The mean over channels and bands of r - ln r - 1 for each power ratio r:
         r - ln r - 1 is the Whittle deviance of a band's variance measured at r times the
         model's: it weighs power the model lacks (r > 1) and power it expects but does not
         find (r < 1) as a likelihood does. Every band and channel weighs alike, so that the
