@@ -13,6 +13,7 @@ from roadss.identify.parameters import split_friction
 from roadss.io.sensors import observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
+from roadss.simulation.sensor_effects import SensorEffects
 from roadss.vehicle.files import vehicle_template
 
 FS, V = 500.0, 20.0
@@ -106,3 +107,31 @@ def test_friction_found_from_the_drive(friction, road_class, seed):
         drive, KalmanRoadEstimator("full", vehicle=prior, identify="payload")
     )
     assert error < undeclared
+
+
+def test_late_channels_do_not_read_as_friction():
+    # Late deflections read as damping, and so as friction: the delays are read by the car
+    # found and the friction searched again with the channels in step. Required: the friction
+    # within 15 % and the IRI within 2 % (the real-car target for effects not declared), band
+    # MAC >= 0.99; the delays found within 1 ms of 4 ms (a regression guard: the friction left
+    # in the car's linearisation moves them by 0.1-0.45 ms on seeds 5 and 6).
+    late = dict.fromkeys(("defl_fl", "defl_fr", "defl_rl", "defl_rr"), 0.004)
+    drive = simulate_drive(
+        _car(100.0, 100.0),
+        "C",
+        5,
+        speed=V,
+        duration=60.0,
+        fs=FS,
+        snr_db=20.0,
+        effects=SensorEffects(delays=late),
+    )
+    free = "payload,friction_front,friction_rear"
+    estimator = KalmanRoadEstimator("full", vehicle=vehicle_template("full"), identify=free)
+    est, worst, error = _scores(drive, estimator)
+    assert est.channel_delays_.applied
+    for name in late:
+        assert est.channel_delays_.delays[name] == pytest.approx(0.004, abs=1e-3)
+    for key in ("friction_front", "friction_rear"):
+        assert est.friction_search_.values[key] == pytest.approx(100.0, rel=0.15)
+    assert error <= 2.0 and worst >= 0.99

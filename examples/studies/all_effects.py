@@ -6,11 +6,17 @@ may leave the road), the accelerometer 0.4 m ahead and 0.2 m left of the centre 
 speed channel reading 1.5 % high, the deflection channels 4 ms late and their gains off by
 +3, -2, +1 and -3 %. Simulated by :func:`roadss.simulation.drives.simulate_drive` and
 estimated by :func:`roadss.workflows.pipeline.estimate_road` from the sensors and their speed
-channel, five ways:
+channel, seven ways:
 
 - ``defaults``: nothing told, the default identification (payload);
 - ``identify all``: nothing told, ``identify="all"`` (springs, dampers, tyres, payload);
 - ``identify all and position``: the same and the accelerometer's position;
+- ``payload, friction and position found``: nothing told, the payload, each axle's damper
+  friction (:mod:`roadss.estimate.friction_search`) and the accelerometer's position
+  identified;
+- ``nominal file; payload, friction and position found``: the same, given the paper's car's
+  vehicle file (the car as its maker lists it: the delays and the speed's scale are then read
+  by the estimate);
 - ``told``: the vehicle file with the friction, the footprint and the accelerometer's position
   (what a user knows); the delays and the speed's scale are then read and corrected by the
   estimate itself;
@@ -60,12 +66,15 @@ def real_car():
 
 TOLD = real_car().with_sensors({"body_acc": POSITION})
 GAINS = ",".join(f"gain_{n}" for n in DEFLECTIONS)
+FOUND = "payload,friction_front,friction_rear,body_acc_x,body_acc_y"
 
 #: (way, car told (None: none), identify (None: the default))
 WAYS = (
     ("defaults", None, None),
     ("identify all", None, "all"),
     ("identify all and position", None, "all,body_acc_x,body_acc_y"),
+    ("payload, friction and position found", None, FOUND),
+    ("nominal file; payload, friction and position found", vehicle_template("full"), FOUND),
     ("told", TOLD, None),
     ("told, gains identified", TOLD, GAINS),
 )

@@ -384,8 +384,10 @@ class KalmanRoadEstimator(BaseEstimator):
         align = in_step and not frees_position(self.identify)
         friction, free = split_friction(self.model, self.identify)
         delays = search = None
-        if align and not friction:
-            linear = car.linear_model(self.model)
+        if align and not friction:  # by the car's friction at the drive's rates, if any
+            linear = smoother.equivalent_car(
+                car, record.detrended, record.names, record.fs
+            ).linear_model(self.model)
             delays, observations, record = self._delays(
                 smoother, observations, record, linear, speed, floor
             )
