@@ -9,7 +9,7 @@ from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
 from roadss.estimate.friction_search import search_friction
 from roadss.filter.model_check import ModelCheck
-from roadss.identify.parameters import split_friction
+from roadss.identify.parameters import scaled_vehicle, split_friction
 from roadss.io.sensors import observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
@@ -135,3 +135,30 @@ def test_late_channels_do_not_read_as_friction():
     for key in ("friction_front", "friction_rear"):
         assert est.friction_search_.values[key] == pytest.approx(100.0, rel=0.15)
     assert error <= 2.0 and worst >= 0.99
+
+
+def test_friction_found_on_a_randomised_car():
+    # A car drawn within +-25 % of the paper's (masses, springs, dampers, tyres), its friction
+    # drawn within 40-160 N per axle (front and rear apart), told except its friction: the same
+    # targets as above (friction within 15 %, IRI within 2 %, band MAC >= 0.99 off class B).
+    rng = np.random.default_rng(2027)
+    fields = ("ms", "mu_front", "mu_rear", "ks_front", "ks_rear", "cs_front", "cs_rear")
+    car = scaled_vehicle(
+        vehicle_template("full"),
+        {n: float(rng.uniform(0.75, 1.25)) for n in fields + ("kt_front", "kt_rear")},
+    )
+    friction = {"friction_front": rng.uniform(40, 160), "friction_rear": rng.uniform(40, 160)}
+    rubbing = dataclasses.replace(car, values={**car.values, **friction})
+    drive = simulate_drive(rubbing, "C", 7, speed=18.0, duration=60.0, fs=FS, snr_db=20.0)
+    free = "payload,friction_front,friction_rear"
+    est = KalmanRoadEstimator("full", vehicle=car, identify=free).fit(
+        observation_set(drive.sensors, "full"), 18.0
+    )
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = est.road_ - est.road_.mean(axis=1, keepdims=True)
+    assert np.min(mac(band_limit(truth, FS, 18.0), band_limit(road, FS, 18.0))) >= 0.99
+    dx = 18.0 / FS
+    for i in (0, 1):
+        assert abs(iri(est.road_[i], dx).iri / iri(drive.roads[i], dx).iri - 1) <= 0.02
+    for key, value in friction.items():
+        assert est.friction_search_.values[key] == pytest.approx(value, rel=0.15)
