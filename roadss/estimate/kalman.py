@@ -12,6 +12,7 @@ import functools
 import numpy as np
 from sklearn.base import BaseEstimator
 
+from roadss.core.threads import one_blas_thread
 from roadss.core.validation import check_choice, check_positive
 from roadss.estimate.friction_search import GRID, search_friction
 from roadss.filter.channel_delays import channel_delays
@@ -286,7 +287,10 @@ class KalmanRoadEstimator(BaseEstimator):
                 best.update(deviance=value, run=run)
             return value
 
-        return search_friction(deviance, friction, grid), best["run"]
+        # dozens of small estimates: BLAS threads only contend there, beside other processes
+        # most of all (core.threads)
+        with one_blas_thread():
+            return search_friction(deviance, friction, grid), best["run"]
 
     def _fit_car(self, smoother, observations, record, car, gd, auto, free, speed, floor):
         """Identify what ``free`` names of ``car`` (if anything), then smooth: the result, the
