@@ -1,10 +1,12 @@
 """Damper friction found from the drive: the search, its parsing, and on simulated drives."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
 
+from roadss.cli import main
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
 from roadss.estimate.friction_search import search_friction
@@ -14,7 +16,7 @@ from roadss.io.sensors import observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
-from roadss.vehicle.files import vehicle_template
+from roadss.vehicle.files import read_vehicle, vehicle_template
 
 FS, V = 500.0, 20.0
 
@@ -162,3 +164,23 @@ def test_friction_found_on_a_randomised_car():
         assert abs(iri(est.road_[i], dx).iri / iri(drive.roads[i], dx).iri - 1) <= 0.02
     for key, value in friction.items():
         assert est.friction_search_.values[key] == pytest.approx(value, rel=0.15)
+
+
+def test_identify_command_writes_the_friction_found(tmp_path, capsys):
+    # roadss identify with friction among --free: the car file holds what the estimate found
+    # (the estimator's own search, tested above), its JSON the search, and friction alone or
+    # with --reference is refused in one line.
+    drive = simulate_drive(_car(90.0, 90.0), "C", 4, speed=V, duration=40.0, fs=FS, snr_db=20.0)
+    drive.write(tmp_path / "drive")
+    sensors, out = str(tmp_path / "drive" / "sensors.csv"), tmp_path / "car.toml"
+    free = "payload,friction_front,friction_rear"
+    assert main(["identify", sensors, "--speed", "20", "--free", free, "--out", str(out)]) == 0
+    found = read_vehicle(out)
+    summary = json.loads(out.with_suffix(".json").read_text())
+    for key in ("friction_front", "friction_rear"):
+        assert found.values[key] == pytest.approx(summary["friction"]["values"][key], abs=0.05)
+        assert found.values[key] == pytest.approx(90.0, rel=0.15)
+    assert "friction_front" in capsys.readouterr().out
+    args = ["identify", sensors, "--speed", "20", "--free", "friction_front", "--out", str(out)]
+    assert main(args) == 2
+    assert "name what else is free beside it" in capsys.readouterr().err

@@ -23,7 +23,7 @@ def _identify(args) -> int:
     from roadss.estimate import KalmanRoadEstimator  # heavy: loads NumPy/SciPy/control
     from roadss.estimate.sensor_checks import check_units, undo_gains  # heavy: NumPy/SciPy
     from roadss.identify import identify_vehicle  # heavy: loads NumPy/SciPy/control
-    from roadss.identify.parameters import GAIN, POSITIONS  # heavy: loads NumPy
+    from roadss.identify.parameters import GAIN, POSITIONS, split_friction  # heavy: NumPy
     from roadss.io.sensors import observation_set  # heavy: loads NumPy/control
 
     sensors, _ = read_sensors(args)
@@ -35,15 +35,34 @@ def _identify(args) -> int:
     if args.reference is not None:
         reference = roadss.road.read_profile(args.reference, units=args.units)
     speed = args.speed if args.speed is not None else sensors.speed
-    found = identify_vehicle(
-        observation_set(sensors, args.model),
-        speed,
-        prior,
-        free=args.free,
-        fixed=args.fix,
-        reference=reference,
-        likelihood=args.likelihood,
-    )
+    friction, rest = split_friction(args.model, args.free)
+    observations = observation_set(sensors, args.model)
+    if friction:  # searched around the likelihood by the estimate (estimate.friction_search)
+        if rest == "none" or reference is not None:
+            raise ValueError(
+                "--free: damper friction is searched around an identification from the "
+                "responses alone: name what else is free beside it (e.g. "
+                "payload,friction_front,friction_rear), without --reference"
+            )
+        estimator = KalmanRoadEstimator(
+            args.model, vehicle=prior, identify=args.free, fixed=args.fix
+        ).fit(observations, speed)
+        found, check = estimator.identification_, estimator.model_check_
+    else:
+        found = identify_vehicle(
+            observations,
+            speed,
+            prior,
+            free=args.free,
+            fixed=args.fix,
+            reference=reference,
+            likelihood=args.likelihood,
+        )
+        # does the identified car explain the drive? (a wrong --speed, a sensor off, a car
+        # the free parameters cannot describe: the fit is still a maximum, of the wrong model)
+        read = undo_gains(sensors, found.gains)
+        estimator = KalmanRoadEstimator(args.model, vehicle=found.vehicle, identify="none")
+        check = estimator.fit(observation_set(read, args.model), speed).model_check_
     written = found.write(args.out)
     how = "with the reference road" if reference is not None else "from the responses alone"
     state = "converged" if found.converged else "NOT converged"
@@ -57,11 +76,6 @@ def _identify(args) -> int:
         f"log-likelihood {found.log_likelihood:.1f}{held}"
     )
     print_identified(found.summary())
-    # does the identified car explain the drive? (a wrong --speed, a sensor off, a car the
-    # free parameters cannot describe: the fit is still a maximum, of the wrong model)
-    read = undo_gains(sensors, found.gains)
-    estimator = KalmanRoadEstimator(args.model, vehicle=found.vehicle, identify="none")
-    check = estimator.fit(observation_set(read, args.model), speed).model_check_
     if not check.passed:
         warn_data(
             f"the identified car does not explain the data: {'; '.join(check.findings)}; its "
@@ -109,7 +123,9 @@ def add_parser(subparsers) -> None:
         "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
         "damping ct_front, ct_rear only by name, best with --likelihood whittle; the body "
         "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y; "
-        "a channel's gain gain_<channel>, alone: with the car held)",
+        "a channel's gain gain_<channel>, alone: with the car held; the dampers' friction "
+        "friction_front,friction_rear beside other names, searched for the car the drive "
+        "contradicts least, e.g. payload,friction_front,friction_rear)",
     )
     p.add_argument(
         "--fix",

@@ -418,6 +418,8 @@ class KalmanRoadEstimator(BaseEstimator):
                 common = float(np.mean(list(search.values.values())))
                 grid = tuple(max(common, GRID[1]) * np.linspace(0.5, 1.5, 5))
             result, car, found, record, observations, gd = run
+            if found is not None:  # the identification around which the friction was found
+                found = dataclasses.replace(found, friction=search.summary())
         else:
             result, car, found, record, observations, gd = self._fit_car(
                 smoother, observations, record, car, gd, auto, free, speed, floor

@@ -200,9 +200,10 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
             raise ValueError(
                 f"{name} is not a parameter of the likelihood: the linearised car holds damper "
                 "friction only as damping, with the damper's rate (one direction for both); "
-                "declare it in the vehicle file, or let the estimate search it (roadss "
-                "estimate --identify payload,friction_front,friction_rear; own_vehicle.rst, "
-                "Damper friction)"
+                "declare it in the vehicle file, or search it around the rest "
+                "(KalmanRoadEstimator(identify=...), roadss estimate --identify or roadss "
+                "identify --free payload,friction_front,friction_rear; own_vehicle.rst, Damper "
+                "friction)"
             )
         if name in tyres:
             if vehicle is None or not vehicle.values[name] > 0:

@@ -68,6 +68,10 @@ class Identification:
     at_bounds : tuple of str
         Parameters that ended at a bound (their standard errors do not hold: widen ``bounds``
         or question the prior).
+    friction : dict or None
+        Where the estimator searched the dampers' friction around this identification
+        (:mod:`roadss.estimate.friction_search`): the search's summary (``values`` [N],
+        ``deviance``, ``evaluations``); ``vehicle`` holds the values.
     """
 
     vehicle: object
@@ -80,6 +84,7 @@ class Identification:
     fs: float
     reference: bool
     at_bounds: tuple = ()
+    friction: dict | None = None
 
     @property
     def gd_n0(self) -> float:
@@ -114,8 +119,8 @@ class Identification:
         -------
         dict
             Parameters (prior, value, standard error), correlation, log-likelihood, iterations,
-            convergence, the fixed parameter, rate, whether a reference was used and the
-            parameters at a bound.
+            convergence, the fixed parameter, rate, whether a reference was used, the
+            parameters at a bound and, where it was searched, the friction.
         """
         return {
             "parameters": {
@@ -130,6 +135,7 @@ class Identification:
             "fs": self.fs,
             "reference": self.reference,
             "at_bounds": list(self.at_bounds),
+            **({} if self.friction is None else {"friction": self.friction}),
         }
 
     def write(self, path) -> tuple:

@@ -881,10 +881,10 @@ def _identified(estimator):
     """The estimator's identification as JSON-ready data, or None."""
     found = getattr(estimator, "identification_", None)
     search = getattr(estimator, "friction_search_", None)
-    out = None if found is None else found.summary()
-    if search is not None:  # searched around the likelihood (roadss.estimate.friction_search)
-        out = {**(out or {}), "friction": search.summary()}
-    return out
+    if found is not None:  # a friction searched around it is in its summary
+        return found.summary()
+    # the friction alone searched (roadss.estimate.friction_search), or nothing identified
+    return None if search is None else {"friction": search.summary()}
 
 
 def _segment_classes(road, dx, segments):
