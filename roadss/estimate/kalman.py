@@ -401,7 +401,6 @@ class KalmanRoadEstimator(BaseEstimator):
                 search, run = self._search_friction(
                     smoother, observations, record, prior, gd, auto, free, speed, floor, grid
                 )
-                car = _with_friction(prior, search.values)
                 if not (in_step and first):
                     break
                 # the delays by the car found (identified, its friction at the drive's rates)
