@@ -8,6 +8,7 @@ import pytest
 
 from roadss.cli import main
 from roadss.core.metrics import band_limit, mac
+from roadss.core.validation import DataWarning
 from roadss.estimate import KalmanRoadEstimator
 from roadss.estimate.friction_search import search_friction
 from roadss.filter.model_check import ModelCheck
@@ -17,6 +18,7 @@ from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
 from roadss.vehicle.files import read_vehicle, vehicle_template
+from roadss.workflows.pipeline import estimate_road
 
 FS, V = 500.0, 20.0
 
@@ -184,3 +186,13 @@ def test_identify_command_writes_the_friction_found(tmp_path, capsys):
     args = ["identify", sensors, "--speed", "20", "--free", "friction_front", "--out", str(out)]
     assert main(args) == 2
     assert "name what else is free beside it" in capsys.readouterr().err
+
+
+def test_a_misfit_points_to_the_friction_search():
+    # Undeclared friction (150 N on class B: the model check fails there, docs/own_vehicle):
+    # the warning that the car does not explain the data names the search among the remedies.
+    drive = simulate_drive(_car(150.0, 150.0), "B", 2, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    with pytest.warns(DataWarning, match="does not explain the data") as caught:
+        estimate_road(drive.sensors, V, vehicle=vehicle_template("full"))
+    misfit = [str(w.message) for w in caught if "does not explain" in str(w.message)]
+    assert "--identify payload,friction_front,friction_rear" in misfit[0]

@@ -28,6 +28,7 @@ from roadss.road.files import write_erd
 from roadss.road.iso8608 import ESTIMATE_BAND, _classify_each, classify_road, classify_roads
 from roadss.road.roughness import IRIResult, TrackPairIRI, iri
 from roadss.vehicle import FullCarParams, build_model, group_matrix
+from roadss.vehicle.files import friction_keys
 
 __all__ = [
     "ROAD_MEANING",
@@ -865,9 +866,11 @@ def _misfit_message(check, estimator) -> str:
     if getattr(estimator, "identify", "none") == "all":
         hint = "check the vehicle file and the sensors (units, positions, timing, gains)"
     elif described:
+        friction = ",".join(friction_keys(getattr(estimator, "model", "full")))
         hint = (
-            "check the vehicle file (springs, dampers, [sensors], [gains]) or identify more "
-            "of the car (--identify all)"
+            "check the vehicle file (springs, dampers, friction, [sensors], [gains]) or "
+            "identify more of the car (--identify all; damper friction: --identify "
+            f"payload,{friction})"
         )
     else:
         hint = "describe the car (--vehicle) or identify more of it (--identify all)"
