@@ -243,15 +243,17 @@ class KalmanRoadEstimator(BaseEstimator):
             )
         return self.vehicle
 
-    def _delays(self, smoother, observations, record, linear, speed, floor):
-        """The channels' delays against ``body_acc`` by the linear model ``linear``, and the
-        observations and record shifted back when they are significant."""
+    def _delays(self, smoother, observations, record, car, speed, floor):
+        """The channels' delays against ``body_acc`` by ``car`` (its friction linearised at
+        the drive's rates), and the observations and record shifted back when they are
+        significant."""
+        linear = smoother.equivalent_car(car, record.detrended, record.names, record.fs)
         delays = channel_delays(
             record.detrended,
             record.names,
             record.fs,
             record.speed,
-            linear,
+            linear.linear_model(self.model),
             record.noise.result(),
             self.n_low,
         )
@@ -263,11 +265,10 @@ class KalmanRoadEstimator(BaseEstimator):
         return delays, observations, record
 
     def _search_friction(
-        self, smoother, observations, record, car, gd, auto, free, speed, floor, grid
+        self, smoother, observations, record, car, gd, auto, free, speed, floor, friction, grid
     ):
-        """The friction search on ``car`` (:func:`search_friction` over ``grid``), and the run
-        of :meth:`_fit_car` at the friction found."""
-        friction, _ = split_friction(self.model, self.identify)
+        """The search of the friction keys ``friction`` on ``car`` (:func:`search_friction`
+        over ``grid``), and the run of :meth:`_fit_car` at the friction found."""
         best = {}  # the run of least deviance so far (only it is kept: runs are large)
 
         def deviance(values):
@@ -388,27 +389,31 @@ class KalmanRoadEstimator(BaseEstimator):
         align = in_step and not frees_position(self.identify)
         friction, free = split_friction(self.model, self.identify)
         delays = search = None
-        if align and not friction:  # by the car's friction at the drive's rates, if any
-            linear = smoother.equivalent_car(
-                car, record.detrended, record.names, record.fs
-            ).linear_model(self.model)
+        if align and not friction:
             delays, observations, record = self._delays(
-                smoother, observations, record, linear, speed, floor
+                smoother, observations, record, car, speed, floor
             )
         if friction:  # each candidate's car identified and its road estimated
             prior, grid = car, GRID
             for first in (True, False):
                 search, run = self._search_friction(
-                    smoother, observations, record, prior, gd, auto, free, speed, floor, grid
+                    smoother,
+                    observations,
+                    record,
+                    prior,
+                    gd,
+                    auto,
+                    free,
+                    speed,
+                    floor,
+                    friction,
+                    grid,
                 )
                 if not (in_step and first):
                     break
-                # the delays by the car found (identified, its friction at the drive's rates)
-                linear = smoother.equivalent_car(
-                    run[1], record.detrended, record.names, record.fs
-                ).linear_model(self.model)
+                # the delays by the car found (identified, with its friction)
                 delays, observations, record = self._delays(
-                    smoother, observations, record, linear, speed, floor
+                    smoother, observations, record, run[1], speed, floor
                 )
                 if not delays.applied:
                     break
