@@ -17,6 +17,7 @@ from roadss.identify import (
 from roadss.io.sensors import observation_set
 from roadss.road.files import ProfileData
 from roadss.road.iso8608 import class_gd_n0
+from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import build_model, modal_analysis, read_vehicle, vehicle_template
 
@@ -347,3 +348,24 @@ def test_whittle_information_matches_a_scan():
     peak, se = scan_in_standard_errors(obs, prior, found.parameters[0], gd, "whittle")
     assert abs(peak) < 0.1
     assert se == pytest.approx(1.0, abs=0.1)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_estimator_identifies_the_whole_car_without_bias(seed):
+    """``identify="all"`` on a car the model describes, at 40 dB: the road as good as the true
+    car's (the baseline within 0.002 band MAC, IRI within 1 %: the real-car targets for what is
+    declared). The exact likelihood's independent wheel roads read the payload, springs and
+    dampers 12-26 % low against the held wheel mass (500 Hz drives) and the IRI 5-6 % low here;
+    the estimator takes the Whittle likelihood at a constant speed (within 0.23 % measured)."""
+    car = vehicle_template("full")
+    drive = simulate_drive(car, "C", seed, speed=V, duration=60.0, fs=FS, snr_db=40.0)
+    obs = observation_set(drive.sensors, "full")
+    found = KalmanRoadEstimator("full", vehicle=car, identify="all").fit(obs, V)
+    told = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
+    dx = V / FS
+    for k in (0, 1):  # the front tracks
+        error = iri(found.road_[k], dx).iri / iri(drive.roads[k], dx).iri - 1
+        assert abs(error) < 0.01, (k, error)
+    assert np.all(
+        band_macs(found.road_, drive.roads, V) > band_macs(told.road_, drive.roads, V) - 0.002
+    )

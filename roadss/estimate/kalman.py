@@ -306,9 +306,6 @@ class KalmanRoadEstimator(BaseEstimator):
                 fixed=self.fixed,
                 n_low=self.n_low,
                 gd_n0=gd,
-                # the estimator's accuracy (docs/comparison.rst) was measured with the exact
-                # likelihood; identify_vehicle's default takes the Whittle one where it applies
-                likelihood="exact",
             )
             car = found.vehicle
             if found.gains:  # each channel as the truth: read back by its identified gain
