@@ -10,7 +10,7 @@ from roadss.cli import main
 from roadss.core.metrics import band_limit, mac
 from roadss.core.validation import DataWarning
 from roadss.estimate import KalmanRoadEstimator
-from roadss.estimate.friction_search import search_friction
+from roadss.estimate.friction_search import GRID, search_friction
 from roadss.filter.model_check import ModelCheck
 from roadss.identify.parameters import scaled_vehicle, split_friction
 from roadss.io.sensors import observation_set
@@ -139,6 +139,10 @@ def test_late_channels_do_not_read_as_friction():
     for key in ("friction_front", "friction_rear"):
         assert est.friction_search_.values[key] == pytest.approx(100.0, rel=0.15)
     assert error <= 2.0 and worst >= 0.99
+    # both searches' estimates counted: the first's coarse grid and the second's five points
+    tried = [values["friction_front"] for values, _ in est.friction_search_.evaluations]
+    assert 0.0 in tried and len(tried) >= len(GRID) + 5
+    assert est.friction_search_.summary()["evaluations"] == len(tried)
 
 
 def test_friction_found_on_a_randomised_car():

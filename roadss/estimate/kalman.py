@@ -147,7 +147,8 @@ class KalmanRoadEstimator(BaseEstimator):
         forces at the final states (what the linearised car explains); the measurements
         themselves for a linear car.
     friction_search_ : FrictionSearch or None
-        The friction found and every candidate tried, where ``identify`` names friction keys.
+        The friction found and every candidate tried (both searches' when the channels' delays
+        were shifted after the first), where ``identify`` names friction keys.
     model_check_ : ModelCheck
         The final pass's innovations against their model, per channel and octave band
         (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
@@ -391,7 +392,7 @@ class KalmanRoadEstimator(BaseEstimator):
                 smoother, observations, record, car, speed, floor
             )
         if friction:  # each candidate's car identified and its road estimated
-            prior, grid = car, GRID
+            prior, grid, tried = car, GRID, []
             for first in (True, False):
                 search, run = self._search_friction(
                     smoother,
@@ -406,6 +407,8 @@ class KalmanRoadEstimator(BaseEstimator):
                     friction,
                     grid,
                 )
+                tried += search.evaluations  # the summary counts both searches' estimates
+                search = dataclasses.replace(search, evaluations=list(tried))
                 if not (in_step and first):
                     break
                 # the delays by the car found (identified, with its friction)
