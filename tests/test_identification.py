@@ -14,11 +14,15 @@ from roadss.identify import (
     log_likelihood,
     scaled_vehicle,
 )
-from roadss.io.sensors import observation_set
+from roadss.identify.likelihood import stationary_pieces
+from roadss.io.sensors import SensorData, observation_set
+from roadss.road import paper_excitation
+from roadss.road.distance import distance_from_speed
 from roadss.road.files import ProfileData
 from roadss.road.iso8608 import class_gd_n0
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
+from roadss.simulation.linear import simulate
 from roadss.vehicle import build_model, modal_analysis, read_vehicle, vehicle_template
 
 V, FS = 20.0, 200.0
@@ -332,8 +336,9 @@ def test_the_whittle_likelihood_frees_the_inertias():
         identify_vehicle(
             obs, V, free="payload", likelihood="whittle", reference=reference_of(drive, V)
         )
-    with pytest.raises(ValueError, match="constant speed"):
-        identify_vehicle(obs, np.linspace(15, 25, obs.time.size), likelihood="whittle")
+    swinging = 20.0 + 5.0 * np.sin(2 * np.pi * obs.time / 4.0)  # 15-25 m/s every 4 s
+    with pytest.raises(ValueError, match="no piece is stationary"):
+        identify_vehicle(obs, swinging, likelihood="whittle")
 
 
 def test_whittle_information_matches_a_scan():
@@ -369,3 +374,29 @@ def test_the_estimator_identifies_the_whole_car_without_bias(seed):
     assert np.all(
         band_macs(found.road_, drive.roads, V) > band_macs(told.road_, drive.roads, V) - 0.002
     )
+
+
+def test_the_whittle_likelihood_takes_a_varying_speed_piece_by_piece():
+    """16-20 m/s over 90 s: the Whittle likelihood over 10 s pieces, each at its own speed
+    (likelihood="auto" takes it), identifies the whole car; the IRI on the distance within 1 %
+    (the real-car target for a varying speed; 0.02-0.45 % measured on three seeds, where the
+    exact likelihood read -1.3 ... -2.6 %)."""
+    t = np.arange(int(90 * FS) + 1) / FS
+    v = 18.0 + 2.0 * np.sin(2 * np.pi * t / 90 + 2)
+    exc = paper_excitation("C", speed=v, fs=FS, random_state=2)
+    car = vehicle_template("full")
+    result = simulate(car.linear_model(), exc.time, exc.inputs)
+    obs = observation_set(SensorData.from_simulation(result, speed=v).with_noise(30, 12), "full")
+    pieces = stationary_pieces(v, t.size, FS)  # every piece steady within 10 %: all kept
+    assert len(pieces) == 9 and sum(p.stop - p.start for p, _ in pieces) == t.size
+    found = identify_vehicle(obs, v, car, free="all")
+    road = KalmanRoadEstimator("full", vehicle=found.vehicle).fit(obs, v).road_
+    x = distance_from_speed(v, FS)
+    grid = np.arange(x[0], x[-1], 0.05)
+    for k in (0, 1):
+        error = (
+            iri(np.interp(grid, x, road[k]), 0.05).iri
+            / iri(np.interp(grid, x, exc.inputs[k]), 0.05).iri
+            - 1
+        )
+        assert abs(error) < 0.01, (k, error)

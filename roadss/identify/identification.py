@@ -37,7 +37,12 @@ from roadss.filter.augment import augment
 from roadss.filter.residual_response import ResidualResponse
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.filter.steady_state import SteadyStateFilter
-from roadss.identify.likelihood import ExactLikelihood, WhittleLikelihood, prepare_record
+from roadss.identify.likelihood import (
+    ExactLikelihood,
+    WhittleLikelihood,
+    prepare_record,
+    stationary_pieces,
+)
 from roadss.identify.optimise import maximise
 from roadss.identify.parameters import (
     BOUNDS,
@@ -55,8 +60,13 @@ from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.characteristics import Bilinear, Linear
 from roadss.vehicle.files import vehicle_template
 
-__all__ = ["LEVEL_TOLERANCE", "identify_vehicle"]
+__all__ = ["LEVEL_TOLERANCE", "STATIONARY_SHARE", "identify_vehicle"]
 
+#: Share of a record at varying speed that the Whittle likelihood's stationary pieces must
+#: hold for ``likelihood="auto"`` to take it: on drives whose speed swings by +-20 % within a
+#: minute the few steady pieces read the IRI 2-3 % off either way (measured; the exact
+#: likelihood's bias there is -2.5 %), on steady ones within 0.5 % (exact: -1.3 ... -2.6 %).
+STATIONARY_SHARE = 0.5
 #: Relative change of the road level below which a nonlinear car's rounds may stop: the level is
 #: known to a fraction of a percent, but the smoother's states hardly move with it (ISO classes
 #: are a factor 4 apart).
@@ -129,12 +139,14 @@ def identify_vehicle(
         not hold the rounds.
     likelihood : {"auto", "exact", "whittle"}
         The exact time-domain likelihood (independent wheel roads), or the Whittle
-        frequency-domain one in which the rear wheels follow the front wheels' road (constant
-        speed, no reference; the one to free the roll and pitch inertias with). ``"auto"``
-        takes the Whittle likelihood where it applies and differs (constant speed within 1 %,
-        no reference, a model with a wheelbase: full or pitch), the exact one elsewhere: the
-        exact likelihood's independent wheel roads bias the springs, dampers and payload
-        together against the fixed wheel mass (measured in :doc:`/identify_vehicle`).
+        frequency-domain one in which the rear wheels follow the front wheels' road (no
+        reference; at a varying speed over pieces of the record each at its own speed:
+        :class:`~roadss.identify.likelihood.WhittleLikelihood`; the one to free the roll and
+        pitch inertias with). ``"auto"`` takes the Whittle likelihood where it applies and
+        differs (no reference, a model with a wheelbase: full or pitch, half the record or more
+        at a steady speed: :data:`STATIONARY_SHARE`), the exact one elsewhere: the exact
+        likelihood's independent wheel roads bias the springs, dampers and payload together
+        against the fixed wheel mass (measured in :doc:`/identify_vehicle`).
 
     Returns
     -------
@@ -172,11 +184,8 @@ def identify_vehicle(
     log_bounds = np.log([lo_f, hi_f])
     check_choice("likelihood", likelihood, ("auto", "exact", "whittle"))
     if likelihood == "auto":
-        constant = np.ndim(speed) == 0 or np.ptp(speed) <= 0.01 * np.mean(speed)
-        whittle = constant and reference is None and model in ("full", "pitch")
-        likelihood = "whittle" if whittle else "exact"
-    if likelihood == "whittle" and np.ndim(speed) and np.ptp(speed) > 0.01 * np.mean(speed):
-        raise ValueError("likelihood='whittle' needs a constant speed (within 1 %); use 'exact'")
+        whittle = reference is None and model in ("full", "pitch")
+        likelihood = "whittle" if whittle and _stationary(speed, observations) else "exact"
     options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
     theta = np.zeros(len(rates) + fit_road_level)
     if vehicle.linear:
@@ -232,6 +241,18 @@ def identify_vehicle(
     cov = cov[np.ix_(order, order)]
     parameters = found.parameters[:k] + added + found.parameters[k:]
     return dataclasses.replace(found, parameters=parameters, covariance=cov)
+
+
+def _stationary(speed, observations) -> bool:
+    """Whether the Whittle likelihood's stationary pieces hold :data:`STATIONARY_SHARE` of
+    ``observations`` at ``speed`` or more."""
+    n = observations.signals.shape[1]
+    fs = 1.0 / float(observations.time[1] - observations.time[0])
+    try:
+        pieces = stationary_pieces(speed, n, fs)
+    except ValueError:
+        return False
+    return sum(p.stop - p.start for p, _ in pieces) >= STATIONARY_SHARE * n
 
 
 def _coordinate(parameter) -> float:

@@ -24,7 +24,7 @@ from roadss.core.validation import check_choice, check_positive
 from roadss.filter.augment import AugmentedModel, augment
 from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import road_spectrum
-from roadss.filter.road_level import tapered_spectrum, track_response
+from roadss.filter.road_level import SEGMENT, tapered_spectrum, track_response
 from roadss.filter.steady_state import SteadyStateFilter
 from roadss.identify.parameters import gains, parameter_values, scaled_vehicle
 from roadss.road.distance import distance_from_speed, speed_profile
@@ -34,18 +34,26 @@ from roadss.vehicle.models import group_matrix
 from roadss.vehicle.params import FullCarParams
 
 __all__ = [
+    "CONSTANT",
     "IDENTIFY_RATE",
+    "PIECE_SPREAD",
     "ExactLikelihood",
     "WhittleLikelihood",
     "innovation_information",
     "log_likelihood",
     "prepare_record",
     "reference_roads",
+    "stationary_pieces",
 ]
 
 #: Records are decimated to about this rate [Hz] before identification: a car's body and wheel
 #: modes lie below 20 Hz, so the likelihood at a higher rate costs more and says no more.
 IDENTIFY_RATE = 200.0
+#: Relative speed range [ptp / mean] within which a record is one stationary piece.
+CONSTANT = 0.01
+#: Relative speed range [ptp / mean] beyond which a piece of a record at varying speed is not
+#: taken as stationary by the Whittle likelihood: the wheelbase's delay moves by as much.
+PIECE_SPREAD = 0.1
 
 
 class ExactLikelihood:
@@ -78,8 +86,11 @@ class ExactLikelihood:
 
     def __init__(self, vehicle, free, gd0, fit_level, data, names, n_low):
         self.vehicle, self.free, self.gd0, self.fit_level = vehicle, free, gd0, fit_level
-        # reference: (road samples, their noise variance) or None
-        self.z, self.R, self.fs, self.speed, self.reference = data
+        # reference: (road samples, their noise variance) or None; the speed a number, or the
+        # profile at the record's samples when it varies
+        self.z, self.R, self.fs, speed, self.reference = data
+        self.profile = speed
+        self.speed = float(np.mean(speed))  # the road filter's time scale
         self.names, self.n_low = names, n_low
 
     def model(self, theta) -> AugmentedModel:
@@ -161,6 +172,12 @@ class WhittleLikelihood(ExactLikelihood):
     -sum_f (log det Sigma + Z^H Sigma^-1 Z) over 0.2 Hz to 0.8 of the Nyquist frequency, and
     the Fisher information sum_f tr(Sigma^-1 dSigma_i Sigma^-1 dSigma_j).
 
+    At a varying speed (more than :data:`CONSTANT` of its mean) the record is cut into pieces
+    of about :data:`~roadss.filter.road_level.SEGMENT` seconds, each stationary at its own mean
+    speed (the wheelbase's delay and the road's time scale are that speed's), whose
+    frequencies' terms add: a locally stationary Whittle likelihood. A piece whose speed spans
+    more than :data:`PIECE_SPREAD` of its mean (a start or a stop) is left out.
+
     Calling it with ``theta`` returns the log-likelihood [nats] and the covariance per
     frequency, shape (n_f, n_z, n_z).
 
@@ -188,7 +205,13 @@ class WhittleLikelihood(ExactLikelihood):
         super().__init__(vehicle, free, gd0, fit_level, data, names, n_low)
         if self.reference is not None:
             raise ValueError("likelihood='whittle' does not take a reference road; use 'exact'")
-        self.Z, self.omega, _ = tapered_spectrum(self.z, self.fs, (0.2, 0.4 * self.fs))
+        band = (0.2, 0.4 * self.fs)
+        # (transform, angular frequencies, speed) of each stationary piece
+        self.pieces = [
+            tapered_spectrum(self.z[:, piece], self.fs, band)[:2] + (v,)
+            for piece, v in stationary_pieces(self.profile, self.z.shape[1], self.fs)
+        ]
+        self.Z = np.concatenate([Z for Z, _, _ in self.pieces])
 
     def __call__(self, theta) -> tuple:
         """Log-likelihood and the covariance per frequency at ``theta``."""
@@ -196,10 +219,13 @@ class WhittleLikelihood(ExactLikelihood):
         level = float(np.exp(theta[-1])) if self.fit_level else 1.0
         car = scaled_vehicle(self.vehicle, factors)
         model = car.linear_model()
-        T = self.gains(factors)[None, :, None] * track_response(
-            model, self.names, self.omega, self.speed
+        gains = self.gains(factors)[None, :, None]
+        T = np.concatenate(
+            [gains * track_response(model, self.names, w, v) for _, w, v in self.pieces]
         )
-        road = road_spectrum(self.omega, self.speed, self.gd0 * level, self.n_low, self.fs)
+        road = np.concatenate(
+            [road_spectrum(w, v, self.gd0 * level, self.n_low, self.fs) for _, w, v in self.pieces]
+        )
         sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]
         L = np.linalg.cholesky(sigma)
         logdet = 2 * np.sum(np.log(np.abs(np.diagonal(L, axis1=1, axis2=2))))
@@ -219,6 +245,47 @@ class WhittleLikelihood(ExactLikelihood):
             for j in range(i, p):
                 info[i, j] = info[j, i] = np.real(np.einsum("fab,fba->", d[i], d[j]))
         return grad, info
+
+
+def stationary_pieces(speed, n: int, fs: float) -> list:
+    """The record's pieces that the Whittle likelihood takes as stationary, each at its speed.
+
+    Parameters
+    ----------
+    speed : float or ndarray, shape (n,)
+        Speed [m/s], or its profile at the record's samples.
+    n : int
+        The record's samples.
+    fs : float
+        Its rate [Hz].
+
+    Returns
+    -------
+    list of (slice, float)
+        The whole record at its mean speed when the speed is constant within :data:`CONSTANT`;
+        otherwise pieces of about :data:`~roadss.filter.road_level.SEGMENT` seconds at their
+        mean speeds, those spanning more than :data:`PIECE_SPREAD` of it left out.
+
+    Raises
+    ------
+    ValueError
+        When every piece spans more than that (no piece is stationary).
+    """
+    v = np.asarray(speed, dtype=float)
+    if v.ndim == 0 or np.ptp(v) <= CONSTANT * np.mean(v):
+        return [(slice(0, n), float(np.mean(v)))]
+    edges = np.linspace(0, n, max(1, int(n // (SEGMENT * fs))) + 1).astype(int)
+    pieces = [
+        (slice(a, b), float(np.mean(v[a:b])))
+        for a, b in zip(edges[:-1], edges[1:])
+        if np.ptp(v[a:b]) <= PIECE_SPREAD * np.mean(v[a:b])
+    ]
+    if not pieces:
+        raise ValueError(
+            f"speed varies by more than {PIECE_SPREAD:.0%} within every {SEGMENT:g} s of the "
+            "record: no piece is stationary for likelihood='whittle'; use 'exact'"
+        )
+    return pieces
 
 
 def innovation_information(base, runs, h):
@@ -330,9 +397,10 @@ def prepare_record(observations, speed, vehicle, reference, reference_noise, noi
     Returns
     -------
     tuple
-        ``(z, R, fs, mean speed, ref)``: the record, shape (n_z [+ n_roads], n_dec), the
-        measurement-noise covariance, the rate [Hz], the mean speed [m/s], and (reference roads,
-        their noise variance [m^2]) or None.
+        ``(z, R, fs, speed, ref)``: the record, shape (n_z [+ n_roads], n_dec), the
+        measurement-noise covariance, the rate [Hz], the speed [m/s] (its mean when constant
+        within :data:`CONSTANT`, else its profile, shape (n_dec,)), and (reference roads, their
+        noise variance [m^2]) or None.
     """
     z = np.asarray(observations.signals, dtype=float)
     fs = 1.0 / float(observations.time[1] - observations.time[0])
@@ -355,7 +423,8 @@ def prepare_record(observations, speed, vehicle, reference, reference_noise, noi
     ref = None
     if reference is not None:
         ref = (z[n_meas:], check_positive("reference_noise", reference_noise) ** 2)
-    return z, R, fs, float(v.mean()), ref
+    constant = np.ptp(v) <= CONSTANT * np.mean(v)
+    return z, R, fs, (float(v.mean()) if constant else v), ref
 
 
 def log_likelihood(
