@@ -6,6 +6,7 @@ of the road's own spectral shape (an independent ISO profile, band-passed to 1-5
 the estimate's error as it looks in that band.
 """
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -24,6 +25,7 @@ from roadss.network.fusion import (
     write_fused,
 )
 from roadss.road import class_gd_n0, generate_spectral, read_profile
+from roadss.road.roughness import iri
 
 DX = 0.05
 LENGTH = 300.0
@@ -335,3 +337,40 @@ def test_a_pass_drifting_at_long_waves_leaves_no_step_in_the_band():
     # levelled by its mean only, the drift's ends (13 noise rms each) are steps of 1/4 of it in
     # the average: 2.9 times the noise's share then, 1.02 now
     assert drifted < 1.3 * steady, (drifted, steady)
+
+
+def test_the_fused_iri_is_corrected_for_the_passes_gain_and_noise():
+    """Ten passes, each the road through a gain of 0.95 plus its own noise: the fused
+    profile's noise adds sum w^2 IRI_noise^2 and its gain stays (closed forms), and the
+    corrected IRI is the road's within 1.5 % (the squares of independent Gaussian parts add;
+    the rest is a 300 m sample's scatter), where the fused tracks' own reads it 4-5 % low."""
+    lane = _lane(3)
+    rng = np.random.default_rng(5)
+    gain = 0.95**2
+    truth = _pass(lane, 0.0, 0.0, 0.0, rng, "truth")
+    passes = []
+    for k in range(10):
+        noisy = _pass(lane, 0.0, 0.0, 0.3 * _signal_rms(lane), rng, f"d{k}")
+        noise = noisy.tracks - truth.tracks
+        iri_noise = np.array([iri(row, DX).iri ** 2 for row in noise])
+        tracks = np.sqrt(gain) * truth.tracks + noise
+        passes.append(
+            dataclasses.replace(
+                noisy,
+                tracks=tracks,
+                sigma=1e-3,
+                iri_noise=iri_noise,
+                iri_gain=np.full(2, gain),
+            )
+        )
+    fused = fuse_passes(passes, align=False)
+    np.testing.assert_allclose(
+        fused.iri_noise, np.mean([p.iri_noise for p in passes], axis=0) / 10, rtol=1e-12
+    )
+    np.testing.assert_allclose(fused.iri_gain, gain, rtol=1e-12)
+    own = np.array([iri(row, DX).iri for row in fused.tracks])
+    road = np.array([iri(row, DX).iri for row in truth.tracks])
+    assert np.all(own / road - 1 < -0.03), own / road
+    np.testing.assert_allclose(fused.corrected_iri(own), road, rtol=0.015)
+    with pytest.raises(ValueError, match="no IRI correction"):
+        fuse_passes([dataclasses.replace(p, iri_gain=None) for p in passes]).corrected_iri(own)

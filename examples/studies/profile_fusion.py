@@ -15,7 +15,8 @@ sample (the fleet's ``routes/``):
   truth by the same correlation (``shape``: what the profile is, wherever it is; a fused
   profile over the points all its passes cover, its ends drifting where few remain); the IRI of
   the interval (the golden car run from the interval's start, the truth's alike) against the
-  truth's;
+  truth's, and the fused profile's also corrected for its passes' noise and gain
+  (:meth:`~roadss.network.fusion.FusedProfile.corrected_iri`: ``iri_corrected_error``);
 - the alignment: each pass's chainage error left after the fusion's shift model, and the
   GPS's own (the matched chainage less the true one), rms over the interval;
 - ``true``: the band MAC and rms error with each profile placed by its known chainage error (a
@@ -108,9 +109,10 @@ def _on(chainage, x, tracks):
     return np.vstack([np.interp(chainage, x, row) for row in tracks])
 
 
-def _scores(chainage, tracks, truth, lo, hi, dx, direction, with_iri=True):
+def _scores(chainage, tracks, truth, lo, hi, dx, direction, with_iri=True, correct=None):
     """Band MAC, band rms [m] and (``with_iri``) the interval's relative IRI error of a profile
-    on ``lo..hi`` (chainage)."""
+    on ``lo..hi`` (chainage); with ``correct`` (the two tracks' IRI to the road's), also that
+    of the corrected IRI."""
     x, z = truth
     true = _on(chainage, x, z)
     fs = 1.0 / dx
@@ -128,13 +130,15 @@ def _scores(chainage, tracks, truth, lo, hi, dx, direction, with_iri=True):
     order = slice(None, None, direction)
     run = (chainage >= lo - 0.5) & (chainage <= hi + 0.5)  # the 250 mm base beyond each end
     edges = [0.5, 0.5 + INTERVAL]
-    iri = [
-        interval_iri(row[run][order], dx, edges)[0] / interval_iri(ref[run][order], dx, edges)[0]
-        - 1.0
-        for row, ref in zip(tracks, true)
-    ]
+    own = np.array([interval_iri(row[run][order], dx, edges)[0] for row in tracks])
+    road = np.array([interval_iri(ref[run][order], dx, edges)[0] for ref in true])
+    iri = own / road - 1.0
     out["iri_error"] = float(np.mean(np.abs(iri)))  # over the two tracks
     out["iri_bias"] = float(np.mean(iri))
+    if correct is not None:
+        corrected = correct(own) / road - 1.0
+        out["iri_corrected_error"] = float(np.mean(np.abs(corrected)))
+        out["iri_corrected_bias"] = float(np.mean(corrected))
     return out
 
 
@@ -219,8 +223,11 @@ def main(drives=40, workers=2, work=None, out="docs/network_survey"):
                     # its ends, where a few passes remain and the cars slow for a junction,
                     # drift at 20-50 m and would rule the shape's alignment (docs/network)
                     full = fused.n_passes == int(fused.alignment["used"].sum())
+                    correct = fused.corrected_iri if fused.iri_gain is not None else None
                     scores = {
-                        "placed": _scores(fused.chainage, fused.tracks, truth, lo, hi, dx, key[1]),
+                        "placed": _scores(
+                            fused.chainage, fused.tracks, truth, lo, hi, dx, key[1], True, correct
+                        ),
                         "shape": _shape_scores(
                             fused.chainage[full],
                             fused.tracks[:, full],

@@ -49,6 +49,13 @@ each drifts at the long waves its car barely feels), so that a pass ending withi
 leaves no step (docs/network has the figures). The fused profile keeps, at each point, the
 number of passes and their weighted scatter: its ends, where a few passes remain and the cars
 slow for a junction, drift at 20-50 m more than the part all passes cover.
+
+**Its IRI** (:meth:`FusedProfile.corrected_iri`). Each pass's estimate is its smoother's gain
+times the road plus its own noise (:mod:`roadss.filter.iri_correction`: IRI_est^2 =
+g IRI^2 + IRI_noise^2). Averaged with weights w_k summing to 1, the passes' noises are
+independent and add as sum w_k^2 IRI_noise,k^2, while the gains, which every pass shares, stay:
+sqrt(g) = sum w_k sqrt(g_k). A single pass's noise and gain roughly cancel on its IRI; the
+fused profile's IRI, the noise averaged away, reads low by the gain unless it is corrected.
 """
 
 from __future__ import annotations
@@ -92,6 +99,7 @@ ALIGNMENT_COLUMNS = (
 _MIN_WINDOWS = 3  # windows' lags needed to fit a shift curve
 _REFERENCE_CANDIDATES = 4  # longest passes tried as the first reference
 _SMOOTH = 0.1  # penalty on a shift curve's second differences, relative to a window's weight
+_FRONT_ROADS = ("road_fl", "road_fr")  # the estimate's roads under the left and right tracks
 
 
 @dataclass(frozen=True)
@@ -118,6 +126,13 @@ class PassProfile:
     sigma : float or None
         The pass's own standard deviation of elevation error [m], where known: the averaging
         weighs by its inverse square.
+    iri_noise : ndarray or None
+        Per track, shape (2,), the IRI^2 [(m/km)^2] that the estimate's noise adds at the
+        pass's mean speed (:meth:`~roadss.filter.iri_correction.IRICorrection.noise_iri`
+        squared), where the estimate gives it.
+    iri_gain : ndarray or None
+        Per track, shape (2,), the squared IRI's gain of the road through the smoother
+        (:meth:`~roadss.filter.iri_correction.IRICorrection.gain`), likewise.
     """
 
     road_id: str
@@ -130,6 +145,8 @@ class PassProfile:
     vehicle: str = ""
     period: str = ""
     sigma: float | None = None
+    iri_noise: np.ndarray | None = None
+    iri_gain: np.ndarray | None = None
 
     @property
     def chainage(self) -> np.ndarray:
@@ -168,6 +185,13 @@ class FusedProfile:
         One row per pass (:data:`ALIGNMENT_COLUMNS`), with its ``weight`` (relative, summing
         to 1 over the passes used), ``used`` and ``reason`` (why a pass is left out:
         ``unaligned``, ``outlier``; "" when used).
+    iri_noise : ndarray or None
+        Per track, shape (2,), the IRI^2 [(m/km)^2] that the passes' noise adds to the fused
+        track, sum w_k^2 IRI_noise,k^2 (module docstring); None unless every pass used gives
+        its own.
+    iri_gain : ndarray or None
+        Per track, shape (2,), the squared IRI's gain of the road through the passes'
+        smoothers, (sum w_k sqrt(g_k))^2; likewise.
     """
 
     road_id: str
@@ -179,11 +203,46 @@ class FusedProfile:
     n_passes: np.ndarray
     scatter: np.ndarray
     alignment: pd.DataFrame = field(repr=False)
+    iri_noise: np.ndarray | None = None
+    iri_gain: np.ndarray | None = None
 
     @property
     def chainage(self) -> np.ndarray:
         """The grid's chainage [m], shape (n,)."""
         return (self.first + np.arange(self.tracks.shape[1])) * self.dx
+
+    def corrected_iri(self, iri) -> np.ndarray:
+        """The road's IRI from the fused tracks' own, sqrt((IRI^2 - IRI_noise^2) / g).
+
+        Parameters
+        ----------
+        iri : array_like, shape (2,) or (2, n)
+            IRI [m/km] of the fused left and right tracks (over the whole profile or over
+            intervals of it: :func:`~roadss.road.roughness.interval_iri`).
+
+        Returns
+        -------
+        ndarray
+            The road's IRI [m/km], the shape of ``iri``; 0 where the noise explains all of it.
+
+        Raises
+        ------
+        ValueError
+            When the passes gave no noise and gain (:func:`pass_profiles` without
+            ``correction``).
+        """
+        if self.iri_noise is None or self.iri_gain is None:
+            raise ValueError(
+                "the fused profile has no IRI correction: its passes came without one (give "
+                "pass_profiles the estimate's iri_correction)"
+            )
+        iri = np.asarray(iri, dtype=float)
+        if iri.shape[:1] != (2,):
+            raise ValueError(f"iri: expected shape (2,) or (2, n) (left, right), got {iri.shape}")
+        shape = (2,) + (1,) * (iri.ndim - 1)
+        noise, gain = self.iri_noise.reshape(shape), self.iri_gain.reshape(shape)
+        with np.errstate(invalid="ignore"):
+            return np.sqrt(np.maximum(iri**2 - noise, 0.0) / gain)
 
 
 def pass_profiles(
@@ -202,6 +261,7 @@ def pass_profiles(
     drive: str = "",
     vehicle: str = "",
     period: str = "",
+    correction=None,
 ) -> list:
     """A drive's estimated tracks cut into its passes of each lane, each on a chainage grid.
 
@@ -237,6 +297,10 @@ def pass_profiles(
         Largest chainage step [m] within a stretch.
     drive, vehicle, period : str
         Labels carried by every pass.
+    correction : IRICorrection, optional
+        The estimate's (``iri_correction``, its roads ``road_fl`` and ``road_fr`` the tracks):
+        each pass then carries its noise and gain on the IRI at its mean speed
+        (``PassProfile.iri_noise``, ``iri_gain``).
 
     Returns
     -------
@@ -284,6 +348,11 @@ def pass_profiles(
         grid = np.arange(first, last + 1) * dx
         xs = c[order]
         values = np.vstack([np.interp(grid, xs, tracks[k, at][order]) for k in range(2)])
+        noise = gain = None
+        if correction is not None:
+            mean_speed = float(np.mean(speed[at]))
+            noise = np.array([correction.noise_iri(r, mean_speed) ** 2 for r in _FRONT_ROADS])
+            gain = np.array([correction.gain(r, mean_speed) for r in _FRONT_ROADS])
         out.append(
             PassProfile(
                 road_id=str(road_ids[int(road[at[0]])]),
@@ -295,6 +364,8 @@ def pass_profiles(
                 drive=drive,
                 vehicle=vehicle,
                 period=period,
+                iri_noise=noise,
+                iri_gain=gain,
             )
         )
     return out
@@ -864,6 +935,11 @@ def fuse_passes(
         covered = np.array([0])
     s = slice(covered[0], covered[-1] + 1)
     table = table[list(ALIGNMENT_COLUMNS) + ["weight", "used", "reason"]]
+    iri_noise = iri_gain = None
+    if all(passes[k].iri_noise is not None and passes[k].iri_gain is not None for k in placed):
+        w = {k: weight[k] / norm for k in placed}
+        iri_noise = sum(w[k] ** 2 * np.asarray(passes[k].iri_noise) for k in placed)
+        iri_gain = sum(w[k] * np.sqrt(passes[k].iri_gain) for k in placed) ** 2
     return FusedProfile(
         road_id=passes[0].road_id,
         direction=passes[0].direction,
@@ -874,6 +950,8 @@ def fuse_passes(
         n_passes=count[s],
         scatter=scatter[:, s],
         alignment=table,
+        iri_noise=iri_noise,
+        iri_gain=iri_gain,
     )
 
 

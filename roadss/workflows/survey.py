@@ -280,6 +280,7 @@ def survey_drive(
                 drive=drive["drive"],
                 vehicle=drive["vehicle"],
                 period=label,
+                correction=getattr(fit.estimator, "iri_correction_", None),
             )
         )
     return DriveSurvey(passes, record, profiles)
