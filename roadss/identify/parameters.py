@@ -32,6 +32,7 @@ __all__ = [
     "POSITIONS",
     "frees_position",
     "gains",
+    "named",
     "POSITION_BOUND",
     "TYRE_DAMPING",
     "free_parameters",
@@ -79,6 +80,23 @@ def _dynamic_fields(model: str) -> tuple:
     return tuple(n for n in _fields(model) if n not in GEOMETRY + TYRE_DAMPING)
 
 
+def named(identify) -> list:
+    """The names an ``identify`` choice lists, stripped, the empty ones left out.
+
+    Parameters
+    ----------
+    identify : str or sequence of str or None
+        ``"payload,body_acc_x"`` or a list of names.
+
+    Returns
+    -------
+    list of str
+        The names in order (``["all"]`` for ``"all"``; none for None).
+    """
+    names = identify.split(",") if isinstance(identify, str) else (identify or ())
+    return [str(n).strip() for n in names if str(n).strip()]
+
+
 def frees_position(identify) -> bool:
     """Whether an ``identify`` choice frees the body accelerometer's position.
 
@@ -92,8 +110,7 @@ def frees_position(identify) -> bool:
     bool
         True when it names one of :data:`POSITIONS`.
     """
-    names = identify.split(",") if isinstance(identify, str) else (identify or ())
-    return any(str(n).strip() in POSITIONS for n in names)
+    return any(n in POSITIONS for n in named(identify))
 
 
 def split_friction(model: str, identify) -> tuple:
@@ -118,8 +135,7 @@ def split_friction(model: str, identify) -> tuple:
     """
     if isinstance(identify, str) and identify in ("none", "payload", "all"):
         return (), identify
-    names = identify.split(",") if isinstance(identify, str) else list(identify)
-    names = [str(n).strip() for n in names if str(n).strip()]
+    names = named(identify)
     friction = tuple(n for n in names if n.startswith("friction"))
     known = friction_keys(model)
     for name in friction:
@@ -185,8 +201,7 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
                 return tuple(n for n in dynamic if n != fixed) + ratios
             rest = tuple(n for n in dynamic if n not in PAYLOAD and n != fixed)
             return ("payload",) + rest + ratios
-        identify = [s.strip() for s in identify.split(",") if s.strip()]
-    names = tuple(identify)
+    names = tuple(named(identify))
     if "all" in names:  # "all" and more: the body accelerometer's position, a damper's ratio
         rest = tuple(n for n in names if n != "all")
         names = free_parameters(model, "all", fixed, vehicle) + rest
