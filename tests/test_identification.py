@@ -367,6 +367,11 @@ def test_the_estimator_identifies_the_whole_car_without_bias(seed):
     obs = observation_set(drive.sensors, "full")
     found = KalmanRoadEstimator("full", vehicle=car, identify="all").fit(obs, V)
     told = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
+    assert found.identification_.likelihood == "whittle"
+    # the paper's car standing in (no vehicle): its wheelbase may not be the car's, the
+    # exact likelihood has none to be wrong about (docs/identify_vehicle)
+    standing_in = KalmanRoadEstimator("full", identify="payload").fit(obs, V)
+    assert standing_in.identification_.likelihood == "exact"
     dx = V / FS
     for k in (0, 1):  # the front tracks
         error = iri(found.road_[k], dx).iri / iri(drive.roads[k], dx).iri - 1
@@ -390,6 +395,9 @@ def test_the_whittle_likelihood_takes_a_varying_speed_piece_by_piece():
     pieces = stationary_pieces(v, t.size, FS)  # every piece steady within 10 %: all kept
     assert len(pieces) == 9 and sum(p.stop - p.start for p, _ in pieces) == t.size
     found = identify_vehicle(obs, v, car, free="all")
+    assert found.likelihood == "whittle"
+    swinging = 18.0 + 4.0 * np.sin(2 * np.pi * t / 20)  # no 10 s piece steady within 10 %
+    assert identify_vehicle(obs, swinging, car, free="payload").likelihood == "exact"
     road = KalmanRoadEstimator("full", vehicle=found.vehicle).fit(obs, v).road_
     x = distance_from_speed(v, FS)
     grid = np.arange(x[0], x[-1], 0.05)

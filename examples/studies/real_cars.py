@@ -7,7 +7,8 @@ The paper's full car on class C at 20 m/s (500 Hz, 60 s, 20 dB), simulated by
 channel the drive writes) and, where the row says so, the car's vehicle file. Per row and seed:
 the worst wheel's band MAC over 1-50 m wavelengths and the error [%] of the IRI that the
 estimate reports for each front track (on its own distance, as a user reads it) against the true
-road's.
+road's; and the same with ``identify="all"`` (``..._all``: every mass, spring, damper and tyre
+rate identified, what a user does who doubts the car).
 
     python examples/studies/real_cars.py [seeds] [out.csv]
 """
@@ -90,12 +91,13 @@ def main(seeds=2, path="docs/real_cars/real_cars.csv"):
                     effects=effects,
                 )
                 speed = None if drive.sensors.speed is not None else SPEED
-                estimate = estimate_road(drive.sensors, speed, vehicle=told)
-                worst, errors = score(drive, estimate)
-                row = {"case": name, "seed": seed, "band_mac_worst": round(worst, 4)}
-                row.update(
-                    iri_error_fl_pct=round(errors[0], 2), iri_error_fr_pct=round(errors[1], 2)
-                )
+                row = {"case": name, "seed": seed}
+                for suffix, identify in (("", None), ("_all", "all")):
+                    estimate = estimate_road(drive.sensors, speed, vehicle=told, identify=identify)
+                    worst, errors = score(drive, estimate)
+                    row[f"band_mac_worst{suffix}"] = round(worst, 4)
+                    row[f"iri_error_fl_pct{suffix}"] = round(errors[0], 2)
+                    row[f"iri_error_fr_pct{suffix}"] = round(errors[1], 2)
                 rows.append(row)
                 print(row, flush=True)
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:

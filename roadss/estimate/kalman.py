@@ -307,6 +307,11 @@ class KalmanRoadEstimator(BaseEstimator):
                 fixed=self.fixed,
                 n_low=self.n_low,
                 gd_n0=gd,
+                # the Whittle likelihood ties the rear roads to the front ones by the wheelbase:
+                # only a described car's (identify_vehicle's likelihood="auto")
+                likelihood="auto"
+                if self.params is not None or self.vehicle is not None
+                else "exact",
             )
             car = found.vehicle
             if found.gains:  # each channel as the truth: read back by its identified gain

@@ -144,9 +144,12 @@ def identify_vehicle(
         :class:`~roadss.identify.likelihood.WhittleLikelihood`; the one to free the roll and
         pitch inertias with). ``"auto"`` takes the Whittle likelihood where it applies and
         differs (no reference, a model with a wheelbase: full or pitch, half the record or more
-        at a steady speed: :data:`STATIONARY_SHARE`), the exact one elsewhere: the exact
+        at a steady speed: :data:`STATIONARY_SHARE`, and ``vehicle`` given: the wheelbase that
+        ties the rear roads to the front ones is the car's), the exact one elsewhere: the exact
         likelihood's independent wheel roads bias the springs, dampers and payload together
-        against the fixed wheel mass (measured in :doc:`/identify_vehicle`).
+        against the fixed wheel mass, but a wrong wheelbase does not move them (the paper's
+        car standing in for one whose lengths are 10 % off: the Whittle likelihood read the IRI
+        up to 50 % off, the exact one within 3.6 %; measured in :doc:`/identify_vehicle`).
 
     Returns
     -------
@@ -158,6 +161,7 @@ def identify_vehicle(
             "observations must be an Observations object (see roadss.io.sensors.observation_set)"
         )
     model = observations.model
+    described = vehicle is not None  # its lengths are the car's, not the paper's stand-in
     vehicle = vehicle_template(model) if vehicle is None else vehicle
     if vehicle.model != model:
         raise ValueError(
@@ -184,7 +188,7 @@ def identify_vehicle(
     log_bounds = np.log([lo_f, hi_f])
     check_choice("likelihood", likelihood, ("auto", "exact", "whittle"))
     if likelihood == "auto":
-        whittle = reference is None and model in ("full", "pitch")
+        whittle = described and reference is None and model in ("full", "pitch")
         likelihood = "whittle" if whittle and _stationary(speed, observations) else "exact"
     options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
     theta = np.zeros(len(rates) + fit_road_level)
@@ -371,4 +375,5 @@ def _identify(
         data[2],
         reference is not None,
         at_bounds,
+        likelihood=likelihood,
     )

@@ -72,6 +72,8 @@ class Identification:
         Where the estimator searched the dampers' friction around this identification
         (:mod:`roadss.estimate.friction_search`): the search's summary (``values`` [N],
         ``deviance``, ``evaluations``); ``vehicle`` holds the values.
+    likelihood : {"exact", "whittle"}
+        The likelihood maximised (``likelihood="auto"`` chooses one).
     """
 
     vehicle: object
@@ -85,6 +87,7 @@ class Identification:
     reference: bool
     at_bounds: tuple = ()
     friction: dict | None = None
+    likelihood: str = "exact"
 
     @property
     def gd_n0(self) -> float:
@@ -120,7 +123,7 @@ class Identification:
         dict
             Parameters (prior, value, standard error), correlation, log-likelihood, iterations,
             convergence, the fixed parameter, rate, whether a reference was used, the
-            parameters at a bound and, where it was searched, the friction.
+            parameters at a bound, the likelihood and, where it was searched, the friction.
         """
         return {
             "parameters": {
@@ -135,6 +138,7 @@ class Identification:
             "fs": self.fs,
             "reference": self.reference,
             "at_bounds": list(self.at_bounds),
+            "likelihood": self.likelihood,
             **({} if self.friction is None else {"friction": self.friction}),
         }
 
