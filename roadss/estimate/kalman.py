@@ -66,8 +66,13 @@ class KalmanRoadEstimator(BaseEstimator):
         (:func:`roadss.identify.identification.identify_vehicle`): ``"payload"`` a factor on
         the sprung mass and inertias, ``"all"`` every mass, spring, damper and tyre rate but
         ``fixed``; a channel's gain ``gain_<channel>`` (a calibration off: the channel is
-        divided by it before the roads are estimated). For a linear car the identified road
-        level then sets the road filter. Damper friction keys among the names
+        divided by it before the roads are estimated). The likelihood is
+        :func:`~roadss.identify.identification.identify_vehicle`'s ``"auto"`` choice for a
+        described car (``params`` or ``vehicle``: the Whittle one, whose rear wheels follow the
+        front ones by the car's wheelbase, where the speed is steady), the exact one for the
+        paper's car standing in (``identification_.likelihood`` says which). For a linear car
+        the identified road level then sets the road filter. Damper friction keys among the
+        names
         (``"payload,friction_front,friction_rear"``) are searched around that: each candidate
         friction's car identified and its road estimated, the one whose innovations the model
         contradicts least kept (:mod:`roadss.estimate.friction_search`; ``friction_search_``).
