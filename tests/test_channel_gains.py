@@ -11,7 +11,12 @@ import pytest
 from roadss.core.validation import DataWarning
 from roadss.estimate.sensor_checks import undo_gains
 from roadss.identify import identify_vehicle
-from roadss.identify.parameters import free_parameters, gains
+from roadss.identify.parameters import (
+    free_parameters,
+    gains,
+    parameter_values,
+    relative_gains,
+)
 from roadss.io.sensors import observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
@@ -54,11 +59,18 @@ def test_the_gains_the_simulator_set_are_found(seed, likelihood):
     assert found.vehicle.values == vehicle_template("full").values
 
 
-def test_a_gain_needs_the_car_held_and_a_measured_channel():
-    with pytest.raises(ValueError, match="with the car held, not with payload"):
+def test_a_gain_beside_the_car_needs_another_and_a_measured_channel():
+    with pytest.raises(ValueError, match="relative to the other gains named.*name two gains"):
         free_parameters("full", "payload,gain_defl_fl")
-    with pytest.raises(ValueError, match="with the car held, not with payload, ks_front"):
+    with pytest.raises(ValueError, match="name two gains"):
         free_parameters("full", ["payload", "ks_front", "gain_defl_fl"])
+    assert not relative_gains(("gain_defl_fl", "body_acc_x"))  # the car held: the gain itself
+    assert relative_gains(("payload", "gain_defl_fl", "gain_defl_fr"))
+    # relative: the factors' product is 1, whatever the coordinates' common part
+    values = parameter_values(("payload", "gain_defl_fl", "gain_defl_fr"), [0.1, 0.3, 0.1, 9.0])
+    assert values["gain_defl_fl"] * values["gain_defl_fr"] == pytest.approx(1.0, rel=1e-12)
+    assert values["gain_defl_fl"] == pytest.approx(np.exp(0.1), rel=1e-12)
+    assert values["payload"] == pytest.approx(np.exp(0.1), rel=1e-12)
     drive = _drive(3, {})
     with pytest.raises(ValueError, match="gain_pitch_rate names no measured channel"):
         identify_vehicle(observation_set(drive.sensors, "full"), 20.0, free="gain_pitch_rate")
@@ -83,6 +95,32 @@ def test_the_road_of_a_car_whose_gains_are_off():
     assert max(abs(left.iri[n] / right.iri[n] - 1) for n in ("road_fl", "road_fr")) > 0.01
     found = read.identified["parameters"]
     assert np.isclose(found["gain_defl_fl"]["value"], 1.03, atol=0.006)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_gains_relative_to_each_other_beside_the_payload(seed):
+    """The four deflections' gains freed with the payload, their product held at 1 (a gain
+    common to them is the payload's twin): found within 0.5 % of the true gains over their
+    geometric mean (0.9975; within 0.22 % measured), the payload within 1 % of that mean's
+    share (1; 0.9988-0.9989 measured) and the front tracks' IRI within 1 % (the real-car target
+    for what is declared; -0.12 ... -0.36 % measured, where the gains left give +1.4 / -2.1 %).
+    Through the rear wheels that follow the front ones: the Whittle likelihood of a car
+    described."""
+    drive = _drive(seed, GAINS)
+    car = vehicle_template("full")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        est = estimate_road(drive.sensors, 20.0, vehicle=car, identify="payload," + FREE)
+    assert est.identified["likelihood"] == "whittle"
+    found = est.identified["parameters"]
+    mean = np.prod(list(GAINS.values())) ** 0.25
+    for name, gain in GAINS.items():
+        assert found[f"gain_{name}"]["value"] == pytest.approx(gain / mean, rel=5e-3)
+    assert np.prod([found[f"gain_{n}"]["value"] for n in GAINS]) == pytest.approx(1.0, 1e-9)
+    assert found["payload"]["value"] == pytest.approx(1.0, abs=0.01)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    for i, name in enumerate(("road_fl", "road_fr")):
+        assert abs(est.iri[name] / iri(truth[i], 20.0 / 500.0).iri - 1) < 0.01
 
 
 def test_a_vehicle_files_gains_read_back_and_bad_ones_are_refused(tmp_path):

@@ -6,7 +6,7 @@ may leave the road), the accelerometer 0.4 m ahead and 0.2 m left of the centre 
 speed channel reading 1.5 % high, the deflection channels 4 ms late and their gains off by
 +3, -2, +1 and -3 %. Simulated by :func:`roadss.simulation.drives.simulate_drive` and
 estimated by :func:`roadss.workflows.pipeline.estimate_road` from the sensors and their speed
-channel, seven ways:
+channel, eight ways:
 
 - ``defaults``: nothing told, the default identification (payload);
 - ``identify all``: nothing told, ``identify="all"`` (springs, dampers, tyres, payload);
@@ -17,6 +17,9 @@ channel, seven ways:
 - ``nominal file; payload, friction and position found``: the same, given the paper's car's
   vehicle file (the car as its maker lists it: the delays and the speed's scale are then read
   by the estimate);
+- ``nominal file; payload, friction, position and gains found``: the same and the four
+  deflections' gains, relative to each other (their product 1:
+  :func:`roadss.identify.parameters.relative_gains`);
 - ``told``: the vehicle file with the friction, the footprint and the accelerometer's position
   (what a user knows); the delays and the speed's scale are then read and corrected by the
   estimate itself;
@@ -75,6 +78,11 @@ WAYS = (
     ("identify all and position", None, "all,body_acc_x,body_acc_y"),
     ("payload, friction and position found", None, FOUND),
     ("nominal file; payload, friction and position found", vehicle_template("full"), FOUND),
+    (
+        "nominal file; payload, friction, position and gains found",
+        vehicle_template("full"),
+        FOUND + "," + GAINS,
+    ),
     ("told", TOLD, None),
     ("told, gains identified", TOLD, GAINS),
 )

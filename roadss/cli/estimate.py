@@ -135,8 +135,9 @@ def add_parser(subparsers) -> None:
         "payload (default: sprung mass and inertias), all (every mass, spring, damper and "
         "tyre rate but the front wheel mass), or comma-separated names (roadss identify "
         "--free; body_acc_x,body_acc_y: the body accelerometer's position, e.g. "
-        "all,body_acc_x,body_acc_y; gain_<channel>: a channel's gain, with the car held, e.g. "
-        "gain_defl_fl,gain_defl_rr; friction_front,friction_rear: the dampers' friction, "
+        "all,body_acc_x,body_acc_y; gain_<channel>: a channel's gain, e.g. "
+        "gain_defl_fl,gain_defl_rr, beside the car's parameters two or more relative to each "
+        "other; friction_front,friction_rear: the dampers' friction, "
         "searched for the estimate the model contradicts least, e.g. "
         "payload,friction_front,friction_rear); ignored default for ica",
     )

@@ -123,7 +123,8 @@ def add_parser(subparsers) -> None:
         "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
         "damping ct_front, ct_rear only by name, best with --likelihood whittle; the body "
         "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y; "
-        "a channel's gain gain_<channel>, alone: with the car held; the dampers' friction "
+        "a channel's gain gain_<channel>: with the car held, or two or more relative to each "
+        "other beside the car's parameters; the dampers' friction "
         "friction_front,friction_rear beside other names, searched for the car the drive "
         "contradicts least, e.g. payload,friction_front,friction_rear)",
     )

@@ -52,6 +52,7 @@ from roadss.identify.parameters import (
     POSITIONS,
     free_parameters,
     parameter_values,
+    relative_gains,
     scaled_vehicle,
 )
 from roadss.identify.results import Identification, Parameter
@@ -337,10 +338,20 @@ def _identify(
     if lo.size == 0:
         raise ValueError("nothing to identify: free no parameter and fit_road_level=False")
     theta, ll, info, iterations, converged = maximise(loglik, np.clip(theta0, lo, hi), lo, hi)
-    try:
-        cov = np.linalg.inv(info)
-    except np.linalg.LinAlgError:
-        cov = np.full((theta.size, theta.size), np.nan)
+    if relative_gains(names):  # the coordinates stand for the gains less their mean
+        gain = np.array([n.startswith(GAIN) for n in names] + [False] * fit_level)
+        theta = theta.copy()
+        theta[gain] -= theta[gain].mean()
+        # the likelihood is flat along the gains' sum: the covariance of the contrasts, that
+        # direction projected out (its finite-difference information is not exactly zero)
+        flat = gain / np.sqrt(gain.sum())
+        project = np.eye(theta.size) - np.outer(flat, flat)
+        cov = project @ np.linalg.pinv(project @ info @ project, hermitian=True) @ project
+    else:
+        try:
+            cov = np.linalg.inv(info)
+        except np.linalg.LinAlgError:
+            cov = np.full((theta.size, theta.size), np.nan)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
     identified = scaled_vehicle(prior, parameter_values(names, theta))
     params, placed = prior.params(), prior.sensors.get("body_acc", (0.0, 0.0))

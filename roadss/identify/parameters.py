@@ -38,6 +38,7 @@ __all__ = [
     "free_parameters",
     "split_friction",
     "parameter_values",
+    "relative_gains",
     "scaled_vehicle",
 ]
 
@@ -168,9 +169,10 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         ``<damper>_ratio`` (e.g. ``cs_front_ratio``) for a damper's rebound-to-compression
         ratio; tyre damping (``ct_front``, ...) when the prior car has some; the body
         accelerometer's position ``body_acc_x``, ``body_acc_y`` (:data:`POSITIONS`, the models
-        with that lever); a measured channel's gain, ``gain_<channel>`` (:data:`GAIN`; only
-        with the car held: a gain common to the deflections reads as the payload or the
-        springs; which channels are measured is checked by
+        with that lever); a measured channel's gain, ``gain_<channel>`` (:data:`GAIN`; with
+        the car held, each gain itself; beside the car's parameters, two or more relative to
+        each other, their product 1: a gain common to the deflections reads as the payload or
+        the springs, :func:`relative_gains`; which channels are measured is checked by
         :func:`~roadss.identify.identification.identify_vehicle`).
     fixed : str, optional
         The parameter held for the scale (default :data:`FIXED` of the model).
@@ -232,12 +234,12 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
                 f"{', '.join(dynamic + tuple(dampers + tyres + positions))} (geometry is not "
                 "identified)"
             )
-    car = [n for n in names if not n.startswith(GAIN) and n not in POSITIONS]
-    if car and any(n.startswith(GAIN) for n in names):
+    if relative_gains(names) and sum(n.startswith(GAIN) for n in names) < 2:
         raise ValueError(
-            f"a channel's gain is identified with the car held, not with {', '.join(car)}: a "
-            "gain common to the deflections is the payload's or the springs' twin (the car "
-            "reads the same); describe the car (its vehicle file) and free only the gains"
+            "a channel's gain beside the car's parameters is identified relative to the other "
+            "gains named (their product held at 1: a gain common to the deflections is the "
+            "payload's or the springs' twin); name two gains or more (e.g. "
+            "gain_defl_fl,gain_defl_fr,gain_defl_rl,gain_defl_rr), or hold the car"
         )
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
@@ -275,6 +277,29 @@ def gains(factors: dict) -> dict:
     return {n[len(GAIN) :]: float(v) for n, v in factors.items() if n.startswith(GAIN)}
 
 
+def relative_gains(names) -> bool:
+    """Whether the channels' gains among ``names`` are identified relative to each other.
+
+    With the car free too (a parameter that is neither a gain nor a position), a gain common
+    to the deflections is the payload's or the springs' twin: the gains are then identified
+    with their product held at 1 (:func:`parameter_values`), and the common factor is the
+    car's.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The free parameters.
+
+    Returns
+    -------
+    bool
+        True when ``names`` holds gains and a parameter of the car.
+    """
+    gain = [n.startswith(GAIN) for n in names]
+    car = [not g and n not in POSITIONS for n, g in zip(names, gain)]
+    return any(gain) and any(car)
+
+
 def parameter_values(names, theta) -> dict:
     """What the optimiser's coordinates stand for: a factor, or a position's offset.
 
@@ -284,13 +309,21 @@ def parameter_values(names, theta) -> dict:
         The free parameters.
     theta : array_like, shape (>= len(names),)
         Their coordinates: the log of a factor, or a position's offset [m]
-        (:data:`POSITIONS`); entries beyond ``names`` are ignored.
+        (:data:`POSITIONS`); entries beyond ``names`` are ignored. With
+        :func:`relative_gains`, a gain's factor is exp of its coordinate less the mean of the
+        gains' coordinates (their product 1; the likelihood is flat along their sum).
 
     Returns
     -------
     dict
         ``{name: factor or offset [m]}``, as :func:`scaled_vehicle` takes them.
     """
+    names = list(names)
+    theta = np.asarray(theta, dtype=float)[: len(names)]
+    if relative_gains(names):
+        gain = np.array([n.startswith(GAIN) for n in names])
+        theta = theta.copy()
+        theta[gain] -= theta[gain].mean()
     return {n: float(t) if n in POSITIONS else float(np.exp(t)) for n, t in zip(names, theta)}
 
 
