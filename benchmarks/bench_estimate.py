@@ -6,7 +6,10 @@ Prints one JSON line:
   (``KalmanRoadEstimator("full").fit``: road level from the data, sensor offsets and drifts
   fitted) on 100 s at 1 kHz, nominal car, 20 dB;
 - ``payload_real_time_factor``: the same with the payload identified first
-  (``identify="payload"``, the default of ``roadss estimate``);
+  (``identify="payload"``, the default of ``roadss estimate``), the paper's car standing in
+  (the exact likelihood);
+- ``described_payload_real_time_factor``: the same for a described car (``vehicle=``: the
+  Whittle likelihood), and ``described_over_standing_in``, the ratio of the two times;
 - ``identify_real_time_factor``: ``identify_vehicle(..., free="all")`` on 60 s at 200 Hz of a
   car off the paper's by up to 25 %.
 
@@ -38,6 +41,10 @@ def main():
     payload_s, fitted = best_of(
         lambda: KalmanRoadEstimator("full", identify="payload").fit(obs, SPEED)
     )
+    paper = vehicle_template("full")
+    described_s, described = best_of(
+        lambda: KalmanRoadEstimator("full", vehicle=paper, identify="payload").fit(obs, SPEED)
+    )
     rng = np.random.default_rng(3)
     names = ("mu_front", "mu_rear", "ks_front", "ks_rear", "cs_front", "cs_rear", "kt_front")
     car = scaled_vehicle(
@@ -55,6 +62,11 @@ def main():
                 "payload_s": round(payload_s, 4),
                 "payload_real_time_factor": round(seconds / payload_s, 1),
                 "payload_found": round(fitted.mass_factor_, 4),
+                "described_payload_s": round(described_s, 4),
+                "described_payload_real_time_factor": round(seconds / described_s, 1),
+                "described_payload_found": round(described.mass_factor_, 4),
+                "described_likelihood": described.identification_.likelihood,
+                "described_over_standing_in": round(described_s / payload_s, 3),
                 "identify_s": round(identify_s, 3),
                 "identify_real_time_factor": round(60.0 / identify_s, 1),
                 "identify_iterations": found.iterations,
