@@ -361,9 +361,15 @@ def print_identified(summary) -> None:
     Parameters
     ----------
     summary : dict
-        An identification's summary, with its ``parameters`` and, where the friction was
-        searched, its ``friction``.
+        An identification's summary, with its ``parameters``, the ``likelihood`` maximised
+        and, where the friction was searched, its ``friction``.
     """
+    how = {
+        "whittle": "the Whittle likelihood: the rear wheels follow the front ones",
+        "exact": "the exact likelihood: the four wheels' roads independent",
+    }.get(summary.get("likelihood"))
+    if how:
+        print(f"  by {how}")
     for name, p in summary.get("parameters", {}).items():
         level = (
             f", the road's level: class {roadss.road.class_from_gd(p['value'])}"
