@@ -304,6 +304,12 @@ def test_map_fuse_writes_an_erd_per_lane(tmp_path):
         assert profile.names == ("left", "right") and np.all(np.isfinite(profile.track("left")))
         summary = json.loads(erd.with_suffix(".json").read_text())
         assert summary["passes_used"] >= 1 and summary["dx"] == DX
+        lane = summary["iri"]  # the survey's passes carry their estimates' noise and gain
+        for track in ("left", "right"):
+            own, noise = lane["profile_m_per_km"][track], lane["noise_iri2"][track]
+            expected = np.sqrt(max(own**2 - noise, 0.0) / lane["gain"][track])
+            assert lane["corrected_m_per_km"][track] == pytest.approx(expected, rel=1e-12)
+            assert 0.5 < lane["gain"][track] <= 1.0 and noise > 0
     res = _run(
         "map",
         "fuse",

@@ -73,6 +73,7 @@ from scipy import fft, signal
 from roadss.core.files import write_text
 from roadss.core.validation import check_positive
 from roadss.road.files import write_erd
+from roadss.road.roughness import iri
 
 __all__ = [
     "ALIGNMENT_COLUMNS",
@@ -1000,8 +1001,12 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
     order from the first fused point (its chainage in a ``HISTORY`` line; a lane against the
     digitisation is driven from the last sample to the first, left and right as seen driving
     it, as the fleet simulator's true profiles are); a stretch no pass covers is bridged by a
-    straight line and listed in the JSON. Files ``<folder>/<period>/<road>_<fwd|rev>.erd`` and
-    ``.json`` (no period folder when the period is "").
+    straight line and listed in the JSON, with the lane's IRI per track [m/km] as the profile
+    reads (``iri.profile_m_per_km``) and, where the passes carried their estimates' terms,
+    corrected for their noise and gain (``corrected_m_per_km``; ``noise_iri2`` [(m/km)^2] and
+    ``gain`` to correct an interval's IRI the same way: :meth:`FusedProfile.corrected_iri`).
+    Files ``<folder>/<period>/<road>_<fwd|rev>.erd`` and ``.json`` (no period folder when the
+    period is "").
 
     Parameters
     ----------
@@ -1027,6 +1032,16 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
         for name, row in zip(("left", "right"), fused.tracks)
     }
     way = "along" if fused.direction > 0 else "against"
+    # the lane's IRI over the ERD's tracks, as the profile reads and corrected for the
+    # passes' noise and gain (FusedProfile.corrected_iri) where they carried theirs
+    own = np.array([iri(tracks[name], fused.dx).iri for name in ("left", "right")])
+    lane_iri = {"profile_m_per_km": dict(zip(("left", "right"), own.tolist()))}
+    if fused.iri_gain is not None:
+        lane_iri["corrected_m_per_km"] = dict(
+            zip(("left", "right"), fused.corrected_iri(own).tolist())
+        )
+        lane_iri["noise_iri2"] = dict(zip(("left", "right"), np.asarray(fused.iri_noise).tolist()))
+        lane_iri["gain"] = dict(zip(("left", "right"), np.asarray(fused.iri_gain).tolist()))
     erd = write_erd(
         folder / f"{stem}.erd",
         fused.dx,
@@ -1053,6 +1068,7 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
             "max": int(fused.n_passes.max()),
         },
         "gaps": gaps,
+        "iri": lane_iri,
         "passes": rows,
     }
     info = write_text(folder / f"{stem}.json", json.dumps(summary, indent=2) + "\n")
