@@ -14,6 +14,7 @@ from roadss.filter.wheelbase_scale import MAX_LIFTED, SMALLEST, wheelbase_scale
 from roadss.io.sensors import SensorData
 from roadss.road.distance import STANDSTILL
 from roadss.road.excitation import paper_excitation
+from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.linear import simulate
 from roadss.simulation.sensor_effects import SensorEffects
@@ -150,6 +151,24 @@ def test_a_described_car_s_speed_is_corrected(drives, tmp_path):
     high.write(tmp_path)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["speed_scale"]["applied"] is True
+
+
+def test_the_whole_car_is_identified_at_the_speed_the_delay_reads(drives):
+    """A speed channel 2 % high, the car described, ``identify="all"``: the speed's scale is
+    read before the identification, whose Whittle likelihood ties the rear roads to the front
+    ones by wheelbase / speed. The IRI within 2 % of the true road's (the real-car target for an
+    effect not declared, with --identify all; +0.2 ... +0.6 % measured on 60 s drives at 1.5 %,
+    where the identification at the channel's speed read +1.7 ... +2.3 %), the scale reported
+    as one."""
+    drive = drives[1.02]
+    found, _ = _estimate(drive, vehicle=vehicle_template("full"), identify="all")
+    assert found.identified["likelihood"] == "whittle"
+    assert found.speed_scale["applied"] is True
+    assert found.speed_scale["scale"] == pytest.approx(1 / 1.02, abs=5e-4)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    dx = 20.0 / 500.0
+    for k, name in enumerate(("road_fl", "road_fr")):
+        assert abs(found.iri[name] / iri(truth[k], dx).iri - 1) < 0.02, name
 
 
 def test_the_paper_s_car_standing_in_only_measures(drives):

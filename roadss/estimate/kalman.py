@@ -110,7 +110,12 @@ class KalmanRoadEstimator(BaseEstimator):
         (:mod:`roadss.filter.wheelbase_scale`), when it is significant. ``"auto"`` corrects
         when the car is described (``params`` or ``vehicle`` given): the paper's car standing
         in for another one, even identified (``identify="all"`` leaves the lengths), reads
-        the lag percents off (:doc:`/real_cars`), so there the scale is only measured.
+        the lag percents off (:doc:`/real_cars`), so there the scale is only measured. With
+        an identification (not a friction search) the scale is read first, by the prior car,
+        and the car identified at the corrected speed: the Whittle likelihood ties the rear
+        roads to the front ones by wheelbase / speed, and ``identify="all"`` at a speed 2 %
+        high bent the car to take up the delay (the IRI +1.7 ... +2.3 % at 1.5 %, the scale
+        read after it 0.996 for 0.980).
     correct_delays : {"auto", True, False}
         Full model: estimate each channel's time offset against ``body_acc`` (a logger's
         channels that arrive late) by the car's model
@@ -401,6 +406,16 @@ class KalmanRoadEstimator(BaseEstimator):
             delays, observations, record = self._delays(
                 smoother, observations, record, car, speed, floor
             )
+        first_scale = None
+        if correct and free != "none" and not friction:
+            # the Whittle likelihood ties the rear roads to the front ones by wheelbase / speed:
+            # the speed as the wheelbase delay reads it, before the identification
+            first_scale = smoother.smooth(record, car, gd, auto, summaries=False).speed_scale
+            if first_scale is not None and first_scale.applied:
+                speed = record.profile * first_scale.scale
+                record = smoother.record(observations, speed, floor)
+            else:
+                first_scale = None
         if friction:  # each candidate's car identified and its road estimated
             prior, grid, tried = car, GRID, []
             for first in (True, False):
@@ -446,7 +461,16 @@ class KalmanRoadEstimator(BaseEstimator):
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
-        self.speed_scale_ = result.speed_scale
+        scale = result.speed_scale
+        if first_scale is not None:  # the speed was scaled before the identification
+            again = scale.scale if scale is not None and scale.applied else 1.0
+            scale = dataclasses.replace(
+                first_scale if scale is None else scale,
+                scale=first_scale.scale * again,
+                significant=True,
+                applied=True,
+            )
+        self.speed_scale_ = scale
         self.iri_correction_ = result.iri_correction
         self.channel_delays_ = delays
         self.friction_search_ = search
