@@ -8,7 +8,8 @@ channel the drive writes) and, where the row says so, the car's vehicle file. Pe
 the worst wheel's band MAC over 1-50 m wavelengths and the error [%] of the IRI that the
 estimate reports for each front track (on its own distance, as a user reads it) against the true
 road's; and the same with ``identify="all"`` (``..._all``: every mass, spring, damper and tyre
-rate identified, what a user does who doubts the car).
+rate identified, what a user does who doubts the car), and with it given the paper's car's
+vehicle file where the row tells none (``..._all_file``: the car as its maker lists it).
 
     python examples/studies/real_cars.py [seeds] [out.csv]
 """
@@ -92,8 +93,12 @@ def main(seeds=2, path="docs/real_cars/real_cars.csv"):
                 )
                 speed = None if drive.sensors.speed is not None else SPEED
                 row = {"case": name, "seed": seed}
-                for suffix, identify in (("", None), ("_all", "all")):
-                    estimate = estimate_road(drive.sensors, speed, vehicle=told, identify=identify)
+                for suffix, identify, file in (
+                    ("", None, told),
+                    ("_all", "all", told),
+                    ("_all_file", "all", told or vehicle_template("full")),
+                ):
+                    estimate = estimate_road(drive.sensors, speed, vehicle=file, identify=identify)
                     worst, errors = score(drive, estimate)
                     row[f"band_mac_worst{suffix}"] = round(worst, 4)
                     row[f"iri_error_fl_pct{suffix}"] = round(errors[0], 2)
