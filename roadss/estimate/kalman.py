@@ -241,6 +241,12 @@ class KalmanRoadEstimator(BaseEstimator):
         """
         return self._model_check()
 
+    @property
+    def _described(self) -> bool:
+        """Whether the car is described (``params`` or ``vehicle``): its lengths, the wheelbase
+        among them, are its own and not the paper's car's standing in."""
+        return self.params is not None or self.vehicle is not None
+
     def _prior(self):
         """The car before identification, as a vehicle."""
         if self.vehicle is None:
@@ -319,9 +325,7 @@ class KalmanRoadEstimator(BaseEstimator):
                 gd_n0=gd,
                 # the Whittle likelihood ties the rear roads to the front ones by the wheelbase:
                 # only a described car's (identify_vehicle's likelihood="auto")
-                likelihood="auto"
-                if self.params is not None or self.vehicle is not None
-                else "exact",
+                likelihood="auto" if self._described else "exact",
             )
             car = found.vehicle
             if found.gains:  # each channel as the truth: read back by its identified gain
@@ -380,7 +384,7 @@ class KalmanRoadEstimator(BaseEstimator):
         car, found, auto = self._prior(), None, self.gd_n0 is None and self.road_class == "auto"
         check_choice("correct_speed", self.correct_speed, ("auto", True, False))
         check_choice("correct_delays", self.correct_delays, ("auto", True, False))
-        described = self.params is not None or self.vehicle is not None  # its wheelbase too
+        described = self._described
         correct = described if self.correct_speed == "auto" else bool(self.correct_speed)
         in_step = described if self.correct_delays == "auto" else bool(self.correct_delays)
         smoother = RoadSmoother(
