@@ -408,3 +408,24 @@ def test_the_whittle_likelihood_takes_a_varying_speed_piece_by_piece():
             - 1
         )
         assert abs(error) < 0.01, (k, error)
+
+
+def test_a_start_at_the_maximum_gives_it_back_in_fewer_iterations(drives):
+    # identify_vehicle's start (a friction search's neighbouring candidate): started at the
+    # maximum found from the prior, the scoring stops at once and returns the same maximum, to
+    # the scoring's tolerance (an expected gain of 1e-3 nats: about 0.05 standard errors)
+    car, drive = drives[0]
+    obs = observation_set(drive.sensors, "full")
+    prior = vehicle_template("full")
+    cold = identify_vehicle(obs, V, prior, free="all")
+    warm = identify_vehicle(obs, V, prior, free="all", start=cold)
+    assert cold.converged and warm.converged
+    assert warm.iterations < cold.iterations
+    for a, b in zip(cold.parameters, warm.parameters):
+        assert b.value == pytest.approx(a.value, abs=0.1 * a.standard_error)
+    with pytest.raises(ValueError, match="start: identifies no ks_front"):
+        identify_vehicle(
+            obs, V, prior, free=["ks_front"], start=identify_vehicle(obs, V, prior, free="payload")
+        )
+    with pytest.raises(TypeError, match="start must be an Identification"):
+        identify_vehicle(obs, V, prior, free="payload", start=car)

@@ -285,10 +285,15 @@ class KalmanRoadEstimator(BaseEstimator):
         self, smoother, observations, record, car, gd, auto, free, speed, floor, friction, grid
     ):
         """The search of the friction keys ``friction`` on ``car`` (:func:`search_friction`
-        over ``grid``), and the run of :meth:`_fit_car` at the friction found."""
+        over ``grid``), and the run of :meth:`_fit_car` at the friction found. Each candidate's
+        identification starts from that of the nearest candidate tried (its car differs in the
+        friction alone)."""
         best = {}  # the run of least deviance so far (only it is kept: runs are large)
+        found = {}  # each candidate's identification, by its friction values
 
         def deviance(values):
+            point = np.array([values[k] for k in friction])
+            near = min(found, key=lambda p: np.sum(np.abs(point - p)), default=None)
             run = self._fit_car(
                 smoother,
                 observations,
@@ -299,7 +304,9 @@ class KalmanRoadEstimator(BaseEstimator):
                 free,
                 speed,
                 floor,
+                start=found.get(near),
             )
+            found[tuple(point)] = run[2]
             value = run[0].model_check().deviance
             if not best or value < best["deviance"]:
                 best.update(deviance=value, run=run)
@@ -310,9 +317,12 @@ class KalmanRoadEstimator(BaseEstimator):
         with one_blas_thread():
             return search_friction(deviance, friction, grid), best["run"]
 
-    def _fit_car(self, smoother, observations, record, car, gd, auto, free, speed, floor):
-        """Identify what ``free`` names of ``car`` (if anything), then smooth: the result, the
-        car, the identification (or None), the record, the observations and the road level."""
+    def _fit_car(
+        self, smoother, observations, record, car, gd, auto, free, speed, floor, start=None
+    ):
+        """Identify what ``free`` names of ``car`` (if anything; from ``start``'s values, an
+        identification of a car like it, when given), then smooth: the result, the car, the
+        identification (or None), the record, the observations and the road level."""
         found = None
         if free != "none":
             found = identify_vehicle(
@@ -326,6 +336,7 @@ class KalmanRoadEstimator(BaseEstimator):
                 # the Whittle likelihood ties the rear roads to the front ones by the wheelbase:
                 # only a described car's (identify_vehicle's likelihood="auto")
                 likelihood="auto" if self._described else "exact",
+                start=start,
             )
             car = found.vehicle
             if found.gains:  # each channel as the truth: read back by its identified gain

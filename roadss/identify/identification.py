@@ -90,6 +90,7 @@ def identify_vehicle(
     nonlinear_rounds: int = 3,
     round_tolerance: float = 1.0,
     likelihood: str = "auto",
+    start: Identification = None,
 ) -> Identification:
     """Identify a car's parameters (and the road level) from its drive by maximum likelihood.
 
@@ -151,6 +152,12 @@ def identify_vehicle(
         against the fixed wheel mass, but a wrong wheelbase does not move them (the paper's
         car standing in for one whose lengths are 10 % off: the Whittle likelihood read the IRI
         up to 50 % off, the exact one within 3.6 %; measured in :doc:`/identify_vehicle`).
+    start : Identification, optional
+        An identification of the same free parameters on a car that differs from ``vehicle``
+        in nothing free (a neighbouring candidate of a friction search:
+        :mod:`roadss.estimate.friction_search`): the scoring and a nonlinear car's first round
+        start at its values instead of the prior's. The maximum is the same (to the rounds'
+        ``round_tolerance``); it takes fewer iterations and rounds when the start is near.
 
     Returns
     -------
@@ -193,11 +200,13 @@ def identify_vehicle(
         likelihood = "whittle" if whittle and _stationary(speed, observations) else "exact"
     options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
     theta = np.zeros(len(rates) + fit_road_level)
+    if start is not None:
+        theta = _start_of(start, rates, gd0, fit_road_level)
     if vehicle.linear:
         args = (vehicle, speed, rates, fixed, gd0, fit_road_level, log_bounds)
         return _identify(observations, *args, theta, *options)
     check_positive("nonlinear_rounds", nonlinear_rounds)
-    car, gd, ratio_se, start, previous = vehicle, gd0, {}, dict(ratio), dict(ratio)
+    ratio_se, first, previous = {}, dict(ratio), dict(ratio)
     # the nonlinear car's road smoother at the round's car and road level; without the
     # wheelbase preview, which refines the final roads only: a round needs the car's states and
     # the measurements its linearised model explains (at a varying speed the preview is most of
@@ -205,7 +214,10 @@ def identify_vehicle(
     smoother = RoadSmoother(model, n_low=n_low, preview=False)
     record = smoother.record(observations, speed, noise_floor_rel)
     # friction linearised at the drive's own deflection rates, not a file's nominal rate
-    vehicle = car = smoother.equivalent_car(vehicle, record.detrended, record.names, record.fs)
+    vehicle = smoother.equivalent_car(vehicle, record.detrended, record.names, record.fs)
+    # the first round's states from the start's car and road level (the prior's without one)
+    car = scaled_vehicle(vehicle, parameter_values(rates, theta))
+    gd = gd0 * float(np.exp(theta[-1])) if fit_road_level else gd0
     for _ in range(int(nonlinear_rounds)):
         # the measurements the current car's linearised model explains, then the car again
         smoothed = smoother.smooth(record, car, gd, auto=False, summaries=False)
@@ -236,7 +248,7 @@ def identify_vehicle(
         return found
     # the ratios' errors are taken as uncorrelated with the rates' (a separate least squares)
     k = len(rates)
-    added = tuple(Parameter(n, start[n], ratio[n], ratio_se[n]) for n in ratios)
+    added = tuple(Parameter(n, first[n], ratio[n], ratio_se[n]) for n in ratios)
     variances = [(ratio_se[n] / ratio[n]) ** 2 for n in ratios]
     m = found.covariance.shape[0]
     cov = np.zeros((m + len(ratios),) * 2)
@@ -258,6 +270,22 @@ def _stationary(speed, observations) -> bool:
     except ValueError:
         return False
     return sum(p.stop - p.start for p, _ in pieces) >= STATIONARY_SHARE * n
+
+
+def _start_of(start, rates, gd0, fit_level) -> np.ndarray:
+    """The optimiser's coordinates of ``start``'s values of ``rates`` (and its road level on
+    ``gd0``), for :func:`identify_vehicle`'s ``start``."""
+    if not isinstance(start, Identification):
+        raise TypeError(f"start must be an Identification or None; got {type(start).__name__}")
+    found = {p.name: p for p in start.parameters}
+    missing = [n for n in rates if n not in found]
+    if missing:
+        raise ValueError(
+            f"start: identifies no {', '.join(missing)}; expected an identification of "
+            f"{', '.join(rates)}"
+        )
+    theta = [_coordinate(found[n]) for n in rates]
+    return np.array(theta + [float(np.log(start.gd_n0 / gd0))] * fit_level)
 
 
 def _coordinate(parameter) -> float:
