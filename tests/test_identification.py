@@ -14,6 +14,7 @@ from roadss.identify import (
     log_likelihood,
     scaled_vehicle,
 )
+from roadss.identify.identification import auto_likelihood
 from roadss.identify.likelihood import stationary_pieces
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road import paper_excitation
@@ -429,3 +430,17 @@ def test_a_start_at_the_maximum_gives_it_back_in_fewer_iterations(drives):
         )
     with pytest.raises(TypeError, match="start must be an Identification"):
         identify_vehicle(obs, V, prior, free="payload", start=car)
+
+
+def test_the_auto_likelihood(drives):
+    # identify_vehicle's "auto" choice, which the estimator asks too (it reads the speed first
+    # only for the Whittle likelihood, whose rear roads follow the front ones by the wheelbase)
+    _, drive = drives[0]
+    obs = observation_set(drive.sensors, "full")
+    n = obs.signals.shape[1]
+    assert auto_likelihood(obs, V, True) == "whittle"
+    assert auto_likelihood(obs, V, False) == "exact"
+    assert auto_likelihood(obs, V, True, reference=reference_of(drive, V)) == "exact"
+    # stop and go: 2-22 m/s every 8 s, no 10 s piece within 10 % of its mean
+    stop_and_go = 12.0 + 10.0 * np.sin(2 * np.pi * np.arange(n) / (8.0 * FS))
+    assert auto_likelihood(obs, stop_and_go, True) == "exact"

@@ -10,10 +10,12 @@ from scipy import signal
 
 from roadss.core.validation import DataWarning
 from roadss.filter.preview import PREVIEW_TRACKS
+from roadss.filter.road_smoother import RoadSmoother
 from roadss.filter.wheelbase_scale import MAX_LIFTED, SMALLEST, wheelbase_scale
-from roadss.io.sensors import SensorData
+from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import STANDSTILL
 from roadss.road.excitation import paper_excitation
+from roadss.road.iso8608 import class_gd_n0
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.linear import simulate
@@ -169,6 +171,23 @@ def test_the_whole_car_is_identified_at_the_speed_the_delay_reads(drives):
     dx = 20.0 / 500.0
     for k, name in enumerate(("road_fl", "road_fr")):
         assert abs(found.iri[name] / iri(truth[k], dx).iri - 1) < 0.02, name
+
+
+def test_the_speed_is_read_alike_without_the_preview(drives):
+    # the read of the speed before an identification skips the preview: the smoother's states,
+    # which the scale is read from, do not depend on it (the same scale to rounding)
+    drive = drives[1.02]
+    obs = observation_set(drive.sensors, "full")
+    smoother = RoadSmoother("full", correct_speed=True)
+    record = smoother.record(obs, drive.sensors.speed, 1e-4)  # the channel 2 % high
+    car, gd = vehicle_template("full"), class_gd_n0("C")
+    both = [
+        smoother.smooth(record, car, gd, True, summaries=False, preview_roads=p).speed_scale
+        for p in (True, False)
+    ]
+    assert both[0].applied and both[1].applied
+    assert both[1].scale == pytest.approx(both[0].scale, rel=1e-9)
+    assert both[1].sigma == pytest.approx(both[0].sigma, rel=1e-9)
 
 
 def test_the_paper_s_car_standing_in_only_measures(drives):

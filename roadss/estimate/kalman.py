@@ -19,6 +19,7 @@ from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
+from roadss.identify.identification import auto_likelihood
 from roadss.identify.parameters import frees_position, split_friction
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
@@ -422,10 +423,13 @@ class KalmanRoadEstimator(BaseEstimator):
                 smoother, observations, record, car, speed, floor
             )
         first_scale = None
-        if correct and free != "none" and not friction:
+        whittle = described and auto_likelihood(observations, speed, True) == "whittle"
+        if correct and free != "none" and not friction and whittle:
             # the Whittle likelihood ties the rear roads to the front ones by wheelbase / speed:
-            # the speed as the wheelbase delay reads it, before the identification
-            first_scale = smoother.smooth(record, car, gd, auto, summaries=False).speed_scale
+            # the speed as the wheelbase delay reads it, before the identification (the exact
+            # likelihood's wheel roads are independent: a stop-and-go drive's identification)
+            first = smoother.smooth(record, car, gd, auto, summaries=False, preview_roads=False)
+            first_scale = first.speed_scale
             if first_scale is not None and first_scale.applied:
                 speed = record.profile * first_scale.scale
                 record = smoother.record(observations, speed, floor)

@@ -266,7 +266,13 @@ class RoadSmoother:
         return Record(z, detrended, observations.names, fs, mean, profile, noise)
 
     def smooth(
-        self, record: Record, car, gd: float, auto: bool, summaries: bool = True
+        self,
+        record: Record,
+        car,
+        gd: float,
+        auto: bool,
+        summaries: bool = True,
+        preview_roads: bool = True,
     ) -> Smoothing:
         """The roads under ``car`` from ``record``.
 
@@ -285,6 +291,11 @@ class RoadSmoother:
             Also fit the road's class and compute the IRI correction (False: a round of
             identification, which needs the states alone; ``level`` and ``iri_correction`` are
             then None, a tenth of a nonlinear car's round).
+        preview_roads : bool
+            Run the wheelbase preview where it applies (False: the roads are the smoother's
+            own, and the speed's scale is read as with the preview, from the same states: a
+            read of the speed alone, before an identification, at the cost of the smoother's
+            passes).
 
         Returns
         -------
@@ -294,8 +305,11 @@ class RoadSmoother:
         z, zd, names, fs = record.z, record.detrended, record.names, record.fs
         speed, profile = record.speed, record.profile
         car = self.equivalent_car(car, zd, names, fs)
-        # the car is known: the preview's transfer on the worker, beside the road level
-        preview = self._preview(car, names, fs, profile, z.shape[1])
+        previews = self._previews(fs, z.shape[1])
+        preview = None
+        if previews and preview_roads:
+            # the car is known: the preview's transfer on the worker, beside the road level
+            preview = self._preview(car, names, fs, profile, z.shape[1])
         if auto and car.linear:
             gd, auto = self._spectral_level(car, names, zd, fs, profile, record.noise), False
         R = record.noise.result()
@@ -354,13 +368,13 @@ class RoadSmoother:
             states[: response.n_states] += added
         rows = aug.road_index
         scale = None
-        if preview is not None:
+        if previews:  # the states do not depend on the preview: the scale is read without it
             scale = self._speed_scale(car, states, rows, fs, profile)
             if scale is not None and scale.significant and self.correct_speed:
                 profile, speed = profile * scale.scale, speed * scale.scale
-                preview = self._preview(car, names, fs, profile, z.shape[1])
-                scale = dataclasses.replace(scale, applied=preview is not None)
+                scale = dataclasses.replace(scale, applied=True)
                 if preview is not None:  # the preview again, on the same data, at that speed
+                    preview = self._preview(car, names, fs, profile, z.shape[1])
                     ahead = preview[0](z_fit - trends, gd=gd, R=R)
         if preview is None:
             road = states[rows]
@@ -528,8 +542,19 @@ class RoadSmoother:
         comparable estimates)."""
         return self.class_band[0] * speed, 2 * self.class_band[1] * speed
 
+    def _previews(self, fs, n_time) -> bool:
+        """Whether the final roads come from the wheelbase preview: the fast smoother of a
+        model with a wheelbase, on a record of 10 s or more."""
+        return bool(
+            self.preview
+            and self.smoother
+            and self.backend == "fast"
+            and self.model in PREVIEW_TRACKS
+            and n_time / fs >= 10.0
+        )
+
     def _preview(self, car, names, fs, speed, n_time):
-        """The wheelbase-preview smoother, or None when the final roads do not come from it:
+        """The wheelbase-preview smoother (where :meth:`_previews`):
         a function of the detrended measurements, the road level and the noise covariance
         (``run(zd, gd, R)``) that returns the preview's roads at ``fs / factor``, the factor,
         and the highest frequency [Hz] of those roads. At constant speed the car's transfer is
@@ -539,15 +564,6 @@ class RoadSmoother:
         lowest whole fraction of ``fs`` that keeps three samples per period of ``f_max``
         (:mod:`roadss.core.resampling`); :func:`~roadss.filter.preview.blend_ends` meets it
         there."""
-        long_enough = n_time / fs >= 10.0
-        if not (
-            self.preview
-            and self.smoother
-            and self.backend == "fast"
-            and self.model in PREVIEW_TRACKS
-            and long_enough
-        ):
-            return None
         model = car.linear_model(self.model)
         wheelbase, mean = model.params.wheelbase, float(np.mean(speed))
         f_max = 2 * self._preview_band(mean)[1]

@@ -61,7 +61,7 @@ from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.characteristics import Bilinear, Linear
 from roadss.vehicle.files import vehicle_template
 
-__all__ = ["LEVEL_TOLERANCE", "STATIONARY_SHARE", "identify_vehicle"]
+__all__ = ["LEVEL_TOLERANCE", "STATIONARY_SHARE", "auto_likelihood", "identify_vehicle"]
 
 #: Share of a record at varying speed that the Whittle likelihood's stationary pieces must
 #: hold for ``likelihood="auto"`` to take it: on drives whose speed swings by +-20 % within a
@@ -196,8 +196,7 @@ def identify_vehicle(
     log_bounds = np.log([lo_f, hi_f])
     check_choice("likelihood", likelihood, ("auto", "exact", "whittle"))
     if likelihood == "auto":
-        whittle = described and reference is None and model in ("full", "pitch")
-        likelihood = "whittle" if whittle and _stationary(speed, observations) else "exact"
+        likelihood = auto_likelihood(observations, speed, described, reference)
     options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
     theta = np.zeros(len(rates) + fit_road_level)
     if start is not None:
@@ -258,6 +257,30 @@ def identify_vehicle(
     cov = cov[np.ix_(order, order)]
     parameters = found.parameters[:k] + added + found.parameters[k:]
     return dataclasses.replace(found, parameters=parameters, covariance=cov)
+
+
+def auto_likelihood(observations, speed, described: bool, reference=None) -> str:
+    """The likelihood that :func:`identify_vehicle`'s ``likelihood="auto"`` maximises.
+
+    Parameters
+    ----------
+    observations : Observations
+        The measured outputs.
+    speed : float or array_like, shape (n_time,)
+        Speed [m/s].
+    described : bool
+        Whether the car is described (``vehicle`` given): its wheelbase, not the paper's.
+    reference : ProfileData, optional
+        The road driven, if given.
+
+    Returns
+    -------
+    {"whittle", "exact"}
+        The Whittle likelihood for a described full or pitch car without a reference, half of
+        whose record or more is at a steady speed (:data:`STATIONARY_SHARE`); else the exact one.
+    """
+    whittle = described and reference is None and observations.model in ("full", "pitch")
+    return "whittle" if whittle and _stationary(speed, observations) else "exact"
 
 
 def _stationary(speed, observations) -> bool:
