@@ -8,7 +8,8 @@ vehicle file, its segments' IRI), stored, and held against the truth:
 - per segment, direction and period with at least ``MIN_PASSES`` passes: the median and 95th
   percentile of |MRI / true MRI - 1|, and the share of segments whose 95 % interval holds the
   true MRI, by number of passes, from the passes' scatter alone and with the error they share
-  (``roadss map build``'s ``--systematic``);
+  (``roadss map build``'s ``--systematic``), and the shared error that 95 % of the segments'
+  intervals need (``shared_error_q95``, whence the default ``--systematic``);
 - the segments whose true MRI rose by 20 % or more between the periods: the share found
   (``worse``), and the share of the others called worse;
 - each car's bias and flag; and, given a car's id, the same fleet surveyed again with that car's
@@ -55,6 +56,18 @@ def coverage(seg, systematic) -> dict:
         for lo, hi in ((2, 4), (5, 9), (10, 1000))
         if ((seg.mri_passes >= lo) & (seg.mri_passes <= hi)).any()
     }
+
+
+def shared_error(seg, share=0.95) -> float:
+    """The relative shared error that makes ``share`` of the segments with ``MIN_PASSES``
+    passes or more hold their true MRI: per segment, the shared error its interval from the
+    passes' scatter alone needs (0 where it holds the truth already), and their ``share``
+    quantile. Matched at the quantile and not the rms: the segments' errors have heavier tails
+    than a normal's, and an interval as wide as 1.96 times their rms holds more than 95 %."""
+    many = seg[seg["mri_passes"] >= MIN_PASSES]
+    half = (many["mri_high"] - many["mri_low"]) / 2
+    excess = np.maximum(0.0, (many["mri"] - many["mri_true"]) ** 2 - half**2)
+    return float(np.quantile(np.sqrt(excess) / (Z95 * many["mri"]), share))
 
 
 def survey_store(folder, name, fleet, manifest, table, workers):
@@ -167,6 +180,7 @@ def main(km=5.0, vehicles=5, drives=60, periods=2, workers=2, out="docs/network_
         "mean_error": float(many["error"].mean()),
         "coverage_by_passes": coverage(seg, 0.0),
         "coverage_with_shared_error": coverage(seg, SYSTEMATIC),
+        "shared_error_q95": shared_error(seg),
         "vehicles": got.vehicles.to_dict(orient="records"),
         "km_per_core_minute": float(drive_table["km"].sum() / (elapsed * workers / 60)),
         "elapsed_s": round(elapsed, 1),

@@ -12,10 +12,10 @@ from roadss.core.registry import PERIODS, SCHEDULERS
 __all__ = ["add_parser"]
 
 _FORMATS = ("geojson", "geoparquet", "csv")
-#: The relative error a segment's passes share: on a simulated fleet (docs/network_survey/),
-#: the per-segment MRI error at 5 passes or more less the passes' own scatter, in quadrature
-#: (0.80 % rms less 0.48 %: 0.64 %), which more passes do not average out.
-SYSTEMATIC = 0.006
+#: The relative error a segment's passes share, which more passes do not average out: on a
+#: simulated fleet (docs/network_survey/), the shared error that 95 % of the segments with 5
+#: passes or more need beside their passes' scatter to hold their true MRI (0.43 %).
+SYSTEMATIC = 0.0043
 
 
 def _drives_of(manifests):
