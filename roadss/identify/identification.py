@@ -391,8 +391,6 @@ def _identify(
     theta, ll, info, iterations, converged = maximise(loglik, np.clip(theta0, lo, hi), lo, hi)
     if relative_gains(names):  # the coordinates stand for the gains less their mean
         gain = np.array([n.startswith(GAIN) for n in names] + [False] * fit_level)
-        theta = theta.copy()
-        theta[gain] -= theta[gain].mean()
         # the likelihood is flat along the gains' sum: the covariance of the contrasts, that
         # direction projected out (its finite-difference information is not exactly zero)
         flat = gain / np.sqrt(gain.sum())
@@ -404,7 +402,8 @@ def _identify(
         except np.linalg.LinAlgError:
             cov = np.full((theta.size, theta.size), np.nan)
     se = np.sqrt(np.maximum(np.diag(cov), 0.0))
-    identified = scaled_vehicle(prior, parameter_values(names, theta))
+    values = parameter_values(names, theta)  # relative gains: their product 1
+    identified = scaled_vehicle(prior, values)
     params, placed = prior.params(), prior.sensors.get("body_acc", (0.0, 0.0))
     axis = {n: i for i, n in enumerate(POSITIONS)}
     priors = [
@@ -416,10 +415,10 @@ def _identify(
         for n in names
     ]
     parameters = tuple(
-        Parameter(n, p, p + float(t), float(s))
+        Parameter(n, p, p + values[n], float(s))
         if n in POSITIONS
-        else Parameter(n, p, p * float(np.exp(t)), p * float(np.exp(t)) * s)
-        for n, p, t, s in zip(names, priors, theta, se)
+        else Parameter(n, p, p * values[n], p * values[n] * s)
+        for n, p, s in zip(names, priors, se)
     )
     level = float(np.exp(theta[-1])) if fit_level else 1.0
     se_level = float(se[-1]) if fit_level else 0.0
