@@ -423,13 +423,13 @@ class KalmanRoadEstimator(BaseEstimator):
                 smoother, observations, record, car, speed, floor
             )
         first_scale = None
-        whittle = described and auto_likelihood(observations, speed, True) == "whittle"
-        if correct and free != "none" and not friction and whittle:
+        identified = correct and described and free != "none" and not friction
+        if identified and auto_likelihood(observations, speed, True) == "whittle":
             # the Whittle likelihood ties the rear roads to the front ones by wheelbase / speed:
             # the speed as the wheelbase delay reads it, before the identification (the exact
             # likelihood's wheel roads are independent: a stop-and-go drive's identification)
-            first = smoother.smooth(record, car, gd, auto, summaries=False, preview_roads=False)
-            first_scale = first.speed_scale
+            read = smoother.smooth(record, car, gd, auto, summaries=False, preview_roads=False)
+            first_scale = read.speed_scale
             if first_scale is not None and first_scale.applied:
                 speed = record.profile * first_scale.scale
                 record = smoother.record(observations, speed, floor)
