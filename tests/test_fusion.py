@@ -380,3 +380,107 @@ def test_the_fused_iri_is_corrected_for_the_passes_gain_and_noise():
     np.testing.assert_allclose(fused.corrected_iri(own), road, rtol=0.015)
     with pytest.raises(ValueError, match="no IRI correction"):
         fuse_passes([dataclasses.replace(p, iri_gain=None) for p in passes]).corrected_iri(own)
+
+
+def _noise_in(band, rms, n, rng):
+    """Both tracks' noise of rms ``rms`` [m] in the wavelength ``band`` [m]: white noise through
+    a zero-phase Butterworth band-pass, shape (2, n)."""
+    sos = signal.butter(3, [1 / band[1], 1 / band[0]], btype="bandpass", fs=1 / DX, output="sos")
+    e = signal.sosfiltfilt(sos, rng.standard_normal((2, n + 4000)), axis=-1)[:, 2000:-2000]
+    return rms * e / np.std(e)
+
+
+def _two_kinds(lane, rng, n_each, loud=0.5, quiet=0.05):
+    """Passes of two kinds, alternating: loud at 1-3 m and quiet at 12-50 m (a fast car), or
+    the other way round (a slow one), ``loud`` and ``quiet`` times the road's rms in the band;
+    the truth's grid pass and the passes' noises."""
+    truth = _pass(lane, 0.0, 0.0, 0.0, rng, "truth")
+    loud, quiet = loud * _signal_rms(lane), quiet * _signal_rms(lane)
+    passes, noises = [], []
+    for k in range(2 * n_each):
+        short, long_ = (loud, quiet) if k % 2 == 0 else (quiet, loud)
+        n = truth.tracks.shape[1]
+        noise = _noise_in((1.0, 3.0), short, n, rng) + _noise_in((12.0, 50.0), long_, n, rng)
+        noises.append(noise)
+        passes.append(dataclasses.replace(truth, tracks=truth.tracks + noise, drive=f"p{k}"))
+    return truth, passes, noises
+
+
+@pytest.mark.parametrize("seed", [12, 13])
+def test_band_weights_take_each_band_from_the_passes_quiet_in_it(seed):
+    lane = _lane(seed)
+    rng = np.random.default_rng(500 + seed)
+    truth, passes, noises = _two_kinds(lane, rng, 4, loud=0.4, quiet=0.1)
+    by_band = fuse_passes(passes, align=False)
+    by_pass = fuse_passes(passes, align=False, weight_bands=())
+
+    def rms(x, band):
+        return float(np.sqrt(np.mean(_noise_filter(x[:, 400:-400], band) ** 2)))  # 20 m in
+
+    for band in ((1.0, 3.0), (12.0, 50.0)):
+        # closed form of the rule: pass k's weight is 1 / d_k, d_k = s_k^2 + (S - s_k^2) /
+        # (N - 1)^2 its difference from the mean of the N - 1 others (S = sum s_j^2), and the
+        # fused noise variance sum w_k^2 s_k^2 / (sum w_k)^2
+        s2 = np.array([rms(n, band) ** 2 for n in noises])
+        d = s2 + (s2.sum() - s2) / (len(s2) - 1) ** 2
+        expected = np.sqrt(np.sum(s2 / d**2) / np.sum(1 / d) ** 2)
+        # within the scatter of the weights' estimates and of a 260 m record's rms (about 400
+        # independent values per track in the 1-3 m band, 15 in the 12-50 m one)
+        error = rms(_difference(by_band, truth), band)
+        assert 0.85 * expected < error < 1.2 * expected, (band, error / expected)
+        # one weight per pass: every pass alike in its whole noise, the mean of all, twice
+        # the rms (closed form: sqrt(mean s^2 / N) / expected = 2.05 here)
+        alike = np.sqrt(np.mean(s2) / len(s2))
+        assert rms(_difference(by_pass, truth), band) > 0.85 * alike > 1.5 * expected
+    weights = np.stack(by_band.alignment["band_weights"])
+    assert weights.shape == (8, 6)
+    np.testing.assert_allclose(weights.sum(axis=0), 1.0, rtol=1e-12)
+    # the 1-2 m band: the slow kind (odd passes) carries most of it (closed form: 1 / d_k,
+    # 0.88), the fast kind the waves above 16 m
+    assert weights[1::2, 1].sum() > 0.8 and weights[0::2, 5].sum() > 0.8
+    np.testing.assert_allclose(by_band.alignment["weight"].sum(), 1.0, rtol=1e-12)
+
+
+def _noise_filter(x, band):
+    """``x`` through the band-pass of :func:`_noise_in`'s band, zero phase."""
+    sos = signal.butter(3, [1 / band[1], 1 / band[0]], btype="bandpass", fs=1 / DX, output="sos")
+    return signal.sosfiltfilt(sos, x, axis=-1)
+
+
+def test_the_fused_iri_noise_follows_the_band_weights():
+    """Passes loud in different bands, each giving its noise's IRI^2: the fused profile's noise
+    IRI^2 (sum_k c_k IRI_noise,k^2, c_k from its band weights) against the IRI^2 of the fused
+    profile's actual noise, within the scatter of a 300 m sample's IRI^2 (20 %), and the
+    corrected IRI the road's within 1.5 %."""
+    lane = _lane(14)
+    rng = np.random.default_rng(14)
+    truth, passes, noises = _two_kinds(lane, rng, 4)
+    gain = 0.97**2
+    passes = [
+        dataclasses.replace(
+            p,
+            tracks=np.sqrt(gain) * truth.tracks + n,
+            iri_noise=np.array([iri(row, DX).iri ** 2 for row in n]),
+            iri_gain=np.full(2, gain),
+        )
+        for p, n in zip(passes, noises)
+    ]
+    fused = fuse_passes(passes, align=False)
+    actual = np.array(
+        [iri(row, DX).iri ** 2 for row in fused.tracks - np.sqrt(gain) * truth.tracks]
+    )
+    np.testing.assert_allclose(fused.iri_noise, actual, rtol=0.2)
+    np.testing.assert_allclose(fused.iri_gain, gain, rtol=1e-12)
+    own = np.array([iri(row, DX).iri for row in fused.tracks])
+    road = np.array([iri(row, DX).iri for row in truth.tracks])
+    np.testing.assert_allclose(fused.corrected_iri(own), road, rtol=0.015)
+
+
+def test_weight_bands_must_increase():
+    lane = _lane(15)
+    rng = np.random.default_rng(15)
+    p = _pass(lane, 0.0, 0.0, 0.001, rng, "p")
+    with pytest.raises(ValueError, match="weight_bands: expected positive, increasing"):
+        fuse_passes([p, p, p], weight_bands=(4.0, 2.0))
+    with pytest.raises(TypeError, match="weight_bands: expected a sequence"):
+        fuse_passes([p, p, p], weight_bands=4.0)

@@ -37,25 +37,36 @@ chainage the passes' errors are set to mean 0, so the fused profile sits where t
 puts it on average. A pass whose correlation with the others, once placed, stays below
 ``min_correlation`` is not aligned and not used.
 
-**Averaging** (:func:`fuse_passes`). The aligned passes are averaged point by point with a
-weight per pass: the inverse of its own variance where each pass gives one (``sigma``), else the
-inverse of its band-limited mean square difference from the mean of the others (a pass's noise,
-as the others see it). With three passes or more, a pass whose band rms difference from the
-point-wise median of the passes exceeds ``outlier`` times the passes' median difference is left
-out (one bad pass: a wrong car, a wrong road). Before averaging, each pass's waves longer
-than the band (its difference from the consensus, smoothed over twice the band's longest
-wavelength) are set to the consensus' (the estimates are zero mean over their own drives, and
-each drifts at the long waves its car barely feels), so that a pass ending within the lane
-leaves no step (docs/network has the figures). The fused profile keeps, at each point, the
-number of passes and their weighted scatter: its ends, where a few passes remain and the cars
-slow for a junction, drift at 20-50 m more than the part all passes cover.
+**Averaging** (:func:`fuse_passes`). The aligned passes are cut into wavelength bands
+(``weight_bands``: octaves from 1 to 16 m, and the waves shorter and longer; zero-phase
+Butterworth low-passes whose differences sum to the pass exactly) and each band is averaged
+point by point with a weight per pass: the inverse of its own variance where each pass gives one
+(``sigma``, every band alike), else the inverse of the band's mean square difference from the
+mean of the others (a pass's noise, as the others see it). Why per band: a pass's noise depends
+on the wavelength through its speed and car (a slow car resolves the short waves that a fast one
+smooths, and feels the long waves less), so one weight per pass gives a pass that is good in one
+band and poor in another one compromise for both (measured in :doc:`/network`). With three
+passes or more, a pass whose band rms difference from the point-wise median of the passes
+exceeds ``outlier`` times the passes' median difference is left out (one bad pass: a wrong car,
+a wrong road). Before averaging, each pass's waves longer than the band (its difference from
+the consensus, smoothed over twice the band's longest wavelength) are set to the consensus'
+(the estimates are zero mean over their own drives, and each drifts at the long waves its car
+barely feels), so that a pass ending within the lane leaves no step (docs/network has the
+figures). The fused profile keeps, at each point, the number of passes and their weighted
+scatter: its ends, where a few passes remain and the cars slow for a junction, drift at
+20-50 m more than the part all passes cover.
 
 **Its IRI** (:meth:`FusedProfile.corrected_iri`). Each pass's estimate is its smoother's gain
 times the road plus its own noise (:mod:`roadss.filter.iri_correction`: IRI_est^2 =
-g IRI^2 + IRI_noise^2). Averaged with weights w_k summing to 1, the passes' noises are
-independent and add as sum w_k^2 IRI_noise,k^2, while the gains, which every pass shares, stay:
-sqrt(g) = sum w_k sqrt(g_k). A single pass's noise and gain roughly cancel on its IRI; the
-fused profile's IRI, the noise averaged away, reads low by the gain unless it is corrected.
+g IRI^2 + IRI_noise^2). Averaged with weights w_kb (pass k, band b) summing to 1 over the passes,
+the passes' noises are independent and add as sum_k c_k IRI_noise,k^2 with
+c_k = sum_b w_kb^2 f_kb, f_kb the share of pass k's noise that the golden car feels in band b
+(its difference from the others through the golden car's response, band by band); the gains,
+which every pass shares, stay: sqrt(g) = sum_k w_k sqrt(g_k), with w_k = sum_b w_kb h_b the
+pass's weight on the fused road's IRI (h_b the fused road's share alike). With one weight per
+pass these are sum w_k^2 IRI_noise,k^2 and sum w_k sqrt(g_k). A single pass's noise and gain
+roughly cancel on its IRI; the fused profile's IRI, the noise averaged away, reads low by the
+gain unless it is corrected.
 """
 
 from __future__ import annotations
@@ -73,7 +84,7 @@ from scipy import fft, signal
 from roadss.core.files import write_text
 from roadss.core.validation import check_positive
 from roadss.road.files import write_erd
-from roadss.road.roughness import iri
+from roadss.road.roughness import golden_car_response, iri
 
 __all__ = [
     "ALIGNMENT_COLUMNS",
@@ -183,12 +194,14 @@ class FusedProfile:
     scatter : ndarray [m], shape (2, n)
         Weighted standard deviation of those passes about the fused track (NaN below 2).
     alignment : pandas.DataFrame
-        One row per pass (:data:`ALIGNMENT_COLUMNS`), with its ``weight`` (relative, summing
-        to 1 over the passes used), ``used`` and ``reason`` (why a pass is left out:
-        ``unaligned``, ``outlier``; "" when used).
+        One row per pass (:data:`ALIGNMENT_COLUMNS`), with its ``band_weights`` (one per
+        band of ``fuse_passes``' ``weight_bands``, the shortest first, each band's summing to
+        1 over the passes used), its ``weight`` on the fused profile's IRI (the band weights,
+        each band as much as the fused road's IRI lies in it; summing to 1), ``used`` and
+        ``reason`` (why a pass is left out: ``unaligned``, ``outlier``; "" when used).
     iri_noise : ndarray or None
         Per track, shape (2,), the IRI^2 [(m/km)^2] that the passes' noise adds to the fused
-        track, sum w_k^2 IRI_noise,k^2 (module docstring); None unless every pass used gives
+        track, sum_k c_k IRI_noise,k^2 (module docstring); None unless every pass used gives
         its own.
     iri_gain : ndarray or None
         Per track, shape (2,), the squared IRI's gain of the road through the passes'
@@ -811,6 +824,105 @@ def _placed(passes, table, used, start, size, longest) -> dict:
     return placed
 
 
+def _check_edges(weight_bands) -> tuple:
+    """The band edges [m]: positive and increasing (none: one weight per pass)."""
+    try:
+        edges = tuple(float(e) for e in weight_bands)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"weight_bands: expected a sequence of wavelengths [m], got {weight_bands!r}"
+        ) from None
+    if any(not np.isfinite(e) or e <= 0 for e in edges) or np.any(np.diff(edges) <= 0):
+        raise ValueError(
+            f"weight_bands: expected positive, increasing wavelengths [m], got {weight_bands!r}"
+        )
+    return edges
+
+
+def _low(x, dx, wavelength):
+    """``x`` low-passed to the waves longer than ``wavelength`` [m] along its last axis (a
+    2nd-order Butterworth, zero phase), extended at each end by its mirror image over twice the
+    wavelength: an odd reflection would pin the low-passed ends to the end values, and a noise
+    of short waves would show at the long ones there."""
+    sos = signal.butter(2, 1.0 / wavelength, btype="lowpass", fs=1.0 / dx, output="sos")
+    pad = min(x.shape[-1] - 1, int(round(2.0 * wavelength / dx)))
+    return signal.sosfiltfilt(sos, x, axis=-1, padtype="even", padlen=pad)
+
+
+def _split(x, dx, edges) -> np.ndarray:
+    """``x`` cut at the wavelengths ``edges`` [m] (increasing) into ``len(edges) + 1`` bands,
+    the shortest first, that sum to ``x`` exactly: shape ``(len(edges) + 1,) + x.shape``."""
+    lows = [x] + [_low(x, dx, e) for e in edges]
+    return np.stack([lows[i] - lows[i + 1] for i in range(len(edges))] + [lows[-1]])
+
+
+def _golden_power(x, dx, edges) -> np.ndarray:
+    """The mean square of the golden car's response to ``x`` (2, n) [m] in each band of
+    ``edges``, over both tracks: shape (n_bands,) [(m/s)^2]."""
+    size = fft.next_fast_len(2 * x.shape[-1])
+    response = golden_car_response(fft.rfftfreq(size, dx))
+    y = fft.irfft(fft.rfft(x, size, axis=-1) * response, size, axis=-1)[:, : x.shape[-1]]
+    return np.mean(_split(y, dx, edges) ** 2, axis=(1, 2))
+
+
+def _shares(power) -> np.ndarray:
+    """``power`` (n_bands,) as shares summing to 1 (even where it is all 0)."""
+    return power / power.sum() if power.sum() > 0 else np.full(power.size, 1.0 / power.size)
+
+
+def _own(d) -> dict:
+    """Each pass's own part of a mean square of its difference from the others, per band: what
+    its own noise adds to the fused profile's IRI.
+
+    A pass's difference from the mean of the N - 1 others holds its own noise variance s_k^2
+    and theirs, d_k = s_k^2 + (S - s_k^2) / (N - 1)^2 with S = sum s_j^2; summed over the
+    passes, sum d_k = S N / (N - 1), so s_k^2 = (d_k (N - 1)^2 - S) / ((N - 1)^2 - 1) (the
+    others taken as N - 1 wherever the pass is). Where a pass is far quieter than the others,
+    the sampling scatter can make that negative: it is then a tenth of d_k.
+    """
+    others = len(d) - 1
+    total = sum(d.values()) * others / len(d)
+    return {k: np.maximum((d[k] * others**2 - total) / (others**2 - 1), 0.1 * d[k]) for k in d}
+
+
+def _pass_noise(placed) -> dict:
+    """Each placed pass's difference from the mean of the others over its span, the others'
+    gaps set to 0: ``{k: (2, span)}`` (three passes or more: the pass's noise as they see it)."""
+    total = sum(np.nan_to_num(y) for y in placed.values())
+    count = sum(np.isfinite(y).astype(float) for y in placed.values())
+    noise = {}
+    for k, y in placed.items():
+        others = count - np.isfinite(y)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rest = (total - np.nan_to_num(y)) / others
+        diff = (y - rest)[:, _span(y)]
+        noise[k] = np.where(np.all(np.isfinite(diff), axis=0), diff, 0.0)
+    return noise
+
+
+def _band_weights(passes, placed, dx, edges) -> tuple:
+    """Each pass's weight per band and its noise's share of the IRI per band, ``{k:
+    (n_bands,)}`` each (even shares where a pass's weights are one number: then they do not
+    matter)."""
+    n_bands = len(edges) + 1
+    even = {k: np.full(n_bands, 1.0 / n_bands) for k in placed}
+    if all(passes[k].sigma is not None for k in placed):
+        sigma = {k: check_positive("sigma", passes[k].sigma) for k in placed}
+        return {k: np.full(n_bands, sigma[k] ** -2.0) for k in placed}, even
+    if len(placed) < 3:
+        return {k: np.ones(n_bands) for k in placed}, even
+    noise = _pass_noise(placed)
+    # the weights: the inverse of the difference's mean square, the others' noise in it as
+    # well; that shrinks the contrast between passes, which on the fusion study beat the inverse
+    # of each pass's own part (:func:`_own`) whose estimate scatters (docs/network)
+    weights = {
+        k: 1.0 / np.maximum(np.mean(_split(x, dx, edges) ** 2, axis=(1, 2)), 1e-30)
+        for k, x in noise.items()
+    }
+    felt = _own({k: _golden_power(x, dx, edges) for k, x in noise.items()})
+    return weights, {k: _shares(v) for k, v in felt.items()}
+
+
 def fuse_passes(
     passes,
     align: bool = True,
@@ -820,6 +932,7 @@ def fuse_passes(
     spacing: float | None = 10.0,
     outlier: float = 3.0,
     min_correlation: float = 0.3,
+    weight_bands=(1.0, 2.0, 4.0, 8.0, 16.0),
 ) -> FusedProfile:
     """The fused left and right tracks of a lane's passes: aligned, levelled, averaged.
 
@@ -836,7 +949,7 @@ def fuse_passes(
         Largest chainage error searched [m], each way.
     band_m : (float, float)
         Wavelength band [m] of the alignment's feature and of the passes' differences that
-        set the weights and find an outlier.
+        find an outlier.
     window : float
         Length [m] of the windows whose lags give a pass's shift curve.
     spacing : float or None
@@ -847,6 +960,11 @@ def fuse_passes(
         multiple of the passes' median difference is left out (three passes or more).
     min_correlation : float
         Least correlation of an aligned pass with the others.
+    weight_bands : sequence of float
+        Wavelengths [m], increasing, at which the passes are cut into bands (the shortest
+        below the first, the longest above the last), each band averaged with weights of its
+        own per pass: the inverse of the pass's noise in the band. Empty: one weight per pass,
+        from its whole difference from the others.
 
     Returns
     -------
@@ -857,6 +975,7 @@ def fuse_passes(
     """
     passes = _check_passes(passes)
     outlier = check_positive("outlier", outlier)
+    edges = _check_edges(weight_bands)
     if align:
         table = align_passes(
             passes, max_shift, band_m, window, spacing, min_correlation=min_correlation
@@ -897,50 +1016,50 @@ def fuse_passes(
                     passes, table["knots"], shifts, table["correlation"], table["aligned"]
                 ).assign(reason=table["reason"])
             placed = _placed(passes, table, used, start, size, band_m[1])
-    weight = {k: 1.0 for k in placed}
-    if all(passes[k].sigma is not None for k in placed):
-        weight = {k: 1.0 / check_positive("sigma", passes[k].sigma) ** 2 for k in placed}
-    elif len(placed) >= 3:  # each pass's noise, as the mean of the others sees it
-        total = sum(np.nan_to_num(y) for y in placed.values())
-        count = sum(np.isfinite(y).astype(float) for y in placed.values())
-        for k, y in placed.items():
-            others = count - np.isfinite(y)
-            with np.errstate(invalid="ignore", divide="ignore"):
-                rest = (total - np.nan_to_num(y)) / others
-            s = _span(y)
-            diff = (y - rest)[:, s]
-            ok = np.all(np.isfinite(diff), axis=0)
-            diff = np.where(ok, diff, 0.0)
-            weight[k] = 1.0 / max(np.mean(_band(diff, dx, band_m) ** 2), 1e-30)
-    table["used"] = False
-    table["weight"] = 0.0
-    norm = sum(weight[k] for k in placed)
-    for k in placed:
-        table.loc[k, "used"] = True
-        table.loc[k, "weight"] = weight[k] / norm
-    sum_w = np.zeros((2, size))
-    sum_wy = np.zeros((2, size))
+    bands, noise_shares = _band_weights(passes, placed, dx, edges)
+    total = sum(bands.values())
+    share = {k: bands[k] / total for k in placed}  # each band's weights sum to 1 over passes
+    sum_w = np.zeros((len(edges) + 1, 2, size))
+    sum_wy = np.zeros((len(edges) + 1, 2, size))
     count = np.zeros(size, dtype=np.int64)
     for k, y in placed.items():
         finite = np.isfinite(y)
-        sum_w += weight[k] * finite
-        sum_wy += weight[k] * np.nan_to_num(y)
+        parts = np.zeros((len(edges) + 1, 2, size))
+        parts[:, :, _span(y)] = _split(y[:, _span(y)], dx, edges)
+        sum_w += bands[k][:, None, None] * finite
+        sum_wy += bands[k][:, None, None] * parts
         count += finite[0]
     with np.errstate(invalid="ignore", divide="ignore"):
-        fused = sum_wy / sum_w
-        second = sum(weight[k] * np.nan_to_num(y - fused) ** 2 for k, y in placed.items())
-        scatter = np.sqrt(second / sum_w * count / (count - 1))
-    scatter[:, count < 2] = np.nan
+        fused = np.sum(sum_wy / sum_w, axis=0)
     covered = np.flatnonzero(count > 0)
     if covered.size == 0:
         covered = np.array([0])
     s = slice(covered[0], covered[-1] + 1)
-    table = table[list(ALIGNMENT_COLUMNS) + ["weight", "used", "reason"]]
+    # each pass's weight on the fused profile's IRI: its band weights, each band as much as the
+    # fused road's IRI lies in it
+    road_shares = _shares(
+        _golden_power(np.where(np.isfinite(fused[:, s]), fused[:, s], 0.0), dx, edges)
+    )
+    weight = {k: float(share[k] @ road_shares) for k in placed}
+    table["used"] = False
+    table["weight"] = 0.0
+    table["band_weights"] = [np.zeros(len(edges) + 1) for _ in range(len(table))]
+    for k in placed:
+        table.loc[k, "used"] = True
+        table.loc[k, "weight"] = weight[k]
+        table.at[k, "band_weights"] = share[k]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        total_w = sum(weight[k] * np.isfinite(y) for k, y in placed.items())
+        second = sum(weight[k] * np.nan_to_num(y - fused) ** 2 for k, y in placed.items())
+        scatter = np.sqrt(second / total_w * count / (count - 1))
+    scatter[:, count < 2] = np.nan
+    table = table[list(ALIGNMENT_COLUMNS) + ["weight", "band_weights", "used", "reason"]]
     iri_noise = iri_gain = None
     if all(passes[k].iri_noise is not None and passes[k].iri_gain is not None for k in placed):
-        w = {k: weight[k] / norm for k in placed}
-        iri_noise = sum(w[k] ** 2 * np.asarray(passes[k].iri_noise) for k in placed)
-        iri_gain = sum(w[k] * np.sqrt(passes[k].iri_gain) for k in placed) ** 2
+        # the noise of band b comes through pass k's weight there, squared
+        kept = {k: float(share[k] ** 2 @ noise_shares[k]) for k in placed}
+        iri_noise = sum(kept[k] * np.asarray(passes[k].iri_noise) for k in placed)
+        iri_gain = sum(weight[k] * np.sqrt(passes[k].iri_gain) for k in placed) ** 2
     return FusedProfile(
         road_id=passes[0].road_id,
         direction=passes[0].direction,
