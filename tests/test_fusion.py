@@ -228,6 +228,19 @@ def test_the_erd_written_reads_back(tmp_path):
     row = summary["passes"][0]
     assert {"drive", "shift", "knots", "shifts", "weight", "used", "reason"} <= set(row)
     assert len(row["knots"]) == len(row["shifts"]) >= 2
+    assert summary["weight_bands"] == [1.0, 2.0, 4.0, 8.0, 16.0]
+    assert len(row["band_weights"]) == 6
+    # a lane against the digitisation: its IRI driven from its last sample to its first
+    driven = [iri(track[::-1], DX).iri for track in fused.tracks]
+    np.testing.assert_allclose(
+        [summary["iri"]["profile_m_per_km"][n] for n in ("left", "right")], driven, rtol=1e-12
+    )
+    # one weight per pass: one band, written as one
+    _, info = write_fused(fuse_lanes(passes, weight_bands=())[0], tmp_path / "one")
+    summary = json.loads(info.read_text())
+    assert summary["weight_bands"] == []
+    assert [len(r["band_weights"]) for r in summary["passes"]] == [1, 1, 1]
+    np.testing.assert_allclose(sum(r["band_weights"][0] for r in summary["passes"]), 1.0)
 
 
 def test_pass_profiles_cut_a_drive_into_lanes_on_the_chainage_grid():
@@ -480,7 +493,9 @@ def test_weight_bands_must_increase():
     lane = _lane(15)
     rng = np.random.default_rng(15)
     p = _pass(lane, 0.0, 0.0, 0.001, rng, "p")
-    with pytest.raises(ValueError, match="weight_bands: expected positive, increasing"):
-        fuse_passes([p, p, p], weight_bands=(4.0, 2.0))
-    with pytest.raises(TypeError, match="weight_bands: expected a sequence"):
-        fuse_passes([p, p, p], weight_bands=4.0)
+    for bad in ((4.0, 2.0), (0.01, 1.0), (-1.0,)):
+        with pytest.raises(ValueError, match=r"weight_bands: expected increasing .* \(0.1 m\)"):
+            fuse_passes([p, p, p], weight_bands=bad)
+    for bad in (4.0, "12", None):
+        with pytest.raises(TypeError, match="weight_bands: expected a sequence"):
+            fuse_passes([p, p, p], weight_bands=bad)

@@ -6,7 +6,7 @@ may leave the road), the accelerometer 0.4 m ahead and 0.2 m left of the centre 
 speed channel reading 1.5 % high, the deflection channels 4 ms late and their gains off by
 +3, -2, +1 and -3 %. Simulated by :func:`roadss.simulation.drives.simulate_drive` and
 estimated by :func:`roadss.workflows.pipeline.estimate_road` from the sensors and their speed
-channel, eight ways:
+channel, nine ways:
 
 - ``defaults``: nothing told, the default identification (payload);
 - ``identify all``: nothing told, ``identify="all"`` (springs, dampers, tyres, payload);
@@ -20,6 +20,9 @@ channel, eight ways:
 - ``nominal file; payload, friction, position and gains found``: the same and the four
   deflections' gains, relative to each other (their product 1:
   :func:`roadss.identify.parameters.relative_gains`);
+- ``footprints told; payload, friction, position and gains found``: the same, given the
+  nominal file with the footprint's contact length (the one effect a drive cannot show: the
+  road's own short waves are not known);
 - ``told``: the vehicle file with the friction, the footprint and the accelerometer's position
   (what a user knows); the delays and the speed's scale are then read and corrected by the
   estimate itself;
@@ -68,6 +71,10 @@ def real_car():
 
 
 TOLD = real_car().with_sensors({"body_acc": POSITION})
+FOOTPRINTS = dataclasses.replace(
+    vehicle_template("full"),
+    values={**vehicle_template("full").values, "tyre_contact_front": 0.2, "tyre_contact_rear": 0.2},
+)
 GAINS = ",".join(f"gain_{n}" for n in DEFLECTIONS)
 FOUND = "payload,friction_front,friction_rear,body_acc_x,body_acc_y"
 
@@ -81,6 +88,11 @@ WAYS = (
     (
         "nominal file; payload, friction, position and gains found",
         vehicle_template("full"),
+        FOUND + "," + GAINS,
+    ),
+    (
+        "footprints told; payload, friction, position and gains found",
+        FOOTPRINTS,
         FOUND + "," + GAINS,
     ),
     ("told", TOLD, None),

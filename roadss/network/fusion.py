@@ -206,6 +206,9 @@ class FusedProfile:
     iri_gain : ndarray or None
         Per track, shape (2,), the squared IRI's gain of the road through the passes'
         smoothers, (sum w_k sqrt(g_k))^2; likewise.
+    weight_bands : tuple of float
+        The wavelengths [m] at which the passes were cut into bands (``band_weights`` has one
+        more entry: the waves shorter than the first, between each two, longer than the last).
     """
 
     road_id: str
@@ -219,6 +222,7 @@ class FusedProfile:
     alignment: pd.DataFrame = field(repr=False)
     iri_noise: np.ndarray | None = None
     iri_gain: np.ndarray | None = None
+    weight_bands: tuple = ()
 
     @property
     def chainage(self) -> np.ndarray:
@@ -824,17 +828,21 @@ def _placed(passes, table, used, start, size, longest) -> dict:
     return placed
 
 
-def _check_edges(weight_bands) -> tuple:
-    """The band edges [m]: positive and increasing (none: one weight per pass)."""
+def _check_edges(weight_bands, dx) -> tuple:
+    """The band edges [m]: increasing, longer than the grid's shortest wave (2 ``dx``); none:
+    one weight per pass."""
     try:
+        if isinstance(weight_bands, (str, bytes)):
+            raise TypeError
         edges = tuple(float(e) for e in weight_bands)
     except (TypeError, ValueError):
         raise TypeError(
             f"weight_bands: expected a sequence of wavelengths [m], got {weight_bands!r}"
         ) from None
-    if any(not np.isfinite(e) or e <= 0 for e in edges) or np.any(np.diff(edges) <= 0):
+    if any(not e > 2 * dx for e in edges) or np.any(np.diff(edges) <= 0):
         raise ValueError(
-            f"weight_bands: expected positive, increasing wavelengths [m], got {weight_bands!r}"
+            f"weight_bands: expected increasing wavelengths [m] longer than twice the grid "
+            f"spacing ({2 * dx:g} m), got {weight_bands!r}"
         )
     return edges
 
@@ -964,7 +972,9 @@ def fuse_passes(
         Wavelengths [m], increasing, at which the passes are cut into bands (the shortest
         below the first, the longest above the last), each band averaged with weights of its
         own per pass: the inverse of the pass's noise in the band. Empty: one weight per pass,
-        from its whole difference from the others.
+        from its whole difference from the others. Each longer than twice the grid spacing.
+        With fewer than three passes there is no "others" to see a pass's noise: the passes
+        weigh alike (unless each gives its ``sigma``).
 
     Returns
     -------
@@ -975,7 +985,7 @@ def fuse_passes(
     """
     passes = _check_passes(passes)
     outlier = check_positive("outlier", outlier)
-    edges = _check_edges(weight_bands)
+    edges = _check_edges(weight_bands, passes[0].dx)
     if align:
         table = align_passes(
             passes, max_shift, band_m, window, spacing, min_correlation=min_correlation
@@ -1041,13 +1051,11 @@ def fuse_passes(
         _golden_power(np.where(np.isfinite(fused[:, s]), fused[:, s], 0.0), dx, edges)
     )
     weight = {k: float(share[k] @ road_shares) for k in placed}
-    table["used"] = False
-    table["weight"] = 0.0
-    table["band_weights"] = [np.zeros(len(edges) + 1) for _ in range(len(table))]
-    for k in placed:
-        table.loc[k, "used"] = True
-        table.loc[k, "weight"] = weight[k]
-        table.at[k, "band_weights"] = share[k]
+    table["used"] = [k in placed for k in range(len(table))]
+    table["weight"] = [weight.get(k, 0.0) for k in range(len(table))]
+    table["band_weights"] = pd.Series(
+        [share.get(k, np.zeros(len(edges) + 1)) for k in range(len(table))], dtype=object
+    )
     with np.errstate(invalid="ignore", divide="ignore"):
         total_w = sum(weight[k] * np.isfinite(y) for k, y in placed.items())
         second = sum(weight[k] * np.nan_to_num(y - fused) ** 2 for k, y in placed.items())
@@ -1072,6 +1080,7 @@ def fuse_passes(
         alignment=table,
         iri_noise=iri_noise,
         iri_gain=iri_gain,
+        weight_bands=edges,
     )
 
 
@@ -1120,10 +1129,13 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
     order from the first fused point (its chainage in a ``HISTORY`` line; a lane against the
     digitisation is driven from the last sample to the first, left and right as seen driving
     it, as the fleet simulator's true profiles are); a stretch no pass covers is bridged by a
-    straight line and listed in the JSON, with the lane's IRI per track [m/km] as the profile
-    reads (``iri.profile_m_per_km``) and, where the passes carried their estimates' terms,
-    corrected for their noise and gain (``corrected_m_per_km``; ``noise_iri2`` [(m/km)^2] and
-    ``gain`` to correct an interval's IRI the same way: :meth:`FusedProfile.corrected_iri`).
+    straight line and listed in the JSON, with the lane's IRI per track [m/km] (the golden car
+    run in the lane's direction of travel) as the profile reads (``iri.profile_m_per_km``) and,
+    where the passes carried their estimates' terms, corrected for their noise and gain
+    (``corrected_m_per_km``; ``noise_iri2`` [(m/km)^2] and ``gain`` to correct an interval's IRI
+    the same way: :meth:`FusedProfile.corrected_iri`), and each pass's row of the alignment
+    table (its ``band_weights`` in the bands that ``weight_bands`` [m] bound, the shortest
+    first).
     Files ``<folder>/<period>/<road>_<fwd|rev>.erd`` and ``.json`` (no period folder when the
     period is "").
 
@@ -1151,9 +1163,11 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
         for name, row in zip(("left", "right"), fused.tracks)
     }
     way = "along" if fused.direction > 0 else "against"
-    # the lane's IRI over the ERD's tracks, as the profile reads and corrected for the
-    # passes' noise and gain (FusedProfile.corrected_iri) where they carried theirs
-    own = np.array([iri(tracks[name], fused.dx).iri for name in ("left", "right")])
+    # the lane's IRI over the ERD's tracks driven in the lane's direction, as the profile reads
+    # and corrected for the passes' noise and gain (FusedProfile.corrected_iri) where they
+    # carried theirs
+    travel = slice(None, None, 1 if fused.direction > 0 else -1)
+    own = np.array([iri(tracks[name][travel], fused.dx).iri for name in ("left", "right")])
     lane_iri = {"profile_m_per_km": dict(zip(("left", "right"), own.tolist()))}
     if fused.iri_gain is not None:
         lane_iri["corrected_m_per_km"] = dict(
@@ -1180,6 +1194,7 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
         "n_points": int(x.size),
         "order": "chainage",
         "tracks": ["left", "right"],
+        "weight_bands": list(fused.weight_bands),
         "passes_used": int(fused.alignment["used"].sum()),
         "n_passes": {
             "min": int(fused.n_passes.min()),
