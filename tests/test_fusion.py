@@ -323,6 +323,17 @@ def test_map_fuse_writes_an_erd_per_lane(tmp_path):
             expected = np.sqrt(max(own**2 - noise, 0.0) / lane["gain"][track])
             assert lane["corrected_m_per_km"][track] == pytest.approx(expected, rel=1e-12)
             assert 0.5 < lane["gain"][track] <= 1.0 and noise > 0
+        assert summary["weight_bands"] == [1.0, 2.0, 4.0, 8.0, 16.0]
+    network = ("--network", str(fleet / "network.gpkg"))
+    manifest = str(fleet / "manifest.csv")
+    res = _run("map", "fuse", manifest, *network, "--weight-bands", "none", "--out", str(out / "1"))
+    assert res.returncode == 0, res.stderr
+    for info in (out / "1").glob("2026-01/*.json"):
+        summary = json.loads(info.read_text())
+        assert summary["weight_bands"] == [] and len(summary["passes"][0]["band_weights"]) == 1
+    for bad in ("4,2", "two"):
+        res = _run("map", "fuse", manifest, *network, "--weight-bands", bad, "--out", str(out))
+        assert res.returncode == 2 and "weight" in res.stderr and "Traceback" not in res.stderr
     res = _run(
         "map",
         "fuse",

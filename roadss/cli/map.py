@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 import json
+import math
 import os
 from pathlib import Path
 
 from roadss.cli.options import Parser, positive_float, positive_int, warn_data
-from roadss.core.registry import PERIODS, SCHEDULERS
+from roadss.core.registry import PERIODS, SCHEDULERS, WEIGHT_BANDS
 
 __all__ = ["add_parser"]
 
@@ -125,6 +127,22 @@ def _info(args) -> int:
     return 0
 
 
+def _wavelengths(text):
+    """``--weight-bands``: comma-separated wavelengths [m], or ``none`` (one weight per pass)."""
+    if text.strip().lower() == "none":
+        return ()
+    try:
+        edges = tuple(float(item) for item in text.split(","))
+    except ValueError:
+        edges = ()
+    if not edges or not all(0 < a < b for a, b in zip(edges, edges[1:] + (math.inf,))):
+        raise argparse.ArgumentTypeError(
+            f"expected increasing positive wavelengths in metres, comma-separated, or 'none', "
+            f"got {text!r}"
+        )
+    return edges
+
+
 def _fuse(args) -> int:
     """Fuse each lane's passes of a manifest's drives into one profile per road and direction."""
     from roadss.network.fusion import fuse_lanes, write_fused  # heavy: loads NumPy/SciPy
@@ -146,7 +164,12 @@ def _fuse(args) -> int:
     )
     for _, drive in drives[drives["refused"].notna()].iterrows():
         warn_data(f"{drive['file']}: no pass: {drive['refused']}")
-    fused = fuse_lanes(profiles, min_passes=args.min_passes, max_shift=args.max_shift)
+    fused = fuse_lanes(
+        profiles,
+        min_passes=args.min_passes,
+        max_shift=args.max_shift,
+        weight_bands=args.weight_bands,
+    )
     for lane in fused:
         write_fused(lane, args.out)
     used = sum(int(lane.alignment["used"].sum()) for lane in fused)
@@ -379,6 +402,14 @@ def add_parser(subparsers) -> None:
         type=positive_float,
         default=25.0,
         help="largest chainage error searched, metres each way (default 25)",
+    )
+    p.add_argument(
+        "--weight-bands",
+        type=_wavelengths,
+        default=WEIGHT_BANDS,
+        help="wavelengths [m], comma-separated and increasing, at which the passes are cut into "
+        "bands that each weigh the passes by their own noise there (default "
+        f"{','.join(f'{w:g}' for w in WEIGHT_BANDS)}); 'none': one weight per pass",
     )
     _run_options(p)
     p.add_argument("--out", required=True, help="output folder")

@@ -20,6 +20,7 @@ __all__ = [
     "LENGTH_UNITS",
     "SCHEDULERS",
     "PERIODS",
+    "WEIGHT_BANDS",
 ]
 
 #: Vehicle models, from the simplest: quarter car (2 DOF), half car pitch and roll (4 DOF
@@ -79,3 +80,7 @@ SCHEDULERS = ("processes", "dask")
 
 #: Period lengths a network's passes are grouped by (:func:`roadss.network.aggregation.period_of`).
 PERIODS = ("month", "quarter", "year")
+
+#: Wavelengths [m] at which profile fusion cuts its passes into bands, each band weighing the
+#: passes by their own noise there (:func:`roadss.network.fusion.fuse_passes`).
+WEIGHT_BANDS = (1.0, 2.0, 4.0, 8.0, 16.0)

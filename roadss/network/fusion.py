@@ -82,6 +82,7 @@ import pandas as pd
 from scipy import fft, signal
 
 from roadss.core.files import write_text
+from roadss.core.registry import WEIGHT_BANDS
 from roadss.core.validation import check_positive
 from roadss.road.files import write_erd
 from roadss.road.roughness import golden_car_response, iri
@@ -940,7 +941,7 @@ def fuse_passes(
     spacing: float | None = 10.0,
     outlier: float = 3.0,
     min_correlation: float = 0.3,
-    weight_bands=(1.0, 2.0, 4.0, 8.0, 16.0),
+    weight_bands=WEIGHT_BANDS,
 ) -> FusedProfile:
     """The fused left and right tracks of a lane's passes: aligned, levelled, averaged.
 
