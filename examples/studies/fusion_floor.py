@@ -17,7 +17,10 @@ subsets of 5 and of 10 of its passes:
   its known chainage error, band-passed to 1-50 m as the score is, cut into the bands of
   ``EDGES``) correlated band by band, for two cars and for one car twice, and the same with one
   of the two shifted by half the lane (what the correlation is where the errors do not share a
-  place); and each pass's error correlated with the true road and with its slope.
+  place); each pass's error correlated with the true road and with its slope; and, in the
+  longest band, how much of the errors the passes share by distance from the nearer lane end;
+- ``constant speed``: the same band-by-band correlation between three noise draws of one drive
+  of the paper's car at a constant 15 m/s on an ISO road (no junction, no stop).
 
 Writes ``out``/fusion_floor.json.
 
@@ -37,11 +40,15 @@ from roadss.core.metrics import band_limit
 from roadss.core.registry import WEIGHT_BANDS
 from roadss.network import fusion
 from roadss.network.fusion import align_passes, fuse_passes
+from roadss.simulation.drives import simulate_drive
+from roadss.vehicle.files import vehicle_template
+from roadss.workflows.pipeline import estimate_road
 
 DRAWS = 6
 COUNTS = (5, 10)
 EDGES = (1.0, 2.0, 4.0, 8.0, 16.0, 25.0)  # the correlation's bands [m]
 BANDS = ("<1", "1-2", "2-4", "4-8", "8-16", "16-25", ">25")
+END_BINS = np.arange(0.0, 120.0, 20.0)  # distance from the nearer lane end [m], bins' starts
 SEED = 11
 
 
@@ -115,6 +122,20 @@ def _correlations(folder, network, truth, passes, out):
     def rho(a, b):
         return float(np.sum(a * b) / np.sqrt(np.sum(a**2) * np.sum(b**2)))
 
+    if len(errors) >= 3:  # where along the lane the longest band's errors are shared
+        longest = np.stack([e[-1] for e in errors])  # (passes, tracks, n)
+        total = longest.sum(axis=0)
+        pairs = (total**2 - np.sum(longest**2, axis=0)) / 2  # sum over pairs of e_i e_j
+        n_pairs = len(errors) * (len(errors) - 1) / 2
+        inner = grid[200:-200]
+        from_end = np.minimum(inner - x[0], x[-1] - inner)
+        which = np.digitize(from_end, END_BINS) - 1
+        for k in range(END_BINS.size):
+            at = which == k
+            out["by distance from a lane end"]["shared"][k] += float(np.sum(pairs[:, at]) / n_pairs)
+            out["by distance from a lane end"]["own"][k] += float(
+                np.sum(longest[:, :, at] ** 2) / len(errors)
+            )
     for b in range(len(BANDS)):
         for i, e in enumerate(errors):
             out["with the road"][b].append(rho(e[b], split_true[b]))
@@ -143,6 +164,28 @@ def _paired(n, way, scores) -> dict:
     }
 
 
+def _constant_speed(seeds=(3, 4), noises=(11, 12, 13), speed=15.0, fs=200.0) -> list:
+    """The same correlation for one car at a constant speed on one ISO road, three noise draws
+    (the paper's car told, class C, 120 s, 20 dB): per band, the mean over seeds and pairs."""
+    car = vehicle_template("full")
+    dx = speed / fs
+    by_band = defaultdict(list)
+    for seed in seeds:
+        drive = simulate_drive(car, "C", seed, speed=speed, duration=120.0, fs=fs)
+        errors = []
+        for noise in noises:
+            sensors = drive.sensors.with_noise(20.0, random_state=noise)
+            roads = estimate_road(sensors, speed=speed, vehicle=car).roads[:2]
+            error = band_limit(roads - drive.roads[:2], fs, speed, study.BAND)
+            errors.append(fusion._split(error, dx, EDGES)[:, :, 1000:-1000])  # 75 m in
+        for b in range(len(BANDS)):
+            for i in range(len(errors)):
+                for j in range(i + 1, len(errors)):
+                    a, c = errors[i][b], errors[j][b]
+                    by_band[b].append(float(np.sum(a * c) / np.sqrt(np.sum(a**2) * np.sum(c**2))))
+    return [float(np.mean(by_band[b])) for b in range(len(BANDS))]
+
+
 def main(work, out="docs/network_survey"):
     """Score the fused profiles as the module says; write ``out``/fusion_floor.json."""
     folder, network, profiles = study._fleet_and_profiles(Path(work), 40, 1)
@@ -152,7 +195,12 @@ def main(work, out="docs/network_survey"):
         lanes[(p.road_id, p.direction)].append(p)
     rng = np.random.default_rng(SEED)
     scores = defaultdict(list)
+    margins = []  # each scored interval's distance from the nearer lane end [m]
     correlation = defaultdict(lambda: defaultdict(list))
+    correlation["by distance from a lane end"] = {
+        "shared": np.zeros(END_BINS.size),
+        "own": np.zeros(END_BINS.size),
+    }
     for key in sorted(lanes):
         passes, truth = lanes[key], truths[key]
         x, z = truth
@@ -167,6 +215,7 @@ def main(work, out="docs/network_survey"):
         candidates = [p for p, ok in zip(passes, covering[best]) if ok]
         if len(candidates) < study.MIN_CANDIDATES:
             continue
+        margins.append(float(min(lo - x[0], x[-1] - hi)))
         _correlations(folder, network, truth, passes, correlation)
         known = _truth_weights(folder, network, truth, candidates, WEIGHT_BANDS)
         for n in COUNTS:
@@ -200,6 +249,7 @@ def main(work, out="docs/network_survey"):
                             _shape(c, tracks, truth, lo, hi, dx, key, **options)
                         )
         print(key, len(candidates), "passes", flush=True)
+    where = correlation["by distance from a lane end"]
     summary = {
         "draws_per_lane": DRAWS,
         "seed": SEED,
@@ -225,7 +275,26 @@ def main(work, out="docs/network_survey"):
         "error_correlation": {
             what: [float(np.mean(by_band[b])) for b in range(len(BANDS))]
             for what, by_band in correlation.items()
+            if what != "by distance from a lane end"
         },
+        "error_correlation_constant_speed": _constant_speed(),
+        "interval_from_lane_end_m": {
+            "lanes": len(margins),
+            "median": float(np.median(margins)),
+            "max": float(np.max(margins)),
+        },
+        # the longest band's errors shared between passes (the mean product of two passes'
+        # over the mean square of one's) and each bin's share of the errors' energy
+        "longest_band_by_distance_from_a_lane_end": [
+            {
+                "from_m": float(a),
+                "to_m": float(a + 20.0),
+                "shared_over_own": float(shared / own) if own > 0 else None,
+                "energy_share": float(own / where["own"].sum()),
+            }
+            for a, shared, own in zip(END_BINS, where["shared"], where["own"])
+            if own > 0
+        ],
     }
     write_text(Path(out) / "fusion_floor.json", json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=1))
