@@ -20,7 +20,7 @@ subsets of 5 and of 10 of its passes:
   place); each pass's error correlated with the true road and with its slope; and, in the
   longest band, how much of the errors the passes share by distance from the nearer lane end;
 - ``constant speed``: the same band-by-band correlation between three noise draws of one drive
-  of the paper's car at a constant 15 m/s on an ISO road (no junction, no stop).
+  of the paper's car at a constant 5, 8 and 15 m/s on an ISO road (no junction, no stop).
 
 Writes ``out``/fusion_floor.json.
 
@@ -48,6 +48,7 @@ DRAWS = 6
 COUNTS = (5, 10)
 EDGES = (1.0, 2.0, 4.0, 8.0, 16.0, 25.0)  # the correlation's bands [m]
 BANDS = ("<1", "1-2", "2-4", "4-8", "8-16", "16-25", ">25")
+CONSTANT_SPEEDS = (5.0, 8.0, 15.0)  # [m/s]
 END_BINS = np.arange(0.0, 120.0, 20.0)  # distance from the nearer lane end [m], bins' starts
 SEED = 11
 
@@ -165,8 +166,9 @@ def _paired(n, way, scores) -> dict:
 
 
 def _constant_speed(seeds=(3, 4), noises=(11, 12, 13), speed=15.0, fs=200.0) -> list:
-    """The same correlation for one car at a constant speed on one ISO road, three noise draws
-    (the paper's car told, class C, 120 s, 20 dB): per band, the mean over seeds and pairs."""
+    """The same correlation for one car at a constant ``speed`` [m/s] on one ISO road, three
+    noise draws (the paper's car told, class C, 120 s, 20 dB): per band, the mean over seeds
+    and pairs."""
     car = vehicle_template("full")
     dx = speed / fs
     by_band = defaultdict(list)
@@ -277,7 +279,9 @@ def main(work, out="docs/network_survey"):
             for what, by_band in correlation.items()
             if what != "by distance from a lane end"
         },
-        "error_correlation_constant_speed": _constant_speed(),
+        "error_correlation_constant_speed": {
+            f"{v:g} m/s": _constant_speed(speed=v) for v in CONSTANT_SPEEDS
+        },
         "interval_from_lane_end_m": {
             "lanes": len(margins),
             "median": float(np.median(margins)),
