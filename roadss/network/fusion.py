@@ -922,8 +922,8 @@ def _band_weights(passes, placed, dx, edges) -> tuple:
         return {k: np.ones(n_bands) for k in placed}, even
     noise = _pass_noise(placed)
     # the weights: the inverse of the difference's mean square, the others' noise in it as
-    # well; that shrinks the contrast between passes, which on the fusion study beat the inverse
-    # of each pass's own part (:func:`_own`) whose estimate scatters (docs/network)
+    # well, which shrinks the contrast between passes; the inverse of each pass's own part
+    # (:func:`_own`) did no better on the fusion study's fleet (within its draws' scatter)
     weights = {
         k: 1.0 / np.maximum(np.mean(_split(x, dx, edges) ** 2, axis=(1, 2)), 1e-30)
         for k, x in noise.items()
