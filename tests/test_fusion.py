@@ -510,3 +510,21 @@ def test_weight_bands_must_increase():
     for bad in (4.0, "12", None):
         with pytest.raises(TypeError, match="weight_bands: expected a sequence"):
             fuse_passes([p, p, p], weight_bands=bad)
+
+
+def test_the_fused_profile_keeps_the_fastest_pass_s_speed(tmp_path):
+    lane = _lane(16)
+    rng = np.random.default_rng(16)
+    slow = [_pass(lane, e, 0.0, 0.001, rng, f"s{k}") for k, e in enumerate((1.0, -1.0, 0.5))]
+    slow = [dataclasses.replace(p, time=p.chainage / 10.0) for p in slow]  # 10 m/s
+    fast = _pass(lane, 0.0, 0.0, 0.001, rng, "fast", lo=100.0, hi=200.0)
+    fast = dataclasses.replace(fast, time=fast.chainage / 20.0)  # 20 m/s over 100-200 m
+    fused = fuse_passes(slow + [fast])
+    c = fused.chainage
+    inside = (c > 110.0) & (c < 190.0)
+    outside = (c < 90.0) & np.all(np.isfinite(fused.tracks), axis=0)
+    np.testing.assert_allclose(fused.top_speed[inside], 20.0, rtol=1e-9)
+    np.testing.assert_allclose(fused.top_speed[outside], 10.0, rtol=1e-9)
+    _, info = write_fused(fused, tmp_path)
+    spread = json.loads(info.read_text())["top_speed_m_per_s"]
+    assert spread["min"] == pytest.approx(10.0) and spread["max"] == pytest.approx(20.0)

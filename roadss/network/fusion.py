@@ -207,6 +207,11 @@ class FusedProfile:
     iri_gain : ndarray or None
         Per track, shape (2,), the squared IRI's gain of the road through the passes'
         smoothers, (sum w_k sqrt(g_k))^2; likewise.
+    top_speed : ndarray [m/s] or None
+        Per point, shape (n,), the speed of the fastest pass used there (from each pass's
+        ``time``; NaN where none): where every pass was slow (a junction), the fused profile's
+        long waves carry an error the passes share and averaging does not remove
+        (:doc:`/network`).
     weight_bands : tuple of float
         The wavelengths [m] at which the passes were cut into bands (``band_weights`` has one
         more entry: the waves shorter than the first, between each two, longer than the last).
@@ -223,6 +228,7 @@ class FusedProfile:
     alignment: pd.DataFrame = field(repr=False)
     iri_noise: np.ndarray | None = None
     iri_gain: np.ndarray | None = None
+    top_speed: np.ndarray | None = None
     weight_bands: tuple = ()
 
     @property
@@ -829,6 +835,21 @@ def _placed(passes, table, used, start, size, longest) -> dict:
     return placed
 
 
+def _top_speed(passes, table, placed, start, size) -> np.ndarray:
+    """The speed [m/s] of the fastest of the ``placed`` passes at each point of the common grid
+    (each pass's from its ``time`` between grid points, placed by its shift curve; NaN where no
+    pass is)."""
+    top = np.full(size, np.nan)
+    for k in placed:
+        p = passes[k]
+        with np.errstate(divide="ignore"):
+            speed = np.abs(p.dx / np.gradient(p.time))
+        row = table.iloc[k]
+        on = _on_grid(speed[None], p, start, size, row["knots"], row["shifts"])[0]
+        top = np.fmax(top, on)
+    return top
+
+
 def _check_edges(weight_bands, dx) -> tuple:
     """The band edges [m]: increasing, longer than the grid's shortest wave (2 ``dx``); none:
     one weight per pass."""
@@ -1042,6 +1063,7 @@ def fuse_passes(
         count += finite[0]
     with np.errstate(invalid="ignore", divide="ignore"):
         fused = np.sum(sum_wy / sum_w, axis=0)
+    top_speed = _top_speed(passes, table, placed, start, size)
     covered = np.flatnonzero(count > 0)
     if covered.size == 0:
         covered = np.array([0])
@@ -1081,6 +1103,7 @@ def fuse_passes(
         alignment=table,
         iri_noise=iri_noise,
         iri_gain=iri_gain,
+        top_speed=top_speed[s],
         weight_bands=edges,
     )
 
@@ -1117,6 +1140,19 @@ def fuse_lanes(profiles, min_passes: int = 1, **options) -> list:
     ]
 
 
+def _spread(values) -> dict | None:
+    """The least, median and most of the finite ``values`` (None where there are none)."""
+    values = np.asarray(values, dtype=float) if values is not None else np.array([])
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return None
+    return {
+        "min": float(values.min()),
+        "median": float(np.median(values)),
+        "max": float(values.max()),
+    }
+
+
 def _file_stem(fused: FusedProfile) -> str:
     """``<road id>_fwd`` or ``<road id>_rev``, the id kept to characters safe in a file name."""
     road = re.sub(r"[^A-Za-z0-9_.-]", "_", str(fused.road_id))
@@ -1134,9 +1170,10 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
     run in the lane's direction of travel) as the profile reads (``iri.profile_m_per_km``) and,
     where the passes carried their estimates' terms, corrected for their noise and gain
     (``corrected_m_per_km``; ``noise_iri2`` [(m/km)^2] and ``gain`` to correct an interval's IRI
-    the same way: :meth:`FusedProfile.corrected_iri`), and each pass's row of the alignment
-    table (its ``band_weights`` in the bands that ``weight_bands`` [m] bound, the shortest
-    first).
+    the same way: :meth:`FusedProfile.corrected_iri`), the fastest pass's speed at each point
+    (``top_speed_m_per_s``: least, median, most; ``FusedProfile.top_speed``), and each
+    pass's row of the alignment table (its ``band_weights`` in the bands that ``weight_bands``
+    [m] bound, the shortest first).
     Files ``<folder>/<period>/<road>_<fwd|rev>.erd`` and ``.json`` (no period folder when the
     period is "").
 
@@ -1203,6 +1240,7 @@ def write_fused(fused: FusedProfile, folder) -> tuple:
             "max": int(fused.n_passes.max()),
         },
         "gaps": gaps,
+        "top_speed_m_per_s": _spread(fused.top_speed),
         "iri": lane_iri,
         "passes": rows,
     }
