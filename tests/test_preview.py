@@ -1,11 +1,12 @@
 """The wheelbase-preview smoother: transfer functions, the blend, and what the delay buys."""
 
+import control
 import numpy as np
 import pytest
 
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
-from roadss.filter.preview import blend_ends, road_transfer
+from roadss.filter.preview import blend_ends, memory_time, preview_roads_varying, road_transfer
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import build_model
@@ -119,6 +120,44 @@ def test_varying_speed_is_solved_by_conjugate_gradients():
     before = band_macs(plain.road_, exc.inputs, speed=v.mean())
     after = band_macs(ahead.road_, exc.inputs, speed=v.mean())
     assert np.all(after > before + 0.0005), (before, after)
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_a_stretch_cut_from_a_drive_starts_with_the_car_in_motion(seed):
+    """A record cut 20 s into a drive (8 to 22 m/s, 20 dB) finds the car in motion. Solved with
+    the car's memory before it, its first 1-6 s must agree with the whole drive's solution
+    there within the whole drive's own error against the truth (measured: 0.8-2 % of the road's
+    band rms apart, the error 2.8-3.5 %); solved from rest they were 5.7-16 % apart."""
+    from roadss import full_car
+    from roadss.filter.augment import augment
+    from roadss.filter.steady_state import SteadyStateFilter
+
+    v, exc, obs = accelerating_drive(FS, 60.0, seed)
+    est = KalmanRoadEstimator("full", preview=False).fit(obs, v)
+    model, mean = full_car(), float(v.mean())
+    ss = SteadyStateFilter(augment(model, obs.names, FS, mean, est.gd_n0_), est.R_)
+    z = np.asarray(obs.signals) - ss.smooth_stationary(obs.signals, trend=1)[3]
+    args = (est.gd_n0_, est.R_, model.params.wheelbase, 0.011, 40.0)
+    whole = preview_roads_varying(model, obs.names, z, FS, v, *args)
+    cut = int(20 * FS)
+    part = preview_roads_varying(model, obs.names, z[:, cut:], FS, v[cut:], *args)
+
+    def early_band_rms(x):  # 1-50 m, in the cut record's first 1-6 s
+        return np.sqrt(np.mean(band_limit(x, FS, mean)[:, int(FS) : int(6 * FS)] ** 2))
+
+    apart = early_band_rms(part - whole[:, cut:])
+    error = early_band_rms(whole[:, cut:] - exc.inputs[:, cut:])
+    assert apart < error, (apart, error)
+
+
+def test_the_memory_is_the_slowest_modes_decay_to_one_percent():
+    """ln(100) / sigma, sigma the smallest decay rate of python-control's poles of the car."""
+    from roadss import full_car
+
+    model = full_car()
+    sigma = np.min(-np.real(control.poles(model.statespace())))
+    assert memory_time(model) == pytest.approx(np.log(100.0) / sigma, rel=1e-9)
+    assert memory_time(model, decay=0.1) == pytest.approx(np.log(10.0) / sigma, rel=1e-9)
 
 
 def test_the_two_solvers_agree_at_constant_speed(drive):

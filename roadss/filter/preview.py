@@ -37,6 +37,7 @@ __all__ = [
     "band_difference",
     "blend_ends",
     "end_weight",
+    "memory_time",
     "moving_pieces",
     "preview_roads",
     "preview_roads_varying",
@@ -287,12 +288,17 @@ def preview_roads_varying(
     f_max: float = None,
     tol: float = 1e-3,
     max_iter: int = 100,
+    memory: float = None,
 ) -> np.ndarray:
     """The wheel roads with the wheelbase delay at varying speed (preconditioned CG).
 
     The unknowns are each track's road under the front wheels at every sample, extended back by
-    a wheelbase; the rear wheels read it by linear interpolation at their own distance (the
-    front axle's less the wheelbase). The prior is the ISO shaping filter's process in distance
+    the car's ``memory`` and a wheelbase; the rear wheels read it by linear interpolation at
+    their own distance (the front axle's less the wheelbase). The car enters the record in
+    motion: the road before it, unmeasured, is there to give the car its state at the first
+    sample. Without it the response starts from rest on a road at zero, and the solution bends
+    its long waves to make the record's road start there (the stretches of a stop-and-go drive,
+    :func:`moving_pieces`, start in motion, at every junction of a fleet's drives alike). The prior is the ISO shaping filter's process in distance
     (an AR(1) sequence on the samples' uneven spacing); the car's response is its transfer
     applied by FFT (zero-padded, so a linear convolution). The least-squares normal equations
     are solved by conjugate gradients, preconditioned by the constant-speed smoother at the
@@ -312,6 +318,9 @@ def preview_roads_varying(
         tighter one takes more iterations for the same band MAC; measured in :doc:`/theory`).
     max_iter : int
         Most iterations.
+    memory : float, optional
+        Time [s] before the record whose road is solved for, unmeasured, at the first sample's
+        speed; default :func:`memory_time`.
 
     Returns
     -------
@@ -321,10 +330,13 @@ def preview_roads_varying(
     roads = model.input_names
     front, rear = _track_rows(model)
     z = np.asarray(z, dtype=float)
-    n_time, k = z.shape[1], len(front)
+    n_record, k = z.shape[1], len(front)
     v = np.asarray(speed, dtype=float)
+    ahead = int(np.ceil((memory_time(model) if memory is None else memory) * fs))
     x = distance_from_speed(v, fs)
-    lead = int(np.ceil(wheelbase / v[0] * fs)) + 1  # samples before the record
+    x = np.concatenate([x[0] - v[0] / fs * np.arange(ahead, 0, -1), x])  # the memory's samples
+    n_time = ahead + n_record  # the response is computed from the memory's start
+    lead = int(np.ceil(wheelbase / v[0] * fs)) + 1  # the rear wheels' samples before that
     X = np.concatenate([x[0] - v[0] / fs * np.arange(lead, 0, -1), x])
     n_s = X.size
     rear_at = x - wheelbase
@@ -367,9 +379,10 @@ def preview_roads_varying(
         r = np.empty((len(roads), n_time))
         r[front] = u[:, lead:]
         r[rear] = (D @ u.T).T
-        return signal_of(np.einsum("srf,rf->sf", T_by_freq, spectrum(r)), n_time)
+        return signal_of(np.einsum("srf,rf->sf", T_by_freq, spectrum(r)), n_time)[:, ahead:]
 
     def adjoint(y):
+        y = np.concatenate([np.zeros((y.shape[0], ahead)), y], axis=1)  # no data in the memory
         r = signal_of(np.einsum("srf,sf->rf", T_by_freq_conj, spectrum(y)), n_time)
         u = (D.T @ r[rear].T).T
         u[:, lead:] += r[front]
@@ -417,7 +430,16 @@ def preview_roads_varying(
     out = np.empty((len(roads), n_time))
     out[front] = u[:, lead:]
     out[rear] = (D @ u.T).T
-    return out
+    return out[:, ahead:]
+
+
+def memory_time(model: VehicleModel, decay: float = 0.01) -> float:
+    """How long [s] the car remembers its road: the time its slowest mode takes to decay to
+    ``decay`` of its amplitude, ln(1 / decay) / sigma with sigma [1/s] the smallest decay rate
+    of the linear car's poles (4.0 s for the paper's car, its body bounce and pitch decaying at
+    1.16 per second)."""
+    poles = np.linalg.eigvals(np.asarray(model.statespace().A, dtype=float))
+    return float(np.log(1.0 / decay) / np.min(-poles.real))
 
 
 def moving_pieces(speed, fs: float, min_duration: float = 10.0) -> list:
