@@ -298,9 +298,11 @@ def preview_roads_varying(
     motion: the road before it, unmeasured, is there to give the car its state at the first
     sample. Without it the response starts from rest on a road at zero, and the solution bends
     its long waves to make the record's road start there (the stretches of a stop-and-go drive,
-    :func:`moving_pieces`, start in motion, at every junction of a fleet's drives alike). The prior is the ISO shaping filter's process in distance
-    (an AR(1) sequence on the samples' uneven spacing); the car's response is its transfer
-    applied by FFT (zero-padded, so a linear convolution). The least-squares normal equations
+    :func:`moving_pieces`, start in motion, at every junction of a fleet's drives alike).
+
+    The prior is the ISO shaping filter's process in distance (an AR(1) sequence on the
+    samples' uneven spacing); the car's response is its transfer applied by FFT (zero-padded,
+    so a linear convolution). The least-squares normal equations
     are solved by conjugate gradients, preconditioned by the constant-speed smoother at the
     mean speed (:func:`preview_roads`'s equations) with the delay's factor averaged over the
     drive (``_delay_factor``), which makes a few iterations enough while the speed stays
@@ -434,10 +436,23 @@ def preview_roads_varying(
 
 
 def memory_time(model: VehicleModel, decay: float = 0.01) -> float:
-    """How long [s] the car remembers its road: the time its slowest mode takes to decay to
-    ``decay`` of its amplitude, ln(1 / decay) / sigma with sigma [1/s] the smallest decay rate
-    of the linear car's poles (4.0 s for the paper's car, its body bounce and pitch decaying at
-    1.16 per second)."""
+    """How long the car remembers the road it met: its slowest mode's decay to ``decay``.
+
+    It is ln(1 / decay) / sigma, with sigma the smallest decay rate of the linear car's poles:
+    4.0 s for the paper's car, whose body bounce and pitch decay at 1.16 per second.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The (linear) car.
+    decay : float
+        Amplitude left of the slowest mode, in (0, 1).
+
+    Returns
+    -------
+    float
+        The time [s].
+    """
     poles = np.linalg.eigvals(np.asarray(model.statespace().A, dtype=float))
     return float(np.log(1.0 / decay) / np.min(-poles.real))
 
