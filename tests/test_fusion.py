@@ -253,7 +253,9 @@ def test_pass_profiles_cut_a_drive_into_lanes_on_the_chainage_grid():
     chainage = np.where(road == 0, along, 90.0 - (along - 120.0))
     road[chainage < 10.0] = -1  # off the network
     tracks = np.vstack([np.sin(chainage / 7.0), np.cos(chainage / 5.0)])
-    out = pass_profiles(road, direction, chainage, t, tracks, speed, ["a", "b"], drive="d")
+    out = pass_profiles(
+        road, direction, chainage, t, tracks, speed, ["a", "b"], record_margin=0.0, drive="d"
+    )
     assert [(p.road_id, p.direction) for p in out] == [("a", 1), ("b", -1)]
     for p in out:
         c = p.chainage
@@ -263,6 +265,22 @@ def test_pass_profiles_cut_a_drive_into_lanes_on_the_chainage_grid():
         np.testing.assert_allclose(p.tracks[1], np.cos(c / 5.0), atol=2e-3)
         assert p.drive == "d"
     assert out[1].chainage[0] >= 10.0 and out[1].chainage[-1] <= 90.0
+
+
+def test_pass_profiles_leave_out_the_records_first_and_last_seconds():
+    """The smoother's start-up: 40 m at 10 m/s from each end of a 20 s record on one road."""
+    t = np.arange(0.0, 20.0, 0.01)
+    speed = np.full(t.size, 10.0)
+    chainage = speed * t
+    tracks = np.vstack([np.sin(chainage / 7.0), np.cos(chainage / 5.0)])
+    road, direction = np.zeros(t.size, dtype=int), np.ones(t.size, dtype=int)
+    (p,) = pass_profiles(road, direction, chainage, t, tracks, speed, ["a"])
+    assert p.chainage[0] == pytest.approx(40.0) and p.chainage[-1] == pytest.approx(159.9)
+    assert p.time[0] >= 4.0 and p.time[-1] <= t[-1] - 4.0
+    (whole,) = pass_profiles(road, direction, chainage, t, tracks, speed, ["a"], record_margin=0)
+    assert whole.chainage[0] == 0.0
+    with pytest.raises(ValueError, match="record_margin"):
+        pass_profiles(road, direction, chainage, t, tracks, speed, ["a"], record_margin=-1.0)
 
 
 def test_bad_input_names_the_argument():

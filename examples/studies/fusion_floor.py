@@ -17,8 +17,12 @@ subsets of 5 and of 10 of its passes:
   its known chainage error, band-passed to 1-50 m as the score is, cut into the bands of
   ``EDGES``) correlated band by band, for two cars and for one car twice, and the same with one
   of the two shifted by half the lane (what the correlation is where the errors do not share a
-  place); each pass's error correlated with the true road and with its slope; and, in the
-  longest band, how much of the errors the passes share by distance from the nearer lane end;
+  place); each pass's error correlated with the true road and with its slope. They are read
+  ``AWAY`` from the ends of the grid they are filtered on: near its ends a band filter starts
+  up on the error's longer waves, which the passes share;
+- ``shared by distance``: in the longest band, how much of the errors the passes share by
+  distance from the nearer lane end, on two grids (the lane less 10 m and less 50 m at each
+  end): where the share follows the grid's end and not the lane's, it is the filter's;
 - ``constant speed``: the same band-by-band correlation between three noise draws of one drive
   of the paper's car at a constant 5, 8 and 15 m/s on an ISO road (no junction, no stop).
 
@@ -49,7 +53,10 @@ COUNTS = (5, 10)
 EDGES = (1.0, 2.0, 4.0, 8.0, 16.0, 25.0)  # the correlation's bands [m]
 BANDS = ("<1", "1-2", "2-4", "4-8", "8-16", "16-25", ">25")
 CONSTANT_SPEEDS = (5.0, 8.0, 15.0)  # [m/s]
-END_BINS = np.arange(0.0, 120.0, 20.0)  # distance from the nearer lane end [m], bins' starts
+END_BINS = np.arange(0.0, 120.0, 10.0)  # distance from the nearer lane end [m], bins' starts
+MARGIN = 10.0  # [m] the correlations' grid: the lane less this at each end
+AWAY = 60.0  # [m] and from the grid's ends, where the score's band filter (to 50 m) reaches
+GRID_MARGINS = (10.0, 50.0)  # [m] the grids on which the sharing is read by distance
 SEED = 11
 
 
@@ -100,43 +107,45 @@ def _shape(chainage, tracks, truth, lo, hi, dx, key, **alignment):
     return study._scores(c, tracks, truth, lo, hi, dx, key[1], with_iri=False)["worst_track_mac"]
 
 
-def _correlations(folder, network, truth, passes, out):
-    """Each pair of passes' band-passed errors correlated band by band, into ``out``."""
+def _lane_errors(folder, network, truth, passes, margin):
+    """The passes covering the lane less ``margin`` [m] at each end: their errors against the
+    truth (each placed by its known chainage error) band-passed to the score's band on that
+    grid and cut into the bands of ``EDGES``, (bands, tracks, n) each; their cars; the grid;
+    and the truth's bands."""
     x, z = truth
-    lo, hi = max(x[0], 0.0) + 30.0, x[-1] - 30.0
-    grid = np.arange(lo, hi, passes[0].dx)
     dx = passes[0].dx
+    lo, hi = max(x[0], 0.0) + margin, x[-1] - margin
+    grid = np.arange(lo, hi, dx)
     fs = 1.0 / dx  # the band filter in space: a "speed" of 1 m/s at 1/dx samples a second
-    true = band_limit(study._on(grid, x, z), fs, 1.0, study.BAND)
     errors, cars = [], []
     for p in passes:
         c = _true_placement(folder, network, p)
         if c.min() > lo or c.max() < hi:
             continue
-        error = study._on(grid, c, p.tracks) - study._on(grid, x, z)
-        error = band_limit(error, fs, 1.0, study.BAND)
-        errors.append(fusion._split(error, dx, EDGES)[:, :, 200:-200])  # 10 m in from the ends
+        error = band_limit(
+            study._on(grid, c, p.tracks) - study._on(grid, x, z), fs, 1.0, study.BAND
+        )
+        errors.append(fusion._split(error, dx, EDGES))
         cars.append(p.vehicle)
-    split_true = fusion._split(true, dx, EDGES)[:, :, 200:-200]
+    true = fusion._split(band_limit(study._on(grid, x, z), fs, 1.0, study.BAND), dx, EDGES)
+    return errors, cars, grid, true
+
+
+def _correlations(folder, network, truth, passes, out):
+    """Each pair of passes' band-passed errors correlated band by band, into ``out``, where the
+    band filter's ends do not reach: on the lane less ``MARGIN`` at each end, ``AWAY`` in from
+    the grid's ends."""
+    errors, cars, grid, true = _lane_errors(folder, network, truth, passes, MARGIN)
+    inner = slice(int(AWAY / passes[0].dx), -int(AWAY / passes[0].dx))
+    if grid[inner].size < 2:
+        return
+    errors = [e[:, :, inner] for e in errors]
+    split_true = true[:, :, inner]
     slope = np.gradient(split_true, axis=-1)
 
     def rho(a, b):
         return float(np.sum(a * b) / np.sqrt(np.sum(a**2) * np.sum(b**2)))
 
-    if len(errors) >= 3:  # where along the lane the longest band's errors are shared
-        longest = np.stack([e[-1] for e in errors])  # (passes, tracks, n)
-        total = longest.sum(axis=0)
-        pairs = (total**2 - np.sum(longest**2, axis=0)) / 2  # sum over pairs of e_i e_j
-        n_pairs = len(errors) * (len(errors) - 1) / 2
-        inner = grid[200:-200]
-        from_end = np.minimum(inner - x[0], x[-1] - inner)
-        which = np.digitize(from_end, END_BINS) - 1
-        for k in range(END_BINS.size):
-            at = which == k
-            out["by distance from a lane end"]["shared"][k] += float(np.sum(pairs[:, at]) / n_pairs)
-            out["by distance from a lane end"]["own"][k] += float(
-                np.sum(longest[:, :, at] ** 2) / len(errors)
-            )
     for b in range(len(BANDS)):
         for i, e in enumerate(errors):
             out["with the road"][b].append(rho(e[b], split_true[b]))
@@ -146,6 +155,25 @@ def _correlations(folder, network, truth, passes, out):
                 out[pair][b].append(rho(e[b], errors[j][b]))
                 moved = np.roll(errors[j][b], errors[j][b].shape[-1] // 2, axis=-1)
                 out["shifted by half the lane"][b].append(rho(e[b], moved))
+
+
+def _shared_by_distance(folder, network, truth, passes, margin, out):
+    """The longest band's errors that the passes share (the sum over pairs of e_i e_j) and
+    their own (the mean of e_i^2), by distance from the nearer lane end (``END_BINS``), on the
+    grid of the lane less ``margin`` [m] at each end, into ``out["shared"]``, ``out["own"]``."""
+    errors, _, grid, _ = _lane_errors(folder, network, truth, passes, margin)
+    if len(errors) < 3:
+        return
+    x, _ = truth
+    longest = np.stack([e[-1] for e in errors])  # (passes, tracks, n)
+    total = longest.sum(axis=0)
+    pairs = (total**2 - np.sum(longest**2, axis=0)) / 2
+    n_pairs = len(errors) * (len(errors) - 1) / 2
+    which = np.digitize(np.minimum(grid - x[0], x[-1] - grid), END_BINS) - 1
+    for k in range(END_BINS.size):
+        at = which == k
+        out["shared"][k] += float(np.sum(pairs[:, at]) / n_pairs)
+        out["own"][k] += float(np.sum(longest[:, :, at] ** 2) / len(errors))
 
 
 def _paired(n, way, scores) -> dict:
@@ -179,7 +207,8 @@ def _constant_speed(seeds=(3, 4), noises=(11, 12, 13), speed=15.0, fs=200.0) -> 
             sensors = drive.sensors.with_noise(20.0, random_state=noise)
             roads = estimate_road(sensors, speed=speed, vehicle=car).roads[:2]
             error = band_limit(roads - drive.roads[:2], fs, speed, study.BAND)
-            errors.append(fusion._split(error, dx, EDGES)[:, :, 1000:-1000])  # 75 m in
+            away = int(round((AWAY + 25.0) / dx))  # the band's filter and the record's ends
+            errors.append(fusion._split(error, dx, EDGES)[:, :, away:-away])
         for b in range(len(BANDS)):
             for i in range(len(errors)):
                 for j in range(i + 1, len(errors)):
@@ -199,9 +228,8 @@ def main(work, out="docs/network_survey"):
     scores = defaultdict(list)
     margins = []  # each scored interval's distance from the nearer lane end [m]
     correlation = defaultdict(lambda: defaultdict(list))
-    correlation["by distance from a lane end"] = {
-        "shared": np.zeros(END_BINS.size),
-        "own": np.zeros(END_BINS.size),
+    by_distance = {
+        m: {"shared": np.zeros(END_BINS.size), "own": np.zeros(END_BINS.size)} for m in GRID_MARGINS
     }
     for key in sorted(lanes):
         passes, truth = lanes[key], truths[key]
@@ -219,6 +247,8 @@ def main(work, out="docs/network_survey"):
             continue
         margins.append(float(min(lo - x[0], x[-1] - hi)))
         _correlations(folder, network, truth, passes, correlation)
+        for m in GRID_MARGINS:
+            _shared_by_distance(folder, network, truth, passes, m, by_distance[m])
         known = _truth_weights(folder, network, truth, candidates, WEIGHT_BANDS)
         for n in COUNTS:
             if n > len(candidates):
@@ -251,7 +281,6 @@ def main(work, out="docs/network_survey"):
                             _shape(c, tracks, truth, lo, hi, dx, key, **options)
                         )
         print(key, len(candidates), "passes", flush=True)
-    where = correlation["by distance from a lane end"]
     summary = {
         "draws_per_lane": DRAWS,
         "seed": SEED,
@@ -277,7 +306,6 @@ def main(work, out="docs/network_survey"):
         "error_correlation": {
             what: [float(np.mean(by_band[b])) for b in range(len(BANDS))]
             for what, by_band in correlation.items()
-            if what != "by distance from a lane end"
         },
         "error_correlation_constant_speed": {
             f"{v:g} m/s": _constant_speed(speed=v) for v in CONSTANT_SPEEDS
@@ -288,17 +316,21 @@ def main(work, out="docs/network_survey"):
             "max": float(np.max(margins)),
         },
         # the longest band's errors shared between passes (the mean product of two passes'
-        # over the mean square of one's) and each bin's share of the errors' energy
-        "longest_band_by_distance_from_a_lane_end": [
-            {
-                "from_m": float(a),
-                "to_m": float(a + 20.0),
-                "shared_over_own": float(shared / own) if own > 0 else None,
-                "energy_share": float(own / where["own"].sum()),
-            }
-            for a, shared, own in zip(END_BINS, where["shared"], where["own"])
-            if own > 0
-        ],
+        # over the mean square of one's) by distance from the nearer lane end, on grids of the
+        # lane less 10 m and less 50 m at each end: a share that follows the grid's end, not
+        # the lane's, is the band filter's start-up on the error's longer waves
+        "longest_band_shared_by_distance_from_a_lane_end": {
+            f"grid {m:g} m in": [
+                {
+                    "from_m": float(a),
+                    "to_m": float(a + END_BINS[1] - END_BINS[0]),
+                    "shared_over_own": float(shared / own),
+                }
+                for a, shared, own in zip(END_BINS, where["shared"], where["own"])
+                if own > 0
+            ]
+            for m, where in by_distance.items()
+        },
     }
     write_text(Path(out) / "fusion_floor.json", json.dumps(summary, indent=2) + "\n")
     print(json.dumps(summary, indent=1))

@@ -282,6 +282,7 @@ def pass_profiles(
     min_speed: float = 8.0,
     min_length: float = 50.0,
     max_step: float = 1.0,
+    record_margin: float = 4.0,
     *,
     drive: str = "",
     vehicle: str = "",
@@ -292,9 +293,11 @@ def pass_profiles(
 
     The samples are cut where the road or direction changes, where consecutive chainages are
     more than ``max_step`` apart (a gap) and where the speed is below ``min_speed`` (the
-    estimate is poor there: :mod:`roadss.network.passes`); each stretch of at least
-    ``min_length`` metres is interpolated linearly onto the grid points ``k * dx`` inside its
-    chainage range.
+    estimate is poor there: :mod:`roadss.network.passes`); the first and last
+    ``record_margin`` seconds of the record are left out (the smoother's start-up, whose error
+    every pass that starts or ends there would bring to the fused profile); each stretch of at
+    least ``min_length`` metres is interpolated linearly onto the grid points ``k * dx`` inside
+    its chainage range.
 
     Parameters
     ----------
@@ -320,6 +323,11 @@ def pass_profiles(
         Shortest stretch kept [m].
     max_step : float
         Largest chainage step [m] within a stretch.
+    record_margin : float
+        Time [s] left out at each end of the record, >= 0. The smoother starts from its prior
+        and ends on one side's data: on the paper's car at 10-20 m/s and 20 dB its error was
+        8-23 % of the road's 4-50 m band in the record's first 2 s and 2-12 % at 2-4 s,
+        against 2-4 % beyond 8 s (:doc:`/network`).
     drive, vehicle, period : str
         Labels carried by every pass.
     correction : IRICorrection, optional
@@ -349,7 +357,11 @@ def pass_profiles(
     dx = check_positive("dx", dx)
     check_positive("min_length", min_length)
     check_positive("max_step", max_step)
+    if not record_margin >= 0:
+        raise ValueError(f"record_margin: expected seconds >= 0, got {record_margin!r}")
     keep = (road >= 0) & np.isfinite(chainage) & (np.abs(direction) == 1) & (speed >= min_speed)
+    if time.size:
+        keep &= (time >= time[0] + record_margin) & (time <= time[-1] - record_margin)
     new = np.ones(road.size, dtype=bool)
     new[1:] = (
         (road[1:] != road[:-1])
