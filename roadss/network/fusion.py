@@ -209,9 +209,9 @@ class FusedProfile:
         smoothers, (sum w_k sqrt(g_k))^2; likewise.
     top_speed : ndarray [m/s] or None
         Per point, shape (n,), the speed of the fastest pass used there (from each pass's
-        ``time``; NaN where none): where every pass was slow (a junction), the fused profile's
-        long waves carry an error the passes share and averaging does not remove
-        (:doc:`/network`).
+        ``time``; NaN where none): where every pass was slow, the fused profile's long waves
+        carry an error the passes share and averaging does not remove (at a constant 5 m/s
+        one car's errors above 25 m correlate at 0.3 between noise draws: :doc:`/network`).
     weight_bands : tuple of float
         The wavelengths [m] at which the passes were cut into bands (``band_weights`` has one
         more entry: the waves shorter than the first, between each two, longer than the last).
