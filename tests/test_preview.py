@@ -158,6 +158,8 @@ def test_the_memory_is_the_slowest_modes_decay_to_one_percent():
     sigma = np.min(-np.real(control.poles(model.statespace())))
     assert memory_time(model) == pytest.approx(np.log(100.0) / sigma, rel=1e-9)
     assert memory_time(model, decay=0.1) == pytest.approx(np.log(10.0) / sigma, rel=1e-9)
+    with pytest.raises(ValueError, match="decay"):
+        memory_time(model, decay=1.5)
 
 
 def test_the_two_solvers_agree_at_constant_speed(drive):

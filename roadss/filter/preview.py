@@ -302,12 +302,12 @@ def preview_roads_varying(
 
     The prior is the ISO shaping filter's process in distance (an AR(1) sequence on the
     samples' uneven spacing); the car's response is its transfer applied by FFT (zero-padded,
-    so a linear convolution). The least-squares normal equations
-    are solved by conjugate gradients, preconditioned by the constant-speed smoother at the
-    mean speed (:func:`preview_roads`'s equations) with the delay's factor averaged over the
-    drive (``_delay_factor``), which makes a few iterations enough while the speed stays
-    within about half of its mean either way (stop-and-go drives are solved between their
-    stops: :func:`moving_pieces`).
+    so a linear convolution). The least-squares normal equations are solved by conjugate
+    gradients, preconditioned by the constant-speed smoother at the mean speed
+    (:func:`preview_roads`'s equations) with the delay's factor averaged over the drive
+    (``_delay_factor``), which makes a few iterations enough while the speed stays within about
+    half of its mean either way (stop-and-go drives are solved between their stops:
+    :func:`moving_pieces`).
 
     Parameters
     ----------
@@ -453,8 +453,13 @@ def memory_time(model: VehicleModel, decay: float = 0.01) -> float:
     float
         The time [s].
     """
+    if not 0 < decay < 1:
+        raise ValueError(f"decay: expected a fraction in (0, 1), got {decay!r}")
     poles = np.linalg.eigvals(np.asarray(model.statespace().A, dtype=float))
-    return float(np.log(1.0 / decay) / np.min(-poles.real))
+    sigma = float(np.min(-poles.real))
+    if not sigma > 0:
+        raise ValueError(f"model: a mode that does not decay (decay rate {sigma:g} 1/s)")
+    return float(np.log(1.0 / decay) / sigma)
 
 
 def moving_pieces(speed, fs: float, min_duration: float = 10.0) -> list:
