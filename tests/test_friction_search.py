@@ -200,3 +200,8 @@ def test_a_misfit_points_to_the_friction_search():
         estimate_road(drive.sensors, V, vehicle=vehicle_template("full"))
     misfit = [str(w.message) for w in caught if "does not explain" in str(w.message)]
     assert "--identify payload,friction_front,friction_rear" in misfit[0]
+    # --identify all searches no friction: the same drive, the misfit names the search beside it
+    with pytest.warns(DataWarning, match="does not explain the data") as caught:
+        estimate_road(drive.sensors, V, vehicle=vehicle_template("full"), identify="all")
+    misfit = [str(w.message) for w in caught if "does not explain" in str(w.message)]
+    assert "--identify all,friction_front,friction_rear" in misfit[0]

@@ -863,10 +863,13 @@ def _misfit_message(check, estimator) -> str:
     found = getattr(estimator, "identification_", None)
     car = "the identified car" if found is not None else "the car"
     described = getattr(estimator, "vehicle", None) is not None
-    if getattr(estimator, "identify", "none") == "all":
-        hint = "check the vehicle file and the sensors (units, positions, timing, gains)"
+    friction = ",".join(friction_keys(getattr(estimator, "model", "full")))
+    if getattr(estimator, "identify", "none") == "all":  # "all" leaves the friction out
+        hint = (
+            "check the vehicle file and the sensors (units, positions, timing, gains), or "
+            f"search the dampers' friction too (--identify all,{friction})"
+        )
     elif described:
-        friction = ",".join(friction_keys(getattr(estimator, "model", "full")))
         hint = (
             "check the vehicle file (springs, dampers, friction, [sensors], [gains]) or "
             "identify more of the car (--identify all; damper friction: --identify "
