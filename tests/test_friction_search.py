@@ -205,3 +205,10 @@ def test_a_misfit_points_to_the_friction_search():
         estimate_road(drive.sensors, V, vehicle=vehicle_template("full"), identify="all")
     misfit = [str(w.message) for w in caught if "does not explain" in str(w.message)]
     assert "--identify all,friction_front,friction_rear" in misfit[0]
+    # the friction bends the channels' delays and the speed's scale read through the car (no
+    # channel is late and the speed is exact here: measured 1.8-5.6 ms and 2.3 %): said so
+    read = [str(w.message) for w in caught if str(w.message).startswith(("channels", "the speed"))]
+    assert len(read) == 2
+    assert all(
+        m.endswith("read through a car that does not explain the data: uncertain") for m in read
+    )

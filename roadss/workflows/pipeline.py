@@ -554,12 +554,16 @@ def fit_road(
     estimator.fit(obs, speed=speed)
     elapsed = time.perf_counter() - t0
     check = getattr(estimator, "model_check_", None)
-    if check is not None and not check.passed:
+    misfit = check is not None and not check.passed
+    if misfit:
         warnings.warn(_misfit_message(check, estimator), DataWarning, 3)
+    # the delays and the speed's scale are read through the car: one that does not explain the
+    # data bends them to absorb what it leaves out (undeclared friction reads as 1 ms and 0.7 %)
+    doubt = "; read through a car that does not explain the data: uncertain" if misfit else ""
     delays = getattr(estimator, "channel_delays_", None)
     if delays is not None and delays.applied:
         warnings.warn(
-            f"channels out of step: {delays.describe()}; shifted back before the estimate",
+            f"channels out of step: {delays.describe()}; shifted back before the estimate{doubt}",
             DataWarning,
             3,
         )
@@ -567,7 +571,7 @@ def fit_road(
     if scale is not None and scale.applied:  # the roads are at the corrected speed already
         speed = speed * scale.scale
         warnings.warn(
-            f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}", DataWarning, 3
+            f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}{doubt}", DataWarning, 3
         )
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     if vehicle is not None:  # the road itself, not the road the tyres felt
