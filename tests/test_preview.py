@@ -4,9 +4,12 @@ import control
 import numpy as np
 import pytest
 
+from roadss import full_car
 from roadss.core.metrics import band_limit, mac
 from roadss.estimate import KalmanRoadEstimator
+from roadss.filter.augment import augment
 from roadss.filter.preview import blend_ends, memory_time, preview_roads_varying, road_transfer
+from roadss.filter.steady_state import SteadyStateFilter
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle import build_model
@@ -128,10 +131,6 @@ def test_a_stretch_cut_from_a_drive_starts_with_the_car_in_motion(seed):
     the car's memory before it, its first 1-6 s must agree with the whole drive's solution
     there within the whole drive's own error against the truth (measured: 0.8-2 % of the road's
     band rms apart, the error 2.8-3.5 %); solved from rest they were 5.7-16 % apart."""
-    from roadss import full_car
-    from roadss.filter.augment import augment
-    from roadss.filter.steady_state import SteadyStateFilter
-
     v, exc, obs = accelerating_drive(FS, 60.0, seed)
     est = KalmanRoadEstimator("full", preview=False).fit(obs, v)
     model, mean = full_car(), float(v.mean())
@@ -152,8 +151,6 @@ def test_a_stretch_cut_from_a_drive_starts_with_the_car_in_motion(seed):
 
 def test_the_memory_is_the_slowest_modes_decay_to_one_percent():
     """ln(100) / sigma, sigma the smallest decay rate of python-control's poles of the car."""
-    from roadss import full_car
-
     model = full_car()
     sigma = np.min(-np.real(control.poles(model.statespace())))
     assert memory_time(model) == pytest.approx(np.log(100.0) / sigma, rel=1e-9)
