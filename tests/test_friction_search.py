@@ -194,19 +194,15 @@ def test_identify_command_writes_the_friction_found(tmp_path, capsys):
 
 def test_a_misfit_points_to_the_friction_search():
     # Undeclared friction (150 N on class B: the model check fails there, docs/own_vehicle):
-    # the warning that the car does not explain the data names the search among the remedies.
+    # the warning that the car does not explain the data names the search among the remedies
+    # (identify="all" searches it itself: tests/test_model_form.py).
     drive = simulate_drive(_car(150.0, 150.0), "B", 2, speed=V, duration=30.0, fs=FS, snr_db=20.0)
     with pytest.warns(DataWarning, match="does not explain the data") as caught:
         estimate_road(drive.sensors, V, vehicle=vehicle_template("full"))
     misfit = [str(w.message) for w in caught if "does not explain" in str(w.message)]
     assert "--identify payload,friction_front,friction_rear" in misfit[0]
-    # --identify all searches no friction: the same drive, the misfit names the search beside it
-    with pytest.warns(DataWarning, match="does not explain the data") as caught:
-        estimate_road(drive.sensors, V, vehicle=vehicle_template("full"), identify="all")
-    misfit = [str(w.message) for w in caught if "does not explain" in str(w.message)]
-    assert "--identify all,friction_front,friction_rear" in misfit[0]
     # the friction bends the channels' delays and the speed's scale read through the car (no
-    # channel is late and the speed is exact here: measured 1.8-5.6 ms and 2.3 %): said so
+    # channel is late and the speed is exact here: measured 1.8-5.6 ms and 2.0 %): said so
     read = [str(w.message) for w in caught if str(w.message).startswith(("channels", "the speed"))]
     assert len(read) == 2
     assert all(

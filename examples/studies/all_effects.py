@@ -6,10 +6,13 @@ may leave the road), the accelerometer 0.4 m ahead and 0.2 m left of the centre 
 speed channel reading 1.5 % high, the deflection channels 4 ms late and their gains off by
 +3, -2, +1 and -3 %. Simulated by :func:`roadss.simulation.drives.simulate_drive` and
 estimated by :func:`roadss.workflows.pipeline.estimate_road` from the sensors and their speed
-channel, nine ways:
+channel, ten ways:
 
 - ``defaults``: nothing told, the default identification (payload);
-- ``identify all``: nothing told, ``identify="all"`` (springs, dampers, tyres, payload);
+- ``identify all``: nothing told, ``identify="all"`` (springs, dampers, tyres, payload, and
+  where the data contradict that car its form: the accelerometer's position, then the
+  dampers' friction);
+- ``nominal file; identify all``: the same, given the paper's car's vehicle file;
 - ``identify all and position``: the same and the accelerometer's position;
 - ``payload, friction and position found``: nothing told, the payload, each axle's damper
   friction (:mod:`roadss.estimate.friction_search`) and the accelerometer's position
@@ -82,6 +85,7 @@ FOUND = "payload,friction_front,friction_rear,body_acc_x,body_acc_y"
 WAYS = (
     ("defaults", None, None),
     ("identify all", None, "all"),
+    ("nominal file; identify all", vehicle_template("full"), "all"),
     ("identify all and position", None, "all,body_acc_x,body_acc_y"),
     ("payload, friction and position found", None, FOUND),
     ("nominal file; payload, friction and position found", vehicle_template("full"), FOUND),

@@ -10,7 +10,7 @@ import dataclasses
 import functools
 
 import numpy as np
-from sklearn.base import BaseEstimator
+from sklearn.base import BaseEstimator, clone
 
 from roadss.core.threads import one_blas_thread
 from roadss.core.validation import check_choice, check_positive
@@ -20,7 +20,7 @@ from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
 from roadss.identify.identification import auto_likelihood
-from roadss.identify.parameters import frees_position, split_friction
+from roadss.identify.parameters import frees_position, model_form_steps, split_friction
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import linear_vehicle
@@ -77,6 +77,12 @@ class KalmanRoadEstimator(BaseEstimator):
         (``"payload,friction_front,friction_rear"``) are searched around that: each candidate
         friction's car identified and its road estimated, the one whose innovations the model
         contradicts least kept (:mod:`roadss.estimate.friction_search`; ``friction_search_``).
+        ``"all"`` on data its car does not explain (the model check fails) frees the car's
+        form too, what nothing declares: first the body accelerometer's position, then the
+        dampers' friction searched with it, until the check passes; the step the innovations
+        contradict least is kept if they contradict it less than the car alone
+        (``model_form_``). A car that the data do not contradict costs nothing more; one
+        that they do, a friction search (dozens of identifications).
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -160,6 +166,11 @@ class KalmanRoadEstimator(BaseEstimator):
     friction_search_ : FrictionSearch or None
         The friction found and every candidate tried (both searches' when the channels' delays
         were shifted after the first), where ``identify`` names friction keys.
+    model_form_ : dict or None
+        With ``identify="all"`` on data its car does not explain: the first check's
+        ``findings`` and ``deviance``, the steps ``tried`` (the names each ``freed``, its
+        ``deviance`` and whether it ``passed``) and the names of the step ``kept`` (None: the
+        car alone kept); None otherwise.
     model_check_ : ModelCheck
         The final pass's innovations against their model, per channel and octave band
         (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
@@ -384,6 +395,43 @@ class KalmanRoadEstimator(BaseEstimator):
             raise ValueError(
                 "speed is required by the Kalman methods: a number or one value per sample (m/s)"
             )
+        self._fit(observations, speed, self.identify)
+        self.model_form_ = None
+        if isinstance(self.identify, str) and self.identify == "all":
+            if not self.model_check_.passed:  # the data contradict the car: its form too
+                self._free_model_form(observations, speed)
+        return self
+
+    def _free_model_form(self, observations, speed):
+        """``identify="all"`` on data that contradict the car identified: the model-form
+        parameters that nothing declares freed too, step by step
+        (:func:`~roadss.identify.parameters.model_form_steps`: the body accelerometer's
+        position, then the dampers' friction searched with it), until the model check passes;
+        the step whose innovations the model contradicts least is kept if they are fewer than
+        the car's alone (``model_form_`` says what was tried)."""
+        first = self.model_check_
+        tried, best, kept = [], None, None
+        for names in model_form_steps(self.model, self.vehicle, observations.names):
+            trial = clone(self).set_params(identify=("all",) + names)
+            trial._fit(observations, speed, trial.identify)
+            check = trial.model_check_
+            tried.append({"freed": list(names), "deviance": check.deviance, "passed": check.passed})
+            if check.deviance < (first.deviance if best is None else best.model_check_.deviance):
+                best, kept = trial, list(names)
+            if check.passed:
+                break
+        if best is not None:  # its fitted attributes (ending in "_", and the cached check)
+            fitted = {k: v for k, v in vars(best).items() if k.endswith("_")}
+            self.__dict__.update(fitted, _model_check=best._model_check)
+        self.model_form_ = {
+            "findings": list(first.findings),
+            "deviance": first.deviance,
+            "tried": tried,
+            "kept": kept,
+        }
+
+    def _fit(self, observations, speed, identify):
+        """:meth:`fit` past its checks, with ``identify`` for ``self.identify``."""
         floor = self.noise_floor_rel
         if floor is None:
             floor = 1e-4 if self.smoother and self.model == "full" else 1e-3
@@ -415,8 +463,8 @@ class KalmanRoadEstimator(BaseEstimator):
         # with body_acc's position free the model does not know where it sits yet: its delay
         # against the deflections would take up the position's phase (a friction search reads
         # the delays by the car it found, position and all)
-        align = in_step and not frees_position(self.identify)
-        friction, free = split_friction(self.model, self.identify)
+        align = in_step and not frees_position(identify)
+        friction, free = split_friction(self.model, identify)
         delays = search = None
         if align and not friction:
             delays, observations, record = self._delays(

@@ -32,6 +32,7 @@ __all__ = [
     "POSITIONS",
     "frees_position",
     "gains",
+    "model_form_steps",
     "named",
     "POSITION_BOUND",
     "TYRE_DAMPING",
@@ -112,6 +113,39 @@ def frees_position(identify) -> bool:
         True when it names one of :data:`POSITIONS`.
     """
     return any(n in POSITIONS for n in named(identify))
+
+
+def model_form_steps(model: str, vehicle=None, channels=()) -> tuple:
+    """What ``identify="all"`` frees beyond the car when the data contradict the car identified.
+
+    The model-form parameters that nothing declares: the body accelerometer's position
+    (:data:`POSITIONS`, when ``body_acc`` is measured and the vehicle file's ``[sensors]`` does
+    not place it), then the dampers' friction (the friction keys the vehicle file leaves out;
+    a key written as 0 declares none) searched with it. The position comes first because it
+    is two parameters of the likelihood, a friction search dozens of identifications.
+
+    Parameters
+    ----------
+    model : {"quarter", "pitch", "roll", "full"}
+        The model.
+    vehicle : Vehicle, optional
+        The car as its file declares it; None: nothing declared.
+    channels : sequence of str
+        The measured channels' names.
+
+    Returns
+    -------
+    tuple of tuple of str
+        The names each step adds to ``"all"``, in order (none when everything is declared).
+    """
+    values = {} if vehicle is None else vehicle.values
+    placed = {} if vehicle is None else vehicle.sensors
+    positions = ()
+    if "body_acc" in channels and "body_acc" not in placed:
+        positions = tuple(n for n, dof in POSITIONS.items() if dof in _MODEL_DOFS[model])
+    friction = tuple(k for k in friction_keys(model) if k not in values)
+    steps = (positions,) if positions else ()
+    return steps + ((friction + positions,) if friction else ())
 
 
 def split_friction(model: str, identify) -> tuple:

@@ -554,6 +554,8 @@ def fit_road(
     estimator.fit(obs, speed=speed)
     elapsed = time.perf_counter() - t0
     check = getattr(estimator, "model_check_", None)
+    if getattr(estimator, "model_form_", None) is not None:
+        warnings.warn(_model_form_message(estimator), DataWarning, 3)
     misfit = check is not None and not check.passed
     if misfit:
         warnings.warn(_misfit_message(check, estimator), DataWarning, 3)
@@ -868,11 +870,15 @@ def _misfit_message(check, estimator) -> str:
     car = "the identified car" if found is not None else "the car"
     described = getattr(estimator, "vehicle", None) is not None
     friction = ",".join(friction_keys(getattr(estimator, "model", "full")))
-    if getattr(estimator, "identify", "none") == "all":  # "all" leaves the friction out
+    if getattr(estimator, "model_form_", None) is not None and described:  # its form freed too
+        hint = "check the vehicle file and the sensors (units, timing, gains)"
+    elif getattr(estimator, "model_form_", None) is not None:
         hint = (
-            "check the vehicle file and the sensors (units, positions, timing, gains), or "
-            f"search the dampers' friction too (--identify all,{friction})"
+            "describe the car (--vehicle: only then are the channels' delays and the speed's "
+            "scale read) or check the sensors (units, timing, gains)"
         )
+    elif getattr(estimator, "identify", "none") == "all":  # nothing left to free
+        hint = "check the vehicle file and the sensors (units, positions, timing, gains)"
     elif described:
         hint = (
             "check the vehicle file (springs, dampers, friction, [sensors], [gains]) or "
@@ -887,12 +893,29 @@ def _misfit_message(check, estimator) -> str:
     )
 
 
+def _model_form_message(estimator) -> str:
+    """One line: what ``identify="all"`` freed beyond the car, why, and what it found."""
+    form = estimator.model_form_
+    why = f"the car identified alone did not explain the data ({form['findings'][0]})"
+    if form["kept"] is None:
+        freed = " and ".join(", ".join(step["freed"]) for step in form["tried"])
+        return f"{why}; {freed} identified too explained it no better: the car alone is kept"
+    found = estimator.identification_
+    values = {p.name: f"{p.name} {p.value:+.2f} m" for p in found.parameters}
+    read = [values[n] for n in form["kept"] if n in values]
+    if found.friction is not None:
+        read += [f"{k} {v:.0f} N" for k, v in found.friction["values"].items()]
+    still = "" if estimator.model_check_.passed else " (the model check still fails)"
+    return f"{why}; identified with its form too: {', '.join(read)}{still}"
+
+
 def _identified(estimator):
     """The estimator's identification as JSON-ready data, or None."""
     found = getattr(estimator, "identification_", None)
     search = getattr(estimator, "friction_search_", None)
+    form = getattr(estimator, "model_form_", None)
     if found is not None:  # a friction searched around it is in its summary
-        return found.summary()
+        return {**found.summary(), **({} if form is None else {"model_form": form})}
     # the friction alone searched (roadss.estimate.friction_search), or nothing identified
     return None if search is None else {"friction": search.summary()}
 

@@ -1,0 +1,116 @@
+"""``identify="all"`` frees the car's form where the data contradict the car identified: the
+body accelerometer's position, then the dampers' friction (roadss.estimate.kalman)."""
+
+import dataclasses
+import warnings
+
+import numpy as np
+import pytest
+
+from roadss.core.metrics import band_limit, mac
+from roadss.core.validation import DataWarning
+from roadss.identify.parameters import model_form_steps
+from roadss.road.roughness import iri
+from roadss.simulation.drives import simulate_drive
+from roadss.simulation.sensor_effects import SensorEffects
+from roadss.vehicle.files import vehicle_template
+from roadss.workflows.pipeline import estimate_road
+
+FS, V = 500.0, 20.0
+POSITION = ("body_acc_x", "body_acc_y")
+FRICTION = ("friction_front", "friction_rear")
+
+
+def _scores(drive, estimate):
+    """The worst wheel's band MAC (1-50 m) and the front tracks' IRI errors [%]."""
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = estimate.roads - np.nanmean(estimate.roads, axis=1, keepdims=True)
+    road = np.where(np.isfinite(road), road, 0.0)  # under a lifted wheel: no road given
+    worst = float(np.min(mac(band_limit(truth, FS, V), band_limit(road, FS, V))))
+    dx = V / FS
+    own = [estimate.iri[n] for n in ("road_fl", "road_fr")]
+    return worst, [100 * (own[i] / iri(truth[i], dx).iri - 1) for i in (0, 1)]
+
+
+def _estimate(drive, vehicle=None):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        estimate = estimate_road(drive.sensors, V, vehicle=vehicle, identify="all")
+    return estimate, [str(w.message) for w in caught if w.category is DataWarning]
+
+
+def test_the_steps_free_what_nothing_declares():
+    channels = ("body_acc", "pitch_acc", "defl_fl")
+    assert model_form_steps("full", None, channels) == (POSITION, FRICTION + POSITION)
+    car = vehicle_template("full")
+    assert model_form_steps("full", car, channels) == (POSITION, FRICTION + POSITION)
+    # a friction key written as 0 declares none; a placed accelerometer is not searched
+    told = dataclasses.replace(car, values={**car.values, "friction_front": 0.0})
+    assert model_form_steps("full", told, channels) == (POSITION, ("friction_rear",) + POSITION)
+    placed = told.with_sensors({"body_acc": (0.4, 0.2)})
+    assert model_form_steps("full", placed, channels) == (("friction_rear",),)
+    rubbing = dataclasses.replace(placed, values={**placed.values, "friction_rear": 60.0})
+    assert model_form_steps("full", rubbing, channels) == ()
+    # the levers a model has; no body_acc measured, no position
+    assert model_form_steps("pitch", None, ("body_acc",))[0] == ("body_acc_x",)
+    assert model_form_steps("quarter", None, ("body_acc",)) == (("friction",),)
+    assert model_form_steps("full", None, ("defl_fl",)) == (FRICTION,)
+
+
+def test_a_car_the_data_do_not_contradict_is_fitted_once():
+    drive = simulate_drive(None, "C", 3, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    estimate, said = _estimate(drive)
+    assert estimate.model_check["passed"]
+    assert "model_form" not in estimate.identified
+    assert not any("form too" in m for m in said)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
+    # 0.4 m ahead and 0.2 m left, told nothing: identify="all" on the car alone read band MAC
+    # 0.86-0.87 and the IRI +4.6 ... +5.5 % (docs/real_cars), and the model check failed. The
+    # real-car targets for an effect not declared, with --identify all: band MAC >= 0.99 and the
+    # IRI within 2 %. The position within 0.05 m (a regression guard: 0.39-0.40 m and 0.20 m
+    # measured on these drives).
+    drive = simulate_drive(
+        None,
+        "C",
+        seed,
+        speed=V,
+        duration=60.0,
+        fs=FS,
+        snr_db=20.0,
+        effects=SensorEffects((0.4, 0.2)),
+    )
+    estimate, said = _estimate(drive)
+    form = estimate.identified["model_form"]
+    assert form["kept"] == list(POSITION)
+    assert form["tried"][0]["passed"] and estimate.model_check["passed"]
+    assert form["findings"] and form["deviance"] > form["tried"][0]["deviance"]
+    found = estimate.identified["parameters"]
+    assert found["body_acc_x"]["value"] == pytest.approx(0.4, abs=0.05)
+    assert found["body_acc_y"]["value"] == pytest.approx(0.2, abs=0.05)
+    worst, errors = _scores(drive, estimate)
+    assert worst >= 0.99 and max(abs(e) for e in errors) <= 2.0
+    (line,) = [m for m in said if "form too" in m]
+    assert line.startswith("the car identified alone did not explain the data (defl_")
+    assert "body_acc_x +0.4" in line
+
+
+def test_undeclared_friction_is_searched_where_the_data_contradict_the_car():
+    # 60 N in every damper, told nothing, on the paper's car's file: identify="all" on the car
+    # alone read band MAC 0.988-0.989 and the model check failed (docs/real_cars). The real-car
+    # targets for an effect not declared, with --identify all: band MAC >= 0.99, IRI within 2 %.
+    car = vehicle_template("full")
+    rubbing = dataclasses.replace(car, values={**car.values, **dict.fromkeys(FRICTION, 60.0)})
+    drive = simulate_drive(rubbing, "C", 1, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+    estimate, said = _estimate(drive, vehicle=car)
+    form = estimate.identified["model_form"]
+    assert [step["freed"] for step in form["tried"]] == [list(POSITION), list(FRICTION + POSITION)]
+    assert form["kept"] == list(FRICTION + POSITION) and estimate.model_check["passed"]
+    assert set(estimate.identified["friction"]["values"]) == set(FRICTION)
+    worst, errors = _scores(drive, estimate)
+    assert worst >= 0.99 and max(abs(e) for e in errors) <= 2.0
+    assert not any("does not explain" in m for m in said)
+    (line,) = [m for m in said if "form too" in m]
+    assert "friction_front" in line and "friction_rear" in line
