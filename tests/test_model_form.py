@@ -67,11 +67,11 @@ def test_a_car_the_data_do_not_contradict_is_fitted_once():
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
-    # 0.4 m ahead and 0.2 m left, told nothing: identify="all" on the car alone read band MAC
-    # 0.86-0.87 and the IRI +4.6 ... +5.5 % (docs/real_cars), and the model check failed. The
-    # real-car targets for an effect not declared, with --identify all: band MAC >= 0.99 and the
-    # IRI within 2 %. The position within 0.05 m (a regression guard: 0.39-0.40 m and 0.20 m
-    # measured on these drives).
+    # 0.4 m ahead and 0.2 m left, not told, the car's file declaring frictionless dampers (no
+    # friction to search): identify="all" on the car alone read band MAC 0.986-0.988 and the IRI
+    # up to 3.9 % off (docs/real_cars), and the model check failed. The real-car targets for an
+    # effect not declared, with --identify all: band MAC >= 0.99 and the IRI within 2 %. The
+    # position within 0.05 m (a regression guard: 0.39-0.40 m and 0.20 m measured).
     drive = simulate_drive(
         None,
         "C",
@@ -82,7 +82,9 @@ def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
         snr_db=20.0,
         effects=SensorEffects((0.4, 0.2)),
     )
-    estimate, said = _estimate(drive)
+    car = vehicle_template("full")
+    frictionless = dataclasses.replace(car, values={**car.values, **dict.fromkeys(FRICTION, 0.0)})
+    estimate, said = _estimate(drive, vehicle=frictionless)
     form = estimate.identified["model_form"]
     assert form["kept"] == list(POSITION)
     assert form["tried"][0]["passed"] and estimate.model_check["passed"]

@@ -133,7 +133,9 @@ def add_parser(subparsers) -> None:
         metavar="|".join(IDENTIFY) + "|NAMES",
         help="Kalman methods: identify from the drive first (maximum likelihood): nothing, the "
         "payload (default: sprung mass and inertias), all (every mass, spring, damper and "
-        "tyre rate but the front wheel mass), or comma-separated names (roadss identify "
+        "tyre rate but the front wheel mass; where the data contradict that car, what nothing "
+        "declares of its form too: the body accelerometer's position, then the dampers' "
+        "friction), or comma-separated names (roadss identify "
         "--free; body_acc_x,body_acc_y: the body accelerometer's position, e.g. "
         "all,body_acc_x,body_acc_y; gain_<channel>: a channel's gain, e.g. "
         "gain_defl_fl,gain_defl_rr, beside the car's parameters two or more relative to each "

@@ -78,11 +78,11 @@ class KalmanRoadEstimator(BaseEstimator):
         friction's car identified and its road estimated, the one whose innovations the model
         contradicts least kept (:mod:`roadss.estimate.friction_search`; ``friction_search_``).
         ``"all"`` on data its car does not explain (the model check fails) frees the car's
-        form too, what nothing declares: first the body accelerometer's position, then the
-        dampers' friction searched with it, until the check passes; the step the innovations
-        contradict least is kept if they contradict it less than the car alone
-        (``model_form_``). A car that the data do not contradict costs nothing more; one
-        that they do, a friction search (dozens of identifications).
+        form too, what nothing declares, in turn: the body accelerometer's position, then the
+        dampers' friction searched with it; the step the innovations contradict least is kept
+        if they contradict it less than the car alone (``model_form_``). A car that the data
+        do not contradict costs nothing more; one that they do, a friction search (dozens of
+        identifications) unless the vehicle declares the friction.
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -404,11 +404,14 @@ class KalmanRoadEstimator(BaseEstimator):
 
     def _free_model_form(self, observations, speed):
         """``identify="all"`` on data that contradict the car identified: the model-form
-        parameters that nothing declares freed too, step by step
+        parameters that nothing declares freed too, in turn
         (:func:`~roadss.identify.parameters.model_form_steps`: the body accelerometer's
-        position, then the dampers' friction searched with it), until the model check passes;
-        the step whose innovations the model contradicts least is kept if they are fewer than
-        the car's alone (``model_form_`` says what was tried)."""
+        position, then the dampers' friction searched with it); the step whose innovations the
+        model contradicts least is kept if it contradicts them less than the car alone
+        (``model_form_`` says what was tried). Every step is tried, not only up to the first
+        whose check passes: with the position free the channels' delays are not read, and on
+        60 N of friction not told that alone passed the check at band MAC 0.990, where the
+        friction searched gives 0.997."""
         first = self.model_check_
         tried, best, kept = [], None, None
         for names in model_form_steps(self.model, self.vehicle, observations.names):
@@ -418,8 +421,6 @@ class KalmanRoadEstimator(BaseEstimator):
             tried.append({"freed": list(names), "deviance": check.deviance, "passed": check.passed})
             if check.deviance < (first.deviance if best is None else best.model_check_.deviance):
                 best, kept = trial, list(names)
-            if check.passed:
-                break
         if best is not None:  # its fitted attributes (ending in "_", and the cached check)
             fitted = {k: v for k, v in vars(best).items() if k.endswith("_")}
             self.__dict__.update(fitted, _model_check=best._model_check)

@@ -121,8 +121,7 @@ def model_form_steps(model: str, vehicle=None, channels=()) -> tuple:
     The model-form parameters that nothing declares: the body accelerometer's position
     (:data:`POSITIONS`, when ``body_acc`` is measured and the vehicle file's ``[sensors]`` does
     not place it), then the dampers' friction (the friction keys the vehicle file leaves out;
-    a key written as 0 declares none) searched with it. The position comes first because it
-    is two parameters of the likelihood, a friction search dozens of identifications.
+    a key written as 0 declares none) searched with it.
 
     Parameters
     ----------
