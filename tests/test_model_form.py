@@ -9,7 +9,8 @@ import pytest
 
 from roadss.core.metrics import band_limit, mac
 from roadss.core.validation import DataWarning
-from roadss.identify.parameters import model_form_steps
+from roadss.estimate.kalman import PROBE_FRICTION
+from roadss.identify.parameters import free_parameters, model_form_steps
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
@@ -116,3 +117,26 @@ def test_undeclared_friction_is_searched_where_the_data_contradict_the_car():
     assert not any("does not explain" in m for m in said)
     (line,) = [m for m in said if "form too" in m]
     assert "friction_front" in line and "friction_rear" in line
+
+
+def test_friction_the_check_lets_pass_is_found_by_the_probe():
+    # 60 N in every damper, told nothing and no file, seed 2: the car alone passes the model
+    # check with its dampers bent and reads the IRI 10-11 % high (docs/real_cars); the friction
+    # of PROBE_FRICTION explains the data better, so the form is freed. Required: the IRI error
+    # at most half the car alone's (a second formulation: the same names without "all"'s
+    # steps); the issue's 2 % is not met here (+2.8 ... +3.3 % measured with the search).
+    car = vehicle_template("full")
+    rubbing = dataclasses.replace(car, values={**car.values, **dict.fromkeys(FRICTION, 60.0)})
+    drive = simulate_drive(rubbing, "C", 2, speed=V, duration=60.0, fs=FS, snr_db=20.0)
+    estimate, said = _estimate(drive)
+    form = estimate.identified["model_form"]
+    assert form["probe"]["friction"] == PROBE_FRICTION
+    assert form["probe"]["deviance"] < form["deviance"] and not form["findings"]
+    assert FRICTION[0] in form["kept"]
+    alone = estimate_road(drive.sensors, V, identify=free_parameters("full", "all"))
+    assert alone.model_check["passed"] and "model_form" not in alone.identified
+    _, errors = _scores(drive, estimate)
+    _, before = _scores(drive, alone)
+    assert max(map(abs, errors)) <= 0.5 * max(map(abs, before))
+    (line,) = [m for m in said if "form too" in m]
+    assert line.startswith("the car identified alone explained the data less well than with 40 N")

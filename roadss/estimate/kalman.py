@@ -23,15 +23,24 @@ from roadss.identify.identification import auto_likelihood
 from roadss.identify.parameters import frees_position, model_form_steps, split_friction
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
-from roadss.vehicle.files import linear_vehicle
+from roadss.vehicle.files import friction_keys, linear_vehicle
 from roadss.vehicle.models import build_model
 
-__all__ = ["KalmanRoadEstimator"]
+__all__ = ["PROBE_FRICTION", "KalmanRoadEstimator"]
 
 
 def _with_friction(car, values):
     """``car`` (a vehicle) with the friction ``values`` [N] per key."""
     return dataclasses.replace(car, values={**car.values, **values})
+
+
+#: Damper friction [N] of the one candidate that ``identify="all"`` tries beside the car alone
+#: when the vehicle declares none: where the innovations contradict that car less, the data
+#: hold friction, and the car's form is freed as on a failed check. Measured on the real-car
+#: drives (no file, two seeds): 40 N raised the deviance 1.3-1.8 times on frictionless cars
+#: (gain errors included) and lowered it 2.4-3.5 times on 60 N, where the check had passed
+#: with the IRI 11 % high.
+PROBE_FRICTION = 40.0
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -398,11 +407,13 @@ class KalmanRoadEstimator(BaseEstimator):
         self._fit(observations, speed, self.identify)
         self.model_form_ = None
         if isinstance(self.identify, str) and self.identify == "all":
-            if not self.model_check_.passed:  # the data contradict the car: its form too
-                self._free_model_form(observations, speed)
+            probe = self._friction_probe
+            rubs = probe is not None and probe[1] < self.model_check_.deviance
+            if rubs or not self.model_check_.passed:  # the data contradict the car: its form
+                self._free_model_form(observations, speed, probe if rubs else None)
         return self
 
-    def _free_model_form(self, observations, speed):
+    def _free_model_form(self, observations, speed, probe=None):
         """``identify="all"`` on data that contradict the car identified: the model-form
         parameters that nothing declares freed too, in turn
         (:func:`~roadss.identify.parameters.model_form_steps`: the body accelerometer's
@@ -427,12 +438,14 @@ class KalmanRoadEstimator(BaseEstimator):
         self.model_form_ = {
             "findings": list(first.findings),
             "deviance": first.deviance,
+            **({} if probe is None else {"probe": {"friction": probe[0], "deviance": probe[1]}}),
             "tried": tried,
             "kept": kept,
         }
 
     def _fit(self, observations, speed, identify):
         """:meth:`fit` past its checks, with ``identify`` for ``self.identify``."""
+        self._friction_probe = None  # (friction [N], deviance) with "all" and none declared
         floor = self.noise_floor_rel
         if floor is None:
             floor = 1e-4 if self.smoother and self.model == "full" else 1e-3
@@ -518,9 +531,27 @@ class KalmanRoadEstimator(BaseEstimator):
             if found is not None:  # the identification around which the friction was found
                 found = dataclasses.replace(found, friction=search.summary())
         else:
+            prior, level = car, gd
             result, car, found, record, observations, gd = self._fit_car(
                 smoother, observations, record, car, gd, auto, free, speed, floor
             )
+            undeclared = [k for k in friction_keys(self.model) if k not in prior.values]
+            if isinstance(identify, str) and identify == "all" and undeclared and found:
+                # one candidate friction beside the car alone (PROBE_FRICTION)
+                probe = dict.fromkeys(undeclared, PROBE_FRICTION)
+                run = self._fit_car(
+                    smoother,
+                    observations,
+                    record,
+                    _with_friction(prior, probe),
+                    level,
+                    auto,
+                    free,
+                    speed,
+                    floor,
+                    start=found,
+                )
+                self._friction_probe = (PROBE_FRICTION, run[0].model_check().deviance)
         self.road_, self.states_ = result.road, result.states
         self.road_names_ = build_model(self.model).input_names
         self.log_likelihood_, self.R_ = result.log_likelihood, result.R

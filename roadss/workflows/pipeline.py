@@ -896,7 +896,15 @@ def _misfit_message(check, estimator) -> str:
 def _model_form_message(estimator) -> str:
     """One line: what ``identify="all"`` freed beyond the car, why, and what it found."""
     form = estimator.model_form_
-    why = f"the car identified alone did not explain the data ({form['findings'][0]})"
+    if "probe" in form:  # the check passed, but a damper friction explained the data better
+        force, deviance = form["probe"]["friction"], form["probe"]["deviance"]
+        why = (
+            "the car identified alone explained the data less well than with "
+            f"{force:.0f} N of damper friction (deviance {form['deviance']:.3f} against "
+            f"{deviance:.3f})"
+        )
+    else:
+        why = f"the car identified alone did not explain the data ({form['findings'][0]})"
     if form["kept"] is None:
         freed = " and ".join(", ".join(step["freed"]) for step in form["tried"])
         return f"{why}; {freed} identified too explained it no better: the car alone is kept"
