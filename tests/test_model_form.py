@@ -10,7 +10,7 @@ import pytest
 from roadss.core.metrics import band_limit, mac
 from roadss.core.validation import DataWarning
 from roadss.estimate.kalman import PROBE_FRICTION
-from roadss.identify.parameters import free_parameters, model_form_steps
+from roadss.identify.parameters import free_parameters, model_form_steps, scaled_vehicle
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
@@ -100,21 +100,38 @@ def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
     assert "body_acc_x +0.4" in line
 
 
-def test_undeclared_friction_is_searched_where_the_data_contradict_the_car():
-    # 60 N in every damper, told nothing, on the paper's car's file: identify="all" on the car
-    # alone read band MAC 0.988-0.989 and the model check failed (docs/real_cars). The real-car
-    # targets for an effect not declared, with --identify all: band MAC >= 0.99, IRI within 2 %.
-    car = vehicle_template("full")
-    rubbing = dataclasses.replace(car, values={**car.values, **dict.fromkeys(FRICTION, 60.0)})
-    drive = simulate_drive(rubbing, "C", 1, speed=V, duration=60.0, fs=FS, snr_db=20.0)
-    estimate, said = _estimate(drive, vehicle=car)
+def test_undeclared_friction_is_found_on_a_randomised_car():
+    # A car drawn within +-25 % of the paper's (masses, springs, dampers, tyres), told by its
+    # file except its friction (drawn within 40-160 N per axle), at a drawn speed. The real-car
+    # targets for an effect not
+    # declared, with --identify all: band MAC >= 0.99 and the IRI within 2 %; the friction within
+    # 15 % (as tests/test_friction_search.py: about 0.1 % of IRI per percent). Measured on four
+    # such cars: 1-5 %, band MAC 0.9957-0.9959, IRI within 1.3 %. On every one the probe's
+    # friction lowered the deviance (here the check failed as well).
+    rng = np.random.default_rng(3002)
+    fields = ("ms", "mu_front", "mu_rear", "ks_front", "ks_rear", "cs_front", "cs_rear")
+    factors = {n: float(rng.uniform(0.75, 1.25)) for n in fields + ("kt_front", "kt_rear")}
+    car = scaled_vehicle(vehicle_template("full"), factors)
+    speed = float(rng.uniform(12.0, 25.0))
+    friction = {k: float(rng.uniform(40.0, 160.0)) for k in FRICTION}
+    rubbing = dataclasses.replace(car, values={**car.values, **friction})
+    drive = simulate_drive(rubbing, "C", 2, speed=speed, duration=60.0, fs=FS, snr_db=20.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        estimate = estimate_road(drive.sensors, speed, vehicle=car, identify="all")
+    said = [str(w.message) for w in caught if w.category is DataWarning]
     form = estimate.identified["model_form"]
+    assert form["probe"]["deviance"] < form["deviance"]
     assert [step["freed"] for step in form["tried"]] == [list(POSITION), list(FRICTION + POSITION)]
     assert form["kept"] == list(FRICTION + POSITION) and estimate.model_check["passed"]
-    assert set(estimate.identified["friction"]["values"]) == set(FRICTION)
-    worst, errors = _scores(drive, estimate)
-    assert worst >= 0.99 and max(abs(e) for e in errors) <= 2.0
-    assert not any("does not explain" in m for m in said)
+    for key, value in friction.items():
+        assert estimate.identified["friction"]["values"][key] == pytest.approx(value, rel=0.15)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    road = estimate.roads - np.nanmean(estimate.roads, axis=1, keepdims=True)
+    road = np.where(np.isfinite(road), road, 0.0)  # under a lifted wheel: no road given
+    assert np.min(mac(band_limit(truth, FS, speed), band_limit(road, FS, speed))) >= 0.99
+    for k, name in enumerate(("road_fl", "road_fr")):
+        assert abs(estimate.iri[name] / iri(truth[k], speed / FS).iri - 1) <= 0.02, name
     (line,) = [m for m in said if "form too" in m]
     assert "friction_front" in line and "friction_rear" in line
 

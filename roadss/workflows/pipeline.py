@@ -896,7 +896,7 @@ def _misfit_message(check, estimator) -> str:
 def _model_form_message(estimator) -> str:
     """One line: what ``identify="all"`` freed beyond the car, why, and what it found."""
     form = estimator.model_form_
-    if "probe" in form:  # the check passed, but a damper friction explained the data better
+    if not form["findings"]:  # the check passed, but a damper friction explained the data better
         force, deviance = form["probe"]["friction"], form["probe"]["deviance"]
         why = (
             "the car identified alone explained the data less well than with "
