@@ -89,9 +89,12 @@ class KalmanRoadEstimator(BaseEstimator):
         ``"all"`` on data its car does not explain (the model check fails) frees the car's
         form too, what nothing declares, in turn: the body accelerometer's position, then the
         dampers' friction searched with it; the step the innovations contradict least is kept
-        if they contradict it less than the car alone (``model_form_``). A car that the data
-        do not contradict costs nothing more; one that they do, a friction search (dozens of
-        identifications) unless the vehicle declares the friction.
+        if they contradict it less than the car alone (``model_form_``). Where the vehicle
+        declares no friction, the car is also fitted with :data:`PROBE_FRICTION` in every
+        damper, and the form freed the same way when the innovations contradict that car less
+        than the car alone (a car bent to absorb friction can pass the check). A car that the
+        data do not contradict costs that one fit more; one that they do, a friction search
+        (dozens of identifications) unless the vehicle declares the friction.
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -176,10 +179,11 @@ class KalmanRoadEstimator(BaseEstimator):
         The friction found and every candidate tried (both searches' when the channels' delays
         were shifted after the first), where ``identify`` names friction keys.
     model_form_ : dict or None
-        With ``identify="all"`` on data its car does not explain: the first check's
-        ``findings`` and ``deviance``, the steps ``tried`` (the names each ``freed``, its
-        ``deviance`` and whether it ``passed``) and the names of the step ``kept`` (None: the
-        car alone kept); None otherwise.
+        With ``identify="all"`` on data its car does not explain, or that the friction probe
+        explains better: the first check's ``findings`` and ``deviance``, the ``probe``'s
+        ``friction`` and ``deviance`` (when it explained them better), the steps ``tried``
+        (the names each ``freed``, its ``deviance`` and whether it ``passed``) and the names of
+        the step ``kept`` (None: the car alone kept); None otherwise.
     model_check_ : ModelCheck
         The final pass's innovations against their model, per channel and octave band
         (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
