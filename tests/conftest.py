@@ -1,10 +1,24 @@
-"""Shared test fixtures."""
+"""Shared test fixtures, and one BLAS thread per pytest-xdist worker."""
 
 import dataclasses
+import os
 import subprocess
 import sys
 
 import pytest
+
+from roadss.core.threads import one_blas_thread
+
+#: The BLAS limit of a pytest-xdist worker (:func:`pytest_configure`).
+BLAS_LIMIT = pytest.StashKey()
+
+
+def pytest_configure(config):
+    """Each pytest-xdist worker runs on one BLAS thread: the workers fill the cores already, and
+    a second BLAS thread per worker only contends with the others (docs/develop.rst has the
+    figures). One process (``-n 0``) keeps the BLAS libraries' own count."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        config.stash[BLAS_LIMIT] = one_blas_thread()  # held for the session: never lifted
 
 
 @pytest.fixture

@@ -107,6 +107,12 @@ def test_friction_found_from_the_drive(friction, road_class, seed):
     for key in ("friction_front", "friction_rear"):
         assert est.friction_search_.values[key] == pytest.approx(friction, rel=0.15)
         assert est.vehicle_.values[key] == est.friction_search_.values[key]
+    # the channels are in step: whatever delays the lock reads as by the car found (0.3-1.1 ms
+    # on 150 N class B, seed 1: significant there) explain the data worse shifted back, and are
+    # left alone
+    assert not est.channel_delays_.applied
+    if road_class == "B":
+        assert est.channel_delays_.significant
     _, _, undeclared = _scores(
         drive, KalmanRoadEstimator("full", vehicle=prior, identify="payload")
     )

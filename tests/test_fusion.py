@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from roadss.core.registry import WEIGHT_BANDS
 from roadss.network.fleet import simulate_fleet
 from roadss.network.fusion import (
     PassProfile,
@@ -489,6 +490,28 @@ def _noise_filter(x, band):
     return signal.sosfiltfilt(sos, x, axis=-1)
 
 
+def test_band_sigmas_given_weigh_each_band_by_their_inverse_squares():
+    # Each pass's own sigma per band: band b's weight on pass k is s_kb^-2 / sum_j s_jb^-2
+    # (the inverse-variance mean, closed form); one number weighs every band alike; a count
+    # that is neither one nor the bands' is refused, naming the argument.
+    lane = _lane(15)
+    rng = np.random.default_rng(15)
+    _, passes, _ = _two_kinds(lane, rng, 2)
+    n_bands = len(WEIGHT_BANDS) + 1
+    sigmas = rng.uniform(1e-4, 1e-3, size=(len(passes), n_bands))
+    given = [dataclasses.replace(p, sigma=s) for p, s in zip(passes, sigmas)]
+    fused = fuse_passes(given, align=False)
+    assert fused.alignment["used"].all()
+    expected = sigmas**-2.0 / np.sum(sigmas**-2.0, axis=0)
+    np.testing.assert_allclose(np.stack(fused.alignment["band_weights"]), expected, rtol=1e-12)
+    one = fuse_passes([dataclasses.replace(p, sigma=s[0]) for p, s in zip(passes, sigmas)])
+    alike = [dataclasses.replace(p, sigma=np.full(n_bands, s[0])) for p, s in zip(passes, sigmas)]
+    np.testing.assert_array_equal(one.tracks, fuse_passes(alike).tracks)
+    for bad in (np.ones(3), np.inf, -1e-3, True, "1e-3"):
+        with pytest.raises(ValueError, match=r"sigma of pass 0 \(p0\): expected a positive fin"):
+            fuse_passes([dataclasses.replace(p, sigma=bad) for p in passes])
+
+
 def test_the_fused_iri_noise_follows_the_band_weights():
     """Passes loud in different bands, each giving its noise's IRI^2: the fused profile's noise
     IRI^2 (sum_k c_k IRI_noise,k^2, c_k from its band weights) against the IRI^2 of the fused
@@ -516,6 +539,15 @@ def test_the_fused_iri_noise_follows_the_band_weights():
     own = np.array([iri(row, DX).iri for row in fused.tracks])
     road = np.array([iri(row, DX).iri for row in truth.tracks])
     np.testing.assert_allclose(fused.corrected_iri(own), road, rtol=0.015)
+    # a second formulation: each pass's own sigma per band at the weights found gives the same
+    # fusion, its IRI noise included (the noise's shares per band as the others see it)
+    found = np.stack(fused.alignment["band_weights"])
+    given = fuse_passes(
+        [dataclasses.replace(p, sigma=w**-0.5) for p, w in zip(passes, found)], align=False
+    )
+    scale = np.nanmax(np.abs(fused.tracks))  # to the profile's size, not per element
+    np.testing.assert_allclose(given.tracks, fused.tracks, rtol=0, atol=1e-10 * scale)
+    np.testing.assert_allclose(given.iri_noise, fused.iri_noise, rtol=1e-10)
 
 
 def test_weight_bands_must_increase():

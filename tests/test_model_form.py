@@ -106,8 +106,8 @@ def test_undeclared_friction_is_found_on_a_randomised_car():
     # targets for an effect not
     # declared, with --identify all: band MAC >= 0.99 and the IRI within 2 %; the friction within
     # 15 % (as tests/test_friction_search.py: about 0.1 % of IRI per percent). Measured on four
-    # such cars: 1-5 %, band MAC 0.9957-0.9959, IRI within 1.3 %. On every one the probe's
-    # friction lowered the deviance (here the check failed as well).
+    # such cars: 1-5 %, band MAC 0.9957-0.9959, IRI within 1.3 %. Here the check fails, which
+    # frees the form without the probe.
     rng = np.random.default_rng(3002)
     fields = ("ms", "mu_front", "mu_rear", "ks_front", "ks_rear", "cs_front", "cs_rear")
     factors = {n: float(rng.uniform(0.75, 1.25)) for n in fields + ("kt_front", "kt_rear")}
@@ -121,7 +121,7 @@ def test_undeclared_friction_is_found_on_a_randomised_car():
         estimate = estimate_road(drive.sensors, speed, vehicle=car, identify="all")
     said = [str(w.message) for w in caught if w.category is DataWarning]
     form = estimate.identified["model_form"]
-    assert form["probe"]["deviance"] < form["deviance"]
+    assert form["findings"] and "probe" not in form
     assert [step["freed"] for step in form["tried"]] == [list(POSITION), list(FRICTION + POSITION)]
     assert form["kept"] == list(FRICTION + POSITION) and estimate.model_check["passed"]
     for key, value in friction.items():

@@ -31,6 +31,7 @@ Writes ``out``/fusion_floor.json.
     python examples/studies/fusion_floor.py work [out]
 """
 
+import dataclasses
 import json
 import sys
 from collections import defaultdict
@@ -77,18 +78,9 @@ def _truth_weights(folder, network, truth, passes, edges):
 
 
 def _fused_with_weights(chosen, known):
-    """:func:`fuse_passes` with each pass's band weights given (``known``: by pass id)."""
-    original = fusion._band_weights
-
-    def given(passes, placed, dx, edges):
-        weights, shares = original(passes, placed, dx, edges)
-        return {k: known[id(passes[k])] for k in placed}, shares
-
-    fusion._band_weights = given
-    try:
-        return fuse_passes(chosen)
-    finally:
-        fusion._band_weights = original
+    """:func:`fuse_passes` with each pass's band weights given (``known``: by pass id) as its
+    own sigma per band."""
+    return fuse_passes([dataclasses.replace(p, sigma=known[id(p)] ** -0.5) for p in chosen])
 
 
 def _shape(chainage, tracks, truth, lo, hi, dx, key, **alignment):

@@ -34,6 +34,11 @@ def _with_friction(car, values):
     return dataclasses.replace(car, values={**car.values, **values})
 
 
+def _identifies_all(identify):
+    """Whether ``identify`` is ``"all"`` (the car and, where the data contradict it, its form)."""
+    return isinstance(identify, str) and identify == "all"
+
+
 #: Damper friction [N] of the one candidate that ``identify="all"`` tries beside the car alone
 #: when the vehicle declares none: where the innovations contradict that car less, the data
 #: hold friction, and the car's form is freed as on a failed check. Measured on the real-car
@@ -90,9 +95,10 @@ class KalmanRoadEstimator(BaseEstimator):
         form too, what nothing declares, in turn: the body accelerometer's position, then the
         dampers' friction searched with it; the step the innovations contradict least is kept
         if they contradict it less than the car alone (``model_form_``). Where the vehicle
-        declares no friction, the car is also fitted with :data:`PROBE_FRICTION` in every
-        damper, and the form freed the same way when the innovations contradict that car less
-        than the car alone (a car bent to absorb friction can pass the check). A car that the
+        declares no friction and the check passes, the car is also fitted with
+        :data:`PROBE_FRICTION` in every damper, and the form freed the same way when the
+        innovations contradict that car less than the car alone (a car bent to absorb friction
+        can pass the check). A car that the
         data do not contradict costs that one fit more; one that they do, a friction search
         (dozens of identifications) unless the vehicle declares the friction.
     fixed : str, optional
@@ -144,8 +150,10 @@ class KalmanRoadEstimator(BaseEstimator):
         the delays up to 2 ms off). Never while ``identify`` frees the body accelerometer's
         position (the delay would take up its phase), unless it searches friction too: then
         the delays are read by the car found, position and all. With a friction search the
-        delays are read after it, by the car found, and the friction searched again near that
-        value on the channels in step (late channels read as friction).
+        delays are read after it, by the car found, and where that car explains the channels
+        shifted back better than as they came, the friction is searched again near that value
+        on the channels in step (late channels read as friction; friction the car's
+        linearisation leaves out reads as delays).
 
     Attributes
     ----------
@@ -181,7 +189,8 @@ class KalmanRoadEstimator(BaseEstimator):
     model_form_ : dict or None
         With ``identify="all"`` on data its car does not explain, or that the friction probe
         explains better: the first check's ``findings`` and ``deviance``, the ``probe``'s
-        ``friction`` and ``deviance`` (when it explained them better), the steps ``tried``
+        ``friction`` and ``deviance`` (when it ran, on a check that passed, and explained
+        them better), the steps ``tried``
         (the names each ``freed``, its ``deviance`` and whether it ``passed``) and the names of
         the step ``kept`` (None: the car alone kept); None otherwise.
     model_check_ : ModelCheck
@@ -410,7 +419,7 @@ class KalmanRoadEstimator(BaseEstimator):
             )
         self._fit(observations, speed, self.identify)
         self.model_form_ = None
-        if isinstance(self.identify, str) and self.identify == "all":
+        if _identifies_all(self.identify):
             probe = self._friction_probe
             rubs = probe is not None and probe[1] < self.model_check_.deviance
             if rubs or not self.model_check_.passed:  # the data contradict the car: its form
@@ -522,11 +531,30 @@ class KalmanRoadEstimator(BaseEstimator):
                 if not (in_step and first):
                     break
                 # the delays by the car found (identified, with its friction)
-                delays, observations, record = self._delays(
+                delays, shifted, moved = self._delays(
                     smoother, observations, record, run[1], speed, floor
                 )
                 if not delays.applied:
                     break
+                # kept only where that car explains the channels shifted back better than as
+                # they came: friction its linearisation leaves out reads as delays too (150 N
+                # on class B: 0.3-1.4 ms, and a second search 60 % more contradicted)
+                again = self._fit_car(
+                    smoother,
+                    shifted,
+                    moved,
+                    _with_friction(prior, search.values),
+                    gd,
+                    auto,
+                    free,
+                    speed,
+                    floor,
+                    start=run[2],
+                )
+                if again[0].model_check().deviance >= search.deviance:
+                    delays = dataclasses.replace(delays, applied=False)
+                    break
+                observations, record = shifted, moved
                 # channels out of step read as friction: searched again, with them in step,
                 # near the value found
                 common = float(np.mean(list(search.values.values())))
@@ -534,14 +562,17 @@ class KalmanRoadEstimator(BaseEstimator):
             result, car, found, record, observations, gd = run
             if found is not None:  # the identification around which the friction was found
                 found = dataclasses.replace(found, friction=search.summary())
+            check = functools.cache(result.model_check)
         else:
             prior, level = car, gd
             result, car, found, record, observations, gd = self._fit_car(
                 smoother, observations, record, car, gd, auto, free, speed, floor
             )
+            check = functools.cache(result.model_check)
             undeclared = [k for k in friction_keys(self.model) if k not in prior.values]
-            if isinstance(identify, str) and identify == "all" and undeclared and found:
-                # one candidate friction beside the car alone (PROBE_FRICTION)
+            if _identifies_all(identify) and undeclared and found and check().passed:
+                # one candidate friction beside the car alone (PROBE_FRICTION): a failed
+                # check frees the car's form without it
                 probe = dict.fromkeys(undeclared, PROBE_FRICTION)
                 run = self._fit_car(
                     smoother,
@@ -577,5 +608,5 @@ class KalmanRoadEstimator(BaseEstimator):
         self.iri_correction_ = result.iri_correction
         self.channel_delays_ = delays
         self.friction_search_ = search
-        self._model_check = functools.cache(result.model_check)
+        self._model_check = check
         return self

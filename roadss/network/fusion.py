@@ -41,20 +41,20 @@ puts it on average. A pass whose correlation with the others, once placed, stays
 (``weight_bands``: octaves from 1 to 16 m, and the waves shorter and longer; zero-phase
 Butterworth low-passes whose differences sum to the pass exactly) and each band is averaged
 point by point with a weight per pass: the inverse of its own variance where each pass gives one
-(``sigma``, every band alike), else the inverse of the band's mean square difference from the
-mean of the others (a pass's noise, as the others see it). Why per band: a pass's noise depends
-on the wavelength through its speed and car (a slow car resolves the short waves that a fast one
-smooths, and feels the long waves less), so one weight per pass gives a pass that is good in one
-band and poor in another one compromise for both (measured in :doc:`/network`). With three
-passes or more, a pass whose band rms difference from the point-wise median of the passes
-exceeds ``outlier`` times the passes' median difference is left out (one bad pass: a wrong car,
-a wrong road). Before averaging, each pass's waves longer than the band (its difference from
-the consensus, smoothed over twice the band's longest wavelength) are set to the consensus'
-(the estimates are zero mean over their own drives, and each drifts at the long waves its car
-barely feels), so that a pass ending within the lane leaves no step (docs/network has the
-figures). The fused profile keeps, at each point, the number of passes and their weighted
-scatter: its ends, where a few passes remain and the cars slow for a junction, drift at
-20-50 m more than the part all passes cover.
+(``sigma``: one for every band, or one per band), else the inverse of the band's mean square
+difference from the mean of the others (a pass's noise, as the others see it). Why per band: a
+pass's noise depends on the wavelength through its speed and car (a slow car resolves the short
+waves that a fast one smooths, and feels the long waves less), so one weight per pass gives a
+pass that is good in one band and poor in another one compromise for both (measured in
+:doc:`/network`). With three passes or more, a pass whose band rms difference from the
+point-wise median of the passes exceeds ``outlier`` times the passes' median difference is left
+out (one bad pass: a wrong car, a wrong road). Before averaging, each pass's waves longer than
+the band (its difference from the consensus, smoothed over twice the band's longest wavelength)
+are set to the consensus' (the estimates are zero mean over their own drives, and each drifts at
+the long waves its car barely feels), so that a pass ending within the lane leaves no step
+(docs/network has the figures). The fused profile keeps, at each point, the number of passes and
+their weighted scatter: its ends, where a few passes remain and the cars slow for a junction,
+drift at 20-50 m more than the part all passes cover.
 
 **Its IRI** (:meth:`FusedProfile.corrected_iri`). Each pass's estimate is its smoother's gain
 times the road plus its own noise (:mod:`roadss.filter.iri_correction`: IRI_est^2 =
@@ -136,9 +136,11 @@ class PassProfile:
         When the front axle passed each grid point, on the drive's time base.
     drive, vehicle, period : str
         The drive, its car and its period ("" when unknown).
-    sigma : float or None
+    sigma : float, array_like or None
         The pass's own standard deviation of elevation error [m], where known: the averaging
-        weighs by its inverse square.
+        weighs by its inverse square. One number for every band of :func:`fuse_passes`'
+        ``weight_bands``, or one per band, shape (n_bands,), the shortest waves first (a
+        pass's error depends on the wavelength through its speed and car).
     iri_noise : ndarray or None
         Per track, shape (2,), the IRI^2 [(m/km)^2] that the estimate's noise adds at the
         pass's mean speed (:meth:`~roadss.filter.iri_correction.IRICorrection.noise_iri`
@@ -157,7 +159,7 @@ class PassProfile:
     drive: str = ""
     vehicle: str = ""
     period: str = ""
-    sigma: float | None = None
+    sigma: float | np.ndarray | None = None
     iri_noise: np.ndarray | None = None
     iri_gain: np.ndarray | None = None
 
@@ -942,18 +944,39 @@ def _pass_noise(placed) -> dict:
     return noise
 
 
+def _band_sigma(passes, k, n_bands) -> np.ndarray:
+    """Pass ``k``'s ``sigma`` [m] per band, shape (n_bands,): one number for every band, or
+    one per band."""
+    sigma = passes[k].sigma
+    values = np.asarray(sigma)
+    numbers = values.dtype.kind in "iuf" and not isinstance(sigma, bool)
+    shaped = values.ndim <= 1 and values.size in (1, n_bands)
+    if not (numbers and shaped and np.all(np.isfinite(values) & (values > 0))):
+        raise ValueError(
+            f"sigma of pass {k} ({passes[k].drive or 'unnamed'}): expected a positive finite "
+            f"number [m] or {n_bands} of them (one per band of weight_bands, the shortest "
+            f"waves first), got {sigma!r}"
+        )
+    return np.broadcast_to(values.astype(float).ravel(), (n_bands,)).copy()
+
+
 def _band_weights(passes, placed, dx, edges) -> tuple:
     """Each pass's weight per band and its noise's share of the IRI per band, ``{k:
     (n_bands,)}`` each (even shares where a pass's weights are one number: then they do not
-    matter)."""
+    matter; and below three passes, where no pass's noise can be seen)."""
     n_bands = len(edges) + 1
     even = {k: np.full(n_bands, 1.0 / n_bands) for k in placed}
-    if all(passes[k].sigma is not None for k in placed):
-        sigma = {k: check_positive("sigma", passes[k].sigma) for k in placed}
-        return {k: np.full(n_bands, sigma[k] ** -2.0) for k in placed}, even
+    given = all(passes[k].sigma is not None for k in placed)
+    weights = {k: _band_sigma(passes, k, n_bands) ** -2.0 for k in placed} if given else None
+    if given and (len(placed) < 3 or all(np.ptp(w) == 0 for w in weights.values())):
+        return weights, even
     if len(placed) < 3:
         return {k: np.ones(n_bands) for k in placed}, even
     noise = _pass_noise(placed)
+    felt = _own({k: _golden_power(x, dx, edges) for k, x in noise.items()})
+    shares = {k: _shares(v) for k, v in felt.items()}
+    if given:  # each band by the passes' own sigmas; the noise's shares as the others see it
+        return weights, shares
     # the weights: the inverse of the difference's mean square, the others' noise in it as
     # well, which shrinks the contrast between passes; the inverse of each pass's own part
     # (:func:`_own`) did no better on the fusion study's fleet (within its draws' scatter)
@@ -961,8 +984,7 @@ def _band_weights(passes, placed, dx, edges) -> tuple:
         k: 1.0 / np.maximum(np.mean(_split(x, dx, edges) ** 2, axis=(1, 2)), 1e-30)
         for k, x in noise.items()
     }
-    felt = _own({k: _golden_power(x, dx, edges) for k, x in noise.items()})
-    return weights, {k: _shares(v) for k, v in felt.items()}
+    return weights, shares
 
 
 def fuse_passes(

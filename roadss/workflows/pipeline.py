@@ -909,8 +909,8 @@ def _model_form_message(estimator) -> str:
         freed = " and ".join(", ".join(step["freed"]) for step in form["tried"])
         return f"{why}; {freed} identified too explained it no better: the car alone is kept"
     found = estimator.identification_
-    values = {p.name: f"{p.name} {p.value:+.2f} m" for p in found.parameters}
-    read = [values[n] for n in form["kept"] if n in values]
+    # the kept names that are parameters are the position's [m]; friction has its own summary
+    read = [f"{p.name} {p.value:+.2f} m" for p in found.parameters if p.name in form["kept"]]
     if found.friction is not None:
         read += [f"{k} {v:.0f} N" for k, v in found.friction["values"].items()]
     still = "" if estimator.model_check_.passed else " (the model check still fails)"
