@@ -2,10 +2,9 @@
 
 import dataclasses
 import os
-import subprocess
-import sys
 
 import pytest
+from cli_runner import run
 
 from roadss.core.threads import one_blas_thread
 
@@ -23,14 +22,8 @@ def pytest_configure(config):
 
 @pytest.fixture
 def run_cli():
-    """A function (*args) -> CompletedProcess: ``python -m roadss.cli`` run with args, its
-    output captured as text."""
-
-    def run(*args):
-        return subprocess.run(
-            [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
-        )
-
+    """A function (*args) -> CommandResult: the ``roadss`` command run with args in this
+    process (:func:`cli_runner.run`), its output captured as text."""
     return run
 
 

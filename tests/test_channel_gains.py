@@ -1,12 +1,11 @@
 """A channel's gain (a calibration off), identified with the car described, and read back."""
 
 import dataclasses
-import subprocess
-import sys
 import warnings
 
 import numpy as np
 import pytest
+from cli_runner import run
 
 from roadss.core.validation import DataWarning
 from roadss.estimate.sensor_checks import undo_gains
@@ -197,8 +196,6 @@ def test_identify_says_when_the_identified_car_does_not_explain_the_drive(tmp_pa
 
 
 def _cli(*args):
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
-    )
+    res = run(*args)
     assert res.returncode == 0, res.stderr
     return res

@@ -3,12 +3,7 @@ import subprocess
 import sys
 
 import pytest
-
-
-def run(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd
-    )
+from cli_runner import run
 
 
 def test_modal_json_keys_and_values():
@@ -189,3 +184,15 @@ def test_commands_run_with_one_blas_thread_in_numpy_and_scipy():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == "[1]"  # every BLAS library loaded, one thread each
+
+
+def test_the_entry_point_gives_the_command_s_status_and_output(tmp_path):
+    """``python -m roadss.cli`` (the other tests run the command in-process: tests/cli_runner.py)
+    exits with the command's status and writes what it writes."""
+    command = [sys.executable, "-m", "roadss.cli"]
+    res = subprocess.run([*command, "modal", "--model", "quarter", "--json"], capture_output=True)
+    assert res.returncode == 0 and json.loads(res.stdout)["model"] == "quarter", res.stderr
+    missing = str(tmp_path / "missing.csv")
+    res = subprocess.run([*command, "iri", missing], capture_output=True, text=True)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert res.stderr.startswith("roadss iri: error:") and missing in res.stderr

@@ -5,14 +5,9 @@ import sys
 
 import numpy as np
 import pytest
+from cli_runner import run
 
 HEADER = "time,body_acc,defl_fl,defl_fr,defl_rl,defl_rr"
-
-
-def run(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd
-    )
 
 
 def _sensor_rows(n=600, dt=0.01):

@@ -8,11 +8,10 @@ the estimate's error as it looks in that band.
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runner import run
 from scipy import signal
 
 from roadss.core.registry import WEIGHT_BANDS
@@ -31,12 +30,6 @@ from roadss.road.roughness import iri
 DX = 0.05
 LENGTH = 300.0
 _FINE = 0.01  # [m], the truth's grid (a pass interpolates it)
-
-
-def _run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
-    )
 
 
 def _band(x, dx=DX):
@@ -318,7 +311,7 @@ def test_map_fuse_writes_an_erd_per_lane(tmp_path):
         fleet, km=1.0, n_vehicles=1, n_drives=2, n_periods=1, random_state=4, route_km=(0.6, 0.8)
     )
     out = tmp_path / "fused"
-    res = _run(
+    res = run(
         "map",
         "fuse",
         str(fleet / "manifest.csv"),
@@ -345,15 +338,15 @@ def test_map_fuse_writes_an_erd_per_lane(tmp_path):
         assert summary["weight_bands"] == [1.0, 2.0, 4.0, 8.0, 16.0]
     network = ("--network", str(fleet / "network.gpkg"))
     manifest = str(fleet / "manifest.csv")
-    res = _run("map", "fuse", manifest, *network, "--weight-bands", "none", "--out", str(out / "1"))
+    res = run("map", "fuse", manifest, *network, "--weight-bands", "none", "--out", str(out / "1"))
     assert res.returncode == 0, res.stderr
     for info in (out / "1").glob("2026-01/*.json"):
         summary = json.loads(info.read_text())
         assert summary["weight_bands"] == [] and len(summary["passes"][0]["band_weights"]) == 1
     for bad in ("4,2", "two"):
-        res = _run("map", "fuse", manifest, *network, "--weight-bands", bad, "--out", str(out))
+        res = run("map", "fuse", manifest, *network, "--weight-bands", bad, "--out", str(out))
         assert res.returncode == 2 and "weight" in res.stderr and "Traceback" not in res.stderr
-    res = _run(
+    res = run(
         "map",
         "fuse",
         str(tmp_path / "none.csv"),

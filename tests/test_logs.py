@@ -6,6 +6,7 @@ import sys
 
 import numpy as np
 import pytest
+from cli_runner import run
 
 from roadss.io.logs import ChannelMap, read_channel_map, read_log
 from roadss.io.sensors import SensorData
@@ -229,10 +230,9 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     channels["GPS_Speed"] = (t_gps, np.full(t_gps.size, 15.0 * 3.6), "km/h")
     _write_mdf(tmp_path / "drive.mf4", channels)
     (tmp_path / "map.toml").write_text(MAP)
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", "estimate", str(tmp_path / "drive.mf4"),
-         "--channels", str(tmp_path / "map.toml"), "--out", str(tmp_path / "out")],
-        capture_output=True, text=True,
+    res = run(
+        "estimate", str(tmp_path / "drive.mf4"), "--channels", str(tmp_path / "map.toml"),
+        "--out", str(tmp_path / "out"),
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
     import pandas as pd

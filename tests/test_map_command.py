@@ -3,21 +3,14 @@
 
 import hashlib
 import json
-import subprocess
-import sys
 
 import geopandas
 import numpy as np
 import pandas as pd
 import pytest
+from cli_runner import run
 
 from roadss.network.fleet import simulate_fleet
-
-
-def run(*args, cwd=None):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True, cwd=cwd
-    )
 
 
 @pytest.fixture(scope="module")

@@ -1,11 +1,10 @@
 """Profile files (ERD, CSV, text columns), exact IRI on any sampling, MRI and HRI."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runner import run
 
 from roadss.road import generate_road, iri, read_profile, track_pair_iri, write_erd
 
@@ -133,8 +132,7 @@ def test_cli_two_tracks(tmp_path):
     left = generate_road("C", 300.0, 0.05, random_state=7).elevation
     right = generate_road("C", 300.0, 0.05, random_state=8).elevation
     write_erd(tmp_path / "two.erd", 0.05, {"left": left, "right": right})
-    cmd = [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "two.erd"), "--json"]
-    res = subprocess.run(cmd, capture_output=True, text=True)
+    res = run("iri", str(tmp_path / "two.erd"), "--json")
     assert res.returncode == 0, res.stderr
     data = json.loads(res.stdout)
     pair = track_pair_iri(left, right, dx=0.05)
@@ -157,17 +155,7 @@ def test_estimate_writes_an_erd_whose_iri_is_the_summary_s(tmp_path):
     summary = json.loads(files["summary.json"].read_text())
     runs = {}
     for name in ("profile.erd", "profile_distance.csv"):
-        cmd = [
-            sys.executable,
-            "-m",
-            "roadss.cli",
-            "iri",
-            str(files[name]),
-            "--column",
-            "road_fl",
-            "--json",
-        ]
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        res = run("iri", str(files[name]), "--column", "road_fl", "--json")
         assert res.returncode == 0, res.stderr
         runs[name] = json.loads(res.stdout)["iri"]
     assert runs["profile.erd"] == pytest.approx(runs["profile_distance.csv"], rel=1e-6)
@@ -235,19 +223,19 @@ def test_profile_lookalikes_are_refused_with_what_they_are(tmp_path):
 
 def test_cli_names_the_column_it_chose(tmp_path):
     _drive_files(tmp_path)
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "profile.csv")],
-        capture_output=True,
-        text=True,
-    )
+    res = run("iri", str(tmp_path / "profile.csv"))
     assert res.returncode == 0, res.stderr
     assert "reading column road_fl, the first of road_fl, road_fr, road_rl, road_rr" in res.stderr
     assert not res.stdout.startswith("IRI 0.000")
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", "iri", str(tmp_path / "truth.csv"), "--speed", "15"]
-        + ["--column", "road_fl", "--column", "road_fr"],
-        capture_output=True,
-        text=True,
+    res = run(
+        "iri",
+        str(tmp_path / "truth.csv"),
+        "--speed",
+        "15",
+        "--column",
+        "road_fl",
+        "--column",
+        "road_fr",
     )
     assert res.returncode == 0 and res.stderr == "", res.stderr
     assert res.stdout.startswith("road_fl IRI") and "over 199.8 m" in res.stdout

@@ -3,6 +3,7 @@ outputs of the model, declared in vehicle files, read from sensor files and simu
 
 import numpy as np
 import pytest
+from cli_runner import run
 
 from roadss.vehicle.accelerometers import check_positions, is_body_accelerometer
 from roadss.vehicle.models import FULL_CORNERS, build_model
@@ -345,14 +346,8 @@ def test_the_data_checks_read_gyros_and_placed_accelerometers():
 def test_the_commands_place_simulate_and_identify_accelerometers(tmp_path):
     import argparse
     import json
-    import subprocess
-    import sys
 
     from roadss.cli.options import accelerometer_position
-
-    def run(*args):
-        command = [sys.executable, "-m", "roadss.cli", *args]
-        return subprocess.run(command, capture_output=True, text=True)
 
     drive = tmp_path / "drive"
     placed = ("--accelerometer", "0.4,0.2", "--accelerometer", "body_acc_2=-1.2,0.7")

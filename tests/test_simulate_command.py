@@ -1,23 +1,15 @@
 """roadss simulate: the user's test-data generator."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pandas as pd
 import pytest
+from cli_runner import run
 
 from roadss.io.sensors import read_sensor_csv
 from roadss.road import RoadProfile
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.characteristics import Bilinear
 from roadss.vehicle.files import vehicle_template
-
-
-def run(*args):
-    return subprocess.run(
-        [sys.executable, "-m", "roadss.cli", *args], capture_output=True, text=True
-    )
 
 
 def test_simulate_writes_what_estimate_reads(tmp_path):

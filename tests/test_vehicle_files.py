@@ -1,11 +1,10 @@
 """Vehicle files: templates, characteristics, validation, and estimating with a user's car."""
 
 import dataclasses
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_runner import run
 
 from roadss import MODEL_NAMES, read_vehicle, vehicle_template
 from roadss.vehicle import Bilinear, FullCarParams, Linear, Table, full_car, vehicle_from_toml
@@ -104,11 +103,7 @@ def test_bad_vehicle_files_are_named(tmp_path, case):
     (tmp_path / "bad.toml").write_text(text)
     with pytest.raises(ValueError, match=match):
         read_vehicle(tmp_path / "bad.toml")
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", "vehicle", "check", str(tmp_path / "bad.toml")],
-        capture_output=True,
-        text=True,
-    )
+    res = run("vehicle", "check", str(tmp_path / "bad.toml"))
     assert res.returncode == 2 and res.stderr.startswith("roadss vehicle check: error:")
     assert len(res.stderr.splitlines()) == 1
 
@@ -118,11 +113,7 @@ def test_the_template_shows_the_optional_tables_commented_out(tmp_path, model):
     """``roadss vehicle template`` ends with [sensors] and [gains] commented out: read as
     written it is the paper's car; with them uncommented, those tables are read."""
     out = tmp_path / "car.toml"
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", "vehicle", "template", "--model", model,
-         "--out", str(out)],
-        capture_output=True, text=True,
-    )  # fmt: skip
+    res = run("vehicle", "template", "--model", model, "--out", str(out))
     assert res.returncode == 0, res.stderr
     assert read_vehicle(out).values == vehicle_template(model).values
     text = out.read_text()

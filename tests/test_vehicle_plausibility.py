@@ -1,10 +1,8 @@
 """roadss vehicle check names cars that no road vehicle is (ranges: Gillespie 1992, ch. 5-6)."""
 
-import subprocess
-import sys
-
 import numpy as np
 import pytest
+from cli_runner import run
 
 from roadss.vehicle import (
     Bilinear,
@@ -70,10 +68,6 @@ def test_swapped_compression_and_rebound_are_named():
 def test_vehicle_check_warns_on_stderr(tmp_path):
     car = vehicle_template("quarter")
     (tmp_path / "q.toml").write_text(_with(car, ms=repr(1000 * car.values["ms"])).to_toml())
-    res = subprocess.run(
-        [sys.executable, "-m", "roadss.cli", "vehicle", "check", str(tmp_path / "q.toml")],
-        capture_output=True,
-        text=True,
-    )
+    res = run("vehicle", "check", str(tmp_path / "q.toml"))
     assert res.returncode == 0, res.stderr
     assert "warning:" in res.stderr and "bounce mode at" in res.stderr

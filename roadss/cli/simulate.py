@@ -61,6 +61,7 @@ def _simulate(args) -> int:
     from roadss.simulation.sensor_effects import SensorEffects  # heavy: loads NumPy
 
     args.model = "full"
+    road_class = args.road_class or "C"
     tracks = None
     if args.road is not None:
         profile, named = read_profile_args(args, args.road)
@@ -80,7 +81,7 @@ def _simulate(args) -> int:
     )
     drive = simulate_drive(
         car,
-        road_class=args.road_class,
+        road_class=road_class,
         seed=args.seed,
         tracks=tracks,
         speed=args.speed,
@@ -92,7 +93,7 @@ def _simulate(args) -> int:
         lift_off=args.lift_off,
     )
     written = drive.write(args.out)
-    road = f"--road {args.road}" if tracks is not None else f"class {args.road_class}"
+    road = f"--road {args.road}" if tracks is not None else f"class {road_class}"
     noise = "clean" if args.snr_db is None else f"SNR {args.snr_db:g} dB"
     print(
         f"{drive.sensors.time[-1]:.1f} s at {args.speed:g} m/s over {road}, {args.fs:g} Hz, "
@@ -153,7 +154,9 @@ def add_parser(subparsers) -> None:
         "--class",
         dest="road_class",
         choices=ROAD_CLASSES,
-        default="C",
+        # None, read as C: argparse sees --class beside --road only when its value is not the
+        # default's own object, and main(["simulate", "--class", "C", ...]) passes that object
+        default=None,
         help="ISO class of a random road (default C)",
     )
     road.add_argument(
