@@ -11,6 +11,7 @@ from roadss.core.validation import DataWarning
 from roadss.estimate.sensor_checks import undo_gains
 from roadss.identify import identify_vehicle
 from roadss.identify.parameters import (
+    deflection_gains,
     free_parameters,
     gains,
     parameter_values,
@@ -120,6 +121,41 @@ def test_gains_relative_to_each_other_beside_the_payload(seed):
     truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
     for i, name in enumerate(("road_fl", "road_fr")):
         assert abs(est.iri[name] / iri(truth[i], 20.0 / 500.0).iri - 1) < 0.01
+
+
+def test_all_names_the_deflections_gains_that_nothing_declares():
+    channels = ("body_acc", "defl_fl", "defl_fr", "defl_rl", "defl_rr")
+    assert deflection_gains("all", channels) == "all," + FREE
+    assert deflection_gains("all,body_acc_x", channels, {"defl_fl": 1.02}) == (
+        "all,body_acc_x,gain_defl_fr,gain_defl_rl,gain_defl_rr"
+    )
+    assert deflection_gains("all", channels, {"defl_fl": 1.0, "defl_fr": 1.0, "defl_rl": 1.0}) == (
+        "all"  # one gain left: relative to nothing
+    )
+    assert deflection_gains("payload", channels) == "payload"
+    assert deflection_gains("all,gain_defl_fl", channels) == "all," + FREE
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_all_on_a_described_car_reads_the_gains(seed):
+    """``identify="all"`` given the car's file frees the deflections' gains relative to each
+    other, beside every mass, spring, damper and tyre: the real-car target for an effect not
+    declared, the front tracks' IRI within 2 % (-2.4 % with the gains left: docs/real_cars), and
+    the gains within 0.5 % of the true ones over their geometric mean, as beside the payload
+    alone (above; 0.1-0.2 % measured). Without a file (the exact likelihood, whose wheel roads
+    are independent) they are not freed: tests/test_model_form.py."""
+    drive = _drive(seed, GAINS)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        est = estimate_road(drive.sensors, 20.0, vehicle=vehicle_template("full"), identify="all")
+    assert est.identified["likelihood"] == "whittle" and est.model_check["passed"]
+    found = est.identified["parameters"]
+    mean = np.prod(list(GAINS.values())) ** 0.25
+    for name, gain in GAINS.items():
+        assert found[f"gain_{name}"]["value"] == pytest.approx(gain / mean, rel=5e-3)
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    for i, name in enumerate(("road_fl", "road_fr")):
+        assert abs(est.iri[name] / iri(truth[i], 20.0 / 500.0).iri - 1) <= 0.02
 
 
 def test_a_vehicle_files_gains_read_back_and_bad_ones_are_refused(tmp_path):

@@ -133,7 +133,8 @@ def add_parser(subparsers) -> None:
         metavar="|".join(IDENTIFY) + "|NAMES",
         help="Kalman methods: identify from the drive first (maximum likelihood): nothing, the "
         "payload (default: sprung mass and inertias), all (every mass, spring, damper and "
-        "tyre rate but the front wheel mass; where the data contradict that car, what nothing "
+        "tyre rate but the front wheel mass; with --vehicle, the deflections' gains relative "
+        "to each other too; where the data contradict that car, what nothing "
         "declares of its form too: the body accelerometer's position, then the dampers' "
         "friction), or comma-separated names (roadss identify "
         "--free; body_acc_x,body_acc_y: the body accelerometer's position, e.g. "

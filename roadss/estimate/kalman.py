@@ -20,7 +20,12 @@ from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.identify import identify_vehicle
 from roadss.identify.identification import auto_likelihood
-from roadss.identify.parameters import frees_position, model_form_steps, split_friction
+from roadss.identify.parameters import (
+    deflection_gains,
+    frees_position,
+    model_form_steps,
+    split_friction,
+)
 from roadss.io.sensors import Observations
 from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import friction_keys, linear_vehicle
@@ -85,7 +90,10 @@ class KalmanRoadEstimator(BaseEstimator):
         :func:`~roadss.identify.identification.identify_vehicle`'s ``"auto"`` choice for a
         described car (``params`` or ``vehicle``: the Whittle one, whose rear wheels follow the
         front ones by the car's wheelbase, where the speed is steady), the exact one for the
-        paper's car standing in (``identification_.likelihood`` says which). For a linear car
+        paper's car standing in (``identification_.likelihood`` says which); in the Whittle
+        one ``"all"`` frees the deflections' gains too, relative to each other, but those the
+        vehicle file's ``[gains]`` declares
+        (:func:`~roadss.identify.parameters.deflection_gains`). For a linear car
         the identified road level then sets the road filter. Damper friction keys among the
         names
         (``"payload,friction_front,friction_rear"``) are searched around that: each candidate
@@ -492,6 +500,10 @@ class KalmanRoadEstimator(BaseEstimator):
         # the delays by the car it found, position and all)
         align = in_step and not frees_position(identify)
         friction, free = split_friction(self.model, identify)
+        if described and auto_likelihood(observations, speed, True) == "whittle":
+            # the rear deflections repeat the front ones' road: their gains can be read too
+            declared = () if self.vehicle is None else self.vehicle.gains
+            free = deflection_gains(free, observations.names, declared)
         delays = search = None
         if align and not friction:
             delays, observations, record = self._delays(

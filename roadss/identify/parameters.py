@@ -30,6 +30,7 @@ __all__ = [
     "PAYLOAD",
     "GAIN",
     "POSITIONS",
+    "deflection_gains",
     "frees_position",
     "gains",
     "model_form_steps",
@@ -145,6 +146,42 @@ def model_form_steps(model: str, vehicle=None, channels=()) -> tuple:
     friction = tuple(k for k in friction_keys(model) if k not in values)
     steps = (positions,) if positions else ()
     return steps + ((friction + positions,) if friction else ())
+
+
+def deflection_gains(identify, channels, declared=()) -> str:
+    """An ``identify`` choice with ``"all"`` and the deflection channels' gains beside it.
+
+    ``"all"`` on a car its vehicle file describes, in the Whittle likelihood: each rear wheel
+    meets its front wheel's road a wheelbase later and the body's heave and roll tie left to
+    right, so the deflections' gains relative to each other are read from the drive
+    (:func:`relative_gains`; the common factor stays the car's). A gain the file's
+    ``[gains]`` declares is not freed.
+
+    Parameters
+    ----------
+    identify : str
+        The choice past :func:`split_friction`: ``"all"``, ``"all,body_acc_x,..."`` or
+        another.
+    channels : sequence of str
+        The measured channels' names.
+    declared : iterable of str
+        The channels whose gain the vehicle file declares.
+
+    Returns
+    -------
+    str
+        ``identify`` with ``gain_<channel>`` for each undeclared deflection channel (``defl_``)
+        when it names ``"all"`` and two or more are left; else ``identify`` as it is.
+    """
+    names = named(identify)
+    if "all" not in names:
+        return identify
+    free = [
+        f"{GAIN}{c}"
+        for c in channels
+        if c.startswith("defl_") and c not in set(declared) and f"{GAIN}{c}" not in names
+    ]
+    return ",".join(names + free) if len(free) >= 2 else identify
 
 
 def split_friction(model: str, identify) -> tuple:
