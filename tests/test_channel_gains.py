@@ -142,7 +142,7 @@ def test_all_on_a_described_car_reads_the_gains(seed):
     other, beside every mass, spring, damper and tyre: the real-car target for an effect not
     declared, the front tracks' IRI within 2 % (-2.4 % with the gains left: docs/real_cars), and
     the gains within 0.5 % of the true ones over their geometric mean, as beside the payload
-    alone (above; 0.1-0.2 % measured). Without a file (the exact likelihood, whose wheel roads
+    alone (above; up to 0.3 % measured). Without a file (the exact likelihood, whose wheel roads
     are independent) they are not freed: tests/test_model_form.py."""
     drive = _drive(seed, GAINS)
     with warnings.catch_warnings():
