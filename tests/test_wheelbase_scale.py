@@ -12,6 +12,8 @@ from roadss.core.validation import DataWarning
 from roadss.filter.preview import PREVIEW_TRACKS
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.filter.wheelbase_scale import MAX_LIFTED, SMALLEST, wheelbase_scale
+from roadss.identify import identify_vehicle
+from roadss.identify.parameters import free_parameters
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import STANDSTILL
 from roadss.road.excitation import paper_excitation
@@ -265,3 +267,21 @@ def test_a_stop_and_go_drive_s_speed_is_corrected_between_its_stops():
     moving = v >= 8.0
     for a, b in zip(right.roads[:, moving], high.roads[:, moving]):
         assert np.linalg.norm(a - b) < 0.02 * np.linalg.norm(a)
+
+
+def test_the_whittle_likelihood_reads_the_speed_s_scale(drives):
+    """``speed_scale`` free in the Whittle likelihood, beside every mass, spring, damper and
+    tyre: the rear wheels meet the front wheels' road L / (scale x speed) later, so the scale
+    of a channel 2 % high is read as 1 / 1.02, within 0.3 % (a wheelbase's usual tolerance,
+    :data:`SMALLEST`) and three of its standard errors; the exact likelihood, whose wheel roads
+    are independent, refuses it."""
+    obs = observation_set(drives[1.02].sensors, "full")
+    speed, car = drives[1.02].sensors.speed, vehicle_template("full")
+    free = free_parameters("full", "all") + ("speed_scale",)
+    found = identify_vehicle(obs, speed, car, free=free, likelihood="whittle")
+    (scale,) = [p for p in found.parameters if p.name == "speed_scale"]
+    assert scale.prior == 1.0 and found.factors["speed_scale"] == scale.value
+    assert scale.value == pytest.approx(1 / 1.02, rel=SMALLEST)
+    assert abs(scale.value - 1 / 1.02) <= 3 * scale.standard_error
+    with pytest.raises(ValueError, match="speed_scale is read by the Whittle likelihood only"):
+        identify_vehicle(obs, speed, car, free=("payload", "speed_scale"), likelihood="exact")

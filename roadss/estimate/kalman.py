@@ -18,12 +18,15 @@ from roadss.estimate.friction_search import GRID, search_friction
 from roadss.filter.channel_delays import channel_delays
 from roadss.filter.model_check import ModelCheck
 from roadss.filter.road_smoother import RoadSmoother
+from roadss.filter.wheelbase_scale import SMALLEST, WheelbaseScale
 from roadss.identify import identify_vehicle
 from roadss.identify.identification import auto_likelihood
 from roadss.identify.parameters import (
+    SPEED_SCALE,
     deflection_gains,
     frees_position,
     model_form_steps,
+    named,
     split_friction,
 )
 from roadss.io.sensors import Observations
@@ -51,6 +54,21 @@ def _identifies_all(identify):
 #: (gain errors included) and lowered it 2.4-3.5 times on 60 N, where the check had passed
 #: with the IRI 11 % high.
 PROBE_FRICTION = 40.0
+
+
+def _likelihood_scale(found, record):
+    """The speed's scale an identification read (``speed_scale`` free) on ``record`` (the
+    drive at the speed as given), as a WheelbaseScale: significant beyond three standard errors
+    and :data:`~roadss.filter.wheelbase_scale.SMALLEST`, as the wheelbase delay's reading."""
+    (read,) = [p for p in found.parameters if p.name == SPEED_SCALE]
+    sigma = read.standard_error if np.isfinite(read.standard_error) else 0.0
+    return WheelbaseScale(
+        scale=read.value,
+        sigma=sigma,
+        metres=float(np.sum(np.broadcast_to(record.profile, record.z.shape[1])) / record.fs),
+        significant=bool(abs(read.value - 1.0) > max(3 * sigma, SMALLEST)),
+        applied=True,
+    )
 
 
 class KalmanRoadEstimator(BaseEstimator):
@@ -93,7 +111,9 @@ class KalmanRoadEstimator(BaseEstimator):
         paper's car standing in (``identification_.likelihood`` says which); in the Whittle
         one ``"all"`` frees the deflections' gains too, relative to each other, but those the
         vehicle file's ``[gains]`` declares
-        (:func:`~roadss.identify.parameters.deflection_gains`). For a linear car
+        (:func:`~roadss.identify.parameters.deflection_gains`), and its friction step reads
+        the speed's scale after the first search (``speed_scale`` freed beside the car at the
+        friction found), searching again at that speed where it is off. For a linear car
         the identified road level then sets the road filter. Damper friction keys among the
         names
         (``"payload,friction_front,friction_rear"``) are searched around that: each candidate
@@ -381,6 +401,9 @@ class KalmanRoadEstimator(BaseEstimator):
                 start=start,
             )
             car = found.vehicle
+            if SPEED_SCALE in found.factors:  # the roads at the speed the likelihood read
+                speed = record.profile * found.factors[SPEED_SCALE]
+                record = smoother.record(observations, speed, floor)
             if found.gains:  # each channel as the truth: read back by its identified gain
                 read = np.array([found.gains.get(n, 1.0) for n in observations.names])
                 observations = dataclasses.replace(
@@ -504,6 +527,12 @@ class KalmanRoadEstimator(BaseEstimator):
             # the rear deflections repeat the front ones' road: their gains can be read too
             declared = () if self.vehicle is None else self.vehicle.gains
             free = deflection_gains(free, observations.names, declared)
+            # "all"'s friction step reads the speed's scale in the likelihood after its first
+            # search: the prior car would take the lock for a speed error (the first reading
+            # below is skipped), and the whole car freed takes a speed error up
+            read_speed = correct and bool(friction) and "all" in named(free)
+        else:
+            read_speed = False
         delays = search = None
         if align and not friction:
             delays, observations, record = self._delays(
@@ -540,35 +569,55 @@ class KalmanRoadEstimator(BaseEstimator):
                 )
                 tried += search.evaluations  # the summary counts both searches' estimates
                 search = dataclasses.replace(search, evaluations=list(tried))
-                if not (in_step and first):
+                if not (first and (in_step or read_speed)):
                     break
-                # the delays by the car found (identified, with its friction)
-                delays, shifted, moved = self._delays(
-                    smoother, observations, record, run[1], speed, floor
-                )
-                if not delays.applied:
+                corrected = False
+                if in_step:  # the delays by the car found (identified, with its friction)
+                    delays, shifted, moved = self._delays(
+                        smoother, observations, record, run[1], speed, floor
+                    )
+                if in_step and delays.applied:
+                    # kept only where that car explains the channels shifted back better than
+                    # as they came: friction its linearisation leaves out reads as delays too
+                    # (150 N on class B: 0.3-1.4 ms, and a second search 60 % more
+                    # contradicted)
+                    again = self._fit_car(
+                        smoother,
+                        shifted,
+                        moved,
+                        _with_friction(prior, search.values),
+                        gd,
+                        auto,
+                        free,
+                        speed,
+                        floor,
+                        start=run[2],
+                    )
+                    if again[0].model_check().deviance >= search.deviance:
+                        delays = dataclasses.replace(delays, applied=False)
+                    else:
+                        observations, record, corrected = shifted, moved, True
+                if read_speed:  # the speed's scale in the likelihood, at the friction found
+                    reading = self._fit_car(
+                        smoother,
+                        observations,
+                        record,
+                        _with_friction(prior, search.values),
+                        gd,
+                        auto,
+                        f"{free},{SPEED_SCALE}",
+                        speed,
+                        floor,
+                    )
+                    scale = _likelihood_scale(reading[2], record)
+                    if scale.significant:  # searched again at that speed, held
+                        first_scale, corrected = scale, True
+                        speed = record.profile * scale.scale
+                        record = smoother.record(observations, speed, floor)
+                if not corrected:
                     break
-                # kept only where that car explains the channels shifted back better than as
-                # they came: friction its linearisation leaves out reads as delays too (150 N
-                # on class B: 0.3-1.4 ms, and a second search 60 % more contradicted)
-                again = self._fit_car(
-                    smoother,
-                    shifted,
-                    moved,
-                    _with_friction(prior, search.values),
-                    gd,
-                    auto,
-                    free,
-                    speed,
-                    floor,
-                    start=run[2],
-                )
-                if again[0].model_check().deviance >= search.deviance:
-                    delays = dataclasses.replace(delays, applied=False)
-                    break
-                observations, record = shifted, moved
-                # channels out of step read as friction: searched again, with them in step,
-                # near the value found
+                # channels out of step or a speed off read as friction: searched again, with
+                # them corrected, near the value found
                 common = float(np.mean(list(search.values.values())))
                 grid = tuple(max(common, GRID[1]) * np.linspace(0.5, 1.5, 5))
             result, car, found, record, observations, gd = run
@@ -616,6 +665,10 @@ class KalmanRoadEstimator(BaseEstimator):
                 significant=True,
                 applied=True,
             )
+        if found is not None and SPEED_SCALE in found.factors:  # named: the likelihood's
+            read = _likelihood_scale(found, record)
+            again = scale.scale if scale is not None and scale.applied else 1.0
+            scale = dataclasses.replace(read, scale=read.scale * again)
         self.speed_scale_ = scale
         self.iri_correction_ = result.iri_correction
         self.channel_delays_ = delays

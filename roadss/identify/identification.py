@@ -50,6 +50,8 @@ from roadss.identify.parameters import (
     GAIN,
     POSITION_BOUND,
     POSITIONS,
+    SPEED_SCALE,
+    SPEED_SCALE_BOUNDS,
     free_parameters,
     parameter_values,
     relative_gains,
@@ -197,6 +199,13 @@ def identify_vehicle(
     check_choice("likelihood", likelihood, ("auto", "exact", "whittle"))
     if likelihood == "auto":
         likelihood = auto_likelihood(observations, speed, described, reference)
+    if SPEED_SCALE in names and likelihood != "whittle":
+        raise ValueError(
+            f"free: {SPEED_SCALE} is read by the Whittle likelihood only (the rear wheels meet "
+            "the front wheels' road a wheelbase later); the exact one's wheel roads are "
+            f"independent and it took {likelihood!r}: give the car's vehicle file, on a drive "
+            "at a steady speed"
+        )
     options = (reference, reference_noise, noise_floor_rel, n_low, likelihood)
     theta = np.zeros(len(rates) + fit_road_level)
     if start is not None:
@@ -383,6 +392,9 @@ def _identify(
     position = [n in POSITIONS for n in names]
     lo = np.where(position, -POSITION_BOUND, log_bounds[0])
     hi = np.where(position, POSITION_BOUND, log_bounds[1])
+    speed_scale = [n == SPEED_SCALE for n in names]
+    lo = np.where(speed_scale, np.log(SPEED_SCALE_BOUNDS[0]), lo)
+    hi = np.where(speed_scale, np.log(SPEED_SCALE_BOUNDS[1]), hi)
     if fit_level:
         lo = np.append(lo, np.log(class_gd_n0("A") / 4 / gd0))
         hi = np.append(hi, np.log(class_gd_n0("H") * 4 / gd0))
@@ -408,7 +420,7 @@ def _identify(
     axis = {n: i for i, n in enumerate(POSITIONS)}
     priors = [
         1.0
-        if n == "payload" or n.startswith(GAIN)
+        if n in ("payload", SPEED_SCALE) or n.startswith(GAIN)
         else placed[axis[n]]
         if n in axis
         else float(getattr(params, n))

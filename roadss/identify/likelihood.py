@@ -26,7 +26,7 @@ from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import road_spectrum
 from roadss.filter.road_level import SEGMENT, tapered_spectrum, track_response
 from roadss.filter.steady_state import SteadyStateFilter
-from roadss.identify.parameters import gains, parameter_values, scaled_vehicle
+from roadss.identify.parameters import SPEED_SCALE, gains, parameter_values, scaled_vehicle
 from roadss.road.distance import distance_from_speed, speed_profile
 from roadss.road.iso8608 import class_gd_n0
 from roadss.vehicle.files import vehicle_template
@@ -220,11 +220,19 @@ class WhittleLikelihood(ExactLikelihood):
         car = scaled_vehicle(self.vehicle, factors)
         model = car.linear_model()
         gains = self.gains(factors)[None, :, None]
+        # each piece at its speed as read, times the speed channel's scale where it is free
+        speeds = [v * factors.get(SPEED_SCALE, 1.0) for _, _, v in self.pieces]
         T = np.concatenate(
-            [gains * track_response(model, self.names, w, v) for _, w, v in self.pieces]
+            [
+                gains * track_response(model, self.names, w, v)
+                for (_, w, _), v in zip(self.pieces, speeds)
+            ]
         )
         road = np.concatenate(
-            [road_spectrum(w, v, self.gd0 * level, self.n_low, self.fs) for _, w, v in self.pieces]
+            [
+                road_spectrum(w, v, self.gd0 * level, self.n_low, self.fs)
+                for (_, w, _), v in zip(self.pieces, speeds)
+            ]
         )
         sigma = np.einsum("fsi,f,fti->fst", T, road, np.conj(T)) + self.R[None]
         L = np.linalg.cholesky(sigma)

@@ -36,6 +36,8 @@ __all__ = [
     "model_form_steps",
     "named",
     "POSITION_BOUND",
+    "SPEED_SCALE",
+    "SPEED_SCALE_BOUNDS",
     "TYRE_DAMPING",
     "free_parameters",
     "split_friction",
@@ -63,6 +65,17 @@ BOUNDS = (1.0 / 3.0, 3.0)
 #: The body accelerometer's position, forward and left [m]: each identified as an offset from
 #: the prior's, and the body lever it needs (the pitch model has x only, the roll model y only).
 POSITIONS = {"body_acc_x": "pitch", "body_acc_y": "roll"}
+
+#: The speed channel's scale, a factor on its reading (the true speed over the speed read):
+#: the Whittle likelihood's wheelbase delay, L / (scale x speed), measures it. Read by
+#: ``identify="all"``'s friction step after its first search (:mod:`roadss.estimate.kalman`),
+#: where the first reading by the wheelbase delay, through the prior car, would take a damper's
+#: lock for a speed error.
+SPEED_SCALE = "speed_scale"
+
+#: Bounds of :data:`SPEED_SCALE`: a speed channel 20 % off has a wrong unit or wheel size, not
+#: the 1-3 % of a worn or soft tyre.
+SPEED_SCALE_BOUNDS = (0.8, 1.25)
 
 #: Prefix of a channel's gain: ``gain_defl_fl`` is the factor by which ``defl_fl`` reads.
 GAIN = "gain_"
@@ -243,7 +256,8 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
         the car held, each gain itself; beside the car's parameters, two or more relative to
         each other, their product 1: a gain common to the deflections reads as the payload or
         the springs, :func:`relative_gains`; which channels are measured is checked by
-        :func:`~roadss.identify.identification.identify_vehicle`).
+        :func:`~roadss.identify.identification.identify_vehicle`); the speed channel's
+        scale, :data:`SPEED_SCALE` (the Whittle likelihood only).
     fixed : str, optional
         The parameter held for the scale (default :data:`FIXED` of the model).
     vehicle : Vehicle, optional
@@ -281,7 +295,7 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
     tyres = [n for n in _fields(model) if n in TYRE_DAMPING]
     positions = [n for n, dof in POSITIONS.items() if dof in _MODEL_DOFS[model]]
     for name in names:
-        if name in positions or name.startswith(GAIN):
+        if name in positions or name.startswith(GAIN) or name == SPEED_SCALE:
             continue
         if name.startswith("friction"):
             raise ValueError(
@@ -314,7 +328,7 @@ def free_parameters(model: str, identify="payload", fixed: str = None, vehicle=N
     if len(set(names)) != len(names):
         raise ValueError(f"a parameter is named twice in {', '.join(names)}")
     covered = {n for n in names if not n.startswith(GAIN)} - {"payload"} - set(dampers)
-    covered -= set(POSITIONS)
+    covered -= set(POSITIONS) | {SPEED_SCALE}
     if "payload" in names:
         both = covered & set(PAYLOAD)
         if both:
@@ -422,7 +436,7 @@ def scaled_vehicle(vehicle, factors: dict):
     for axis, name in enumerate(POSITIONS):
         position[axis] += factors.get(name, 0.0)
     for name, factor in factors.items():
-        if name in POSITIONS or name.startswith(GAIN):
+        if name in POSITIONS or name.startswith(GAIN) or name == SPEED_SCALE:
             continue
         if name.endswith("_ratio"):  # a damper's rebound/compression ratio, its mean kept
             field = name[: -len("_ratio")]
