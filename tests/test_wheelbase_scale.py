@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+from cli_runner import run as run_in_process
 from scipy import signal
 
 from roadss.core.validation import DataWarning
@@ -285,3 +286,26 @@ def test_the_whittle_likelihood_reads_the_speed_s_scale(drives):
     assert abs(scale.value - 1 / 1.02) <= 3 * scale.standard_error
     with pytest.raises(ValueError, match="speed_scale is read by the Whittle likelihood only"):
         identify_vehicle(obs, speed, car, free=("payload", "speed_scale"), likelihood="exact")
+
+
+def test_the_identify_command_reads_the_speed_s_scale(tmp_path):
+    """``roadss identify --free payload,speed_scale`` with the car's file reads a speed channel
+    2 % high as 1 / 1.02 (within 0.3 %: :data:`SMALLEST`), in its JSON; without a file (the
+    exact likelihood) it is refused in one line and writes nothing."""
+    drive = simulate_drive(
+        road_class="C", seed=4, speed=20.0, fs=250.0, duration=30.0, snr_db=20.0,
+        effects=SensorEffects(speed_scale=1.02),
+    )  # fmt: skip
+    drive.write(tmp_path / "drive")
+    vehicle_template("full").write(tmp_path / "car.toml")
+    sensors, out = str(tmp_path / "drive" / "sensors.csv"), tmp_path / "found.toml"
+    free = ("--free", "payload,speed_scale", "--out", str(out))
+    res = run_in_process("identify", sensors, "--vehicle", str(tmp_path / "car.toml"), *free)
+    assert res.returncode == 0, res.stderr
+    found = json.loads(out.with_suffix(".json").read_text())["parameters"]["speed_scale"]
+    assert found["value"] == pytest.approx(1 / 1.02, rel=SMALLEST)
+    out.unlink()
+    out.with_suffix(".json").unlink()
+    res = run_in_process("identify", sensors, *free)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1, res.stderr
+    assert "Whittle likelihood only" in res.stderr and not out.exists()

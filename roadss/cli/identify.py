@@ -126,7 +126,8 @@ def add_parser(subparsers) -> None:
         "a channel's gain gain_<channel>: with the car held, or two or more relative to each "
         "other beside the car's parameters; the dampers' friction "
         "friction_front,friction_rear beside other names, searched for the car the drive "
-        "contradicts least, e.g. payload,friction_front,friction_rear)",
+        "contradicts least, e.g. payload,friction_front,friction_rear; the speed channel's "
+        "scale speed_scale, by the Whittle likelihood: with --vehicle)",
     )
     p.add_argument(
         "--fix",
