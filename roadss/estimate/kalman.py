@@ -403,12 +403,12 @@ class KalmanRoadEstimator(BaseEstimator):
             car = found.vehicle
             if SPEED_SCALE in found.factors:  # the roads at the speed the likelihood read
                 speed = record.profile * found.factors[SPEED_SCALE]
-                record = smoother.record(observations, speed, floor)
             if found.gains:  # each channel as the truth: read back by its identified gain
                 read = np.array([found.gains.get(n, 1.0) for n in observations.names])
                 observations = dataclasses.replace(
                     observations, signals=observations.signals / read[:, None]
                 )
+            if found.gains or SPEED_SCALE in found.factors:  # the record of what changed
                 record = smoother.record(observations, speed, floor)
             if auto and car.linear:  # the likelihood's road level: no class pass needed
                 gd, auto = found.gd_n0, False
@@ -523,7 +523,8 @@ class KalmanRoadEstimator(BaseEstimator):
         # the delays by the car it found, position and all)
         align = in_step and not frees_position(identify)
         friction, free = split_friction(self.model, identify)
-        if described and auto_likelihood(observations, speed, True) == "whittle":
+        whittle = described and auto_likelihood(observations, speed, True) == "whittle"
+        if whittle:
             # the rear deflections repeat the front ones' road: their gains can be read too
             declared = () if self.vehicle is None else self.vehicle.gains
             free = deflection_gains(free, observations.names, declared)
@@ -540,7 +541,7 @@ class KalmanRoadEstimator(BaseEstimator):
             )
         first_scale = None
         identified = correct and described and free != "none" and not friction
-        if identified and auto_likelihood(observations, speed, True) == "whittle":
+        if identified and whittle:
             # the Whittle likelihood ties the rear roads to the front ones by wheelbase / speed:
             # the speed as the wheelbase delay reads it, before the identification (the exact
             # likelihood's wheel roads are independent: a stop-and-go drive's identification)
