@@ -235,3 +235,32 @@ def _cli(*args):
     res = run(*args)
     assert res.returncode == 0, res.stderr
     return res
+
+
+def test_identify_all_given_the_cars_file_reads_the_gains_as_estimate_does(tmp_path):
+    """``roadss identify --free all --vehicle car.toml`` frees the deflections' gains relative
+    to each other, as ``roadss estimate --identify all`` does on a described car (above): the
+    written file's [gains] within 0.5 % of the true ones over their geometric mean (the
+    threshold above). With ``--likelihood exact`` (independent wheel roads) none is freed."""
+    car = vehicle_template("full").write(tmp_path / "car.toml")
+    drive = tmp_path / "drive"
+    common = ["--vehicle", str(car), "--duration", "40", "--snr-db", "20", "--seed", "1"]
+    offsets = [arg for name, gain in GAINS.items() for arg in ("--gain", f"{name}={gain}")]
+    _cli("simulate", *common, "--speed", "20", *offsets, "--out", str(drive))
+    out = tmp_path / "found.toml"
+    res = _cli(
+        "identify", str(drive / "sensors.csv"), "--speed", "20", "--vehicle", str(car),
+        "--free", "all", "--out", str(out),
+    )  # fmt: skip
+    assert "does not explain the data" not in res.stderr, res.stderr
+    found = read_vehicle(out).gains
+    assert set(found) == set(GAINS)
+    mean = np.prod(list(GAINS.values())) ** 0.25
+    for name, gain in GAINS.items():
+        assert found[name] == pytest.approx(gain / mean, rel=5e-3)
+    exact = tmp_path / "exact.toml"
+    _cli(
+        "identify", str(drive / "sensors.csv"), "--speed", "20", "--vehicle", str(car),
+        "--free", "all", "--likelihood", "exact", "--out", str(exact),
+    )  # fmt: skip
+    assert read_vehicle(exact).gains == {}

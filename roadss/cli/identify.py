@@ -23,7 +23,13 @@ def _identify(args) -> int:
     from roadss.estimate import KalmanRoadEstimator  # heavy: loads NumPy/SciPy/control
     from roadss.estimate.sensor_checks import check_units, undo_gains  # heavy: NumPy/SciPy
     from roadss.identify import identify_vehicle  # heavy: loads NumPy/SciPy/control
-    from roadss.identify.parameters import GAIN, POSITIONS, split_friction  # heavy: NumPy
+    from roadss.identify.identification import auto_likelihood  # heavy: NumPy/SciPy
+    from roadss.identify.parameters import (  # heavy: NumPy
+        GAIN,
+        POSITIONS,
+        deflection_gains,
+        split_friction,
+    )
     from roadss.io.sensors import observation_set  # heavy: loads NumPy/control
 
     sensors, _ = read_sensors(args)
@@ -49,14 +55,22 @@ def _identify(args) -> int:
         ).fit(observations, speed)
         found, check = estimator.identification_, estimator.model_check_
     else:
+        likelihood = args.likelihood
+        if likelihood == "auto":
+            likelihood = auto_likelihood(observations, speed, prior is not None, reference)
+        free = args.free
+        if prior is not None and likelihood == "whittle":
+            # all reads the deflections' gains relative to each other, as roadss estimate
+            # --identify all does on a described car (but those the file's [gains] declares)
+            free = deflection_gains(free, observations.names, prior.gains)
         found = identify_vehicle(
             observations,
             speed,
             prior,
-            free=args.free,
+            free=free,
             fixed=args.fix,
             reference=reference,
-            likelihood=args.likelihood,
+            likelihood=likelihood,
         )
         # does the identified car explain the drive? (a wrong --speed, a sensor off, a car
         # the free parameters cannot describe: the fit is still a maximum, of the wrong model)
@@ -120,8 +134,10 @@ def add_parser(subparsers) -> None:
         default="all",
         metavar="NAMES",
         help="what to identify: all (default: every mass, spring, damper and tyre rate but "
-        "--fix), payload, or comma-separated names (ks_front,cs_rear,payload,...; tyre "
-        "damping ct_front, ct_rear only by name, best with --likelihood whittle; the body "
+        "--fix; with --vehicle and the whittle likelihood also the deflections' gains relative "
+        "to each other, but those the file's [gains] declares), payload, or comma-separated "
+        "names (ks_front,cs_rear,payload,...; tyre damping ct_front, ct_rear only by name, "
+        "best with --likelihood whittle; the body "
         "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y; "
         "a channel's gain gain_<channel>: with the car held, or two or more relative to each "
         "other beside the car's parameters; the dampers' friction "
@@ -149,8 +165,8 @@ def add_parser(subparsers) -> None:
         default="auto",
         help="exact (time domain, independent wheel roads) or whittle (frequency domain, the "
         "rear wheels following the front wheels' road; constant speed): use whittle to free ix "
-        "and iy; auto (the default): whittle where it applies (full and pitch cars, constant "
-        "speed, no --reference), exact elsewhere",
+        "and iy; auto (the default): whittle where it applies (full and pitch cars with "
+        "--vehicle, at a constant speed, no --reference), exact elsewhere",
     )
     p.add_argument("--out", required=True, help="identified vehicle file (.toml) to write")
     p.set_defaults(func=_identify)
