@@ -16,6 +16,7 @@ from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
 from roadss.vehicle.characteristics import Linear
 from roadss.vehicle.files import vehicle_template
+from roadss.workflows import pipeline
 from roadss.workflows.pipeline import estimate_road
 
 DEFLECTIONS = ("defl_fl", "defl_fr", "defl_rl", "defl_rr")
@@ -161,3 +162,26 @@ def test_the_command_s_delay_correction(tmp_path, run_cli, correction, applied):
         assert summary["channel_delays"]["significant"] == ["defl_fr"]
         assert summary["channel_delays"]["delays_s"]["defl_fr"] == pytest.approx(0.01, abs=5e-4)
         assert "defl_fr 10 ms late" in res.stderr
+
+
+def test_delays_read_but_left_as_they_came_are_said_too():
+    """The friction search keeps the delays it reads only where the car found explains the
+    channels better shifted back (tests/test_friction_search.py); left as they came they are
+    still said, as not shifted, and nothing is said when none is significant."""
+    late = ChannelDelays(
+        "body_acc",
+        {"body_acc": 0.0, "defl_fl": 0.0011, "defl_fr": 0.0001},
+        {"body_acc": 0.0, "defl_fl": 0.0001, "defl_fr": 0.0001},
+        ("defl_fl",),
+    )
+    for delays, told in (
+        (dataclasses.replace(late, applied=True), "shifted back before the estimate"),
+        (late, "not shifted back: the car found explains them better as they came"),
+    ):
+        with pytest.warns(DataWarning, match="channels out of step: defl_fl 1.1 ms late") as w:
+            pipeline._warn_delays(delays)
+        assert told in str(w[0].message)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pipeline._warn_delays(dataclasses.replace(late, significant=()))
+        pipeline._warn_delays(None)

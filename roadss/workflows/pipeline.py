@@ -563,12 +563,7 @@ def fit_road(
     # data bends them to absorb what it leaves out (undeclared friction reads as 1 ms and 0.7 %)
     doubt = "; read through a car that does not explain the data: uncertain" if misfit else ""
     delays = getattr(estimator, "channel_delays_", None)
-    if delays is not None and delays.applied:
-        warnings.warn(
-            f"channels out of step: {delays.describe()}; shifted back before the estimate{doubt}",
-            DataWarning,
-            3,
-        )
+    _warn_delays(delays, doubt)
     scale = getattr(estimator, "speed_scale_", None)
     if scale is not None and scale.applied:  # the roads are at the corrected speed already
         speed = speed * scale.scale
@@ -796,6 +791,23 @@ def _without(sensors, name):
     keep = [i for i, n in enumerate(sensors.names) if n != name]
     names = tuple(sensors.names[i] for i in keep)
     return SensorData(sensors.time, sensors.signals[keep], names, sensors.speed)
+
+
+def _warn_delays(delays, doubt="") -> None:
+    """A warning of the channels' delays the estimate read (:mod:`roadss.filter.channel_delays`):
+    shifted back, or read but left as they came, where the car found explains the channels
+    better unshifted (the friction search keeps them only then); nothing when none is
+    significant. ``doubt``: appended when the car does not explain the data."""
+    if delays is None or not delays.significant:
+        return
+    if delays.applied:
+        told = f"shifted back before the estimate{doubt}"
+    else:
+        told = (
+            "not shifted back: the car found explains them better as they came (damper "
+            "friction that its linear model leaves out reads as delays too)"
+        )
+    warnings.warn(f"channels out of step: {delays.describe()}; {told}", DataWarning, 4)
 
 
 def _lift_off(estimator, model, fs, distance, roughness):
