@@ -22,7 +22,9 @@ car declared. Per drive and wheel: the share of the samples the wheel was off th
 simulation's tyre force zero), the share the estimate flags, the flagged share of the lifted
 samples (recall) and of the samples on the road (false alarms), the same per second (a second
 with a lift: any lifted sample in it), and the IRI error of the front tracks' 100 m segments
-with and without a lift.
+with and without a lift. And per class of the longest lift in a second (``LIFT_CLASSES``: below
+10 ms, 10-25, 25-50 and 50 ms or more; the detector's 20 Hz band spans 25 ms a half period),
+how many seconds of the drive's wheels hold one and how many of those the estimate flags.
 
     python examples/studies/tyre.py [seeds] [footprint.csv] [lift_off.csv]
 """
@@ -127,6 +129,27 @@ def footprint_rows(seed):
     return out
 
 
+#: Classes of a second's longest lift [ms]: (name, from, below).
+LIFT_CLASSES = (
+    ("under_10ms", 0, 10),
+    ("10_25ms", 10, 25),
+    ("25_50ms", 25, 50),
+    ("over_50ms", 50, None),
+)
+
+
+def longest_lift(lifted, n_per_second, fs):
+    """The longest lift [ms] that each whole second holds a part of (0: none), per row."""
+    n = lifted.shape[1] // n_per_second
+    out = np.zeros((lifted.shape[0], n))
+    for i, row in enumerate(lifted):
+        edges = np.flatnonzero(np.diff(np.r_[0, row.astype(np.int8), 0]))
+        for start, stop in zip(edges[::2], edges[1::2]):
+            seconds = slice(start // n_per_second, min((stop - 1) // n_per_second + 1, n))
+            out[i, seconds] = np.maximum(out[i, seconds], 1e3 * (stop - start) / fs)
+    return out
+
+
 def per_second(flags, n_per_second):
     """Whether each whole second holds a True sample, per row."""
     n = flags.shape[1] // n_per_second
@@ -154,6 +177,14 @@ def lift_off_rows(seed):
             lifted, flagged = drive.tyre_forces <= 0.0, result.lifted
             sec_lifted = per_second(lifted, int(FS))
             sec_flagged = per_second(flagged, int(FS))
+            longest = longest_lift(lifted, int(FS), FS)
+            by_class = {}
+            for name, low, high in LIFT_CLASSES:
+                inside = (longest > 0) & (longest >= low) & (longest < (high or np.inf))
+                by_class[f"seconds_lift_{name}"] = int(inside.sum())
+                by_class[f"flagged_lift_{name}"] = int(
+                    sec_flagged[:, : longest.shape[1]][inside].sum()
+                )
             dx = speed / FS
             truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
             seg_with, seg_without = [], []
@@ -180,6 +211,7 @@ def lift_off_rows(seed):
                 "seconds_lifted": round(float(sec_lifted.mean()), 4),
                 "second_recall": share(sec_flagged, sec_lifted),
                 "second_false_alarms": share(sec_flagged, ~sec_lifted),
+                **by_class,
                 "segments_with_lift": len(seg_with),
                 "iri_error_with_lift_pct": round(float(np.mean(seg_with)), 2) if seg_with else "",
                 "iri_error_without_lift_pct": (

@@ -28,7 +28,9 @@ from roadss.vehicle.tyre_contact import static_loads
 __all__ = ["LIFT_OFF_BAND", "LiftOff", "detect_lift_off"]
 
 #: Low-pass cut-off [Hz] of the estimated tyre forces read for lift-off: above the wheel hop
-#: (about 10 Hz), below the band where the estimate's tyre force is mostly error.
+#: (about 10 Hz), below the band where the estimate's tyre force is mostly error. Lifts much
+#: shorter than its half period (25 ms) are mostly missed; unfiltered, more are found but more
+#: of the road is flagged falsely (both measured in :doc:`/real_cars`).
 LIFT_OFF_BAND = 20.0
 
 
