@@ -58,11 +58,13 @@ def test_the_steps_free_what_nothing_declares():
     assert model_form_steps("full", None, ("defl_fl",)) == (FRICTION,)
 
 
-def test_a_car_the_data_do_not_contradict_is_fitted_once():
+def test_a_car_the_data_do_not_contradict_keeps_its_form():
+    # no file: the exact likelihood's car and the paper's with the wheelbase read
+    # (tests/test_wheelbase_read.py), neither with its form freed
     drive = simulate_drive(None, "C", 3, speed=V, duration=30.0, fs=FS, snr_db=20.0)
     estimate, said = _estimate(drive)
     assert estimate.model_check["passed"]
-    assert "model_form" not in estimate.identified
+    assert "model_form" not in estimate.identified and "wheelbase_read" in estimate.identified
     assert not any("form too" in m for m in said)
 
 

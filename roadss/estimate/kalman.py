@@ -34,7 +34,7 @@ from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import friction_keys, linear_vehicle
 from roadss.vehicle.models import build_model
 
-__all__ = ["PROBE_FRICTION", "KalmanRoadEstimator"]
+__all__ = ["PROBE_FRICTION", "STAND_IN_TOLERANCE", "KalmanRoadEstimator"]
 
 
 def _with_friction(car, values):
@@ -42,10 +42,26 @@ def _with_friction(car, values):
     return dataclasses.replace(car, values={**car.values, **values})
 
 
+def _with_lengths(car, factor):
+    """``car`` (a vehicle) with its centre of gravity's distances to the axles times
+    ``factor``: its wheelbase so, its weight shared by the axles as before."""
+    values = {k: car.values[k] * factor for k in ("a1", "a2")}
+    return dataclasses.replace(car, values={**car.values, **values})
+
+
 def _identifies_all(identify):
     """Whether ``identify`` is ``"all"`` (the car and, where the data contradict it, its form)."""
     return isinstance(identify, str) and identify == "all"
 
+
+#: How much more the model may contradict the innovations of the paper's car standing in with
+#: the wheelbase a drive read (identified in the Whittle likelihood, the less biased one where
+#: it applies) than those of the exact likelihood's car, and still be kept. Measured with
+#: ``identify="all"``, 40-60 s at 20 dB: 0.61-1.017 times on the paper's own car (the
+#: real-car drives, every effect alone and at once; the exact fit's deviance as low as the
+#: Whittle one's where it freed a friction that was not there), 1.28-180 times on cars whose
+#: lengths are the paper's within 10 % (examples/studies/wheelbase_speed.py).
+STAND_IN_TOLERANCE = 1.1
 
 #: Damper friction [N] of the one candidate that ``identify="all"`` tries beside the car alone
 #: when the vehicle declares none: where the innovations contradict that car less, the data
@@ -128,7 +144,12 @@ class KalmanRoadEstimator(BaseEstimator):
         innovations contradict that car less than the car alone (a car bent to absorb friction
         can pass the check). A car that the
         data do not contradict costs that one fit more; one that they do, a friction search
-        (dozens of identifications) unless the vehicle declares the friction.
+        (dozens of identifications) unless the vehicle declares the friction. ``"all"``
+        without a vehicle, at a steady speed, fits the car a second time, all of it again: the
+        paper's car with the wheelbase the first car's roads read by their lag (the speed
+        channel's scale taken as right), in the Whittle likelihood and with the gains so;
+        it is kept unless the model contradicts its innovations more than
+        :data:`STAND_IN_TOLERANCE` times the exact likelihood's car's (``wheelbase_read_``).
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -221,6 +242,11 @@ class KalmanRoadEstimator(BaseEstimator):
         them better), the steps ``tried``
         (the names each ``freed``, its ``deviance`` and whether it ``passed``) and the names of
         the step ``kept`` (None: the car alone kept); None otherwise.
+    wheelbase_read_ : dict or None
+        With ``identify="all"`` and no vehicle, where the roads' lag was read at a steady
+        speed: the ``wheelbase`` [m] read, the ``scale`` (the paper's wheelbase over it), each
+        fit's model-check ``deviance`` (``exact``: the paper's car; ``whittle``: with that
+        wheelbase) and which was ``kept``; None otherwise.
     model_check_ : ModelCheck
         The final pass's innovations against their model, per channel and octave band
         (:mod:`roadss.filter.model_check`): where the car or the sensors are not what the model
@@ -304,13 +330,21 @@ class KalmanRoadEstimator(BaseEstimator):
         return self._model_check()
 
     @property
+    def _stand_in_read(self) -> bool:
+        """Whether the paper's car stands in with the wheelbase a drive read."""
+        return getattr(self, "_stand_in", None) is not None
+
+    @property
     def _described(self) -> bool:
         """Whether the car is described (``params`` or ``vehicle``): its lengths, the wheelbase
         among them, are its own and not the paper's car's standing in."""
         return self.params is not None or self.vehicle is not None
 
     def _prior(self):
-        """The car before identification, as a vehicle."""
+        """The car before identification, as a vehicle (the paper's car standing in with the
+        wheelbase a drive read, :meth:`_read_wheelbase`)."""
+        if getattr(self, "_stand_in", None) is not None:
+            return self._stand_in
         if self.vehicle is None:
             return linear_vehicle(build_model(self.model, self.params).params)
         if self.params is not None:
@@ -396,8 +430,8 @@ class KalmanRoadEstimator(BaseEstimator):
                 n_low=self.n_low,
                 gd_n0=gd,
                 # the Whittle likelihood ties the rear roads to the front ones by the wheelbase:
-                # only a described car's (identify_vehicle's likelihood="auto")
-                likelihood="auto" if self._described else "exact",
+                # only a described car's, or the one a drive read (likelihood="auto")
+                likelihood="auto" if self._described or self._stand_in_read else "exact",
                 start=start,
             )
             car = found.vehicle
@@ -449,13 +483,51 @@ class KalmanRoadEstimator(BaseEstimator):
                 "speed is required by the Kalman methods: a number or one value per sample (m/s)"
             )
         self._fit(observations, speed, self.identify)
-        self.model_form_ = None
+        self.model_form_ = self.wheelbase_read_ = None
         if _identifies_all(self.identify):
-            probe = self._friction_probe
-            rubs = probe is not None and probe[1] < self.model_check_.deviance
-            if rubs or not self.model_check_.passed:  # the data contradict the car: its form
-                self._free_model_form(observations, speed, probe if rubs else None)
+            self._fit_form(observations, speed)
+            if not self._described and getattr(self, "_stand_in", None) is None:
+                self._read_wheelbase(observations, speed)
         return self
+
+    def _fit_form(self, observations, speed):
+        """``identify="all"``'s steps past the car alone: its form freed where the data
+        contradict it, or where the friction probe explains them better."""
+        probe = self._friction_probe
+        rubs = probe is not None and probe[1] < self.model_check_.deviance
+        if rubs or not self.model_check_.passed:  # the data contradict the car: its form
+            self._free_model_form(observations, speed, probe if rubs else None)
+
+    def _read_wheelbase(self, observations, speed):
+        """``identify="all"`` with the paper's car standing in: the car identified again,
+        its wheelbase the one the roads' lag reads at the speed channel's scale, in the Whittle
+        likelihood (which ties the rear roads to the front ones and so reads the deflections'
+        gains; :func:`~roadss.identify.parameters.deflection_gains`); kept unless the model
+        contradicts its innovations more than :data:`STAND_IN_TOLERANCE` times the exact
+        likelihood's car's. The speed's scale
+        is not read so (the lag reads the wheelbase over the scale, and the wheelbase is not
+        known), nor are the channels' delays (the stand-in's responses are the paper's car's).
+        ``wheelbase_read_`` says what was read and which car was kept."""
+        scale = self.speed_scale_
+        if scale is None or auto_likelihood(observations, speed, True) != "whittle":
+            return
+        prior = self._prior()
+        trial = clone(self)
+        trial._stand_in = _with_lengths(prior, 1.0 / scale.scale)
+        trial._fit(observations, speed, trial.identify)
+        trial.model_form_ = trial.wheelbase_read_ = None
+        trial._fit_form(observations, speed)
+        exact, whittle = self.model_check_.deviance, trial.model_check_.deviance
+        kept = whittle <= STAND_IN_TOLERANCE * exact
+        if kept:  # its fitted attributes (ending in "_", and the cached check)
+            fitted = {k: v for k, v in vars(trial).items() if k.endswith("_")}
+            self.__dict__.update(fitted, _model_check=trial._model_check)
+        self.wheelbase_read_ = {
+            "wheelbase": build_model(self.model, trial._stand_in.params()).params.wheelbase,
+            "scale": scale.scale,
+            "deviance": {"exact": exact, "whittle": whittle},
+            "kept": "whittle" if kept else "exact",
+        }
 
     def _free_model_form(self, observations, speed, probe=None):
         """``identify="all"`` on data that contradict the car identified: the model-form
@@ -471,6 +543,7 @@ class KalmanRoadEstimator(BaseEstimator):
         tried, best, kept = [], None, None
         for names in model_form_steps(self.model, self.vehicle, observations.names):
             trial = clone(self).set_params(identify=("all",) + names)
+            trial._stand_in = getattr(self, "_stand_in", None)
             trial._fit(observations, speed, trial.identify)
             check = trial.model_check_
             tried.append({"freed": list(names), "deviance": check.deviance, "passed": check.passed})
@@ -523,7 +596,8 @@ class KalmanRoadEstimator(BaseEstimator):
         # the delays by the car it found, position and all)
         align = in_step and not frees_position(identify)
         friction, free = split_friction(self.model, identify)
-        whittle = described and auto_likelihood(observations, speed, True) == "whittle"
+        lengths = described or self._stand_in_read
+        whittle = lengths and auto_likelihood(observations, speed, True) == "whittle"
         if whittle:
             # the rear deflections repeat the front ones' road: their gains can be read too
             declared = () if self.vehicle is None else self.vehicle.gains

@@ -934,8 +934,13 @@ def _identified(estimator):
     found = getattr(estimator, "identification_", None)
     search = getattr(estimator, "friction_search_", None)
     form = getattr(estimator, "model_form_", None)
+    wheelbase = getattr(estimator, "wheelbase_read_", None)
     if found is not None:  # a friction searched around it is in its summary
-        return {**found.summary(), **({} if form is None else {"model_form": form})}
+        return {
+            **found.summary(),
+            **({} if form is None else {"model_form": form}),
+            **({} if wheelbase is None else {"wheelbase_read": wheelbase}),
+        }
     # the friction alone searched (roadss.estimate.friction_search), or nothing identified
     return None if search is None else {"friction": search.summary()}
 
