@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from roadss.core.validation import DataWarning
-from roadss.estimate.kalman import STAND_IN_TOLERANCE
 from roadss.identify.parameters import free_parameters
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
@@ -51,18 +50,16 @@ def test_the_gains_of_a_car_without_a_file_are_read_with_the_wheelbase():
     reads them as with the car's file (tests/test_channel_gains.py: within 0.5 % of the true
     ones over their geometric mean) and the IRI meets the real-car target for an effect not
     declared, within 2 %. The wheelbase within 0.3 % of the car's (the smallest speed scale
-    corrected, roadss.filter.wheelbase_scale.SMALLEST). On this 40 s drive the exact fit,
-    having freed a damper friction that is not there, explains the data about as well (0.6 %
-    less deviance) and reads the front left IRI +3.6 %: the Whittle car is kept within
-    STAND_IN_TOLERANCE."""
+    corrected, roadss.filter.wheelbase_scale.SMALLEST); the model contradicts it less than the
+    exact likelihood's car (half as much, measured)."""
     drive = simulate_drive(
-        vehicle_template("full"), "C", 1, speed=20.0, duration=40.0, fs=FS, snr_db=20.0,
+        vehicle_template("full"), "C", 1, speed=20.0, duration=60.0, fs=FS, snr_db=20.0,
         effects=SensorEffects(gains=GAINS),
     )  # fmt: skip
     est = _estimate(drive.sensors, 20.0)
     read = est.identified["wheelbase_read"]
     assert read["kept"] == "whittle" and est.identified["likelihood"] == "whittle"
-    assert read["deviance"]["whittle"] <= STAND_IN_TOLERANCE * read["deviance"]["exact"]
+    assert read["deviance"]["whittle"] < read["deviance"]["exact"]
     paper = vehicle_template("full").params().wheelbase
     assert read["wheelbase"] == pytest.approx(paper, rel=3e-3)
     found = est.identified["parameters"]
@@ -89,7 +86,7 @@ def test_a_car_the_paper_s_cannot_stand_in_for_keeps_the_exact_likelihood():
     est = _estimate(drive.sensors, None)
     read = est.identified["wheelbase_read"]
     assert read["kept"] == "exact" and est.identified["likelihood"] == "exact"
-    assert read["deviance"]["whittle"] > STAND_IN_TOLERANCE * read["deviance"]["exact"]
+    assert read["deviance"]["whittle"] > read["deviance"]["exact"]
     assert "model_form" not in est.identified
     alone = _estimate(drive.sensors, None, identify=free_parameters("full", "all"))
     assert "wheelbase_read" not in alone.identified

@@ -34,7 +34,7 @@ from roadss.road.iso8608 import ESTIMATE_BAND, class_from_gd, class_gd_n0
 from roadss.vehicle.files import friction_keys, linear_vehicle
 from roadss.vehicle.models import build_model
 
-__all__ = ["PROBE_FRICTION", "STAND_IN_TOLERANCE", "KalmanRoadEstimator"]
+__all__ = ["PROBE_FRICTION", "KalmanRoadEstimator"]
 
 
 def _with_friction(car, values):
@@ -53,15 +53,6 @@ def _identifies_all(identify):
     """Whether ``identify`` is ``"all"`` (the car and, where the data contradict it, its form)."""
     return isinstance(identify, str) and identify == "all"
 
-
-#: How much more the model may contradict the innovations of the paper's car standing in with
-#: the wheelbase a drive read (identified in the Whittle likelihood, the less biased one where
-#: it applies) than those of the exact likelihood's car, and still be kept. Measured with
-#: ``identify="all"``, 40-60 s at 20 dB: 0.61-1.017 times on the paper's own car (the
-#: real-car drives, every effect alone and at once; the exact fit's deviance as low as the
-#: Whittle one's where it freed a friction that was not there), 1.28-180 times on cars whose
-#: lengths are the paper's within 10 % (examples/studies/wheelbase_speed.py).
-STAND_IN_TOLERANCE = 1.1
 
 #: Damper friction [N] of the one candidate that ``identify="all"`` tries beside the car alone
 #: when the vehicle declares none: where the innovations contradict that car less, the data
@@ -148,8 +139,8 @@ class KalmanRoadEstimator(BaseEstimator):
         without a vehicle, at a steady speed, fits the car a second time, all of it again: the
         paper's car with the wheelbase the first car's roads read by their lag (the speed
         channel's scale taken as right), in the Whittle likelihood and with the gains so;
-        it is kept unless the model contradicts its innovations more than
-        :data:`STAND_IN_TOLERANCE` times the exact likelihood's car's (``wheelbase_read_``).
+        it is kept where the model contradicts its innovations less than the exact
+        likelihood's car's (``wheelbase_read_``).
     fixed : str, optional
         The parameter held for the scale when identifying (default
         :data:`roadss.identify.parameters.FIXED`).
@@ -502,9 +493,8 @@ class KalmanRoadEstimator(BaseEstimator):
         """``identify="all"`` with the paper's car standing in: the car identified again,
         its wheelbase the one the roads' lag reads at the speed channel's scale, in the Whittle
         likelihood (which ties the rear roads to the front ones and so reads the deflections'
-        gains; :func:`~roadss.identify.parameters.deflection_gains`); kept unless the model
-        contradicts its innovations more than :data:`STAND_IN_TOLERANCE` times the exact
-        likelihood's car's. The speed's scale
+        gains; :func:`~roadss.identify.parameters.deflection_gains`); kept where the model
+        contradicts its innovations less than the exact likelihood's car's. The speed's scale
         is not read so (the lag reads the wheelbase over the scale, and the wheelbase is not
         known), nor are the channels' delays (the stand-in's responses are the paper's car's).
         ``wheelbase_read_`` says what was read and which car was kept."""
@@ -518,7 +508,7 @@ class KalmanRoadEstimator(BaseEstimator):
         trial.model_form_ = trial.wheelbase_read_ = None
         trial._fit_form(observations, speed)
         exact, whittle = self.model_check_.deviance, trial.model_check_.deviance
-        kept = whittle <= STAND_IN_TOLERANCE * exact
+        kept = whittle < exact
         if kept:  # its fitted attributes (ending in "_", and the cached check)
             fitted = {k: v for k, v in vars(trial).items() if k.endswith("_")}
             self.__dict__.update(fitted, _model_check=trial._model_check)
