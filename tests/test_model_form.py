@@ -152,7 +152,10 @@ def test_friction_the_check_lets_pass_is_found_by_the_probe():
     assert form["probe"]["friction"] == PROBE_FRICTION
     assert form["probe"]["deviance"] < form["deviance"] and not form["findings"]
     assert FRICTION[0] in form["kept"]
-    # no file: the exact likelihood, whose wheel roads are independent, frees no channel's gain
+    # no file: the exact likelihood's car (kept: the paper's car with the wheelbase read,
+    # tests/test_wheelbase_read.py, explained this drive 0.3 % less well) frees no channel's
+    # gain, its wheel roads being independent
+    assert estimate.identified["wheelbase_read"]["kept"] == "exact"
     assert not any(n.startswith("gain_") for n in estimate.identified["parameters"])
     alone = estimate_road(drive.sensors, V, identify=free_parameters("full", "all"))
     assert alone.model_check["passed"] and "model_form" not in alone.identified
