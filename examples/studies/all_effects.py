@@ -11,7 +11,8 @@ channel, ten ways:
 - ``defaults``: nothing told, the default identification (payload);
 - ``identify all``: nothing told, ``identify="all"`` (springs, dampers, tyres, payload, and
   where the data contradict that car its form: the accelerometer's position, then the
-  dampers' friction);
+  dampers' friction; then all of it again as the paper's car with the wheelbase the drive
+  reads, kept where the data contradict it less);
 - ``nominal file; identify all``: the same, given the paper's car's vehicle file;
 - ``identify all and position``: the same and the accelerometer's position;
 - ``payload, friction and position found``: nothing told, the payload, each axle's damper
