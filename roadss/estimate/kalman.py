@@ -334,7 +334,7 @@ class KalmanRoadEstimator(BaseEstimator):
     def _prior(self):
         """The car before identification, as a vehicle (the paper's car standing in with the
         wheelbase a drive read, :meth:`_read_wheelbase`)."""
-        if getattr(self, "_stand_in", None) is not None:
+        if self._stand_in_read:
             return self._stand_in
         if self.vehicle is None:
             return linear_vehicle(build_model(self.model, self.params).params)
@@ -477,7 +477,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.model_form_ = self.wheelbase_read_ = None
         if _identifies_all(self.identify):
             self._fit_form(observations, speed)
-            if not self._described and getattr(self, "_stand_in", None) is None:
+            if not (self._described or self._stand_in_read):
                 self._read_wheelbase(observations, speed)
         return self
 
