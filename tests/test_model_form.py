@@ -2,6 +2,7 @@
 body accelerometer's position, then the dampers' friction (roadss.estimate.kalman)."""
 
 import dataclasses
+import types
 import warnings
 
 import numpy as np
@@ -15,6 +16,7 @@ from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
 from roadss.vehicle.files import vehicle_template
+from roadss.workflows import pipeline
 from roadss.workflows.pipeline import estimate_road
 
 FS, V = 500.0, 20.0
@@ -164,3 +166,16 @@ def test_friction_the_check_lets_pass_is_found_by_the_probe():
     assert max(map(abs, errors)) <= 0.5 * max(map(abs, before))
     (line,) = [m for m in said if "form too" in m]
     assert line.startswith("the car identified alone explained the data less well than with 40 N")
+
+
+def test_a_car_still_unexplained_without_a_file_names_the_speed_among_what_to_check():
+    # a --speed a third high (15 m/s driven, 20 given) on a drive without a file: the form
+    # freed still leaves the check failed, and the message says what can be wrong
+    check = types.SimpleNamespace(findings=("defl_fl: 21 times the power the model allows",))
+    found = types.SimpleNamespace()
+    estimator = types.SimpleNamespace(
+        model_form_={"kept": None}, vehicle=None, model="full", identification_=found
+    )
+    line = pipeline._misfit_message(check, estimator)
+    assert line.startswith("the identified car does not explain the data: defl_fl: 21 times")
+    assert "describe the car (--vehicle" in line and "check the speed (--speed)" in line

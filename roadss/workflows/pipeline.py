@@ -887,7 +887,7 @@ def _misfit_message(check, estimator) -> str:
     elif getattr(estimator, "model_form_", None) is not None:
         hint = (
             "describe the car (--vehicle: only then are the channels' delays and the speed's "
-            "scale read) or check the sensors (units, timing, gains)"
+            "scale read) or check the speed (--speed) and the sensors (units, timing, gains)"
         )
     elif getattr(estimator, "identify", "none") == "all":  # nothing left to free
         hint = "check the vehicle file and the sensors (units, positions, timing, gains)"
