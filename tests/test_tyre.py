@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from roadss.core.validation import DataWarning
+from roadss.estimate import KalmanRoadEstimator
 from roadss.estimate.tyre_footprint import contact_lengths, roads_without_footprint
 from roadss.filter.lift_off import detect_lift_off
+from roadss.io.sensors import observation_set
 from roadss.road.footprint import (
     UNDONE_WAVELENGTH,
     footprint_average,
@@ -252,6 +254,43 @@ def test_lift_off_found_and_no_false_alarm(seed, random_full_car):
         assert not lifted.any()  # the drive is one without lift-off
         assert not result.lifted.any()
         assert all(v["fraction"] == 0 for v in result.lift_off.values())
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_short_lifts_flagged_by_their_second(seed, random_full_car):
+    """Randomised cars on class C at 25 m/s, whose wheels leave the road for milliseconds over
+    sharp bumps. The issue asks for every second that holds a lift to be flagged: of those off
+    the road 10 ms or more in all, 0.9 (the study: 0.98-1.00 by the longest lift; this car,
+    seed 4, misses 3 of 38, one where the estimate's force stayed at 0.27 W), and of all 0.8
+    (the study: 0.97 pooled, 0.94-0.995 per drive at 20 dB): regression guards. Without the
+    margin fewer (0.62 in the study). A second flagged without a lift is one whose true tyre
+    force came near zero (below half the static load: the study's came within 0.26 W)."""
+    rng = np.random.default_rng(seed)
+    car = with_contact(linear_vehicle(random_full_car(rng, 0.8, 1.25)), 0.2)
+    drive = simulate_drive(
+        car, "C", seed, speed=25.0, duration=20.0, fs=FS, snr_db=20.0, lift_off=True
+    )
+    estimator = KalmanRoadEstimator("full", vehicle=car).fit(
+        observation_set(drive.sensors, "full"), 25.0
+    )
+    model = build_model("full", estimator.vehicle_.params())
+    n = drive.tyre_forces.shape[1] // int(FS)
+
+    def seconds(samples):
+        return samples[:, : n * int(FS)].reshape(4, n, -1)
+
+    lifted = seconds(drive.tyre_forces <= 0).sum(axis=2)
+    truth = lifted > 0
+    assert 0.2 < truth.mean() < 1  # a drive with short lifts, and seconds without
+    flagged = seconds(detect_lift_off(model, estimator.states_, FS).lifted).any(axis=2)
+    assert flagged[lifted >= 0.01 * FS].mean() >= 0.9
+    assert flagged[truth].mean() >= 0.8
+    nearest = seconds(drive.tyre_forces / static_loads(model)[:, None]).min(axis=2)
+    assert np.all(nearest[flagged & ~truth] < 0.5)
+    without = detect_lift_off(model, estimator.states_, FS, margin=0.0).lifted
+    assert seconds(without).any(axis=2)[truth].mean() < flagged[truth].mean()
+    with pytest.raises(ValueError, match="margin"):
+        detect_lift_off(model, estimator.states_, FS, margin=-1.0)
 
 
 def test_detect_lift_off_checks_its_states():

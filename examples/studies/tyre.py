@@ -26,7 +26,15 @@ with and without a lift. And per class of the longest lift in a second (``LIFT_C
 10 ms, 10-25, 25-50 and 50 ms or more; the detector's 20 Hz band spans 25 ms a half period),
 how many seconds of the drive's wheels hold one and how many of those the estimate flags.
 
-    python examples/studies/tyre.py [seeds] [footprint.csv] [lift_off.csv]
+Lift-off detectors. The detector's band and margin (:func:`roadss.filter.lift_off.detect_lift_off`)
+against others (``DETECTORS``), on drives of their own (``DETECTOR_DRIVES``: classes A-D, seeds
+1-4, the paper's car and a randomised one, at 20 dB and 10 dB), each estimated once: per SNR and
+detector, pooled, the share of the seconds with a lift that it flags and of those without one,
+the seconds it flags on drives whose wheels never leave the road, and how near zero the true
+tyre force came in the seconds it flags without a lift (median and largest of their least force,
+in static loads).
+
+    python examples/studies/tyre.py [seeds] [footprint.csv] [lift_off.csv] [lift_detectors.csv]
 """
 
 import csv
@@ -40,10 +48,15 @@ from roadss.core.files import atomic_path
 from roadss.core.metrics import band_limit, mac
 from roadss.core.threads import one_blas_thread
 from roadss.core.validation import DataWarning
+from roadss.estimate import KalmanRoadEstimator
+from roadss.filter.lift_off import detect_lift_off
+from roadss.io.sensors import observation_set
 from roadss.road.footprint import footprint_average
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.files import vehicle_template
+from roadss.vehicle.models import build_model
+from roadss.vehicle.tyre_contact import static_loads
 from roadss.workflows.pipeline import estimate_road
 
 FS, DURATION, SNR = 500.0, 60.0, 20.0
@@ -156,6 +169,20 @@ def per_second(flags, n_per_second):
     return flags[:, : n * n_per_second].reshape(flags.shape[0], n, n_per_second).any(axis=2)
 
 
+def lifting_drive(car, road_class, seed, speed, snr=SNR):
+    """A drive of ``car`` whose tyres never pull (they may leave the road)."""
+    return simulate_drive(
+        car,
+        road_class,
+        seed,
+        speed=speed,
+        duration=DURATION,
+        fs=FS,
+        snr_db=snr,
+        lift_off=True,
+    )
+
+
 def lift_off_rows(seed):
     """The lift-off study's rows of one seed: the paper's car and a randomised one."""
     out = []
@@ -163,16 +190,7 @@ def lift_off_rows(seed):
     for car_name, car in (("paper", vehicle_template("full")), ("random", random_car(seed))):
         car = with_contact(car, 0.2)
         for road_class, speed in cases:
-            drive = simulate_drive(
-                car,
-                road_class,
-                seed,
-                speed=speed,
-                duration=DURATION,
-                fs=FS,
-                snr_db=SNR,
-                lift_off=True,
-            )
+            drive = lifting_drive(car, road_class, seed, speed)
             result = estimate(drive, car, speed)
             lifted, flagged = drive.tyre_forces <= 0.0, result.lifted
             sec_lifted = per_second(lifted, int(FS))
@@ -226,6 +244,101 @@ def lift_off_rows(seed):
     return out
 
 
+#: The lift-off detectors compared: low-pass band [Hz], the margin's unit ("sd": standard
+#: deviations of the wheel's dynamic tyre force, the detector's; "load": static loads W) and size.
+DETECTORS = (
+    (20.0, "sd", 0.0),
+    (30.0, "sd", 0.0),
+    (20.0, "sd", 0.3),
+    (30.0, "sd", 0.2),
+    (30.0, "sd", 0.3),
+    (30.0, "sd", 0.4),
+    (40.0, "sd", 0.3),
+    (30.0, "load", 0.1),
+    (30.0, "load", 0.15),
+)
+#: The drives the detectors are compared on: (class, speed [m/s]), with and without lifts.
+DETECTOR_DRIVES = (("A", 25.0), ("B", 10.0), ("B", 25.0), ("C", 10.0), ("C", 25.0), ("D", 10.0))
+
+
+def detector_flags(model, states, band, unit, margin):
+    """Where a detector of ``DETECTORS`` flags each wheel off the road."""
+    if unit == "sd":
+        return detect_lift_off(model, states, FS, band, margin=margin).lifted
+    found = detect_lift_off(model, states, FS, band, margin=0.0)
+    return found.tyre_forces < margin * found.static_loads[:, None]
+
+
+def detector_rows(seeds=(1, 2, 3, 4), snrs=(20.0, 10.0)):
+    """The detectors' rows: per SNR and detector, pooled over the drives."""
+    out = []
+    for snr in snrs:
+        counts = {
+            d: {
+                "lift": 0,
+                "found": 0,
+                "none": 0,
+                "false": 0,
+                "free": 0,
+                "free_flagged": 0,
+                "nearest": [],
+            }
+            for d in DETECTORS
+        }
+        for seed in seeds:
+            for car in (vehicle_template("full"), random_car(seed)):
+                car = with_contact(car, 0.2)
+                for road_class, speed in DETECTOR_DRIVES:
+                    drive = lifting_drive(car, road_class, seed, speed, snr)
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("ignore", DataWarning)
+                        fitted = KalmanRoadEstimator("full", vehicle=car).fit(
+                            observation_set(drive.sensors, "full"), speed
+                        )
+                    model = build_model("full", fitted.vehicle_.params())
+                    lifted = per_second(drive.tyre_forces <= 0.0, int(FS))
+                    force = drive.tyre_forces / static_loads(model)[:, None]
+                    least = force[:, : lifted.shape[1] * int(FS)]
+                    least = least.reshape(4, lifted.shape[1], -1).min(axis=2)
+                    for detector in DETECTORS:
+                        flags = per_second(
+                            detector_flags(model, fitted.states_, *detector), int(FS)
+                        )
+                        c = counts[detector]
+                        c["lift"] += int(lifted.sum())
+                        c["found"] += int((flags & lifted).sum())
+                        c["none"] += int((~lifted).sum())
+                        c["false"] += int((flags & ~lifted).sum())
+                        c["nearest"] += list(least[flags & ~lifted])
+                        if not lifted.any():
+                            c["free"] += flags.size
+                            c["free_flagged"] += int(flags.sum())
+                    print(snr, seed, road_class, speed, flush=True)
+        for (band, unit, margin), c in counts.items():
+            nearest = np.array(c["nearest"])
+            out.append(
+                {
+                    "snr_db": snr,
+                    "band_hz": band,
+                    "margin": margin,
+                    "margin_unit": unit,
+                    "seconds_with_lift": c["lift"],
+                    "second_recall": round(c["found"] / c["lift"], 4),
+                    "seconds_without_lift": c["none"],
+                    "second_false_alarms": round(c["false"] / c["none"], 4),
+                    "seconds_of_drives_without_lift": c["free"],
+                    "flagged_there": c["free_flagged"],
+                    "false_alarm_least_force_median": (
+                        round(float(np.median(nearest)), 3) if nearest.size else ""
+                    ),
+                    "false_alarm_least_force_max": (
+                        round(float(nearest.max()), 3) if nearest.size else ""
+                    ),
+                }
+            )
+    return out
+
+
 def write(path, table):
     """Write ``table`` (a list of dicts) to ``path`` as CSV, atomically."""
     with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
@@ -234,12 +347,19 @@ def write(path, table):
         writer.writerows(table)
 
 
-def main(seeds=3, footprint="docs/tyre/footprint.csv", lift_off="docs/tyre/lift_off.csv"):
-    """Run ``seeds`` seeds of both studies and write their tables."""
+def main(
+    seeds=3,
+    footprint="docs/tyre/footprint.csv",
+    lift_off="docs/tyre/lift_off.csv",
+    detectors="docs/tyre/lift_detectors.csv",
+):
+    """Run ``seeds`` seeds of the footprint and lift-off studies, the detectors' comparison, and
+    write their tables."""
     with one_blas_thread():
         write(footprint, [row for seed in range(1, seeds + 1) for row in footprint_rows(seed)])
         write(lift_off, [row for seed in range(1, seeds + 1) for row in lift_off_rows(seed)])
+        write(detectors, detector_rows())
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3, *sys.argv[2:4])
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 3, *sys.argv[2:5])

@@ -3,16 +3,17 @@
 The smoother's car has linear tyres, which hold on to the road: a wheel in the air, whose tyre
 force was zero, is explained by a road that drops away under it, so that its linear tyre pulls
 with the static load. From the smoothed states, the tyre force a wheel needed is
-W + kt (road - wheel) [N] (W the static load, :func:`~roadss.vehicle.tyre_contact.static_loads`);
-where that force, low-passed at :data:`LIFT_OFF_BAND` (the estimate's tyre force is uncertain
-above the wheel-hop band: its error there is of the order of the static load), is below zero,
-the wheel was off the road, and the road under it is not known.
+W + kt (road - wheel) [N] (W the static load, :func:`~roadss.vehicle.tyre_contact.static_loads`),
+low-passed at :data:`LIFT_OFF_BAND` (above it the estimate's tyre force is mostly error).
 
-No margin is added to the threshold: the estimate of a lifted wheel's force sits about zero (its
-flight is explained exactly by a linear tyre that pulls its static load), so flagging only a
-force that pulls by more than its uncertainty misses most lifts, and flagging one that is merely
-near zero (below 0.1 W) raises false alarms on drives whose wheels stay on the road (both
-measured in :doc:`/real_cars`).
+A wheel is flagged off the road where that force falls below a margin, :data:`LIFT_OFF_MARGIN`
+times the standard deviation of its dynamic part over the drive, rather than below zero: a lift
+of a few milliseconds is a dip to zero that the low-pass fills in, and the force's error in the
+band grows with the wheel's dynamic load, so that the margin is about two standard deviations of
+that error on the drives that lift and a small fraction of W on a smooth road, whose wheels are
+then not flagged. The flags so include the seconds beside a lift where the force came near zero;
+recall and false alarms, against a margin of zero and other bands, are measured in
+:doc:`/real_cars`.
 """
 
 from __future__ import annotations
@@ -25,13 +26,15 @@ from scipy import signal
 from roadss.core.validation import check_positive
 from roadss.vehicle.tyre_contact import static_loads
 
-__all__ = ["LIFT_OFF_BAND", "LiftOff", "detect_lift_off"]
+__all__ = ["LIFT_OFF_BAND", "LIFT_OFF_MARGIN", "LiftOff", "detect_lift_off"]
 
 #: Low-pass cut-off [Hz] of the estimated tyre forces read for lift-off: above the wheel hop
-#: (about 10 Hz), below the band where the estimate's tyre force is mostly error. Lifts much
-#: shorter than its half period (25 ms) are mostly missed; unfiltered, more are found but more
-#: of the road is flagged falsely (both measured in :doc:`/real_cars`).
-LIFT_OFF_BAND = 20.0
+#: (about 10 Hz), below the band where the estimate's tyre force is mostly error (20 and 40 Hz
+#: trade recall for false alarms about as 30 Hz does with another margin: :doc:`/real_cars`).
+LIFT_OFF_BAND = 30.0
+#: The margin above zero [standard deviations of a wheel's dynamic tyre force over the drive]
+#: below which the low-passed force flags the wheel off the road (0 flags only where it pulls).
+LIFT_OFF_MARGIN = 0.3
 
 
 @dataclass(frozen=True)
@@ -45,8 +48,9 @@ class LiftOff:
     lifted : ndarray of bool, shape (n_roads, n_time)
         True where the wheel of that road was off the road.
     tyre_forces : ndarray, shape (n_roads, n_time)
-        The tyre force each wheel needed [N], static load included, low-passed at
-        :data:`LIFT_OFF_BAND`.
+        The tyre force each wheel needed [N], static load included, low-passed at the band.
+    thresholds : ndarray, shape (n_roads,)
+        The force [N] below which each wheel was flagged (the margin).
     static_loads : ndarray, shape (n_roads,)
         W [N].
     """
@@ -55,6 +59,7 @@ class LiftOff:
     lifted: np.ndarray
     tyre_forces: np.ndarray
     static_loads: np.ndarray
+    thresholds: np.ndarray
 
     def fractions(self) -> dict:
         """The fraction of the samples each wheel was off the road.
@@ -91,7 +96,9 @@ class LiftOff:
         return out
 
 
-def detect_lift_off(model, states, fs: float, band: float = LIFT_OFF_BAND) -> LiftOff:
+def detect_lift_off(
+    model, states, fs: float, band: float = LIFT_OFF_BAND, margin: float = LIFT_OFF_MARGIN
+) -> LiftOff:
     """The wheels' lift-off from a Kalman estimate's augmented states.
 
     Parameters
@@ -106,6 +113,9 @@ def detect_lift_off(model, states, fs: float, band: float = LIFT_OFF_BAND) -> Li
         Sample rate [Hz].
     band : float
         Low-pass cut-off [Hz] of the tyre forces.
+    margin : float
+        Flag below this many standard deviations of each wheel's dynamic tyre force above zero
+        (0: only where the force pulls).
 
     Returns
     -------
@@ -114,6 +124,8 @@ def detect_lift_off(model, states, fs: float, band: float = LIFT_OFF_BAND) -> Li
     """
     check_positive("fs", fs)
     check_positive("band", band)
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
     x = np.asarray(states, dtype=float)
     n = 2 * model.n_dof
     nc = len(model.corners)
@@ -129,4 +141,5 @@ def detect_lift_off(model, states, fs: float, band: float = LIFT_OFF_BAND) -> Li
     if x.shape[1] > 12:  # sosfiltfilt's shortest record for a second-order section
         sos = signal.butter(2, min(band, 0.4 * fs), fs=fs, output="sos")
         forces = signal.sosfiltfilt(sos, forces, axis=1)
-    return LiftOff(model.input_names, forces < 0.0, forces, loads)
+    thresholds = margin * np.std(forces, axis=1)
+    return LiftOff(model.input_names, forces < thresholds[:, None], forces, loads, thresholds)

@@ -54,7 +54,7 @@ from roadss.filter.preview import (
 from roadss.filter.residual_response import ResidualResponse
 from roadss.filter.road_level import band_spectrum, road_level, track_response
 from roadss.filter.steady_state import SteadyStateFilter, filterpy_filter
-from roadss.filter.wheelbase_scale import wheelbase_scale
+from roadss.filter.wheelbase_scale import LIFTED_BAND, wheelbase_scale
 from roadss.road.distance import along_distance, speed_profile
 from roadss.road.iso8608 import ESTIMATE_BAND, classify_roads
 from roadss.vehicle.files import friction_key
@@ -416,14 +416,15 @@ class RoadSmoother:
         )
 
     def _speed_scale(self, car, states, rows, fs, speed):
-        """The speed's scale by the lag between the front and rear roads of each track, the
-        stretches where the full car's wheels were off the road left out (their road is
-        invented)."""
+        """The speed's scale by the lag between the front and rear roads of each track; not read
+        where the full car's wheels were off the road too long (their road is invented:
+        :data:`~roadss.filter.wheelbase_scale.MAX_LIFTED` bounds the share of the samples whose
+        tyre force, low-passed at its ``LIFTED_BAND``, pulls)."""
         model = car.linear_model(self.model)
         tracks = PREVIEW_TRACKS[self.model]
         lifted = None
         if self.model == "full":
-            lifted = detect_lift_off(model, states, fs).lifted
+            lifted = detect_lift_off(model, states, fs, LIFTED_BAND, margin=0.0).lifted
         wheelbase = model.params.wheelbase
         return wheelbase_scale(
             states[rows], model.input_names, fs, speed, wheelbase, tracks, lifted

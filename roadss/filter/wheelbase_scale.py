@@ -36,6 +36,7 @@ from roadss.road.distance import distance_from_speed, speed_profile
 
 __all__ = [
     "BAND",
+    "LIFTED_BAND",
     "MAX_LIFTED",
     "MIN_COHERENCE",
     "SEGMENT",
@@ -63,6 +64,10 @@ MIN_COHERENCE = 0.5
 #: stretches out does not mend it: it biases the lag by 0.2-0.5 % on drives whose wheels stay
 #: on the road.
 MAX_LIFTED = 0.02
+#: Low-pass cut-off [Hz] of the tyre forces whose pulling samples :data:`MAX_LIFTED` counts (the
+#: lift-off detector of :mod:`roadss.filter.lift_off` without its margin, as it was measured):
+#: the road invented under a lifted wheel, not the seconds beside a lift that the margin flags.
+LIFTED_BAND = 20.0
 #: Distance grid of the roads [m]: ten points per shortest wavelength.
 _STEP = 0.1
 _ROUNDS = 2

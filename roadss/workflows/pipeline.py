@@ -826,7 +826,8 @@ def _lift_off(estimator, model, fs, distance, roughness):
     lifted = {n: f for n, f in found.fractions().items() if f > 0}
     if lifted:
         warnings.warn(
-            "wheels off the road (the tyre force the estimate needs would pull): "
+            "wheels off the road (the tyre force the estimate needs falls to zero, within "
+            "its margin): "
             + ", ".join(f"{n} {100 * f:.2g} % of the drive" for n, f in lifted.items())
             + "; the road under them is not known: NaN in profile.csv, and the segments "
             "carry their lift_off fraction",
