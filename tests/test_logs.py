@@ -248,10 +248,12 @@ def test_estimate_from_an_mdf4_log_on_the_loggers_time_base(tmp_path):
     keep = np.isin(np.round(t, 6), np.round(profile["time"].to_numpy(), 6))
     truth = drive.roads[:, keep]
     est = profile[["road_fl", "road_fr", "road_rl", "road_rr"]].to_numpy().T
-    # the road under a wheel off the road is not known (NaN, a few samples of this class C
-    # drive): compared where every road is known
+    # the road under a wheel off the road is not known (NaN where the lift-off detector flags,
+    # near lifts included: 2 % of this class C drive's samples have a wheel flagged, and the
+    # same drive with tyres that never pull lifts one in 0.2-0.5 % of them): compared where
+    # every road is known, most of the drive
     known = ~np.isnan(est).any(axis=0)
-    assert known.mean() > 0.99
+    assert known.mean() > 0.95
     truth, est = truth[:, known], est[:, known]
     truth, est = truth - truth.mean(1, keepdims=True), est - est.mean(1, keepdims=True)
     band = mac(band_limit(truth, 250.0, 15.0), band_limit(est, 250.0, 15.0))
