@@ -6,6 +6,7 @@ import roadss.road
 from roadss.cli.options import (
     UNITS,
     accelerometer_option,
+    print_form,
     print_identified,
     read_sensors,
     sensor_options,
@@ -43,17 +44,24 @@ def _identify(args) -> int:
     speed = args.speed if args.speed is not None else sensors.speed
     friction, rest = split_friction(args.model, args.free)
     observations = observation_set(sensors, args.model)
-    if friction:  # searched around the likelihood by the estimate (estimate.friction_search)
-        if rest == "none" or reference is not None:
-            raise ValueError(
-                "--free: damper friction is searched around an identification from the "
-                "responses alone: name what else is free beside it (e.g. "
-                "payload,friction_front,friction_rear), without --reference"
-            )
+    if friction and (rest == "none" or reference is not None):
+        raise ValueError(
+            "--free: damper friction is searched around an identification from the "
+            "responses alone: name what else is free beside it (e.g. "
+            "payload,friction_front,friction_rear), without --reference"
+        )
+    # all from the responses: the car roadss estimate --identify all finds (its form freed
+    # where the data contradict it, the wheelbase read without a file); friction is searched
+    # around the likelihood by the estimate (estimate.friction_search)
+    extra = {}
+    if friction or (args.free == "all" and reference is None and args.likelihood == "auto"):
         estimator = KalmanRoadEstimator(
             args.model, vehicle=prior, identify=args.free, fixed=args.fix
         ).fit(observations, speed)
         found, check = estimator.identification_, estimator.model_check_
+        for name in ("model_form", "wheelbase_read"):
+            if getattr(estimator, name + "_", None) is not None:
+                extra[name] = getattr(estimator, name + "_")
     else:
         likelihood = args.likelihood
         if likelihood == "auto":
@@ -77,7 +85,7 @@ def _identify(args) -> int:
         read = undo_gains(sensors, found.gains)
         estimator = KalmanRoadEstimator(args.model, vehicle=found.vehicle, identify="none")
         check = estimator.fit(observation_set(read, args.model), speed).model_check_
-    written = found.write(args.out)
+    written = found.write(args.out, extra)
     how = "with the reference road" if reference is not None else "from the responses alone"
     state = "converged" if found.converged else "NOT converged"
     # a car's rates free: one of them is held, or the car's scale is not identifiable
@@ -90,6 +98,7 @@ def _identify(args) -> int:
         f"log-likelihood {found.log_likelihood:.1f}{held}"
     )
     print_identified(found.summary())
+    print_form(extra)
     if not check.passed:
         warn_data(
             f"the identified car does not explain the data: {'; '.join(check.findings)}; its "
@@ -135,7 +144,10 @@ def add_parser(subparsers) -> None:
         metavar="NAMES",
         help="what to identify: all (default: every mass, spring, damper and tyre rate but "
         "--fix; with --vehicle and the whittle likelihood also the deflections' gains relative "
-        "to each other, but those the file's [gains] declares), payload, or comma-separated "
+        "to each other, but those the file's [gains] declares; from the responses alone with "
+        "the likelihood auto, the car roadss estimate --identify all finds: its form freed "
+        "where the data contradict it, the wheelbase read without --vehicle), payload, or "
+        "comma-separated "
         "names (ks_front,cs_rear,payload,...; tyre damping ct_front, ct_rear only by name, "
         "best with --likelihood whittle; the body "
         "accelerometer's position body_acc_x,body_acc_y [m], e.g. all,body_acc_x,body_acc_y; "

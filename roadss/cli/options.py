@@ -24,6 +24,7 @@ __all__ = [
     "accelerometer_position",
     "positive_float",
     "positive_int",
+    "print_form",
     "print_identified",
     "print_modes",
     "profile_options",
@@ -390,6 +391,35 @@ def print_identified(summary) -> None:
         print(
             f"  {name:<9} {value:12.5g} N  (the innovations' deviance least of "
             f"{search['evaluations']} estimates: {search['deviance']:.3g})"
+        )
+
+
+def print_form(extra) -> None:
+    """Print what an identification found beyond the car's parameters, one line each.
+
+    Parameters
+    ----------
+    extra : dict
+        An estimator's ``model_form`` (the car's form freed where the data contradicted it)
+        and ``wheelbase_read`` (without a vehicle file), where there are any.
+    """
+    form = extra.get("model_form")
+    if form is not None:
+        why = "failed its check" if form["findings"] else "explained less than with friction"
+        tried = "; ".join(", ".join(step["freed"]) for step in form["tried"])
+        kept = ", ".join(form["kept"]) if form["kept"] else "nothing: the car alone"
+        print(f"  the car alone {why}; freed in turn: {tried}; kept: {kept}")
+    read = extra.get("wheelbase_read")
+    if read is not None:
+        deviance = read["deviance"]
+        which = (
+            "kept"
+            if read["kept"] == "whittle"
+            else "not kept: the paper's wheelbase explains the data better"
+        )
+        print(
+            f"  wheelbase read from the drive: {read['wheelbase']:.3f} m ({which}; deviance "
+            f"{deviance['whittle']:.3g} against {deviance['exact']:.3g})"
         )
 
 

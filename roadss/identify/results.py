@@ -142,7 +142,7 @@ class Identification:
             **({} if self.friction is None else {"friction": self.friction}),
         }
 
-    def write(self, path) -> tuple:
+    def write(self, path, extra=None) -> tuple:
         """Write the identified vehicle file and, beside it, ``<stem>.json`` (:meth:`summary`).
 
         Identified channel gains go to the file's ``[gains]``, composed with the prior file's
@@ -152,6 +152,9 @@ class Identification:
         ----------
         path : str or Path
             The vehicle file to write (``.toml``).
+        extra : dict, optional
+            More to report in the JSON beside the summary: what the identification around it
+            found (an estimator's ``model_form`` and ``wheelbase_read``).
 
         Returns
         -------
@@ -160,7 +163,7 @@ class Identification:
         """
         path = Path(path)
         report = path.with_suffix(".json")
-        text = json.dumps(self.summary(), indent=2, allow_nan=True) + "\n"
+        text = json.dumps({**self.summary(), **(extra or {})}, indent=2, allow_nan=True) + "\n"
         vehicle, known = self.vehicle, self.vehicle.gains
         if self.gains:  # in [gains]: each the prior file's gain times the one found on top of it
             found = {c: known.get(c, 1.0) * g for c, g in self.gains.items()}
