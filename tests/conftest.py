@@ -1,4 +1,4 @@
-"""Shared test fixtures, and one BLAS thread per pytest-xdist worker."""
+"""Shared test fixtures, one BLAS thread per pytest-xdist worker, the slow tests first."""
 
 import dataclasses
 import os
@@ -18,6 +18,13 @@ def pytest_configure(config):
     figures). One process (``-n 0``) keeps the BLAS libraries' own count."""
     if os.environ.get("PYTEST_XDIST_WORKER"):
         config.stash[BLAS_LIMIT] = one_blas_thread()  # held for the session: never lifted
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests marked ``slow`` first, in their order: pytest-xdist hands the first tests out
+    to its workers in turn, so that the slow ones run beside each other from the start and the
+    rest fill in around them, where at the end one worker would finish a slow test alone."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
 @pytest.fixture

@@ -87,6 +87,7 @@ def _scores(drive, estimator):
     return est, worst, 100 * float(np.max(np.abs(errors)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("friction", "road_class", "seed"), [(60.0, "C", 2), (150.0, "B", 1), (100.0, "D", 3)]
 )
@@ -119,6 +120,7 @@ def test_friction_found_from_the_drive(friction, road_class, seed):
     assert error < undeclared
 
 
+@pytest.mark.slow
 def test_late_channels_do_not_read_as_friction():
     # Late deflections read as damping, and so as friction: the delays are read by the car
     # found and the friction searched again with the channels in step. Required: the friction
@@ -151,6 +153,7 @@ def test_late_channels_do_not_read_as_friction():
     assert est.friction_search_.summary()["evaluations"] == len(tried)
 
 
+@pytest.mark.slow
 def test_friction_found_on_a_randomised_car():
     # A car drawn within +-25 % of the paper's (masses, springs, dampers, tyres), its friction
     # drawn within 40-160 N per axle (front and rear apart), told except its friction: the same
@@ -178,6 +181,7 @@ def test_friction_found_on_a_randomised_car():
         assert est.friction_search_.values[key] == pytest.approx(value, rel=0.15)
 
 
+@pytest.mark.slow
 def test_identify_command_writes_the_friction_found(tmp_path, capsys):
     # roadss identify with friction among --free: the car file holds what the estimate found
     # (the estimator's own search, tested above), its JSON the search, and friction alone or

@@ -104,6 +104,7 @@ def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
     assert "body_acc_x +0.4" in line
 
 
+@pytest.mark.slow
 def test_undeclared_friction_is_found_on_a_randomised_car():
     # A car drawn within +-25 % of the paper's (masses, springs, dampers, tyres), told by its
     # file except its friction (drawn within 40-160 N per axle), at a drawn speed. The real-car
@@ -140,6 +141,7 @@ def test_undeclared_friction_is_found_on_a_randomised_car():
     assert "friction_front" in line and "friction_rear" in line
 
 
+@pytest.mark.slow
 def test_friction_the_check_lets_pass_is_found_by_the_probe():
     # 60 N in every damper, told nothing and no file, seed 2: the car alone passes the model
     # check with its dampers bent and reads the IRI 10-11 % high (docs/real_cars); the friction

@@ -160,6 +160,7 @@ def test_linear_characteristics_given_as_tables_change_nothing():
     assert isinstance(vehicle_template("full").values["cs_front"], Linear)
 
 
+@pytest.mark.slow
 def test_a_second_process_reuses_the_compiled_step(tmp_path):
     # numba keys its disk cache on a closure's captured values, which differ in every process
     # when one of them is a compiled function: such a step was compiled (about 7 s) and added

@@ -78,6 +78,7 @@ def test_rerun_skips_done_and_torn_lines_are_redone(tmp_path):
     assert run_study(SMALL, tmp_path, workers=1, progress=False)["run"] == 0
 
 
+@pytest.mark.slow
 def test_killed_study_resumes_to_exactly_all_rows(tmp_path):
     cfg = tmp_path / "study.toml"
     cfg.write_text(

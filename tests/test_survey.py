@@ -21,6 +21,7 @@ def _same(a, b):
     pd.testing.assert_frame_equal(a[1], b[1])
 
 
+@pytest.mark.slow
 def test_local_workers_and_dask_give_the_same_survey(small):
     distributed = pytest.importorskip("dask.distributed")
     fleet, manifest, table = small

@@ -115,6 +115,7 @@ def test_roadss_identify_without_a_file_writes_the_car_estimate_all_finds(
         assert value == pytest.approx(gains_estimate.iri[name], rel=1e-3)
 
 
+@pytest.mark.slow
 def test_a_car_the_paper_s_cannot_stand_in_for_keeps_the_exact_likelihood():
     """A car whose lengths are not the paper's (a2 and the tracks within 10 %): the paper's car
     with the wheelbase read still has the paper's geometry, and its Whittle fit the model
