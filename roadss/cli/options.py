@@ -405,21 +405,22 @@ def print_form(extra) -> None:
     """
     form = extra.get("model_form")
     if form is not None:
-        why = "failed its check" if form["findings"] else "explained less than with friction"
-        tried = "; ".join(", ".join(step["freed"]) for step in form["tried"])
-        kept = ", ".join(form["kept"]) if form["kept"] else "nothing: the car alone"
-        print(f"  the car alone {why}; freed in turn: {tried}; kept: {kept}")
+        why = (
+            "failed its model check"
+            if form["findings"]
+            else "explained the data less well than with damper friction"
+        )
+        tried = " | ".join(", ".join(step["freed"]) for step in form["tried"])
+        kept = ", ".join(form["kept"]) if form["kept"] else "none: the car alone"
+        print(f"  the car alone {why}; its form freed in turn: {tried}; kept: {kept}")
     read = extra.get("wheelbase_read")
     if read is not None:
         deviance = read["deviance"]
-        which = (
-            "kept"
-            if read["kept"] == "whittle"
-            else "not kept: the paper's wheelbase explains the data better"
-        )
+        which = "kept" if read["kept"] == "whittle" else "not kept"
         print(
-            f"  wheelbase read from the drive: {read['wheelbase']:.3f} m ({which}; deviance "
-            f"{deviance['whittle']:.3g} against {deviance['exact']:.3g})"
+            f"  wheelbase read from the drive: {read['wheelbase']:.3f} m, {which} (the model "
+            f"check's deviance {deviance['whittle']:.3g}; {deviance['exact']:.3g} with the "
+            "paper's wheelbase)"
         )
 
 
