@@ -21,9 +21,10 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
-    """The tests marked ``slow`` first, in their order: pytest-xdist hands the first tests out
-    to its workers in turn, so that the slow ones run beside each other from the start and the
-    rest fill in around them, where at the end one worker would finish a slow test alone."""
+    """The tests marked ``slow`` first, in their order: pytest-xdist (``--dist loadscope``)
+    hands whole modules to its workers in the order of their first test, so that the modules
+    holding the slow tests start at once, side by side, and the rest fill in around them, where
+    at the end one worker would finish a slow module alone."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 
