@@ -49,10 +49,10 @@ class LiftOff:
         True where the wheel of that road was off the road.
     tyre_forces : ndarray, shape (n_roads, n_time)
         The tyre force each wheel needed [N], static load included, low-passed at the band.
-    thresholds : ndarray, shape (n_roads,)
-        The force [N] below which each wheel was flagged (the margin).
     static_loads : ndarray, shape (n_roads,)
         W [N].
+    thresholds : ndarray, shape (n_roads,)
+        The force [N] below which each wheel was flagged (the margin).
     """
 
     road_names: tuple
