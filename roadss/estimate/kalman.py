@@ -166,7 +166,12 @@ class KalmanRoadEstimator(BaseEstimator):
         instead of ``params``. Nonlinear springs or dampers are estimated through the
         linearised car: the model's response to the residual suspension forces, evaluated at
         the smoothed states, is subtracted from the measurements and the road smoothed again
-        (:mod:`roadss.filter.residual_response`), ``nonlinear_passes`` times.
+        (:mod:`roadss.filter.residual_response`), ``nonlinear_passes`` times. A car with
+        damper friction (the car given, or the one identified), smoothed, is then smoothed
+        once more with its residual forces linearised at every sample
+        (:mod:`roadss.filter.linearised_smoother`: a damper's lock), and the road taken from
+        that; the identification and the friction search compare their candidates by the
+        passes alone.
     nonlinear_passes : int
         Passes of that correction for a nonlinear ``vehicle``.
     correct_speed : {"auto", True, False}
@@ -713,6 +718,10 @@ class KalmanRoadEstimator(BaseEstimator):
                     start=found,
                 )
                 self._friction_probe = (PROBE_FRICTION, run[0].model_check().deviance)
+        if self.smoother and any(car.values.get(k, 0.0) > 0 for k in friction_keys(self.model)):
+            # the estimate of a car with friction: its lock linearised at every sample
+            result = smoother.smooth(record, car, gd, auto, linearised=True)
+            check = functools.cache(result.model_check)
         self.road_, self.states_ = result.road, result.states
         self.road_names_ = build_model(self.model).input_names
         self.log_likelihood_, self.R_ = result.log_likelihood, result.R

@@ -41,6 +41,8 @@ class AugmentedModel:
         Names of the augmented states.
     dt : float
         Sample time [s].
+    A : ndarray, shape (n, n)
+        The continuous model, x_dot = A x + (white noise): what ``F`` discretises.
     """
 
     F: np.ndarray
@@ -50,6 +52,7 @@ class AugmentedModel:
     road_index: np.ndarray
     state_names: tuple
     dt: float
+    A: np.ndarray
 
 
 def augment(
@@ -101,7 +104,14 @@ def augment(
     Q = 0.5 * (Q + Q.T)
     H = np.hstack([C[rows], D[rows]])
     return AugmentedModel(
-        F, Q, H, tuple(sensors), np.arange(n, N), vehicle.state_names + vehicle.input_names, dt
+        F,
+        Q,
+        H,
+        tuple(sensors),
+        np.arange(n, N),
+        vehicle.state_names + vehicle.input_names,
+        dt,
+        Aa,
     )
 
 

@@ -33,6 +33,19 @@ class ResidualResponse:
         The measured outputs of ``model``, in the order of the measurements.
     fs : float
         Sample rate [Hz].
+
+    Attributes
+    ----------
+    residuals : ResidualForces
+        The car's residual forces on ``model``.
+    n_states : int
+        The model's number of states, 2 n_dof.
+    force_input, force_outputs : ndarray, shapes (2 n_dof, n_corners), (n_sensors, n_corners)
+        How a corner force enters the states' rates and the measurements
+        (:meth:`~roadss.vehicle.models.VehicleModel.force_matrices`).
+    P, P_u : ndarray, shapes (2 n_corners, 2 n_dof), (2 n_corners, n_corners)
+        The deflections and their rates from the states and the roads
+        (:meth:`~roadss.vehicle.residual.ResidualForces.deflection_matrices`).
     """
 
     def __init__(self, vehicle, model: VehicleModel, sensors, fs: float):
@@ -46,9 +59,10 @@ class ResidualResponse:
         self.Ad, self.B0, self.B1 = foh_matrices(A, Bf, 1.0 / fs)
         self.C = np.vstack([np.eye(n), C[rows]])
         self.D = np.vstack([np.zeros((n, Bf.shape[1])), Df[rows]])
+        self.force_input, self.force_outputs = Bf, Df[rows]
         self.P, self.P_u = self.residuals.deflection_matrices()
 
-    def __call__(self, states, covariance=None, roads=None) -> tuple:
+    def __call__(self, states, covariance=None, roads=None, std=None) -> tuple:
         """Residual forces at ``states`` and the model's response to them, from rest.
 
         Parameters
@@ -61,6 +75,10 @@ class ResidualResponse:
         roads : ndarray, shape (n_corners, n_time), optional
             The road elevations [m] at the same samples; needed with tyre damping (the
             deflection rates depend on them).
+        std : ndarray, shape (2 n_corners, n_time), optional
+            Instead of ``covariance``: the standard deviations of the deflections and their
+            rates at each sample (a time-varying smoother's,
+            :mod:`roadss.filter.linearised_smoother`).
 
         Returns
         -------
@@ -76,7 +94,6 @@ class ResidualResponse:
             p = p + self.P_u @ roads
         elif np.any(self.P_u):
             raise ValueError("roads are needed with tyre damping: the deflection rates hold them")
-        std = None
         if covariance is not None:
             std = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", P, covariance, P), 0.0))
         forces = self.residuals.at(p[:nc], p[nc:], std)

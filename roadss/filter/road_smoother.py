@@ -41,6 +41,7 @@ from roadss.core.validation import check_positive
 from roadss.filter.augment import augment
 from roadss.filter.iri_correction import iri_correction
 from roadss.filter.lift_off import detect_lift_off
+from roadss.filter.linearised_smoother import linearised_smoothing
 from roadss.filter.model_check import check_innovations
 from roadss.filter.noise import measurement_covariance
 from roadss.filter.preview import (
@@ -273,6 +274,7 @@ class RoadSmoother:
         auto: bool,
         summaries: bool = True,
         preview_roads: bool = True,
+        linearised: bool = False,
     ) -> Smoothing:
         """The roads under ``car`` from ``record``.
 
@@ -296,6 +298,12 @@ class RoadSmoother:
             own, and the speed's scale is read as with the preview, from the same states: a
             read of the speed alone, before an identification, at the cost of the smoother's
             passes).
+        linearised : bool
+            A nonlinear car, smoothed (RTS): after the residual-force passes, smooth it with
+            its residual forces linearised at every sample
+            (:func:`~roadss.filter.linearised_smoother.linearised_smoothing`: the lock of a
+            friction damper) and take the final pass on the measurements less the response to
+            the residuals expected there.
 
         Returns
         -------
@@ -332,7 +340,8 @@ class RoadSmoother:
         # the preview needs the last pass's trends only: it runs alongside that pass's smoother
         passes = 0 if response is None else int(self.nonlinear_passes) - (first is not None)
         run = None if preview is None else functools.partial(preview[0], gd=gd, R=R)
-        side = None if passes else run
+        refine = linearised and response is not None and self.smoother
+        side = None if passes or refine else run
         aug, ss, xf, xs, ll, trends, ahead = self._run(
             z_fit,
             names,
@@ -359,10 +368,31 @@ class RoadSmoother:
                 last = k == passes - 1 or bool(np.all(moved < PASS_TOLERANCE * noise))
                 z_fit = z_next
                 xf, xs, ll, trends, ahead = self._pass(
-                    ss, z_fit, self.smoother, alongside=run if last else None
+                    ss, z_fit, self.smoother, alongside=run if last and not refine else None
                 )
                 if last:
                     break
+            if refine:
+                # the friction wholly a residual: the final pass's car is the bare one
+                start = xs.copy()
+                start[:n] += added
+                bare = car.friction_as_residual()
+                model = bare.linear_model(self.model)
+                aug = augment(model, names, fs, speed, gd, self.n_low)
+                ss = SteadyStateFilter(aug, R)
+                bare_response = ResidualResponse(bare, model, names, fs)
+                z_fit, added, road = self._linearised(
+                    z, response, bare_response, aug, ss, R, start, cov, trends
+                )
+                if auto:  # the road level of the linearised smoother's road
+                    gd = self._road_level(road, fs, profile)
+                    aug = augment(model, names, fs, speed, gd, self.n_low)
+                    ss = SteadyStateFilter(aug, R)
+                response, car = bare_response, bare
+                if preview is not None:  # the preview of the bare car
+                    preview = self._preview(car, names, fs, profile, z.shape[1])
+                    run = functools.partial(preview[0], gd=gd, R=R)
+                xf, xs, ll, trends, ahead = self._pass(ss, z_fit, True, alongside=run)
         states = xs if self.smoother else xf
         if response is not None:
             states[: response.n_states] += added
@@ -621,6 +651,23 @@ class RoadSmoother:
             return solve(decimate(zd, q, fs, f_max), gd, np.asarray(R) / q)
 
         return run, q, f_max
+
+    @staticmethod
+    def _linearised(z, response, bare, aug, ss, R, start, cov, trends):
+        """Measurements less the response of the ``bare`` car (its friction a residual alone)
+        to the residual forces expected under the linearised smoother's posterior
+        (:mod:`roadss.filter.linearised_smoother`), started from a linear pass's full states
+        ``start`` and their covariance ``cov`` under ``response``'s car; that response's
+        states, and the roads smoothed."""
+        n, rows = response.n_states, list(aug.road_index)
+        P = np.hstack([response.P, response.P_u])
+        at = list(range(n)) + rows
+        std = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", P, cov[np.ix_(at, at)], P), 0.0))
+        states, std, _ = linearised_smoothing(
+            bare, aug, z - trends, R, start, std, ss.P_post, aug.road_index
+        )
+        added, outputs = bare(states[:n], roads=states[rows], std=std)
+        return z - outputs, added, states[rows]
 
     @staticmethod
     def _correct(z, response, states, road_index, covariance=None):

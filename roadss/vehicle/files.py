@@ -177,8 +177,9 @@ class Vehicle:
         a point contact).
     rate_rms : dict, optional
         ``{friction key: rms deflection rate [m/s]}`` at which :meth:`params` linearises that
-        friction (:meth:`linearised_at`); a key left out takes
-        :data:`~roadss.vehicle.characteristics.FRICTION_RMS`. Not part of the file.
+        friction (:meth:`linearised_at`; infinite: none of it, :meth:`friction_as_residual`);
+        a key left out takes :data:`~roadss.vehicle.characteristics.FRICTION_RMS`. Not part of
+        the file.
     sensors : dict, optional
         ``{body accelerometer: (x, y)}`` [m from the centre of gravity, forward and left]: the
         file's ``[sensors]`` table (``body_acc`` at the centre of gravity when left out).
@@ -273,6 +274,22 @@ class Vehicle:
                 raise ValueError(f"rates[{key!r}] must be an rms rate > 0 m/s, got {rate!r}")
         return dataclasses.replace(self, rate_rms={**self.rate_rms, **rates})
 
+    def friction_as_residual(self):
+        """The car whose :meth:`params` take none of its friction.
+
+        Each damper's linear rate alone, its friction wholly a residual force
+        (:mod:`roadss.vehicle.residual`), as a smoother that linearises the residuals at every
+        sample takes it (:mod:`roadss.filter.linearised_smoother`).
+
+        Returns
+        -------
+        Vehicle
+            The same characteristics; only the linearisation of friction differs.
+        """
+        dampers = [k for k in self.values if _kind(k) == "damper" and self.friction(k) > 0]
+        infinite = {friction_key(k): np.inf for k in dampers}
+        return dataclasses.replace(self, rate_rms={**self.rate_rms, **infinite})
+
     def params(self):
         """The parameter set of the linearised car.
 
@@ -293,7 +310,8 @@ class Vehicle:
             numbers[k] = v if kind == "number" else v.linear_rate()
             if kind == "damper" and self.friction(k) > 0:
                 rms = self.rate_rms.get(friction_key(k), FRICTION_RMS)
-                numbers[k] += friction_damping(self.friction(k), rms)
+                if np.isfinite(rms):  # an infinite rate: the friction is a residual alone
+                    numbers[k] += friction_damping(self.friction(k), rms)
         return PARAM_CLASSES[self.model](**numbers)
 
     def linear_model(self, model: str = None) -> VehicleModel:

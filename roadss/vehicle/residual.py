@@ -104,10 +104,11 @@ class ResidualForces:
         ----------
         deflection, rate : array_like, shape (n_corners, n_time)
             Suspension deflections [m] and their rates [m/s].
-        std : array_like, shape (2 n_corners,), optional
-            Standard deviations of the deflections and rates when they are Gaussian estimates:
-            the expected residual is returned (statistical linearisation). A curve's kink is
-            then felt over a few standard deviations, not at one point.
+        std : array_like, shape (2 n_corners,) or (2 n_corners, n_time), optional
+            Standard deviations of the deflections and rates when they are Gaussian estimates
+            (constant, or per sample): the expected residual is returned (statistical
+            linearisation). A curve's kink is then felt over a few standard deviations, not at
+            one point.
 
         Returns
         -------
@@ -117,7 +118,7 @@ class ResidualForces:
         p = np.vstack([np.asarray(deflection, dtype=float), np.asarray(rate, dtype=float)])
         nc = len(self.model.corners)
         if std is not None:
-            values = self._expected(p, np.asarray(std, dtype=float))
+            values = self.statistical_linearisation(p, std)[0]
             return values[:nc] + values[nc:]
 
         values = np.empty_like(p)
@@ -126,28 +127,58 @@ class ResidualForces:
         )
         return values[:nc] + values[nc:]
 
-    def _expected(self, mean, std):
-        """E r(X) for X ~ N(mean, std^2) row by row: r(x) = r(k_0) + s_below (x - k_0) plus a
-        ramp (x - k_i)+ per knot with the slope's change, E (X - k)+ = s phi(z) + (m - k) Phi(z)
-        with z = (m - k) / s."""
-        out = np.empty_like(mean)
+    def statistical_linearisation(self, mean, std) -> tuple:
+        """Each curve's expected residual and expected slope for Gaussian arguments.
+
+        With X ~ N(m, s^2) and the curve r(x) = r(k_0) + s_below (x - k_0) plus a ramp
+        (x - k_i)+ per knot with the slope's change c_i: E r(X) sums
+        c_i E (X - k_i)+ = c_i (s phi(z_i) + (m - k_i) Phi(z_i)), z_i = (m - k_i) / s, and the
+        slope E r'(X) = s_below + sum c_i Phi(z_i), which is also d E r(X) / dm (Stein's lemma):
+        the linearisation r(x) ~ E r(X) + E r'(X) (x - m) that fits r best in the mean square
+        over the Gaussian. A friction's ramp, a few mm/s wide, is felt over the rate's standard
+        deviation: its slope is the lock's damping where the rate is surely within the ramp,
+        and zero where it is surely beyond.
+
+        Parameters
+        ----------
+        mean : array_like, shape (2 n_corners, n_time)
+            Deflections [m] (rows 0 .. n_corners - 1) and deflection rates [m/s] (the rest).
+        std : array_like, shape (2 n_corners,) or (2 n_corners, n_time)
+            Their standard deviations (0: the curve itself, without expectation).
+
+        Returns
+        -------
+        expected : ndarray, shape (2 n_corners, n_time)
+            E r(X) [N] per curve (springs' rows, then dampers').
+        slope : ndarray, shape (2 n_corners, n_time)
+            E r'(X) [N/m for springs, N s/m for dampers].
+        """
+        mean = np.asarray(mean, dtype=float)
+        std = np.broadcast_to(np.asarray(std, dtype=float).reshape(mean.shape[0], -1), mean.shape)
+        expected, slope = np.empty_like(mean), np.empty_like(mean)
         for j, (m, s) in enumerate(zip(mean, std)):
             n = self.counts[j]
             knots, forces = self.knots[j, :n], self.forces[j, :n]
             slopes = np.concatenate(
                 [[self.slope_below[j]], np.diff(forces) / np.diff(knots), [self.slope_above[j]]]
             )
-            out[j] = forces[0] + slopes[0] * (m - knots[0])
+            expected[j] = forces[0] + slopes[0] * (m - knots[0])
+            slope[j] = slopes[0]
+            spread = s > 0
+            safe = np.where(spread, s, 1.0)
             for k, change in zip(knots, np.diff(slopes)):
                 if change == 0.0:
                     continue
-                if s > 0:
-                    z = (m - k) / s
-                    ramp = s * np.exp(-0.5 * z * z) / np.sqrt(2 * np.pi) + (m - k) * ndtr(z)
-                else:
-                    ramp = np.maximum(m - k, 0.0)
-                out[j] += change * ramp
-        return out
+                z = (m - k) / safe
+                below = np.where(spread, ndtr(z), (m > k).astype(float))
+                ramp = np.where(
+                    spread,
+                    safe * np.exp(-0.5 * z * z) / np.sqrt(2 * np.pi) + (m - k) * ndtr(z),
+                    np.maximum(m - k, 0.0),
+                )
+                expected[j] += change * ramp
+                slope[j] += change * below
+        return expected, slope
 
 
 def residual_forces(vehicle, model: VehicleModel | None = None) -> ResidualForces:
