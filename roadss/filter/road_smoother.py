@@ -15,9 +15,14 @@ the waveform: the residual of a damper is its friction ramp less that damping, e
 expected values over the smoothed states' error covariance) at the smoothed deflection rates.
 The lock (a stick phase): the smoothed rate then lies within the ramp's few mm/s, where the
 residual gives back the equivalent damping's force, so the corrected measurements carry the
-lock as far as the passes resolve it; the smoother itself stays linear and never switches
-state, so a stick shorter than the rates' error is smeared over the ramp (the limits are
-measured in :doc:`/own_vehicle`).
+lock as far as the passes resolve it; but the linear smoother weighs the measurements as if the
+damper never locked, and a stick shorter than the rates' error is smeared over the ramp. With
+``linearised`` (the estimate of a car with friction), the passes' states are where an iterated
+posterior-linearisation smoother starts (:mod:`roadss.filter.linearised_smoother`: the residual
+forces linearised at every sample over the posterior, a damper in the lock as stiff as its
+ramp); the final pass, and the preview, then run on the car whose friction is all residual
+(:meth:`~roadss.vehicle.files.Vehicle.friction_as_residual`), on the measurements less the
+response to the residual forces expected under that posterior.
 
 Before the preview, the speed's scale is measured on the smoother's roads, whose wheels are
 independent (:func:`~roadss.filter.wheelbase_scale.wheelbase_scale`: the lag between each
