@@ -33,9 +33,9 @@ from scipy import linalg
 
 from roadss.core.compiled import jit
 
-__all__ = ["ITERATIONS", "MARGIN", "TOLERANCE", "WINDOW", "linearised_smoothing"]
+__all__ = ["DAMPING", "ITERATIONS", "MARGIN", "TOLERANCE", "WINDOW", "linearised_smoothing"]
 
-#: Most iterations of the linearisation (fewer once the roads settle: :data:`TOLERANCE`).
+#: Most iterations of the linearisation (fewer once the forces settle: :data:`TOLERANCE`).
 ITERATIONS = 6
 
 #: Step of each iteration after the first towards its smoother's posterior: the next
@@ -85,8 +85,6 @@ def linearised_smoothing(response, aug, z, R, states, std, P0, road_index) -> tu
         The smoothed augmented states of the last iteration.
     std : ndarray, shape (2 n_corners, n_time)
         The standard deviations of the deflections and rates there.
-    iterations : int
-        The iterations run.
     """
     fs = 1.0 / aug.dt
     n_car = response.n_states
@@ -114,9 +112,10 @@ def linearised_smoothing(response, aug, z, R, states, std, P0, road_index) -> tu
         # damped: the undamped iterations alternate between a lock too wide and too narrow
         step = 1.0 if iterations == 0 else DAMPING
         x = x + step * (smoothed - x)
-        std = np.reshape(std, (len(std), -1)) + step * (spread - np.reshape(std, (len(std), -1)))
+        last = np.reshape(std, (len(std), -1))
+        std = last + step * (spread - last)
         iterations += 1
-    return x, std, iterations
+    return x, std
 
 
 def _settled(forces, previous) -> bool:

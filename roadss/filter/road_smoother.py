@@ -668,7 +668,7 @@ class RoadSmoother:
         P = np.hstack([response.P, response.P_u])
         at = list(range(n)) + rows
         std = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", P, cov[np.ix_(at, at)], P), 0.0))
-        states, std, _ = linearised_smoothing(
+        states, std = linearised_smoothing(
             bare, aug, z - trends, R, start, std, ss.P_post, aug.road_index
         )
         added, outputs = bare(states[:n], roads=states[rows], std=std)
