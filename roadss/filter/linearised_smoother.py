@@ -102,13 +102,13 @@ def linearised_smoothing(response, aug, z, R, states, std, P0, road_index) -> tu
     while True:
         mean = P @ x
         expected, slope = response.residuals.statistical_linearisation(mean, std)
-        # per corner: f = a + L x, a = sum over its curves of E r - E r' m, L = E r' P
+        # per corner: f = a + L x, a = sum over its curves of E r - E r' m, L = E r' P (of
+        # each window: _windows)
         previous, forces = forces, corners.T @ expected
         if iterations == ITERATIONS or (previous is not None and _settled(forces, previous)):
             break
         offset = forces - corners.T @ (slope * mean)  # (nc, n_time)
-        gain = np.einsum("ji,jt,jk->tik", corners, slope, P)  # (n_time, nc, n)
-        smoothed, spread = _windows(aug, Bf, Df, P, gain, offset, z, R, x, P0, fs)
+        smoothed, spread = _windows(aug, Bf, Df, P, corners, slope, offset, z, R, x, P0, fs)
         # damped: the undamped iterations alternate between a lock too wide and too narrow
         step = 1.0 if iterations == 0 else DAMPING
         x = x + step * (smoothed - x)
@@ -125,8 +125,9 @@ def _settled(forces, previous) -> bool:
     return bool(moved < TOLERANCE * np.sqrt(np.mean(forces**2)))
 
 
-def _windows(aug, Bf, Df, P, gain, offset, z, R, start, P0, fs):
-    """One pass of the time-varying smoother over ``z``, window by window."""
+def _windows(aug, Bf, Df, P, corners, slope, offset, z, R, start, P0, fs):
+    """One pass of the time-varying smoother over ``z``, window by window: the corner forces
+    f = offset + L x with L = corners^T diag(slope) P at each sample."""
     n_time = z.shape[1]
     window, margin = int(round(WINDOW * fs)), int(round(MARGIN * fs))
     states = np.empty_like(start)
@@ -135,8 +136,9 @@ def _windows(aug, Bf, Df, P, gain, offset, z, R, start, P0, fs):
         end = min(begin + window, n_time)
         lo, hi = max(begin - margin, 0), min(end + margin, n_time)
         span = slice(lo, hi)
+        gain = np.einsum("ji,jt,jk->tik", corners, slope[:, span], P)  # (n_span, nc, n)
         xs, sd = _smooth_span(
-            aug, Bf, Df, P, gain[span], offset[:, span], z[:, span], R, start[:, lo], P0
+            aug, Bf, Df, P, gain, offset[:, span], z[:, span], R, start[:, lo], P0
         )
         states[:, begin:end] = xs[:, begin - lo : end - lo]
         std[:, begin:end] = sd[:, begin - lo : end - lo]
@@ -150,7 +152,8 @@ def _smooth_span(aug, Bf, Df, P, gain, offset, z, R, x0, P0):
     block = np.zeros((gain.shape[0], n + nc, n + nc))
     block[:, :n, :n] = aug.A + Bf @ gain
     block[:, :n, n:] = Bf
-    exponential = linalg.expm(block * aug.dt)
+    block *= aug.dt
+    exponential = linalg.expm(block)
     F = np.ascontiguousarray(exponential[:, :n, :n])
     u = np.einsum("tij,jt->ti", exponential[:, :n, n:], offset)
     H = np.ascontiguousarray(aug.H + Df @ gain)
