@@ -6,6 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
+from vehicles import random_car
 
 from roadss.core.validation import DataWarning
 from roadss.filter.channel_delays import SMALLEST, ChannelDelays, channel_delays
@@ -14,25 +15,11 @@ from roadss.filter.steady_state import SteadyStateFilter
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
-from roadss.vehicle.characteristics import Linear
 from roadss.vehicle.files import vehicle_template
 from roadss.workflows import pipeline
 from roadss.workflows.pipeline import estimate_road
 
 DEFLECTIONS = ("defl_fl", "defl_fr", "defl_rl", "defl_rr")
-
-
-def _random_car(seed):
-    """The paper's car, each rate and mass within +-25 %."""
-    rng = np.random.default_rng(seed)
-    paper = vehicle_template("full")
-    values = dict(paper.values)
-    for name, value in paper.values.items():
-        if isinstance(value, Linear) and value.rate > 0:
-            values[name] = Linear(value.rate * rng.uniform(0.75, 1.25))
-        elif isinstance(value, float) and name not in ("a1", "a2", "b1", "b2"):
-            values[name] = value * rng.uniform(0.75, 1.25)
-    return dataclasses.replace(paper, values=values)
 
 
 def _found(drive, car, fs=500.0, speed=20.0):
@@ -55,7 +42,7 @@ def test_the_delays_the_logger_added_are_found(seed, late):
     """The simulator's delays (:mod:`roadss.simulation.sensor_effects`, the second formulation)
     found within 0.3 ms (about four standard deviations) on randomised cars described, and no
     channel called late that is not."""
-    car = _random_car(seed)
+    car = random_car(seed)
     drive = simulate_drive(
         car, "BCD"[seed - 1], seed, speed=20.0, duration=40.0, fs=500.0, snr_db=20.0,
         effects=SensorEffects(delays=late),

@@ -10,6 +10,7 @@ import dataclasses
 import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
+from vehicles import random_car
 
 from roadss.core.metrics import band_limit, mac
 from roadss.filter import linearised_smoother
@@ -17,27 +18,11 @@ from roadss.filter.linearised_smoother import _rts
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
-from roadss.vehicle.characteristics import FRICTION_VELOCITY, Bilinear, Linear
+from roadss.vehicle.characteristics import FRICTION_VELOCITY, Bilinear
 from roadss.vehicle.files import vehicle_template
 from roadss.vehicle.residual import residual_forces
 
 FS, V = 500.0, 20.0
-
-
-def _random_car(seed, friction):
-    """The paper's car, each rate and mass within +-25 %, the friction of each axle's dampers
-    within +-25 % of ``friction`` [N]."""
-    rng = np.random.default_rng(seed)
-    paper = vehicle_template("full")
-    values = dict(paper.values)
-    for name, value in paper.values.items():
-        if isinstance(value, Linear) and value.rate > 0:
-            values[name] = Linear(value.rate * rng.uniform(0.75, 1.25))
-        elif isinstance(value, float) and name not in ("a1", "a2", "b1", "b2"):
-            values[name] = value * rng.uniform(0.75, 1.25)
-    for key in ("friction_front", "friction_rear"):
-        values[key] = friction * rng.uniform(0.75, 1.25)
-    return dataclasses.replace(paper, values=values)
 
 
 def test_statistical_linearisation_against_draws_and_the_mean_s_derivative():
@@ -120,7 +105,7 @@ def test_a_locking_damper_is_smoothed_through_its_lock(seed):
     # the frictionless car's drives read 0.997-0.999 (the real-car target, within 0.002 of it,
     # is not met). Required (a regression guard): 0.98 per wheel, and at least 0.01 above the
     # passes alone on every wheel.
-    car = _random_car(seed, 150.0)
+    car = random_car(seed, 150.0)
     drive = simulate_drive(car, "B", seed, speed=V, duration=40.0, fs=FS, snr_db=20.0)
     obs = observation_set(drive.sensors, "full")
     truth = band_limit(drive.roads - drive.roads.mean(axis=1, keepdims=True), FS, V)
@@ -138,7 +123,7 @@ def test_windows_leave_the_road_as_one_span_does(monkeypatch):
     # The record smoothed in 10 s windows (3 s margins) against one span: the band-limited
     # roads within 0.3 % rms of each other (measured 0.05-0.1 %; a regression guard on the
     # margins, whose dropped ends outlast the car's and the road filter's memories).
-    car = _random_car(3, 150.0)
+    car = random_car(3, 150.0)
     drive = simulate_drive(car, "B", 3, speed=V, duration=30.0, fs=FS, snr_db=20.0)
     obs = observation_set(drive.sensors, "full")
     roads = []

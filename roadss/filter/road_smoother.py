@@ -319,8 +319,10 @@ class RoadSmoother:
         speed, profile = record.speed, record.profile
         car = self.equivalent_car(car, zd, names, fs)
         previews = self._previews(fs, z.shape[1])
+        # a nonlinear car smoothed through its lock: the final pass's car is another (below)
+        refine = linearised and not car.linear and self.smoother
         preview = None
-        if previews and preview_roads:
+        if previews and preview_roads and not refine:
             # the car is known: the preview's transfer on the worker, beside the road level
             preview = self._preview(car, names, fs, profile, z.shape[1])
         if auto and car.linear:
@@ -345,7 +347,6 @@ class RoadSmoother:
         # the preview needs the last pass's trends only: it runs alongside that pass's smoother
         passes = 0 if response is None else int(self.nonlinear_passes) - (first is not None)
         run = None if preview is None else functools.partial(preview[0], gd=gd, R=R)
-        refine = linearised and response is not None and self.smoother
         side = None if passes or refine else run
         aug, ss, xf, xs, ll, trends, ahead = self._run(
             z_fit,
@@ -394,7 +395,7 @@ class RoadSmoother:
                     aug = augment(model, names, fs, speed, gd, self.n_low)
                     ss = SteadyStateFilter(aug, R)
                 response, car = bare_response, bare
-                if preview is not None:  # the preview of the bare car
+                if previews and preview_roads:  # the preview of the bare car
                     preview = self._preview(car, names, fs, profile, z.shape[1])
                     run = functools.partial(preview[0], gd=gd, R=R)
                 xf, xs, ll, trends, ahead = self._pass(ss, z_fit, True, alongside=run)
