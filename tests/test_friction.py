@@ -9,6 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from cli_runner import run
 from scipy import integrate
 
 from roadss.core.metrics import band_limit, mac
@@ -24,6 +25,7 @@ from roadss.vehicle.characteristics import (
     FRICTION_RMS,
     FRICTION_VELOCITY,
     Bilinear,
+    Table,
     friction_damping,
     friction_force,
 )
@@ -40,6 +42,15 @@ def _with_friction(car, **friction):
 
 def _full(force):
     return _with_friction(vehicle_template("full"), friction_front=force, friction_rear=force)
+
+
+def _tanh_table_car(force):
+    """The paper's full car whose dampers are tables of F_c tanh(v / v_e) + c v."""
+    car = vehicle_template("full")
+    pos = np.concatenate([np.linspace(0.0, 4 * FRICTION_VELOCITY, 41), [0.03, 0.1, 0.3, 1.0]])
+    v = np.concatenate([-pos[::-1], pos[1:]])
+    table = Table(tuple(v), tuple(force * np.tanh(v / FRICTION_VELOCITY) + 1000.0 * v))
+    return dataclasses.replace(car, values={**car.values, "cs_front": table, "cs_rear": table})
 
 
 @pytest.mark.parametrize(
@@ -106,6 +117,47 @@ def test_the_linearised_car_with_friction_oscillates():
     # at a drive's own rate the damping follows it
     fast = car.linearised_at({"friction_front": 0.28, "friction_rear": 0.28}).params()
     assert fast.cs_rear == pytest.approx(1000.0 + friction_damping(150.0, 0.28))
+
+
+@pytest.mark.parametrize("sigma", [0.003, 0.03, 0.1, 0.3, np.inf])
+def test_a_damper_table_is_linearised_at_the_rate_it_meets(sigma):
+    # A table that is the ramp itself (knots at +-v_e, c v + F_c clip(v / v_e)) is the linear
+    # damper with friction exactly: its statistical linearisation must be c + friction_damping
+    # (closed form, to rounding); an infinite rms leaves the far slopes' mean, c.
+    c, force = 1000.0, 150.0
+    v = np.array([-1.0, -FRICTION_VELOCITY, 0.0, FRICTION_VELOCITY, 1.0])
+    ramp = Table(tuple(v), tuple(c * v + friction_force(force, v)))
+    closed = c + (friction_damping(force, sigma) if np.isfinite(sigma) else 0.0)
+    assert ramp.equivalent_rate(sigma) == pytest.approx(closed, rel=1e-12)
+
+
+def test_a_knee_table_is_linearised_as_draws_say():
+    # A digressive damper (steep to 0.1 m/s, then flat; rebound twice compression): Stein's
+    # E f'(v) against E[v f(v)] / E[v^2] over 1e6 draws (5 standard errors), and the limits.
+    table = Table((-1.0, -0.1, 0.0, 0.1, 1.0), (-720.0, -160.0, 0.0, 320.0, 1440.0))
+    for sigma in (0.05, 0.2, 0.6):
+        v = sigma * np.random.default_rng(int(sigma * 100)).standard_normal(1_000_000)
+        num = v * table.force_at(v)
+        se = num.std() / np.sqrt(v.size) / np.mean(v * v)
+        assert abs(num.mean() / np.mean(v * v) - table.equivalent_rate(sigma)) <= 5 * se
+    assert table.equivalent_rate(1e-6) == pytest.approx(table.linear_rate(), rel=1e-9)
+    with pytest.raises(ValueError, match="rms must be an rms amplitude > 0"):
+        table.equivalent_rate(0.0)
+
+
+def test_friction_written_as_a_table_is_the_friction_key():
+    # The issue's case: 60 tanh(v / 5 mm/s) + 1000 v as damper tables. Its slope at zero
+    # (13 kN s/m) made every mode overdamped; linearised at the same rms as the friction key
+    # (0.1 m/s without a drive), it must read what the key reads, within what tanh and the ramp
+    # differ by inside the ramp (0.03 % measured), and its modes oscillate.
+    tanh_car = _tanh_table_car(60.0)
+    assert tanh_car.rate_dependent_dampers == ("cs_front", "cs_rear")
+    assert tanh_car.params().cs_front == pytest.approx(_full(60.0).params().cs_front, rel=1e-3)
+    assert np.all(modal_analysis(build_model("full", tanh_car.params())).damping_ratio < 1.0)
+    fast = tanh_car.linearised_at({"friction_rear": 0.28}).params()
+    assert fast.cs_rear == pytest.approx(1000.0 + friction_damping(60.0, 0.28), rel=1e-3)
+    # taken by its far slopes, the rest residual: the friction-free rate
+    assert tanh_car.dampers_as_residual().params().cs_front == pytest.approx(1000.0, rel=1e-9)
 
 
 def test_residual_forces_hold_the_friction():
@@ -187,6 +239,31 @@ def test_declared_friction_beats_undeclared(seed):
     assert declared[0] >= undeclared[0] + 0.1
 
 
+def test_friction_written_as_a_table_estimates_as_the_friction_key():
+    # A drive of the car whose dampers are 60 tanh(v / v_e) + 1000 v, told as that table or as
+    # the friction key (a ramp): the issue's target for a declared effect is within 0.002 band
+    # MAC of the best estimate; the table must read as the key does (measured on this drive:
+    # 0.9964-0.9989 both, alike to 1e-5, IRI alike to 0.001 points; on the 60 s drives of
+    # seed 1 as well, where the table linearised by its slope at zero read 0.60-0.62, IRI +5 %).
+    car = _tanh_table_car(60.0)
+    drive = simulate_drive(car, "C", 3, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    obs = observation_set(drive.sensors, "full")
+    key = KalmanRoadEstimator("full", vehicle=_full(60.0)).fit(obs, V).road_
+    table = KalmanRoadEstimator("full", vehicle=car).fit(obs, V).road_
+    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
+    band = [
+        mac(band_limit(truth, FS, V), band_limit(r - r.mean(axis=1, keepdims=True), FS, V))
+        for r in (key, table)
+    ]
+    assert np.all(band[0] >= 0.99), band
+    assert np.all(np.abs(band[1] - band[0]) <= 0.002), band
+    dx = V / FS
+    for j in (0, 1):
+        truth_iri = iri(drive.roads[j], dx).iri
+        errors = [100 * (iri(r[j], dx).iri / truth_iri - 1) for r in (key, table)]
+        assert abs(errors[1] - errors[0]) <= 0.3, errors
+
+
 def test_identification_keeps_the_friction_and_its_linearisation():
     # Scaling a damper for identification keeps its friction and the rates it is linearised
     # at: the likelihood's linear car is then the smoother's (c_eq at the drive's rates).
@@ -215,3 +292,16 @@ def test_identifying_a_car_with_friction_takes_the_drive_s_rates():
     dx = V / FS
     for i in (0, 1):
         assert abs(iri(est.road_[i], dx).iri / iri(drive.roads[i], dx).iri - 1) <= 0.03
+
+
+def test_vehicle_check_takes_a_friction_table_at_the_rates_it_meets(tmp_path):
+    # The file of the issue's case: by its slope at zero the check refused it ("every mode must
+    # oscillate"); taken at 0.1 m/s it prints the modes of the friction key's car (damped
+    # 0.19-0.55 at 60 N, own_vehicle.rst) and says how the tables were linearised.
+    _tanh_table_car(60.0).write(tmp_path / "tanh.toml")
+    res = run("vehicle", "check", str(tmp_path / "tanh.toml"))
+    assert res.returncode == 0, res.stderr
+    assert "damper friction and damper tables as equivalent damping at a 0.1 m/s" in res.stdout
+    zeta = modal_analysis(build_model("full", _full(60.0).params())).damping_ratio
+    printed = [float(line.split()[3]) for line in res.stdout.splitlines() if line[:1] == "F"]
+    np.testing.assert_allclose(sorted(printed), sorted(zeta), atol=1.5e-3)

@@ -50,19 +50,20 @@ def _band_mac(truth, road):
 @pytest.mark.parametrize("kind", ["bilinear", "table"])
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_the_vehicle_file_recovers_what_the_linearised_car_loses(kind, seed):
-    # The linearised car (mean rates) reads the residual forces as road: 0.55-0.80 per wheel
-    # measured on these drives. With the characteristics, 0.978-0.995 per wheel measured
-    # (about 0.995 on the equivalent linear cars; the gap is the noise of the states the
-    # residuals are evaluated at: with the true states they give 0.992-0.996). Regression
-    # guards: >= 0.96 per wheel, and >= 0.2 above the linearised car on average.
+    # The linearised car (bilinear: the mean rates; tables: at a 0.1 m/s rms rate) reads the
+    # residual forces as road: 0.67-0.83 per wheel measured on these drives. With the
+    # characteristics, 0.992-0.997 per wheel measured (the tables smoothed through their
+    # steep low-speed part, linearised at every sample; by the residual-force passes alone
+    # they read 0.986-0.992). Regression guards: >= 0.985 per wheel, and the mean loss
+    # 1 - band MAC under a tenth of the linearised car's (measured: 0.02-0.03 of it).
     car = _random_car(np.random.default_rng(seed), kind)
     drive = simulate_drive(car, "C", seed, speed=V, duration=40.0, fs=FS, snr_db=20.0)
     obs = observation_set(drive.sensors, "full")
     linearised = KalmanRoadEstimator("full", params=car.params()).fit(obs, V)
     aware = KalmanRoadEstimator("full", vehicle=car).fit(obs, V)
     lin, nl = _band_mac(drive.roads, linearised.road_), _band_mac(drive.roads, aware.road_)
-    assert np.all(nl >= 0.96), nl
-    assert nl.mean() >= lin.mean() + 0.2, (lin, nl)
+    assert np.all(nl >= 0.985), nl
+    assert 1 - nl.mean() <= 0.1 * (1 - lin.mean()), (lin, nl)
     # the road level of the final pass is the drive's (fixed-amplitude class C: 256e-6 m^3);
     # the linearised car's first road, which carries the residual forces, reads high (3.0e-4
     # to 3.7e-4 on the 500 Hz drives of docs/own_vehicle.rst)

@@ -15,7 +15,9 @@ same drives of the car without friction as the baseline. The full-car RTS smooth
 - ``baseline``: the car without friction on its own drive;
 - ``declared-tanh``: declared as above, on a drive of a car whose friction is
   F_c tanh(v / v_e) instead of the ramp (its dampers a dense table of c v + F_c tanh(v / v_e)):
-  how much the estimate depends on the law's shape inside the ramp.
+  how much the estimate depends on the law's shape inside the ramp;
+- ``table-tanh``: the same drive, the car told as it is, its dampers that table (a user who
+  writes friction into the damper's curve instead of the friction keys).
 
 Per row: band MAC per wheel over 1-50 m wavelengths and the IRI error [%] of each front
 track against the true road's.
@@ -113,6 +115,7 @@ def rows(seed):
             ),
             car,
         )
+        drives["table-tanh"] = (drives["declared-tanh"][0], tanh_car(force))
         for how, (drive, told) in drives.items():
             obs = observation_set(drive.sensors, "full")
             est = KalmanRoadEstimator("full", vehicle=told).fit(obs, SPEED)

@@ -45,11 +45,10 @@ def _check(args) -> int:
     kind = (
         "linear" if vehicle.linear else "nonlinear springs or dampers; modes of the linearised car"
     )
-    friction = [k for k, v in vehicle.values.items() if k.startswith("friction") and v]
-    if friction:
+    if vehicle.rate_dependent_dampers:
         kind += (
-            f", its damper friction as equivalent damping at a {FRICTION_RMS:g} m/s rms "
-            "deflection rate (an estimate takes the drive's own)"
+            f", its damper friction and damper tables as equivalent damping at a "
+            f"{FRICTION_RMS:g} m/s rms deflection rate (an estimate takes the drive's own)"
         )
     print(f"{args.file}: a valid {vehicle.model} car ({kind})")
     model = roadss.vehicle.build_model(vehicle.model, vehicle.params())

@@ -167,11 +167,11 @@ class KalmanRoadEstimator(BaseEstimator):
         linearised car: the model's response to the residual suspension forces, evaluated at
         the smoothed states, is subtracted from the measurements and the road smoothed again
         (:mod:`roadss.filter.residual_response`), ``nonlinear_passes`` times. A car with
-        damper friction (the car given, or the one identified), smoothed, is then smoothed
-        once more with its residual forces linearised at every sample
-        (:mod:`roadss.filter.linearised_smoother`: a damper's lock), and the road taken from
-        that; the identification and the friction search compare their candidates by the
-        passes alone.
+        damper friction or damper tables (the car given, or the one identified), smoothed, is
+        then smoothed once more with its residual forces linearised at every sample
+        (:mod:`roadss.filter.linearised_smoother`: a damper's lock, a table's steep low-speed
+        part), and the road taken from that; the identification and the friction search
+        compare their candidates by the passes alone.
     nonlinear_passes : int
         Passes of that correction for a nonlinear ``vehicle``.
     correct_speed : {"auto", True, False}
@@ -718,8 +718,8 @@ class KalmanRoadEstimator(BaseEstimator):
                     start=found,
                 )
                 self._friction_probe = (PROBE_FRICTION, run[0].model_check().deviance)
-        if self.smoother and any(car.values.get(k, 0.0) > 0 for k in friction_keys(self.model)):
-            # the estimate of a car with friction: its lock linearised at every sample
+        if self.smoother and car.rate_dependent_dampers:
+            # the estimate of a car with friction or damper tables: linearised at every sample
             result = smoother.smooth(record, car, gd, auto, linearised=True)
             check = functools.cache(result.model_check)
         self.road_, self.states_ = result.road, result.states

@@ -6,22 +6,24 @@ identified), and what the identification of a nonlinear car alternates with
 measurements' spectrum for a linear car, a first pass for a nonlinear one), the passes of a
 nonlinear car's residual-force correction, and the wheelbase preview.
 
-A car with damper friction is smoothed on its equivalent linear car: each damper's friction
-taken as the damping of its statistical linearisation
-(:func:`~roadss.vehicle.characteristics.friction_damping`) at the drive's own rms deflection
+A car with damper friction, or with damper tables, is smoothed on its equivalent linear car:
+each such damper taken as the damping of its statistical linearisation
+(:func:`~roadss.vehicle.characteristics.friction_damping`,
+:meth:`~roadss.vehicle.characteristics.Table.equivalent_rate`) at the drive's own rms deflection
 rate, read from the measured deflections low-passed at :data:`RATE_BAND` (without them, at the
 car's own rate: :meth:`RoadSmoother.equivalent_car`). The residual-force passes then correct
-the waveform: the residual of a damper is its friction ramp less that damping, evaluated (as
-expected values over the smoothed states' error covariance) at the smoothed deflection rates.
+the waveform: the residual of a damper is its curve less that damping, evaluated (as expected
+values over the smoothed states' error covariance) at the smoothed deflection rates.
 The lock (a stick phase): the smoothed rate then lies within the ramp's few mm/s, where the
 residual gives back the equivalent damping's force, so the corrected measurements carry the
 lock as far as the passes resolve it; but the linear smoother weighs the measurements as if the
 damper never locked, and a stick shorter than the rates' error is smeared over the ramp. With
-``linearised`` (the estimate of a car with friction), the passes' states are where an iterated
-posterior-linearisation smoother starts (:mod:`roadss.filter.linearised_smoother`: the residual
-forces linearised at every sample over the posterior, a damper in the lock as stiff as its
-ramp); the final pass, and the preview, then run on the car whose friction is all residual
-(:meth:`~roadss.vehicle.files.Vehicle.friction_as_residual`), on the measurements less the
+``linearised`` (the estimate of a car with friction or damper tables), the passes' states are
+where an iterated posterior-linearisation smoother starts
+(:mod:`roadss.filter.linearised_smoother`: the residual forces linearised at every sample over
+the posterior, a damper in the lock as stiff as its ramp); the final pass, and the preview, then
+run on the car that takes those dampers by their far slopes alone, the rest residual
+(:meth:`~roadss.vehicle.files.Vehicle.dampers_as_residual`), on the measurements less the
 response to the residual forces expected under that posterior.
 
 Before the preview, the speed's scale is measured on the smoother's roads, whose wheels are
@@ -382,7 +384,7 @@ class RoadSmoother:
                 # the friction wholly a residual: the final pass's car is the bare one
                 start = xs.copy()
                 start[:n] += added
-                bare = car.friction_as_residual()
+                bare = car.dampers_as_residual()
                 model = bare.linear_model(self.model)
                 aug = augment(model, names, fs, speed, gd, self.n_low)
                 ss = SteadyStateFilter(aug, R)
@@ -467,7 +469,7 @@ class RoadSmoother:
         )
 
     def equivalent_car(self, car, detrended, names, fs):
-        """The car with each damper's friction linearised at the drive's rms deflection rate.
+        """The car with each damper's friction and table linearised at the drive's rms rate.
 
         Parameters
         ----------
@@ -483,17 +485,18 @@ class RoadSmoother:
         Returns
         -------
         Vehicle
-            ``car`` itself without friction; otherwise
+            ``car`` itself without friction or damper tables
+            (:attr:`~roadss.vehicle.files.Vehicle.rate_dependent_dampers`); otherwise
             :meth:`~roadss.vehicle.files.Vehicle.linearised_at` the rms rate of the deflections
-            low-passed at :data:`RATE_BAND` (a friction key whose deflections are not all
-            measured keeps the car's rate,
-            :data:`~roadss.vehicle.characteristics.FRICTION_RMS` for a file's car).
+            low-passed at :data:`RATE_BAND` (an axle whose deflections are not all measured
+            keeps the car's rate, :data:`~roadss.vehicle.characteristics.FRICTION_RMS` for a
+            file's car).
         """
         if car.linear:
             return car
         model = car.linear_model(self.model)
         sos = signal.butter(4, min(RATE_BAND, 0.4 * fs), fs=fs, output="sos")
-        groups = self._friction_corners(car, model)
+        groups = self._rate_corners(car, model)
         rates = {}
         for key, corners in groups.items():
             channels = [f"defl_{c}".rstrip("_") for c in corners]
@@ -504,11 +507,11 @@ class RoadSmoother:
         return car.linearised_at({k: v for k, v in rates.items() if v > 0}) if rates else car
 
     @staticmethod
-    def _friction_corners(car, model):
-        """``{friction key: the model's corner names}`` of the dampers with friction."""
-        groups = {}
+    def _rate_corners(car, model):
+        """``{friction key: the model's corner names}`` of the rate-dependent dampers."""
+        groups, dependent = {}, car.rate_dependent_dampers
         for corner, (_, damper) in zip(model.corner_names, corner_keys(model)):
-            if car.friction(damper) > 0:
+            if damper in dependent:
                 groups.setdefault(friction_key(damper), []).append(corner)
         return groups
 

@@ -10,7 +10,9 @@ linear ramp, piecewise linear like every other characteristic, so that the resid
 (:mod:`roadss.vehicle.residual`), the simulation's Newton steps and the Gaussian expectations
 stay exact. A linear model cannot take the ramp's slope at zero (F_c / v_e, tens of kN s/m: it
 would make every suspension mode overdamped); it takes the statistical linearisation at the
-drive's rms deflection rate instead (:func:`friction_damping`).
+drive's rms deflection rate instead (:func:`friction_damping`). So does a damper's table
+(``equivalent_rate``): its slope at zero is not what the car meets either (a friction written
+as a table, F_c tanh(v / v_e) + c v, is as steep there as the ramp).
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ __all__ = [
     "Bilinear",
     "Table",
     "characteristic_from_toml",
+    "check_rms",
     "friction_damping",
     "friction_force",
 ]
@@ -82,6 +85,18 @@ def friction_damping(friction: float, rms: float) -> float:
     return float(friction / FRICTION_VELOCITY * (2.0 * ndtr(ratio) - 1.0))
 
 
+def check_rms(rms: float) -> None:
+    """Raise unless ``rms`` is an rms amplitude > 0 (infinite allowed: the far slopes alone).
+
+    Parameters
+    ----------
+    rms : float
+        Rms deflection rate [m/s] or deflection [m].
+    """
+    if isinstance(rms, bool) or not (np.asarray(rms).ndim == 0 and float(rms) > 0):
+        raise ValueError(f"rms must be an rms amplitude > 0 (m/s or m), got {rms!r}")
+
+
 @dataclass(frozen=True)
 class Linear:
     """A linear spring [N/m] or damper [N s/m].
@@ -132,6 +147,22 @@ class Linear:
         float
             ``rate``.
         """
+        return float(self.rate)
+
+    def equivalent_rate(self, rms: float) -> float:
+        """The statistical linearisation at a Gaussian argument of rms ``rms``: ``rate``.
+
+        Parameters
+        ----------
+        rms : float
+            Rms deflection rate [m/s] (or deflection [m]), > 0; infinite allowed.
+
+        Returns
+        -------
+        float
+            ``rate``, whatever the amplitude.
+        """
+        check_rms(rms)
         return float(self.rate)
 
     def piecewise(self):
@@ -214,6 +245,24 @@ class Bilinear:
             ``(compression + rebound) / 2`` [N s/m].
         """
         return 0.5 * (self.compression + self.rebound)
+
+    def equivalent_rate(self, rms: float) -> float:
+        """The statistical linearisation at a zero-mean Gaussian rate of rms ``rms``.
+
+        E f'(v) = (compression + rebound) / 2 for every rms: the mean of the coefficients.
+
+        Parameters
+        ----------
+        rms : float
+            Rms deflection rate [m/s], > 0; infinite allowed.
+
+        Returns
+        -------
+        float
+            ``(compression + rebound) / 2`` [N s/m].
+        """
+        check_rms(rms)
+        return self.linear_rate()
 
     def piecewise(self):
         """The characteristic as knots, forces there and the slopes beyond the end knots.
@@ -308,6 +357,36 @@ class Table:
         if i < xs.size - 1:
             slopes.append((fs[i + 1] - fs[i]) / (xs[i + 1] - xs[i]))
         return float(np.mean(slopes))
+
+    def equivalent_rate(self, rms: float) -> float:
+        """The statistical linearisation at a zero-mean Gaussian argument of rms ``rms``.
+
+        E[x f(x)] / E[x^2] = E f'(x) (Stein's lemma) for x ~ N(0, rms^2): each segment's slope
+        weighed by the probability that x falls in it, the end slopes by the tails'. It
+        follows the amplitudes the car meets: a table steep at zero (a friction written as
+        F_c tanh(v / v_e) + c v) takes its steep part only as often as the rate is that small.
+        An infinite rms gives the mean of the end slopes (the knots all at the centre).
+
+        Parameters
+        ----------
+        rms : float
+            Rms deflection rate [m/s] (or deflection [m] for a spring), > 0; infinite allowed.
+
+        Returns
+        -------
+        float
+            Rate [N s/m or N/m].
+        """
+        check_rms(rms)
+        xs, fs = np.asarray(self.x), np.asarray(self.force)
+        slopes = np.concatenate(
+            [[(fs[1] - fs[0]) / (xs[1] - xs[0])], np.diff(fs) / np.diff(xs)]
+            + [[(fs[-1] - fs[-2]) / (xs[-1] - xs[-2])]]
+        )
+        if not np.isfinite(rms):
+            return float(0.5 * (slopes[0] + slopes[-1]))
+        weights = np.diff(np.concatenate([[0.0], ndtr(xs / rms), [1.0]]))
+        return float(weights @ slopes)
 
     def piecewise(self):
         """The characteristic as knots, forces there and the slopes beyond the end knots.

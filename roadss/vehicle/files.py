@@ -44,6 +44,7 @@ from roadss.vehicle.characteristics import (
     FRICTION_RMS,
     FRICTION_VELOCITY,
     Linear,
+    Table,
     characteristic_from_toml,
     friction_damping,
 )
@@ -176,10 +177,10 @@ class Vehicle:
         contact lengths [m] under the contact keys (:func:`contact_keys`; a key left out is 0,
         a point contact).
     rate_rms : dict, optional
-        ``{friction key: rms deflection rate [m/s]}`` at which :meth:`params` linearises that
-        friction (:meth:`linearised_at`; infinite: none of it, :meth:`friction_as_residual`);
-        a key left out takes :data:`~roadss.vehicle.characteristics.FRICTION_RMS`. Not part of
-        the file.
+        ``{friction key: rms deflection rate [m/s]}`` at which :meth:`params` linearises the
+        friction and the damper tables of that key's dampers (:meth:`linearised_at`; infinite:
+        their far slopes alone, :meth:`dampers_as_residual`); a key left out takes
+        :data:`~roadss.vehicle.characteristics.FRICTION_RMS`. Not part of the file.
     sensors : dict, optional
         ``{body accelerometer: (x, y)}`` [m from the centre of gravity, forward and left]: the
         file's ``[sensors]`` table (``body_acc`` at the centre of gravity when left out).
@@ -223,6 +224,25 @@ class Vehicle:
             if _kind(k) not in ("number", "contact")
         )
 
+    @property
+    def rate_dependent_dampers(self) -> tuple:
+        """The damper fields whose linearisation depends on the rate's amplitude.
+
+        A damper with friction or given as a table: :meth:`params` takes it at an rms
+        deflection rate (:attr:`rate_rms`). A linear or bilinear damper's is the same at
+        every amplitude.
+
+        Returns
+        -------
+        tuple of str
+            E.g. ``("cs_front", "cs_rear")``.
+        """
+        return tuple(
+            k
+            for k, v in self.values.items()
+            if _kind(k) == "damper" and (self.friction(k) > 0 or isinstance(v, Table))
+        )
+
     def friction(self, damper: str) -> float:
         """The Coulomb friction [N] of a damper key's dampers (0 when the file gives none).
 
@@ -254,7 +274,7 @@ class Vehicle:
         return float(self.values.get(contact_key(tyre), 0.0))
 
     def linearised_at(self, rates: dict):
-        """The car whose :meth:`params` take friction at the given rms deflection rates.
+        """The car whose :meth:`params` take friction and damper tables at given rms rates.
 
         Parameters
         ----------
@@ -264,7 +284,7 @@ class Vehicle:
         Returns
         -------
         Vehicle
-            The same characteristics; only the linearisation of friction differs.
+            The same characteristics; only their linearisation differs.
         """
         keys = friction_keys(self.model)
         for key, rate in rates.items():
@@ -274,28 +294,32 @@ class Vehicle:
                 raise ValueError(f"rates[{key!r}] must be an rms rate > 0 m/s, got {rate!r}")
         return dataclasses.replace(self, rate_rms={**self.rate_rms, **rates})
 
-    def friction_as_residual(self):
-        """The car whose :meth:`params` take none of its friction.
+    def dampers_as_residual(self):
+        """The car whose :meth:`params` take its rate-dependent dampers by their far slopes.
 
-        Each damper's linear rate alone, its friction wholly a residual force
-        (:mod:`roadss.vehicle.residual`), as a smoother that linearises the residuals at every
-        sample takes it (:mod:`roadss.filter.linearised_smoother`).
+        A damper with friction keeps its linear rate alone, its friction wholly a residual
+        force (:mod:`roadss.vehicle.residual`); a damper table the mean of its end slopes
+        (:meth:`~roadss.vehicle.characteristics.Table.equivalent_rate` at an infinite rms), the
+        rest of it residual: as a smoother that linearises the residuals at every sample takes
+        them (:mod:`roadss.filter.linearised_smoother`), so that no equivalent damping of the
+        drive's amplitude is left in the car where the rate is small.
 
         Returns
         -------
         Vehicle
-            The same characteristics; only the linearisation of friction differs.
+            The same characteristics; only their linearisation differs.
         """
-        dampers = [k for k in self.values if _kind(k) == "damper" and self.friction(k) > 0]
-        infinite = {friction_key(k): np.inf for k in dampers}
+        infinite = {friction_key(k): np.inf for k in self.rate_dependent_dampers}
         return dataclasses.replace(self, rate_rms={**self.rate_rms, **infinite})
 
     def params(self):
         """The parameter set of the linearised car.
 
-        Each characteristic is taken at its ``linear_rate``; a damper's friction adds its
-        statistical linearisation (:func:`~roadss.vehicle.characteristics.friction_damping`)
-        at the rms deflection rate of ``rate_rms``.
+        A spring is taken at its ``linear_rate`` (its slopes at the static position); a damper at
+        its statistical linearisation at the rms deflection rate of :attr:`rate_rms`
+        (:meth:`~roadss.vehicle.characteristics.Table.equivalent_rate`: a table follows the
+        amplitudes it meets, not its slope at zero), plus its friction's
+        (:func:`~roadss.vehicle.characteristics.friction_damping`).
 
         Returns
         -------
@@ -307,11 +331,13 @@ class Vehicle:
             kind = _kind(k)
             if kind in ("friction", "contact"):
                 continue
-            numbers[k] = v if kind == "number" else v.linear_rate()
-            if kind == "damper" and self.friction(k) > 0:
-                rms = self.rate_rms.get(friction_key(k), FRICTION_RMS)
-                if np.isfinite(rms):  # an infinite rate: the friction is a residual alone
-                    numbers[k] += friction_damping(self.friction(k), rms)
+            if kind != "damper":
+                numbers[k] = v if kind == "number" else v.linear_rate()
+                continue
+            rms = self.rate_rms.get(friction_key(k), FRICTION_RMS)
+            numbers[k] = v.equivalent_rate(rms)
+            if self.friction(k) > 0 and np.isfinite(rms):  # infinite: friction a residual
+                numbers[k] += friction_damping(self.friction(k), rms)
         return PARAM_CLASSES[self.model](**numbers)
 
     def linear_model(self, model: str = None) -> VehicleModel:
