@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from cli_runner import run as run_in_process
 from scipy import signal
+from vehicles import random_car
 
 from roadss.core.validation import DataWarning
 from roadss.filter.preview import PREVIEW_TRACKS
@@ -57,18 +58,20 @@ def _roads(rng, true_speed, noise=0.0):
     return out + noise * out.std(axis=1, keepdims=True) * rng.standard_normal(out.shape)
 
 
-@pytest.mark.parametrize("reading", [1.0, 1.025, 0.97])
+@pytest.mark.parametrize("reading", [1.0, 1.025, 0.97, 1.4, 0.7])
 @pytest.mark.parametrize("varying", [False, True])
 def test_the_scale_of_a_known_lag(reading, varying):
     """The roads' lag is the wheelbase exactly: a speed read ``reading`` times too high gives
-    the scale 1 / reading (the closed form), to its standard deviation."""
+    the scale 1 / reading (the closed form), to its standard deviation; also a speed so far
+    off that the phase at the wheelbase wraps (0.7, 1.4: the start from the correlation's
+    peak)."""
     rng = np.random.default_rng(3)
     t = np.arange(int(60 * FS)) / FS
     true = 15.0 + (5.0 * np.sin(2 * np.pi * t / 40.0) if varying else 0.0 * t)
     roads = _roads(rng, true, noise=0.05)
     found = wheelbase_scale(roads, NAMES, FS, reading * true, WHEELBASE, TRACKS)
     assert abs(found.scale - 1 / reading) < 5 * found.sigma + 1e-4
-    assert found.sigma < 1e-3
+    assert found.sigma < 1e-3 * found.scale
     assert found.significant == (reading != 1.0)
     assert found.applied is False
     travelled = np.sum(true) / FS  # [m]
@@ -195,11 +198,48 @@ def test_the_speed_is_read_alike_without_the_preview(drives):
 
 def test_the_paper_s_car_standing_in_only_measures(drives):
     """Without the car described the lag is read but not applied (the stand-in's roads put
-    the lag percents off: docs/real_cars.rst), and nothing is said."""
+    the lag percents off: docs/real_cars.rst), and nothing is said where a passenger car's
+    wheelbase explains it (2.87 m / 0.98 = 2.93 m)."""
     estimate, said = _estimate(drives[1.02])
     assert estimate.speed_scale["applied"] is False
     assert estimate.speed == pytest.approx(20.4)
     assert not any("wheelbase delay" in w for w in said)
+
+
+@pytest.mark.parametrize("given", [20.0, 11.0])
+def test_a_speed_no_car_explains_is_said_with_the_paper_s_car_standing_in(given):
+    """A drive at 15 m/s estimated at 20 or 11 m/s without the car: the lag says the wheelbase
+    is 2.87 m x 20 / 15 = 3.83 m (or 2.10 m at 11), which no passenger car has; the estimate
+    must say that the speed is likely off, by the ratio (the second formulation: 15 / given)."""
+    drive = simulate_drive(road_class="C", seed=4, speed=15.0, fs=500.0, duration=40.0,
+                           snr_db=20.0)  # fmt: skip
+    estimate, said = _estimate(drive, speed=given)
+    assert estimate.speed_scale["applied"] is False
+    assert estimate.speed_scale["scale"] == pytest.approx(15.0 / given, rel=0.01)
+    (warning,) = [w for w in said if "standing in" in w]
+    assert "the speed is likely off" in warning and "--vehicle" in warning
+    assert f"x{15.0 / given:.2f}" in warning
+
+
+@pytest.mark.parametrize("seed, stretch", [(1, 0.85), (2, 1.1)])
+def test_another_car_s_wheelbase_is_not_taken_for_a_wrong_speed(seed, stretch):
+    """Cars of other lengths (wheelbase 2.44 and 3.16 m, rates and masses within +-25 %) at
+    the right speed, the paper's car standing in: the lag reads their wheelbase, which a
+    passenger car may have, so no speed warning (false alarms on right speeds)."""
+    car = random_car(seed)
+    lengths = {k: car.values[k] * stretch for k in ("a1", "a2")}
+    car = dataclasses.replace(car, values={**car.values, **lengths})
+    drive = simulate_drive(car, "C", seed, speed=20.0, fs=500.0, duration=40.0, snr_db=20.0)
+    estimate, said = _estimate(drive, speed=20.0)
+    assert estimate.speed_scale["significant"] is True  # the stand-in's wheelbase is not theirs
+    assert not any("wheelbase delay" in w for w in said), said
+
+
+def test_a_described_car_s_speed_left_uncorrected_is_said(drives):
+    """The car described, the correction switched off: a significant scale is a warning."""
+    estimate, said = _estimate(drives[1.02], vehicle=vehicle_template("full"), correct_speed=False)
+    assert estimate.speed_scale["applied"] is False and estimate.speed_scale["significant"]
+    assert any("not corrected (the correction is off)" in w for w in said), said
 
 
 @pytest.mark.parametrize("correction, applied", [("auto", False), ("on", True), ("off", False)])

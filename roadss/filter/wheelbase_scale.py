@@ -14,7 +14,10 @@ front and rear (Welch's, Hann windows of :data:`SEGMENT` m, half overlapping) ov
 of :data:`BAND`, whose phase is -2 pi n e for a remaining lag e at spatial frequency n; e by
 least squares weighted by the inverse variance of each phase, (1 - g^2) / (2 K g^2) for
 coherence g^2 (its estimate's bias removed) and K segments, over the frequencies of coherence
-:data:`MIN_COHERENCE` or more; its standard deviation from the same weights; two rounds.
+:data:`MIN_COHERENCE` or more; its standard deviation from the same weights; two rounds. The
+first round starts at the wheelbase, or, where the roads' cross-correlation peaks further from
+it than a quarter of the shortest wavelength read (whose phase would then wrap: a speed 25 %
+off or more), at that peak: a speed given 36 % low otherwise read 0.93 for 1.36.
 
 What it needs and what can mislead it (measured in :doc:`/real_cars`):
 
@@ -36,6 +39,7 @@ from roadss.road.distance import distance_from_speed, speed_profile
 
 __all__ = [
     "BAND",
+    "CAR_WHEELBASES",
     "LIFTED_BAND",
     "MAX_LIFTED",
     "MIN_COHERENCE",
@@ -45,6 +49,11 @@ __all__ = [
     "wheelbase_scale",
 ]
 
+#: Wheelbases [m] of passenger cars, from a city car's (2.3 m) to a long saloon's or a
+#: minivan's (3.4 m), with a margin: where the paper's car stands in for an undescribed one, a
+#: scale whose wheelbase at the speed given (the stand-in's over the scale) falls outside says
+#: that the speed, not the car, is off (:meth:`WheelbaseScale.implausible`).
+CAR_WHEELBASES = (2.2, 3.5)
 #: Wavelengths [m] whose phase is read: the band where the roads are estimated best (the body
 #: modes' long waves and the wheel hop's short ones carry less of the road).
 BAND = (1.0, 30.0)
@@ -114,6 +123,29 @@ class WheelbaseScale:
             f"({self.metres / 1000:.2g} km, +-{200 * self.sigma:.2g} % at 95 %)"
         )
 
+    def implausible(self, wheelbase: float) -> float | None:
+        """The wheelbase the lag gives at the speed as given, when no car has it.
+
+        With the paper's car standing in for an undescribed one, the scale confounds the speed's
+        error with the wheelbase's: at the speed as given, the lag says the wheelbase is
+        ``wheelbase / scale``. Outside :data:`CAR_WHEELBASES` no passenger car explains it, and
+        the speed is off.
+
+        Parameters
+        ----------
+        wheelbase : float
+            The stand-in's wheelbase [m].
+
+        Returns
+        -------
+        float or None
+            ``wheelbase / scale`` [m] where the scale is significant and that lies outside
+            :data:`CAR_WHEELBASES`; None otherwise.
+        """
+        implied = wheelbase / self.scale
+        low, high = CAR_WHEELBASES
+        return implied if self.significant and not low <= implied <= high else None
+
     def to_dict(self) -> dict:
         """JSON-ready: ``scale``, ``sigma``, ``metres``, ``significant``, ``applied``.
 
@@ -177,6 +209,10 @@ def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks, lif
     n = n[band]
     pairs = [(list(names).index(front), list(names).index(rear)) for front, rear in tracks]
     lag = float(wheelbase)
+    coarse = _coarse_lag(road, distance, pairs, lag)
+    if coarse is not None and abs(coarse - lag) > shortest / 4:
+        # the phase of a lag that far off wraps at the shortest wavelength: start from the peak
+        lag = coarse
     for _ in range(_ROUNDS):
         grid = np.arange(0.0, distance[-1] - lag - _STEP, _STEP)
         if grid.size < 4 * per_segment:
@@ -205,6 +241,29 @@ def wheelbase_scale(road, names, fs: float, speed, wheelbase: float, tracks, lif
     error = abs(scale - 1.0)
     significant = bool(error > 3.0 * sigma and error > SMALLEST)
     return WheelbaseScale(scale, sigma, float(grid[-1]), significant)
+
+
+def _coarse_lag(road, distance, pairs, wheelbase):
+    """The lag [m] at the peak of the front and rear roads' cross-correlation (their slopes',
+    which whitens the roads' -2 spectrum), summed over the tracks, between half and twice the
+    wheelbase, to a fraction of :data:`_STEP` (a parabola through the peak); None where the
+    peak lies at an end of that range (no lag there)."""
+    grid = np.arange(0.0, distance[-1], _STEP)
+    lags = np.arange(int(0.5 * wheelbase / _STEP), int(2.0 * wheelbase / _STEP) + 1)
+    if grid.size < 4 * lags[-1]:
+        return None
+    correlation = np.zeros(lags.size)
+    for front, rear in pairs:
+        a = np.diff(np.interp(grid, distance, road[front]))
+        b = np.diff(np.interp(grid, distance, road[rear]))
+        a, b = a / np.std(a), b / np.std(b)
+        correlation += [np.mean(a[: a.size - k] * b[k:]) for k in lags]
+    peak = int(np.argmax(correlation))
+    if peak in (0, lags.size - 1):
+        return None
+    left, centre, right = correlation[peak - 1 : peak + 2]
+    offset = 0.5 * (left - right) / (left - 2.0 * centre + right)
+    return float((lags[peak] + offset) * _STEP)
 
 
 def _segment_spectra(x, window, hop, band):

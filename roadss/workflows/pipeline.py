@@ -21,6 +21,7 @@ from roadss.estimate import sensor_checks, wheelbase_checks
 from roadss.estimate.factory import make_estimator
 from roadss.estimate.tyre_footprint import roads_without_footprint
 from roadss.filter.lift_off import detect_lift_off
+from roadss.filter.wheelbase_scale import CAR_WHEELBASES
 from roadss.identify.parameters import frees_position
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
@@ -570,6 +571,8 @@ def fit_road(
         warnings.warn(
             f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}{doubt}", DataWarning, 3
         )
+    elif scale is not None and scale.significant:
+        _warn_speed_left(scale, estimator, speed_name)
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     if vehicle is not None:  # the road itself, not the road the tyres felt
         roads = roads_without_footprint(roads, sensors.fs, speed, vehicle)
@@ -808,6 +811,30 @@ def _warn_delays(delays, doubt="") -> None:
             "friction that its linear model leaves out reads as delays too)"
         )
     warnings.warn(f"channels out of step: {delays.describe()}; {told}", DataWarning, 4)
+
+
+def _warn_speed_left(scale, estimator, speed_name) -> None:
+    """A warning of a significant speed scale left uncorrected: always for a described car (the
+    correction was switched off); for the paper's car standing in, where no passenger car's
+    wheelbase explains the lag at the speed given
+    (:meth:`~roadss.filter.wheelbase_scale.WheelbaseScale.implausible`)."""
+    wheelbase = estimator.vehicle_.params().wheelbase
+    if estimator._described:
+        warnings.warn(f"{scale.describe()}: not corrected (the correction is off)", DataWarning, 4)
+        return
+    implied = scale.implausible(wheelbase)
+    if implied is None:
+        return
+    low, high = CAR_WHEELBASES
+    speed = "the speed" if speed_name == "speed" else speed_name
+    warnings.warn(
+        f"{scale.describe()} with the paper's car standing in (wheelbase {wheelbase:.3g} m): at "
+        f"{speed} as given the car's wheelbase would be {implied:.3g} m, outside a car's "
+        f"{low:g}-{high:g} m, so {speed} is likely off, by x{scale.scale:.3f}; check it "
+        "(--speed), or give the car's file (--vehicle) to have it corrected",
+        DataWarning,
+        4,
+    )
 
 
 def _lift_off(estimator, model, fs, distance, roughness):
