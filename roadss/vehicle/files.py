@@ -229,7 +229,7 @@ class Vehicle:
         """The damper fields whose linearisation depends on the rate's amplitude.
 
         A damper with friction or given as a table: :meth:`params` takes it at an rms
-        deflection rate (:attr:`rate_rms`). A linear or bilinear damper's is the same at
+        deflection rate (``rate_rms``). A linear or bilinear damper's is the same at
         every amplitude.
 
         Returns
@@ -316,7 +316,7 @@ class Vehicle:
         """The parameter set of the linearised car.
 
         A spring is taken at its ``linear_rate`` (its slopes at the static position); a damper at
-        its statistical linearisation at the rms deflection rate of :attr:`rate_rms`
+        its statistical linearisation at the rms deflection rate of ``rate_rms``
         (:meth:`~roadss.vehicle.characteristics.Table.equivalent_rate`: a table follows the
         amplitudes it meets, not its slope at zero), plus its friction's
         (:func:`~roadss.vehicle.characteristics.friction_damping`).
