@@ -1,12 +1,16 @@
 import json
+import warnings
 
 import numpy as np
 import pytest
 
+from roadss.core.validation import DataWarning
 from roadss.io.sensors import read_sensor_csv
+from roadss.road.roughness import iri
+from roadss.simulation.drives import simulate_drive
 from roadss.simulation.scenario import DriveSettings, drive
 from roadss.workflows.comparison import ComparisonConfig, headline_table, run_comparison
-from roadss.workflows.pipeline import estimate_road, fit_road
+from roadss.workflows.pipeline import METHOD_IRI, estimate_road, fit_road
 
 
 @pytest.fixture(scope="module")
@@ -285,3 +289,21 @@ def test_comparison_on_the_users_car():
     assert rts["clean_mac_band_road"] > 0.99
     with pytest.raises(ValueError, match="models = \\('full',\\)"):
         ComparisonConfig(vehicle=car)
+
+
+def test_the_methods_that_read_the_iri_low_say_so():
+    # The causal filter and ICA read the IRI 18-27 % and 16-58 % low on simulated drives
+    # (examples/studies/method_iri.py); each of their estimates says so, the smoother's not.
+    # Regression guard: on the study's drive (class C, 20 m/s, seed 1: -21.0 %) the causal
+    # filter's IRI lies in the range the warning states.
+    drive = simulate_drive(road_class="C", seed=1, speed=20.0, duration=60.0, fs=500.0,
+                           snr_db=20.0)  # fmt: skip
+    truth = iri(drive.roads[0] - drive.roads[0].mean(), 20.0 / 500.0).iri
+    for method in ("rts", "kalman", "ica"):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", DataWarning)
+            est = estimate_road(drive.sensors, 20.0, method=method, check_signs=False)
+        said = [str(w.message) for w in caught]
+        assert (METHOD_IRI.get(method) in said) == (method != "rts"), said
+        if method == "kalman":
+            assert -27.0 <= 100 * (est.iri["road_fl"] / truth - 1) <= -18.0

@@ -84,7 +84,13 @@ BAD = {
     ),
     "table origin": (
         'model = "full"\n[vehicle]\nks_front = { deflection = [-0.1, 0.1], force = [-1, 1] }\n',
-        "must pass through the origin",
+        "must pass through the origin: deflection 0 m with force 0 N, got no deflection 0 m",
+    ),
+    "table against": (
+        'model = "full"\n[vehicle]\n'
+        "cs_front = { velocity = [-1.0, 0.0, 1.0], force = [1000.0, 0.0, -1000.0] }\n",
+        "cs_front: the force must have the sign of the velocity .* got 1000 N at -1 m/s; data "
+        "positive in compression: negate",
     ),
     "damper keys": (
         'model = "full"\n[vehicle]\ncs_front = { bump = 1.0 }\n',

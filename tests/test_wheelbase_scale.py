@@ -218,7 +218,7 @@ def test_a_speed_no_car_explains_is_said_with_the_paper_s_car_standing_in(given)
     assert estimate.speed_scale["scale"] == pytest.approx(15.0 / given, rel=0.01)
     (warning,) = [w for w in said if "standing in" in w]
     assert "the speed is likely off" in warning and "--vehicle" in warning
-    assert f"x{15.0 / given:.2f}" in warning
+    assert f"x{15.0 / given:.2f}" in warning and f"15 m/s, not {given:g}" in warning
 
 
 @pytest.mark.parametrize("seed, stretch", [(1, 0.85), (2, 1.1)])
@@ -269,7 +269,8 @@ def test_the_command_s_speed_correction(tmp_path, run_cli, correction, applied):
 def test_a_drive_whose_wheels_leave_the_road_is_not_read():
     """Under a lifted wheel the road is invented (class E at 30 m/s with tyres that never pull:
     the lag read 1-5 % short when read anyway), so beyond MAX_LIFTED of a drive nothing is
-    read, and the estimate's speed is left as given."""
+    read, and the estimate's speed is left as given; the lift-off warning says that the speed
+    went unchecked."""
     rng = np.random.default_rng(7)
     roads = _roads(rng, np.full(int(40 * FS), 15.0))
     lifted = np.zeros(roads.shape, dtype=bool)
@@ -279,9 +280,11 @@ def test_a_drive_whose_wheels_leave_the_road_is_not_read():
     assert wheelbase_scale(roads, NAMES, FS, 15.0, WHEELBASE, TRACKS, lifted) is not None
     car = vehicle_template("full")
     drive = simulate_drive(car, "E", 1, speed=30.0, duration=30.0, fs=500.0, lift_off=True)
-    estimate, _ = _estimate(drive, speed=30.0, vehicle=car, identify="none")
+    estimate, said = _estimate(drive, speed=30.0, vehicle=car, identify="none")
     assert estimate.speed_scale is None
     assert max(v["fraction"] for v in estimate.lift_off.values()) > MAX_LIFTED
+    (lifted,) = [w for w in said if w.startswith("wheels off the road")]
+    assert "nor is the speed checked by the wheelbase delay" in lifted
 
 
 def test_a_stop_and_go_drive_s_speed_is_corrected_between_its_stops():

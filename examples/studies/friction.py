@@ -17,7 +17,11 @@ same drives of the car without friction as the baseline. The full-car RTS smooth
   F_c tanh(v / v_e) instead of the ramp (its dampers a dense table of c v + F_c tanh(v / v_e)):
   how much the estimate depends on the law's shape inside the ramp;
 - ``table-tanh``: the same drive, the car told as it is, its dampers that table (a user who
-  writes friction into the damper's curve instead of the friction keys).
+  writes friction into the damper's curve instead of the friction keys);
+- ``forces-known``: the ``declared`` drive, the car without friction given the true friction
+  forces (the ramp at the rates of the clean drive's deflections) as a known input, their
+  response taken from the measurements: what the sensors allow once the forces are known, the
+  bound of any estimate of them.
 
 Per row: band MAC per wheel over 1-50 m wavelengths and the IRI error [%] of each front
 track against the true road's.
@@ -34,13 +38,15 @@ from scipy import signal
 
 from roadss.core.files import atomic_path
 from roadss.core.metrics import band_limit, mac
+from roadss.core.recurrence import discrete_recurrence
 from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
+from roadss.filter.residual_response import ResidualResponse
 from roadss.filter.road_smoother import RoadSmoother
-from roadss.io.sensors import observation_set
+from roadss.io.sensors import SensorData, observation_set
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
-from roadss.vehicle.characteristics import FRICTION_VELOCITY, Table
+from roadss.vehicle.characteristics import FRICTION_VELOCITY, Table, friction_force
 from roadss.vehicle.files import linear_vehicle, vehicle_template
 
 FS, SPEED, DURATION, SNR = 500.0, 20.0, 60.0, 20.0
@@ -69,6 +75,26 @@ def tanh_car(force):
         tuple(v), tuple(force * np.tanh(v / FRICTION_VELOCITY) + car.params().cs_front * v)
     )
     return dataclasses.replace(car, values={**car.values, "cs_front": damper, "cs_rear": damper})
+
+
+def known_forces(drive, car, force, road_class, seed):
+    """``drive`` less the response of the car without friction to the true friction forces:
+    the ramp at the rates of the same drive's clean deflections (numerical derivative)."""
+    clean = simulate_drive(car, road_class, seed, speed=SPEED, duration=DURATION, fs=FS)
+    channels = list(drive.sensors.names)
+    names = list(observation_set(drive.sensors, "full").names)
+    plain = vehicle_template("full")
+    response = ResidualResponse(plain, plain.linear_model("full"), names, FS)
+    deflections = np.array(
+        [clean.sensors.signals[channels.index(f"defl_{w}")] for w in WHEELS], dtype=float
+    )
+    forces = friction_force(force, np.gradient(deflections, 1.0 / FS, axis=1))
+    C, D = response.C, response.D
+    outputs = discrete_recurrence(response.Ad, response.B0, response.B1, forces, C=C, D=D)
+    signals = np.array(drive.sensors.signals, dtype=float)
+    signals[[channels.index(n) for n in names]] -= outputs[response.n_states :]
+    sensors = SensorData(drive.sensors.time, signals, drive.sensors.names)
+    return dataclasses.replace(drive, sensors=sensors)
 
 
 def band_mac(truth, road):
@@ -116,6 +142,10 @@ def rows(seed):
             car,
         )
         drives["table-tanh"] = (drives["declared-tanh"][0], tanh_car(force))
+        drives["forces-known"] = (
+            known_forces(drives["declared"][0], car, force, road_class, seed),
+            plain,
+        )
         for how, (drive, told) in drives.items():
             obs = observation_set(drive.sensors, "full")
             est = KalmanRoadEstimator("full", vehicle=told).fit(obs, SPEED)

@@ -133,7 +133,7 @@ def profile_options(p) -> None:
         default=None,
         metavar="NAME",
         help="elevation column (default: the first; e.g. road_fl of an estimate's files); "
-        "give two for a left and a right track",
+        "repeat it for a left and a right track (--column road_fl --column road_fr)",
     )
     p.add_argument(
         "--units",
@@ -315,7 +315,8 @@ def vehicle(args, only_full: bool = False):
     if not vehicle.linear and getattr(args, "method", None) == "ica":
         warn_data(
             f"{args.vehicle} has nonlinear springs or dampers: ICA uses the linearised car "
-            "(mean rates); the Kalman methods (rts, kalman) use the characteristics"
+            "(roadss vehicle check prints its modes); the Kalman methods (rts, kalman) use the "
+            "characteristics"
         )
     return vehicle
 

@@ -483,7 +483,18 @@ def characteristic_from_toml(key: str, value, kind: str):
         raise ValueError(f"{key}.{table_key} must be strictly increasing ({x_unit}), got {xs}")
     zero = np.flatnonzero(x == 0.0)
     if zero.size != 1 or f[zero[0]] != 0.0:
+        found = f"no {table_key} 0 {x_unit}" if zero.size != 1 else f"force {f[zero[0]]:g} N there"
         raise ValueError(
-            f"{key} must pass through the origin: {table_key} 0 {x_unit} with force 0 N"
+            f"{key} must pass through the origin: {table_key} 0 {x_unit} with force 0 N, "
+            f"got {found}"
+        )
+    against = np.flatnonzero(f * x < 0)
+    if against.size:
+        i = int(against[0])
+        raise ValueError(
+            f"{key}: the force must have the sign of the {table_key} (a {kind} resists it; "
+            f"positive in rebound, the body corner moving away from the wheel), got {f[i]:g} N "
+            f"at {x[i]:g} {x_unit}; data positive in compression: negate the {table_key}s and "
+            "forces"
         )
     return Table(tuple(float(v) for v in x), tuple(float(v) for v in f), kind)

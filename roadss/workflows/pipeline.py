@@ -32,6 +32,7 @@ from roadss.vehicle import FullCarParams, build_model, group_matrix
 from roadss.vehicle.files import friction_keys
 
 __all__ = [
+    "METHOD_IRI",
     "ROAD_MEANING",
     "TRACK_PAIRS",
     "road_offsets",
@@ -40,6 +41,22 @@ __all__ = [
     "estimate_road",
     "fit_road",
 ]
+
+
+#: What the methods other than the smoother read of the IRI, said with every estimate of theirs
+#: (``examples/studies/method_iri.py``: class C, 10-30 m/s, 20 dB; rts within 0.42 %).
+METHOD_IRI = {
+    "kalman": (
+        "the causal Kalman filter (method kalman, for real time) lags the road and reads it "
+        "low: its IRI 18-27 % low on simulated drives, and the class may be one too low "
+        "(docs/methods/method_iri.csv); for the IRI and the class use rts, the default"
+    ),
+    "ica": (
+        "ICA (method ica, the paper's estimator, kept for comparison) reads the IRI 16-58 % "
+        "low on simulated drives (docs/methods/method_iri.csv); for the IRI and the class use "
+        "rts, the default"
+    ),
+}
 
 
 #: What each estimated road is: the wheel track(s) it stands for.
@@ -555,6 +572,10 @@ def fit_road(
     estimator.fit(obs, speed=speed)
     elapsed = time.perf_counter() - t0
     check = getattr(estimator, "model_check_", None)
+    scale = getattr(estimator, "speed_scale_", None)
+    if scale is not None and not scale.applied and scale.significant:
+        # first: a wrong speed is what the warnings after it may follow from
+        _warn_speed_left(scale, estimator, speed_name, speed)
     if getattr(estimator, "model_form_", None) is not None:
         warnings.warn(_model_form_message(estimator), DataWarning, 3)
     misfit = check is not None and not check.passed
@@ -565,14 +586,11 @@ def fit_road(
     doubt = "; read through a car that does not explain the data: uncertain" if misfit else ""
     delays = getattr(estimator, "channel_delays_", None)
     _warn_delays(delays, doubt)
-    scale = getattr(estimator, "speed_scale_", None)
     if scale is not None and scale.applied:  # the roads are at the corrected speed already
         speed = speed * scale.scale
         warnings.warn(
             f"{scale.describe()}: the speed is scaled by {scale.scale:.4f}{doubt}", DataWarning, 3
         )
-    elif scale is not None and scale.significant:
-        _warn_speed_left(scale, estimator, speed_name)
     roads = estimator.road_ - estimator.road_.mean(axis=1, keepdims=True)
     if vehicle is not None:  # the road itself, not the road the tyres felt
         roads = roads_without_footprint(roads, sensors.fs, speed, vehicle)
@@ -701,6 +719,8 @@ def estimate_road(
         correct_speed,
         correct_delays,
     )
+    if method in METHOD_IRI:
+        warnings.warn(METHOD_IRI[method], DataWarning, 2)
     estimator, sensors, obs, speed, roads = (
         fit.estimator,
         fit.sensors,
@@ -737,7 +757,7 @@ def estimate_road(
     class_segments = {
         name: _segment_classes(r, dx, roughness[name].segments) for name, r in zip(names, on_grid)
     }
-    lifted = _lift_off(estimator, model, sensors.fs, distance, roughness)
+    lifted = _lift_off(estimator, model, sensors.fs, distance, roughness, scale is None)
     return RoadEstimate(
         obs.time,
         distance,
@@ -813,11 +833,12 @@ def _warn_delays(delays, doubt="") -> None:
     warnings.warn(f"channels out of step: {delays.describe()}; {told}", DataWarning, 4)
 
 
-def _warn_speed_left(scale, estimator, speed_name) -> None:
+def _warn_speed_left(scale, estimator, speed_name, speed) -> None:
     """A warning of a significant speed scale left uncorrected: always for a described car (the
     correction was switched off); for the paper's car standing in, where no passenger car's
     wheelbase explains the lag at the speed given
-    (:meth:`~roadss.filter.wheelbase_scale.WheelbaseScale.implausible`)."""
+    (:meth:`~roadss.filter.wheelbase_scale.WheelbaseScale.implausible`), with the speed it
+    implies when the speed given is one number."""
     wheelbase = estimator.vehicle_.params().wheelbase
     if estimator._described:
         warnings.warn(f"{scale.describe()}: not corrected (the correction is off)", DataWarning, 4)
@@ -826,21 +847,25 @@ def _warn_speed_left(scale, estimator, speed_name) -> None:
     if implied is None:
         return
     low, high = CAR_WHEELBASES
-    speed = "the speed" if speed_name == "speed" else speed_name
+    noun = "the speed" if speed_name == "speed" else speed_name
+    likely = f"x{scale.scale:.3f}"
+    if np.ndim(speed) == 0:
+        likely += f": {scale.scale * speed:.3g} m/s, not {speed:.3g}"
     warnings.warn(
         f"{scale.describe()} with the paper's car standing in (wheelbase {wheelbase:.3g} m): at "
-        f"{speed} as given the car's wheelbase would be {implied:.3g} m, outside a car's "
-        f"{low:g}-{high:g} m, so {speed} is likely off, by x{scale.scale:.3f}; check it "
+        f"{noun} as given the car's wheelbase would be {implied:.3g} m, outside a car's "
+        f"{low:g}-{high:g} m, so {noun} is likely off, by {likely}; check it "
         "(--speed), or give the car's file (--vehicle) to have it corrected",
         DataWarning,
         4,
     )
 
 
-def _lift_off(estimator, model, fs, distance, roughness):
+def _lift_off(estimator, model, fs, distance, roughness, unchecked=False):
     """The Kalman methods' lift-off on the full model (None otherwise: a reduced model's wheel
     rides a mean of tracks); each IRI segment gets its ``lift_off`` fraction, and a wheel off the
-    road is a warning naming it."""
+    road is a warning naming it (and, where the speed's scale was not read, ``unchecked``, that
+    the speed went unchecked: a drive whose wheels are off the road too long is not read)."""
     states = getattr(estimator, "states_", None)
     if states is None or model != "full":
         return None
@@ -857,7 +882,13 @@ def _lift_off(estimator, model, fs, distance, roughness):
             "its margin): "
             + ", ".join(f"{n} {100 * f:.2g} % of the drive" for n, f in lifted.items())
             + "; the road under them is not known: NaN in profile.csv, and the segments "
-            "carry their lift_off fraction",
+            "carry their lift_off fraction"
+            + (
+                "; nor is the speed checked by the wheelbase delay (the lag is not read on "
+                "invented roads)"
+                if unchecked
+                else ""
+            ),
             DataWarning,
             3,
         )
