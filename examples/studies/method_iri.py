@@ -11,11 +11,10 @@ the same seed is the same drive scaled, and reads the same errors.)
     python examples/studies/method_iri.py [out.csv]
 """
 
-import csv
 import sys
 import warnings
 
-from roadss.core.files import atomic_path
+from roadss.core.files import write_table
 from roadss.core.threads import one_blas_thread
 from roadss.core.validation import DataWarning
 from roadss.road.roughness import iri
@@ -54,10 +53,7 @@ def main(path="docs/methods/method_iri.csv"):
     """Run every drive and write the table to ``path``."""
     with one_blas_thread():
         table = rows()
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(table[0]))
-        writer.writeheader()
-        writer.writerows(table)
+    write_table(table, path, markdown=False)
 
 
 if __name__ == "__main__":

@@ -28,14 +28,13 @@ took on one core.
     python examples/studies/nonlinear_cars.py [out.csv]
 """
 
-import csv
 import dataclasses
 import sys
 import time
 
 import numpy as np
 
-from roadss.core.files import atomic_path
+from roadss.core.files import write_table
 from roadss.core.metrics import band_limit, mac
 from roadss.core.threads import one_blas_thread
 from roadss.estimate import KalmanRoadEstimator
@@ -151,10 +150,7 @@ def main(path="docs/nonlinear/nonlinear_cars.csv"):
     """Run every drive and write the table to ``path``."""
     with one_blas_thread():
         table = rows()
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(table[0]))
-        writer.writeheader()
-        writer.writerows(table)
+    write_table(table, path, markdown=False)
 
 
 if __name__ == "__main__":
