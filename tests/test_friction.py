@@ -6,6 +6,7 @@ simulated by :func:`roadss.simulation.drives.simulate_drive` (2 kHz inside, samp
 """
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from cli_runner import run
 from scipy import integrate
 
 from roadss.core.metrics import band_limit, mac
+from roadss.core.validation import DataWarning
 from roadss.estimate import KalmanRoadEstimator
 from roadss.identify.parameters import free_parameters, scaled_vehicle
 from roadss.io.sensors import observation_set
@@ -32,6 +34,7 @@ from roadss.vehicle.characteristics import (
 from roadss.vehicle.files import read_vehicle, vehicle_from_toml, vehicle_template
 from roadss.vehicle.modal import modal_analysis
 from roadss.vehicle.residual import corner_keys, residual_forces
+from roadss.workflows.pipeline import estimate_road
 
 FS, V = 500.0, 20.0
 
@@ -305,3 +308,17 @@ def test_vehicle_check_takes_a_friction_table_at_the_rates_it_meets(tmp_path):
     zeta = modal_analysis(build_model("full", _full(60.0).params())).damping_ratio
     printed = [float(line.split()[3]) for line in res.stdout.splitlines() if line[:1] == "F"]
     np.testing.assert_allclose(sorted(printed), sorted(zeta), atol=1.5e-3)
+
+
+def test_the_causal_filter_on_a_friction_car_names_itself_not_the_file():
+    # The causal filter takes friction by the residual-force passes alone, and its check fails
+    # on the car's own drive (88 times the deflections' power at 0.5-4 Hz, the newcomer's
+    # class B drive): the warning must name the method, not ask to check a file that is right.
+    car = _full(60.0)
+    drive = simulate_drive(car, "B", 1, speed=V, duration=30.0, fs=FS, snr_db=20.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DataWarning)
+        estimate_road(drive.sensors, V, method="kalman", vehicle=car, check_signs=False)
+    (misfit,) = [str(w.message) for w in caught if "does not explain" in str(w.message)]
+    assert "the causal filter (method kalman) takes the car's nonlinear" in misfit
+    assert "check the vehicle file" not in misfit

@@ -941,7 +941,14 @@ def _misfit_message(check, estimator) -> str:
     car = "the identified car" if found is not None else "the car"
     described = getattr(estimator, "vehicle", None) is not None
     friction = ",".join(friction_keys(getattr(estimator, "model", "full")))
-    if getattr(estimator, "model_form_", None) is not None and described:  # its form freed too
+    causal = described and not getattr(estimator, "smoother", True) and not estimator.vehicle.linear
+    if causal:  # the causal filter on a nonlinear car: the passes alone, filtered
+        hint = (
+            "the causal filter (method kalman) takes the car's nonlinear springs, dampers and "
+            "friction by its residual-force passes alone; the smoother (rts, the default) "
+            "smooths through them"
+        )
+    elif getattr(estimator, "model_form_", None) is not None and described:  # form freed too
         hint = "check the vehicle file and the sensors (units, timing, gains)"
     elif getattr(estimator, "model_form_", None) is not None:
         hint = (
