@@ -585,7 +585,10 @@ def fit_road(
     # data bends them to absorb what it leaves out (undeclared friction reads as 1 ms and 0.7 %)
     doubt = "; read through a car that does not explain the data: uncertain" if misfit else ""
     delays = getattr(estimator, "channel_delays_", None)
-    _warn_delays(delays, doubt)
+    rubs = vehicle is not None and any(
+        vehicle.values.get(k, 0.0) > 0 for k in friction_keys(vehicle.model)
+    )
+    _warn_delays(delays, doubt, rubs)
     if scale is not None and scale.applied:  # the roads are at the corrected speed already
         speed = speed * scale.scale
         warnings.warn(
@@ -816,15 +819,21 @@ def _without(sensors, name):
     return SensorData(sensors.time, sensors.signals[keep], names, sensors.speed)
 
 
-def _warn_delays(delays, doubt="") -> None:
+def _warn_delays(delays, doubt="", rubs=False) -> None:
     """A warning of the channels' delays the estimate read (:mod:`roadss.filter.channel_delays`):
     shifted back, or read but left as they came, where the car found explains the channels
     better unshifted (the friction search keeps them only then); nothing when none is
-    significant. ``doubt``: appended when the car does not explain the data."""
+    significant. ``doubt``: appended when the car does not explain the data; ``rubs``: the car
+    has damper friction, whose lock reads as delays of its own."""
     if delays is None or not delays.significant:
         return
     if delays.applied:
         told = f"shifted back before the estimate{doubt}"
+        if rubs:
+            told += (
+                " (a damper's lock reads as up to about 1 ms of delay: with a logger known to "
+                "be in step, --delay-correction off)"
+            )
     else:
         told = (
             "not shifted back: the car found explains them better as they came (damper "
