@@ -322,3 +322,14 @@ def test_the_causal_filter_on_a_friction_car_names_itself_not_the_file():
     (misfit,) = [str(w.message) for w in caught if "does not explain" in str(w.message)]
     assert "the causal filter (method kalman) takes the car's nonlinear" in misfit
     assert "check the vehicle file" not in misfit
+
+
+def test_vehicle_check_prints_each_rate_dependent_damper_s_equivalent_damping(tmp_path):
+    # The ramp's closed form, c + (F_c / v_e)(2 Phi(v_e / rms) - 1), at the three rates printed
+    _full(60.0).write(tmp_path / "ramp.toml")
+    res = run("vehicle", "check", str(tmp_path / "ramp.toml"))
+    assert res.returncode == 0, res.stderr
+    for damper in ("cs_front", "cs_rear"):
+        (line,) = [s for s in res.stdout.splitlines() if s.strip().startswith(f"{damper}:")]
+        for rms in (0.05, 0.1, 0.3):
+            assert f"{1000.0 + friction_damping(60.0, rms):.0f} N s/m at {rms:g} m/s" in line

@@ -37,6 +37,11 @@ def _template(args) -> int:
     return 0
 
 
+#: Rms deflection rates [m/s] at which ``roadss vehicle check`` prints a rate-dependent damper's
+#: equivalent damping: a smooth road's at low speed, FRICTION_RMS's, a rough road's.
+_RATES = (0.05, 0.1, 0.3)
+
+
 def _check(args) -> int:
     """Validate a vehicle file and print the modes of its linearised car."""
     from roadss.vehicle.characteristics import FRICTION_RMS  # heavy: loads NumPy
@@ -51,6 +56,15 @@ def _check(args) -> int:
             f"{FRICTION_RMS:g} m/s rms deflection rate (an estimate takes the drive's own)"
         )
     print(f"{args.file}: a valid {vehicle.model} car ({kind})")
+    for damper in vehicle.rate_dependent_dampers:
+        key = roadss.vehicle.files.friction_key(damper)
+        rates = [
+            getattr(vehicle.linearised_at({key: rms}).params(), damper) for rms in _RATES
+        ]
+        print(
+            f"  {damper}: equivalent damping "
+            + ", ".join(f"{c:.0f} N s/m at {rms:g} m/s" for c, rms in zip(rates, _RATES))
+        )
     model = roadss.vehicle.build_model(vehicle.model, vehicle.params())
     modes = roadss.vehicle.modal_analysis(model)
     print_modes(vehicle.model, modes)
