@@ -333,3 +333,20 @@ def test_vehicle_check_prints_each_rate_dependent_damper_s_equivalent_damping(tm
         (line,) = [s for s in res.stdout.splitlines() if s.strip().startswith(f"{damper}:")]
         for rms in (0.05, 0.1, 0.3):
             assert f"{1000.0 + friction_damping(60.0, rms):.0f} N s/m at {rms:g} m/s" in line
+
+
+def test_the_summary_says_at_which_rates_friction_was_linearised():
+    # per damper the drive's rms rate and the damping taken there: the friction's closed form,
+    # c + (F_c / v_e)(2 Phi(v_e / rms) - 1), at that rate; nothing for a linear car
+    car = _full(60.0)
+    drive = simulate_drive(car, "C", 2, speed=V, duration=20.0, fs=FS, snr_db=20.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DataWarning)
+        told = estimate_road(drive.sensors, V, vehicle=car, identify="none").summary()
+        plain = estimate_road(drive.sensors, V, vehicle=vehicle_template("full")).summary()
+    assert set(told["linearisation"]) == {"cs_front", "cs_rear"}
+    for entry in told["linearisation"].values():
+        assert 0.05 < entry["rate_rms"] < 0.5  # class C at 20 m/s: 0.1-0.3 m/s measured
+        closed = 1000.0 + friction_damping(60.0, entry["rate_rms"])
+        assert entry["damping"] == pytest.approx(closed, rel=1e-12)
+    assert "linearisation" not in plain

@@ -58,9 +58,7 @@ def _check(args) -> int:
     print(f"{args.file}: a valid {vehicle.model} car ({kind})")
     for damper in vehicle.rate_dependent_dampers:
         key = roadss.vehicle.files.friction_key(damper)
-        rates = [
-            getattr(vehicle.linearised_at({key: rms}).params(), damper) for rms in _RATES
-        ]
+        rates = [getattr(vehicle.linearised_at({key: rms}).params(), damper) for rms in _RATES]
         print(
             f"  {damper}: equivalent damping "
             + ", ".join(f"{c:.0f} N s/m at {rms:g} m/s" for c, rms in zip(rates, _RATES))

@@ -259,6 +259,11 @@ class KalmanRoadEstimator(BaseEstimator):
     channel_delays_ : ChannelDelays or None
         The channels' delays (:class:`~roadss.filter.channel_delays.ChannelDelays`;
         ``applied`` when the fit ran on the shifted channels); None when not estimated.
+    rate_rms_ : dict or None
+        ``{friction key: rms deflection rate [m/s]}`` at which the car's damper friction and
+        tables were linearised, read from the drive's deflections
+        (:meth:`~roadss.filter.road_smoother.RoadSmoother.equivalent_car`); None for a car
+        without them.
     observer_ : control.StateSpace
         The final pass's causal filter as a discrete system, measurements in, road elevations
         out (:meth:`roadss.filter.steady_state.SteadyStateFilter.observer`): a fixed-gain
@@ -730,6 +735,7 @@ class KalmanRoadEstimator(BaseEstimator):
         self.mass_factor_ = 1.0 if found is None else found.factors.get("payload", 1.0)
         self.road_class_ = class_from_gd(result.level)
         self.observer_ = result.observer
+        self.rate_rms_ = result.rate_rms
         scale = result.speed_scale
         if first_scale is not None:  # the speed was scaled before the identification
             again = scale.scale if scale is not None and scale.applied else 1.0

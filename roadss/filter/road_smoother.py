@@ -174,6 +174,10 @@ class Smoothing:
         What the smoother's noise and gain do to the IRI of ``road``
         (:func:`~roadss.filter.iri_correction.iri_correction`), at the drive's speeds; None for
         the causal filter and without summaries.
+    rate_rms : dict or None
+        ``{friction key: rms deflection rate [m/s]}`` at which the car's friction and damper
+        tables were linearised (:meth:`RoadSmoother.equivalent_car`); None for a car without
+        them.
     """
 
     states: np.ndarray
@@ -187,6 +191,7 @@ class Smoothing:
     model_check: object
     speed_scale: object = None
     iri_correction: object = None
+    rate_rms: dict = None
 
 
 class RoadSmoother:
@@ -320,6 +325,7 @@ class RoadSmoother:
         z, zd, names, fs = record.z, record.detrended, record.names, record.fs
         speed, profile = record.speed, record.profile
         car = self.equivalent_car(car, zd, names, fs)
+        rates = dict(car.rate_rms) if not car.linear and car.rate_dependent_dampers else None
         previews = self._previews(fs, z.shape[1])
         # a nonlinear car smoothed through its lock: the final pass's car is another (below)
         refine = linearised and not car.linear and self.smoother
@@ -450,7 +456,7 @@ class RoadSmoother:
                 car.linear_model(self.model), names, R, gd, _speeds(profile), fs, self.n_low, band
             )
         return Smoothing(
-            states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale, correction
+            states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale, correction, rates
         )
 
     def _speed_scale(self, car, states, rows, fs, speed):

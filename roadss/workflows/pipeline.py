@@ -29,7 +29,7 @@ from roadss.road.files import write_erd
 from roadss.road.iso8608 import ESTIMATE_BAND, _classify_each, classify_road, classify_roads
 from roadss.road.roughness import IRIResult, TrackPairIRI, iri
 from roadss.vehicle import FullCarParams, build_model, group_matrix
-from roadss.vehicle.files import friction_keys
+from roadss.vehicle.files import friction_key, friction_keys
 
 __all__ = [
     "METHOD_IRI",
@@ -192,6 +192,10 @@ class RoadEstimate:
         ``roadss iri`` reads ``profile.csv``.
     sensor_gains : dict or None
         The vehicle file's known gains that the channels were divided by first.
+    linearisation : dict or None
+        The Kalman methods on a car with damper friction or tables: per damper key, the rms
+        deflection rate [m/s] read from the drive (``rate_rms``) and the equivalent damping
+        [N s/m] the linear car took there (``damping``).
     """
 
     time: np.ndarray
@@ -221,6 +225,7 @@ class RoadEstimate:
     iri_correction: object = None
     profile_iri: dict = None
     sensor_gains: dict = None
+    linearisation: dict = None
 
     def summary(self) -> dict:
         """JSON-ready summary of the estimate.
@@ -243,7 +248,8 @@ class RoadEstimate:
             against the reference, and whether the channels were shifted), ``iri_correction``
             (the Kalman smoothers: per road the noise's IRI, the gain and the estimated
             profile's own IRI, from which every IRI here is the road's), ``sensor_gains`` (the
-            vehicle file's known gains that the channels were divided by).
+            vehicle file's known gains that the channels were divided by), ``linearisation``
+            (per damper with friction or a table, the drive's rms rate and the damping taken).
         """
         lo, hi = self.speed_range or (self.speed, self.speed)
         return {
@@ -275,6 +281,7 @@ class RoadEstimate:
             **({} if self.channel_delays is None else {"channel_delays": self.channel_delays}),
             **({} if self.iri_correction is None else {"iri_correction": self._correction()}),
             **({} if not self.sensor_gains else {"sensor_gains": self.sensor_gains}),
+            **({} if self.linearisation is None else {"linearisation": self.linearisation}),
         }
 
     def _correction(self) -> dict:
@@ -788,7 +795,27 @@ def estimate_road(
         iri_correction=correction,
         profile_iri=None if correction is None else profile_iri,
         sensor_gains=fit.sensor_gains,
+        linearisation=_linearisation(estimator),
     )
+
+
+def _linearisation(estimator):
+    """Per rate-dependent damper, the drive's rms rate and the equivalent damping taken there
+    (None for a car without friction or damper tables, or an estimator that reads none)."""
+    rates = getattr(estimator, "rate_rms_", None)
+    car = getattr(estimator, "vehicle_", None)
+    if not rates or car is None:
+        return None
+    linearised = car.linearised_at(rates).params()
+    out = {}
+    for damper in car.rate_dependent_dampers:
+        key = friction_key(damper)
+        if key in rates:
+            out[damper] = {
+                "rate_rms": float(rates[key]),
+                "damping": float(getattr(linearised, damper)),
+            }
+    return out or None
 
 
 def _distance_speed(speed) -> float:
