@@ -65,6 +65,23 @@ def test_swapped_compression_and_rebound_are_named():
     assert _findings(usual) == []
 
 
+def test_a_damper_table_whose_force_falls_is_named():
+    # the newcomer's mistyped point: 600 N at 0.5 m/s, 550 N at 1 m/s; a digressive table
+    # (its force growing ever more slowly) and the tanh friction table are plausible
+    car = vehicle_template("full")
+    table = "{ velocity = [-1.0, -0.5, 0.0, 0.5, 1.0], force = [-400.0, -250.0, 0.0, 600.0, %s] }"
+    (finding,) = _findings(_with(car, cs_rear=table % "550.0"))
+    assert finding.startswith("cs_rear: the force falls from 600 N at 0.5 m/s to 550 N at 1 m/s")
+    assert _findings(_with(car, cs_rear=table % "800.0")) == []
+    v = np.concatenate([-np.geomspace(2.0, 1e-4, 30), [0.0], np.geomspace(1e-4, 2.0, 30)])
+    force = 60.0 * np.tanh(v / 0.005) + 1000.0 * v
+    tanh = "{ velocity = [%s], force = [%s] }" % (
+        ", ".join(repr(float(x)) for x in v),
+        ", ".join(repr(float(x)) for x in force),
+    )
+    assert _findings(_with(car, cs_front=tanh, cs_rear=tanh)) == []
+
+
 def test_vehicle_check_warns_on_stderr(tmp_path):
     car = vehicle_template("quarter")
     (tmp_path / "q.toml").write_text(_with(car, ms=repr(1000 * car.values["ms"])).to_toml())

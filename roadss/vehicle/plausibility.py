@@ -6,8 +6,8 @@ such a car runs and returns a wrong road without a word, so ``roadss vehicle che
 finding. The ranges are wide bounds around what the literature gives for road vehicles
 (Gillespie, *Fundamentals of Vehicle Dynamics*, 1992, ch. 5-6: body ride frequencies 1-1.5 Hz
 on passenger cars, up to 2-2.5 Hz on sports cars; wheel hop 10-12 Hz; body damping ratios
-0.2-0.4; dampers 2-3 times stiffer in rebound than in compression), so that a real car never
-meets them and a unit mistake always does.
+0.2-0.4; dampers 2-3 times stiffer in rebound than in compression, their force growing with
+their rate), so that a real car never meets them and a unit mistake always does.
 """
 
 from __future__ import annotations
@@ -71,4 +71,25 @@ def implausible(values: dict, modes: ModalResult) -> list:
                 f"{compression:.4g} N s/m at {_RATE:g} m/s; car dampers are 2-3 times stiffer "
                 "in rebound (extension, deflection rate > 0): are the two swapped?"
             )
+        falling = _falling(damper)
+        if falling is not None:
+            (v0, f0), (v1, f1) = falling
+            findings.append(
+                f"{field}: the force falls from {f0:.4g} N at {v0:g} m/s to {f1:.4g} N at "
+                f"{v1:g} m/s; a damper's force grows with its rate (a blow-off valve flattens "
+                "it): a point mistyped?"
+            )
     return findings
+
+
+def _falling(damper):
+    """The first pair of a damper table's points, ((v, f), (v, f)), between which the force falls
+    with the rate; None for a table that never falls, and for other characteristics."""
+    x, f = np.asarray(getattr(damper, "x", ())), np.asarray(getattr(damper, "force", ()))
+    if getattr(damper, "kind", "damper") != "damper" or x.size < 2:
+        return None
+    drop = np.flatnonzero(np.diff(f) < 0)
+    if not drop.size:
+        return None
+    i = int(drop[0])
+    return (float(x[i]), float(f[i])), (float(x[i + 1]), float(f[i + 1]))
