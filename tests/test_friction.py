@@ -350,3 +350,12 @@ def test_the_summary_says_at_which_rates_friction_was_linearised():
         closed = 1000.0 + friction_damping(60.0, entry["rate_rms"])
         assert entry["damping"] == pytest.approx(closed, rel=1e-12)
     assert "linearisation" not in plain
+
+
+def test_modal_of_a_friction_car_says_at_which_rate_it_is_linearised(tmp_path):
+    _full(60.0).write(tmp_path / "ramp.toml")
+    res = run("modal", "--vehicle", str(tmp_path / "ramp.toml"))
+    assert res.returncode == 0, res.stderr
+    assert "taken at a 0.1 m/s rms deflection rate" in res.stdout.splitlines()[0]
+    plain = run("modal")
+    assert "rms deflection rate" not in plain.stdout

@@ -33,7 +33,6 @@ __all__ = [
     "sensor_options",
     "vehicle",
     "vehicle_option",
-    "vehicle_params",
     "warn_data",
     "warn_implausible_profile",
     "write_run",
@@ -319,23 +318,6 @@ def vehicle(args, only_full: bool = False):
             "characteristics"
         )
     return vehicle
-
-
-def vehicle_params(args):
-    """The parameters of ``--vehicle FILE``'s linearised car.
-
-    Parameters
-    ----------
-    args : argparse.Namespace
-        The command's arguments, as for :func:`vehicle`.
-
-    Returns
-    -------
-    parameters or None
-        The car's parameter set; None without a file.
-    """
-    car = vehicle(args)
-    return None if car is None else car.params()
 
 
 def print_modes(name, result) -> None:
