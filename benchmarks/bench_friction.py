@@ -1,15 +1,16 @@
-"""Damper friction: the smoother linearised at every sample against the residual passes alone.
+"""Damper friction and tables: the smoother linearised at every sample against the passes alone.
 
 The paper's full car with 150 N of Coulomb friction in every damper on class B at 20 m/s, SNR
-20 dB, 500 Hz (:func:`roadss.simulation.drives.simulate_drive`), the car told. Both sides are
-:meth:`roadss.filter.road_smoother.RoadSmoother.smooth` on the same record: ``passes_s`` the
-residual-force passes alone (``linearised=False``), ``linearised_s`` the same passes and then
-the iterated posterior-linearisation smoother (:mod:`roadss.filter.linearised_smoother`),
-each the best of REPEAT runs, on 60 s and on 300 s (the windows bound the memory: its peak,
-``linearised_peak_mb``, by tracemalloc, grows with the windows' length, not the record's).
-Prints one JSON line per length: the times, their ratio, the real-time factors and the worst
-wheel's band MAC (1-50 m) of both. One BLAS thread, as the roadss command runs; the first call
-compiles the numba loops.
+20 dB, 500 Hz (:func:`roadss.simulation.drives.simulate_drive`), the car told; and the same
+car with knee-table dampers (:data:`KNEE_DAMPER`) on class C, 60 s (``car`` in each line).
+Both sides are :meth:`roadss.filter.road_smoother.RoadSmoother.smooth` on the same record:
+``passes_s`` the residual-force passes alone (``linearised=False``), ``linearised_s`` the same
+passes and then the iterated posterior-linearisation smoother
+(:mod:`roadss.filter.linearised_smoother`), each the best of REPEAT runs, on 60 s and on 300 s
+(the windows bound the memory: its peak, ``linearised_peak_mb``, by tracemalloc, grows with
+the windows' length, not the record's). Prints one JSON line per case: the times, their ratio,
+the real-time factors and the worst wheel's band MAC (1-50 m) of both. One BLAS thread, as the
+roadss command runs; the first call compiles the numba loops.
 """
 
 import dataclasses
@@ -25,10 +26,13 @@ from roadss.core.threads import one_blas_thread
 from roadss.filter.road_smoother import RoadSmoother
 from roadss.io.sensors import observation_set
 from roadss.simulation.drives import simulate_drive
+from roadss.vehicle.characteristics import Table
 from roadss.vehicle.files import vehicle_template
 
 REPEAT = 2  #: runs of each timed step, the best of them reported
 FS, SPEED = 500.0, 20.0
+#: A digressive damper [m/s, N] (``examples/studies/nonlinear_cars.py``'s): steep to 0.1 m/s.
+KNEE_DAMPER = Table((-1.0, -0.1, 0.0, 0.1, 1.0), (-720.0, -160.0, 0.0, 320.0, 1440.0))
 
 
 def _smooth(obs, car, linearised):
@@ -46,11 +50,18 @@ def _worst(truth, road):
 def main():
     one_blas_thread()
     paper = vehicle_template("full")
-    car = dataclasses.replace(
+    friction = dataclasses.replace(
         paper, values={**paper.values, "friction_front": 150.0, "friction_rear": 150.0}
     )
-    for duration in (5.0, 60.0, 300.0):
-        drive = simulate_drive(car, "B", 1, speed=SPEED, duration=duration, fs=FS, snr_db=20.0)
+    tables = dataclasses.replace(
+        paper, values={**paper.values, "cs_front": KNEE_DAMPER, "cs_rear": KNEE_DAMPER}
+    )
+    cases = [("friction 150 N", friction, "B", d) for d in (5.0, 60.0, 300.0)]
+    cases.append(("knee tables", tables, "C", 60.0))
+    for name, car, road_class, duration in cases:
+        drive = simulate_drive(
+            car, road_class, 1, speed=SPEED, duration=duration, fs=FS, snr_db=20.0
+        )
         obs = observation_set(drive.sensors, "full")
         if duration == 5.0:  # the numba loops compiled, not timed
             _smooth(obs, car, True)
@@ -66,6 +77,7 @@ def main():
         print(
             json.dumps(
                 {
+                    "car": name,
                     "duration_s": duration,
                     "passes_s": round(passes_s, 2),
                     "linearised_s": round(linearised_s, 2),
