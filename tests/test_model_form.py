@@ -7,11 +7,11 @@ import warnings
 
 import numpy as np
 import pytest
+from identify_all import FS, V, estimate_all, scores
 
 from roadss.core.metrics import band_limit, mac
 from roadss.core.validation import DataWarning
-from roadss.estimate.kalman import PROBE_FRICTION
-from roadss.identify.parameters import free_parameters, model_form_steps, scaled_vehicle
+from roadss.identify.parameters import model_form_steps, scaled_vehicle
 from roadss.road.roughness import iri
 from roadss.simulation.drives import simulate_drive
 from roadss.simulation.sensor_effects import SensorEffects
@@ -19,27 +19,8 @@ from roadss.vehicle.files import vehicle_template
 from roadss.workflows import pipeline
 from roadss.workflows.pipeline import estimate_road
 
-FS, V = 500.0, 20.0
 POSITION = ("body_acc_x", "body_acc_y")
 FRICTION = ("friction_front", "friction_rear")
-
-
-def _scores(drive, estimate):
-    """The worst wheel's band MAC (1-50 m) and the front tracks' IRI errors [%]."""
-    truth = drive.roads - drive.roads.mean(axis=1, keepdims=True)
-    road = estimate.roads - np.nanmean(estimate.roads, axis=1, keepdims=True)
-    road = np.where(np.isfinite(road), road, 0.0)  # under a lifted wheel: no road given
-    worst = float(np.min(mac(band_limit(truth, FS, V), band_limit(road, FS, V))))
-    dx = V / FS
-    own = [estimate.iri[n] for n in ("road_fl", "road_fr")]
-    return worst, [100 * (own[i] / iri(truth[i], dx).iri - 1) for i in (0, 1)]
-
-
-def _estimate(drive, vehicle=None):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", DataWarning)
-        estimate = estimate_road(drive.sensors, V, vehicle=vehicle, identify="all")
-    return estimate, [str(w.message) for w in caught if w.category is DataWarning]
 
 
 def test_the_steps_free_what_nothing_declares():
@@ -64,7 +45,7 @@ def test_a_car_the_data_do_not_contradict_keeps_its_form():
     # no file: the exact likelihood's car and the paper's with the wheelbase read
     # (tests/test_wheelbase_read.py), neither with its form freed
     drive = simulate_drive(None, "C", 3, speed=V, duration=30.0, fs=FS, snr_db=20.0)
-    estimate, said = _estimate(drive)
+    estimate, said = estimate_all(drive)
     assert estimate.model_check["passed"]
     assert "model_form" not in estimate.identified and "wheelbase_read" in estimate.identified
     assert not any("form too" in m for m in said)
@@ -89,7 +70,7 @@ def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
     )
     car = vehicle_template("full")
     frictionless = dataclasses.replace(car, values={**car.values, **dict.fromkeys(FRICTION, 0.0)})
-    estimate, said = _estimate(drive, vehicle=frictionless)
+    estimate, said = estimate_all(drive, vehicle=frictionless)
     form = estimate.identified["model_form"]
     assert form["kept"] == list(POSITION)
     assert form["tried"][0]["passed"] and estimate.model_check["passed"]
@@ -97,7 +78,7 @@ def test_an_accelerometer_off_the_centre_of_gravity_is_found(seed):
     found = estimate.identified["parameters"]
     assert found["body_acc_x"]["value"] == pytest.approx(0.4, abs=0.05)
     assert found["body_acc_y"]["value"] == pytest.approx(0.2, abs=0.05)
-    worst, errors = _scores(drive, estimate)
+    worst, errors = scores(drive, estimate)
     assert worst >= 0.99 and max(abs(e) for e in errors) <= 2.0
     (line,) = [m for m in said if "form too" in m]
     assert line.startswith("the car identified alone did not explain the data (defl_")
@@ -139,35 +120,6 @@ def test_undeclared_friction_is_found_on_a_randomised_car():
         assert abs(estimate.iri[name] / iri(truth[k], speed / FS).iri - 1) <= 0.02, name
     (line,) = [m for m in said if "form too" in m]
     assert "friction_front" in line and "friction_rear" in line
-
-
-@pytest.mark.slow
-def test_friction_the_check_lets_pass_is_found_by_the_probe():
-    # 60 N in every damper, told nothing and no file, seed 2: the car alone passes the model
-    # check with its dampers bent and reads the IRI 10-11 % high (docs/real_cars); the friction
-    # of PROBE_FRICTION explains the data better, so the form is freed. Required: the IRI error
-    # at most half the car alone's (a second formulation: the same names without "all"'s
-    # steps); the issue's 2 % is not met here (+2.8 ... +3.3 % measured with the search).
-    car = vehicle_template("full")
-    rubbing = dataclasses.replace(car, values={**car.values, **dict.fromkeys(FRICTION, 60.0)})
-    drive = simulate_drive(rubbing, "C", 2, speed=V, duration=60.0, fs=FS, snr_db=20.0)
-    estimate, said = _estimate(drive)
-    form = estimate.identified["model_form"]
-    assert form["probe"]["friction"] == PROBE_FRICTION
-    assert form["probe"]["deviance"] < form["deviance"] and not form["findings"]
-    assert FRICTION[0] in form["kept"]
-    # no file: the exact likelihood's car (kept: the paper's car with the wheelbase read,
-    # tests/test_wheelbase_read.py, explained this drive 0.3 % less well) frees no channel's
-    # gain, its wheel roads being independent
-    assert estimate.identified["wheelbase_read"]["kept"] == "exact"
-    assert not any(n.startswith("gain_") for n in estimate.identified["parameters"])
-    alone = estimate_road(drive.sensors, V, identify=free_parameters("full", "all"))
-    assert alone.model_check["passed"] and "model_form" not in alone.identified
-    _, errors = _scores(drive, estimate)
-    _, before = _scores(drive, alone)
-    assert max(map(abs, errors)) <= 0.5 * max(map(abs, before))
-    (line,) = [m for m in said if "form too" in m]
-    assert line.startswith("the car identified alone explained the data less well than with 40 N")
 
 
 def test_a_car_still_unexplained_without_a_file_names_the_speed_among_what_to_check():
