@@ -291,11 +291,11 @@ def test_comparison_on_the_users_car():
         ComparisonConfig(vehicle=car)
 
 
-def test_the_methods_that_read_the_iri_low_say_so():
-    # The causal filter and ICA read the IRI 18-27 % and 16-58 % low on simulated drives
-    # (examples/studies/method_iri.py); each of their estimates says so, the smoother's not.
-    # Regression guard: on the study's drive (class C, 20 m/s, seed 1: -21.0 %) the causal
-    # filter's IRI lies in the range the warning states.
+def test_the_methods_that_read_the_road_low_say_so():
+    # The causal filter's profile and ICA read the IRI 17-27 % and 16-58 % low on simulated
+    # drives (examples/studies/method_iri.py); each of their estimates says so, the smoother's
+    # not. Regression guard: on the study's drive (class C, 20 m/s, seed 1: -21.0 %) the causal
+    # filter's profile reads in the range the warning states.
     drive = simulate_drive(road_class="C", seed=1, speed=20.0, duration=60.0, fs=500.0,
                            snr_db=20.0)  # fmt: skip
     truth = iri(drive.roads[0] - drive.roads[0].mean(), 20.0 / 500.0).iri
@@ -306,4 +306,4 @@ def test_the_methods_that_read_the_iri_low_say_so():
         said = [str(w.message) for w in caught]
         assert (METHOD_IRI.get(method) in said) == (method != "rts"), said
         if method == "kalman":
-            assert -27.0 <= 100 * (est.iri["road_fl"] / truth - 1) <= -18.0
+            assert -27.0 <= 100 * (est.profile_iri["road_fl"] / truth - 1) <= -17.0

@@ -1,16 +1,21 @@
-"""The road's IRI from the estimate's: the smoother's noise and gain on the IRI, in closed form."""
+"""The road's IRI from the estimate's: the smoother's and the causal filter's noise and gain on
+the IRI, in closed form."""
 
 import numpy as np
 import pytest
 
+from roadss.core.validation import DataWarning
 from roadss.estimate.kalman import KalmanRoadEstimator
-from roadss.filter.iri_correction import iri_correction
+from roadss.filter.augment import augment
+from roadss.filter.iri_correction import causal_iri_correction, iri_correction
 from roadss.filter.preview import preview_roads
+from roadss.filter.steady_state import SteadyStateFilter
 from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0
 from roadss.road.roughness import interval_iri, iri
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.files import vehicle_template
+from roadss.workflows.pipeline import estimate_road
 
 SENSORS = ("body_acc", "defl_fl", "defl_fr", "defl_rl", "defl_rr")
 
@@ -88,3 +93,59 @@ def test_smooth_stretches_of_a_rough_drive_read_true_once_corrected(seed, sectio
     assert abs(np.mean(fixed / true - 1)) < 0.005
     assert abs(np.mean(fixed[smooth] / true[smooth] - 1)) < 0.005
     assert np.median(abs(fixed / true - 1)) <= np.median(abs(raw / true - 1))
+
+
+def _causal(car, R, gd, fs, speed):
+    """The steady-state causal filter of the full car at ``speed`` and its IRI correction."""
+    ss = SteadyStateFilter(augment(car, SENSORS, fs, speed, gd), R)
+    return ss, causal_iri_correction(car, SENSORS, ss.K, ss.aug, R, gd, speed, fs)
+
+
+def test_causal_noise_iri_is_the_iri_of_the_filtered_noise(car):
+    """The causal filter's noise term against a second formulation: the filter run on white
+    noise alone (no road) gives roads whose IRI is the closed form's IRI_noise. 600 s at
+    20 m/s is 12 km: the rectified mean's sampling error is about 3 %, so 8 % is three of it."""
+    fs, speed, gd = 500.0, 20.0, class_gd_n0("C")
+    R = np.diag([0.05**2] + [0.4e-3**2] * 4)
+    ss, found = _causal(car, R, gd, fs, speed)
+    noise = np.sqrt(np.diag(R))[:, None] * np.random.default_rng(4).standard_normal((5, 300000))
+    roads = ss.filter(noise)[ss.aug.road_index]
+    for k, name in enumerate(car.input_names):
+        measured = iri(roads[k], speed / fs).iri
+        assert measured == pytest.approx(float(found.noise_iri(name, speed)), rel=0.08), name
+
+
+@pytest.mark.parametrize("speed", [10.0, 30.0])
+def test_causal_gain_is_what_the_filter_passes_of_a_road(car, speed):
+    """The gain term against a second formulation: the filter run on a clean drive (the rear
+    wheels on the front tracks a wheelbase later) passes sqrt(g) of the road's IRI. Without
+    noise the ratio moves by at most 0.6 % between the drive's four 3 km quarters, so 1 % holds
+    its sampling error; g itself is 0.60-0.80 here, the effect it measures."""
+    fs, gd = 500.0, class_gd_n0("C")
+    R = np.diag([0.05**2] + [0.4e-3**2] * 4)
+    ss, found = _causal(car, R, gd, fs, speed)
+    drive = simulate_drive(road_class="C", seed=3, speed=speed, duration=12000.0 / speed, fs=fs)
+    names = list(drive.sensors.names)
+    z = np.array([drive.sensors.signals[names.index(s)] for s in SENSORS])
+    roads = ss.filter(SteadyStateFilter.detrend(z))[ss.aug.road_index]
+    start, dx = int(5 * fs), speed / fs
+    for k, name in enumerate(car.input_names):
+        ratio = iri(roads[k, start:], dx).iri / iri(drive.roads[k, start:], dx).iri
+        gain = float(found.gain(name, speed))
+        assert gain < 0.95
+        assert ratio == pytest.approx(np.sqrt(gain), rel=0.01), name
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_causal_filter_s_iri_is_the_road_s(seed):
+    """``method="kalman"`` at 20 dB: uncorrected, its IRI reads 19-29 % low at 10-30 m/s;
+    corrected, every track within 3 % (a regression guard of the -2.6 ... +1.8 % measured at
+    10-40 dB and 10-30 m/s, docs/methods/method_iri.csv)."""
+    fs, speed = 500.0, 25.0
+    drive = simulate_drive(road_class="C", seed=seed, speed=speed, duration=60.0, fs=fs, snr_db=20)
+    with pytest.warns(DataWarning):
+        estimate = estimate_road(drive.sensors, speed, method="kalman")
+    for k, name in enumerate(("road_fl", "road_fr", "road_rl", "road_rr")):
+        true = iri(drive.roads[k] - drive.roads[k].mean(), speed / fs).iri
+        assert estimate.profile_iri[name] < 0.9 * true  # the effect corrected
+        assert estimate.iri[name] == pytest.approx(true, rel=0.03), name

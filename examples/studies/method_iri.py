@@ -4,9 +4,11 @@ The paper's full car on class C (:func:`roadss.simulation.drives.simulate_drive`
 60 s, SNR 20 dB) at 10, 20 and 30 m/s, seeds 1-3, estimated by
 :func:`roadss.workflows.pipeline.estimate_road` with ``method`` ``rts`` (the default),
 ``kalman`` (the causal filter) and ``ica`` (the paper's estimator). Per row: the IRI error [%]
-of each front track as the estimate reports it against the true road's. (Without lift-off the
-car and the estimators are linear and the noise is relative to the signals: another class of
-the same seed is the same drive scaled, and reads the same errors.)
+of each front track as the estimate reports it against the true road's, and (the Kalman
+methods, which correct the IRI for their gain and noise: :mod:`roadss.filter.iri_correction`)
+the error of the estimated profile's own IRI. (Without lift-off the car and the estimators are
+linear and the noise is relative to the signals: another class of the same seed is the same
+drive scaled, and reads the same errors.)
 
     python examples/studies/method_iri.py [out.csv]
 """
@@ -40,10 +42,14 @@ def rows():
                     warnings.simplefilter("ignore", DataWarning)
                     estimate = estimate_road(drive.sensors, speed, method=method)
                 row = {"speed": speed, "seed": seed, "method": method}
+                own = estimate.profile_iri or {}
                 for name, true in zip(("road_fl", "road_fr"), truth):
                     row[f"iri_error_{name[-2:]}_pct"] = round(
                         100 * (estimate.iri[name] / true - 1), 2
                     )
+                for name, true in zip(("road_fl", "road_fr"), truth):
+                    profile = own.get(name, estimate.iri[name])
+                    row[f"profile_iri_error_{name[-2:]}_pct"] = round(100 * (profile / true - 1), 2)
                 out.append(row)
                 print(row, flush=True)
     return out

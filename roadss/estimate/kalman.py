@@ -253,9 +253,9 @@ class KalmanRoadEstimator(BaseEstimator):
         speed, ``applied`` says whether the roads are at the corrected speed; the distance of
         ``road_``'s samples is then the corrected speed's); None without the preview.
     iri_correction_ : IRICorrection or None
-        The smoother's noise and gain on the IRI of ``road_``
+        The smoother's or the causal filter's noise and gain on the IRI of ``road_``
         (:class:`~roadss.filter.iri_correction.IRICorrection`): ``correct(iri, road, speed)``
-        gives the road's IRI from the estimate's; None for the causal filter.
+        gives the road's IRI from the estimate's.
     channel_delays_ : ChannelDelays or None
         The channels' delays (:class:`~roadss.filter.channel_delays.ChannelDelays`;
         ``applied`` when the fit ran on the shifted channels); None when not estimated.

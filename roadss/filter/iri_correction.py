@@ -22,6 +22,16 @@ The formula holds for the car the smoother ran on and white noise of the covaria
 it takes the preview's form inside the preview's band and the exact smoother's (independent
 wheels, P = I) outside it, as the smoother's blend does
 (:func:`~roadss.filter.preview.blend_ends`); a nonlinear car is taken as its linearisation.
+
+The causal filter (:func:`causal_iri_correction`) has the same two terms with its own gain: its
+road is s_hat = L T s + L v, L the steady-state filter's transfer from the measurements to its
+road states, x[k|k] = (I - K H) F x[k-1|k-1] + K z[k]. It runs at one speed and is time
+invariant, so at another speed only the road's spectrum in time moves. Its road lags the true
+one (the latest road reaches the sensors through the car's modes), a phase the IRI does not
+see, and its gain is below 1 at every frequency, falling further above the wheel's mode: its
+profile's IRI reads low, the more so at low speed (measured in :doc:`/own_data`, "Which
+method?"). The rear roads are taken as the front ones a wheelbase later, as they are under a
+car: the filter's rear road also holds part of the front wheels' response.
 """
 
 from __future__ import annotations
@@ -31,11 +41,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from roadss.core.validation import check_positive
+from roadss.filter.augment import AugmentedModel
 from roadss.filter.preview import PREVIEW_TRACKS, road_spectrum, road_transfer
 from roadss.road.roughness import IRI_SPEED, golden_car_response
 from roadss.vehicle.models import VehicleModel
 
-__all__ = ["BAND", "IRICorrection", "iri_correction"]
+__all__ = ["BAND", "IRICorrection", "causal_iri_correction", "iri_correction"]
 
 #: Spatial frequencies [cycles/m] over which the golden car's weight is integrated: it falls as
 #: n^3 below the body's mode and vanishes at the moving average's 4 cycles/m.
@@ -160,6 +171,33 @@ def _posterior(T, S, n_inv):
     return sigma @ M @ sigma, sigma @ M
 
 
+def _wheel_roads(front, rear, n_roads, delay) -> np.ndarray:
+    """Per bin the map W of the track roads s to the wheel roads r = W s, the rear ones a
+    delayed copy of the front ones: shape (n_bins, n_roads, n_tracks) for ``delay`` per bin."""
+    W = np.zeros((delay.size, n_roads, len(front)), dtype=complex)
+    W[:, front, range(len(front))] = 1.0
+    W[:, rear, range(len(front))] = delay[:, None]
+    return W
+
+
+def _forms(weight, terms, n) -> list:
+    """The golden car's weighted integral over ``n`` of each term's real part."""
+    return [np.trapezoid(weight[:, None, None] * term.real, n, axis=0) for term in terms]
+
+
+def _weight(n, speed, fs) -> np.ndarray:
+    """Per-sample spectrum -> one-sided spatial PSD 2 v / fs; IRI^2 = 2 / pi sigma^2 / v_IRI^2."""
+    weight = np.abs(golden_car_response(n)) ** 2 * 2 * speed / fs
+    return weight * 2 / np.pi * (1000 / IRI_SPEED) ** 2
+
+
+def _check_speeds(speeds) -> np.ndarray:
+    speeds = np.sort(np.atleast_1d(np.asarray(speeds, dtype=float)))
+    if speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
+        raise ValueError(f"speeds: expected positive speeds [m/s], got {speeds}")
+    return speeds
+
+
 def iri_correction(
     model: VehicleModel,
     sensors,
@@ -204,9 +242,7 @@ def iri_correction(
     """
     check_positive("gd_n0", gd_n0)
     check_positive("fs", fs)
-    speeds = np.sort(np.atleast_1d(np.asarray(speeds, dtype=float)))
-    if speeds.size == 0 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise ValueError(f"speeds: expected positive speeds [m/s], got {speeds}")
+    speeds = _check_speeds(speeds)
     n_inv = 1.0 / np.diag(np.asarray(R, dtype=float))
     roads = model.input_names
     preview = preview_band is not None and model.name in PREVIEW_TRACKS
@@ -228,17 +264,93 @@ def iri_correction(
             delay = np.exp(-1j * omega[inside] * model.params.wheelbase / v)
             TP = T[inside][:, :, front] + delay[:, None, None] * T[inside][:, :, rear]
             track_noise, track_gain = _posterior(TP, S[inside], n_inv)
-            # the wheel roads r = W s of the track roads s: the rear a delayed copy of the front
-            W = np.zeros((inside.sum(), len(roads), len(front)), dtype=complex)
-            W[:, front, range(len(front))] = 1.0
-            W[:, rear, range(len(front))] = delay[:, None]
+            W = _wheel_roads(front, rear, len(roads), delay)
             s_in = S[inside, None, None]
             noise[inside] = W @ track_noise @ _herm(W)
             signal[inside] = W @ track_gain @ _herm(track_gain) @ _herm(W) * s_in
             prior[inside] = W @ _herm(W) * s_in
-        # per-sample spectrum -> one-sided spatial PSD 2 v / fs; IRI^2 = 2 / pi sigma^2 / v_IRI^2
-        weight = np.abs(golden_car_response(n)) ** 2 * 2 * v / fs
-        weight *= 2 / np.pi * (1000 / IRI_SPEED) ** 2
-        for j, term in enumerate((noise, signal, prior)):
-            forms[j, k] = np.trapezoid(weight[:, None, None] * term.real, n, axis=0)
+        forms[:, k] = _forms(_weight(n, v, fs), (noise, signal, prior), n)
+    return IRICorrection(tuple(roads), speeds, *forms)
+
+
+def causal_iri_correction(
+    model: VehicleModel,
+    sensors,
+    gain,
+    aug: AugmentedModel,
+    R,
+    gd_n0: float,
+    speeds,
+    fs: float,
+    n_low: float = 0.011,
+    n_grid: int = 400,
+) -> IRICorrection:
+    """The causal filter's noise and gain on the IRI of its roads, at each of ``speeds``.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The (linear) car the filter ran on.
+    sensors : sequence of str
+        The measured outputs, in the order of the filter's measurements.
+    gain : ndarray, shape (n_states, n_sensors)
+        The filter's steady-state Kalman gain K
+        (:class:`~roadss.filter.steady_state.SteadyStateFilter`).
+    aug : AugmentedModel
+        The road-augmented model the filter ran on (its ``F``, ``H`` and ``road_index``).
+    R : array_like, shape (n_sensors, n_sensors)
+        The measurement-noise covariance per sample at ``fs``.
+    gd_n0 : float
+        The road level of the ISO prior [m^3] that the roads' spectrum takes the shape of.
+    speeds : float or array_like
+        Speed(s) [m/s] at which to evaluate (the filter's gain is the one it ran with).
+    fs : float
+        Sample rate [Hz] of the filter.
+    n_low : float
+        The prior's shaping-filter cut-off [cycles/m].
+    n_grid : int
+        Spatial frequencies of the integral, log-spaced over :data:`BAND`.
+
+    Returns
+    -------
+    IRICorrection
+        Its quadratic forms at the speeds, sorted.
+    """
+    check_positive("gd_n0", gd_n0)
+    check_positive("fs", fs)
+    speeds = _check_speeds(speeds)
+    R = np.atleast_2d(np.asarray(R, dtype=float))
+    K, F, H = np.asarray(gain, dtype=float), aug.F, aug.H
+    if K.shape != (F.shape[0], H.shape[0]) or R.shape != (H.shape[0],) * 2:
+        raise ValueError(
+            f"gain, R: expected shapes {(F.shape[0], H.shape[0])} and {(H.shape[0],) * 2} "
+            f"for the model's {F.shape[0]} states and {H.shape[0]} sensors, got {K.shape} "
+            f"and {R.shape}"
+        )
+    # L(w) = E_r (I - Af e^{-i w dt})^-1 K, through the eigenvectors of Af = (I - K H) F
+    lam, V = np.linalg.eig((np.eye(F.shape[0]) - K @ H) @ F)
+    EV, VinvK = V[np.asarray(aug.road_index)], np.linalg.solve(V, K)
+    roads = model.input_names
+    forms = np.zeros((3, speeds.size, len(roads), len(roads)))
+    for k, v in enumerate(speeds):
+        n = np.geomspace(BAND[0], min(BAND[1], 0.999 * fs / (2 * v)), n_grid)
+        omega = 2 * np.pi * n * v
+        resolvent = 1.0 / (1.0 - lam[None, :] * np.exp(-1j * omega[:, None] / fs))
+        L = np.einsum("rk,fk,ks->frs", EV, resolvent, VinvK)
+        through = L @ road_transfer(model, sensors, omega)
+        S = road_spectrum(omega, v, gd_n0, n_low, fs)[:, None, None]
+        noise = L @ R @ _herm(L)
+        signal = through @ _herm(through) * S
+        prior = np.eye(len(roads))[None] * S + 0j
+        if model.name in PREVIEW_TRACKS:  # the rear wheels on the front tracks
+            tracks = PREVIEW_TRACKS[model.name]
+            front = [roads.index(f) for f, _ in tracks]
+            rear = [roads.index(r) for _, r in tracks]
+            W = _wheel_roads(
+                front, rear, len(roads), np.exp(-1j * omega * model.params.wheelbase / v)
+            )
+            tw = through @ W
+            signal = tw @ _herm(tw) * S
+            prior = W @ _herm(W) * S
+        forms[:, k] = _forms(_weight(n, v, fs), (noise, signal, prior), n)
     return IRICorrection(tuple(roads), speeds, *forms)

@@ -46,7 +46,7 @@ from roadss.core.resampling import band_factor, decimate
 from roadss.core.threads import background
 from roadss.core.validation import check_positive
 from roadss.filter.augment import augment
-from roadss.filter.iri_correction import iri_correction
+from roadss.filter.iri_correction import causal_iri_correction, iri_correction
 from roadss.filter.lift_off import detect_lift_off
 from roadss.filter.linearised_smoother import linearised_smoothing
 from roadss.filter.model_check import check_innovations
@@ -450,10 +450,22 @@ class RoadSmoother:
             states[rows] = road
         check = functools.partial(self._check, ss, z_fit - trends, xf, fs, names)
         correction = None
-        if self.smoother and summaries:  # the causal filter's error is another's
+        if summaries and self.smoother:
             band = None if preview is None else np.array(self._preview_band(1.0))
             correction = iri_correction(
                 car.linear_model(self.model), names, R, gd, _speeds(profile), fs, self.n_low, band
+            )
+        elif summaries:  # the causal filter's gain and noise are its own
+            correction = causal_iri_correction(
+                car.linear_model(self.model),
+                names,
+                ss.K,
+                ss.aug,
+                ss.R,
+                gd,
+                _speeds(profile),
+                fs,
+                self.n_low,
             )
         return Smoothing(
             states, road, gd, level, ll, R, z_fit, ss.observer(), check, scale, correction, rates

@@ -43,13 +43,15 @@ __all__ = [
 ]
 
 
-#: What the methods other than the smoother read of the IRI, said with every estimate of theirs
+#: What the methods other than the smoother read of the road, said with every estimate of theirs
 #: (``examples/studies/method_iri.py``: class C, 10-30 m/s, 20 dB; rts within 0.42 %).
 METHOD_IRI = {
     "kalman": (
-        "the causal Kalman filter (method kalman, for real time) lags the road and reads it "
-        "low: its IRI 18-27 % low on simulated drives, and the class may be one too low "
-        "(docs/methods/method_iri.csv); for the IRI and the class use rts, the default"
+        "the causal Kalman filter (method kalman, for real time) lags the road and passes only "
+        "part of it: its profile's own IRI reads 17-27 % low on simulated drives; the IRI "
+        "reported is corrected for the filter's gain and noise (within 1.6 % there, "
+        "docs/methods/method_iri.csv), but the class may read one too low; for the profile and "
+        "the class use rts, the default"
     ),
     "ica": (
         "ICA (method ica, the paper's estimator, kept for comparison) reads the IRI 16-58 % "
@@ -138,9 +140,9 @@ class RoadEstimate:
         Estimation time [s].
     iri : dict
         IRI [m/km] of the road under each wheel (ASTM E1926 on a uniform grid in distance):
-        for the Kalman smoothers the estimated road's with what their noise adds and their gain
-        takes away undone (``iri_correction``), so that it is the road's and not the smoothed
-        profile's; for the others the estimated road's.
+        for the Kalman methods the estimated road's with what their noise adds and their gain
+        takes away undone (``iri_correction``), so that it is the road's and not the estimated
+        profile's; for ICA the estimated road's.
     iri_segments : dict
         Per road, the IRI of consecutive segments: a list of ``{"start", "end", "iri"}``
         (m of ``distance``, m, m/km).
@@ -183,7 +185,7 @@ class RoadEstimate:
         against the reference (:meth:`roadss.filter.channel_delays.ChannelDelays.to_dict`);
         when ``applied``, the channels were shifted back before the estimate.
     iri_correction : IRICorrection or None
-        The Kalman smoothers: what their noise adds to and their gain takes from the IRI of
+        The Kalman methods: what their noise adds to and their gain takes from the IRI of
         ``roads`` (:class:`~roadss.filter.iri_correction.IRICorrection`): every IRI above is
         ``correct(profile IRI, road, speed)``, sqrt((IRI_profile^2 - IRI_noise^2) / gain),
         each segment's at its own mean speed over distance.
@@ -246,7 +248,7 @@ class RoadEstimate:
             its ``lift_off`` fraction), ``speed_scale`` (the speed's scale by the wheelbase
             delay, and whether it was applied), ``channel_delays`` (each channel's delay
             against the reference, and whether the channels were shifted), ``iri_correction``
-            (the Kalman smoothers: per road the noise's IRI, the gain and the estimated
+            (the Kalman methods: per road the noise's IRI, the gain and the estimated
             profile's own IRI, from which every IRI here is the road's), ``sensor_gains`` (the
             vehicle file's known gains that the channels were divided by), ``linearisation``
             (per damper with friction or a table, the drive's rms rate and the damping taken).
