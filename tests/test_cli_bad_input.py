@@ -216,18 +216,20 @@ def test_estimate_reads_the_speed_column(tmp_path):
     assert (summary["speed_min"], summary["speed_max"]) == (10.0, 20.0)
     assert summary["distance_m"] == pytest.approx(15.0 * 5.99, rel=1e-6)
     # the estimate's profile.csv is not uniform in distance: iri reads it as it is (the class
-    # fit needs --resample). The summary's IRI is the ASTM rule on the uniform resampling, whose
-    # 0.15 m step makes the moving average 2 samples = 0.30 m long instead of 0.25 m: 1.5 %
-    # apart on this white-noise road, so a 3 % bound
+    # fit needs --resample). The summary's profile IRI is the ASTM rule on the uniform
+    # resampling, whose 0.15 m step makes the moving average 2 samples = 0.30 m long instead of
+    # 0.25 m: 1.5 % apart on this white-noise road, so a 3 % bound (the summary's IRI is the
+    # road's, the filter's gain and noise undone)
     profile = tmp_path / "out" / "profile.csv"
     _check(run("road", "classify", str(profile), "--column", "road"))
     res = run("iri", str(profile), "--column", "road", "--json")
     assert res.returncode == 0, res.stderr
-    assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=0.03)
+    own = summary["iri_correction"]["road"]["profile_iri"]
+    assert json.loads(res.stdout)["iri"] == pytest.approx(own, rel=0.03)
     # profile_distance.csv already is: the same IRI without --resample
     res = run("iri", str(tmp_path / "out" / "profile_distance.csv"), "--column", "road", "--json")
     assert res.returncode == 0, res.stderr
-    assert json.loads(res.stdout)["iri"] == pytest.approx(summary["iri"], rel=1e-6)
+    assert json.loads(res.stdout)["iri"] == pytest.approx(own, rel=1e-6)
 
 
 def test_estimate_from_accelerometers_only(tmp_path):
