@@ -12,6 +12,7 @@ from roadss.filter.preview import preview_roads
 from roadss.filter.steady_state import SteadyStateFilter
 from roadss.io.sensors import observation_set
 from roadss.road import class_gd_n0
+from roadss.road.iso8608 import N0, classify_roads, fit_band_edges
 from roadss.road.roughness import interval_iri, iri
 from roadss.simulation.drives import simulate_drive
 from roadss.vehicle.files import vehicle_template
@@ -67,6 +68,32 @@ def test_correct_inverts_its_own_model(car):
         iri_correction(car, SENSORS, R, class_gd_n0("C"), [0.0, 10.0], 500.0)
 
 
+def test_correct_level_inverts_its_own_model(car):
+    """correct_level() solves the class fit's mean_b log(Gd A_b + B_b) = log Gd_est for Gd
+    (its definition: A_b, B_b rebuilt here from the stored terms on the fit's bands); the
+    smoother's correction, which has no level terms, leaves the level as it is."""
+    fs, speed, gd = 500.0, 17.0, class_gd_n0("C")
+    R = np.diag([0.05**2] + [0.4e-3**2] * 4)
+    _, found = _causal(car, R, gd, fs, speed)
+    band, road = (0.02, 1.0), "road_fr"
+    edges = fit_band_edges(*band)
+    centres = np.sqrt(edges[:-1] * edges[1:])
+    n = np.linspace(edges[:-1], edges[1:], 64, axis=1)
+    i = car.input_names.index(road)
+    terms = [
+        np.interp(np.log(n), np.log(found.level_n), t[0, i])
+        for t in (found.level_gain, found.level_noise)
+    ]
+    A = np.mean(terms[0] * (n / N0) ** -2, axis=1) * (centres / N0) ** 2
+    B = np.mean(terms[1], axis=1) * (centres / N0) ** 2
+    for truth in (0.3 * gd, gd, 4 * gd):
+        estimated = float(np.exp(np.mean(np.log(A * truth + B))))
+        assert found.correct_level(estimated, road, speed, band) == pytest.approx(truth, rel=1e-9)
+    assert found.correct_level(float(np.exp(np.mean(np.log(B)))), road, speed, band) == 0.0
+    smoother = iri_correction(car, SENSORS, R, gd, speed, fs)
+    assert smoother.correct_level(gd, road, speed, band) == gd
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_smooth_stretches_of_a_rough_drive_read_true_once_corrected(seed, sectioned_tracks):
     """A drive over classes B-E (the prior set by the whole drive, the noise 20 dB of its
@@ -117,30 +144,43 @@ def test_causal_noise_iri_is_the_iri_of_the_filtered_noise(car):
 
 @pytest.mark.parametrize("speed", [10.0, 30.0])
 def test_causal_gain_is_what_the_filter_passes_of_a_road(car, speed):
-    """The gain term against a second formulation: the filter run on a clean drive (the rear
-    wheels on the front tracks a wheelbase later) passes sqrt(g) of the road's IRI. Without
-    noise the ratio moves by at most 0.6 % between the drive's four 3 km quarters, so 1 % holds
-    its sampling error; g itself is 0.60-0.80 here, the effect it measures."""
+    """The gain and noise terms against a second formulation: the filter run on a drive (the
+    rear wheels on the front tracks a wheelbase later) with white noise of the covariance it
+    was built for. Clean, it passes sqrt(g) of the road's IRI; noisy, the IRI corrected is the
+    road's and so is the class fit's level corrected. Over the drive's four 3 km quarters the
+    IRI's ratio moves by at most 0.6 % and the level's by 2 %, so 1 % and 3 % hold their
+    sampling errors; the IRI reads 0.78-0.90 and the level 0.59-0.79 of the road's before."""
     fs, gd = 500.0, class_gd_n0("C")
     R = np.diag([0.05**2] + [0.4e-3**2] * 4)
     ss, found = _causal(car, R, gd, fs, speed)
     drive = simulate_drive(road_class="C", seed=3, speed=speed, duration=12000.0 / speed, fs=fs)
     names = list(drive.sensors.names)
     z = np.array([drive.sensors.signals[names.index(s)] for s in SENSORS])
-    roads = ss.filter(SteadyStateFilter.detrend(z))[ss.aug.road_index]
+    noise = np.sqrt(np.diag(R))[:, None] * np.random.default_rng(5).standard_normal(z.shape)
+    clean, noisy = (
+        ss.filter(SteadyStateFilter.detrend(x))[ss.aug.road_index] for x in (z, z + noise)
+    )
     start, dx = int(5 * fs), speed / fs
     for k, name in enumerate(car.input_names):
-        ratio = iri(roads[k, start:], dx).iri / iri(drive.roads[k, start:], dx).iri
+        true = iri(drive.roads[k, start:], dx).iri
         gain = float(found.gain(name, speed))
         assert gain < 0.95
-        assert ratio == pytest.approx(np.sqrt(gain), rel=0.01), name
+        assert iri(clean[k, start:], dx).iri / true == pytest.approx(np.sqrt(gain), rel=0.01)
+        measured = iri(noisy[k, start:], dx).iri
+        assert float(found.correct(measured, name, speed)) == pytest.approx(true, rel=0.01)
+        fit, truth = (classify_roads(r[k : k + 1, start:], dx) for r in (noisy, drive.roads))
+        assert fit.gd_n0 < 0.8 * truth.gd_n0  # the effect corrected
+        level = found.correct_level(fit.gd_n0, name, speed, fit.band)
+        assert level == pytest.approx(truth.gd_n0, rel=0.03), name
 
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_the_causal_filter_s_iri_is_the_road_s(seed):
     """``method="kalman"`` at 20 dB: uncorrected, its IRI reads 19-29 % low at 10-30 m/s;
     corrected, every track within 3 % (a regression guard of the -2.6 ... +1.8 % measured at
-    10-40 dB and 10-30 m/s, docs/methods/method_iri.csv)."""
+    10-40 dB and 10-30 m/s, docs/methods/method_iri.csv), and the class the road's, its level
+    within 10 % of the true road's fit (a regression guard: measured within 3 % at 10 and 25 m/s
+    on three seeds, where it read 0.5-0.65 of it)."""
     fs, speed = 500.0, 25.0
     drive = simulate_drive(road_class="C", seed=seed, speed=speed, duration=60.0, fs=fs, snr_db=20)
     with pytest.warns(DataWarning):
@@ -149,3 +189,6 @@ def test_the_causal_filter_s_iri_is_the_road_s(seed):
         true = iri(drive.roads[k] - drive.roads[k].mean(), speed / fs).iri
         assert estimate.profile_iri[name] < 0.9 * true  # the effect corrected
         assert estimate.iri[name] == pytest.approx(true, rel=0.03), name
+    truth = classify_roads(drive.roads - drive.roads.mean(axis=1, keepdims=True), speed / fs)
+    assert estimate.road_class == "C"
+    assert estimate.gd_n0 == pytest.approx(truth.gd_n0, rel=0.1)

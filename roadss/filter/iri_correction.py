@@ -31,7 +31,9 @@ one (the latest road reaches the sensors through the car's modes), a phase the I
 see, and its gain is below 1 at every frequency, falling further above the wheel's mode: its
 profile's IRI reads low, the more so at low speed (measured in :doc:`/own_data`, "Which
 method?"). The rear roads are taken as the front ones a wheelbase later, as they are under a
-car: the filter's rear road also holds part of the front wheels' response.
+car: the filter's rear road also holds part of the front wheels' response. The same gain and
+noise, per spatial frequency, read the road's level from the class fit of the filter's road
+(:meth:`IRICorrection.correct_level`); the smoother's gain is about 1 in the class band.
 """
 
 from __future__ import annotations
@@ -39,10 +41,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import optimize
 
 from roadss.core.validation import check_positive
 from roadss.filter.augment import AugmentedModel
 from roadss.filter.preview import PREVIEW_TRACKS, road_spectrum, road_transfer
+from roadss.road.iso8608 import N0, fit_band_edges
 from roadss.road.roughness import IRI_SPEED, golden_car_response
 from roadss.vehicle.models import VehicleModel
 
@@ -69,6 +73,14 @@ class IRICorrection:
         The same of the road through the gain, under the prior [(m/km)^2].
     prior : ndarray, shape (n_speed, n_roads, n_roads)
         The same of the prior itself [(m/km)^2]: ``signal / prior`` is the gain g.
+    level_n : ndarray, shape (n_freq,), or None
+        The causal filter's: spatial frequencies [cycles/m] of ``level_gain`` and
+        ``level_noise``, increasing; None where the estimate's class is the road's (the
+        smoother passes the class band whole).
+    level_gain : ndarray, shape (n_speed, n_roads, n_freq), or None
+        Per road the share of the road's PSD that passes into the estimate's.
+    level_noise : ndarray, shape (n_speed, n_roads, n_freq), or None
+        Per road the one-sided PSD [m^3] that the noise adds to the estimate's.
     """
 
     road_names: tuple
@@ -76,6 +88,9 @@ class IRICorrection:
     noise: np.ndarray
     signal: np.ndarray
     prior: np.ndarray
+    level_n: np.ndarray = None
+    level_gain: np.ndarray = None
+    level_noise: np.ndarray = None
 
     def _weights(self, road) -> np.ndarray:
         """The combination of the roads: one name, or a mapping of names to weights."""
@@ -156,6 +171,62 @@ class IRICorrection:
         iri = np.asarray(iri, dtype=float)
         with np.errstate(invalid="ignore"):
             return np.sqrt(np.maximum(iri**2 - noise, 0.0) / gain)
+
+    def correct_level(self, gd_n0: float, road: str, speed: float, band) -> float:
+        """The road's Gd(n0) [m^3] from the class fit of its estimate.
+
+        The class fit is the mean over third-octave bands
+        (:func:`~roadss.road.iso8608.fit_band_edges`) of log(P_b (c_b / n0)^2), P_b the PSD's
+        mean over band b and c_b its centre; the estimate's PSD is g(n) Gd (n / n0)^-2 + N(n),
+        so Gd solves mean_b log(Gd A_b + B_b) = log Gd_est with A_b, B_b the band means of
+        g (n / n0)^-2 and N times (c_b / n0)^2: increasing in Gd, solved by bracketing. Without
+        the level's terms (the smoother's) ``gd_n0`` itself.
+
+        Parameters
+        ----------
+        gd_n0 : float
+            Gd(n0) [m^3] of the estimate's class fit.
+        road : str
+            The road's name.
+        speed : float
+            The speed [m/s] over the fitted stretch (its mean over distance).
+        band : (float, float)
+            The band the fit used [cycles/m] (``ClassFit.band``).
+
+        Returns
+        -------
+        float
+            The road's Gd(n0) [m^3]; 0 where the noise explains the whole level.
+        """
+        check_positive("gd_n0", gd_n0)
+        if self.level_n is None:
+            return float(gd_n0)
+        i = int(np.flatnonzero(self._weights(road))[0])
+        edges = fit_band_edges(*band)
+        centres = np.sqrt(edges[:-1] * edges[1:])
+        # each band's bins, uniform in n as the PSD's; the terms linear in log n, then in speed
+        n = np.linspace(edges[:-1], edges[1:], 64, axis=1)  # (n_bands, 64)
+        logs = np.log(self.level_n)
+
+        def at(table):
+            rows = np.array([np.interp(np.log(n), logs, row[i]) for row in table])
+            return np.array(
+                [[np.interp(float(speed), self.speeds, rows[:, b, j]) for j in range(n.shape[1])]
+                 for b in range(n.shape[0])]
+            )  # fmt: skip
+
+        scale = (centres / N0) ** 2
+        A = np.mean(at(self.level_gain) * (n / N0) ** -2, axis=1) * scale
+        B = np.mean(at(self.level_noise), axis=1) * scale
+        target = np.log(gd_n0)
+        if np.mean(np.log(B)) >= target:
+            return 0.0
+
+        def excess(log_gd):
+            return np.mean(np.log(A * np.exp(log_gd) + B)) - target
+
+        top = target - np.log(np.min(A)) + 1e-9  # every band's level above the estimate's
+        return float(np.exp(optimize.brentq(excess, target - 50.0, top, xtol=1e-12)))
 
 
 def _herm(X) -> np.ndarray:
@@ -332,6 +403,8 @@ def causal_iri_correction(
     EV, VinvK = V[np.asarray(aug.road_index)], np.linalg.solve(V, K)
     roads = model.input_names
     forms = np.zeros((3, speeds.size, len(roads), len(roads)))
+    level_n = np.geomspace(*BAND, n_grid)
+    level = np.zeros((2, speeds.size, len(roads), n_grid))
     for k, v in enumerate(speeds):
         n = np.geomspace(BAND[0], min(BAND[1], 0.999 * fs / (2 * v)), n_grid)
         omega = 2 * np.pi * n * v
@@ -353,4 +426,9 @@ def causal_iri_correction(
             signal = tw @ _herm(tw) * S
             prior = W @ _herm(W) * S
         forms[:, k] = _forms(_weight(n, v, fs), (noise, signal, prior), n)
-    return IRICorrection(tuple(roads), speeds, *forms)
+        # per road the PSD's terms, the noise's as a one-sided spatial PSD (2 v / fs per sample)
+        diagonal = np.einsum("fii->if", signal.real) / np.einsum("fii->if", prior.real)
+        spatial = np.einsum("fii->if", noise.real) * 2 * v / fs
+        for j, term in enumerate((diagonal, spatial)):  # held beyond what the speed resolves
+            level[j, k] = [np.interp(np.log(level_n), np.log(n), row) for row in term]
+    return IRICorrection(tuple(roads), speeds, *forms, level_n, *level)

@@ -37,6 +37,7 @@ __all__ = [
     "classify_road",
     "classify_roads",
     "class_from_gd",
+    "fit_band_edges",
 ]
 
 N0 = 0.1  #: reference spatial frequency [cycles/m]
@@ -593,7 +594,7 @@ def _fit_class(n, g, dx: float, band, convention: str, each: bool = False) -> li
             f"elevation is too short or too coarse for the band {band}: resolves "
             f"{lo:.3g}-{hi:.3g} cycles/m"
         )
-    edges = lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)
+    edges = fit_band_edges(lo, hi)
     centres, bands = [], []
     for a, b in zip(edges[:-1], edges[1:]):
         sel = (n >= a) & (n < b)
@@ -612,6 +613,24 @@ def _fit_class(n, g, dx: float, band, convention: str, each: bool = False) -> li
             for fit in _fit_levels(centres, levels[:, r : r + 1], lo, hi, convention)
         ]
     return _fit_levels(centres, [g[:, sel].mean(axis=1) for sel in bands], lo, hi, convention)
+
+
+def fit_band_edges(lo: float, hi: float) -> np.ndarray:
+    """Edges [cycles/m] of the third-octave bands in which the class fit averages the PSD.
+
+    From ``lo`` up to at most ``hi``; the fit's band centres are their geometric means.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The fit's band [cycles/m] (``ClassFit.band``), 0 < lo < hi.
+
+    Returns
+    -------
+    ndarray, shape (n_bands + 1,)
+        lo 2^(k / 3), k = 0, 1, ...
+    """
+    return lo * 2.0 ** (np.arange(0, np.log2(hi / lo) * 3 + 1) / 3.0)
 
 
 def _fit_levels(centres, levels, lo, hi, convention: str) -> list:

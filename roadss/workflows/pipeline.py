@@ -10,7 +10,7 @@ import json
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,7 +26,13 @@ from roadss.identify.parameters import frees_position
 from roadss.io.sensors import SensorData, observation_set
 from roadss.road.distance import along_distance, distance_from_speed, to_uniform_distance
 from roadss.road.files import write_erd
-from roadss.road.iso8608 import ESTIMATE_BAND, _classify_each, classify_road, classify_roads
+from roadss.road.iso8608 import (
+    ESTIMATE_BAND,
+    _classify_each,
+    class_from_gd,
+    classify_road,
+    classify_roads,
+)
 from roadss.road.roughness import IRIResult, TrackPairIRI, iri
 from roadss.vehicle import FullCarParams, build_model, group_matrix
 from roadss.vehicle.files import friction_key, friction_keys
@@ -48,10 +54,10 @@ __all__ = [
 METHOD_IRI = {
     "kalman": (
         "the causal Kalman filter (method kalman, for real time) lags the road and passes only "
-        "part of it: its profile's own IRI reads 17-27 % low on simulated drives; the IRI "
-        "reported is corrected for the filter's gain and noise (within 1.6 % there, "
-        "docs/methods/method_iri.csv), but the class may read one too low; for the profile and "
-        "the class use rts, the default"
+        "part of it: its profile's own IRI reads 17-27 % low on simulated drives and its level "
+        "half of the road's; the IRI and the class reported are corrected for the filter's "
+        "gain and noise (the IRI within 1.6 % there, docs/methods/method_iri.csv), the profile "
+        "is not; for the profile use rts, the default"
     ),
     "ica": (
         "ICA (method ica, the paper's estimator, kept for comparison) reads the IRI 16-58 % "
@@ -748,13 +754,13 @@ def estimate_road(
         fit.distance,
     )
     dx, on_grid = along_distance(roads, sensors.fs, speed)
-    classes = classify_roads(on_grid, dx)
     names = fit.road_names
     speed_range = None if np.ndim(speed) == 0 else (float(speed.min()), float(speed.max()))
     correction = getattr(estimator, "iri_correction_", None)
-    road_iri = functools.partial(
-        _road_iri, correction, distance, np.broadcast_to(speed, obs.time.shape)
-    )
+    speeds = np.broadcast_to(speed, obs.time.shape)
+    road_iri = functools.partial(_road_iri, correction, distance, speeds)
+    level = functools.partial(_road_level, correction, distance, speeds)
+    classes = _road_classes(on_grid, dx, names, correction, level)
     roughness = {name: iri(r, dx, segment_length) for name, r in zip(names, on_grid)}
     profile_iri = {name: r.iri for name, r in roughness.items()}
     roughness = {name: road_iri(r, name) for name, r in roughness.items()}
@@ -767,7 +773,8 @@ def estimate_road(
         pair = TrackPairIRI(roughness[left], roughness[right], mean_iri)
         pairs[axle] = {"left": left, "right": right, **pair.to_dict()}
     class_segments = {
-        name: _segment_classes(r, dx, roughness[name].segments) for name, r in zip(names, on_grid)
+        name: _segment_classes(r, dx, roughness[name].segments, functools.partial(level, road=name))
+        for name, r in zip(names, on_grid)
     }
     lifted = _lift_off(estimator, model, sensors.fs, distance, roughness, scale is None)
     return RoadEstimate(
@@ -839,6 +846,31 @@ def _road_iri(correction, distance, speed, result, road):
         segments.append({**seg, "iri": float(correction.correct(seg["iri"], road, v))})
     whole = float(correction.correct(result.iri, road, _distance_speed(speed)))
     return IRIResult(whole, segments)
+
+
+def _road_level(correction, distance, speed, fit, road, segment=None) -> float:
+    """The road's Gd(n0) [m^3] from the class ``fit`` of its estimate (a segment's at its mean
+    speed over distance, the whole at the drive's): corrected where the estimate's class band
+    is not the road's (the causal filter's,
+    :meth:`~roadss.filter.iri_correction.IRICorrection.correct_level`), else the fit's."""
+    if correction is None:
+        return fit.gd_n0
+    if segment is not None:
+        inside = (distance >= segment["start"]) & (distance < segment["end"])
+        speed = speed[inside] if inside.any() else speed
+    return correction.correct_level(fit.gd_n0, road, _distance_speed(speed), fit.band)
+
+
+def _road_classes(on_grid, dx, names, correction, level):
+    """One class for the estimated roads (:func:`~roadss.road.iso8608.classify_roads`); with a
+    ``correction`` of the level (the causal filter's), each road's level taken by
+    ``level(fit, road)`` (:func:`_road_level`) before their geometric mean."""
+    joint = classify_roads(on_grid, dx)
+    if correction is None or correction.level_n is None:
+        return joint
+    levels = [level(classify_roads(r[None], dx), name) for r, name in zip(on_grid, names)]
+    gd = float(np.exp(np.mean(np.log(np.maximum(levels, np.finfo(float).tiny)))))
+    return replace(joint, road_class=class_from_gd(gd), gd_n0=gd)
 
 
 def _without(sensors, name):
@@ -1049,8 +1081,9 @@ def _identified(estimator):
     return None if search is None else {"friction": search.summary()}
 
 
-def _segment_classes(road, dx, segments):
-    """The ISO class of each IRI segment of a road on a uniform grid (None where too short).
+def _segment_classes(road, dx, segments, level=None):
+    """The ISO class of each IRI segment of a road on a uniform grid (None where too short),
+    its level taken by ``level(fit, segment=segment)`` (:func:`_road_level`; None: the fit's).
 
     Segments of equal length are classified together (:func:`~roadss.road.iso8608._classify_each`:
     one transform, one band fit, each segment's class and Gd(n0) as
@@ -1076,11 +1109,14 @@ def _segment_classes(road, dx, segments):
                 except ValueError:
                     fits.append(None)
         for i, fit in zip(group, fits):
-            values[i] = (
-                {"road_class": None, "gd_n0": None}
-                if fit is None
-                else {"road_class": fit.road_class, "gd_n0": fit.gd_n0}
-            )
+            gd = None if fit is None or level is None else level(fit, segment=segments[i])
+            if fit is None:
+                values[i] = {"road_class": None, "gd_n0": None}
+            elif gd is None or gd == fit.gd_n0:
+                values[i] = {"road_class": fit.road_class, "gd_n0": fit.gd_n0}
+            else:
+                tiny = np.finfo(float).tiny
+                values[i] = {"road_class": class_from_gd(max(gd, tiny)), "gd_n0": gd}
     return [
         {"start": seg["start"], "end": seg["end"], **value} for seg, value in zip(segments, values)
     ]
