@@ -21,10 +21,11 @@ def pytest_configure(config):
 
 
 def pytest_collection_modifyitems(config, items):
-    """The tests marked ``slow`` first, in their order: pytest-xdist (``--dist loadscope``)
-    hands whole modules to its workers in the order of their first test, so that the modules
-    holding the slow tests start at once, side by side, and the rest fill in around them, where
-    at the end one worker would finish a slow module alone."""
+    """The tests marked ``slow`` first, in their order: pytest-xdist (``--dist loadscope
+    --no-loadscope-reorder``, which keeps that order instead of putting the modules with the
+    most tests first) hands whole modules to its workers in the order of their first test, so
+    that the modules holding the slow tests start at once, side by side, and the rest fill in
+    around them, where at the end one worker would finish a slow module alone."""
     items.sort(key=lambda item: item.get_closest_marker("slow") is None)
 
 

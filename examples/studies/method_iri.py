@@ -6,9 +6,9 @@ The paper's full car on class C (:func:`roadss.simulation.drives.simulate_drive`
 ``kalman`` (the causal filter) and ``ica`` (the paper's estimator). Per row: the IRI error [%]
 of each front track as the estimate reports it against the true road's, and (the Kalman
 methods, which correct the IRI for their gain and noise: :mod:`roadss.filter.iri_correction`)
-the error of the estimated profile's own IRI. (Without lift-off the car and the estimators are
-linear and the noise is relative to the signals: another class of the same seed is the same
-drive scaled, and reads the same errors.)
+the error of the estimated profile's own IRI; and the class reported (the road's is C).
+(Without lift-off the car and the estimators are linear and the noise is relative to the
+signals: another class of the same seed is the same drive scaled, and reads the same errors.)
 
     python examples/studies/method_iri.py [out.csv]
 """
@@ -42,6 +42,7 @@ def rows():
                     warnings.simplefilter("ignore", DataWarning)
                     estimate = estimate_road(drive.sensors, speed, method=method)
                 row = {"speed": speed, "seed": seed, "method": method}
+                row["road_class"] = estimate.road_class
                 own = estimate.profile_iri or {}
                 for name, true in zip(("road_fl", "road_fr"), truth):
                     row[f"iri_error_{name[-2:]}_pct"] = round(
