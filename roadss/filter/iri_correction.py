@@ -204,16 +204,18 @@ class IRICorrection:
         i = int(np.flatnonzero(self._weights(road))[0])
         edges = fit_band_edges(*band)
         centres = np.sqrt(edges[:-1] * edges[1:])
-        # each band's bins, uniform in n as the PSD's; the terms linear in log n, then in speed
+        # each band's bins, uniform in n as the PSD's; the terms linear in speed (held beyond
+        # the grid), then in log n
         n = np.linspace(edges[:-1], edges[1:], 64, axis=1)  # (n_bands, 64)
-        logs = np.log(self.level_n)
+        v = float(np.clip(speed, self.speeds[0], self.speeds[-1]))
+        k = min(int(np.searchsorted(self.speeds, v)), self.speeds.size - 1)
+        low = max(k - 1, 0)
+        span = self.speeds[k] - self.speeds[low]
+        w = 0.0 if span == 0 else (v - self.speeds[low]) / span
 
         def at(table):
-            rows = np.array([np.interp(np.log(n), logs, row[i]) for row in table])
-            return np.array(
-                [[np.interp(float(speed), self.speeds, rows[:, b, j]) for j in range(n.shape[1])]
-                 for b in range(n.shape[0])]
-            )  # fmt: skip
+            row = (1 - w) * table[low, i] + w * table[k, i]
+            return np.interp(np.log(n), np.log(self.level_n), row)
 
         scale = (centres / N0) ** 2
         A = np.mean(at(self.level_gain) * (n / N0) ** -2, axis=1) * scale
