@@ -853,7 +853,7 @@ def _road_level(correction, distance, speed, fit, road, segment=None) -> float:
     speed over distance, the whole at the drive's): corrected where the estimate's class band
     is not the road's (the causal filter's,
     :meth:`~roadss.filter.iri_correction.IRICorrection.correct_level`), else the fit's."""
-    if correction is None:
+    if correction is None or correction.level_n is None:
         return fit.gd_n0
     if segment is not None:
         inside = (distance >= segment["start"]) & (distance < segment["end"])
